@@ -1,0 +1,311 @@
+"""Run configuration: the YAML schema as dataclasses, validated at load time.
+
+YAML keys (unknown keys are errors), defaults in brackets:
+  name              run name [the file's stem]; results go to results/<name>/
+  variables         per design variable a1, a2, b1, b2, zp: {lower, upper} bounds (length,
+                    lower >= 0, Eq. 16) [0, 10], or {value: x} to fix it
+  three_points      {joints: [i, j, k]} platform joints 1..6 [1, 3, 5], or
+                    {coordinates: [[x, y] x 3]} in units of the platform circumradius
+  gauge             {platform_radius: r} [1.0], {base_radius: r}, or none; fixes the free scale
+  costs             list of cost names [all four]
+  initial_guesses   list of {name, a1, a2, b1, b2, zp} starts (any scale)
+  random_starts     {count, seed [0], low [0.2], high [3.0]}: seeded uniform starts in [low, high]^5
+  ipopt             IPOPT options passed through [tol 1e-8, max_iter 1000, mu_strategy adaptive]
+At least one start (an initial guess or random starts) is required.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .costs import COSTS
+from .design import DESIGN_NAMES, hexagon_radius
+from .errors import ConfigError
+from .ipopt_options import rejected_option
+from .problem import Gauge, Variable
+from .three_points import ThreePoints
+
+DEFAULT_UPPER = 10.0
+TOP_KEYS = ("name", "variables", "three_points", "gauge", "costs", "initial_guesses", "random_starts", "ipopt")
+
+
+@dataclass(frozen=True)
+class Start:
+    """A named start design (5,), lengths in any scale."""
+
+    name: str
+    design: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """A validated run configuration; `to_dict()` is the resolved form kept in the results."""
+
+    name: str
+    variables: dict[str, Variable]
+    three_points: ThreePoints
+    gauge: Gauge
+    costs: tuple[str, ...]
+    starts: tuple[Start, ...]
+    ipopt: dict
+    random_starts: dict | None = None
+    source: str = ""
+    initial_guesses: tuple[Start, ...] = field(default=())
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "variables": {
+                n: ({"value": v.lower} if v.fixed else {"lower": v.lower, "upper": _json_bound(v.upper)})
+                for n, v in self.variables.items()
+            },
+            "three_points": self.three_points.to_config(),
+            "gauge": "none" if self.gauge.kind == "none" else {self.gauge.kind: self.gauge.value},
+            "costs": list(self.costs),
+            "initial_guesses": [{"name": s.name, **dict(zip(DESIGN_NAMES, s.design))} for s in self.initial_guesses],
+            "random_starts": self.random_starts,
+            "ipopt": self.ipopt,
+            "starts": [{"name": s.name, **dict(zip(DESIGN_NAMES, s.design))} for s in self.starts],
+        }
+
+
+def _json_bound(value: float):
+    return None if math.isinf(value) else value
+
+
+class _Reader:
+    """Checks values of one file, raising ConfigError(file, key path, expectation)."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, key: str, expected: str):
+        raise ConfigError(self.source, key, expected)
+
+    def mapping(self, value, key: str, allowed: tuple[str, ...]) -> dict:
+        if not isinstance(value, dict):
+            self.fail(key, f"expected a mapping with keys from {', '.join(allowed)}, got {_kind(value)}")
+        for name in value:
+            if name not in allowed:
+                hint = difflib.get_close_matches(str(name), allowed, n=1)
+                suggestion = f" (did you mean '{hint[0]}'?)" if hint else ""
+                path = f"{key}.{name}" if key else str(name)
+                self.fail(path, f"unknown key{suggestion}; expected one of {', '.join(allowed)}")
+        return value
+
+    def number(self, value, key: str, minimum: float | None = None) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            self.fail(key, f"expected a finite number, got {value!r}")
+        if minimum is not None and value < minimum:
+            self.fail(key, f"expected a number >= {minimum}, got {value}")
+        return float(value)
+
+    def integer(self, value, key: str, minimum: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(key, f"expected an integer, got {value!r}")
+        if value < minimum:
+            self.fail(key, f"expected an integer >= {minimum}, got {value}")
+        return int(value)
+
+    def text(self, value, key: str) -> str:
+        if not isinstance(value, str) or not value.strip():
+            self.fail(key, f"expected a non-empty string, got {value!r}")
+        return value.strip()
+
+
+def _kind(value) -> str:
+    return {dict: "a mapping", list: "a list", str: "a string", type(None): "nothing"}.get(type(value), repr(value))
+
+
+def _variables(reader: _Reader, raw) -> dict[str, Variable]:
+    raw = {} if raw is None else reader.mapping(raw, "variables", DESIGN_NAMES)
+    variables = {}
+    for name in DESIGN_NAMES:
+        key = f"variables.{name}"
+        spec = raw.get(name, {})
+        spec = reader.mapping({} if spec is None else spec, key, ("lower", "upper", "value"))
+        if "value" in spec:
+            if "lower" in spec or "upper" in spec:
+                reader.fail(key, "give either value (fixed) or lower/upper bounds, not both")
+            value = reader.number(spec["value"], f"{key}.value")
+            if value < 0:
+                reader.fail(f"{key}.value", f"expected a number >= 0 (Eq. 16), got {value}")
+            variables[name] = Variable(value, value)
+            continue
+        lower = reader.number(spec.get("lower", 0.0), f"{key}.lower")
+        upper = reader.number(spec.get("upper", DEFAULT_UPPER), f"{key}.upper")
+        if lower < 0:
+            reader.fail(f"{key}.lower", f"expected a bound >= 0 (Eq. 16), got {lower}")
+        if lower > upper:
+            reader.fail(key, f"expected lower <= upper, got lower {lower} > upper {upper}")
+        variables[name] = Variable(lower, upper)
+    return variables
+
+
+def _three_points(reader: _Reader, raw) -> ThreePoints:
+    if raw is None:
+        return ThreePoints()
+    raw = reader.mapping(raw, "three_points", ("joints", "coordinates"))
+    if len(raw) != 1:
+        reader.fail("three_points", "expected exactly one of joints or coordinates")
+    if "joints" in raw:
+        joints = raw["joints"]
+        if not isinstance(joints, list) or len(joints) != 3 or len(set(map(str, joints))) != 3 or not all(
+            isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= 6 for j in joints
+        ):
+            reader.fail("three_points.joints", f"expected three distinct platform joints from 1..6, got {joints!r}")
+        return ThreePoints(joints=tuple(joints))
+    points = raw["coordinates"]
+    if not isinstance(points, list) or len(points) != 3 or not all(isinstance(p, list) and len(p) == 2 for p in points):
+        reader.fail("three_points.coordinates", f"expected three [x, y] points, got {points!r}")
+    values = [[reader.number(v, f"three_points.coordinates[{i}]") for v in p] for i, p in enumerate(points)]
+    try:
+        return ThreePoints(joints=None, coordinates=tuple(map(tuple, values)))
+    except ValueError as error:
+        reader.fail("three_points.coordinates", f"expected three non-collinear points ({error})")
+
+
+def _gauge(reader: _Reader, raw, variables: dict[str, Variable]) -> Gauge:
+    scale_fixed = [n for n, v in variables.items() if v.fixed and v.lower > 0]
+    if raw is None:
+        # default: platform circumradius 1, unless a fixed length already sets the scale
+        return Gauge("none") if scale_fixed else Gauge()
+    if raw == "none" or raw is False:
+        return Gauge("none")
+    raw = reader.mapping(raw, "gauge", ("platform_radius", "base_radius"))
+    if len(raw) != 1:
+        reader.fail("gauge", "expected exactly one of platform_radius, base_radius (or none)")
+    (kind, value), = raw.items()
+    value = reader.number(value, f"gauge.{kind}")
+    if value <= 0:
+        reader.fail(f"gauge.{kind}", f"expected a radius > 0, got {value}")
+    if scale_fixed:
+        reader.fail("gauge", f"the fixed non-zero {', '.join(scale_fixed)} already set the scale; use gauge: none")
+    sides = ("b1", "b2") if kind == "platform_radius" else ("a1", "a2")
+    if hexagon_radius(variables[sides[0]].upper, variables[sides[1]].upper) < value:
+        reader.fail(f"gauge.{kind}", f"radius {value} is out of reach of the bounds on {', '.join(sides)}")
+    return Gauge(kind, value)
+
+
+def _start(reader: _Reader, raw, index: int, variables: dict[str, Variable]) -> Start:
+    key = f"initial_guesses[{index}]"
+    raw = reader.mapping(raw, key, ("name",) + DESIGN_NAMES)
+    name = reader.text(raw.get("name", f"guess{index}"), f"{key}.name")
+    values = []
+    for variable in DESIGN_NAMES:
+        if variable not in raw:
+            if variables[variable].fixed:
+                values.append(variables[variable].lower)
+                continue
+            reader.fail(f"{key}.{variable}", "missing; every start needs a1, a2, b1, b2, zp")
+        value = reader.number(raw[variable], f"{key}.{variable}")
+        bound = variables[variable]
+        if bound.fixed:
+            if value != bound.lower:
+                reader.fail(f"{key}.{variable}", f"expected the fixed value {bound.lower}, got {value}")
+        elif not bound.lower <= value <= bound.upper:
+            reader.fail(f"{key}.{variable}", f"expected a value within the bounds [{bound.lower}, {bound.upper}], got {value}")
+        values.append(value)
+    return Start(name, tuple(values))
+
+
+def random_designs(count: int, seed: int, low: float, high: float) -> np.ndarray:
+    """Seeded uniform starts (count, 5) in [low, high]^5."""
+    return np.random.default_rng(seed).uniform(low, high, size=(count, len(DESIGN_NAMES)))
+
+
+def _random_starts(reader: _Reader, raw) -> tuple[dict | None, list[Start]]:
+    if raw is None:
+        return None, []
+    raw = reader.mapping(raw, "random_starts", ("count", "seed", "low", "high"))
+    if "count" not in raw:
+        reader.fail("random_starts.count", "missing; expected an integer >= 1")
+    count = reader.integer(raw["count"], "random_starts.count", 1)
+    seed = reader.integer(raw.get("seed", 0), "random_starts.seed", 0)
+    low = reader.number(raw.get("low", 0.2), "random_starts.low", 0.0)
+    high = reader.number(raw.get("high", 3.0), "random_starts.high", 0.0)
+    if low > high:
+        reader.fail("random_starts", f"expected low <= high, got low {low} > high {high}")
+    starts = [Start(f"random{i:03d}", tuple(map(float, d))) for i, d in enumerate(random_designs(count, seed, low, high))]
+    return {"count": count, "seed": seed, "low": low, "high": high}, starts
+
+
+def _ipopt(reader: _Reader, raw) -> dict:
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        reader.fail("ipopt", f"expected a mapping of IPOPT options, got {_kind(raw)}")
+    for key, value in raw.items():
+        if not isinstance(value, (int, float, str)) or isinstance(value, bool):
+            reader.fail(f"ipopt.{key}", f"expected a number or a string, got {value!r}")
+    rejected = rejected_option(raw)
+    if rejected:
+        reader.fail(f"ipopt.{rejected[0]}", rejected[1])
+    return dict(raw)
+
+
+def parse_config(raw, source: str = "<config>", default_name: str = "run") -> RunConfig:
+    """Validate a YAML document (already parsed) into a RunConfig; ConfigError on any problem."""
+    reader = _Reader(source)
+    raw = reader.mapping(raw, "", TOP_KEYS)
+    name = reader.text(raw.get("name", default_name), "name")
+    if any(c in name for c in "/\\") or name in (".", ".."):
+        reader.fail("name", f"expected a plain name usable as a folder, got {name!r}")
+    variables = _variables(reader, raw.get("variables"))
+    costs = raw.get("costs", list(COSTS))
+    if not isinstance(costs, list) or not costs:
+        reader.fail("costs", f"expected a non-empty list of cost names from {', '.join(COSTS)}")
+    for index, cost in enumerate(costs):
+        if cost not in COSTS:
+            hint = difflib.get_close_matches(str(cost), COSTS, n=1)
+            suggestion = f" (did you mean '{hint[0]}'?)" if hint else ""
+            reader.fail(f"costs[{index}]", f"unknown cost {cost!r}{suggestion}; valid costs: {', '.join(COSTS)}")
+    guesses_raw = raw.get("initial_guesses", [])
+    if not isinstance(guesses_raw, list):
+        reader.fail("initial_guesses", f"expected a list of starts, got {_kind(guesses_raw)}")
+    guesses = [_start(reader, g, i, variables) for i, g in enumerate(guesses_raw)]
+    names = [g.name for g in guesses]
+    duplicate = next((n for n in names if names.count(n) > 1), None)
+    if duplicate:
+        reader.fail("initial_guesses", f"expected distinct names, '{duplicate}' appears twice")
+    random_spec, random = _random_starts(reader, raw.get("random_starts"))
+    if not guesses and not random:
+        reader.fail("initial_guesses", "no starts: give initial_guesses or random_starts (count >= 1)")
+    return RunConfig(
+        name=name,
+        variables=variables,
+        three_points=_three_points(reader, raw.get("three_points")),
+        gauge=_gauge(reader, raw.get("gauge"), variables),
+        costs=tuple(dict.fromkeys(costs)),
+        starts=tuple(guesses + random),
+        ipopt=_ipopt(reader, raw.get("ipopt")),
+        random_starts=random_spec,
+        source=source,
+        initial_guesses=tuple(guesses),
+    )
+
+
+def load_config(path: str | Path) -> RunConfig:
+    """Read and validate a YAML config file; ConfigError (one line: file, key, expectation)."""
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(source, "", "file not found") from None
+    except OSError as error:
+        raise ConfigError(source, "", f"cannot read the file ({error.strerror})") from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(error, "problem", None) or "invalid YAML"
+        raise ConfigError(source, "", f"malformed YAML{where}: {problem}") from None
+    return parse_config(raw, source, default_name=path.stem)

@@ -1,0 +1,258 @@
+"""The four cost functions of the seed (Sec. III.B) and their exact smooth NLP forms.
+
+Each cost has two faces: `value(sigma)` from the singular values (the SVD check), and
+`formulate(blocks)` that returns slack variables, an objective to minimise and equality
+constraints whose optimum is the same value. `blocks` are the Hermitian blocks of
+X = M^T M (see `symmetry.py`): (re, im, multiplicity) with X's spectrum the union of the
+blocks' spectra, each repeated `multiplicity` times. Derivations: docs/formulation.md.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import factorisation as fz
+from .psd import MINOR_LIMIT, hermitian_det, psd_constraint
+
+#: Smallest eigenvalue bound t and Cholesky pivot the NLPs admit: keeps log() defined.
+POSITIVE_FLOOR = 1e-12
+
+
+@dataclass(frozen=True)
+class SymbolicBlock:
+    re: ca.SX
+    im: ca.SX | None
+    multiplicity: int
+
+    @property
+    def size(self) -> int:
+        return self.re.shape[0]
+
+    @property
+    def real(self) -> bool:
+        return self.im is None
+
+
+@dataclass(frozen=True)
+class Formulation:
+    """Slack variables, objective (minimised) and constraints lbg <= g <= ubg of one cost."""
+
+    slack: ca.SX
+    objective: ca.SX
+    constraints: ca.SX
+    lbg: np.ndarray
+    ubg: np.ndarray
+    slack_lower: np.ndarray
+    slack_upper: np.ndarray
+    #: numeric blocks (real or complex arrays) at the start -> slack start values
+    initial_slack: Callable[[Sequence[np.ndarray]], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Cost:
+    """A cost function of the singular values of M, minimised or maximised."""
+
+    name: str
+    sense: str  # "minimise" or "maximise"
+    description: str
+    value: Callable[[np.ndarray], float]
+    #: (blocks, psd_method) -> Formulation; psd_method omitted = the cost's default
+    formulate: Callable[..., Formulation]
+    #: the NLP's optimal objective -> the cost value, to compare with the SVD value
+    from_objective: Callable[[float], float]
+
+    def better(self, a: float, b: float) -> bool:
+        """Whether cost value a is strictly better than b."""
+        return a < b if self.sense == "minimise" else a > b
+
+
+# Starts for eigenvalue bounds t, s sit strictly inside (t0 < lambda_min, s0 > lambda_max), so
+# slack Cholesky factors exist there.
+_MARGIN = 0.05
+
+
+def _eigen_range(numeric_blocks) -> tuple[float, float]:
+    eigenvalues = np.concatenate([np.linalg.eigvalsh(h) for h in numeric_blocks])
+    return float(eigenvalues.min()), float(eigenvalues.max())
+
+
+def _is_real(block) -> bool:
+    return not np.iscomplexobj(block)
+
+
+class _Assembly:
+    """Collects slack variables and constraints of one formulation, with their start values."""
+
+    def scalar(self, name, lower, start):
+        symbol = ca.SX.sym(name)
+        self._add_slack(symbol, [lower], [np.inf], lambda numeric, scalars: [start(numeric)])
+        return symbol
+
+    def _add_slack(self, symbol, lower, upper, start):
+        self.slacks.append(symbol)
+        self.lower.append(np.asarray(lower, dtype=float))
+        self.upper.append(np.asarray(upper, dtype=float))
+        self.starts.append(start)
+
+    def __init__(self, psd_method: str = "minors"):
+        self.psd_method = psd_method
+        self.slacks, self.lower, self.upper = [], [], []
+        self.g, self.lbg, self.ubg = [], [], []
+        self.starts = []  # per slack block: (numeric blocks, earlier start values) -> start values
+
+    def psd(self, re, im, name, start_matrix):
+        """Require re + i im >= 0; start_matrix(numeric blocks, earlier start values) -> its value at the start."""
+        constraint = psd_constraint(re, im, name, self.psd_method)
+        self.constrain(constraint.g, constraint.lbg, constraint.ubg)
+        size = constraint.slack.numel()
+        self._add_slack(constraint.slack, np.full(size, -np.inf), np.full(size, np.inf),
+                        lambda numeric, scalars: constraint.initial(start_matrix(numeric, scalars)))
+
+    def slack(self, symbol, lower, upper, start):
+        self._add_slack(symbol, lower, upper, lambda numeric, scalars: start(numeric))
+
+    def constrain(self, g, lbg, ubg):
+        self.g.append(g)
+        self.lbg.append(np.asarray(lbg, dtype=float))
+        self.ubg.append(np.asarray(ubg, dtype=float))
+
+    def build(self, objective) -> Formulation:
+        def initial(numeric):
+            values = []
+            for start in self.starts:
+                values.append(np.atleast_1d(np.asarray(start(numeric, values), dtype=float)))
+            return np.concatenate(values) if values else np.zeros(0)
+
+        def cat(parts):
+            return np.concatenate(parts) if parts else np.zeros(0)
+
+        return Formulation(
+            ca.vertcat(*self.slacks), objective, ca.vertcat(*self.g), cat(self.lbg), cat(self.ubg),
+            cat(self.lower), cat(self.upper), initial,
+        )
+
+
+def _eigenvalue_bounds(blocks, lower: bool, upper: bool, psd_method: str):
+    """Slacks t (lambda_min(X) >= t) and/or s (lambda_max(X) <= s), with X_k - tI >= 0, sI - X_k >= 0."""
+    assembly = _Assembly(psd_method)
+    t = s = None
+    if lower:
+        t = assembly.scalar("t", POSITIVE_FLOOR, lambda numeric: (1 - _MARGIN) * _eigen_range(numeric)[0])
+    if upper:
+        s = assembly.scalar("s", POSITIVE_FLOOR, lambda numeric: (1 + _MARGIN) * _eigen_range(numeric)[1])
+    for k, block in enumerate(blocks):
+        eye = ca.SX.eye(block.size)
+        if lower:
+            assembly.psd(block.re - t * eye, block.im, f"lower{k}",
+                         lambda numeric, scalars, k=k: numeric[k] - scalars[0][0] * np.eye(numeric[k].shape[0]))
+        if upper:
+            position = 1 if lower else 0
+            assembly.psd(s * eye - block.re, None if block.im is None else -block.im, f"upper{k}",
+                         lambda numeric, scalars, k=k, position=position:
+                         scalars[position][0] * np.eye(numeric[k].shape[0]) - numeric[k])
+    return assembly, t, s
+
+
+def _formulate_condition(blocks, psd_method="cholesky"):
+    # cond(M)^2 = lambda_max(X) / lambda_min(X) = min s / t over t I <= X <= s I.
+    assembly, t, s = _eigenvalue_bounds(blocks, lower=True, upper=True, psd_method=psd_method)
+    return assembly.build(ca.log(s) - ca.log(t))
+
+
+def _formulate_min_sigma(blocks, psd_method="minors"):
+    # sigma_min(M)^2 = lambda_min(X) = max t over X - t I >= 0.
+    assembly, t, _ = _eigenvalue_bounds(blocks, lower=True, upper=False, psd_method=psd_method)
+    return assembly.build(-ca.log(t))
+
+
+def _formulate_determinant(blocks, psd_method="minors"):
+    # log |det M| = 1/2 log det X = 1/2 sum_k multiplicity_k log det X_k.
+    assembly = _Assembly(psd_method)
+    log_det = 0
+    for k, block in enumerate(blocks):
+        if psd_method == "minors" and block.size <= MINOR_LIMIT:
+            # closed form; positive wherever M is non-singular
+            log_det += 0.5 * block.multiplicity * ca.log(hermitian_det(block.re, block.im))
+            continue
+        # det X_k = prod L_ii^2 for the slack Cholesky factor X_k = L L^H with positive diagonal
+        vector, lr, li = fz.factor_symbols(f"chol{k}", block.size, block.real)
+        gram_re, gram_im = fz.product(lr, li, lr, li)
+        residual = fz.hermitian_residual(block.re - gram_re, None if block.im is None else block.im - gram_im)
+        assembly.constrain(residual, np.zeros(residual.numel()), np.zeros(residual.numel()))
+        lower = np.full(vector.numel(), -np.inf)
+        lower[fz.diagonal_indices(block.size)] = POSITIVE_FLOOR
+        assembly.slack(vector, lower, np.full(vector.numel(), np.inf),
+                       lambda numeric, k=k: fz.factor_values(numeric[k], _is_real(numeric[k])))
+        log_det += block.multiplicity * sum(ca.log(lr[i, i]) for i in range(block.size))
+    return assembly.build(-log_det)
+
+
+def _formulate_mean_sigma(blocks, psd_method="minors"):
+    # sum sigma_i = tr sqrt(X) = sum_k multiplicity_k tr S_k, S_k the positive root of X_k:
+    # S_k S_k = X_k with S_k >= 0 (the sign condition rules out the other square roots).
+    assembly = _Assembly(psd_method)
+    trace = 0
+    for k, block in enumerate(blocks):
+        vector, sr, si = fz.root_symbols(f"root{k}", block.size, block.real)
+        square_re, square_im = fz.product(sr, si, sr, si)  # S S^H = S S for Hermitian S
+        residual = fz.hermitian_residual(block.re - square_re, None if block.im is None else block.im - square_im)
+        assembly.constrain(residual, np.zeros(residual.numel()), np.zeros(residual.numel()))
+        assembly.slack(vector, np.full(vector.numel(), -np.inf), np.full(vector.numel(), np.inf),
+                       lambda numeric, k=k: fz.root_values(numeric[k], _is_real(numeric[k])))
+        assembly.psd(sr, si, f"root_factor{k}",
+                     lambda numeric, scalars, k=k: fz.root_matrix(numeric[k]))
+        trace += block.multiplicity * ca.trace(sr)
+    count = sum(block.size * block.multiplicity for block in blocks)
+    return assembly.build(-trace / count)
+
+
+COSTS: dict[str, Cost] = {
+    cost.name: cost
+    for cost in (
+        Cost(
+            "condition_number",
+            "minimise",
+            "cond(M) = sigma_max / sigma_min (Eq. 15)",
+            lambda sigma: float(sigma[0] / sigma[-1]) if sigma[-1] > 0 else math.inf,
+            _formulate_condition,
+            lambda f: math.exp(f / 2),
+        ),
+        Cost(
+            "determinant",
+            "maximise",
+            "|det M| = product of the singular values",
+            lambda sigma: float(np.prod(sigma)),
+            _formulate_determinant,
+            lambda f: math.exp(-f),
+        ),
+        Cost(
+            "mean_singular_value",
+            "maximise",
+            "mean of the singular values",
+            lambda sigma: float(np.mean(sigma)),
+            _formulate_mean_sigma,
+            lambda f: -f,
+        ),
+        Cost(
+            "min_singular_value",
+            "maximise",
+            "smallest singular value sigma_min",
+            lambda sigma: float(sigma[-1]),
+            _formulate_min_sigma,
+            lambda f: math.exp(-f / 2),
+        ),
+    )
+}
+
+
+def get_cost(name: str) -> Cost:
+    """The registered cost called `name`; ValueError listing the valid names otherwise."""
+    try:
+        return COSTS[name]
+    except KeyError:
+        raise ValueError(f"unknown cost '{name}'; valid costs: {', '.join(COSTS)}") from None

@@ -1,0 +1,59 @@
+"""The five design variables of the semi-regular Gough-Stewart platform (paper, Sec. III.A)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+#: Order of the design vector everywhere in the toolbox: base long/short side, platform
+#: long/short side, neutral height. All are lengths in one (any) unit.
+DESIGN_NAMES: tuple[str, ...] = ("a1", "a2", "b1", "b2", "zp")
+
+
+def hexagon_radius(long_side: float, short_side: float) -> float:
+    """Circumradius of the semi-regular hexagon with sides (long, short), same unit."""
+    return math.sqrt((long_side**2 + long_side * short_side + short_side**2) / 3.0)
+
+
+def design_vector(design: Mapping[str, float] | Sequence[float]) -> np.ndarray:
+    """Design as a float array (5,) in DESIGN_NAMES order, from a mapping or a sequence."""
+    if isinstance(design, Mapping):
+        missing = [name for name in DESIGN_NAMES if name not in design]
+        if missing:
+            raise ValueError(f"design lacks {', '.join(missing)}; expected all of {', '.join(DESIGN_NAMES)}")
+        extra = sorted(set(design) - set(DESIGN_NAMES))
+        if extra:
+            raise ValueError(f"design has unknown keys {', '.join(extra)}; expected {', '.join(DESIGN_NAMES)}")
+        values = [design[name] for name in DESIGN_NAMES]
+    else:
+        values = list(design)
+        if len(values) != len(DESIGN_NAMES):
+            raise ValueError(f"design needs {len(DESIGN_NAMES)} values ({', '.join(DESIGN_NAMES)}), got {len(values)}")
+    vector = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(vector)):
+        raise ValueError(f"design values must be finite numbers, got {values}")
+    return vector
+
+
+def design_dict(vector: Sequence[float]) -> dict[str, float]:
+    """Design array (5,) back to a {name: value} dict of plain floats."""
+    return {name: float(value) for name, value in zip(DESIGN_NAMES, vector, strict=True)}
+
+
+def parse_design(text: str) -> dict[str, float]:
+    """Parse 'a1=3.464,a2=0,b1=1.732,b2=0,zp=1.732' into a design dict."""
+    design: dict[str, float] = {}
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep:
+            raise ValueError(f"design item '{item}' is not of the form name=value")
+        if name not in DESIGN_NAMES:
+            raise ValueError(f"unknown design variable '{name}'; expected {', '.join(DESIGN_NAMES)}")
+        try:
+            design[name] = float(value)
+        except ValueError:
+            raise ValueError(f"design variable '{name}' must be a number, got '{value.strip()}'") from None
+    return design_dict(design_vector(design))

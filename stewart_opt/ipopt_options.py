@@ -1,0 +1,48 @@
+"""IPOPT options: the toolbox defaults and a check that IPOPT accepts user options."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+
+import casadi as ca
+
+#: IPOPT options used unless the config overrides them. The adaptive barrier update copes
+#: markedly better with the eigenvalue-bound constraints than the monotone default.
+DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 1000, "mu_strategy": "adaptive"}
+#: Options the toolbox sets itself so that solves stay quiet.
+QUIET_IPOPT = {"print_level": 0, "sb": "yes"}
+
+
+@contextlib.contextmanager
+def _silenced_stdout():
+    # IPOPT writes its option errors from C to file descriptor 1; keep them off the terminal.
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def rejected_option(options: dict) -> tuple[str, str] | None:
+    """(key, reason) of the first option IPOPT rejects, or None if IPOPT takes them all."""
+    x = ca.SX.sym("x")
+    for key, value in options.items():
+        try:
+            with _silenced_stdout():
+                ca.nlpsol("check", "ipopt", {"x": x, "f": x**2}, {"ipopt": {key: value} | QUIET_IPOPT, "print_time": False})
+        except RuntimeError as error:
+            text = str(error)
+            if "No such IPOPT option" in text:
+                reason = "IPOPT has no such option"
+            elif "type mismatch" in text:
+                reason = f"IPOPT rejects the type of {value!r}"
+            else:
+                reason = f"IPOPT rejects the value {value!r}"
+            return key, reason
+    return None

@@ -1,0 +1,159 @@
+"""Multistart: every cost from every start, serial or over a process pool, with a progress bar.
+
+Each finished solve goes to DIR/runs.jsonl at once; results.json is rewritten atomically at
+the end and on interruption, so no finished solve is lost.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import sys
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from .config import RunConfig, Start
+from .problem import build_problem
+from .records import RESULTS_FILE, RunLog, read_runs, run_key, write_json_atomic
+from .solve import Solver
+
+#: Use a process pool from this many solves on (below it the pool start-up is not worth it).
+PARALLEL_FROM = 40
+
+
+class Interrupted(Exception):
+    """The run was stopped by SIGINT or SIGTERM; finished solves are on disk."""
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    records: list[dict]
+    interrupted: bool
+    skipped: int  # solves taken from runs.jsonl (--resume)
+
+
+_SOLVERS: dict[str, Solver] = {}
+_CONFIG: RunConfig | None = None
+
+
+def _solver(config: RunConfig, cost: str) -> Solver:
+    if cost not in _SOLVERS:
+        problem = build_problem(cost, config.variables, config.three_points, config.gauge)
+        _SOLVERS[cost] = Solver(problem, config.ipopt)
+    return _SOLVERS[cost]
+
+
+def solve_task(config: RunConfig, cost: str, start: Start) -> dict:
+    """One solve as its results.json record (solvers are built once per process and cost)."""
+    return _solver(config, cost).solve(start.design, start.name).to_json()
+
+
+def _worker_init(config: RunConfig) -> None:
+    global _CONFIG
+    _CONFIG = config
+    _SOLVERS.clear()
+    # the parent handles Ctrl-C; workers just get terminated
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _worker_solve(task: tuple[int, str, Start]) -> tuple[int, dict]:
+    index, cost, start = task
+    return index, solve_task(_CONFIG, cost, start)
+
+
+def tasks(config: RunConfig) -> list[tuple[int, str, Start]]:
+    """(index, cost, start) for every cost and start, in results order (cost-major)."""
+    return [(i, cost, start) for i, (cost, start) in enumerate((c, s) for c in config.costs for s in config.starts)]
+
+
+def default_workers(n_tasks: int) -> int:
+    return min(os.cpu_count() or 1, 8) if n_tasks >= PARALLEL_FROM else 1
+
+
+def _iterate(config: RunConfig, todo: list, workers: int) -> Iterator[tuple[int, dict]]:
+    if workers <= 1:
+        for index, cost, start in todo:
+            yield index, solve_task(config, cost, start)
+        return
+    context = multiprocessing.get_context("fork" if sys.platform != "win32" else "spawn")
+    pool = context.Pool(workers, initializer=_worker_init, initargs=(config,))
+    try:
+        yield from pool.imap_unordered(_worker_solve, todo, chunksize=max(1, len(todo) // (8 * workers)))
+        pool.close()
+    finally:
+        pool.terminate()
+        pool.join()
+
+
+class _Progress:
+    """A one-line progress bar on stderr, shown only on a terminal."""
+
+    def __init__(self, total: int, enabled: bool):
+        self.total, self.done, self.enabled = total, 0, enabled and sys.stderr.isatty()
+
+    def step(self, label: str) -> None:
+        self.done += 1
+        if self.enabled:
+            width = 30
+            filled = width * self.done // max(self.total, 1)
+            sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} {label:<40.40}")
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+
+
+def results_payload(config: RunConfig, records: list[dict]) -> dict:
+    """The results.json document: resolved config and the runs in task order."""
+    order = {(cost, start.name): i for i, cost, start in tasks(config)}
+    runs = sorted(records, key=lambda r: order.get(run_key(r), len(order)))
+    return {"config": config.to_dict(), "runs": runs}
+
+
+def run(
+    config: RunConfig,
+    out_dir: Path,
+    resume: bool = False,
+    workers: int | None = None,
+    progress: bool = True,
+    on_record: Callable[[dict], None] | None = None,
+) -> RunOutcome:
+    """Solve every cost from every start; records land in out_dir/runs.jsonl as they finish.
+
+    With resume, solves already in runs.jsonl are kept and skipped. SIGINT/SIGTERM stop the
+    run cleanly: results.json then holds every finished solve and `interrupted` is True.
+    """
+    out_dir = Path(out_dir)
+    known = {run_key(r): r for r in read_runs(out_dir)} if resume else {}
+    wanted = {(cost, start.name) for _, cost, start in tasks(config)}
+    records = [r for key, r in known.items() if key in wanted]
+    todo = [t for t in tasks(config) if (t[1], t[2].name) not in known]
+    workers = default_workers(len(todo)) if workers is None else max(1, workers)
+    log = RunLog(out_dir, fresh=not resume)
+    bar = _Progress(len(todo), progress)
+    interrupted = False
+
+    def stop(signum, frame):
+        raise Interrupted(signal.Signals(signum).name)
+
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        for _, record in _iterate(config, todo, workers):
+            records.append(record)
+            log.append(record)
+            bar.step(f"{record['cost']} {record['start']}")
+            if on_record:
+                on_record(record)
+    except (Interrupted, KeyboardInterrupt):
+        interrupted = True
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        bar.close()
+        log.close()
+        write_json_atomic(out_dir / RESULTS_FILE, results_payload(config, records))
+    return RunOutcome(records, interrupted, len(known))

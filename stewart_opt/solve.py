@@ -1,0 +1,154 @@
+"""Solve a DesignProblem with IPOPT from one start; verify the optimum by SVD.
+
+`Solver.solve` never raises on non-convergence or on a failed evaluation: the outcome is a
+`SolveResult` with IPOPT's return_status and success flag.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .design import DESIGN_NAMES, design_dict
+from .indices import Indices, evaluate_design
+from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
+from .problem import DesignProblem
+
+#: Relative gap between the NLP's objective and the SVD recomputation that is flagged.
+MISMATCH_RTOL = 1e-6
+
+
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """One IPOPT solve of one cost from one start.
+
+    x: design in the gauge {name: length}; fun: the cost at x recomputed by SVD (not negated);
+    status: IPOPT's return_status; nit: iterations; wall_time_s: the solve alone (s).
+    """
+
+    cost: str
+    start: str
+    x: dict[str, float]
+    fun: float | None
+    success: bool
+    status: str
+    message: str
+    nit: int
+    wall_time_s: float
+    nlp_value: float | None
+    objective_mismatch: bool
+    indices: Indices
+    start_design: dict[str, float]
+    x_start_scale: dict[str, float] = field(default_factory=dict)
+
+    def __str__(self) -> str:
+        design = ", ".join(f"{k}={v:.4f}" for k, v in self.x.items())
+        value = "n/a" if self.fun is None else f"{self.fun:.10g}"
+        return f"{self.cost} from {self.start}: {self.status} after {self.nit} it, {value} at {design}"
+
+    def to_json(self) -> dict:
+        """The results.json record (contract keys first, then extensions)."""
+        indices = self.indices.to_json()
+        return {
+            "cost": self.cost,
+            "start": self.start,
+            "status": self.status,
+            "success": self.success,
+            "iterations": self.nit,
+            "wall_time_s": self.wall_time_s,
+            "design": self.x,
+            "objective": _json_number(self.fun),
+            "cond_M": indices["cond_M"],
+            "cond_J": indices["cond_J"],
+            "sigma_M": indices["sigma_M"],
+            "det_M": indices["det_M"],
+            "mean_sigma_M": indices["mean_sigma_M"],
+            "min_sigma_M": indices["min_sigma_M"],
+            "singular": indices["singular"],
+            "reason": indices["reason"],
+            "nlp_objective": _json_number(self.nlp_value),
+            "objective_mismatch": self.objective_mismatch,
+            "message": self.message,
+            "design_start_scale": self.x_start_scale,
+            "start_design": self.start_design,
+        }
+
+
+def _json_number(value):
+    return float(value) if value is not None and math.isfinite(value) else None
+
+
+class Solver:
+    """IPOPT (casadi.nlpsol) for one DesignProblem, built once and reused for every start."""
+
+    def __init__(self, problem: DesignProblem, ipopt_options: dict | None = None):
+        self.problem = problem
+        options = DEFAULT_IPOPT | dict(ipopt_options or {})
+        ipopt = QUIET_IPOPT | options
+        self.ipopt_options = options
+        self._solver = ca.nlpsol(
+            f"design_{problem.cost.name}", "ipopt", problem.nlp, {"ipopt": ipopt, "print_time": False, "show_eval_warnings": False,
+                                                                  "error_on_fail": False}
+        )
+
+    def solve(self, start_design, start_name: str = "start") -> SolveResult:
+        """Solve from a full design start (5,) in any scale; never raises on solver failure."""
+        problem = self.problem
+        start = np.asarray(start_design, dtype=float)
+        message = ""
+        began = time.perf_counter()
+        gauged = problem.gauged_start(start)
+        try:
+            x0 = problem.initial_point(gauged)
+            out = self._solver(x0=x0, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg, p=problem.p)
+            stats = self._solver.stats()
+            status = str(stats.get("return_status", "unknown"))
+            success = bool(stats.get("success", False))
+            nit = int(stats.get("iter_count", 0))
+            x = np.array(out["x"]).ravel()
+            nlp_value = problem.cost.from_objective(float(out["f"]))
+        except (RuntimeError, np.linalg.LinAlgError, ValueError) as error:
+            # e.g. the start itself is singular (no Cholesky slack exists there)
+            status, success, nit, nlp_value = "Start_Or_Evaluation_Error", False, 0, None
+            x = gauged[[DESIGN_NAMES.index(n) for n in problem.free]]
+            message = str(error).splitlines()[0] if str(error) else type(error).__name__
+        wall = time.perf_counter() - began
+        design = problem.full_design(x)
+        # IPOPT may step outside the bounds by its bound_relax_factor; report the clipped point.
+        for i, name in enumerate(DESIGN_NAMES):
+            variable = problem.variables[name]
+            design[i] = min(max(design[i], variable.lower), variable.upper)
+        indices = evaluate_design(design, problem.three_points)
+        fun = None if indices.sigma_M is None else problem.cost.value(indices.sigma_M)
+        mismatch = (
+            nlp_value is not None
+            and fun is not None
+            and math.isfinite(fun)
+            and abs(nlp_value - fun) > MISMATCH_RTOL * max(abs(fun), 1e-300)
+        )
+        if not message:
+            message = indices.reason or ""
+        start_radius = problem.gauge.radius(start)
+        scale = start_radius / problem.gauge.value if problem.gauge.kind != "none" and start_radius > 0 else 1.0
+        return SolveResult(
+            cost=problem.cost.name,
+            start=start_name,
+            x=design_dict(design),
+            fun=fun,
+            success=success,
+            status=status,
+            message=message,
+            nit=nit,
+            wall_time_s=wall,
+            nlp_value=nlp_value,
+            objective_mismatch=bool(mismatch),
+            indices=indices,
+            start_design=design_dict(start),
+            x_start_scale=design_dict(design * scale),
+        )

@@ -1,0 +1,97 @@
+"""Three-fold symmetry of the semi-regular platform and the block form of X = M^T M.
+
+Turning the whole neutral-pose manipulator by 120 deg about z maps leg i to leg i + 2 and,
+for a symmetric choice of T (default B1, B3, B5), T_j to T_sigma(j). M is equivariant, so
+X = M^T M commutes with the fixed 9x9 map P: t_sigma(j) <- Rz(120) t_j. In a basis adapted
+to P, X splits into a real 3x3 block (P = 1) and a Hermitian 3x3 block (P = e^{2 pi i/3})
+whose every eigenvalue is an eigenvalue of X twice. The smooth reformulations work on the
+blocks: this removes the eigenvalue pairs the symmetry forces, which would otherwise make
+the slack factorisations degenerate at every design. The basis does not depend on the design.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .three_points import ThreePoints
+
+_C, _S = math.cos(2 * math.pi / 3), math.sin(2 * math.pi / 3)
+ROTATION_120 = np.array([[_C, -_S, 0.0], [_S, _C, 0.0], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class SpectralBlock:
+    """Orthonormal basis (9, n) of an invariant subspace of X; each eigenvalue of the block
+    basis^H X basis is an eigenvalue of X `multiplicity` times."""
+
+    basis: np.ndarray
+    multiplicity: int
+
+    @property
+    def real(self) -> bool:
+        return not np.iscomplexobj(self.basis)
+
+    @property
+    def size(self) -> int:
+        return self.basis.shape[1]
+
+
+def point_permutation(three_points: ThreePoints) -> tuple[int, int, int] | None:
+    """sigma with Rz(120) T_j = T_sigma(j) for every j, or None if the T choice is not symmetric."""
+    if three_points.joints is not None:
+        joints = list(three_points.joints)
+        images = [(j + 1) % 6 + 1 for j in joints]  # joint j -> joint j + 2 (1-based, mod 6)
+        if sorted(images) != sorted(joints):
+            return None
+        return tuple(joints.index(image) for image in images)
+    points = np.array(three_points.coordinates)
+    sigma = []
+    for point in points:
+        image = ROTATION_120[:2, :2] @ point
+        match = np.flatnonzero(np.linalg.norm(points - image, axis=1) <= 1e-9 * max(1.0, np.abs(points).max()))
+        if match.size != 1:
+            return None
+        sigma.append(int(match[0]))
+    return tuple(sigma) if sorted(sigma) == [0, 1, 2] else None
+
+
+def rotation_action(sigma: tuple[int, int, int]) -> np.ndarray:
+    """P (9, 9) on q = [t1; t2; t3]: the block of t_sigma(j) receives Rz(120) t_j."""
+    action = np.zeros((9, 9))
+    for j, image in enumerate(sigma):
+        action[3 * image : 3 * image + 3, 3 * j : 3 * j + 3] = ROTATION_120
+    return action
+
+
+def _null_space(matrix: np.ndarray, dimension: int) -> np.ndarray:
+    _, _, vh = np.linalg.svd(matrix)
+    return vh[-dimension:].conj().T
+
+
+def spectral_blocks(three_points: ThreePoints) -> tuple[SpectralBlock, ...]:
+    """Blocks of X for this T choice: (real 3x3, Hermitian 3x3 twice) if symmetric, else (X,)."""
+    sigma = point_permutation(three_points)
+    if sigma is None:
+        return (SpectralBlock(np.eye(9), 1),)
+    action = rotation_action(sigma)
+    omega = complex(_C, _S)
+    invariant = _null_space(action - np.eye(9), 3).real
+    invariant, _ = np.linalg.qr(invariant)
+    turning = _null_space(action - omega * np.eye(9), 3)
+    return (SpectralBlock(invariant, 1), SpectralBlock(turning, 2))
+
+
+def block_parts(X, block: SpectralBlock):
+    """(re, im) of basis^H X basis for a real symmetric X (9, 9); im is None for a real block.
+
+    Works on numpy arrays and on CasADi SX alike.
+    """
+    if block.real:
+        return block.basis.T @ X @ block.basis, None
+    vr, vi = block.basis.real, block.basis.imag
+    re = vr.T @ X @ vr + vi.T @ X @ vi
+    im = vr.T @ X @ vi - vi.T @ X @ vr
+    return re, im
