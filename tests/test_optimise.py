@@ -1,0 +1,164 @@
+"""The design NLPs: IPOPT success rates, optimality against a derivative-free search, verification."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import reference
+from scipy.optimize import minimize
+
+from stewart_opt import COSTS, Gauge, Variable, build_problem, load_config, parse_config, run
+from stewart_opt.design import DESIGN_NAMES, hexagon_radius
+from stewart_opt.problem import DesignProblem
+from stewart_opt.solve import Solver
+from stewart_opt.symmetry import block_parts, spectral_blocks
+from stewart_opt.three_points import ThreePoints
+
+CONFIG = Path(__file__).parents[1] / "configs" / "paper_fig4.yaml"
+UPPER = 10.0
+
+
+@pytest.fixture(scope="module")
+def paper_records(tmp_path_factory):
+    config = load_config(CONFIG)
+    return run(config, tmp_path_factory.mktemp("paper"), progress=False).records
+
+
+@pytest.fixture(scope="module")
+def random_records(tmp_path_factory):
+    config = parse_config({"name": "random50", "random_starts": {"count": 50, "seed": 1, "low": 0.2, "high": 3.0}})
+    return run(config, tmp_path_factory.mktemp("random"), progress=False).records
+
+
+def _by_cost(records, cost):
+    return [r for r in records if r["cost"] == cost]
+
+
+@pytest.mark.parametrize("cost", list(COSTS))
+def test_at_least_95_percent_of_solves_succeed(paper_records, random_records, cost):
+    for records in (paper_records, random_records):
+        mine = _by_cost(records, cost)
+        succeeded = sum(r["status"] == "Solve_Succeeded" for r in mine)
+        assert succeeded >= 0.95 * len(mine), {r["status"] for r in mine}
+        assert all(r["success"] == (r["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")) for r in mine)
+
+
+@pytest.mark.parametrize("cost", list(COSTS))
+def test_designs_respect_bounds_and_objective_is_the_svd_cost(paper_records, cost):
+    value = reference.COST_VALUES[cost]
+    for record in _by_cost(paper_records, cost):
+        design = [record["design"][n] for n in DESIGN_NAMES]
+        assert all(0.0 <= v <= UPPER for v in design)
+        if record["success"]:
+            assert hexagon_radius(design[2], design[3]) == pytest.approx(1.0, abs=1e-6)  # the gauge
+            expected = value(reference.singular_values(design))
+            assert record["objective"] == pytest.approx(expected, rel=1e-10)
+            assert not record["objective_mismatch"]
+
+
+def _derivative_free_best(cost, seeds=(1, 2, 3), per_seed=2):
+    """Best value of an adaptive Nelder-Mead multistart on the SVD cost of the independent model."""
+    sign = 1.0 if cost in reference.MINIMISED else -1.0
+    value = reference.COST_VALUES[cost]
+
+    def objective(u):
+        design = np.abs(u)  # Eq. 16 by reflection; M does not see the scale, so gauge after
+        radius = hexagon_radius(design[2], design[3])
+        if radius <= 1e-9:
+            return 1e6
+        design = design / radius
+        if np.any(design > UPPER) or design[4] <= 1e-9:
+            return 1e6
+        sigma = np.linalg.svd(reference.neutral_M(design), compute_uv=False)
+        return 1e6 if sigma[-1] <= 1e-14 * sigma[0] else sign * value(sigma)
+
+    best = math.inf
+    options = {"xatol": 1e-10, "fatol": 1e-13, "maxiter": 6000, "maxfev": 12000, "adaptive": True}
+    for seed in seeds:
+        for start in np.random.default_rng(seed).uniform(0.2, 3.0, (per_seed, 5)):
+            result = minimize(objective, start, method="Nelder-Mead", options=options)
+            result = minimize(objective, result.x, method="Nelder-Mead", options=options)  # restart the simplex
+            best = min(best, result.fun)
+    return sign * best
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cost", list(COSTS))
+def test_no_derivative_free_result_beats_ipopt(paper_records, cost):
+    successful = [r["objective"] for r in _by_cost(paper_records, cost) if r["status"] == "Solve_Succeeded"]
+    ipopt_best = min(successful) if cost in reference.MINIMISED else max(successful)
+    nelder_mead = _derivative_free_best(cost)
+    gap = (ipopt_best - nelder_mead) if cost in reference.MINIMISED else (nelder_mead - ipopt_best)
+    assert gap <= 1e-6 * abs(ipopt_best)
+
+
+def test_blocks_of_X_carry_its_whole_spectrum(rng):
+    for choice in (ThreePoints(), ThreePoints(joints=(2, 4, 6)), ThreePoints(joints=(1, 2, 3))):
+        blocks = spectral_blocks(choice)
+        for design in rng.uniform(0.2, 3.0, (4, 5)):
+            M = reference.neutral_M(design, choice.joints)
+            X = M.T @ M
+            spectrum = []
+            for block in blocks:
+                re, im = block_parts(X, block)
+                hermitian = re if im is None else re + 1j * im
+                spectrum += list(np.linalg.eigvalsh(hermitian)) * block.multiplicity
+            np.testing.assert_allclose(np.sort(spectrum), np.linalg.eigvalsh(X), rtol=1e-10, atol=1e-12)
+    assert len(spectral_blocks(ThreePoints(joints=(1, 2, 3)))) == 1  # no symmetry: X itself
+
+
+def test_builder_returns_the_nlp_and_solves_nothing():
+    problem = build_problem("condition_number", {"b2": Variable(0.0, 0.0)})
+    assert isinstance(problem, DesignProblem)
+    assert set(problem.nlp) == {"x", "f", "g", "p"}
+    assert problem.free == ["a1", "a2", "b1", "zp"]
+    assert problem.x_names[:4] == ["a1", "a2", "b1", "zp"]
+    assert len(problem.lbx) == len(problem.ubx) == problem.nlp["x"].numel()
+    assert len(problem.lbg) == len(problem.ubg) == problem.nlp["g"].numel()
+
+
+def test_builder_rejects_bad_requests():
+    with pytest.raises(ValueError, match="valid costs: condition_number, determinant"):
+        build_problem("conditon_number")
+    with pytest.raises(ValueError, match="gauge"):
+        build_problem("determinant", {"zp": Variable(1.0, 1.0)})
+    with pytest.raises(ValueError, match=">= 0"):
+        Variable(-1.0, 2.0)
+
+
+@pytest.mark.parametrize("cost", list(COSTS))
+def test_both_psd_methods_reach_the_same_optimum(cost):
+    start = [2.0, 0.7, 1.7, 0.1, 1.0]
+    values = []
+    for method in ("minors", "cholesky"):
+        result = Solver(build_problem(cost, psd_method=method)).solve(start)
+        assert result.success, result.status
+        values.append(result.fun)
+    assert values[0] == pytest.approx(values[1], rel=1e-6)
+
+
+def test_fixed_variables_and_no_gauge():
+    variables = {"zp": Variable(1.0, 1.0), "b2": Variable(0.0, 0.0), "b1": Variable(0.0, 3.0)}
+    result = Solver(build_problem("condition_number", variables, gauge=Gauge("none"))).solve([2, 0.5, 1.5, 0, 1])
+    assert result.status == "Solve_Succeeded"
+    assert result.x["zp"] == 1.0 and result.x["b2"] == 0.0 and result.x["b1"] <= 3.0
+    assert result.fun == pytest.approx(reference.COST_VALUES["condition_number"](
+        reference.singular_values([result.x[n] for n in DESIGN_NAMES])), rel=1e-12)
+
+
+def test_non_convergence_is_a_result_not_a_crash():
+    result = Solver(build_problem("condition_number"), {"max_iter": 2}).solve([1.3, 0.4, 0.7, 0.9, 1.1], "short")
+    assert not result.success and result.status == "Maximum_Iterations_Exceeded"
+    assert result.nit == 2 and result.fun is not None
+    gap = abs(result.nlp_value - result.fun) > 1e-6 * result.fun
+    assert result.objective_mismatch == gap
+
+
+def test_gauge_rescales_the_start_and_reports_both_scales():
+    start = np.array([3.0, 1.0, 2.0, 0.5, 2.5])
+    result = Solver(build_problem("mean_singular_value")).solve(start)
+    design = np.array([result.x[n] for n in DESIGN_NAMES])
+    scaled = np.array([result.x_start_scale[n] for n in DESIGN_NAMES])
+    np.testing.assert_allclose(scaled, design * hexagon_radius(2.0, 0.5), rtol=1e-12)
+    np.testing.assert_allclose(reference.singular_values(scaled), reference.singular_values(design), rtol=1e-9)
