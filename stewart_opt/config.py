@@ -90,9 +90,9 @@ class _Reader:
 
     def mapping(self, value, key: str, allowed: tuple[str, ...]) -> dict:
         if not isinstance(value, dict):
-            self.fail(key, f"expected a mapping with keys from {', '.join(allowed)}, got {_kind(value)}")
+            self.fail(key or "top level", f"expected a mapping with keys from {', '.join(allowed)}, got {_kind(value)}")
         for name in value:
-            if name not in allowed:
+            if not isinstance(name, str) or name not in allowed:
                 hint = difflib.get_close_matches(str(name), allowed, n=1)
                 suggestion = f" (did you mean '{hint[0]}'?)" if hint else ""
                 path = f"{key}.{name}" if key else str(name)
@@ -242,6 +242,8 @@ def _ipopt(reader: _Reader, raw) -> dict:
     if not isinstance(raw, dict):
         reader.fail("ipopt", f"expected a mapping of IPOPT options, got {_kind(raw)}")
     for key, value in raw.items():
+        if not isinstance(key, str):
+            reader.fail(f"ipopt.{key}", "expected an option name (a string)")
         if not isinstance(value, (int, float, str)) or isinstance(value, bool):
             reader.fail(f"ipopt.{key}", f"expected a number or a string, got {value!r}")
     rejected = rejected_option(raw)
@@ -262,7 +264,7 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run") -> Ru
     if not isinstance(costs, list) or not costs:
         reader.fail("costs", f"expected a non-empty list of cost names from {', '.join(COSTS)}")
     for index, cost in enumerate(costs):
-        if cost not in COSTS:
+        if not isinstance(cost, str) or cost not in COSTS:
             hint = difflib.get_close_matches(str(cost), COSTS, n=1)
             suggestion = f" (did you mean '{hint[0]}'?)" if hint else ""
             reader.fail(f"costs[{index}]", f"unknown cost {cost!r}{suggestion}; valid costs: {', '.join(COSTS)}")

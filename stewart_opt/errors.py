@@ -9,4 +9,6 @@ class ConfigError(ValueError):
     def __init__(self, source: str, key: str, expected: str):
         self.source, self.key, self.expected = source, key, expected
         where = f"{source}: " if source else ""
-        super().__init__(f"{where}{key}: {expected}" if key else f"{where}{expected}")
+        message = f"{where}{key}: {expected}" if key else f"{where}{expected}"
+        # one line whatever the input held: control characters are shown escaped
+        super().__init__("".join(c if c.isprintable() else repr(c)[1:-1] for c in message))

@@ -23,10 +23,6 @@ from .solve import Solver
 PARALLEL_FROM = 40
 
 
-class Interrupted(Exception):
-    """The run was stopped by SIGINT or SIGTERM; finished solves are on disk."""
-
-
 @dataclass(frozen=True)
 class RunOutcome:
     records: list[dict]
@@ -34,11 +30,16 @@ class RunOutcome:
     skipped: int  # solves taken from runs.jsonl (--resume)
 
 
+# Per process: the solvers of the config being run (IPOPT instances are built once per cost).
 _SOLVERS: dict[str, Solver] = {}
+_SOLVERS_CONFIG: list[RunConfig] = []
 _CONFIG: RunConfig | None = None
 
 
 def _solver(config: RunConfig, cost: str) -> Solver:
+    if not _SOLVERS_CONFIG or _SOLVERS_CONFIG[0] is not config:
+        _SOLVERS.clear()
+        _SOLVERS_CONFIG[:] = [config]
     if cost not in _SOLVERS:
         problem = build_problem(cost, config.variables, config.three_points, config.gauge)
         _SOLVERS[cost] = Solver(problem, config.ipopt)
@@ -53,7 +54,6 @@ def solve_task(config: RunConfig, cost: str, start: Start) -> dict:
 def _worker_init(config: RunConfig) -> None:
     global _CONFIG
     _CONFIG = config
-    _SOLVERS.clear()
     # the parent handles Ctrl-C; workers just get terminated
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
@@ -135,25 +135,34 @@ def run(
     workers = default_workers(len(todo)) if workers is None else max(1, workers)
     log = RunLog(out_dir, fresh=not resume)
     bar = _Progress(len(todo), progress)
-    interrupted = False
+    stop_requested = []
 
     def stop(signum, frame):
-        raise Interrupted(signal.Signals(signum).name)
+        # The solve in progress takes milliseconds: let it finish and land, then stop. Raising
+        # here would be swallowed by CasADi's own interrupt check and end that solve as failed.
+        # A second signal stops at once.
+        if stop_requested:
+            raise KeyboardInterrupt
+        stop_requested.append(signum)
 
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    results = _iterate(config, todo, workers)
     try:
-        for _, record in _iterate(config, todo, workers):
+        for _, record in results:
             records.append(record)
             log.append(record)
             bar.step(f"{record['cost']} {record['start']}")
             if on_record:
                 on_record(record)
-    except (Interrupted, KeyboardInterrupt):
-        interrupted = True
+            if stop_requested:
+                break
+    except KeyboardInterrupt:
+        stop_requested.append(signal.SIGINT)
     finally:
+        results.close()  # terminates the pool, if any
         for sig, handler in previous.items():
             signal.signal(sig, handler)
         bar.close()
         log.close()
         write_json_atomic(out_dir / RESULTS_FILE, results_payload(config, records))
-    return RunOutcome(records, interrupted, len(known))
+    return RunOutcome(records, bool(stop_requested), len(known))

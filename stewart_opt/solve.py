@@ -84,6 +84,10 @@ def _json_number(value):
     return float(value) if value is not None and math.isfinite(value) else None
 
 
+#: Costs whose NLP cannot start at a singular M (cond(M) is infinite there).
+SINGULAR_START_FAILS = ("condition_number",)
+
+
 class Solver:
     """IPOPT (casadi.nlpsol) for one DesignProblem, built once and reused for every start."""
 
@@ -104,7 +108,10 @@ class Solver:
         message = ""
         began = time.perf_counter()
         gauged = problem.gauged_start(start)
+        at_start = evaluate_design(gauged, problem.three_points)
         try:
+            if at_start.singular and problem.cost.name in SINGULAR_START_FAILS:
+                raise ValueError(f"singular start ({at_start.reason}): the eigenvalue bounds have no interior there")
             x0 = problem.initial_point(gauged)
             out = self._solver(x0=x0, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg, p=problem.p)
             stats = self._solver.stats()
@@ -115,7 +122,7 @@ class Solver:
             nlp_value = problem.cost.from_objective(float(out["f"]))
         except (RuntimeError, np.linalg.LinAlgError, ValueError) as error:
             # e.g. the start itself is singular (no Cholesky slack exists there)
-            status, success, nit, nlp_value = "Start_Or_Evaluation_Error", False, 0, None
+            status, success, nit, nlp_value = "Invalid_Start", False, 0, None
             x = gauged[[DESIGN_NAMES.index(n) for n in problem.free]]
             message = str(error).splitlines()[0] if str(error) else type(error).__name__
         wall = time.perf_counter() - began
