@@ -78,6 +78,40 @@ def cmd_run(args) -> int:
     return EXIT_PARTIAL if succeeded else EXIT_NONE
 
 
+def cmd_compare(args) -> int:
+    from .compare import compare, format_comparison
+    from .config import load_config
+    from .multistart import run
+    from .plot import top_views
+    from .records import write_json_atomic
+
+    config = load_config(args.config)
+    out_dir = Path(args.out) if args.out else Path("results") / config.name
+    outcome = run(config, out_dir, resume=args.resume, workers=args.workers, progress=not args.quiet)
+    comparison = compare(outcome.records, list(config.costs))
+    write_json_atomic(out_dir / "comparison.json", comparison)
+    print(format_comparison(comparison))
+    designs, titles = [], []
+    for cost, groups in comparison["groups"].items():
+        for index, group in enumerate(groups, 1):
+            for member, design in enumerate(group["designs"][: args.family_members], 1):
+                designs.append(design)
+                family = f", member {member}/{group['distinct_designs']}" if group["distinct_designs"] > 1 else ""
+                titles.append(f"{cost} optimum {index}{family}")
+    if designs:
+        print(f"top views: {top_views(designs, titles, out_dir / 'comparison.png')}")
+    print(f"comparison: {out_dir / 'comparison.json'}")
+    return EXIT_INTERRUPTED if outcome.interrupted else EXIT_OK
+
+
+def cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    path = reproduce(Path(args.out), Path(args.config))
+    print(f"report: {path}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="stewart-opt", description=__doc__.splitlines()[0])
     parser.add_argument("--debug", action="store_true", help="show tracebacks of input errors")
@@ -95,6 +129,20 @@ def build_parser() -> argparse.ArgumentParser:
     run_cmd.add_argument("--workers", type=int, help="processes [all cores from 40 solves on, else 1]")
     run_cmd.add_argument("--quiet", action="store_true", help="no progress bar")
     run_cmd.set_defaults(handler=cmd_run)
+
+    compare_cmd = commands.add_parser("compare", help="distinct optima of every cost and which costs share them")
+    compare_cmd.add_argument("config", help="YAML config file")
+    compare_cmd.add_argument("--out", help="output folder [results/<config name>/]")
+    compare_cmd.add_argument("--resume", action="store_true", help="reuse solves already in DIR/runs.jsonl")
+    compare_cmd.add_argument("--workers", type=int, help="processes [all cores from 40 solves on, else 1]")
+    compare_cmd.add_argument("--family-members", type=int, default=3, help="top views per family of optima [3]")
+    compare_cmd.add_argument("--quiet", action="store_true", help="no progress bar")
+    compare_cmd.set_defaults(handler=cmd_compare)
+
+    reproduce_cmd = commands.add_parser("reproduce", help="regenerate docs/reproduction.md and its figures")
+    reproduce_cmd.add_argument("--out", default="docs", help="output folder [docs]")
+    reproduce_cmd.add_argument("--config", default="configs/paper_fig4.yaml", help="multistart config [paper_fig4]")
+    reproduce_cmd.set_defaults(handler=cmd_reproduce)
     return parser
 
 

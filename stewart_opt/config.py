@@ -28,10 +28,9 @@ from .costs import COSTS
 from .design import DESIGN_NAMES, hexagon_radius
 from .errors import ConfigError
 from .ipopt_options import rejected_option
-from .problem import Gauge, Variable
+from .problem import DEFAULT_UPPER, Gauge, Variable
 from .three_points import ThreePoints
 
-DEFAULT_UPPER = 10.0
 TOP_KEYS = ("name", "variables", "three_points", "gauge", "costs", "initial_guesses", "random_starts", "ipopt")
 
 

@@ -137,9 +137,10 @@ class _Assembly:
         )
 
 
-def _eigenvalue_bounds(blocks, lower: bool, upper: bool, psd_method: str):
-    """Slacks t (lambda_min(X) >= t) and/or s (lambda_max(X) <= s), with X_k - tI >= 0, sI - X_k >= 0."""
-    assembly = _Assembly(psd_method)
+def _eigenvalue_bounds(blocks, lower: str | None, upper: str | None):
+    """Slacks t (lambda_min(X) >= t) and/or s (lambda_max(X) <= s), with X_k - tI >= 0, sI - X_k >= 0;
+    `lower` / `upper` name the psd method of each bound (None: no such bound)."""
+    assembly = _Assembly(lower or upper)
     t = s = None
     if lower:
         t = assembly.scalar("t", POSITIVE_FLOOR, lambda numeric: (1 - _MARGIN) * _eigen_range(numeric)[0])
@@ -148,9 +149,11 @@ def _eigenvalue_bounds(blocks, lower: bool, upper: bool, psd_method: str):
     for k, block in enumerate(blocks):
         eye = ca.SX.eye(block.size)
         if lower:
+            assembly.psd_method = lower
             assembly.psd(block.re - t * eye, block.im, f"lower{k}",
                          lambda numeric, scalars, k=k: numeric[k] - scalars[0][0] * np.eye(numeric[k].shape[0]))
         if upper:
+            assembly.psd_method = upper
             position = 1 if lower else 0
             assembly.psd(s * eye - block.re, None if block.im is None else -block.im, f"upper{k}",
                          lambda numeric, scalars, k=k, position=position:
@@ -158,15 +161,18 @@ def _eigenvalue_bounds(blocks, lower: bool, upper: bool, psd_method: str):
     return assembly, t, s
 
 
-def _formulate_condition(blocks, psd_method="cholesky"):
-    # cond(M)^2 = lambda_max(X) / lambda_min(X) = min s / t over t I <= X <= s I.
-    assembly, t, s = _eigenvalue_bounds(blocks, lower=True, upper=True, psd_method=psd_method)
+def _formulate_condition(blocks, psd_method=None):
+    # cond(M)^2 = lambda_max(X) / lambda_min(X) = min s / t over t I <= X <= s I. By default the
+    # lower bound uses principal minors and the upper one a slack factor: the pairing with which
+    # IPOPT converges from the most starts (docs/formulation.md).
+    lower, upper = (psd_method, psd_method) if psd_method else ("minors", "cholesky")
+    assembly, t, s = _eigenvalue_bounds(blocks, lower=lower, upper=upper)
     return assembly.build(ca.log(s) - ca.log(t))
 
 
 def _formulate_min_sigma(blocks, psd_method="minors"):
     # sigma_min(M)^2 = lambda_min(X) = max t over X - t I >= 0.
-    assembly, t, _ = _eigenvalue_bounds(blocks, lower=True, upper=False, psd_method=psd_method)
+    assembly, t, _ = _eigenvalue_bounds(blocks, lower=psd_method, upper=None)
     return assembly.build(-ca.log(t))
 
 

@@ -91,3 +91,13 @@ def neutral_jacobian(design, three_points: ThreePoints = ThreePoints()):
     model = semi_regular_model(three_points)
     pose = ca.vertcat(0, 0, design[4], 0, 0, 0)
     return model(design=design, pose=pose, length=1.0)["M"]
+
+
+def neutral_classical_jacobian(design, length=None):
+    """J (6, 6) at the neutral pose; length L defaults to the platform circumradius (then J,
+    like M, does not change under a uniform scaling of the design)."""
+    model = semi_regular_model()
+    pose = ca.vertcat(0, 0, design[4], 0, 0, 0)
+    if length is None:
+        length = hexagon_radius_expr(design[2], design[3])
+    return model(design=design, pose=pose, length=length)["J"]

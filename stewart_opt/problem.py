@@ -2,7 +2,11 @@
 
 Builds, never solves. The NLP uses CasADi's names: x = [free design variables; slacks],
 p = [values of all five design variables (only the fixed ones are read); gauge value],
-g = [cost constraints (= 0); gauge constraint (= 0)].
+g = [cost constraints; gauge constraint (= 0)].
+
+The NLP works in lengths divided by a reference length (`DesignProblem.scale`: the gauge
+value, or without a gauge the largest finite upper bound), so IPOPT sees the same numbers
+whatever the user's unit; M does not change under that scaling, and J's L is scaled with it.
 """
 
 from __future__ import annotations
@@ -14,11 +18,14 @@ import numpy as np
 
 from .costs import Cost, SymbolicBlock, get_cost
 from .design import DESIGN_NAMES, hexagon_radius
-from .model import neutral_jacobian
-from .symmetry import block_parts, spectral_blocks
+from .model import neutral_classical_jacobian, neutral_jacobian
+from .symmetry import block_parts, spectral_blocks, twist_blocks
 from .three_points import ThreePoints
 
 GAUGES = ("platform_radius", "base_radius", "none")
+JACOBIANS = ("M", "J")
+#: Default upper bound of every design variable (the config's default too).
+DEFAULT_UPPER = 10.0
 
 
 @dataclass(frozen=True)
@@ -26,7 +33,7 @@ class Variable:
     """Bounds of one design variable (unit of length); lower == upper fixes it."""
 
     lower: float = 0.0
-    upper: float = np.inf
+    upper: float = DEFAULT_UPPER
 
     def __post_init__(self):
         if not self.lower >= 0.0:
@@ -82,6 +89,10 @@ class DesignProblem:
     variables: dict[str, Variable]
     gauge: Gauge
     three_points: ThreePoints
+    jacobian: str
+    length: float | None
+    #: reference length (user unit) that the NLP's lengths are divided by
+    scale: float
     #: design (5,) -> the blocks of X at the neutral pose (re, then im for complex blocks)
     block_function: ca.Function = field(repr=False)
     block_real: tuple[bool, ...] = ()
@@ -92,14 +103,14 @@ class DesignProblem:
         return len(self.free)
 
     def full_design(self, x: np.ndarray) -> np.ndarray:
-        """All five design values (5,) from an NLP point x (the fixed ones from p)."""
+        """All five design values (5,) in the user's unit from an NLP point x (fixed ones from p)."""
         design = self.p[:5].copy()
         design[[DESIGN_NAMES.index(n) for n in self.free]] = np.asarray(x).ravel()[: self.n_design]
-        return design
+        return design * self.scale
 
     def numeric_blocks(self, design: np.ndarray) -> list[np.ndarray]:
-        """The blocks of X = M^T M at `design` (5,), as real or complex Hermitian arrays."""
-        parts = iter(self.block_function.call([design]))
+        """The blocks of X = M^T M (or J^T J) at `design` (5,, user unit), as real or complex arrays."""
+        parts = iter(self.block_function.call([np.asarray(design, dtype=float) / self.scale]))
         return [np.array(next(parts)) if real else np.array(next(parts)) + 1j * np.array(next(parts))
                 for real in self.block_real]
 
@@ -107,29 +118,42 @@ class DesignProblem:
         """A full design start (5,) with the fixed values set, scaled into the gauge (same M)
         and clipped to the bounds."""
         design = np.array(start, dtype=float)
-        fixed = [i for i, name in enumerate(DESIGN_NAMES) if self.variables[name].fixed]
-        design[fixed] = self.p[fixed]
+        for i, name in enumerate(DESIGN_NAMES):
+            variable = self.variables[name]
+            design[i] = variable.lower if variable.fixed else design[i]
         design = self.gauge.into_gauge(design)
-        free_index = [DESIGN_NAMES.index(n) for n in self.free]
-        design[free_index] = np.clip(design[free_index], self.lbx[: self.n_design], self.ubx[: self.n_design])
+        for i, name in enumerate(DESIGN_NAMES):
+            design[i] = min(max(design[i], self.variables[name].lower), self.variables[name].upper)
         return design
 
     def initial_point(self, design: np.ndarray) -> np.ndarray:
-        """NLP start x0 at a full design (5,): its free values, then slacks from the blocks of X."""
+        """NLP start x0 at a full design (5,, user unit): its scaled free values, then the slacks."""
         free_index = [DESIGN_NAMES.index(n) for n in self.free]
-        return np.concatenate([design[free_index], self.initial_slack(self.numeric_blocks(design))])
+        return np.concatenate([design[free_index] / self.scale, self.initial_slack(self.numeric_blocks(design))])
 
 
-def _symbolic_blocks(design, three_points: ThreePoints):
-    """Blocks of X = M^T M at the neutral pose of `design` (SX): SymbolicBlocks and flat outputs."""
-    X = neutral_jacobian(design, three_points)
-    X = X.T @ X
+def _symbolic_blocks(design, three_points: ThreePoints, jacobian: str = "M", length: float | None = None):
+    """Blocks of X = M^T M (or J^T J) at the neutral pose of `design` (SX): SymbolicBlocks and flat outputs."""
+    if jacobian == "J":
+        matrix, blocks = neutral_classical_jacobian(design, length), twist_blocks()
+    else:
+        matrix, blocks = neutral_jacobian(design, three_points), spectral_blocks(three_points)
+    X = matrix.T @ matrix
     symbolic, outputs = [], []
-    for block in spectral_blocks(three_points):
+    for block in blocks:
         re, im = block_parts(X, block)
         symbolic.append(SymbolicBlock(re, im, block.multiplicity))
         outputs += [re] if im is None else [re, im]
     return symbolic, outputs
+
+
+def reference_length(variables: dict[str, Variable], free: list[str], gauge: Gauge) -> float:
+    """The length the NLP divides all lengths by: the gauge value, else the largest finite upper
+    bound of a free variable, else 1. It follows the user's unit, so the NLP does not."""
+    if gauge.kind != "none":
+        return gauge.value
+    finite = [variables[n].upper for n in free if np.isfinite(variables[n].upper) and variables[n].upper > 0]
+    return max(finite) if finite else 1.0
 
 
 def _design_expression(free: list[str], p_design):
@@ -144,6 +168,8 @@ def build_problem(
     three_points: ThreePoints = ThreePoints(),
     gauge: Gauge = Gauge(),
     psd_method: str | None = None,
+    jacobian: str = "M",
+    length: float | None = None,
 ) -> DesignProblem:
     """The NLP of `cost_name` over the free variables (bounds per Variable; default [0, inf)).
 
@@ -151,6 +177,10 @@ def build_problem(
     fixes the scale) and the gauged sides must stay free. Raises ValueError with the reason.
     """
     cost = get_cost(cost_name)
+    if jacobian not in JACOBIANS:
+        raise ValueError(f"unknown jacobian '{jacobian}'; valid: {', '.join(JACOBIANS)}")
+    if jacobian == "J" and length is not None and gauge.kind != "none":
+        raise ValueError("a fixed characteristic length L fixes the scale of J: use gauge none")
     variables = {name: Variable() for name in DESIGN_NAMES} | dict(variables or {})
     unknown = sorted(set(variables) - set(DESIGN_NAMES))
     if unknown:
@@ -165,10 +195,12 @@ def build_problem(
             "fixed): use gauge: none"
         )
 
+    scale = reference_length(variables, free, gauge)
+    scaled_length = None if length is None else length / scale
     p_design = ca.SX.sym("design_values", 5)
     p_gauge = ca.SX.sym("gauge_value")
     design, x_design = _design_expression(free, p_design)
-    symbolic, _ = _symbolic_blocks(design, three_points)
+    symbolic, _ = _symbolic_blocks(design, three_points, jacobian, scaled_length)
     formulation = cost.formulate(symbolic) if psd_method is None else cost.formulate(symbolic, psd_method)
 
     constraints = [formulation.constraints]
@@ -184,11 +216,12 @@ def build_problem(
         "g": g,
         "p": ca.vertcat(p_design, p_gauge),
     }
-    lbx = np.concatenate([[variables[n].lower for n in free], formulation.slack_lower])
-    ubx = np.concatenate([[variables[n].upper for n in free], formulation.slack_upper])
-    p = np.array([variables[n].lower if variables[n].fixed else 0.0 for n in DESIGN_NAMES] + [gauge.value])
+    lbx = np.concatenate([[variables[n].lower / scale for n in free], formulation.slack_lower])
+    ubx = np.concatenate([[variables[n].upper / scale for n in free], formulation.slack_upper])
+    fixed_values = [variables[n].lower / scale if variables[n].fixed else 0.0 for n in DESIGN_NAMES]
+    p = np.array(fixed_values + [gauge.value / scale])
     full = ca.SX.sym("design", 5)
-    _, outputs = _symbolic_blocks(full, three_points)
+    _, outputs = _symbolic_blocks(full, three_points, jacobian, scaled_length)
     return DesignProblem(
         cost=cost,
         nlp=nlp,
@@ -202,6 +235,9 @@ def build_problem(
         variables=variables,
         gauge=gauge,
         three_points=three_points,
+        jacobian=jacobian,
+        length=length,
+        scale=scale,
         block_function=ca.Function("X_blocks", [full], outputs),
         block_real=tuple(block.real for block in symbolic),
         initial_slack=formulation.initial_slack,

@@ -108,7 +108,7 @@ class Solver:
         message = ""
         began = time.perf_counter()
         gauged = problem.gauged_start(start)
-        at_start = evaluate_design(gauged, problem.three_points)
+        at_start = evaluate_design(gauged, problem.three_points, length=problem.length)
         try:
             if at_start.singular and problem.cost.name in SINGULAR_START_FAILS:
                 raise ValueError(f"singular start ({at_start.reason}): the eigenvalue bounds have no interior there")
@@ -131,8 +131,9 @@ class Solver:
         for i, name in enumerate(DESIGN_NAMES):
             variable = problem.variables[name]
             design[i] = min(max(design[i], variable.lower), variable.upper)
-        indices = evaluate_design(design, problem.three_points)
-        fun = None if indices.sigma_M is None else problem.cost.value(indices.sigma_M)
+        indices = evaluate_design(design, problem.three_points, length=problem.length)
+        sigma = indices.sigma_J if problem.jacobian == "J" else indices.sigma_M
+        fun = None if sigma is None else problem.cost.value(sigma)
         mismatch = (
             nlp_value is not None
             and fun is not None

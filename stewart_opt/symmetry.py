@@ -71,17 +71,32 @@ def _null_space(matrix: np.ndarray, dimension: int) -> np.ndarray:
     return vh[-dimension:].conj().T
 
 
+def blocks_of_action(action: np.ndarray) -> tuple[SpectralBlock, ...]:
+    """Blocks of any X commuting with the orthogonal `action` (A^3 = I): the real eigenspace of
+    eigenvalue 1 once, the complex eigenspace of exp(2 pi i / 3) twice (its conjugate's)."""
+    n = action.shape[0]
+    omega = complex(_C, _S)
+    eigenvalues = np.linalg.eigvals(action)
+    fixed_dimension = int(np.sum(np.abs(eigenvalues - 1) < 1e-8))
+    turning_dimension = int(np.sum(np.abs(eigenvalues - omega) < 1e-8))
+    invariant, _ = np.linalg.qr(_null_space(action - np.eye(n), fixed_dimension).real)
+    turning = _null_space(action - omega * np.eye(n), turning_dimension)
+    return (SpectralBlock(invariant, 1), SpectralBlock(turning, 2))
+
+
 def spectral_blocks(three_points: ThreePoints) -> tuple[SpectralBlock, ...]:
-    """Blocks of X for this T choice: (real 3x3, Hermitian 3x3 twice) if symmetric, else (X,)."""
+    """Blocks of X = M^T M for this T choice: (real 3x3, Hermitian 3x3 twice) if symmetric, else (X,)."""
     sigma = point_permutation(three_points)
     if sigma is None:
         return (SpectralBlock(np.eye(9), 1),)
-    action = rotation_action(sigma)
-    omega = complex(_C, _S)
-    invariant = _null_space(action - np.eye(9), 3).real
-    invariant, _ = np.linalg.qr(invariant)
-    turning = _null_space(action - omega * np.eye(9), 3)
-    return (SpectralBlock(invariant, 1), SpectralBlock(turning, 2))
+    return blocks_of_action(rotation_action(sigma))
+
+
+def twist_blocks() -> tuple[SpectralBlock, ...]:
+    """Blocks of J^T J for the classical Jacobian: the turn acts on a twist (v, w) as (Rz v, Rz w)."""
+    action = np.zeros((6, 6))
+    action[:3, :3] = action[3:, 3:] = ROTATION_120
+    return blocks_of_action(action)
 
 
 def block_parts(X, block: SpectralBlock):

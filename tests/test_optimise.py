@@ -129,13 +129,14 @@ def test_builder_rejects_bad_requests():
 
 @pytest.mark.parametrize("cost", list(COSTS))
 def test_both_psd_methods_reach_the_same_optimum(cost):
-    start = [2.0, 0.7, 1.7, 0.1, 1.0]
+    start = [1.3, 0.4, 0.7, 0.9, 1.1]
     values = []
-    for method in ("minors", "cholesky"):
+    for method in (None, "minors", "cholesky"):
         result = Solver(build_problem(cost, psd_method=method)).solve(start)
         assert result.success, result.status
         values.append(result.fun)
-    assert values[0] == pytest.approx(values[1], rel=1e-6)
+    assert values[1] == pytest.approx(values[0], rel=1e-6)
+    assert values[2] == pytest.approx(values[0], rel=1e-6)
 
 
 def test_fixed_variables_and_no_gauge():
