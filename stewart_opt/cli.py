@@ -107,7 +107,7 @@ def cmd_compare(args) -> int:
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
-    path = reproduce(Path(args.out), Path(args.config))
+    path, _ = reproduce(Path(args.out), Path(args.config))
     print(f"report: {path}")
     return EXIT_OK
 

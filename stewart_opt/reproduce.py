@@ -87,7 +87,8 @@ def local_optimality() -> dict:
 
 
 def unit_invariance() -> dict:
-    """The cond(M) optimum from Fig. 4 (b) in metres and in millimetres, no gauge."""
+    """The cond(M) optimum from Fig. 4 (b) in metres and in millimetres: the same config with every
+    length (bounds, start) times 1000, no gauge."""
     outcome = {}
     for unit, factor in (("m", 1.0), ("mm", 1000.0)):
         variables = {n: Variable(0.0, 10.0 * factor) for n in DESIGN_NAMES}
@@ -170,10 +171,28 @@ def claim3_status(facts: Facts) -> dict[str, bool]:
             for cost in ("determinant", "mean_singular_value", "min_singular_value")}
 
 
+def unit_ratios(facts: Facts) -> dict[str, float | None]:
+    m, mm = facts.units["m"], facts.units["mm"]
+    return {n: (mm.x[n] / m.x[n] if m.x[n] > 1e-9 else None) for n in DESIGN_NAMES}
+
+
 def claim4_holds(facts: Facts) -> bool:
     m, mm = facts.units["m"], facts.units["mm"]
-    return (m.success and mm.success and same_value(m.fun, mm.fun, 1e-8) and facts.units["fig4a_sigma_gap"] <= 1e-9
-            * max(evaluate_design(FIG4["a"]).sigma_M))
+    ratios_ok = all(r is None or abs(r - 1000.0) <= 1e-6 * 1000.0 for r in unit_ratios(facts).values())
+    sigma_ok = facts.units["fig4a_sigma_gap"] <= 1e-9 * max(evaluate_design(FIG4["a"]).sigma_M)
+    return bool(m.success and mm.success and same_value(m.fun, mm.fun, 1e-9) and ratios_ok and sigma_ok)
+
+
+def pair_holds(facts: Facts, best_of: str, optimal_for: str) -> bool:
+    return next(p["holds"] for p in facts.comparison["pairs"]
+                if p["best_of"] == best_of and p["is_optimal_for"] == optimal_for)
+
+
+def same_best_t(facts: Facts) -> list[str]:
+    """T choices whose best cond(M) equals the default choice's."""
+    default = facts.three_points[0]["best"]
+    return [row["label"] for row in facts.three_points[1:]
+            if row["best"] is not None and default is not None and same_value(row["best"].fun, default.fun, 1e-6)]
 
 
 def det_family_cond_J_gap(facts: Facts) -> float:
@@ -270,10 +289,14 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
                      f"{', '.join(local) or 'none'}; that attain the best value: {', '.join(globally) or 'none'}. "
                      f"Fig. 4 optimal for it: {'yes' if holds else 'no'}.")
     gap = det_family_cond_J_gap(facts)
-    lines += ["", f"At every distinct determinant optimum found, cond(J) = sqrt 2 to within {_g(gap, 2)}: the maximisers",
-              "of |det M| form a continuum that contains the three Fig. 4 designs and coincides there with the",
-              "cond(J) = sqrt 2 designs; the condition number and the smallest singular value of M, in contrast, share",
-              "another optimum, away from Fig. 4.", "",
+    det_group = facts.comparison["groups"]["determinant"][0]
+    lines += ["", f"The determinant optima found are {det_group['distinct_designs']} distinct designs (a continuum when more "
+              f"than one), and at every one of them |cond(J) - sqrt 2| <= {_g(gap, 2)}."]
+    if pair_holds(facts, "condition_number", "min_singular_value") and pair_holds(facts, "min_singular_value",
+                                                                                  "condition_number"):
+        lines.append("The condition number and the smallest singular value of M share their best optimum; "
+                     + ("it is not a Fig. 4 design." if not claim2_holds(facts) else "it includes Fig. 4."))
+    lines += ["",
               "| best design of | is optimal for | value there | best value |", "|---|---|---|---|"]
     for pair in facts.comparison["pairs"]:
         mark = "yes" if pair["holds"] else "no"
@@ -290,15 +313,17 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
     lines += ["", f"![optima]({figures['optima']})", ""]
 
     m, mm = facts.units["m"], facts.units["mm"]
-    ratio = {n: (mm.x[n] / m.x[n] if m.x[n] > 1e-9 else None) for n in DESIGN_NAMES}
+    ratio = unit_ratios(facts)
     lines += ["## Claim 4: changing metres to millimetres does not change the optimum", "",
               f"Verdict for M: {_verdict(claim4_holds(facts))}. The singular values of M at Fig. 4 (a) in m and mm differ",
-              f"by at most {_g(facts.units['fig4a_sigma_gap'], 2)}. Minimising cond(M) from Fig. 4 (b) with no gauge:", "",
+              f"by at most {_g(facts.units['fig4a_sigma_gap'], 2)}. Minimising cond(M) from Fig. 4 (b), no gauge, bounds",
+              "[0, 10] m, and the same run with every length in mm (bounds [0, 10000] mm):", "",
               "| unit | status | cond(M) | design |", "|---|---|---|---|",
               f"| m | {m.status} | {_g(m.fun, 10)} | {_design_text(m.x)} |",
               f"| mm | {mm.status} | {_g(mm.fun, 10)} | {_design_text(mm.x)} |", "",
-              "Design ratio mm / m: " + ", ".join(f"{n} {_g(r, 6) if r is not None else 'n/a'}" for n, r in ratio.items())
-              + " (the optimum is a family of designs, so the two solves may land on different members).", "",
+              "Design ratio mm / m: " + ", ".join(f"{n} {_g(r, 9) if r is not None else 'n/a'}" for n, r in ratio.items())
+              + ". (The NLP divides all lengths by a reference length in the user's unit, so IPOPT takes the same",
+              "steps in both units.)", "",
               "Under the classical J with a *fixed* characteristic length the optimum does depend on the unit: minimising",
               "cond(J) (gauge none, start Fig. 4 (a)) with L fixed gives an optimal platform whose circumradius follows L:", "",
               "| L | status | cond(J) | platform circumradius | design |", "|---|---|---|---|---|"]
@@ -319,13 +344,15 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
         lines.append(f"| {row['label']} | " + " | ".join(_g(row["fig4"][c]) for c in FIG4)
                      + f" | {_g(best.fun if best else None, 8)} | {row['succeeded']}/{row['solves']} | "
                      + (_design_text(best.x) if best else "n/a") + " |")
+    agree = same_best_t(facts)
     lines += ["", "The optimal design under M is therefore a property of the formulation *and* of the choice of T, which",
-              "the paper leaves open; the default (T = B1, B3, B5) and T on the platform's circumcircle agree.", ""]
+              "the paper leaves open. T choices whose best cond(M) equals the default's: " + (", ".join(agree) or "none")
+              + ".", ""]
     return "\n".join(lines)
 
 
-def reproduce(out_dir: Path, config_path: Path) -> Path:
-    """Compute every fact, write out_dir/reproduction.md and its figures; return the report's path."""
+def reproduce(out_dir: Path, config_path: Path) -> tuple[Path, Facts]:
+    """Compute every fact, write out_dir/reproduction.md and its figures; return its path and the facts."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as work:
@@ -333,4 +360,4 @@ def reproduce(out_dir: Path, config_path: Path) -> Path:
     figures = _figures(facts, out_dir)
     path = out_dir / "reproduction.md"
     path.write_text(render(facts, figures, load_config(config_path).name))
-    return path
+    return path, facts

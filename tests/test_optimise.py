@@ -1,12 +1,11 @@
 """The design NLPs: IPOPT success rates, optimality against a derivative-free search, verification."""
 
-import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+import derivative_free
 import reference
-from scipy.optimize import minimize
 
 from stewart_opt import COSTS, Gauge, Variable, build_problem, load_config, parse_config, run
 from stewart_opt.design import DESIGN_NAMES, hexagon_radius
@@ -57,38 +56,12 @@ def test_designs_respect_bounds_and_objective_is_the_svd_cost(paper_records, cos
             assert not record["objective_mismatch"]
 
 
-def _derivative_free_best(cost, seeds=(1, 2, 3), per_seed=2):
-    """Best value of an adaptive Nelder-Mead multistart on the SVD cost of the independent model."""
-    sign = 1.0 if cost in reference.MINIMISED else -1.0
-    value = reference.COST_VALUES[cost]
-
-    def objective(u):
-        design = np.abs(u)  # Eq. 16 by reflection; M does not see the scale, so gauge after
-        radius = hexagon_radius(design[2], design[3])
-        if radius <= 1e-9:
-            return 1e6
-        design = design / radius
-        if np.any(design > UPPER) or design[4] <= 1e-9:
-            return 1e6
-        sigma = np.linalg.svd(reference.neutral_M(design), compute_uv=False)
-        return 1e6 if sigma[-1] <= 1e-14 * sigma[0] else sign * value(sigma)
-
-    best = math.inf
-    options = {"xatol": 1e-10, "fatol": 1e-13, "maxiter": 6000, "maxfev": 12000, "adaptive": True}
-    for seed in seeds:
-        for start in np.random.default_rng(seed).uniform(0.2, 3.0, (per_seed, 5)):
-            result = minimize(objective, start, method="Nelder-Mead", options=options)
-            result = minimize(objective, result.x, method="Nelder-Mead", options=options)  # restart the simplex
-            best = min(best, result.fun)
-    return sign * best
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("cost", list(COSTS))
 def test_no_derivative_free_result_beats_ipopt(paper_records, cost):
     successful = [r["objective"] for r in _by_cost(paper_records, cost) if r["status"] == "Solve_Succeeded"]
     ipopt_best = min(successful) if cost in reference.MINIMISED else max(successful)
-    nelder_mead = _derivative_free_best(cost)
+    nelder_mead, _ = derivative_free.multistart(cost)
     gap = (ipopt_best - nelder_mead) if cost in reference.MINIMISED else (nelder_mead - ipopt_best)
     assert gap <= 1e-6 * abs(ipopt_best)
 
