@@ -7,6 +7,7 @@ from .errors import ConfigError
 from .indices import Indices, evaluate_design, evaluate_general
 from .model import general_model, neutral_jacobian, semi_regular_model
 from .multistart import run
+from .plot import draw_top_view, top_views
 from .problem import DesignProblem, Gauge, Variable, build_problem
 from .solve import SolveResult, Solver
 from .three_points import ThreePoints
@@ -15,5 +16,5 @@ __all__ = [
     "COSTS", "DESIGN_NAMES", "ConfigError", "DesignProblem", "Gauge", "Indices", "RunConfig", "SolveResult",
     "Solver", "ThreePoints", "Variable", "build_problem", "design_dict", "design_vector", "evaluate_design",
     "evaluate_general", "general_model", "get_cost", "hexagon_radius", "load_config", "neutral_jacobian",
-    "parse_config", "run", "semi_regular_model",
+    "parse_config", "run", "semi_regular_model", "draw_top_view", "top_views",
 ]

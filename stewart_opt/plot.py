@@ -5,14 +5,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure  # no pyplot: saving figures never touches the user's backend
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .design import DESIGN_NAMES, design_vector  # noqa: E402
-from .model import semi_regular_model  # noqa: E402
+from .design import DESIGN_NAMES, design_vector
+from .model import semi_regular_model
 
 
 def joints(design) -> tuple[np.ndarray, np.ndarray]:
@@ -49,12 +46,12 @@ def top_views(designs: Sequence, titles: Sequence[str], path: Path, columns: int
     count = max(len(designs), 1)
     columns = min(columns, count)
     rows = -(-count // columns)
-    figure, axes = plt.subplots(rows, columns, figsize=(3.2 * columns, 3.4 * rows), squeeze=False)
+    figure = Figure(figsize=(3.2 * columns, 3.4 * rows))
+    axes = figure.subplots(rows, columns, squeeze=False)
     for ax in axes.ravel():
         ax.axis("off")
     for ax, design, title in zip(axes.ravel(), designs, titles):
         draw_top_view(ax, design, title)
     figure.tight_layout()
     figure.savefig(path, dpi=120)
-    plt.close(figure)
     return Path(path)

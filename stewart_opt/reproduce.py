@@ -204,7 +204,7 @@ def det_family_cond_J_gap(facts: Facts) -> float:
 # ---- rendering ----
 
 def _figures(facts: Facts, out_dir: Path) -> dict[str, str]:
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from .plot import top_views
 
@@ -220,7 +220,8 @@ def _figures(facts: Facts, out_dir: Path) -> dict[str, str]:
     names["optima"] = top_views(designs, titles, out_dir / "optima_top_views.png", columns=3).name
 
     heights = np.linspace(0.05, 4.0, 160)
-    figure, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    figure = Figure(figsize=(10, 3.8))
+    axes = figure.subplots(1, 2)
     for case, design in FIG4.items():
         sweep = [evaluate_design(list(design[:4]) + [z]) for z in heights]
         axes[0].plot(heights, [s.cond_M for s in sweep], label=f"Fig. 4 ({case})")
@@ -235,7 +236,6 @@ def _figures(facts: Facts, out_dir: Path) -> dict[str, str]:
         ax.legend(fontsize=8)
     figure.tight_layout()
     figure.savefig(out_dir / "cond_vs_zp.png", dpi=110)
-    plt.close(figure)
     names["sweep"] = "cond_vs_zp.png"
     return names
 
