@@ -138,10 +138,9 @@ def _symbolic_blocks(design, three_points: ThreePoints, jacobian: str = "M", len
         matrix, blocks = neutral_classical_jacobian(design, length), twist_blocks()
     else:
         matrix, blocks = neutral_jacobian(design, three_points), spectral_blocks(three_points)
-    X = matrix.T @ matrix
     symbolic, outputs = [], []
     for block in blocks:
-        re, im = block_parts(X, block)
+        re, im = block_parts(matrix, block)
         symbolic.append(SymbolicBlock(re, im, block.multiplicity))
         outputs += [re] if im is None else [re, im]
     return symbolic, outputs
@@ -212,8 +211,9 @@ def build_problem(
 
     nlp = {
         "x": ca.vertcat(x_design, formulation.slack),
-        "f": formulation.objective,
-        "g": g,
+        # common subexpressions shared once: fewer operations in every derivative IPOPT asks for
+        "f": ca.cse(formulation.objective),
+        "g": ca.cse(g),
         "p": ca.vertcat(p_design, p_gauge),
     }
     lbx = np.concatenate([[variables[n].lower / scale for n in free], formulation.slack_lower])

@@ -36,6 +36,7 @@ COND_J_TOL = 3e-3
 J_LENGTHS = (0.5, 1.0, 2.0)
 T_RADII = (0.25, 0.5, 1.0, 2.0)
 T_RANDOM_STARTS = 12
+J_RANDOM_STARTS = 5
 
 
 def _g(value, digits: int = 6) -> str:
@@ -101,14 +102,21 @@ def unit_invariance() -> dict:
 
 
 def length_dependence() -> list:
-    """cond(J) minimised with a fixed characteristic length L, from the Fig. 4 (a) start."""
+    """cond(J) minimised with a fixed characteristic length L (no gauge), from the Fig. 4 designs
+    and J_RANDOM_STARTS random starts; the platform radii of the solves that reach the best value."""
+    starts = [np.array(d) for d in FIG4.values()] + list(np.random.default_rng(0).uniform(0.2, 3.0, (J_RANDOM_STARTS, 5)))
     rows = []
     for length in J_LENGTHS:
+        # slack factors for both bounds: the minors form stalls a little above sqrt 2 on J's degenerate optimum
         problem = build_problem("condition_number", gauge=Gauge("none"), jacobian="J", length=length,
                                 psd_method="cholesky")
-        result = Solver(problem).solve(FIG4["a"], f"L={length}")
-        rows.append({"length": length, "result": result,
-                     "platform_radius": hexagon_radius(result.x["b1"], result.x["b2"])})
+        solver = Solver(problem)
+        results = [solver.solve(s, f"L={length} start {i}") for i, s in enumerate(starts)]
+        good = [r for r in results if r.status == "Solve_Succeeded"]
+        best = min(good, key=lambda r: r.fun) if good else None
+        radii = [hexagon_radius(r.x["b1"], r.x["b2"]) for r in good if same_value(r.fun, best.fun, 1e-6)]
+        rows.append({"length": length, "best": best, "succeeded": len(good), "solves": len(results),
+                     "radii": radii})
     return rows
 
 
@@ -325,12 +333,15 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
               + ". (The NLP divides all lengths by a reference length in the user's unit, so IPOPT takes the same",
               "steps in both units.)", "",
               "Under the classical J with a *fixed* characteristic length the optimum does depend on the unit: minimising",
-              "cond(J) (gauge none, start Fig. 4 (a)) with L fixed gives an optimal platform whose circumradius follows L:", "",
-              "| L | status | cond(J) | platform circumradius | design |", "|---|---|---|---|---|"]
+              f"cond(J) with L fixed (gauge none; the Fig. 4 designs and {J_RANDOM_STARTS} random starts) gives optimal",
+              "platforms whose circumradius follows L:", "",
+              "| L | Solve_Succeeded | best cond(J) | platform circumradius of the best solves | best design |",
+              "|---|---|---|---|---|"]
     for row in facts.lengths:
-        r = row["result"]
-        lines.append(f"| {row['length']:g} | {r.status} | {_g(r.fun, 8)} | {_g(row['platform_radius'], 6)} | "
-                     f"{_design_text(r.x)} |")
+        best = row["best"]
+        radii = f"{_g(min(row['radii']), 6)} to {_g(max(row['radii']), 6)} ({len(row['radii'])} solves)" if row["radii"] else "n/a"
+        lines.append(f"| {row['length']:g} | {row['succeeded']}/{row['solves']} | {_g(best.fun if best else None, 8)} | "
+                     f"{radii} | {_design_text(best.x) if best else 'n/a'} |")
     lines += ["", "So a design optimised for cond(J) with L = 1 m is not the one optimised with L = 1 mm; M needs no L.", "",
               f"![cond vs zp]({figures['sweep']})", "",
               "## The choice of the three points T (not stated in the paper)", "",

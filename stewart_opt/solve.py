@@ -46,6 +46,8 @@ class SolveResult:
     indices: Indices
     start_design: dict[str, float]
     x_start_scale: dict[str, float] = field(default_factory=dict)
+    #: IPOPT's function evaluation counts: f, g, grad_f, jac_g, hess_l
+    evaluations: dict[str, int] = field(default_factory=dict)
 
     def __str__(self) -> str:
         design = ", ".join(f"{k}={v:.4f}" for k, v in self.x.items())
@@ -77,12 +79,15 @@ class SolveResult:
             "message": self.message,
             "design_start_scale": self.x_start_scale,
             "start_design": self.start_design,
+            "evaluations": self.evaluations,
         }
 
 
 def _json_number(value):
     return float(value) if value is not None and math.isfinite(value) else None
 
+
+EVALUATIONS = ("f", "g", "grad_f", "jac_g", "hess_l")
 
 #: Costs whose NLP cannot start at a singular M (cond(M) is infinite there).
 SINGULAR_START_FAILS = ("condition_number",)
@@ -118,11 +123,12 @@ class Solver:
             status = str(stats.get("return_status", "unknown"))
             success = bool(stats.get("success", False))
             nit = int(stats.get("iter_count", 0))
+            evaluations = {name: int(stats.get(f"n_call_nlp_{name}", 0)) for name in EVALUATIONS}
             x = np.array(out["x"]).ravel()
             nlp_value = problem.cost.from_objective(float(out["f"]))
         except (RuntimeError, np.linalg.LinAlgError, ValueError) as error:
             # e.g. the start itself is singular (no Cholesky slack exists there)
-            status, success, nit, nlp_value = "Invalid_Start", False, 0, None
+            status, success, nit, nlp_value, evaluations = "Invalid_Start", False, 0, None, {}
             x = gauged[[DESIGN_NAMES.index(n) for n in problem.free]]
             message = str(error).splitlines()[0] if str(error) else type(error).__name__
         wall = time.perf_counter() - began
@@ -159,4 +165,5 @@ class Solver:
             indices=indices,
             start_design=design_dict(start),
             x_start_scale=design_dict(design * scale),
+            evaluations=evaluations,
         )

@@ -99,14 +99,14 @@ def twist_blocks() -> tuple[SpectralBlock, ...]:
     return blocks_of_action(action)
 
 
-def block_parts(X, block: SpectralBlock):
-    """(re, im) of basis^H X basis for a real symmetric X (9, 9); im is None for a real block.
+def block_parts(matrix, block: SpectralBlock):
+    """(re, im) of the block basis^H X basis of X = matrix^T matrix; im is None for a real block.
 
+    Computed as (matrix basis)^H (matrix basis), far fewer operations than forming X first.
     Works on numpy arrays and on CasADi SX alike.
     """
     if block.real:
-        return block.basis.T @ X @ block.basis, None
-    vr, vi = block.basis.real, block.basis.imag
-    re = vr.T @ X @ vr + vi.T @ X @ vi
-    im = vr.T @ X @ vi - vi.T @ X @ vr
-    return re, im
+        y = matrix @ block.basis
+        return y.T @ y, None
+    yr, yi = matrix @ block.basis.real, matrix @ block.basis.imag
+    return yr.T @ yr + yi.T @ yi, yr.T @ yi - yi.T @ yr

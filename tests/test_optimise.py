@@ -74,7 +74,7 @@ def test_blocks_of_X_carry_its_whole_spectrum(rng):
             X = M.T @ M
             spectrum = []
             for block in blocks:
-                re, im = block_parts(X, block)
+                re, im = block_parts(M, block)
                 hermitian = re if im is None else re + 1j * im
                 spectrum += list(np.linalg.eigvalsh(hermitian)) * block.multiplicity
             np.testing.assert_allclose(np.sort(spectrum), np.linalg.eigvalsh(X), rtol=1e-10, atol=1e-12)

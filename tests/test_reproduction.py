@@ -90,11 +90,12 @@ def test_claim4_units(generated):
     assert rp.claim4_holds(facts) == independent is True
     # under J with a fixed L the optimal platform radius follows L
     for row in facts.lengths:
-        if row["result"].success:
-            d = np.array([row["result"].x[n] for n in ("a1", "a2", "b1", "b2", "zp")])
-            assert np.linalg.cond(reference.classical_J(d, row["length"])) == pytest.approx(math.sqrt(2), abs=1e-6)
-    radii = [row["platform_radius"] for row in facts.lengths if row["result"].success]
-    assert max(radii) > 1.5 * min(radii)
+        best = row["best"]
+        d = np.array([best.x[n] for n in ("a1", "a2", "b1", "b2", "zp")])
+        assert np.linalg.cond(reference.classical_J(d, row["length"])) == pytest.approx(best.fun, rel=1e-10)
+        assert best.fun == pytest.approx(math.sqrt(2), abs=1e-6)
+        assert reference.hexagon(d[2], d[3])[0] == pytest.approx(row["length"], rel=1e-4)
+    assert len({round(row["length"], 6) for row in facts.lengths}) == len(facts.lengths) > 1
 
 
 def test_three_points_change_the_numbers(generated):
