@@ -54,14 +54,10 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from .config import load_config
-    from .multistart import run
     from .plot import top_views
     from .summary import format_table, summarise
 
-    config = load_config(args.config)
-    out_dir = Path(args.out) if args.out else Path("results") / config.name
-    outcome = run(config, out_dir, resume=args.resume, workers=args.workers, progress=not args.quiet)
+    config, out_dir, outcome = _run_config(args)
     summaries = summarise(outcome.records, list(config.costs))
     print(f"{config.name}: {len(outcome.records)} solves ({outcome.skipped} resumed) -> {out_dir}")
     print(format_table(summaries))
@@ -80,14 +76,10 @@ def cmd_run(args) -> int:
 
 def cmd_compare(args) -> int:
     from .compare import compare, format_comparison
-    from .config import load_config
-    from .multistart import run
     from .plot import top_views
     from .records import write_json_atomic
 
-    config = load_config(args.config)
-    out_dir = Path(args.out) if args.out else Path("results") / config.name
-    outcome = run(config, out_dir, resume=args.resume, workers=args.workers, progress=not args.quiet)
+    config, out_dir, outcome = _run_config(args)
     comparison = compare(outcome.records, list(config.costs))
     write_json_atomic(out_dir / "comparison.json", comparison)
     print(format_comparison(comparison))
@@ -112,6 +104,37 @@ def cmd_reproduce(args) -> int:
     return EXIT_OK
 
 
+def cmd_bench(args) -> int:
+    from .bench import benchmark, format_report
+
+    report = benchmark(args.starts, args.seed, args.process_starts, args.parallel_starts, args.memory_starts, args.jit)
+    print(format_report(report))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=1))
+    return EXIT_OK
+
+
+def _multistart_parser(commands, name: str, description: str) -> argparse.ArgumentParser:
+    """A subcommand that runs a config's multistart: CONFIG, --out, --resume, --workers, --quiet."""
+    command = commands.add_parser(name, help=description)
+    command.add_argument("config", help="YAML config file")
+    command.add_argument("--out", help="output folder [results/<config name>/]")
+    command.add_argument("--resume", action="store_true", help="keep the solves already in DIR/runs.jsonl")
+    command.add_argument("--workers", type=int, help="processes [all cores from 40 solves on, else 1]")
+    command.add_argument("--quiet", action="store_true", help="no progress bar")
+    return command
+
+
+def _run_config(args):
+    """Load the config and run its multistart as the arguments say: (config, out_dir, outcome)."""
+    from .config import load_config
+    from .multistart import run
+
+    config = load_config(args.config)
+    out_dir = Path(args.out) if args.out else Path("results") / config.name
+    return config, out_dir, run(config, out_dir, resume=args.resume, workers=args.workers, progress=not args.quiet)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="stewart-opt", description=__doc__.splitlines()[0])
     parser.add_argument("--debug", action="store_true", help="show tracebacks of input errors")
@@ -122,27 +145,27 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--json", action="store_true", help="print a JSON object")
     evaluate.set_defaults(handler=cmd_evaluate)
 
-    run_cmd = commands.add_parser("run", help="solve every cost of a config from every start")
-    run_cmd.add_argument("config", help="YAML config file")
-    run_cmd.add_argument("--out", help="output folder [results/<config name>/]")
-    run_cmd.add_argument("--resume", action="store_true", help="skip solves already in DIR/runs.jsonl")
-    run_cmd.add_argument("--workers", type=int, help="processes [all cores from 40 solves on, else 1]")
-    run_cmd.add_argument("--quiet", action="store_true", help="no progress bar")
+    run_cmd = _multistart_parser(commands, "run", "solve every cost of a config from every start")
     run_cmd.set_defaults(handler=cmd_run)
 
-    compare_cmd = commands.add_parser("compare", help="distinct optima of every cost and which costs share them")
-    compare_cmd.add_argument("config", help="YAML config file")
-    compare_cmd.add_argument("--out", help="output folder [results/<config name>/]")
-    compare_cmd.add_argument("--resume", action="store_true", help="reuse solves already in DIR/runs.jsonl")
-    compare_cmd.add_argument("--workers", type=int, help="processes [all cores from 40 solves on, else 1]")
+    compare_cmd = _multistart_parser(commands, "compare", "distinct optima of every cost and which costs share them")
     compare_cmd.add_argument("--family-members", type=int, default=3, help="top views per family of optima [3]")
-    compare_cmd.add_argument("--quiet", action="store_true", help="no progress bar")
     compare_cmd.set_defaults(handler=cmd_compare)
 
     reproduce_cmd = commands.add_parser("reproduce", help="regenerate docs/reproduction.md and its figures")
     reproduce_cmd.add_argument("--out", default="docs", help="output folder [docs]")
     reproduce_cmd.add_argument("--config", default="configs/paper_fig4.yaml", help="multistart config [paper_fig4]")
     reproduce_cmd.set_defaults(handler=cmd_reproduce)
+
+    bench_cmd = commands.add_parser("bench", help="speed and robustness against the scipy baseline, in one run")
+    bench_cmd.add_argument("--starts", type=int, default=30, help="random starts besides the paper's guesses [30]")
+    bench_cmd.add_argument("--seed", type=int, default=0, help="seed of the random starts [0]")
+    bench_cmd.add_argument("--json", help="write the whole report to this file")
+    bench_cmd.add_argument("--process-starts", type=int, default=30, help="starts of the whole-process timing [30]")
+    bench_cmd.add_argument("--parallel-starts", type=int, default=100, help="starts of the parallel timing [100]")
+    bench_cmd.add_argument("--memory-starts", type=int, default=200, help="starts of the peak-memory run [200]")
+    bench_cmd.add_argument("--jit", action="store_true", help="also time the NLP compiled to C (slow to build)")
+    bench_cmd.set_defaults(handler=cmd_bench)
     return parser
 
 

@@ -48,6 +48,8 @@ class SolveResult:
     x_start_scale: dict[str, float] = field(default_factory=dict)
     #: IPOPT's function evaluation counts: f, g, grad_f, jac_g, hess_l
     evaluations: dict[str, int] = field(default_factory=dict)
+    #: wall time (s) spent evaluating those functions, the rest of wall_time_s is IPOPT itself
+    evaluation_time_s: float = 0.0
 
     def __str__(self) -> str:
         design = ", ".join(f"{k}={v:.4f}" for k, v in self.x.items())
@@ -96,15 +98,16 @@ SINGULAR_START_FAILS = ("condition_number",)
 class Solver:
     """IPOPT (casadi.nlpsol) for one DesignProblem, built once and reused for every start."""
 
-    def __init__(self, problem: DesignProblem, ipopt_options: dict | None = None):
+    def __init__(self, problem: DesignProblem, ipopt_options: dict | None = None, jit: bool = False):
         self.problem = problem
         options = DEFAULT_IPOPT | dict(ipopt_options or {})
         ipopt = QUIET_IPOPT | options
         self.ipopt_options = options
-        self._solver = ca.nlpsol(
-            f"design_{problem.cost.name}", "ipopt", problem.nlp, {"ipopt": ipopt, "print_time": False, "show_eval_warnings": False,
-                                                                  "error_on_fail": False}
-        )
+        solver_options = {"ipopt": ipopt, "print_time": False, "show_eval_warnings": False, "error_on_fail": False}
+        if jit:
+            # compile the NLP's functions to C (needs a C compiler; takes seconds per cost)
+            solver_options |= {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}}
+        self._solver = ca.nlpsol(f"design_{problem.cost.name}", "ipopt", problem.nlp, solver_options)
 
     def solve(self, start_design, start_name: str = "start") -> SolveResult:
         """Solve from a full design start (5,) in any scale; never raises on solver failure."""
@@ -124,11 +127,12 @@ class Solver:
             success = bool(stats.get("success", False))
             nit = int(stats.get("iter_count", 0))
             evaluations = {name: int(stats.get(f"n_call_nlp_{name}", 0)) for name in EVALUATIONS}
+            evaluation_time = float(sum(stats.get(f"t_wall_nlp_{name}", 0.0) for name in EVALUATIONS))
             x = np.array(out["x"]).ravel()
             nlp_value = problem.cost.from_objective(float(out["f"]))
         except (RuntimeError, np.linalg.LinAlgError, ValueError) as error:
             # e.g. the start itself is singular (no Cholesky slack exists there)
-            status, success, nit, nlp_value, evaluations = "Invalid_Start", False, 0, None, {}
+            status, success, nit, nlp_value, evaluations, evaluation_time = "Invalid_Start", False, 0, None, {}, 0.0
             x = gauged[[DESIGN_NAMES.index(n) for n in problem.free]]
             message = str(error).splitlines()[0] if str(error) else type(error).__name__
         wall = time.perf_counter() - began
@@ -166,4 +170,5 @@ class Solver:
             start_design=design_dict(start),
             x_start_scale=design_dict(design * scale),
             evaluations=evaluations,
+            evaluation_time_s=evaluation_time,
         )
