@@ -9,12 +9,34 @@ from .model import general_model, neutral_jacobian, semi_regular_model
 from .multistart import run
 from .plot import draw_top_view, top_views
 from .problem import DesignProblem, Gauge, Variable, build_problem
-from .solve import SolveResult, Solver
+from .solve import Solver, SolveResult
 from .three_points import ThreePoints
 
 __all__ = [
-    "COSTS", "DESIGN_NAMES", "ConfigError", "DesignProblem", "Gauge", "Indices", "RunConfig", "SolveResult",
-    "Solver", "ThreePoints", "Variable", "build_problem", "design_dict", "design_vector", "evaluate_design",
-    "evaluate_general", "general_model", "get_cost", "hexagon_radius", "load_config", "neutral_jacobian",
-    "parse_config", "run", "semi_regular_model", "draw_top_view", "top_views",
+    "COSTS",
+    "DESIGN_NAMES",
+    "ConfigError",
+    "DesignProblem",
+    "Gauge",
+    "Indices",
+    "RunConfig",
+    "SolveResult",
+    "Solver",
+    "ThreePoints",
+    "Variable",
+    "build_problem",
+    "design_dict",
+    "design_vector",
+    "evaluate_design",
+    "evaluate_general",
+    "general_model",
+    "get_cost",
+    "hexagon_radius",
+    "load_config",
+    "neutral_jacobian",
+    "parse_config",
+    "run",
+    "semi_regular_model",
+    "draw_top_view",
+    "top_views",
 ]

@@ -74,13 +74,24 @@ def baseline_solve(cost_name: str, start, method: str, upper: float = 10.0) -> B
     began = time.perf_counter()
     if method == "SLSQP":
         gauge = {"type": "eq", "fun": lambda x: (x[2] ** 2 + x[2] * x[3] + x[3] ** 2) / 3 - 1.0}
-        result = minimize(objective, np.clip(start, 0, upper), method="SLSQP", bounds=bounds, constraints=[gauge],
-                          options={"ftol": 1e-10, "maxiter": 500})
+        result = minimize(
+            objective,
+            np.clip(start, 0, upper),
+            method="SLSQP",
+            bounds=bounds,
+            constraints=[gauge],
+            options={"ftol": 1e-10, "maxiter": 500},
+        )
         x = result.x
     elif method == "Nelder-Mead":
         # M is scale invariant, so the gauge can be applied after the search
-        result = minimize(objective, np.clip(start, 0, upper), method="Nelder-Mead", bounds=bounds,
-                          options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 5000, "maxfev": 10000, "adaptive": True})
+        result = minimize(
+            objective,
+            np.clip(start, 0, upper),
+            method="Nelder-Mead",
+            bounds=bounds,
+            options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 5000, "maxfev": 10000, "adaptive": True},
+        )
         radius = _hexagon(result.x[2], result.x[3])[0]
         x = result.x / radius if radius > 0 else result.x
     else:

@@ -48,7 +48,9 @@ def _stats(times, evaluations, values, best, cost) -> dict:
         "max_time_s": float(np.max(times)),
         "median_evaluations": float(np.median(evaluations)),
         "reached_best_share": float(np.mean(reached)),
-        "best_value": float(max(values, key=lambda v: -np.inf if v is None else (-v if cost.sense == "minimise" else v))),
+        "best_value": float(
+            max(values, key=lambda v: -np.inf if v is None else (-v if cost.sense == "minimise" else v))
+        ),
     }
 
 
@@ -67,19 +69,31 @@ def compare_solvers(starts: list[np.ndarray]) -> dict:
         best = min(finite) if cost.sense == "minimise" else max(finite)
         methods = {
             "stewart_opt (IPOPT)": _stats(
-                [r.wall_time_s for r in ours], [r.evaluations.get("f", 0) for r in ours], [r.fun for r in ours], best, cost)
-            | {"solve_succeeded_share": float(np.mean([r.status == "Solve_Succeeded" for r in ours])),
-               "build_time_s": build_time,
-               "median_iterations": float(np.median([r.nit for r in ours])),
-               "median_hessian_evaluations": float(np.median([r.evaluations.get("hess_l", 0) for r in ours])),
-               "evaluation_share_of_solve_time": float(np.sum([r.evaluation_time_s for r in ours])
-                                                       / np.sum([r.wall_time_s for r in ours])),
-               "nlp_size": {"x": solver.problem.nlp["x"].numel(), "g": solver.problem.nlp["g"].numel(),
-                            "hessian_instructions": solver._solver.get_function("nlp_hess_l").n_instructions()}},
+                [r.wall_time_s for r in ours],
+                [r.evaluations.get("f", 0) for r in ours],
+                [r.fun for r in ours],
+                best,
+                cost,
+            )
+            | {
+                "solve_succeeded_share": float(np.mean([r.status == "Solve_Succeeded" for r in ours])),
+                "build_time_s": build_time,
+                "median_iterations": float(np.median([r.nit for r in ours])),
+                "median_hessian_evaluations": float(np.median([r.evaluations.get("hess_l", 0) for r in ours])),
+                "evaluation_share_of_solve_time": float(
+                    np.sum([r.evaluation_time_s for r in ours]) / np.sum([r.wall_time_s for r in ours])
+                ),
+                "nlp_size": {
+                    "x": solver.problem.nlp["x"].numel(),
+                    "g": solver.problem.nlp["g"].numel(),
+                    "hessian_instructions": solver._solver.get_function("nlp_hess_l").n_instructions(),
+                },
+            },
         }
         for method, results in baselines.items():
             methods[f"{method} (scipy, numpy SVD)"] = _stats(
-                [r.wall_time_s for r in results], [r.nfev for r in results], [r.fun for r in results], best, cost)
+                [r.wall_time_s for r in results], [r.nfev for r in results], [r.fun for r in results], best, cost
+            )
         ours_median = methods["stewart_opt (IPOPT)"]["median_time_s"]
         ratios = {m: methods[f"{m} (scipy, numpy SVD)"]["median_time_s"] / ours_median for m in BASELINES}
         report[name] = {"best_value": best, "methods": methods, "median_time_ratio_baseline_over_ours": ratios}
@@ -95,14 +109,18 @@ def jit_effect(starts: list[np.ndarray], cost: str = "condition_number") -> dict
         solver = Solver(problem, jit=jit)
         build = time.perf_counter() - began
         results = [solver.solve(s) for s in starts]
-        timings["jit" if jit else "sx"] = {"build_s": build, "median_time_s": float(np.median([r.wall_time_s for r in results]))}
+        timings["jit" if jit else "sx"] = {
+            "build_s": build,
+            "median_time_s": float(np.median([r.wall_time_s for r in results])),
+        }
     return {"cost": cost} | timings
 
 
 def _write_config(folder: Path, count: int, seed: int, costs: list[str]) -> Path:
     path = folder / f"bench_{count}.yaml"
-    path.write_text(json.dumps({"name": f"bench_{count}", "costs": costs,
-                                "random_starts": {"count": count, "seed": seed}}))
+    path.write_text(
+        json.dumps({"name": f"bench_{count}", "costs": costs, "random_starts": {"count": count, "seed": seed}})
+    )
     return path
 
 
@@ -120,11 +138,25 @@ def _timed_child(arguments: list[str]) -> tuple[float, float]:
 def whole_process(count: int, seed: int, folder: Path) -> dict:
     """`stewart-opt run` (import + build + solves) against a scipy SLSQP script, each a fresh process."""
     config = _write_config(folder, count, seed, ["condition_number"])
-    ours, _ = _timed_child([sys.executable, "-m", "stewart_opt.cli", "run", str(config), "--out",
-                            str(folder / "process"), "--quiet", "--workers", "1"])
-    script = ("import numpy as np; from stewart_opt.config import random_designs; "
-              "from stewart_opt.baseline import baseline_solve; "
-              f"[baseline_solve('condition_number', s, 'SLSQP') for s in random_designs({count}, {seed}, 0.2, 3.0)]")
+    ours, _ = _timed_child(
+        [
+            sys.executable,
+            "-m",
+            "stewart_opt.cli",
+            "run",
+            str(config),
+            "--out",
+            str(folder / "process"),
+            "--quiet",
+            "--workers",
+            "1",
+        ]
+    )
+    script = (
+        "import numpy as np; from stewart_opt.config import random_designs; "
+        "from stewart_opt.baseline import baseline_solve; "
+        f"[baseline_solve('condition_number', s, 'SLSQP') for s in random_designs({count}, {seed}, 0.2, 3.0)]"
+    )
     slsqp, _ = _timed_child([sys.executable, "-c", script])
     return {"starts": count, "stewart_opt_run_s": ours, "slsqp_script_s": slsqp, "ratio_slsqp_over_ours": slsqp / ours}
 
@@ -148,43 +180,76 @@ def throughput(count: int = 2000) -> dict:
     for d in designs:
         numpy_M(d)
     timings["numpy_loop"] = count / (time.perf_counter() - began)
-    return {"designs": count, "designs_per_second": timings,
-            "ratio_map_over_numpy": timings["casadi_map"] / timings["numpy_loop"],
-            "ratio_per_call_over_numpy": timings["casadi_per_call"] / timings["numpy_loop"]}
+    return {
+        "designs": count,
+        "designs_per_second": timings,
+        "ratio_map_over_numpy": timings["casadi_map"] / timings["numpy_loop"],
+        "ratio_per_call_over_numpy": timings["casadi_per_call"] / timings["numpy_loop"],
+    }
 
 
 def parallel_speedup(count: int, seed: int, folder: Path) -> dict:
     """Serial against a 2-process pool on the same multistart; the results must be identical."""
-    config = parse_config({"name": "parallel", "costs": ["condition_number"],
-                           "random_starts": {"count": count, "seed": seed}})
+    config = parse_config(
+        {"name": "parallel", "costs": ["condition_number"], "random_starts": {"count": count, "seed": seed}}
+    )
     timings, records = {}, {}
     for workers in (1, 2):
         began = time.perf_counter()
         outcome = run(config, folder / f"parallel{workers}", workers=workers, progress=False)
         timings[workers] = time.perf_counter() - began
         records[workers] = sorted((r["start"], r["objective"], tuple(r["design"].values())) for r in outcome.records)
-    return {"starts": count, "cores": os.cpu_count(), "serial_s": timings[1], "two_workers_s": timings[2],
-            "speedup": timings[1] / timings[2], "identical_results": records[1] == records[2]}
+    return {
+        "starts": count,
+        "cores": os.cpu_count(),
+        "serial_s": timings[1],
+        "two_workers_s": timings[2],
+        "speedup": timings[1] / timings[2],
+        "identical_results": records[1] == records[2],
+    }
 
 
 def peak_memory(count: int, seed: int, folder: Path) -> dict:
     """Peak resident memory of a `stewart-opt run` of all four costs from `count` random starts, serial."""
     config = _write_config(folder, count, seed, list(COSTS))
-    wall, peak = _timed_child([sys.executable, "-m", "stewart_opt.cli", "run", str(config), "--out",
-                               str(folder / "memory"), "--quiet", "--workers", "1"])
+    wall, peak = _timed_child(
+        [
+            sys.executable,
+            "-m",
+            "stewart_opt.cli",
+            "run",
+            str(config),
+            "--out",
+            str(folder / "memory"),
+            "--quiet",
+            "--workers",
+            "1",
+        ]
+    )
     return {"starts": count, "solves": count * len(COSTS), "peak_rss_mb": peak, "wall_s": wall}
 
 
-def benchmark(starts: int = 30, seed: int = 0, process_starts: int = 30, parallel_starts: int = 100,
-              memory_starts: int = 200, jit: bool = False) -> dict:
+def benchmark(
+    starts: int = 30,
+    seed: int = 0,
+    process_starts: int = 30,
+    parallel_starts: int = 100,
+    memory_starts: int = 200,
+    jit: bool = False,
+) -> dict:
     """Run every measurement; returns the JSON-ready report."""
     with tempfile.TemporaryDirectory() as work:
         folder = Path(work)
         extra = {"jit": jit_effect(bench_starts(starts, seed))} if jit else {}
         return extra | {
             "date": date.today().isoformat(),
-            "machine": {"cpu_count": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
-                        "processor": platform.processor() or platform.machine(), "casadi": ca.__version__},
+            "machine": {
+                "cpu_count": os.cpu_count(),
+                "platform": platform.platform(),
+                "python": platform.python_version(),
+                "processor": platform.processor() or platform.machine(),
+                "casadi": ca.__version__,
+            },
             "starts": {"paper_guesses": list(PAPER_GUESSES), "random": starts, "seed": seed},
             "solvers": compare_solvers(bench_starts(starts, seed)),
             "whole_process": whole_process(process_starts, seed, folder),
@@ -195,35 +260,47 @@ def benchmark(starts: int = 30, seed: int = 0, process_starts: int = 30, paralle
 
 
 def format_report(report: dict) -> str:
-    lines = [f"stewart_opt benchmark {report['date']} on {report['machine']['cpu_count']} cores, "
-             f"{report['machine']['platform']}, casadi {report['machine']['casadi']}",
-             f"starts: {', '.join(report['starts']['paper_guesses'])} + {report['starts']['random']} random "
-             f"(seed {report['starts']['seed']}) in [0.2, 3]^5", ""]
+    lines = [
+        f"stewart_opt benchmark {report['date']} on {report['machine']['cpu_count']} cores, "
+        f"{report['machine']['platform']}, casadi {report['machine']['casadi']}",
+        f"starts: {', '.join(report['starts']['paper_guesses'])} + {report['starts']['random']} random "
+        f"(seed {report['starts']['seed']}) in [0.2, 3]^5",
+        "",
+    ]
     header = f"{'cost / method':<34} {'median s':>9} {'max s':>8} {'evals':>7} {'reach best':>10} {'best value':>13}"
     for cost, entry in report["solvers"].items():
         lines += [cost, header]
         for method, s in entry["methods"].items():
-            lines.append(f"  {method:<32} {s['median_time_s']:9.4f} {s['max_time_s']:8.4f} {s['median_evaluations']:7.0f} "
-                         f"{s['reached_best_share']:10.0%} {s['best_value']:13.9g}")
+            lines.append(
+                f"  {method:<32} {s['median_time_s']:9.4f} {s['max_time_s']:8.4f} {s['median_evaluations']:7.0f} "
+                f"{s['reached_best_share']:10.0%} {s['best_value']:13.9g}"
+            )
         ratios = ", ".join(f"{m} {r:.1f}x" for m, r in entry["median_time_ratio_baseline_over_ours"].items())
         ours = entry["methods"]["stewart_opt (IPOPT)"]
         size = ours["nlp_size"]
-        lines += [f"  median-time ratio baseline / ours: {ratios}; IPOPT Solve_Succeeded {ours['solve_succeeded_share']:.0%}",
-                  f"  where our time goes: {ours['median_iterations']:.0f} iterations (median), "
-                  f"{ours['evaluation_share_of_solve_time']:.0%} of it evaluating the NLP's functions; "
-                  f"{size['x']} variables, {size['g']} constraints, Hessian {size['hessian_instructions']} SX instructions; "
-                  f"build {ours['build_time_s']:.3f} s", ""]
+        lines += [
+            f"  median-time ratio baseline / ours: {ratios}; IPOPT Solve_Succeeded {ours['solve_succeeded_share']:.0%}",
+            f"  where our time goes: {ours['median_iterations']:.0f} iterations (median), "
+            f"{ours['evaluation_share_of_solve_time']:.0%} of it evaluating the NLP's functions; "
+            f"{size['x']} variables, {size['g']} constraints, Hessian {size['hessian_instructions']} SX instructions; "
+            f"build {ours['build_time_s']:.3f} s",
+            "",
+        ]
     w, t, p, m = report["whole_process"], report["throughput"], report["parallel"], report["memory"]
     if "jit" in report:
         j = report["jit"]
-        lines.append(f"jit ({j['cost']}): compiled build {j['jit']['build_s']:.1f} s, median solve "
-                     f"{j['jit']['median_time_s']:.4f} s against {j['sx']['median_time_s']:.4f} s interpreted")
+        lines.append(
+            f"jit ({j['cost']}): compiled build {j['jit']['build_s']:.1f} s, median solve "
+            f"{j['jit']['median_time_s']:.4f} s against {j['sx']['median_time_s']:.4f} s interpreted"
+        )
     lines += [
         f"whole process, {w['starts']} starts of cond(M): stewart-opt run {w['stewart_opt_run_s']:.2f} s, "
         f"SLSQP script {w['slsqp_script_s']:.2f} s, ratio {w['ratio_slsqp_over_ours']:.1f}x",
-        "numeric M, designs/s: " + ", ".join(f"{k} {v:,.0f}" for k, v in t["designs_per_second"].items())
+        "numeric M, designs/s: "
+        + ", ".join(f"{k} {v:,.0f}" for k, v in t["designs_per_second"].items())
         + f" (map / numpy {t['ratio_map_over_numpy']:.1f}x)",
-        f"parallel multistart, {p['starts']} starts: serial {p['serial_s']:.2f} s, 2 workers {p['two_workers_s']:.2f} s, "
+        f"parallel multistart, {p['starts']} starts: serial {p['serial_s']:.2f} s, "
+        f"2 workers {p['two_workers_s']:.2f} s, "
         f"speed-up {p['speedup']:.2f}x, identical results: {p['identical_results']}",
         f"peak memory, {m['starts']} starts x 4 costs ({m['solves']} solves, serial): {m['peak_rss_mb']:.0f} MB "
         f"in {m['wall_s']:.1f} s",

@@ -63,7 +63,9 @@ def cmd_run(args) -> int:
     print(format_table(summaries))
     best = [s for s in summaries if s.best is not None]
     if best:
-        path = top_views([s.best["design"] for s in best], [f"best {s.cost}" for s in best], out_dir / "best_designs.png")
+        path = top_views(
+            [s.best["design"] for s in best], [f"best {s.cost}" for s in best], out_dir / "best_designs.png"
+        )
         print(f"top views: {path}")
     if outcome.interrupted:
         print("interrupted: finished solves are saved; rerun with --resume to complete", file=sys.stderr)

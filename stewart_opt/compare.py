@@ -38,8 +38,13 @@ class OptimumGroup:
 
     def to_json(self) -> dict:
         return {
-            "cost": self.cost, "value": self.value, "starts": self.starts, "count": len(self.starts),
-            "distinct_designs": len(self.designs), "designs": self.designs, "values": self.values,
+            "cost": self.cost,
+            "value": self.value,
+            "starts": self.starts,
+            "count": len(self.starts),
+            "distinct_designs": len(self.designs),
+            "designs": self.designs,
+            "values": self.values,
             "design_range": self.design_range,
         }
 
@@ -77,14 +82,18 @@ def group_optima(records: list[dict], cost: str) -> list[OptimumGroup]:
     for cluster in _clusters(mine, lambda a, b: same_value(a["objective"], b["objective"])):
         distinct = [c[0] for c in _clusters(cluster, lambda a, b: same_spectrum(a["sigma_M"], b["sigma_M"]))]
         designs = np.array([[r["design"][n] for n in DESIGN_NAMES] for r in cluster])
-        groups.append(OptimumGroup(
-            cost=cost,
-            value=cluster[0]["objective"],
-            starts=[r["start"] for r in cluster],
-            designs=[r["design"] for r in distinct],
-            values=[all_values(r["design"]) for r in distinct],
-            design_range={n: [float(designs[:, i].min()), float(designs[:, i].max())] for i, n in enumerate(DESIGN_NAMES)},
-        ))
+        groups.append(
+            OptimumGroup(
+                cost=cost,
+                value=cluster[0]["objective"],
+                starts=[r["start"] for r in cluster],
+                designs=[r["design"] for r in distinct],
+                values=[all_values(r["design"]) for r in distinct],
+                design_range={
+                    n: [float(designs[:, i].min()), float(designs[:, i].max())] for i, n in enumerate(DESIGN_NAMES)
+                },
+            )
+        )
     return groups
 
 
@@ -98,35 +107,50 @@ def compare(records: list[dict], costs: list[str]) -> dict:
                 continue
             best_of_second = groups[second][0].value
             value_there = groups[first][0].values[0][second]
-            pairs.append({
-                "best_of": first,
-                "is_optimal_for": second,
-                "holds": value_there is not None and (
-                    same_value(value_there, best_of_second, SAME_VALUE_RTOL)
-                    or get_cost(second).better(value_there, best_of_second)),
-                "value_there": value_there,
-                "best_value": best_of_second,
-            })
+            pairs.append(
+                {
+                    "best_of": first,
+                    "is_optimal_for": second,
+                    "holds": value_there is not None
+                    and (
+                        same_value(value_there, best_of_second, SAME_VALUE_RTOL)
+                        or get_cost(second).better(value_there, best_of_second)
+                    ),
+                    "value_there": value_there,
+                    "best_value": best_of_second,
+                }
+            )
     return {"groups": {c: [g.to_json() for g in gs] for c, gs in groups.items()}, "pairs": pairs}
 
 
-SHORT = {"condition_number": "cond_M", "determinant": "det_M", "mean_singular_value": "mean_s",
-         "min_singular_value": "min_s", "cond_J": "cond_J"}
+SHORT = {
+    "condition_number": "cond_M",
+    "determinant": "det_M",
+    "mean_singular_value": "mean_s",
+    "min_singular_value": "min_s",
+    "cond_J": "cond_J",
+}
 
 
 def format_comparison(comparison: dict) -> str:
     """A readable table: each optimum of each cost with all four costs and cond(J) at its best design."""
     names = list(COSTS) + ["cond_J"]
-    header = (f"{'cost':<20} {'#':>2} {'starts':>6} {'designs':>7}  " + " ".join(f"{SHORT[n]:>9}" for n in names)
-              + "  " + " ".join(f"{n:>7}" for n in DESIGN_NAMES))
+    header = (
+        f"{'cost':<20} {'#':>2} {'starts':>6} {'designs':>7}  "
+        + " ".join(f"{SHORT[n]:>9}" for n in names)
+        + "  "
+        + " ".join(f"{n:>7}" for n in DESIGN_NAMES)
+    )
     lines = [header, "-" * len(header)]
     for cost, groups in comparison["groups"].items():
         for index, group in enumerate(groups, 1):
             first = group["values"][0]
             values = " ".join("      n/a" if first[n] is None else f"{first[n]:9.6f}" for n in names)
             design = " ".join(f"{group['designs'][0][n]:7.4f}" for n in DESIGN_NAMES)
-            lines.append(f"{cost if index == 1 else '':<20} {index:>2} {group['count']:>6} "
-                         f"{group['distinct_designs']:>7}  {values}  {design}")
+            lines.append(
+                f"{cost if index == 1 else '':<20} {index:>2} {group['count']:>6} "
+                f"{group['distinct_designs']:>7}  {values}  {design}"
+            )
     lines.append("")
     for pair in comparison["pairs"]:
         verdict = "is" if pair["holds"] else "is not"

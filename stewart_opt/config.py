@@ -155,8 +155,11 @@ def _three_points(reader: _Reader, raw) -> ThreePoints:
         reader.fail("three_points", "expected exactly one of joints or coordinates")
     if "joints" in raw:
         joints = raw["joints"]
-        if not isinstance(joints, list) or len(joints) != 3 or len(set(map(str, joints))) != 3 or not all(
-            isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= 6 for j in joints
+        if (
+            not isinstance(joints, list)
+            or len(joints) != 3
+            or len(set(map(str, joints))) != 3
+            or not all(isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= 6 for j in joints)
         ):
             reader.fail("three_points.joints", f"expected three distinct platform joints from 1..6, got {joints!r}")
         return ThreePoints(joints=tuple(joints))
@@ -180,7 +183,7 @@ def _gauge(reader: _Reader, raw, variables: dict[str, Variable]) -> Gauge:
     raw = reader.mapping(raw, "gauge", ("platform_radius", "base_radius"))
     if len(raw) != 1:
         reader.fail("gauge", "expected exactly one of platform_radius, base_radius (or none)")
-    (kind, value), = raw.items()
+    ((kind, value),) = raw.items()
     value = reader.number(value, f"gauge.{kind}")
     if value <= 0:
         reader.fail(f"gauge.{kind}", f"expected a radius > 0, got {value}")
@@ -209,7 +212,9 @@ def _start(reader: _Reader, raw, index: int, variables: dict[str, Variable]) -> 
             if value != bound.lower:
                 reader.fail(f"{key}.{variable}", f"expected the fixed value {bound.lower}, got {value}")
         elif not bound.lower <= value <= bound.upper:
-            reader.fail(f"{key}.{variable}", f"expected a value within the bounds [{bound.lower}, {bound.upper}], got {value}")
+            reader.fail(
+                f"{key}.{variable}", f"expected a value within the bounds [{bound.lower}, {bound.upper}], got {value}"
+            )
         values.append(value)
     return Start(name, tuple(values))
 
@@ -231,7 +236,9 @@ def _random_starts(reader: _Reader, raw) -> tuple[dict | None, list[Start]]:
     high = reader.number(raw.get("high", 3.0), "random_starts.high", 0.0)
     if low > high:
         reader.fail("random_starts", f"expected low <= high, got low {low} > high {high}")
-    starts = [Start(f"random{i:03d}", tuple(map(float, d))) for i, d in enumerate(random_designs(count, seed, low, high))]
+    starts = [
+        Start(f"random{i:03d}", tuple(map(float, d))) for i, d in enumerate(random_designs(count, seed, low, high))
+    ]
     return {"count": count, "seed": seed, "low": low, "high": high}, starts
 
 

@@ -110,8 +110,12 @@ class _Assembly:
         constraint = psd_constraint(re, im, name, self.psd_method)
         self.constrain(constraint.g, constraint.lbg, constraint.ubg)
         size = constraint.slack.numel()
-        self._add_slack(constraint.slack, np.full(size, -np.inf), np.full(size, np.inf),
-                        lambda numeric, scalars: constraint.initial(start_matrix(numeric, scalars)))
+        self._add_slack(
+            constraint.slack,
+            np.full(size, -np.inf),
+            np.full(size, np.inf),
+            lambda numeric, scalars: constraint.initial(start_matrix(numeric, scalars)),
+        )
 
     def slack(self, symbol, lower, upper, start):
         self._add_slack(symbol, lower, upper, lambda numeric, scalars: start(numeric))
@@ -132,8 +136,14 @@ class _Assembly:
             return np.concatenate(parts) if parts else np.zeros(0)
 
         return Formulation(
-            ca.vertcat(*self.slacks), objective, ca.vertcat(*self.g), cat(self.lbg), cat(self.ubg),
-            cat(self.lower), cat(self.upper), initial,
+            ca.vertcat(*self.slacks),
+            objective,
+            ca.vertcat(*self.g),
+            cat(self.lbg),
+            cat(self.ubg),
+            cat(self.lower),
+            cat(self.upper),
+            initial,
         )
 
 
@@ -150,14 +160,23 @@ def _eigenvalue_bounds(blocks, lower: str | None, upper: str | None):
         eye = ca.SX.eye(block.size)
         if lower:
             assembly.psd_method = lower
-            assembly.psd(block.re - t * eye, block.im, f"lower{k}",
-                         lambda numeric, scalars, k=k: numeric[k] - scalars[0][0] * np.eye(numeric[k].shape[0]))
+            assembly.psd(
+                block.re - t * eye,
+                block.im,
+                f"lower{k}",
+                lambda numeric, scalars, k=k: numeric[k] - scalars[0][0] * np.eye(numeric[k].shape[0]),
+            )
         if upper:
             assembly.psd_method = upper
             position = 1 if lower else 0
-            assembly.psd(s * eye - block.re, None if block.im is None else -block.im, f"upper{k}",
-                         lambda numeric, scalars, k=k, position=position:
-                         scalars[position][0] * np.eye(numeric[k].shape[0]) - numeric[k])
+            assembly.psd(
+                s * eye - block.re,
+                None if block.im is None else -block.im,
+                f"upper{k}",
+                lambda numeric, scalars, k=k, position=position: (
+                    scalars[position][0] * np.eye(numeric[k].shape[0]) - numeric[k]
+                ),
+            )
     return assembly, t, s
 
 
@@ -192,8 +211,12 @@ def _formulate_determinant(blocks, psd_method="minors"):
         assembly.constrain(residual, np.zeros(residual.numel()), np.zeros(residual.numel()))
         lower = np.full(vector.numel(), -np.inf)
         lower[fz.diagonal_indices(block.size)] = POSITIVE_FLOOR
-        assembly.slack(vector, lower, np.full(vector.numel(), np.inf),
-                       lambda numeric, k=k: fz.factor_values(numeric[k], _is_real(numeric[k])))
+        assembly.slack(
+            vector,
+            lower,
+            np.full(vector.numel(), np.inf),
+            lambda numeric, k=k: fz.factor_values(numeric[k], _is_real(numeric[k])),
+        )
         log_det += block.multiplicity * sum(ca.log(lr[i, i]) for i in range(block.size))
     return assembly.build(-log_det)
 
@@ -208,10 +231,13 @@ def _formulate_mean_sigma(blocks, psd_method="minors"):
         square_re, square_im = fz.product(sr, si, sr, si)  # S S^H = S S for Hermitian S
         residual = fz.hermitian_residual(block.re - square_re, None if block.im is None else block.im - square_im)
         assembly.constrain(residual, np.zeros(residual.numel()), np.zeros(residual.numel()))
-        assembly.slack(vector, np.full(vector.numel(), -np.inf), np.full(vector.numel(), np.inf),
-                       lambda numeric, k=k: fz.root_values(numeric[k], _is_real(numeric[k])))
-        assembly.psd(sr, si, f"root_factor{k}",
-                     lambda numeric, scalars, k=k: fz.root_matrix(numeric[k]))
+        assembly.slack(
+            vector,
+            np.full(vector.numel(), -np.inf),
+            np.full(vector.numel(), np.inf),
+            lambda numeric, k=k: fz.root_values(numeric[k], _is_real(numeric[k])),
+        )
+        assembly.psd(sr, si, f"root_factor{k}", lambda numeric, scalars, k=k: fz.root_matrix(numeric[k]))
         trace += block.multiplicity * ca.trace(sr)
     count = sum(block.size * block.multiplicity for block in blocks)
     return assembly.build(-trace / count)

@@ -35,7 +35,9 @@ def rejected_option(options: dict) -> tuple[str, str] | None:
     for key, value in options.items():
         try:
             with _silenced_stdout():
-                ca.nlpsol("check", "ipopt", {"x": x, "f": x**2}, {"ipopt": {key: value} | QUIET_IPOPT, "print_time": False})
+                ca.nlpsol(
+                    "check", "ipopt", {"x": x, "f": x**2}, {"ipopt": {key: value} | QUIET_IPOPT, "print_time": False}
+                )
         except RuntimeError as error:
             text = str(error)
             if "No such IPOPT option" in text:

@@ -35,7 +35,6 @@ def classical_jacobian(units, rotated_platform, length):
     characteristic length (unit of length), so the angular block is per unit of L.
     """
     rows = [
-        ca.horzcat(units[i, :], ca.cross(rotated_platform[i, :], units[i, :]) / length)
-        for i in range(units.shape[0])
+        ca.horzcat(units[i, :], ca.cross(rotated_platform[i, :], units[i, :]) / length) for i in range(units.shape[0])
     ]
     return ca.vertcat(*rows)

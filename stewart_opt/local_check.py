@@ -40,8 +40,15 @@ def _cost_value(cost, design: np.ndarray) -> float:
     return cost.value(indices.sigma_M)
 
 
-def check_local_optimum(design, cost_name: str, rate_tol: float = 1e-3, gain_tol: float = 1e-6,
-                        radius: float = 1e-3, samples: int = 400, seed: int = 0) -> LocalCheck:
+def check_local_optimum(
+    design,
+    cost_name: str,
+    rate_tol: float = 1e-3,
+    gain_tol: float = 1e-6,
+    radius: float = 1e-3,
+    samples: int = 400,
+    seed: int = 0,
+) -> LocalCheck:
     """First-order and perturbation tests of `design` (5,) for `cost_name` (tolerances relative)."""
     cost = get_cost(cost_name)
     design = np.asarray(design, dtype=float)

@@ -6,7 +6,7 @@ One definition serves both uses: the NLP builder calls these Functions on SX sym
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import casadi as ca
 
@@ -35,7 +35,7 @@ def _expressions(base, platform, points_xy, pose, length):
     }
 
 
-@lru_cache(maxsize=None)
+@cache
 def general_model() -> ca.Function:
     """Function(base (6,3), platform (6,3), points (3,2), pose (6), length) -> M, J, ...
 
@@ -59,7 +59,7 @@ def general_model() -> ca.Function:
     )
 
 
-@lru_cache(maxsize=None)
+@cache
 def semi_regular_model(three_points: ThreePoints = ThreePoints()) -> ca.Function:
     """Function(design (5), pose (6), length) -> M, J, ..., base, platform, radii.
 

@@ -30,8 +30,14 @@ def draw_top_view(ax, design, title: str = "") -> None:
         for i, (x, y, _) in enumerate(points):
             angle = np.arctan2(y, x)
             offset = 0.08 * max(np.abs(base[:, :2]).max(), 1e-9)
-            ax.annotate(f"{label}{i + 1}", (x + offset * np.cos(angle), y + offset * np.sin(angle)),
-                        fontsize=7, color=colour, ha="center", va="center")
+            ax.annotate(
+                f"{label}{i + 1}",
+                (x + offset * np.cos(angle), y + offset * np.sin(angle)),
+                fontsize=7,
+                color=colour,
+                ha="center",
+                va="center",
+            )
     for a, b in zip(base, platform):
         ax.plot([a[0], b[0]], [a[1], b[1]], color="0.3", lw=1)
     values = design_vector(design)

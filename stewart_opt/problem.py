@@ -111,8 +111,10 @@ class DesignProblem:
     def numeric_blocks(self, design: np.ndarray) -> list[np.ndarray]:
         """The blocks of X = M^T M (or J^T J) at `design` (5,, user unit), as real or complex arrays."""
         parts = iter(self.block_function.call([np.asarray(design, dtype=float) / self.scale]))
-        return [np.array(next(parts)) if real else np.array(next(parts)) + 1j * np.array(next(parts))
-                for real in self.block_real]
+        return [
+            np.array(next(parts)) if real else np.array(next(parts)) + 1j * np.array(next(parts))
+            for real in self.block_real
+        ]
 
     def gauged_start(self, start) -> np.ndarray:
         """A full design start (5,) with the fixed values set, scaled into the gauge (same M)

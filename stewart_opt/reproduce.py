@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from .compare import SHORT, compare
-from .config import load_config, parse_config
+from .config import load_config
 from .costs import COSTS, get_cost
-from .design import DESIGN_NAMES, design_dict, hexagon_radius
+from .design import DESIGN_NAMES, hexagon_radius
 from .indices import evaluate_design
 from .local_check import check_local_optimum
 from .multistart import run
@@ -70,8 +70,14 @@ def fig4_indices() -> dict:
     table = {}
     for case, design in FIG4.items():
         indices = evaluate_design(design)
-        table[case] = {"design": design, "cond_J": indices.cond_J, "cond_M": indices.cond_M,
-                       "det_M": indices.det_M, "mean_sigma_M": indices.mean_sigma_M, "min_sigma_M": indices.min_sigma_M}
+        table[case] = {
+            "design": design,
+            "cond_J": indices.cond_J,
+            "cond_M": indices.cond_M,
+            "det_M": indices.det_M,
+            "mean_sigma_M": indices.mean_sigma_M,
+            "min_sigma_M": indices.min_sigma_M,
+        }
     return table
 
 
@@ -104,19 +110,21 @@ def unit_invariance() -> dict:
 def length_dependence() -> list:
     """cond(J) minimised with a fixed characteristic length L (no gauge), from the Fig. 4 designs
     and J_RANDOM_STARTS random starts; the platform radii of the solves that reach the best value."""
-    starts = [np.array(d) for d in FIG4.values()] + list(np.random.default_rng(0).uniform(0.2, 3.0, (J_RANDOM_STARTS, 5)))
+    starts = [np.array(d) for d in FIG4.values()] + list(
+        np.random.default_rng(0).uniform(0.2, 3.0, (J_RANDOM_STARTS, 5))
+    )
     rows = []
     for length in J_LENGTHS:
         # slack factors for both bounds: the minors form stalls a little above sqrt 2 on J's degenerate optimum
-        problem = build_problem("condition_number", gauge=Gauge("none"), jacobian="J", length=length,
-                                psd_method="cholesky")
+        problem = build_problem(
+            "condition_number", gauge=Gauge("none"), jacobian="J", length=length, psd_method="cholesky"
+        )
         solver = Solver(problem)
         results = [solver.solve(s, f"L={length} start {i}") for i, s in enumerate(starts)]
         good = [r for r in results if r.status == "Solve_Succeeded"]
         best = min(good, key=lambda r: r.fun) if good else None
         radii = [hexagon_radius(r.x["b1"], r.x["b2"]) for r in good if same_value(r.fun, best.fun, 1e-6)]
-        rows.append({"length": length, "best": best, "succeeded": len(good), "solves": len(results),
-                     "radii": radii})
+        rows.append({"length": length, "best": best, "succeeded": len(good), "solves": len(results), "radii": radii})
     return rows
 
 
@@ -131,25 +139,42 @@ def t_choices() -> list[tuple[str, ThreePoints]]:
 def three_point_dependence() -> list:
     """cond(M) at Fig. 4 and the best cond(M) of a small multistart, for several T choices."""
     rows = []
-    starts = [np.array(d) for d in FIG4.values()] + list(np.random.default_rng(0).uniform(0.2, 3.0, (T_RANDOM_STARTS, 5)))
+    starts = [np.array(d) for d in FIG4.values()] + list(
+        np.random.default_rng(0).uniform(0.2, 3.0, (T_RANDOM_STARTS, 5))
+    )
     for label, choice in t_choices():
         solver = Solver(build_problem("condition_number", three_points=choice))
         results = [solver.solve(s) for s in starts]
         good = [r for r in results if r.status == "Solve_Succeeded"]
         best = min(good, key=lambda r: r.fun) if good else None
-        rows.append({"label": label, "fig4": {c: evaluate_design(d, choice).cond_M for c, d in FIG4.items()},
-                     "best": best, "succeeded": len(good), "solves": len(results)})
+        rows.append(
+            {
+                "label": label,
+                "fig4": {c: evaluate_design(d, choice).cond_M for c, d in FIG4.items()},
+                "best": best,
+                "succeeded": len(good),
+                "solves": len(results),
+            }
+        )
     return rows
 
 
 def collect(config_path: Path, work_dir: Path) -> Facts:
     config = load_config(config_path)
     records = run(config, work_dir / config.name, progress=False).records
-    return Facts(fig4_indices(), local_optimality(), compare(records, list(config.costs)), records,
-                 unit_invariance(), length_dependence(), three_point_dependence())
+    return Facts(
+        fig4_indices(),
+        local_optimality(),
+        compare(records, list(config.costs)),
+        records,
+        unit_invariance(),
+        length_dependence(),
+        three_point_dependence(),
+    )
 
 
 # ---- verdicts: each a plain function of the facts, so that tests can check them ----
+
 
 def claim1_holds(facts: Facts) -> bool:
     return all(abs(row["cond_J"] - math.sqrt(2)) <= COND_J_TOL for row in facts.fig4.values())
@@ -175,8 +200,10 @@ def claim2_holds(facts: Facts) -> bool:
 
 def claim3_status(facts: Facts) -> dict[str, bool]:
     """Per other cost: are the Fig. 4 designs optimal for it (local check and multistart best)?"""
-    return {cost: bool(fig4_local_optima(facts, cost)) and len(fig4_globally_optimal(facts, cost)) == len(FIG4)
-            for cost in ("determinant", "mean_singular_value", "min_singular_value")}
+    return {
+        cost: bool(fig4_local_optima(facts, cost)) and len(fig4_globally_optimal(facts, cost)) == len(FIG4)
+        for cost in ("determinant", "mean_singular_value", "min_singular_value")
+    }
 
 
 def unit_ratios(facts: Facts) -> dict[str, float | None]:
@@ -192,15 +219,19 @@ def claim4_holds(facts: Facts) -> bool:
 
 
 def pair_holds(facts: Facts, best_of: str, optimal_for: str) -> bool:
-    return next(p["holds"] for p in facts.comparison["pairs"]
-                if p["best_of"] == best_of and p["is_optimal_for"] == optimal_for)
+    return next(
+        p["holds"] for p in facts.comparison["pairs"] if p["best_of"] == best_of and p["is_optimal_for"] == optimal_for
+    )
 
 
 def same_best_t(facts: Facts) -> list[str]:
     """T choices whose best cond(M) equals the default choice's."""
     default = facts.three_points[0]["best"]
-    return [row["label"] for row in facts.three_points[1:]
-            if row["best"] is not None and default is not None and same_value(row["best"].fun, default.fun, 1e-6)]
+    return [
+        row["label"]
+        for row in facts.three_points[1:]
+        if row["best"] is not None and default is not None and same_value(row["best"].fun, default.fun, 1e-6)
+    ]
 
 
 def det_family_cond_J_gap(facts: Facts) -> float:
@@ -211,20 +242,24 @@ def det_family_cond_J_gap(facts: Facts) -> float:
 
 # ---- rendering ----
 
+
 def _figures(facts: Facts, out_dir: Path) -> dict[str, str]:
     from matplotlib.figure import Figure
 
     from .plot import top_views
 
     names = {}
-    names["fig4"] = top_views([FIG4[c] for c in FIG4], [f"Fig. 4 ({c})" for c in FIG4], out_dir / "fig4_top_views.png",
-                              columns=3).name
+    names["fig4"] = top_views(
+        [FIG4[c] for c in FIG4], [f"Fig. 4 ({c})" for c in FIG4], out_dir / "fig4_top_views.png", columns=3
+    ).name
     designs, titles = [], []
     for cost, groups in facts.comparison["groups"].items():
         group = groups[0]
         for index, design in enumerate(group["designs"][:3]):
             designs.append(design)
-            titles.append(f"best {SHORT[cost]}" + (f" (family member {index + 1})" if group["distinct_designs"] > 1 else ""))
+            titles.append(
+                f"best {SHORT[cost]}" + (f" (family member {index + 1})" if group["distinct_designs"] > 1 else "")
+            )
     names["optima"] = top_views(designs, titles, out_dir / "optima_top_views.png", columns=3).name
 
     heights = np.linspace(0.05, 4.0, 160)
@@ -237,8 +272,12 @@ def _figures(facts: Facts, out_dir: Path) -> dict[str, str]:
         axes[0].plot(design[4], evaluate_design(design).cond_M, "ko", ms=4)
         axes[1].plot(design[4], evaluate_design(design).cond_J, "ko", ms=4)
     axes[0].set(xlabel="zp (platform circumradius 1)", ylabel="cond(M)", ylim=(1, 8), title="three-point Jacobian M")
-    axes[1].set(xlabel="zp (platform circumradius 1)", ylabel="cond(J), L = platform radius", ylim=(1, 4),
-                title="classical Jacobian J")
+    axes[1].set(
+        xlabel="zp (platform circumradius 1)",
+        ylabel="cond(J), L = platform radius",
+        ylim=(1, 4),
+        title="classical Jacobian J",
+    )
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
@@ -249,116 +288,191 @@ def _figures(facts: Facts, out_dir: Path) -> dict[str, str]:
 
 
 def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
-    lines = ["# Reproduction of the seed paper's claims", "",
-             "Generated by `stewart-opt reproduce --out docs` from the toolbox's own computations; do not edit by hand.",
-             "Designs are in the gauge platform circumradius = 1 unless said otherwise. `cond`, `det`, `mean`, `min`",
-             "are the four costs of M (`det` = |det M|, `mean`/`min` its mean and smallest singular value); `cond(J)`",
-             "uses L = platform circumradius.", ""]
+    lines = [
+        "# Reproduction of the seed paper's claims",
+        "",
+        "Generated by `stewart-opt reproduce --out docs` from the toolbox's own computations; do not edit by hand.",
+        "Designs are in the gauge platform circumradius = 1 unless said otherwise. `cond`, `det`, `mean`, `min`",
+        "are the four costs of M (`det` = |det M|, `mean`/`min` its mean and smallest singular value); `cond(J)`",
+        "uses L = platform circumradius.",
+        "",
+    ]
     ok = claim1_holds(facts)
-    lines += ["## Claim 1: cond(J) = sqrt(2) at the three Fig. 4 designs", "",
-              f"Verdict: {_verdict(ok)} (|cond(J) - sqrt 2| <= {COND_J_TOL:g}; the Fig. 4 numbers are rounded).", "",
-              "| case | design | cond(J) | cond(M) | det | mean | min |", "|---|---|---|---|---|---|---|"]
+    lines += [
+        "## Claim 1: cond(J) = sqrt(2) at the three Fig. 4 designs",
+        "",
+        f"Verdict: {_verdict(ok)} (|cond(J) - sqrt 2| <= {COND_J_TOL:g}; the Fig. 4 numbers are rounded).",
+        "",
+        "| case | design | cond(J) | cond(M) | det | mean | min |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for case, row in facts.fig4.items():
-        lines.append(f"| ({case}) | {_design_text(row['design'])} | {_g(row['cond_J'], 7)} | {_g(row['cond_M'])} | "
-                     f"{_g(row['det_M'], 7)} | {_g(row['mean_sigma_M'])} | {_g(row['min_sigma_M'])} |")
+        lines.append(
+            f"| ({case}) | {_design_text(row['design'])} | {_g(row['cond_J'], 7)} | {_g(row['cond_M'])} | "
+            f"{_g(row['det_M'], 7)} | {_g(row['mean_sigma_M'])} | {_g(row['min_sigma_M'])} |"
+        )
     lines += ["", f"![Fig. 4 designs]({figures['fig4']})", ""]
 
     cond_best = facts.comparison["groups"]["condition_number"][0]
-    lines += ["## Claim 2: minimising cond(M) gives the Fig. 4 family of local optima", "",
-              f"Verdict: {_verdict(claim2_holds(facts))}. None of the Fig. 4 designs is a local minimum of cond(M).",
-              "Each check below uses only the SVD of M: the most improving one-sided rate along a feasible coordinate",
-              "direction (step 1e-6) and the best relative gain of 400 random perturbations of relative size 1e-3.",
-              "A design passes when neither improves the cost (rate <= 1e-3 |f|, gain <= 1e-6: room for the rounding",
-              "of the Fig. 4 numbers). A failing design is followed by a local IPOPT solve started there.", "",
-              "| cost | case | value at Fig. 4 | best rate (direction) | perturbation gain | local optimum? "
-              "| local solve: status, value, design |", "|---|---|---|---|---|---|---|"]
+    lines += [
+        "## Claim 2: minimising cond(M) gives the Fig. 4 family of local optima",
+        "",
+        f"Verdict: {_verdict(claim2_holds(facts))}. None of the Fig. 4 designs is a local minimum of cond(M).",
+        "Each check below uses only the SVD of M: the most improving one-sided rate along a feasible coordinate",
+        "direction (step 1e-6) and the best relative gain of 400 random perturbations of relative size 1e-3.",
+        "A design passes when neither improves the cost (rate <= 1e-3 |f|, gain <= 1e-6: room for the rounding",
+        "of the Fig. 4 numbers). A failing design is followed by a local IPOPT solve started there.",
+        "",
+        "| cost | case | value at Fig. 4 | best rate (direction) | perturbation gain | local optimum? "
+        "| local solve: status, value, design |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for (cost, case), entry in facts.local.items():
         check, solve = entry["check"], entry["solve"]
         answer = "yes" if check.is_local_optimum else "no"
-        lines.append(f"| {cost} | ({case}) | {_g(check.value, 8)} | {_g(check.best_rate, 3)} ({check.best_direction}) | "
-                     f"{_g(check.perturbation_gain, 3)} | {answer} | {solve.status}, {_g(solve.fun, 8)}, "
-                     f"{_design_text(solve.x)} |")
-    lines += ["", f"Multistart (`configs/{config_name}.yaml`: the Fig. 4 designs, perturbations, random starts):",
-              f"the best cond(M) is {_g(cond_best['value'], 8)}, reached from {cond_best['count']} starts, at "
-              f"{cond_best['distinct_designs']} distinct spectrum(s) of M; the designs span "
-              + ", ".join(f"{n} in [{_g(lo, 4)}, {_g(hi, 4)}]" for n, (lo, hi) in cond_best["design_range"].items())
-              + ". Its cond(J) is " + _g(cond_best["values"][0]["cond_J"]) + ", not sqrt 2.", ""]
+        lines.append(
+            f"| {cost} | ({case}) | {_g(check.value, 8)} | {_g(check.best_rate, 3)} ({check.best_direction}) | "
+            f"{_g(check.perturbation_gain, 3)} | {answer} | {solve.status}, {_g(solve.fun, 8)}, "
+            f"{_design_text(solve.x)} |"
+        )
+    lines += [
+        "",
+        f"Multistart (`configs/{config_name}.yaml`: the Fig. 4 designs, perturbations, random starts):",
+        f"the best cond(M) is {_g(cond_best['value'], 8)}, reached from {cond_best['count']} starts, at "
+        f"{cond_best['distinct_designs']} distinct spectrum(s) of M; the designs span "
+        + ", ".join(f"{n} in [{_g(lo, 4)}, {_g(hi, 4)}]" for n, (lo, hi) in cond_best["design_range"].items())
+        + ". Its cond(J) is "
+        + _g(cond_best["values"][0]["cond_J"])
+        + ", not sqrt 2.",
+        "",
+    ]
 
     status = claim3_status(facts)
     all_hold = all(status.values())
-    lines += ["## Claim 3: the other three cost functions give the same optimal designs", "",
-              f"Verdict: {_verdict(None if any(status.values()) and not all_hold else all_hold)}.", ""]
+    lines += [
+        "## Claim 3: the other three cost functions give the same optimal designs",
+        "",
+        f"Verdict: {_verdict(None if any(status.values()) and not all_hold else all_hold)}.",
+        "",
+    ]
     for cost, holds in status.items():
         best = facts.comparison["groups"][cost][0]
         local = fig4_local_optima(facts, cost)
         globally = fig4_globally_optimal(facts, cost)
-        lines.append(f"- {cost}: best value {_g(best['value'], 8)} from {best['count']} starts at "
-                     f"{best['distinct_designs']} distinct design(s); Fig. 4 designs that pass the local check: "
-                     f"{', '.join(local) or 'none'}; that attain the best value: {', '.join(globally) or 'none'}. "
-                     f"Fig. 4 optimal for it: {'yes' if holds else 'no'}.")
+        lines.append(
+            f"- {cost}: best value {_g(best['value'], 8)} from {best['count']} starts at "
+            f"{best['distinct_designs']} distinct design(s); Fig. 4 designs that pass the local check: "
+            f"{', '.join(local) or 'none'}; that attain the best value: {', '.join(globally) or 'none'}. "
+            f"Fig. 4 optimal for it: {'yes' if holds else 'no'}."
+        )
     gap = det_family_cond_J_gap(facts)
     det_group = facts.comparison["groups"]["determinant"][0]
-    lines += ["", f"The determinant optima found are {det_group['distinct_designs']} distinct designs (a continuum when more "
-              f"than one), and at every one of them |cond(J) - sqrt 2| <= {_g(gap, 2)}."]
-    if pair_holds(facts, "condition_number", "min_singular_value") and pair_holds(facts, "min_singular_value",
-                                                                                  "condition_number"):
-        lines.append("The condition number and the smallest singular value of M share their best optimum; "
-                     + ("it is not a Fig. 4 design." if not claim2_holds(facts) else "it includes Fig. 4."))
-    lines += ["",
-              "| best design of | is optimal for | value there | best value |", "|---|---|---|---|"]
+    lines += [
+        "",
+        f"The determinant optima found are {det_group['distinct_designs']} distinct designs (a continuum when more "
+        f"than one), and at every one of them |cond(J) - sqrt 2| <= {_g(gap, 2)}.",
+    ]
+    if pair_holds(facts, "condition_number", "min_singular_value") and pair_holds(
+        facts, "min_singular_value", "condition_number"
+    ):
+        lines.append(
+            "The condition number and the smallest singular value of M share their best optimum; "
+            + ("it is not a Fig. 4 design." if not claim2_holds(facts) else "it includes Fig. 4.")
+        )
+    lines += ["", "| best design of | is optimal for | value there | best value |", "|---|---|---|---|"]
     for pair in facts.comparison["pairs"]:
         mark = "yes" if pair["holds"] else "no"
-        lines.append(f"| {pair['best_of']} | {pair['is_optimal_for']}: {mark} | {_g(pair['value_there'], 8)} | "
-                     f"{_g(pair['best_value'], 8)} |")
-    lines += ["", "The distinct optima of each cost (all four costs and cond(J) at the best design of each group):", "",
-              "| cost | value | starts | distinct designs | cond | det | mean | min | cond(J) | design |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+        lines.append(
+            f"| {pair['best_of']} | {pair['is_optimal_for']}: {mark} | {_g(pair['value_there'], 8)} | "
+            f"{_g(pair['best_value'], 8)} |"
+        )
+    lines += [
+        "",
+        "The distinct optima of each cost (all four costs and cond(J) at the best design of each group):",
+        "",
+        "| cost | value | starts | distinct designs | cond | det | mean | min | cond(J) | design |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for cost, groups in facts.comparison["groups"].items():
         for group in groups:
             v = group["values"][0]
-            lines.append(f"| {cost} | {_g(group['value'], 8)} | {group['count']} | {group['distinct_designs']} | "
-                         + " | ".join(_g(v[n]) for n in list(COSTS) + ["cond_J"]) + f" | {_design_text(group['designs'][0])} |")
+            lines.append(
+                f"| {cost} | {_g(group['value'], 8)} | {group['count']} | {group['distinct_designs']} | "
+                + " | ".join(_g(v[n]) for n in list(COSTS) + ["cond_J"])
+                + f" | {_design_text(group['designs'][0])} |"
+            )
     lines += ["", f"![optima]({figures['optima']})", ""]
 
     m, mm = facts.units["m"], facts.units["mm"]
     ratio = unit_ratios(facts)
-    lines += ["## Claim 4: changing metres to millimetres does not change the optimum", "",
-              f"Verdict for M: {_verdict(claim4_holds(facts))}. The singular values of M at Fig. 4 (a) in m and mm differ",
-              f"by at most {_g(facts.units['fig4a_sigma_gap'], 2)}. Minimising cond(M) from Fig. 4 (b), no gauge, bounds",
-              "[0, 10] m, and the same run with every length in mm (bounds [0, 10000] mm):", "",
-              "| unit | status | cond(M) | design |", "|---|---|---|---|",
-              f"| m | {m.status} | {_g(m.fun, 10)} | {_design_text(m.x)} |",
-              f"| mm | {mm.status} | {_g(mm.fun, 10)} | {_design_text(mm.x)} |", "",
-              "Design ratio mm / m: " + ", ".join(f"{n} {_g(r, 9) if r is not None else 'n/a'}" for n, r in ratio.items())
-              + ". (The NLP divides all lengths by a reference length in the user's unit, so IPOPT takes the same",
-              "steps in both units.)", "",
-              "Under the classical J with a *fixed* characteristic length the optimum does depend on the unit: minimising",
-              f"cond(J) with L fixed (gauge none; the Fig. 4 designs and {J_RANDOM_STARTS} random starts) gives optimal",
-              "platforms whose circumradius follows L:", "",
-              "| L | Solve_Succeeded | best cond(J) | platform circumradius of the best solves | best design |",
-              "|---|---|---|---|---|"]
+    lines += [
+        "## Claim 4: changing metres to millimetres does not change the optimum",
+        "",
+        f"Verdict for M: {_verdict(claim4_holds(facts))}. The singular values of M at Fig. 4 (a) in m and mm differ",
+        f"by at most {_g(facts.units['fig4a_sigma_gap'], 2)}. Minimising cond(M) from Fig. 4 (b), no gauge, bounds",
+        "[0, 10] m, and the same run with every length in mm (bounds [0, 10000] mm):",
+        "",
+        "| unit | status | cond(M) | design |",
+        "|---|---|---|---|",
+        f"| m | {m.status} | {_g(m.fun, 10)} | {_design_text(m.x)} |",
+        f"| mm | {mm.status} | {_g(mm.fun, 10)} | {_design_text(mm.x)} |",
+        "",
+        "Design ratio mm / m: "
+        + ", ".join(f"{n} {_g(r, 9) if r is not None else 'n/a'}" for n, r in ratio.items())
+        + ". (The NLP divides all lengths by a reference length in the user's unit, so IPOPT takes the same",
+        "steps in both units.)",
+        "",
+        "Under the classical J with a *fixed* characteristic length the optimum does depend on the unit: minimising",
+        f"cond(J) with L fixed (gauge none; the Fig. 4 designs and {J_RANDOM_STARTS} random starts) gives optimal",
+        "platforms whose circumradius follows L:",
+        "",
+        "| L | Solve_Succeeded | best cond(J) | platform circumradius of the best solves | best design |",
+        "|---|---|---|---|---|",
+    ]
     for row in facts.lengths:
         best = row["best"]
-        radii = f"{_g(min(row['radii']), 6)} to {_g(max(row['radii']), 6)} ({len(row['radii'])} solves)" if row["radii"] else "n/a"
-        lines.append(f"| {row['length']:g} | {row['succeeded']}/{row['solves']} | {_g(best.fun if best else None, 8)} | "
-                     f"{radii} | {_design_text(best.x) if best else 'n/a'} |")
-    lines += ["", "So a design optimised for cond(J) with L = 1 m is not the one optimised with L = 1 mm; M needs no L.", "",
-              f"![cond vs zp]({figures['sweep']})", "",
-              "## The choice of the three points T (not stated in the paper)", "",
-              "cond(M) depends on where T lies. For equilateral T concentric with the platform (vertices at -60, 60,",
-              "180 deg, circumradius in units of the platform's R_b) and for the joint choices, cond(M) at Fig. 4 and the",
-              f"best cond(M) from the three Fig. 4 designs and {T_RANDOM_STARTS} random starts:", "",
-              "| T | cond(M) at (a) | at (b) | at (c) | best cond(M) | succeeded | best design |",
-              "|---|---|---|---|---|---|---|"]
+        radii = (
+            f"{_g(min(row['radii']), 6)} to {_g(max(row['radii']), 6)} ({len(row['radii'])} solves)"
+            if row["radii"]
+            else "n/a"
+        )
+        lines.append(
+            f"| {row['length']:g} | {row['succeeded']}/{row['solves']} | {_g(best.fun if best else None, 8)} | "
+            f"{radii} | {_design_text(best.x) if best else 'n/a'} |"
+        )
+    lines += [
+        "",
+        "So a design optimised for cond(J) with L = 1 m is not the one optimised with L = 1 mm; M needs no L.",
+        "",
+        f"![cond vs zp]({figures['sweep']})",
+        "",
+        "## The choice of the three points T (not stated in the paper)",
+        "",
+        "cond(M) depends on where T lies. For equilateral T concentric with the platform (vertices at -60, 60,",
+        "180 deg, circumradius in units of the platform's R_b) and for the joint choices, cond(M) at Fig. 4 and the",
+        f"best cond(M) from the three Fig. 4 designs and {T_RANDOM_STARTS} random starts:",
+        "",
+        "| T | cond(M) at (a) | at (b) | at (c) | best cond(M) | succeeded | best design |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for row in facts.three_points:
         best = row["best"]
-        lines.append(f"| {row['label']} | " + " | ".join(_g(row["fig4"][c]) for c in FIG4)
-                     + f" | {_g(best.fun if best else None, 8)} | {row['succeeded']}/{row['solves']} | "
-                     + (_design_text(best.x) if best else "n/a") + " |")
+        lines.append(
+            f"| {row['label']} | "
+            + " | ".join(_g(row["fig4"][c]) for c in FIG4)
+            + f" | {_g(best.fun if best else None, 8)} | {row['succeeded']}/{row['solves']} | "
+            + (_design_text(best.x) if best else "n/a")
+            + " |"
+        )
     agree = same_best_t(facts)
-    lines += ["", "The optimal design under M is therefore a property of the formulation *and* of the choice of T, which",
-              "the paper leaves open. T choices whose best cond(M) equals the default's: " + (", ".join(agree) or "none")
-              + ".", ""]
+    lines += [
+        "",
+        "The optimal design under M is therefore a property of the formulation *and* of the choice of T, which",
+        "the paper leaves open. T choices whose best cond(M) equals the default's: "
+        + (", ".join(agree) or "none")
+        + ".",
+        "",
+    ]
     return "\n".join(lines)
 
 

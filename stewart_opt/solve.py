@@ -22,8 +22,6 @@ from .problem import DesignProblem
 MISMATCH_RTOL = 1e-6
 
 
-
-
 @dataclass(frozen=True)
 class SolveResult:
     """One IPOPT solve of one cost from one start.

@@ -41,8 +41,10 @@ def summarise(records: list[dict], costs: list[str]) -> list[CostSummary]:
         for record in pool:
             if best is None or cost.better(record["objective"], best["objective"]):
                 best = record
-        reached = 0 if best is None else sum(
-            1 for r in valued if r["success"] and same_value(r["objective"], best["objective"])
+        reached = (
+            0
+            if best is None
+            else sum(1 for r in valued if r["success"] and same_value(r["objective"], best["objective"]))
         )
         summaries.append(CostSummary(name, best, reached, len(mine), dict(Counter(r["status"] for r in mine))))
     return summaries

@@ -11,9 +11,25 @@ from stewart_opt import COSTS
 def test_bench_smoke(tmp_path):
     out = tmp_path / "bench.json"
     result = subprocess.run(
-        [sys.executable, "-m", "stewart_opt.cli", "bench", "--starts", "1", "--process-starts", "2",
-         "--parallel-starts", "4", "--memory-starts", "1", "--json", str(out)],
-        capture_output=True, text=True, timeout=600,
+        [
+            sys.executable,
+            "-m",
+            "stewart_opt.cli",
+            "bench",
+            "--starts",
+            "1",
+            "--process-starts",
+            "2",
+            "--parallel-starts",
+            "4",
+            "--memory-starts",
+            "1",
+            "--json",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
     assert result.returncode == 0, result.stderr
     assert "median-time ratio baseline / ours" in result.stdout

@@ -41,8 +41,12 @@ def test_evaluate_singular_design_is_null_with_reason():
 
 
 def test_evaluate_bad_design_is_one_clean_line():
-    for text in ("a1=two,a2=0,b1=1,b2=0,zp=1", "a1=1,a2=0,b1=1,b2=0", "a1=1,a2=0,b1=1,b2=0,zp=1,c=3",
-                 "a1=1,a2=-1,b1=1,b2=0,zp=1"):
+    for text in (
+        "a1=two,a2=0,b1=1,b2=0,zp=1",
+        "a1=1,a2=0,b1=1,b2=0",
+        "a1=1,a2=0,b1=1,b2=0,zp=1,c=3",
+        "a1=1,a2=-1,b1=1,b2=0,zp=1",
+    ):
         result = stewart_opt("evaluate", "--design", text)
         assert result.returncode == 2
         assert "Traceback" not in result.stderr

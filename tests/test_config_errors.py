@@ -73,6 +73,7 @@ def test_as_a_process_no_traceback_and_debug_shows_one(tmp_path):
     path = _write(tmp_path, GOOD.replace("[condition_number]", "[speed]"))
     plain = subprocess.run([sys.executable, "-m", "stewart_opt.cli", "run", str(path)], capture_output=True, text=True)
     assert plain.returncode == 2 and "Traceback" not in plain.stderr and "costs[0]" in plain.stderr
-    debug = subprocess.run([sys.executable, "-m", "stewart_opt.cli", "--debug", "run", str(path)],
-                           capture_output=True, text=True)
+    debug = subprocess.run(
+        [sys.executable, "-m", "stewart_opt.cli", "--debug", "run", str(path)], capture_output=True, text=True
+    )
     assert debug.returncode == 2 and "Traceback" in debug.stderr

@@ -19,8 +19,9 @@ random_starts: {count: 40, seed: 3}
 
 
 def _strip_times(records):
-    return sorted(({k: v for k, v in r.items() if k != "wall_time_s"} for r in records),
-                  key=lambda r: (r["cost"], r["start"]))
+    return sorted(
+        ({k: v for k, v in r.items() if k != "wall_time_s"} for r in records), key=lambda r: (r["cost"], r["start"])
+    )
 
 
 def _lines(path):
@@ -34,7 +35,9 @@ def test_signal_keeps_finished_solves_and_resume_completes(tmp_path, signum, wor
     out = tmp_path / "out"
     process = subprocess.Popen(
         [sys.executable, "-m", "stewart_opt.cli", "run", str(config), "--out", str(out), "--workers", workers],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     deadline = time.monotonic() + 120
     while len(_lines(out / "runs.jsonl")) < 5 and time.monotonic() < deadline and process.poll() is None:
@@ -69,4 +72,6 @@ def test_same_config_same_results_serial_and_parallel(tmp_path):
     parallel = run(config, tmp_path / "b", progress=False, workers=2).records
     assert _strip_times(serial) == _strip_times(parallel)
     on_disk = json.loads((tmp_path / "b" / "results.json").read_text())["runs"]
-    assert [(r["cost"], r["start"]) for r in on_disk] == [(c, f"random{i:03d}") for c in config.costs for i in range(40)]
+    assert [(r["cost"], r["start"]) for r in on_disk] == [
+        (c, f"random{i:03d}") for c in config.costs for i in range(40)
+    ]

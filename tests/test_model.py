@@ -48,8 +48,14 @@ def test_M_is_the_jacobian_of_leg_lengths_and_rigid_distances_semi_regular(rng, 
     np.testing.assert_allclose(np.array(out["platform"]), platform, atol=1e-12)
 
 
-@pytest.mark.parametrize("choice", [ThreePoints(), ThreePoints(joints=(2, 3, 6)),
-                                    ThreePoints(joints=None, coordinates=((0.3, 0.1), (-0.5, 0.6), (-0.2, -0.7)))])
+@pytest.mark.parametrize(
+    "choice",
+    [
+        ThreePoints(),
+        ThreePoints(joints=(2, 3, 6)),
+        ThreePoints(joints=None, coordinates=((0.3, 0.1), (-0.5, 0.6), (-0.2, -0.7))),
+    ],
+)
 def test_coefficients_sum_to_one_and_rebuild_the_joints(rng, choice):
     design = rng.uniform(0.2, 3.0, 5)
     pose = _random_pose(rng, 1.5)

@@ -2,9 +2,9 @@
 
 from pathlib import Path
 
+import derivative_free
 import numpy as np
 import pytest
-import derivative_free
 import reference
 
 from stewart_opt import COSTS, Gauge, Variable, build_problem, load_config, parse_config, run
@@ -117,8 +117,10 @@ def test_fixed_variables_and_no_gauge():
     result = Solver(build_problem("condition_number", variables, gauge=Gauge("none"))).solve([2, 0.5, 1.5, 0, 1])
     assert result.status == "Solve_Succeeded"
     assert result.x["zp"] == 1.0 and result.x["b2"] == 0.0 and result.x["b1"] <= 3.0
-    assert result.fun == pytest.approx(reference.COST_VALUES["condition_number"](
-        reference.singular_values([result.x[n] for n in DESIGN_NAMES])), rel=1e-12)
+    assert result.fun == pytest.approx(
+        reference.COST_VALUES["condition_number"](reference.singular_values([result.x[n] for n in DESIGN_NAMES])),
+        rel=1e-12,
+    )
 
 
 def test_non_convergence_is_a_result_not_a_crash():

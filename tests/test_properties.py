@@ -19,8 +19,16 @@ def architectures(draw):
     base = np.array([[draw(st.floats(-2, 2)), draw(st.floats(-2, 2)), 0.0] for _ in range(6)])
     platform = np.array([[draw(st.floats(-1, 1)), draw(st.floats(-1, 1)), 0.0] for _ in range(6)])
     points = np.array([[np.cos(a), np.sin(a)] for a in (0.0, 2.1, 4.2)]) * draw(st.floats(0.3, 1.5))
-    pose = np.array([draw(st.floats(-0.3, 0.3)), draw(st.floats(-0.3, 0.3)), draw(st.floats(0.5, 2.0)),
-                     draw(angles), draw(angles), draw(angles)])
+    pose = np.array(
+        [
+            draw(st.floats(-0.3, 0.3)),
+            draw(st.floats(-0.3, 0.3)),
+            draw(st.floats(0.5, 2.0)),
+            draw(angles),
+            draw(angles),
+            draw(angles),
+        ]
+    )
     return base, platform, points, pose
 
 
@@ -34,8 +42,12 @@ def _sigma(base, platform, points, pose):
 def test_singular_values_invariant_under_uniform_scaling(arch, scale):
     base, platform, points, pose = arch
     scaled_pose = np.concatenate([scale * pose[:3], pose[3:]])
-    np.testing.assert_allclose(_sigma(scale * base, scale * platform, scale * points, scaled_pose),
-                               _sigma(base, platform, points, pose), rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(
+        _sigma(scale * base, scale * platform, scale * points, scaled_pose),
+        _sigma(base, platform, points, pose),
+        rtol=1e-8,
+        atol=1e-12,
+    )
 
 
 @EXAMPLES
@@ -50,8 +62,12 @@ def test_singular_values_invariant_under_rotating_the_base_frame(arch, phi):
     pitch = -np.arcsin(np.clip(rotation[2, 0], -1, 1))
     yaw = np.arctan2(rotation[1, 0], rotation[0, 0])
     rotated_pose = np.concatenate([rotated_position, [roll, pitch, yaw]])
-    np.testing.assert_allclose(_sigma(base @ turn.T, platform, points, rotated_pose),
-                               _sigma(base, platform, points, pose), rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(
+        _sigma(base @ turn.T, platform, points, rotated_pose),
+        _sigma(base, platform, points, pose),
+        rtol=1e-8,
+        atol=1e-12,
+    )
 
 
 @EXAMPLES
@@ -66,20 +82,57 @@ def test_condition_number_is_at_least_one(arch):
 def test_coefficients_sum_to_one(design, joints):
     from stewart_opt import ThreePoints
 
-    out = semi_regular_model(ThreePoints(joints=joints))(design=list(design), pose=[0, 0, design[4], 0, 0, 0],
-                                                          length=1.0)
+    out = semi_regular_model(ThreePoints(joints=joints))(
+        design=list(design), pose=[0, 0, design[4], 0, 0, 0], length=1.0
+    )
     np.testing.assert_allclose(np.array(out["k"]).sum(axis=1), 1.0, atol=1e-9)
 
 
-leaves = st.one_of(st.none(), st.booleans(), st.integers(-5, 50), st.floats(allow_nan=True, allow_infinity=True),
-                   st.text(max_size=12), st.sampled_from(["condition_number", "determinant", "a1", "zp", "none"]))
-keys = st.one_of(st.sampled_from(["name", "variables", "three_points", "gauge", "costs", "initial_guesses",
-                                  "random_starts", "ipopt", "a1", "a2", "b1", "b2", "zp", "lower", "upper", "value",
-                                  "joints", "coordinates", "count", "seed", "low", "high", "platform_radius", "tol"]),
-                 st.text(max_size=8), st.integers(0, 3))
-documents = st.recursive(leaves, lambda children: st.one_of(st.lists(children, max_size=4),
-                                                            st.dictionaries(keys, children, max_size=5)),
-                         max_leaves=25)
+leaves = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-5, 50),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=12),
+    st.sampled_from(["condition_number", "determinant", "a1", "zp", "none"]),
+)
+keys = st.one_of(
+    st.sampled_from(
+        [
+            "name",
+            "variables",
+            "three_points",
+            "gauge",
+            "costs",
+            "initial_guesses",
+            "random_starts",
+            "ipopt",
+            "a1",
+            "a2",
+            "b1",
+            "b2",
+            "zp",
+            "lower",
+            "upper",
+            "value",
+            "joints",
+            "coordinates",
+            "count",
+            "seed",
+            "low",
+            "high",
+            "platform_radius",
+            "tol",
+        ]
+    ),
+    st.text(max_size=8),
+    st.integers(0, 3),
+)
+documents = st.recursive(
+    leaves,
+    lambda children: st.one_of(st.lists(children, max_size=4), st.dictionaries(keys, children, max_size=5)),
+    max_leaves=25,
+)
 
 
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])

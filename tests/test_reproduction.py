@@ -34,7 +34,8 @@ def test_claim1_cond_J_is_sqrt2(generated):
     _, facts = generated
     independent = all(
         abs(np.linalg.cond(reference.classical_J(d, reference.hexagon(d[2], d[3])[0])) - math.sqrt(2)) <= rp.COND_J_TOL
-        for d in FIG4.values())
+        for d in FIG4.values()
+    )
     assert rp.claim1_holds(facts) == independent is True
 
 
@@ -85,8 +86,9 @@ def test_determinant_maximisers_are_a_continuum_with_cond_J_sqrt2(generated):
 def test_claim4_units(generated):
     _, facts = generated
     design = FIG4["b"]
-    independent = np.allclose(reference.singular_values(1000 * design), reference.singular_values(design),
-                              rtol=1e-12, atol=0)
+    independent = np.allclose(
+        reference.singular_values(1000 * design), reference.singular_values(design), rtol=1e-12, atol=0
+    )
     assert rp.claim4_holds(facts) == independent is True
     # under J with a fixed L the optimal platform radius follows L
     for row in facts.lengths:
@@ -103,7 +105,11 @@ def test_three_points_change_the_numbers(generated):
     design = FIG4["a"]
     base, platform = reference.joints(design)
     k_default = reference.barycentric(platform[:, :2], platform[[0, 2, 4], :2])
-    small = 0.5 * reference.hexagon(design[2], design[3])[0] * np.array([[np.cos(a), np.sin(a)] for a in np.radians([-60.0, 60.0, 180.0])])
+    small = (
+        0.5
+        * reference.hexagon(design[2], design[3])[0]
+        * np.array([[np.cos(a), np.sin(a)] for a in np.radians([-60.0, 60.0, 180.0])])
+    )
     k_small = reference.barycentric(platform[:, :2], small)
 
     def cond_at(points, k):
@@ -113,5 +119,6 @@ def test_three_points_change_the_numbers(generated):
     rows = {row["label"]: row for row in facts.three_points}
     assert rows["equilateral, circumradius 0.5 R_b"]["fig4"]["a"] == pytest.approx(cond_at(small, k_small), rel=1e-10)
     assert rows["joints B1, B3, B5 (default)"]["fig4"]["a"] == pytest.approx(
-        cond_at(platform[[0, 2, 4], :2], k_default), rel=1e-10)
+        cond_at(platform[[0, 2, 4], :2], k_default), rel=1e-10
+    )
     assert abs(cond_at(small, k_small) - cond_at(platform[[0, 2, 4], :2], k_default)) > 0.1

@@ -15,8 +15,19 @@ initial_guesses:
   - {name: fig4b, a1: 2.0, a2: 0.7321, b1: 1.7321, b2: 0.0, zp: 1.0}
   - {name: other, a1: 1.3, a2: 0.4, b1: 0.7, b2: 0.9, zp: 1.1}
 """
-CONTRACT = {"cost", "start", "status", "success", "iterations", "wall_time_s", "design", "objective", "cond_M",
-            "cond_J", "sigma_M"}
+CONTRACT = {
+    "cost",
+    "start",
+    "status",
+    "success",
+    "iterations",
+    "wall_time_s",
+    "design",
+    "objective",
+    "cond_M",
+    "cond_J",
+    "sigma_M",
+}
 
 
 def _run(tmp_path, capsys, text, *extra):
