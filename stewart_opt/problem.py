@@ -103,13 +103,13 @@ class DesignProblem:
         return len(self.free)
 
     def full_design(self, x: np.ndarray) -> np.ndarray:
-        """All five design values (5,) in the user's unit from an NLP point x (fixed ones from p)."""
-        design = self.p[:5].copy()
-        design[[DESIGN_NAMES.index(n) for n in self.free]] = np.asarray(x).ravel()[: self.n_design]
-        return design * self.scale
+        """All five design values (5,) in the user's unit from an NLP point x (fixed ones exact)."""
+        design = np.array([self.variables[n].lower for n in DESIGN_NAMES])
+        design[[DESIGN_NAMES.index(n) for n in self.free]] = np.asarray(x).ravel()[: self.n_design] * self.scale
+        return design
 
     def numeric_blocks(self, design: np.ndarray) -> list[np.ndarray]:
-        """The blocks of X = M^T M (or J^T J) at `design` (5,, user unit), as real or complex arrays."""
+        """The blocks of X = M^T M (or J^T J) at `design` (5,) in the user's unit, as real or complex arrays."""
         parts = iter(self.block_function.call([np.asarray(design, dtype=float) / self.scale]))
         return [
             np.array(next(parts)) if real else np.array(next(parts)) + 1j * np.array(next(parts))

@@ -111,15 +111,16 @@ class Solver:
         """Solve from a full design start (5,) in any scale; never raises on solver failure."""
         problem = self.problem
         start = np.asarray(start_design, dtype=float)
-        message = ""
-        began = time.perf_counter()
+        message, wall = "", 0.0
         gauged = problem.gauged_start(start)
         at_start = evaluate_design(gauged, problem.three_points, length=problem.length)
         try:
             if at_start.singular and problem.cost.name in SINGULAR_START_FAILS:
                 raise ValueError(f"singular start ({at_start.reason}): the eigenvalue bounds have no interior there")
             x0 = problem.initial_point(gauged)
+            began = time.perf_counter()
             out = self._solver(x0=x0, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg, p=problem.p)
+            wall = time.perf_counter() - began  # the solve alone
             stats = self._solver.stats()
             status = str(stats.get("return_status", "unknown"))
             success = bool(stats.get("success", False))
@@ -133,7 +134,6 @@ class Solver:
             status, success, nit, nlp_value, evaluations, evaluation_time = "Invalid_Start", False, 0, None, {}, 0.0
             x = gauged[[DESIGN_NAMES.index(n) for n in problem.free]]
             message = str(error).splitlines()[0] if str(error) else type(error).__name__
-        wall = time.perf_counter() - began
         design = problem.full_design(x)
         # IPOPT may step outside the bounds by its bound_relax_factor; report the clipped point.
         for i, name in enumerate(DESIGN_NAMES):
