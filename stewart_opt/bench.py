@@ -116,12 +116,16 @@ def jit_effect(starts: list[np.ndarray], cost: str = "condition_number") -> dict
     return {"cost": cost} | timings
 
 
-def _write_config(folder: Path, count: int, seed: int, costs: list[str]) -> Path:
-    path = folder / f"bench_{count}.yaml"
-    path.write_text(
-        json.dumps({"name": f"bench_{count}", "costs": costs, "random_starts": {"count": count, "seed": seed}})
+def _timed_run(folder: Path, count: int, seed: int, costs: list[str]) -> tuple[float, float]:
+    """(wall time s, peak memory MB) of a serial `stewart-opt run` child of `count` random starts."""
+    config = folder / f"bench_{len(costs)}_{count}.yaml"
+    config.write_text(
+        json.dumps({"name": config.stem, "costs": costs, "random_starts": {"count": count, "seed": seed}})
     )
-    return path
+    out = folder / config.stem
+    return _timed_child(
+        [sys.executable, "-m", "stewart_opt.cli", "run", str(config), "--out", str(out), "--quiet", "--workers", "1"]
+    )
 
 
 def _timed_child(arguments: list[str]) -> tuple[float, float]:
@@ -137,21 +141,7 @@ def _timed_child(arguments: list[str]) -> tuple[float, float]:
 
 def whole_process(count: int, seed: int, folder: Path) -> dict:
     """`stewart-opt run` (import + build + solves) against a scipy SLSQP script, each a fresh process."""
-    config = _write_config(folder, count, seed, ["condition_number"])
-    ours, _ = _timed_child(
-        [
-            sys.executable,
-            "-m",
-            "stewart_opt.cli",
-            "run",
-            str(config),
-            "--out",
-            str(folder / "process"),
-            "--quiet",
-            "--workers",
-            "1",
-        ]
-    )
+    ours, _ = _timed_run(folder, count, seed, ["condition_number"])
     script = (
         "import numpy as np; from stewart_opt.config import random_designs; "
         "from stewart_opt.baseline import baseline_solve; "
@@ -211,21 +201,7 @@ def parallel_speedup(count: int, seed: int, folder: Path) -> dict:
 
 def peak_memory(count: int, seed: int, folder: Path) -> dict:
     """Peak resident memory of a `stewart-opt run` of all four costs from `count` random starts, serial."""
-    config = _write_config(folder, count, seed, list(COSTS))
-    wall, peak = _timed_child(
-        [
-            sys.executable,
-            "-m",
-            "stewart_opt.cli",
-            "run",
-            str(config),
-            "--out",
-            str(folder / "memory"),
-            "--quiet",
-            "--workers",
-            "1",
-        ]
-    )
+    wall, peak = _timed_run(folder, count, seed, list(COSTS))
     return {"starts": count, "solves": count * len(COSTS), "peak_rss_mb": peak, "wall_s": wall}
 
 
