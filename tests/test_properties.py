@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from stewart_opt import ConfigError, general_model, parse_config, semi_regular_model
 
-EXAMPLES = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+EXAMPLES = settings(max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 
 lengths = st.floats(0.2, 3.0)
 angles = st.floats(-0.4, 0.4)
@@ -135,7 +135,7 @@ documents = st.recursive(
 )
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(documents)
 def test_config_loader_raises_only_its_own_errors(document):
     try:
@@ -166,7 +166,7 @@ def _paths(node, prefix=()):
             yield from _paths(child, prefix + (index,))
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from(list(_paths(VALID))[1:]), documents)
 def test_config_loader_with_one_value_replaced_raises_only_its_own_errors(path, replacement):
     import copy
