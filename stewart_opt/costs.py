@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 
 from . import factorisation as fz
-from .psd import MINOR_LIMIT, hermitian_det, psd_constraint
+from .psd import MINOR_LIMIT, PsdConstraint, hermitian_det, psd_constraint
 
 #: Smallest eigenvalue bound t and Cholesky pivot the NLPs admit: keeps log() defined.
 POSITIVE_FLOOR = 1e-12
@@ -88,10 +88,10 @@ def _is_real(block) -> bool:
 class _Assembly:
     """Collects slack variables and constraints of one formulation, with their start values."""
 
-    def scalar(self, name, lower, start):
-        symbol = ca.SX.sym(name)
-        self._add_slack(symbol, [lower], [np.inf], lambda numeric, scalars: [start(numeric)])
-        return symbol
+    def __init__(self):
+        self.slacks, self.lower, self.upper = [], [], []
+        self.g, self.lbg, self.ubg = [], [], []
+        self.starts = []  # per slack block: (numeric blocks, earlier start values) -> start values
 
     def _add_slack(self, symbol, lower, upper, start):
         self.slacks.append(symbol)
@@ -99,26 +99,27 @@ class _Assembly:
         self.upper.append(np.asarray(upper, dtype=float))
         self.starts.append(start)
 
-    def __init__(self, psd_method: str = "minors"):
-        self.psd_method = psd_method
-        self.slacks, self.lower, self.upper = [], [], []
-        self.g, self.lbg, self.ubg = [], [], []
-        self.starts = []  # per slack block: (numeric blocks, earlier start values) -> start values
+    def scalar(self, name, lower, start):
+        symbol = ca.SX.sym(name)
+        self._add_slack(symbol, [lower], [np.inf], lambda numeric, scalars: [start(numeric)])
+        return symbol
 
-    def psd(self, re, im, name, start_matrix):
-        """Require re + i im >= 0; start_matrix(numeric blocks, earlier start values) -> its value at the start."""
-        constraint = psd_constraint(re, im, name, self.psd_method)
+    def slack(self, symbol, lower, upper, start):
+        self._add_slack(symbol, lower, upper, lambda numeric, scalars: start(numeric))
+
+    def psd(self, re, im, name, method, start_matrix, slack_lower=None) -> PsdConstraint:
+        """Require re + i im >= 0 written by `method`; start_matrix(numeric blocks, earlier start
+        values) -> its value at the start. slack_lower: bounds on the slack factor, if any."""
+        constraint = psd_constraint(re, im, name, method)
         self.constrain(constraint.g, constraint.lbg, constraint.ubg)
         size = constraint.slack.numel()
         self._add_slack(
             constraint.slack,
-            np.full(size, -np.inf),
+            np.full(size, -np.inf) if slack_lower is None else slack_lower,
             np.full(size, np.inf),
             lambda numeric, scalars: constraint.initial(start_matrix(numeric, scalars)),
         )
-
-    def slack(self, symbol, lower, upper, start):
-        self._add_slack(symbol, lower, upper, lambda numeric, scalars: start(numeric))
+        return constraint
 
     def constrain(self, g, lbg, ubg):
         self.g.append(g)
@@ -150,7 +151,7 @@ class _Assembly:
 def _eigenvalue_bounds(blocks, lower: str | None, upper: str | None):
     """Slacks t (lambda_min(X) >= t) and/or s (lambda_max(X) <= s), with X_k - tI >= 0, sI - X_k >= 0;
     `lower` / `upper` name the psd method of each bound (None: no such bound)."""
-    assembly = _Assembly(lower or upper)
+    assembly = _Assembly()
     t = s = None
     if lower:
         t = assembly.scalar("t", POSITIVE_FLOOR, lambda numeric: (1 - _MARGIN) * _eigen_range(numeric)[0])
@@ -159,20 +160,20 @@ def _eigenvalue_bounds(blocks, lower: str | None, upper: str | None):
     for k, block in enumerate(blocks):
         eye = ca.SX.eye(block.size)
         if lower:
-            assembly.psd_method = lower
             assembly.psd(
                 block.re - t * eye,
                 block.im,
                 f"lower{k}",
+                lower,
                 lambda numeric, scalars, k=k: numeric[k] - scalars[0][0] * np.eye(numeric[k].shape[0]),
             )
         if upper:
-            assembly.psd_method = upper
             position = 1 if lower else 0
             assembly.psd(
                 s * eye - block.re,
                 None if block.im is None else -block.im,
                 f"upper{k}",
+                upper,
                 lambda numeric, scalars, k=k, position=position: (
                     scalars[position][0] * np.eye(numeric[k].shape[0]) - numeric[k]
                 ),
@@ -197,7 +198,7 @@ def _formulate_min_sigma(blocks, psd_method="minors"):
 
 def _formulate_determinant(blocks, psd_method="minors"):
     # log |det M| = 1/2 log det X = 1/2 sum_k multiplicity_k log det X_k.
-    assembly = _Assembly(psd_method)
+    assembly = _Assembly()
     log_det = 0
     for k, block in enumerate(blocks):
         if psd_method == "minors" and block.size <= MINOR_LIMIT:
@@ -205,31 +206,23 @@ def _formulate_determinant(blocks, psd_method="minors"):
             log_det += 0.5 * block.multiplicity * ca.log(hermitian_det(block.re, block.im))
             continue
         # det X_k = prod L_ii^2 for the slack Cholesky factor X_k = L L^H with positive diagonal
-        vector, lr, li = fz.factor_symbols(f"chol{k}", block.size, block.real)
-        gram_re, gram_im = fz.product(lr, li, lr, li)
-        residual = fz.hermitian_residual(block.re - gram_re, None if block.im is None else block.im - gram_im)
-        assembly.constrain(residual, np.zeros(residual.numel()), np.zeros(residual.numel()))
-        lower = np.full(vector.numel(), -np.inf)
+        lower = np.full(fz.slack_size(block.size, block.real), -np.inf)
         lower[fz.diagonal_indices(block.size)] = POSITIVE_FLOOR
-        assembly.slack(
-            vector,
-            lower,
-            np.full(vector.numel(), np.inf),
-            lambda numeric, k=k: fz.factor_values(numeric[k], _is_real(numeric[k])),
+        factor = assembly.psd(
+            block.re, block.im, f"chol{k}", "cholesky", lambda numeric, scalars, k=k: numeric[k], slack_lower=lower
         )
-        log_det += block.multiplicity * sum(ca.log(lr[i, i]) for i in range(block.size))
+        log_det += block.multiplicity * sum(ca.log(entry) for entry in factor.diagonal)
     return assembly.build(-log_det)
 
 
 def _formulate_mean_sigma(blocks, psd_method="minors"):
     # sum sigma_i = tr sqrt(X) = sum_k multiplicity_k tr S_k, S_k the positive root of X_k:
     # S_k S_k = X_k with S_k >= 0 (the sign condition rules out the other square roots).
-    assembly = _Assembly(psd_method)
+    assembly = _Assembly()
     trace = 0
     for k, block in enumerate(blocks):
         vector, sr, si = fz.root_symbols(f"root{k}", block.size, block.real)
-        square_re, square_im = fz.product(sr, si, sr, si)  # S S^H = S S for Hermitian S
-        residual = fz.hermitian_residual(block.re - square_re, None if block.im is None else block.im - square_im)
+        residual = fz.gram_residual(block.re, block.im, sr, si)  # S S^H = S S for Hermitian S
         assembly.constrain(residual, np.zeros(residual.numel()), np.zeros(residual.numel()))
         assembly.slack(
             vector,
@@ -237,7 +230,7 @@ def _formulate_mean_sigma(blocks, psd_method="minors"):
             np.full(vector.numel(), np.inf),
             lambda numeric, k=k: fz.root_values(numeric[k], _is_real(numeric[k])),
         )
-        assembly.psd(sr, si, f"root_factor{k}", lambda numeric, scalars, k=k: fz.root_matrix(numeric[k]))
+        assembly.psd(sr, si, f"root_factor{k}", psd_method, lambda numeric, scalars, k=k: fz.root_matrix(numeric[k]))
         trace += block.multiplicity * ca.trace(sr)
     count = sum(block.size * block.multiplicity for block in blocks)
     return assembly.build(-trace / count)

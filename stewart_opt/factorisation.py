@@ -65,6 +65,15 @@ def hermitian_residual(re, im):
     return ca.vertcat(*entries)
 
 
+def gram_residual(re, im, factor_re, factor_im):
+    """Independent real entries of H - F F^H for H = re + i im and F = factor_re + i factor_im.
+
+    With F a lower triangular factor this says H = L L^H; with F Hermitian, H = S S.
+    """
+    gram_re, gram_im = product(factor_re, factor_im, factor_re, factor_im)
+    return hermitian_residual(re - gram_re, None if im is None else im - gram_im)
+
+
 def diagonal_indices(n: int) -> list[int]:
     """Positions of L's diagonal entries in the slack vector."""
     return [index for index, (i, j) in enumerate(_lower(n, False)) if i == j]

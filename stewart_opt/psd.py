@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -31,6 +31,8 @@ class PsdConstraint:
     lbg: np.ndarray
     ubg: np.ndarray
     initial: Callable[[np.ndarray], np.ndarray]
+    #: the slack factor's diagonal entries (SX), in slack order; empty for the minors form
+    diagonal: list = field(default_factory=list)
 
 
 def _entry(re, im, i, j):
@@ -87,6 +89,12 @@ def psd_constraint(re, im, name: str, method: str = "minors") -> PsdConstraint:
         return PsdConstraint(ca.SX(0, 1), g, np.zeros(g.numel()), np.full(g.numel(), np.inf), lambda h: np.zeros(0))
     real = im is None
     vector, lr, li = fz.factor_symbols(name, n, real)
-    gram_re, gram_im = fz.product(lr, li, lr, li)
-    g = fz.hermitian_residual(re - gram_re, None if real else im - gram_im)
-    return PsdConstraint(vector, g, np.zeros(g.numel()), np.zeros(g.numel()), lambda h: fz.factor_values(h, real))
+    g = fz.gram_residual(re, im, lr, li)
+    return PsdConstraint(
+        vector,
+        g,
+        np.zeros(g.numel()),
+        np.zeros(g.numel()),
+        lambda h: fz.factor_values(h, real),
+        [lr[i, i] for i in range(n)],
+    )
