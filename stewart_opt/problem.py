@@ -134,18 +134,25 @@ class DesignProblem:
         return np.concatenate([design[free_index] / self.scale, self.initial_slack(self.numeric_blocks(design))])
 
 
-def _symbolic_blocks(design, three_points: ThreePoints, jacobian: str = "M", length: float | None = None):
-    """Blocks of X = M^T M (or J^T J) at the neutral pose of `design` (SX): SymbolicBlocks and flat outputs."""
+def _block_function(three_points: ThreePoints, jacobian: str, length: float | None):
+    """Function design (5,) -> the blocks of X = M^T M (or J^T J) at the neutral pose (re, then
+    im for complex blocks), and the blocks' (real, multiplicity)."""
+    design = ca.SX.sym("design", 5)
     if jacobian == "J":
         matrix, blocks = neutral_classical_jacobian(design, length), twist_blocks()
     else:
         matrix, blocks = neutral_jacobian(design, three_points), spectral_blocks(three_points)
-    symbolic, outputs = [], []
+    outputs = []
     for block in blocks:
         re, im = block_parts(matrix, block)
-        symbolic.append(SymbolicBlock(re, im, block.multiplicity))
         outputs += [re] if im is None else [re, im]
-    return symbolic, outputs
+    return ca.Function("X_blocks", [design], outputs), [(block.real, block.multiplicity) for block in blocks]
+
+
+def _symbolic_blocks(block_function: ca.Function, structure, design) -> list[SymbolicBlock]:
+    """The blocks as SX expressions of `design` (calling an SX Function on SX inlines it)."""
+    parts = iter(block_function.call([design]))
+    return [SymbolicBlock(next(parts), None if real else next(parts), multiplicity) for real, multiplicity in structure]
 
 
 def reference_length(variables: dict[str, Variable], free: list[str], gauge: Gauge) -> float:
@@ -201,7 +208,8 @@ def build_problem(
     p_design = ca.SX.sym("design_values", 5)
     p_gauge = ca.SX.sym("gauge_value")
     design, x_design = _design_expression(free, p_design)
-    symbolic, _ = _symbolic_blocks(design, three_points, jacobian, scaled_length)
+    block_function, structure = _block_function(three_points, jacobian, scaled_length)
+    symbolic = _symbolic_blocks(block_function, structure, design)
     formulation = cost.formulate(symbolic) if psd_method is None else cost.formulate(symbolic, psd_method)
 
     constraints = [formulation.constraints]
@@ -222,8 +230,6 @@ def build_problem(
     ubx = np.concatenate([[variables[n].upper / scale for n in free], formulation.slack_upper])
     fixed_values = [variables[n].lower / scale if variables[n].fixed else 0.0 for n in DESIGN_NAMES]
     p = np.array(fixed_values + [gauge.value / scale])
-    full = ca.SX.sym("design", 5)
-    _, outputs = _symbolic_blocks(full, three_points, jacobian, scaled_length)
     return DesignProblem(
         cost=cost,
         nlp=nlp,
@@ -240,7 +246,7 @@ def build_problem(
         jacobian=jacobian,
         length=length,
         scale=scale,
-        block_function=ca.Function("X_blocks", [full], outputs),
-        block_real=tuple(block.real for block in symbolic),
+        block_function=block_function,
+        block_real=tuple(real for real, _ in structure),
         initial_slack=formulation.initial_slack,
     )
