@@ -113,8 +113,8 @@ def evaluate_design(
     if negative:
         raise ValueError(f"design variables must be >= 0 (Eq. 16): {', '.join(negative)} negative")
     reason = degeneracy(vector)
-    if reason is not None and reason.startswith("zero-size platform"):
-        return Indices(None, None, True, reason)
+    if hexagon_radius(vector[2], vector[3]) == 0.0:
+        return Indices(None, None, True, reason)  # T coincide: M cannot be formed at all
     pose = [0.0, 0.0, vector[4], 0.0, 0.0, 0.0] if pose is None else list(pose)
     if length is None:
         length = hexagon_radius(vector[2], vector[3])

@@ -30,20 +30,20 @@ class RunOutcome:
     skipped: int  # solves taken from runs.jsonl (--resume)
 
 
-# Per process: the solvers of the config being run (IPOPT instances are built once per cost).
-_SOLVERS: dict[str, Solver] = {}
-_SOLVERS_CONFIG: list[RunConfig] = []
+# Per process: the config being run and its solvers (IPOPT instances are built once per cost).
+_SOLVERS: tuple[RunConfig | None, dict[str, Solver]] = (None, {})
 _CONFIG: RunConfig | None = None
 
 
 def _solver(config: RunConfig, cost: str) -> Solver:
-    if not _SOLVERS_CONFIG or _SOLVERS_CONFIG[0] is not config:
-        _SOLVERS.clear()
-        _SOLVERS_CONFIG[:] = [config]
-    if cost not in _SOLVERS:
+    global _SOLVERS
+    if _SOLVERS[0] is not config:
+        _SOLVERS = (config, {})
+    solvers = _SOLVERS[1]
+    if cost not in solvers:
         problem = build_problem(cost, config.variables, config.three_points, config.gauge)
-        _SOLVERS[cost] = Solver(problem, config.ipopt)
-    return _SOLVERS[cost]
+        solvers[cost] = Solver(problem, config.ipopt)
+    return solvers[cost]
 
 
 def solve_task(config: RunConfig, cost: str, start: Start) -> dict:
