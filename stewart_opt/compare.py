@@ -32,10 +32,6 @@ class OptimumGroup:
     values: list[dict[str, float | None]]  # all four costs and cond_J at each of `designs`
     design_range: dict[str, list[float]]  # [min, max] of each variable over the group's solves
 
-    @property
-    def is_family(self) -> bool:
-        return len(self.designs) > 1
-
     def to_json(self) -> dict:
         return {
             "cost": self.cost,

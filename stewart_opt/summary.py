@@ -20,10 +20,6 @@ class CostSummary:
     solves: int
     statuses: dict[str, int]
 
-    @property
-    def succeeded(self) -> int:
-        return sum(n for status, n in self.statuses.items() if status == "Solve_Succeeded")
-
 
 def same_value(a: float, b: float, rtol: float = SAME_VALUE_RTOL) -> bool:
     return abs(a - b) <= rtol * max(abs(a), abs(b), 1e-300)
