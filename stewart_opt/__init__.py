@@ -1,16 +1,25 @@
-"""stewart_opt: optimal design of 6-DOF parallel manipulators with the three-point Jacobian M."""
+"""stewart_opt: optimal design of 6-DOF parallel manipulators with the three-point Jacobian M.
 
-from .config import RunConfig, load_config, parse_config
-from .costs import COSTS, get_cost
-from .design import DESIGN_NAMES, design_dict, design_vector, hexagon_radius
-from .errors import ConfigError
-from .indices import Indices, evaluate_design, evaluate_general
-from .model import general_model, neutral_jacobian, semi_regular_model
-from .multistart import run
-from .plot import draw_top_view, top_views
-from .problem import DesignProblem, Gauge, Variable, build_problem
-from .solve import Solver, SolveResult
-from .three_points import ThreePoints
+Layers, each a subpackage importing only the ones before it:
+`model` -> `nlp` -> `study` -> `report` -> `cli` (see docs/architecture.md).
+"""
+
+from .model import (
+    DESIGN_NAMES,
+    Indices,
+    ThreePoints,
+    design_dict,
+    design_vector,
+    evaluate_design,
+    evaluate_general,
+    general_model,
+    hexagon_radius,
+    neutral_jacobian,
+    semi_regular_model,
+)
+from .nlp import COSTS, DesignProblem, Gauge, Solver, SolveResult, Variable, build_problem, get_cost
+from .report import draw_top_view, top_views
+from .study import ConfigError, RunConfig, load_config, parse_config, run
 
 __all__ = [
     "COSTS",

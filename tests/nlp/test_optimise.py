@@ -8,13 +8,13 @@ import pytest
 import reference
 
 from stewart_opt import COSTS, Gauge, Variable, build_problem, load_config, parse_config, run
-from stewart_opt.design import DESIGN_NAMES, hexagon_radius
-from stewart_opt.problem import DesignProblem
-from stewart_opt.solve import Solver
-from stewart_opt.symmetry import block_parts, spectral_blocks
-from stewart_opt.three_points import ThreePoints
+from stewart_opt.model.design import DESIGN_NAMES, hexagon_radius
+from stewart_opt.model.symmetry import block_parts, spectral_blocks
+from stewart_opt.model.three_points import ThreePoints
+from stewart_opt.nlp.problem import DesignProblem
+from stewart_opt.nlp.solve import Solver
 
-CONFIG = Path(__file__).parents[1] / "configs" / "paper_fig4.yaml"
+CONFIG = Path(__file__).parents[2] / "configs" / "paper_fig4.yaml"
 UPPER = 10.0
 
 

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .costs import COSTS, get_cost
-from .design import DESIGN_NAMES
-from .indices import evaluate_design
+from ..model.design import DESIGN_NAMES
+from ..model.indices import evaluate_design
+from ..nlp.costs import COSTS, get_cost
 from .summary import SAME_VALUE_RTOL, same_value
 
 SPECTRUM_RTOL = 1e-5

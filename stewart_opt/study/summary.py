@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass
 
-from .costs import get_cost
-from .design import DESIGN_NAMES
+from ..model.design import DESIGN_NAMES
+from ..nlp.costs import get_cost
 
 #: Two objectives within this relative gap count as the same optimum.
 SAME_VALUE_RTOL = 1e-6

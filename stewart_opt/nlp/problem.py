@@ -16,11 +16,11 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..model.design import DESIGN_NAMES, hexagon_radius
+from ..model.functions import neutral_classical_jacobian, neutral_jacobian
+from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
+from ..model.three_points import ThreePoints
 from .costs import Cost, SymbolicBlock, get_cost
-from .design import DESIGN_NAMES, hexagon_radius
-from .model import neutral_classical_jacobian, neutral_jacobian
-from .symmetry import block_parts, spectral_blocks, twist_blocks
-from .three_points import ThreePoints
 
 GAUGES = ("platform_radius", "base_radius", "none")
 JACOBIANS = ("M", "J")

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import reference
 
-from stewart_opt import reproduce as rp
+from stewart_opt.report import reproduce as rp
 
-ROOT = Path(__file__).parents[1]
+ROOT = Path(__file__).parents[2]
 FIG4 = {case: np.array(design) for case, design in rp.FIG4.items()}
 
 

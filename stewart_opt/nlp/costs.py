@@ -3,7 +3,7 @@
 Each cost has two faces: `value(sigma)` from the singular values (the SVD check), and
 `formulate(blocks)` that returns slack variables, an objective to minimise and equality
 constraints whose optimum is the same value. `blocks` are the Hermitian blocks of
-X = M^T M (see `symmetry.py`): (re, im, multiplicity) with X's spectrum the union of the
+X = M^T M (see `model/symmetry.py`): (re, im, multiplicity) with X's spectrum the union of the
 blocks' spectra, each repeated `multiplicity` times. Derivations: docs/formulation.md.
 """
 

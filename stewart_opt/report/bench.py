@@ -19,14 +19,14 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from ..model.functions import neutral_jacobian
+from ..nlp.costs import COSTS, get_cost
+from ..nlp.problem import build_problem
+from ..nlp.solve import Solver
+from ..study.config import parse_config, random_designs
+from ..study.multistart import run
+from ..study.summary import same_value
 from .baseline import baseline_solve, numpy_M
-from .config import parse_config, random_designs
-from .costs import COSTS, get_cost
-from .model import neutral_jacobian
-from .multistart import run
-from .problem import build_problem
-from .solve import Solver
-from .summary import same_value
 
 PAPER_GUESSES = {
     "fig4a": (3.464, 0.0, 1.732, 0.0, 1.732),
@@ -143,8 +143,8 @@ def whole_process(count: int, seed: int, folder: Path) -> dict:
     """`stewart-opt run` (import + build + solves) against a scipy SLSQP script, each a fresh process."""
     ours, _ = _timed_run(folder, count, seed, ["condition_number"])
     script = (
-        "import numpy as np; from stewart_opt.config import random_designs; "
-        "from stewart_opt.baseline import baseline_solve; "
+        "import numpy as np; from stewart_opt.study.config import random_designs; "
+        "from stewart_opt.report.baseline import baseline_solve; "
         f"[baseline_solve('condition_number', s, 'SLSQP') for s in random_designs({count}, {seed}, 0.2, 3.0)]"
     )
     slsqp, _ = _timed_child([sys.executable, "-c", script])

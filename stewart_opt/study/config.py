@@ -24,12 +24,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .costs import COSTS
-from .design import DESIGN_NAMES, hexagon_radius
+from ..model.design import DESIGN_NAMES, hexagon_radius
+from ..model.three_points import ThreePoints
+from ..nlp.costs import COSTS
+from ..nlp.ipopt_options import rejected_option
+from ..nlp.problem import DEFAULT_UPPER, Gauge, Variable
 from .errors import ConfigError
-from .ipopt_options import rejected_option
-from .problem import DEFAULT_UPPER, Gauge, Variable
-from .three_points import ThreePoints
 
 TOP_KEYS = ("name", "variables", "three_points", "gauge", "costs", "initial_guesses", "random_starts", "ipopt")
 

@@ -8,7 +8,7 @@ import reference
 from conftest import FIG4
 
 from stewart_opt import ThreePoints, evaluate_design, evaluate_general, general_model, semi_regular_model
-from stewart_opt.design import hexagon_radius
+from stewart_opt.model.design import hexagon_radius
 
 
 def _random_pose(rng, height):

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .costs import get_cost
+from ..nlp.costs import get_cost
 
 SIXTY = np.pi / 3
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure  # no pyplot: saving figures never touches the user's backend
 
-from .design import DESIGN_NAMES, design_vector
-from .model import semi_regular_model
+from ..model.design import DESIGN_NAMES, design_vector
+from ..model.functions import semi_regular_model
 
 
 def joints(design) -> tuple[np.ndarray, np.ndarray]:

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .design import DESIGN_NAMES, design_dict
-from .indices import Indices, evaluate_design
+from ..model.design import DESIGN_NAMES, design_dict
+from ..model.indices import Indices, evaluate_design
 from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
 from .problem import DesignProblem
 

@@ -1,6 +1,6 @@
 """Smooth, exact constraints "H >= 0" (positive semidefinite) for a Hermitian block H = re + i im.
 
-- Blocks up to 3x3 (the symmetric case, see symmetry.py): Sylvester's criterion for
+- Blocks up to 3x3 (the symmetric case, see model/symmetry.py): Sylvester's criterion for
   semidefiniteness, every principal minor >= 0: 7 polynomial inequalities, no extra variables.
   At a design where the smallest eigenvalue is simple, the active minor (the determinant) has
   a non-zero gradient, so the constraint qualification holds.

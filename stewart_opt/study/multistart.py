@@ -14,10 +14,10 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..nlp.problem import build_problem
+from ..nlp.solve import Solver
 from .config import RunConfig, Start
-from .problem import build_problem
 from .records import RESULTS_FILE, RunLog, read_runs, run_key, write_json_atomic
-from .solve import Solver
 
 #: Use a process pool from this many solves on (below it the pool start-up is not worth it).
 PARALLEL_FROM = 40

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .design import DESIGN_NAMES, design_vector, hexagon_radius
-from .model import general_model, semi_regular_model
+from .functions import general_model, semi_regular_model
 from .three_points import ThreePoints
 
 #: sigma_min / sigma_max at or below this counts as singular (a few ulps of a 9x9 SVD).

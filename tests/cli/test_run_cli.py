@@ -6,7 +6,7 @@ import pytest
 import reference
 
 from stewart_opt.cli import main
-from stewart_opt.design import DESIGN_NAMES
+from stewart_opt.model.design import DESIGN_NAMES
 
 BASE = """
 name: small

@@ -13,17 +13,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .compare import SHORT, compare
-from .config import load_config
-from .costs import COSTS, get_cost
-from .design import DESIGN_NAMES, hexagon_radius
-from .indices import evaluate_design
-from .local_check import check_local_optimum
-from .multistart import run
-from .problem import Gauge, Variable, build_problem
-from .solve import Solver
-from .summary import same_value
-from .three_points import ThreePoints
+from ..model.design import DESIGN_NAMES, hexagon_radius
+from ..model.indices import evaluate_design
+from ..model.three_points import ThreePoints
+from ..nlp.costs import COSTS, get_cost
+from ..nlp.problem import Gauge, Variable, build_problem
+from ..nlp.solve import Solver
+from ..study.compare import SHORT, compare
+from ..study.config import load_config
+from ..study.local_check import check_local_optimum
+from ..study.multistart import run
+from ..study.summary import same_value
 
 #: The three optimal designs of the paper's Fig. 4, as printed there (rounded).
 FIG4 = {
@@ -287,7 +287,7 @@ def _figures(facts: Facts, out_dir: Path) -> dict[str, str]:
     return names
 
 
-def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
+def _intro() -> list[str]:
     lines = [
         "# Reproduction of the seed paper's claims",
         "",
@@ -297,6 +297,12 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
         "uses L = platform circumradius.",
         "",
     ]
+    return lines
+
+
+def _claim1(facts: Facts, figures: dict[str, str]) -> list[str]:
+    """Claim 1: cond(J) = sqrt 2 at Fig. 4."""
+    lines: list[str] = []
     ok = claim1_holds(facts)
     lines += [
         "## Claim 1: cond(J) = sqrt(2) at the three Fig. 4 designs",
@@ -313,6 +319,12 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
         )
     lines += ["", f"![Fig. 4 designs]({figures['fig4']})", ""]
 
+    return lines
+
+
+def _claim2(facts: Facts, config_name: str) -> list[str]:
+    """Claim 2: the Fig. 4 family as local optima of cond(M)."""
+    lines: list[str] = []
     cond_best = facts.comparison["groups"]["condition_number"][0]
     lines += [
         "## Claim 2: minimising cond(M) gives the Fig. 4 family of local optima",
@@ -347,6 +359,12 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
         "",
     ]
 
+    return lines
+
+
+def _claim3(facts: Facts, figures: dict[str, str]) -> list[str]:
+    """Claim 3: the other costs' optima, and which costs share them."""
+    lines: list[str] = []
     status = claim3_status(facts)
     all_hold = all(status.values())
     lines += [
@@ -403,6 +421,12 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
             )
     lines += ["", f"![optima]({figures['optima']})", ""]
 
+    return lines
+
+
+def _claim4(facts: Facts, figures: dict[str, str]) -> list[str]:
+    """Claim 4: metres against millimetres, and L under J."""
+    lines: list[str] = []
     m, mm = facts.units["m"], facts.units["mm"]
     ratio = unit_ratios(facts)
     lines += [
@@ -446,6 +470,14 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
         "",
         f"![cond vs zp]({figures['sweep']})",
         "",
+    ]
+    return lines
+
+
+def _three_points(facts: Facts) -> list[str]:
+    """The choice of T, which the paper leaves open."""
+    lines: list[str] = []
+    lines = [
         "## The choice of the three points T (not stated in the paper)",
         "",
         "cond(M) depends on where T lies. For equilateral T concentric with the platform (vertices at -60, 60,",
@@ -473,7 +505,21 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
         + ".",
         "",
     ]
-    return "\n".join(lines)
+
+    return lines
+
+
+def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
+    """The whole report as Markdown: one section per claim, then the choice of T."""
+    sections = [
+        _intro(),
+        _claim1(facts, figures),
+        _claim2(facts, config_name),
+        _claim3(facts, figures),
+        _claim4(facts, figures),
+        _three_points(facts),
+    ]
+    return "\n".join(line for section in sections for line in section)
 
 
 def reproduce(out_dir: Path, config_path: Path) -> tuple[Path, Facts]:

@@ -1,0 +1,8 @@
+"""Reports: figures, the reproduction report, the benchmark and its scipy baseline.
+
+Imports from every layer below (`model`, `nlp`, `study`).
+"""
+
+from .plot import draw_top_view, top_views
+
+__all__ = ["draw_top_view", "top_views"]
