@@ -1,22 +1,24 @@
-"""Multistart: every cost from every start, serial or over a process pool, with a progress bar.
+"""Multistart: every cost from every start, serial, over a process pool or on a Dask cluster.
 
-Each finished solve goes to DIR/runs.jsonl at once; results.json is rewritten atomically at
-the end and on interruption, so no finished solve is lost.
+Each finished solve goes to DIR/runs.jsonl as it completes; results.json is rewritten
+atomically at the end and on interruption, so no finished solve is lost. The backends are in
+`execution`; `solve_task` is what every worker runs.
 """
 
 from __future__ import annotations
 
-import multiprocessing
+import json
 import os
 import signal
-import sys
-from collections.abc import Callable, Iterator
+from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..nlp.problem import build_problem
 from ..nlp.solve import Solver
 from .config import RunConfig, Start
+from .execution import Progress, map_tasks, stop_on_signals
 from .records import RESULTS_FILE, RunLog, read_runs, run_key, write_json_atomic
 
 #: Use a process pool from this many solves on (below it the pool start-up is not worth it).
@@ -30,38 +32,35 @@ class RunOutcome:
     skipped: int  # solves taken from runs.jsonl (--resume)
 
 
-# Per process: the config being run and its solvers (IPOPT instances are built once per cost).
-_SOLVERS: tuple[RunConfig | None, dict[str, Solver]] = (None, {})
-_CONFIG: RunConfig | None = None
+# Per process: the most recently used solvers, keyed by what defines the NLP. Tasks arrive as
+# plain (unpickled) configs, so the key is the config's value, not its identity.
+_SOLVERS: OrderedDict[str, Solver] = OrderedDict()
+#: Solvers kept per process (a sweep visits its grid points one after the other).
+SOLVER_CACHE_SIZE = 16
+_NOT_IN_THE_NLP = ("name", "starts", "initial_guesses", "random_starts")
+
+
+def _problem_key(config: RunConfig, cost: str) -> str:
+    """What the NLP of `cost` depends on: the resolved config without its name and starts."""
+    resolved = {k: v for k, v in config.to_dict().items() if k not in _NOT_IN_THE_NLP}
+    return json.dumps([cost, resolved], sort_keys=True, default=str)
 
 
 def _solver(config: RunConfig, cost: str) -> Solver:
-    global _SOLVERS
-    if _SOLVERS[0] is not config:
-        _SOLVERS = (config, {})
-    solvers = _SOLVERS[1]
-    if cost not in solvers:
-        problem = build_problem(cost, config.variables, config.three_points, config.gauge)
-        solvers[cost] = Solver(problem, config.ipopt)
-    return solvers[cost]
+    key = _problem_key(config, cost)
+    if key in _SOLVERS:
+        _SOLVERS.move_to_end(key)
+        return _SOLVERS[key]
+    problem = build_problem(cost, config.variables, config.three_points, config.gauge)
+    _SOLVERS[key] = Solver(problem, config.ipopt)
+    while len(_SOLVERS) > SOLVER_CACHE_SIZE:
+        _SOLVERS.popitem(last=False)
+    return _SOLVERS[key]
 
 
 def solve_task(config: RunConfig, cost: str, start: Start) -> dict:
     """One solve as its results.json record (solvers are built once per process and cost)."""
     return _solver(config, cost).solve(start.design, start.name).to_json()
-
-
-def _worker_init(config: RunConfig) -> None:
-    global _CONFIG
-    _CONFIG = config
-    # the parent handles Ctrl-C; workers just get terminated
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
-def _worker_solve(task: tuple[int, str, Start]) -> tuple[int, dict]:
-    index, cost, start = task
-    return index, solve_task(_CONFIG, cost, start)
 
 
 def tasks(config: RunConfig) -> list[tuple[int, str, Start]]:
@@ -71,40 +70,6 @@ def tasks(config: RunConfig) -> list[tuple[int, str, Start]]:
 
 def default_workers(n_tasks: int) -> int:
     return min(os.cpu_count() or 1, 8) if n_tasks >= PARALLEL_FROM else 1
-
-
-def _iterate(config: RunConfig, todo: list, workers: int) -> Iterator[tuple[int, dict]]:
-    if workers <= 1:
-        for index, cost, start in todo:
-            yield index, solve_task(config, cost, start)
-        return
-    context = multiprocessing.get_context("fork" if sys.platform != "win32" else "spawn")
-    pool = context.Pool(workers, initializer=_worker_init, initargs=(config,))
-    try:
-        yield from pool.imap_unordered(_worker_solve, todo, chunksize=max(1, len(todo) // (8 * workers)))
-        pool.close()
-    finally:
-        pool.terminate()
-        pool.join()
-
-
-class _Progress:
-    """A one-line progress bar on stderr, shown only on a terminal."""
-
-    def __init__(self, total: int, enabled: bool):
-        self.total, self.done, self.enabled = total, 0, enabled and sys.stderr.isatty()
-
-    def step(self, label: str) -> None:
-        self.done += 1
-        if self.enabled:
-            width = 30
-            filled = width * self.done // max(self.total, 1)
-            sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} {label:<40.40}")
-            sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
 
 
 def results_payload(config: RunConfig, records: list[dict]) -> dict:
@@ -121,9 +86,12 @@ def run(
     workers: int | None = None,
     progress: bool = True,
     on_record: Callable[[dict], None] | None = None,
+    scheduler: str | None = None,
 ) -> RunOutcome:
     """Solve every cost from every start; records land in out_dir/runs.jsonl as they finish.
 
+    workers: local processes [all cores from PARALLEL_FROM solves on]; scheduler: a Dask
+    scheduler address (tcp://host:port), then every solve is a task on that cluster.
     With resume, solves already in runs.jsonl are kept and skipped. SIGINT/SIGTERM stop the
     run cleanly: results.json then holds every finished solve and `interrupted` is True.
     """
@@ -134,35 +102,21 @@ def run(
     todo = [t for t in tasks(config) if (t[1], t[2].name) not in known]
     workers = default_workers(len(todo)) if workers is None else max(1, workers)
     log = RunLog(out_dir, fresh=not resume)
-    bar = _Progress(len(todo), progress)
-    stop_requested = []
-
-    def stop(signum, frame):
-        # The solve in progress takes milliseconds: let it finish and land, then stop. Raising
-        # here would be swallowed by CasADi's own interrupt check and end that solve as failed.
-        # A second signal stops at once.
-        if stop_requested:
-            raise KeyboardInterrupt
-        stop_requested.append(signum)
-
-    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
-    results = _iterate(config, todo, workers)
-    try:
-        for _, record in results:
-            records.append(record)
-            log.append(record)
-            bar.step(f"{record['cost']} {record['start']}")
-            if on_record:
-                on_record(record)
-            if stop_requested:
-                break
-    except KeyboardInterrupt:
-        stop_requested.append(signal.SIGINT)
-    finally:
-        results.close()  # terminates the pool, if any
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-        bar.close()
-        log.close()
-        write_json_atomic(out_dir / RESULTS_FILE, results_payload(config, records))
-    return RunOutcome(records, bool(stop_requested), len(known))
+    bar = Progress(len(wanted), config.name, progress, initial=len(records))
+    with stop_on_signals() as stop:
+        results = map_tasks(solve_task, [(config, cost, start) for _, cost, start in todo], workers, scheduler, stop)
+        try:
+            for _, record in results:
+                records.append(record)
+                log.append(record)
+                bar.step(record["success"])
+                if on_record:
+                    on_record(record)
+        except KeyboardInterrupt:
+            stop.request(signal.SIGINT)
+        finally:
+            results.close()  # ends the workers of an interrupted run
+            bar.close()
+            log.close()
+            write_json_atomic(out_dir / RESULTS_FILE, results_payload(config, records))
+    return RunOutcome(records, bool(stop) and len(records) < len(wanted), len(known))

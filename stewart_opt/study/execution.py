@@ -1,0 +1,263 @@
+"""Execution backends behind one seam: map a task function over tasks, yield results as they land.
+
+`map_tasks(function, tasks, workers=..., scheduler=...)` runs `function(*task)` for every task
+serially, over a local process pool (`workers` > 1) or as tasks on a Dask cluster (`scheduler`
+= "tcp://host:port"), and yields `(index, result)` in completion order, one at a time, so the
+caller can write each result down before the next arrives. Tasks carry plain data (a config and
+a start); each worker process builds and caches its own NLP (see `multistart.solve_task`).
+
+Stopping: `stop_on_signals()` turns the first SIGINT/SIGTERM into a request that `map_tasks`
+honours within a fraction of a second: nothing new is started, the solves in flight finish and
+are yielded, then it returns. A second signal stops at once (KeyboardInterrupt).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+#: How often (s) a waiting loop looks at the stop request.
+POLL_S = 0.1
+
+#: Linux prctl option: signal the child when its parent dies.
+_PR_SET_PDEATHSIG = 1
+
+
+class StopRequest:
+    """Set by a signal handler; read by `map_tasks` between results."""
+
+    def __init__(self):
+        self.signals: list[int] = []
+
+    def __bool__(self) -> bool:
+        return bool(self.signals)
+
+    def request(self, signum: int) -> None:
+        self.signals.append(signum)
+
+
+NEVER = StopRequest()
+
+
+@contextlib.contextmanager
+def stop_on_signals() -> Iterator[StopRequest]:
+    """Install SIGINT/SIGTERM handlers for the block; the first signal requests a stop, the second interrupts."""
+    stop = StopRequest()
+
+    def handler(signum, frame):
+        # Raising at the first signal would be swallowed by CasADi's own interrupt check inside a
+        # serial solve and end that solve as failed: record the request, let the solve land.
+        if stop:
+            raise KeyboardInterrupt
+        stop.request(signum)
+
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+def die_with_parent() -> None:
+    """Make this (child) process end when its parent does, even after SIGKILL of the parent.
+
+    Linux: prctl(PR_SET_PDEATHSIG, SIGKILL); elsewhere a daemon thread watching the parent's pid.
+    """
+    parent = os.getppid()
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0:
+            if os.getppid() != parent:  # the parent died before prctl took effect
+                os._exit(1)
+            return
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
+def _pool_worker_init() -> None:
+    die_with_parent()
+    # Ctrl-C reaches the whole process group: the parent decides, workers only get terminated.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def map_tasks(
+    function: Callable,
+    tasks: Sequence[tuple],
+    workers: int = 1,
+    scheduler: str | None = None,
+    stop: StopRequest = NEVER,
+) -> Iterator[tuple[int, object]]:
+    """Yield (index into tasks, function(*task)) for every task, as each one completes.
+
+    workers: local processes (1: serial, in this process); scheduler: a Dask scheduler address
+    (then workers is ignored: the cluster's workers run the tasks). `function` must be importable
+    by name (a module-level function) for the pool and Dask backends.
+    """
+    if scheduler:
+        yield from _dask(function, tasks, scheduler, stop)
+    elif workers <= 1 or len(tasks) <= 1:
+        yield from _serial(function, tasks, stop)
+    else:
+        yield from _pool(function, tasks, workers, stop)
+
+
+def _serial(function, tasks, stop) -> Iterator[tuple[int, object]]:
+    for index, task in enumerate(tasks):
+        if stop:
+            return
+        result = function(*task)
+        if len(stop.signals) > 1:
+            # the second signal interrupted this solve: its result is not a finished solve
+            raise KeyboardInterrupt
+        yield index, result
+
+
+def _pool(function, tasks, workers, stop) -> Iterator[tuple[int, object]]:
+    context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    executor = ProcessPoolExecutor(workers, mp_context=context, initializer=_pool_worker_init)
+    # A short queue: results stream back one by one and a stop waits for few solves.
+    window = 2 * workers
+    pending = iter(enumerate(tasks))
+    running: dict = {}
+    finished = False
+    try:
+        while True:
+            while not stop and len(running) < window:
+                item = next(pending, None)
+                if item is None:
+                    break
+                index, task = item
+                running[executor.submit(function, *task)] = index
+            if not running:
+                break
+            if stop:
+                for future in list(running):
+                    if future.cancel():
+                        del running[future]
+            done, _ = wait(running, timeout=POLL_S, return_when=FIRST_COMPLETED)
+            for future in done:
+                yield running.pop(future), future.result()
+        finished = True
+    finally:
+        executor.shutdown(wait=finished, cancel_futures=True)
+        if not finished:
+            # ProcessPoolExecutor has no public terminate: end the workers of an interrupted run now
+            for process in list(getattr(executor, "_processes", {}).values()):
+                process.terminate()
+            for process in list(getattr(executor, "_processes", {}).values()):
+                process.join()
+
+
+#: One solve at a time per worker process, whatever the worker's thread count (IPOPT's MUMPS is
+#: not thread-safe).
+_SOLVE_LOCK = threading.Lock()
+
+
+def _dask_task(function, *task):
+    with _SOLVE_LOCK:
+        return function(*task)
+
+
+def _dask(function, tasks, scheduler, stop) -> Iterator[tuple[int, object]]:
+    try:
+        from distributed import Client
+    except ImportError as error:  # pragma: no cover - the cluster extra is missing
+        raise ImportError('--scheduler needs Dask distributed: pip install -e ".[cluster]"') from error
+    with Client(scheduler, set_as_default=False) as client:
+        yield from _dask_stream(client, function, tasks, stop)
+
+
+def _dask_stream(client, function, tasks, stop) -> Iterator[tuple[int, object]]:
+    """Submit a rolling window of tasks (pure=False: every solve runs) and yield them as completed."""
+    from distributed import wait as dask_wait
+
+    pending = iter(enumerate(tasks))
+    running: dict = {}
+    slots_checked, slots = 0.0, 1
+    try:
+        while True:
+            if time.monotonic() - slots_checked > 1.0:
+                slots = max(1, sum(client.nthreads().values()))
+                slots_checked = time.monotonic()
+            while not stop and len(running) < 2 * slots:
+                item = next(pending, None)
+                if item is None:
+                    break
+                index, task = item
+                running[client.submit(_dask_task, function, *task, pure=False)] = index
+            if not running:
+                break
+            try:
+                done = dask_wait(list(running), timeout=POLL_S, return_when="FIRST_COMPLETED").done
+            except TimeoutError:  # nothing finished yet: look at the stop request again
+                continue
+            for future in done:
+                index = running.pop(future)
+                # a worker lost mid-task makes the scheduler run the task elsewhere; an error in
+                # the task itself is raised here
+                yield index, future.result()
+    finally:
+        if running:
+            client.cancel(list(running))
+
+
+class Progress:
+    """A tqdm bar on stderr (done/total, failures, time left) when stdout is a terminal.
+
+    Off a terminal the bar is silent and `close()` prints one summary line instead.
+    total: every task of the job; initial: those already done before (a resumed run).
+    """
+
+    def __init__(self, total: int, description: str, enabled: bool = True, initial: int = 0, unit: str = "solve"):
+        from tqdm import tqdm
+
+        self.enabled = enabled
+        self.interactive = enabled and sys.stdout.isatty() and sys.stderr.isatty()
+        self.description, self.unit, self.failed = description, unit, 0
+        self.began = time.perf_counter()
+        self.bar = tqdm(
+            total=total,
+            initial=initial,
+            desc=description,
+            unit=unit,
+            file=sys.stderr,
+            disable=not self.interactive,
+            dynamic_ncols=True,
+        )
+        self.done = initial
+
+    def step(self, success: bool = True) -> None:
+        """One more task finished (a failure if not success)."""
+        self.done += 1
+        if not success:
+            self.failed += 1
+            self.bar.set_postfix(failed=self.failed, refresh=False)
+        self.bar.update()
+
+    def close(self) -> None:
+        self.bar.close()
+        if self.enabled and not self.interactive:
+            elapsed = time.perf_counter() - self.began
+            print(
+                f"{self.description}: {self.done}/{self.bar.total} {self.unit}s done, {self.failed} failed,"
+                f" {elapsed:.1f} s",
+                file=sys.stderr,
+            )
