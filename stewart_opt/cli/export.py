@@ -1,0 +1,67 @@
+"""`stewart-opt export`: a design as a MuJoCo model (MJCF)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..model.design import DESIGN_NAMES, design_vector, parse_design
+from ..study.errors import ConfigError
+from ..study.tables import best_record, read_records
+from .common import EXIT_OK
+
+
+def chosen_record(directory: str, cost: str | None) -> dict:
+    """The verified best successful record of `cost` in a results directory (ConfigError if none)."""
+    config, records = read_records(directory)
+    costs = list(config.get("costs") or dict.fromkeys(r["cost"] for r in records))
+    if cost is None:
+        if len(costs) != 1:
+            raise ConfigError(directory, "--cost", f"the run has costs {', '.join(costs)}; choose one with --cost")
+        cost = costs[0]
+    elif cost not in costs:
+        raise ConfigError(directory, "--cost", f"unknown cost {cost!r}; the run has {', '.join(costs)}")
+    record = best_record(records, cost)
+    if record is None:
+        raise ConfigError(directory, "--cost", f"no successful solve of {cost} to export")
+    return record
+
+
+def cmd_export(args) -> int:
+    from ..report.mjcf import Dynamics, write_mjcf
+
+    if (args.design is None) == (args.source is None):
+        raise ConfigError("export", "", "give --design or --from DIR (one of them)")
+    leg_range = None
+    if args.design is not None:
+        try:
+            design = design_vector(parse_design(args.design))
+        except ValueError as error:
+            raise ConfigError("--design", "", str(error)) from None
+        what = "design"
+    else:
+        record = chosen_record(args.source, args.cost)
+        design = design_vector(record["design"])
+        workspace = record.get("workspace") if isinstance(record.get("workspace"), dict) else {}
+        # a workspace run's actuators must reach every leg length its workspace needs
+        leg_range = workspace.get("leg_range")
+        what = f"{record['cost']} best (start {record['start']}, objective {record.get('objective')})"
+    if not args.unit_m > 0:
+        raise ConfigError("--unit-m", "", f"expected metres per design unit > 0, got {args.unit_m}")
+    try:
+        path = write_mjcf(design, Path(args.mjcf), leg_range=leg_range, dynamics=Dynamics(unit_m=args.unit_m))
+    except ValueError as error:
+        raise ConfigError("--design" if args.design else args.source, "", str(error)) from None
+    values = ", ".join(f"{n}={v:.6g}" for n, v in zip(DESIGN_NAMES, design))
+    ranges = "" if leg_range is None else " with the workspace's leg-length ranges as ctrlrange"
+    print(f"mjcf: {path} ({what}: {values}){ranges}")
+    return EXIT_OK
+
+
+def add_parser(commands) -> None:
+    command = commands.add_parser("export", help="a design as a MuJoCo model (MJCF)")
+    command.add_argument("--design", help="a1=..,a2=..,b1=..,b2=..,zp=..")
+    command.add_argument("--from", dest="source", metavar="DIR", help="results directory: its verified best design")
+    command.add_argument("--cost", help="which cost's best (with --from; needed when the run has several)")
+    command.add_argument("--mjcf", required=True, metavar="FILE.xml", help="MJCF file to write")
+    command.add_argument("--unit-m", type=float, default=1.0, help="metres per design unit, for gravity [1]")
+    command.set_defaults(handler=cmd_export)

@@ -1,0 +1,51 @@
+"""`stewart-opt view`: an interactive 3-D view (one self-contained HTML file) of designs."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..model.design import parse_design
+from ..study.errors import ConfigError
+from ..study.tables import MissingExtra
+from .common import EXIT_INPUT, EXIT_OK
+
+
+def cmd_view(args) -> int:
+    from ..report.view import view, write_view
+
+    if (args.directory is None) == (not args.design):
+        raise ConfigError("view", "", "give a results directory DIR or --design (not both)")
+    if args.directory is not None and not Path(args.directory).is_dir():
+        raise ConfigError(args.directory, "", "expected a results directory (holding results.json)")
+    out = Path(args.out) if args.out else (Path(args.directory) / "view.html" if args.directory else None)
+    if out is None:
+        raise ConfigError("--out", "", "expected the HTML file to write (e.g. --out view.html)")
+    try:
+        if args.design:
+            designs = []
+            for text in args.design:
+                try:
+                    designs.append(parse_design(text))
+                except ValueError as error:
+                    raise ConfigError("--design", "", str(error)) from None
+            figure = view(designs=designs)
+        else:
+            try:
+                figure = view(args.directory, cost=args.cost)
+            except ValueError as error:
+                raise ConfigError(args.directory, "--cost" if args.cost else "", str(error)) from None
+    except MissingExtra as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_INPUT
+    print(f"view: {write_view(figure, out)}")
+    return EXIT_OK
+
+
+def add_parser(commands) -> None:
+    command = commands.add_parser("view", help="interactive 3-D view of designs as one self-contained HTML file")
+    command.add_argument("directory", nargs="?", help="results directory: the verified best design of each cost")
+    command.add_argument("--design", action="append", help="a design instead (repeat for several): a1=..,a2=..,...")
+    command.add_argument("--cost", help="only this cost's best design (with DIR)")
+    command.add_argument("--out", help="HTML file to write [DIR/view.html]")
+    command.set_defaults(handler=cmd_view)

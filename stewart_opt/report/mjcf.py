@@ -1,0 +1,213 @@
+"""A MuJoCo model (MJCF) of a design: base, platform, six actuated legs in closed chains.
+
+Layout of the model (lengths in the design's unit, everywhere):
+
+- body `base` at the world origin, with no joint (fixed), frame = the base frame (joints A_i at z = 0);
+- body `platform` with a free joint `platform_free`; its frame is the platform frame (origin at the
+  platform centre, z along its normal) and its model pose, hence `qpos0` (what `mj_resetData`
+  gives), is the neutral pose [0, 0, zp];
+- leg i (i = 1..6): body `leg{i}_cylinder` on a ball joint `leg{i}_base` at A_i (z axis along the
+  leg), child body `leg{i}_rod` on a slide joint `leg{i}_slide` along it. The slide joint's
+  value *is* the leg length (distance between the joint centres): its `ref` is the neutral
+  length. The rod's far end is tied to the platform's joint B_i by a `connect` equality
+  constraint `leg{i}_platform` (a ball joint closing the chain);
+- position actuators `leg1` .. `leg6` on the slide joints: the control of `leg{i}` is the length
+  of leg i. `ctrlrange` is the leg-length range when one is given (a workspace run's).
+- sites `A{i}` (base) and `B{i}` (platform) mark the joint centres.
+
+Dynamics, documented defaults: masses in kg (platform 1 kg, each cylinder 0.1 kg, each rod
+0.05 kg; inertias from the geoms); `unit_m` metres per design unit sets gravity (9.81 m/s^2
+along -z, written in design units per s^2). Gains: each leg's kp makes the static compression
+under a sixth of the whole weight `sag` platform radii (default 5e-5), kv damps the platform's
+heave critically. MuJoCo's default equality softness (solref 0.02 s) lets the closed chains
+sag by about 1e-3 of their size under such loads, so the connect constraints are stiffened
+(solref = 2 time steps, critically damped; solimp close to 1). The time step resolves the
+servo's natural period; the integrator is `implicitfast` (damping treated implicitly).
+Contacts are off (contype = conaffinity = 0): legs meet at shared joints by design.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model.design import DESIGN_NAMES, design_vector
+from ..model.functions import semi_regular_model
+
+STANDARD_GRAVITY = 9.81  # m/s^2
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """Masses (kg), servo stiffness as a static sag (platform radii) and the length unit (m)."""
+
+    platform_mass: float = 1.0
+    cylinder_mass: float = 0.1
+    rod_mass: float = 0.05
+    sag: float = 5e-5
+    unit_m: float = 1.0
+    # passive damping of the ball joints (N m s/rad in SI): stops the legs' free spin about their axes
+    ball_damping: float = 1e-3
+
+
+def joints(design) -> tuple[np.ndarray, np.ndarray]:
+    """(base joints A (6, 3) in the base frame, platform joints b (6, 3) in the platform frame)."""
+    design = design_vector(design)
+    out = semi_regular_model()(design=design, pose=[0, 0, design[4], 0, 0, 0], length=1.0)
+    return np.array(out["base"]), np.array(out["platform"])
+
+
+def _vec(values) -> str:
+    return " ".join(f"{float(v):.12g}" for v in values)
+
+
+def _radius(points: np.ndarray) -> float:
+    return float(np.max(np.linalg.norm(points[:, :2], axis=1)))
+
+
+def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "stewart_platform") -> str:
+    """MJCF text of `design` (5,) [a1, a2, b1, b2, zp]; leg_range (6, 2) [min, max] per leg gives
+    the actuators' ctrlrange. See the module docstring for the model's layout and dynamics."""
+    design = design_vector(design)
+    base, platform = joints(design)
+    zp = design[4]
+    platform_radius = _radius(platform)
+    base_radius = _radius(base)
+    if not (platform_radius > 0 and zp > 0):
+        raise ValueError(
+            f"a model needs a platform of positive size above the base, got {dict(zip(DESIGN_NAMES, design))}"
+        )
+    top = platform + [0.0, 0.0, zp]
+    lengths = np.linalg.norm(top - base, axis=1)
+    if leg_range is not None:
+        leg_range = np.asarray(leg_range, dtype=float)
+        if leg_range.shape != (6, 2) or np.any(leg_range[:, 0] > leg_range[:, 1]):
+            raise ValueError(f"leg_range must be (6, 2) rows [min, max], got {leg_range.tolist()}")
+
+    gravity = STANDARD_GRAVITY / dynamics.unit_m  # design units / s^2
+    moving_mass = dynamics.platform_mass + 6 * (dynamics.rod_mass + dynamics.cylinder_mass / 2)
+    kp = moving_mass * gravity / 6 / (dynamics.sag * platform_radius)
+    # heave of the platform on six servos: omega^2 = 6 kp / m; critical damping per leg
+    omega = math.sqrt(6 * kp / dynamics.platform_mass)
+    kv = 2 * math.sqrt(kp * dynamics.platform_mass / 6)
+    timestep = min(1e-3, 0.1 / omega)
+    size = max(platform_radius, base_radius, zp)
+
+    root = ET.Element("mujoco", model=name)
+    ET.SubElement(root, "compiler", angle="radian", autolimits="true")
+    ET.SubElement(root, "option", timestep=f"{timestep:.6g}", integrator="implicitfast", gravity=_vec([0, 0, -gravity]))
+    ET.SubElement(root, "statistic", center=_vec([0, 0, zp / 2]), extent=f"{2 * size:.6g}")
+    default = ET.SubElement(root, "default")
+    ET.SubElement(default, "geom", contype="0", conaffinity="0")
+    ET.SubElement(default, "site", size=_vec([0.03 * platform_radius]))
+    ET.SubElement(default, "equality", solref=_vec([2 * timestep, 1.0]), solimp="0.9999 0.9999 0.001 0.5 2")
+    ET.SubElement(
+        default, "joint", armature=_vec([1e-6 * dynamics.platform_mass * platform_radius**2 * dynamics.unit_m**2])
+    )
+    visual = ET.SubElement(root, "visual")
+    ET.SubElement(visual, "global", offwidth="1280", offheight="960")
+
+    world = ET.SubElement(root, "worldbody")
+    ET.SubElement(world, "light", pos=_vec([0, 0, 4 * size]), dir="0 0 -1", directional="true")
+    base_body = ET.SubElement(world, "body", name="base", pos="0 0 0")
+    thickness = 0.04 * platform_radius
+    ET.SubElement(
+        base_body,
+        "geom",
+        name="base_plate",
+        type="cylinder",
+        size=_vec([1.1 * base_radius, thickness / 2]),
+        pos=_vec([0, 0, -thickness / 2]),
+        rgba="0.31 0.47 0.65 1",
+    )
+    for i, joint in enumerate(base, 1):
+        ET.SubElement(base_body, "site", name=f"A{i}", pos=_vec(joint), rgba="0.18 0.35 0.52 1")
+
+    for i, (a, b, length) in enumerate(zip(base, top, lengths), 1):
+        axis = (b - a) / length
+        cylinder = ET.SubElement(base_body, "body", name=f"leg{i}_cylinder", pos=_vec(a), zaxis=_vec(axis))
+        ET.SubElement(cylinder, "joint", name=f"leg{i}_base", type="ball", damping=_vec([dynamics.ball_damping]))
+        ET.SubElement(
+            cylinder,
+            "geom",
+            name=f"leg{i}_cylinder",
+            type="cylinder",
+            fromto=_vec([0, 0, 0, 0, 0, 0.55 * length]),
+            size=_vec([0.05 * platform_radius]),
+            mass=_vec([dynamics.cylinder_mass]),
+            rgba="0.5 0.5 0.55 1",
+        )
+        rod = ET.SubElement(cylinder, "body", name=f"leg{i}_rod", pos="0 0 0")
+        # ref = the neutral length: the joint value is the leg length at every configuration
+        ET.SubElement(rod, "joint", name=f"leg{i}_slide", type="slide", axis="0 0 1", ref=_vec([length]))
+        ET.SubElement(
+            rod,
+            "geom",
+            name=f"leg{i}_rod",
+            type="cylinder",
+            fromto=_vec([0, 0, 0.45 * length, 0, 0, length]),
+            size=_vec([0.03 * platform_radius]),
+            mass=_vec([dynamics.rod_mass]),
+            rgba="0.8 0.8 0.82 1",
+        )
+
+    platform_body = ET.SubElement(world, "body", name="platform", pos=_vec([0, 0, zp]))
+    ET.SubElement(platform_body, "freejoint", name="platform_free")
+    ET.SubElement(
+        platform_body,
+        "geom",
+        name="platform_plate",
+        type="cylinder",
+        size=_vec([platform_radius, thickness / 2]),
+        mass=_vec([dynamics.platform_mass]),
+        rgba="0.95 0.56 0.17 1",
+    )
+    for i, joint in enumerate(platform, 1):
+        ET.SubElement(platform_body, "site", name=f"B{i}", pos=_vec(joint), rgba="0.83 0.4 0.11 1")
+
+    equality = ET.SubElement(root, "equality")
+    for i, length in enumerate(lengths, 1):
+        ET.SubElement(
+            equality,
+            "connect",
+            name=f"leg{i}_platform",
+            body1=f"leg{i}_rod",
+            body2="platform",
+            anchor=_vec([0, 0, length]),
+        )
+
+    actuators = ET.SubElement(root, "actuator")
+    for i in range(1, 7):
+        attributes = dict(name=f"leg{i}", joint=f"leg{i}_slide", kp=f"{kp:.9g}", kv=f"{kv:.9g}")
+        if leg_range is not None:
+            attributes["ctrlrange"] = _vec(leg_range[i - 1])
+        ET.SubElement(actuators, "position", **attributes)
+
+    keyframe = ET.SubElement(root, "keyframe")
+    # the neutral pose with the legs held at their neutral lengths
+    ET.SubElement(keyframe, "key", name="neutral", ctrl=_vec(lengths), qpos=_neutral_qpos(zp, lengths))
+    ET.indent(root)
+    comment = (
+        f"stewart_opt design {', '.join(f'{n}={v:.10g}' for n, v in zip(DESIGN_NAMES, design))}; "
+        f"control of leg{{i}} = length of leg i (design unit, 1 unit = {dynamics.unit_m:g} m); "
+        f"kp = {kp:.6g}, kv = {kv:.6g}"
+    )
+    return f"<!-- {comment} -->\n" + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _neutral_qpos(zp: float, lengths: np.ndarray) -> str:
+    # qpos layout follows the tree order: the six legs (ball: 4 quaternion entries, slide: 1), then the platform
+    legs = [value for length in lengths for value in (1.0, 0.0, 0.0, 0.0, length)]
+    return _vec(legs + [0.0, 0.0, zp, 1.0, 0.0, 0.0, 0.0])
+
+
+def write_mjcf(design, path: str | Path, leg_range=None, dynamics: Dynamics = Dynamics()) -> Path:
+    """Write `mjcf(design, leg_range, dynamics)` to `path` (a .xml file MuJoCo loads)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(mjcf(design, leg_range, dynamics))
+    return path
