@@ -114,3 +114,92 @@ COST_VALUES = {
     "min_singular_value": lambda s: float(s[-1]),
 }
 MINIMISED = {"condition_number"}
+
+
+# --- arbitrary poses and general 6-6 architectures ---------------------------------------
+
+
+def world_joints(platform: np.ndarray, pose) -> np.ndarray:
+    """Platform joints (6, 3) in the base frame at pose [x, y, z, roll, pitch, yaw] (radians)."""
+    return np.asarray(pose[:3]) + platform @ rotation(*pose[3:]).T
+
+
+def leg_vectors(base: np.ndarray, platform: np.ndarray, pose) -> np.ndarray:
+    """B_i - A_i (6, 3) in the base frame."""
+    return world_joints(platform, pose) - base
+
+
+def pose_M(base: np.ndarray, platform: np.ndarray, points_xy: np.ndarray, pose) -> np.ndarray:
+    """M (9, 9) at any pose; the points T' lie in the platform joints' plane z = platform[0, 2]."""
+    points = np.hstack([points_xy, np.full((3, 1), platform[0, 2])])
+    q = world_joints(points, pose).ravel()
+    return analytic_M(q, base, barycentric(platform[:, :2], points_xy))
+
+
+def pose_q_and_k(base: np.ndarray, platform: np.ndarray, points_xy: np.ndarray, pose):
+    """(q (9,), k (6, 3)) for `finite_difference_jacobian`, T' in the joints' plane."""
+    points = np.hstack([points_xy, np.full((3, 1), platform[0, 2])])
+    return world_joints(points, pose).ravel(), barycentric(platform[:, :2], points_xy)
+
+
+def pose_J(base: np.ndarray, platform: np.ndarray, pose, length: float) -> np.ndarray:
+    """J (6, 6) at any pose: rows [n_i, ((R b_i) x n_i) / L]."""
+    legs = leg_vectors(base, platform, pose)
+    units = legs / np.linalg.norm(legs, axis=1, keepdims=True)
+    arms = platform @ rotation(*pose[3:]).T
+    return np.hstack([units, np.cross(arms, units) / length])
+
+
+def joint_angles_deg(base: np.ndarray, platform: np.ndarray, pose) -> tuple[np.ndarray, np.ndarray]:
+    """(angle of each leg to the base z axis, angle to the platform normal R e_z), degrees (6,)."""
+    legs = leg_vectors(base, platform, pose)
+    lengths = np.linalg.norm(legs, axis=1)
+    normal = rotation(*pose[3:])[:, 2]
+    return np.degrees(np.arccos(legs[:, 2] / lengths)), np.degrees(np.arccos(legs @ normal / lengths))
+
+
+def general_architecture() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """An irregular 6-6 example: (base (6, 3), platform (6, 3), points T' (3, 2)), no symmetry."""
+    base_azimuths = np.radians([-17.0, 23.0, 101.0, 139.0, 222.0, 268.0])
+    base_radii = np.array([2.1, 1.9, 2.3, 2.0, 1.8, 2.2])
+    platform_azimuths = np.radians([-55.0, 61.0, 70.0, 176.0, 190.0, 302.0])
+    platform_radii = np.array([1.0, 1.2, 0.9, 1.1, 1.05, 0.95])
+    base = np.column_stack([base_radii * np.cos(base_azimuths), base_radii * np.sin(base_azimuths), np.zeros(6)])
+    platform = np.column_stack(
+        [platform_radii * np.cos(platform_azimuths), platform_radii * np.sin(platform_azimuths), np.zeros(6)]
+    )
+    points = np.array([[0.3, -0.5], [0.4, 0.6], [-0.7, 0.1]])
+    return base, platform, points
+
+
+def cubic_configuration(edge: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """The cubic hexapod: legs along six edges of a cube of edge D, its diagonal vertical.
+
+    Returns (base (6, 3), platform (6, 3) in a platform frame at the cube centre, height of
+    the cube centre above the base plane). The base joints are the three cube vertices next
+    to the lowest one, the platform joints the three next to the highest; each leg is an
+    edge joining the two sets, so the legs are mutually orthogonal in pairs of parallel ones.
+    """
+    # rows: an orthonormal frame with the cube diagonal (1, 1, 1) as its z axis
+    frame = np.array([[1, -1, 0] / np.sqrt(2), [1, 1, -2] / np.sqrt(6), [1, 1, 1] / np.sqrt(3)])
+    d = edge
+    lower = {"x": np.array([d, 0, 0]), "y": np.array([0, d, 0]), "z": np.array([0, 0, d])}
+    upper = {"xy": np.array([d, d, 0]), "xz": np.array([d, 0, d]), "yz": np.array([0, d, d])}
+    legs = [("x", "xy"), ("x", "xz"), ("y", "yz"), ("y", "xy"), ("z", "xz"), ("z", "yz")]
+    base_origin = sum(lower.values()) / 3
+    centre = np.full(3, d / 2)
+    base = np.array([frame @ (lower[a] - base_origin) for a, _ in legs])
+    platform = np.array([frame @ (upper[b] - centre) for _, b in legs])
+    return base, platform, float((frame @ (centre - base_origin))[2])
+
+
+def segment_distance_sampled(p0, p1, q0, q1, count: int = 2001) -> float:
+    """Least distance between two segments over a dense grid of points on each (an upper bound
+    that converges to the exact distance as count grows)."""
+    s = np.linspace(0.0, 1.0, count)[:, None]
+    first = p0 + s * (np.asarray(p1) - p0)
+    second = q0 + s * (np.asarray(q1) - q0)
+    best = np.inf
+    for chunk in np.array_split(first, 20):
+        best = min(best, float(np.sqrt(((chunk[:, None, :] - second[None, :, :]) ** 2).sum(-1)).min()))
+    return best
