@@ -16,6 +16,7 @@ def add_multistart_parser(commands, name: str, description: str) -> argparse.Arg
     command.add_argument("--resume", action="store_true", help="keep the solves already in DIR/runs.jsonl")
     command.add_argument("--workers", type=int, help="processes [all cores from 40 solves on, else 1]")
     command.add_argument("--quiet", action="store_true", help="no progress bar")
+    command.add_argument("--scheduler", help="run every solve on the Dask cluster at this address (tcp://HOST:PORT)")
     return command
 
 
@@ -26,4 +27,11 @@ def run_config(args):
 
     config = load_config(args.config)
     out_dir = Path(args.out) if args.out else Path("results") / config.name
-    return config, out_dir, run(config, out_dir, resume=args.resume, workers=args.workers, progress=not args.quiet)
+    return config, out_dir, run(
+        config,
+        out_dir,
+        resume=args.resume,
+        workers=args.workers,
+        progress=not args.quiet,
+        scheduler=getattr(args, "scheduler", None),
+    )

@@ -12,11 +12,11 @@ import sys
 import traceback
 
 from ..study.errors import ConfigError
-from . import bench, compare, evaluate, export, reproduce, run, view
+from . import bench, compare, evaluate, export, reproduce, run, sweep, view
 from .common import EXIT_INPUT
 
 # One module per command, each registering its own subparser: a new command is a new module here.
-COMMANDS = (evaluate, run, compare, reproduce, bench, view, export)
+COMMANDS = (evaluate, run, compare, reproduce, bench, sweep, view, export)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -223,15 +223,17 @@ class Progress:
     """A tqdm bar on stderr (done/total, failures, time left) when stdout is a terminal.
 
     Off a terminal the bar is silent and `close()` prints one summary line instead.
-    total: every task of the job; initial: those already done before (a resumed run).
+    total: every task of the job; initial, failed: those already done before (a resumed run), failures among them.
     """
 
-    def __init__(self, total: int, description: str, enabled: bool = True, initial: int = 0, unit: str = "solve"):
+    def __init__(
+        self, total: int, description: str, enabled: bool = True, initial: int = 0, failed: int = 0, unit: str = "solve"
+    ):
         from tqdm import tqdm
 
         self.enabled = enabled
         self.interactive = enabled and sys.stdout.isatty() and sys.stderr.isatty()
-        self.description, self.unit, self.failed = description, unit, 0
+        self.description, self.unit, self.failed = description, unit, failed
         self.began = time.perf_counter()
         self.bar = tqdm(
             total=total,
@@ -241,6 +243,7 @@ class Progress:
             file=sys.stderr,
             disable=not self.interactive,
             dynamic_ncols=True,
+            postfix={"failed": failed} if failed else None,
         )
         self.done = initial
 

@@ -102,7 +102,8 @@ def run(
     todo = [t for t in tasks(config) if (t[1], t[2].name) not in known]
     workers = default_workers(len(todo)) if workers is None else max(1, workers)
     log = RunLog(out_dir, fresh=not resume)
-    bar = Progress(len(wanted), config.name, progress, initial=len(records))
+    failed = sum(not r.get("success") for r in records)
+    bar = Progress(len(wanted), config.name, progress, initial=len(records), failed=failed)
     with stop_on_signals() as stop:
         results = map_tasks(solve_task, [(config, cost, start) for _, cost, start in todo], workers, scheduler, stop)
         try:

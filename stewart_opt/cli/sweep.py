@@ -1,0 +1,59 @@
+"""`stewart-opt sweep`: a grid of config values, every grid point x cost x start one solve."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .common import EXIT_INTERRUPTED, EXIT_NONE, EXIT_OK, EXIT_PARTIAL
+
+
+def cmd_sweep(args) -> int:
+    from ..report.sweep_figures import sweep_figures
+    from ..study.sweep import load_sweep, run_sweep
+
+    sweep = load_sweep(args.sweep)
+    out_dir = Path(args.out)
+    outcome = run_sweep(
+        sweep, out_dir, resume=args.resume, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet
+    )
+    import pandas as pd
+
+    points = pd.read_parquet(outcome.points_path)
+    succeeded = sum(1 for r in outcome.records if r.get("success"))
+    print(
+        f"{sweep.name}: {len(sweep.points)} grid points, {len(outcome.records)} solves ({outcome.skipped} resumed),"
+        f" {succeeded} succeeded -> {out_dir}"
+    )
+    print(f"tables: {outcome.solves_path}, {outcome.points_path}")
+    if len(points):
+        for path in sweep_figures(sweep, points, out_dir):
+            print(f"figure: {path}")
+    if outcome.interrupted:
+        print("interrupted: finished solves are saved; rerun with --resume to complete", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if succeeded == len(outcome.records):
+        return EXIT_OK
+    return EXIT_PARTIAL if succeeded else EXIT_NONE
+
+
+def _at_least_one(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
+def add_parser(commands) -> None:
+    command = commands.add_parser("sweep", help="solve a grid of config values (a parameter sweep)")
+    command.add_argument("sweep", help="sweep YAML file: base config, grid of dotted keys, optional front")
+    command.add_argument("--out", required=True, help="output folder (solves.parquet, points.parquet, figures)")
+    command.add_argument("--resume", action="store_true", help="keep the finished solves of the same sweep in DIR")
+    command.add_argument("--workers", type=_at_least_one, help="local processes [all cores from 40 solves on, else 1]")
+    command.add_argument("--scheduler", help="run every solve on the Dask cluster at this address (tcp://HOST:PORT)")
+    command.add_argument("--quiet", action="store_true", help="no progress bar")
+    command.set_defaults(handler=cmd_sweep)

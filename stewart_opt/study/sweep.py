@@ -1,0 +1,444 @@
+"""Parameter sweeps: a grid of dotted keys into a base run config, every grid point x cost x start one task.
+
+Sweep file (YAML), unknown keys are errors:
+  name    sweep name [the file's stem]
+  base    a run config: a path relative to the sweep file, or the config itself (a mapping)
+  grid    {dotted.key: [value, ...]}: keys into the base config (e.g. variables.a2.lower,
+          three_points.joints, random_starts.count); the cartesian product is swept, in the
+          order the keys are given, the last key fastest
+  front   {x: COLUMN, y: COLUMN, x_sense: min|max [min], y_sense: min|max [min]}: two
+          columns of points.parquet whose non-dominated points the front figure shows
+          (the column `best` stands for the cost's best verified value, in the cost's sense)
+
+Output in DIR: sweep.json (the resolved sweep and its fingerprint), solves.jsonl (each solve
+as it finishes), solves.parquet (one row per solve), points.parquet (one row per grid point
+and cost: the best verified value and its design).
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import math
+import os
+import signal
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..model.design import DESIGN_NAMES
+from .config import RunConfig, Start, parse_config
+from .errors import ConfigError
+from .execution import Progress, map_tasks, stop_on_signals
+from .multistart import default_workers, solve_task
+from .records import write_json_atomic
+
+SWEEP_KEYS = ("name", "base", "grid", "front")
+SWEEP_FILE, SOLVES_LOG, SOLVES_TABLE, POINTS_TABLE = "sweep.json", "solves.jsonl", "solves.parquet", "points.parquet"
+#: Most grid points a sweep may have (a typo such as a 10^6-long list is an input error, not a run).
+MAX_POINTS = 100_000
+SENSES = ("min", "max")
+
+
+@dataclass(frozen=True)
+class GridPoint:
+    """One point of the grid: its values {dotted key: value} and the run config they give."""
+
+    index: int
+    values: dict
+    config: RunConfig
+
+
+@dataclass(frozen=True)
+class Front:
+    """Two columns of points.parquet and the sense of each (min or max)."""
+
+    x: str
+    y: str
+    x_sense: str = "min"
+    y_sense: str = "min"
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: the grid and one RunConfig per grid point."""
+
+    name: str
+    source: str
+    grid: dict[str, list]
+    points: tuple[GridPoint, ...]
+    front: Front | None = None
+
+    @property
+    def keys(self) -> list[str]:
+        return list(self.grid)
+
+    def tasks(self) -> list[tuple[int, str, Start]]:
+        """(grid point, cost, start) for every task, point-major, then cost, then start."""
+        return [(p.index, cost, start) for p in self.points for cost in p.config.costs for start in p.config.starts]
+
+    def to_dict(self) -> dict:
+        """The resolved sweep (every grid point's resolved config), as kept in DIR/sweep.json."""
+        return {
+            "name": self.name,
+            "grid": self.grid,
+            "front": None if self.front is None else vars(self.front),
+            "points": [{"values": p.values, "config": p.config.to_dict()} for p in self.points],
+        }
+
+    def fingerprint(self) -> str:
+        """sha256 of the resolved grid points: equal exactly when every task is the same."""
+        points = [{"values": p.values, "config": p.config.to_dict()} for p in self.points]
+        text = json.dumps(points, sort_keys=True, separators=(",", ":"), default=str)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _read_yaml(path: Path, source: str):
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(source, "", "file not found") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ConfigError(source, "", f"cannot read the file ({getattr(error, 'strerror', None) or error})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(error, "problem", None) or "invalid YAML"
+        raise ConfigError(source, "", f"malformed YAML{where}: {problem}") from None
+
+
+def _set_dotted(raw: dict, key: str, value, source: str) -> None:
+    node = raw
+    parts = key.split(".")
+    for depth, part in enumerate(parts[:-1]):
+        child = node.get(part)
+        if child is None:
+            child = node[part] = {}
+        if not isinstance(child, dict):
+            where = ".".join(parts[: depth + 1])
+            raise ConfigError(source, f"grid.{key}", f"{where} is not a mapping in the base config")
+        node = child
+    node[parts[-1]] = copy.deepcopy(value)
+
+
+def _label(values: dict) -> str:
+    return ", ".join(f"{k}={json.dumps(v)}" for k, v in values.items())
+
+
+def _front(raw, source: str, keys: list[str]) -> Front | None:
+    if raw is None:
+        return None
+    allowed = ("x", "y", "x_sense", "y_sense")
+    if not isinstance(raw, dict) or any(k not in allowed for k in raw) or not {"x", "y"} <= set(raw):
+        raise ConfigError(source, "front", "expected a mapping with x and y (columns), optional x_sense, y_sense")
+    for axis in ("x", "y"):
+        if not isinstance(raw[axis], str) or not raw[axis]:
+            raise ConfigError(source, f"front.{axis}", f"expected a column name, got {raw[axis]!r:.200}")
+        sense = raw.get(f"{axis}_sense", "min")
+        if sense not in SENSES:
+            raise ConfigError(source, f"front.{axis}_sense", f"expected min or max, got {sense!r:.200}")
+    return Front(raw["x"], raw["y"], raw.get("x_sense", "min"), raw.get("y_sense", "min"))
+
+
+def parse_sweep(raw, source: str = "<sweep>", base_dir: Path | None = None, default_name: str = "sweep") -> Sweep:
+    """Validate a sweep document (already parsed) into a Sweep; ConfigError on any problem.
+
+    base_dir: where a `base` path is looked up [the current directory].
+    """
+    if not isinstance(raw, dict):
+        raise ConfigError(source, "top level", f"expected a mapping with keys from {', '.join(SWEEP_KEYS)}")
+    unknown = [k for k in raw if k not in SWEEP_KEYS]
+    if unknown:
+        raise ConfigError(source, str(unknown[0])[:200], f"unknown key; expected one of {', '.join(SWEEP_KEYS)}")
+    name = raw.get("name", default_name)
+    if not isinstance(name, str) or not name.strip() or any(c in name for c in "/\\\0") or len(name) > 255:
+        raise ConfigError(source, "name", f"expected a plain name usable as a folder, got {name!r:.200}")
+    if "base" not in raw:
+        raise ConfigError(source, "base", "missing; expected a run config file (relative to this file) or a mapping")
+    base = raw["base"]
+    if isinstance(base, str):
+        path = (base_dir or Path(".")) / base
+        base_source = str(path)
+        base_raw = _read_yaml(path, base_source)
+        default_base_name = path.stem
+    elif isinstance(base, dict):
+        base_raw, base_source, default_base_name = base, f"{source} (base)", name
+    else:
+        raise ConfigError(source, "base", f"expected a file name or a mapping, got {base!r:.200}")
+    if not isinstance(base_raw, dict):
+        raise ConfigError(base_source, "top level", "expected a run config (a mapping)")
+    grid = raw.get("grid")
+    if not isinstance(grid, dict) or not grid:
+        raise ConfigError(source, "grid", "expected a mapping {dotted.key: [values]} with at least one key")
+    for key, values in grid.items():
+        if not isinstance(key, str) or not all(key.split(".")):
+            raise ConfigError(source, f"grid.{key!s:.200}", "expected a dotted key into the base config")
+        if not isinstance(values, list) or not values:
+            raise ConfigError(source, f"grid.{key}", f"expected a non-empty list of values, got {values!r:.200}")
+    size = math.prod(len(v) for v in grid.values())
+    if size > MAX_POINTS:
+        raise ConfigError(source, "grid", f"expected at most {MAX_POINTS} grid points, got {size}")
+    keys = list(grid)
+    points = []
+    for index, combination in enumerate(itertools.product(*grid.values())):
+        values = dict(zip(keys, combination))
+        point_raw = copy.deepcopy(base_raw)
+        for key, value in values.items():
+            _set_dotted(point_raw, key, value, source)
+        config = parse_config(point_raw, f"{base_source} at grid point {index} ({_label(values)})", default_base_name)
+        points.append(GridPoint(index, values, config))
+    return Sweep(
+        name.strip(),
+        source,
+        {k: list(v) for k, v in grid.items()},
+        tuple(points),
+        _front(raw.get("front"), source, keys),
+    )
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep file; ConfigError (one line: file, key, expectation)."""
+    path = Path(path)
+    return parse_sweep(_read_yaml(path, str(path)), str(path), path.parent, path.stem)
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    records: list[dict]  # every finished solve, with its grid point
+    interrupted: bool
+    skipped: int  # solves taken from solves.jsonl (--resume)
+    solves_path: Path
+    points_path: Path
+
+
+def solve_key(record: dict) -> tuple[int, str, str]:
+    """Identity of a solve in a sweep: (grid point, cost, start name)."""
+    return int(record["point"]), record["cost"], record["start"]
+
+
+def read_solves(out_dir: Path) -> list[dict]:
+    """The solves in DIR/solves.jsonl; lines that are not whole JSON records (a torn last line) are skipped."""
+    path = Path(out_dir) / SOLVES_LOG
+    if not path.exists():
+        return []
+    records = []
+    for line in path.read_text().splitlines():
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if isinstance(record, dict) and {"point", "cost", "start"} <= set(record):
+            records.append(record)
+    return records
+
+
+class _SolvesLog:
+    """Appends each finished solve to DIR/solves.jsonl, flushed and synced, after mending a torn last line."""
+
+    def __init__(self, path: Path, fresh: bool):
+        if not fresh and path.exists() and path.stat().st_size:
+            with open(path, "rb+") as file:
+                data = file.read()
+                if not data.endswith(b"\n"):
+                    # a kill mid-write left half a line: drop it, so the next record starts clean
+                    file.truncate(data.rfind(b"\n") + 1)
+        self._file = open(path, "w" if fresh else "a")
+
+    def append(self, record: dict) -> None:
+        self._file.write(json.dumps(record, allow_nan=False) + "\n")
+        self._file.flush()
+        os.fsync(self._file.fileno())
+
+    def close(self) -> None:
+        self._file.close()
+
+
+def _check_resume(sweep: Sweep, out_dir: Path) -> None:
+    path = out_dir / SWEEP_FILE
+    if not path.exists():
+        return
+    try:
+        previous = json.loads(path.read_text()).get("fingerprint")
+    except (json.JSONDecodeError, AttributeError):
+        previous = None
+    if previous != sweep.fingerprint():
+        raise ConfigError(
+            sweep.source,
+            "",
+            f"{out_dir} holds a different sweep; resume it with its own sweep file or use another --out",
+        )
+
+
+def run_sweep(
+    sweep: Sweep,
+    out_dir: Path,
+    resume: bool = False,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    on_record: Callable[[dict], None] | None = None,
+) -> SweepOutcome:
+    """Run every task of the sweep; each solve lands in DIR/solves.jsonl as it finishes.
+
+    The tables are written at the end and on interruption (SIGINT/SIGTERM: the solves in flight
+    finish, then it stops). With resume, finished solves of the same sweep are kept and skipped;
+    a different sweep in DIR is a ConfigError.
+    """
+    out_dir = Path(out_dir)
+    if resume:
+        _check_resume(sweep, out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    all_tasks = sweep.tasks()
+    wanted = {(point, cost, start.name) for point, cost, start in all_tasks}
+    known = {solve_key(r): r for r in read_solves(out_dir)} if resume else {}
+    records = [r for key, r in known.items() if key in wanted]
+    todo = [t for t in all_tasks if (t[0], t[1], t[2].name) not in known]
+    write_json_atomic(out_dir / SWEEP_FILE, {"fingerprint": sweep.fingerprint(), "sweep": sweep.to_dict()})
+    workers = default_workers(len(todo)) if workers is None else max(1, workers)
+    log = _SolvesLog(out_dir / SOLVES_LOG, fresh=not resume)
+    bar = Progress(
+        len(wanted), sweep.name, progress, initial=len(records), failed=sum(not r.get("success") for r in records)
+    )
+    points = {p.index: p for p in sweep.points}
+    with stop_on_signals() as stop:
+        results = map_tasks(
+            solve_task, [(points[i].config, cost, start) for i, cost, start in todo], workers, scheduler, stop
+        )
+        try:
+            for index, record in results:
+                point = todo[index][0]
+                record = {"point": point, "grid": points[point].values, **record}
+                records.append(record)
+                log.append(record)
+                bar.step(bool(record.get("success")))
+                if on_record:
+                    on_record(record)
+        except KeyboardInterrupt:
+            stop.request(signal.SIGINT)
+        finally:
+            results.close()
+            bar.close()
+            log.close()
+            solves_path, points_path = write_tables(sweep, records, out_dir)
+    return SweepOutcome(records, bool(stop) and len(records) < len(wanted), len(known), solves_path, points_path)
+
+
+def _column_value(value):
+    """A grid value as a table cell: scalars as they are, lists and mappings as their JSON text."""
+    return value if isinstance(value, (int, float, str, bool)) or value is None else json.dumps(value)
+
+
+def _sense(cost: str) -> str:
+    from ..nlp.costs import COSTS
+    from ..nlp.workspace_costs import WORKSPACE_COSTS
+
+    if cost in COSTS:
+        return "min" if COSTS[cost].sense == "minimise" else "max"
+    return WORKSPACE_COSTS[cost]
+
+
+def _verified(record: dict):
+    verified = record.get("verified_objective")
+    return record.get("objective") if verified is None else verified
+
+
+def solves_frame(sweep: Sweep, records: list[dict]):
+    """pandas DataFrame, one row per solve in task order: point, the grid columns, cost, start,
+    status, success, objective, verified_objective, a1..zp (design), wall_time_s, then the
+    other scalars of the record."""
+    import pandas as pd
+
+    order = {(p, c, s.name): i for i, (p, c, s) in enumerate(sweep.tasks())}
+    rows = []
+    for record in sorted(records, key=lambda r: order.get(solve_key(r), len(order))):
+        row = {"point": record["point"]}
+        row.update({key: _column_value(value) for key, value in record["grid"].items()})
+        row.update(
+            {
+                "cost": record["cost"],
+                "start": record["start"],
+                "status": record.get("status"),
+                "success": bool(record.get("success")),
+                "objective": record.get("objective"),
+                "verified_objective": _verified(record),
+            }
+        )
+        row.update({name: (record.get("design") or {}).get(name) for name in DESIGN_NAMES})
+        row["wall_time_s"] = record.get("wall_time_s")
+        for key, value in record.items():
+            if key not in row and key != "grid" and isinstance(value, (int, float, str, bool)):
+                row[key] = value
+        rows.append(row)
+    columns = ["point", *sweep.keys, "cost", "start", "status", "success", "objective", "verified_objective"]
+    frame = pd.DataFrame(rows) if rows else pd.DataFrame(columns=[*columns, *DESIGN_NAMES, "wall_time_s"])
+    for name in ("objective", "verified_objective", *DESIGN_NAMES, "wall_time_s"):
+        frame[name] = pd.to_numeric(frame[name], errors="coerce").astype(float)
+    return frame
+
+
+def points_frame(sweep: Sweep, solves):
+    """pandas DataFrame, one row per grid point and cost: point, the grid columns, cost, sense,
+    solves, succeeded, best (the best verified value over the successful solves, NaN if none),
+    best_start, and the best solve's design a1..zp and other numeric columns."""
+    import pandas as pd
+
+    numeric = [c for c in solves.columns if c not in ("point", "success") and pd.api.types.is_numeric_dtype(solves[c])]
+    numeric = [c for c in numeric if c not in sweep.keys]
+    rows = []
+    for point in sweep.points:
+        for cost in point.config.costs:
+            group = solves[(solves["point"] == point.index) & (solves["cost"] == cost)] if len(solves) else solves
+            row = {"point": point.index, **{k: _column_value(v) for k, v in point.values.items()}, "cost": cost}
+            row.update({"sense": _sense(cost), "solves": len(group), "succeeded": int(group["success"].sum())})
+            good = group[group["success"].astype(bool) & group["verified_objective"].notna()]
+            if len(good):
+                best = good.loc[
+                    good["verified_objective"].idxmin()
+                    if row["sense"] == "min"
+                    else good["verified_objective"].idxmax()
+                ]
+                row.update({"best": float(best["verified_objective"]), "best_start": best["start"]})
+                row.update({c: best[c] for c in numeric if c != "verified_objective"})
+            else:
+                row.update({"best": math.nan, "best_start": None})
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def non_dominated(values, senses) -> np.ndarray:
+    """Mask (n,) of the rows of `values` (n, k) that no other row dominates; senses: k of min/max.
+
+    A row dominates another when it is at least as good in every column and better in one.
+    NaN rows are never on the front.
+    """
+    values = np.asarray(values, dtype=float)
+    signs = np.array([1.0 if s == "min" else -1.0 for s in senses])
+    costs = values * signs
+    finite = np.all(np.isfinite(costs), axis=1)
+    mask = finite.copy()
+    for i in np.flatnonzero(finite):
+        others = costs[finite]
+        dominated = np.all(others <= costs[i], axis=1) & np.any(others < costs[i], axis=1)
+        mask[i] = not dominated.any()
+    return mask
+
+
+def write_tables(sweep: Sweep, records: list[dict], out_dir: Path) -> tuple[Path, Path]:
+    """Write DIR/solves.parquet and DIR/points.parquet (each atomically); their paths."""
+    solves = solves_frame(sweep, records)
+    points = points_frame(sweep, solves)
+    paths = []
+    for frame, name in ((solves, SOLVES_TABLE), (points, POINTS_TABLE)):
+        path = Path(out_dir) / name
+        temporary = path.with_name(f".{name}.tmp")
+        frame.to_parquet(temporary, index=False)
+        os.replace(temporary, path)
+        paths.append(path)
+    return paths[0], paths[1]
