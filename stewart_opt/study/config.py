@@ -11,6 +11,14 @@ YAML keys (unknown keys are errors), defaults in brackets:
   initial_guesses   list of {name, a1, a2, b1, b2, zp} starts (any scale)
   random_starts     {count, seed [0], low [0.2], high [3.0]}: seeded uniform starts in [low, high]^5
   ipopt             IPOPT options passed through [tol 1e-8, max_iter 1000, mu_strategy adaptive]
+  workspace         {translation, rotation_deg, samples, verify, scale}: poses the workspace costs
+                    and the constraints are imposed on [none] (schema: study/workspace_config.py)
+  constraints       {stroke_ratio, leg_length, joint_angle_deg, base_radius, leg_clearance} at every
+                    sampled pose [none]; needs workspace
+  jacobian          M [default] or J: the matrix of the workspace costs
+  length            characteristic length L of J (length, > 0); required with jacobian: J
+Costs may be the neutral-pose ones or worst_condition_number, worst_min_singular_value,
+conditioning_index (these need workspace).
 At least one start (an initial guess or random starts) is required.
 """
 
@@ -26,12 +34,30 @@ import yaml
 
 from ..model.design import DESIGN_NAMES, hexagon_radius
 from ..model.three_points import ThreePoints
+from ..model.workspace import Workspace
 from ..nlp.costs import COSTS
 from ..nlp.ipopt_options import rejected_option
 from ..nlp.problem import DEFAULT_UPPER, Gauge, Variable
+from ..nlp.workspace_costs import WORKSPACE_COSTS
 from .errors import ConfigError
+from .workspace_config import Constraints, parse_constraints, parse_workspace
 
-TOP_KEYS = ("name", "variables", "three_points", "gauge", "costs", "initial_guesses", "random_starts", "ipopt")
+TOP_KEYS = (
+    "name",
+    "variables",
+    "three_points",
+    "gauge",
+    "costs",
+    "initial_guesses",
+    "random_starts",
+    "ipopt",
+    "workspace",
+    "constraints",
+    "jacobian",
+    "length",
+)
+#: Every cost a config may name: the neutral-pose ones, then those over a workspace.
+ALL_COSTS = tuple(COSTS) + tuple(WORKSPACE_COSTS)
 
 
 @dataclass(frozen=True)
@@ -56,6 +82,10 @@ class RunConfig:
     random_starts: dict | None = None
     source: str = ""
     initial_guesses: tuple[Start, ...] = field(default=())
+    workspace: Workspace | None = None
+    constraints: Constraints = Constraints()
+    jacobian: str = "M"
+    length: float | None = None
 
     def to_dict(self) -> dict:
         return {
@@ -71,6 +101,10 @@ class RunConfig:
             "random_starts": self.random_starts,
             "ipopt": self.ipopt,
             "starts": [{"name": s.name, **dict(zip(DESIGN_NAMES, s.design))} for s in self.starts],
+            "workspace": None if self.workspace is None else self.workspace.to_config(),
+            "constraints": self.constraints.to_config(),
+            "jacobian": self.jacobian,
+            "length": self.length,
         }
 
 
@@ -258,6 +292,27 @@ def _ipopt(reader: _Reader, raw) -> dict:
     return dict(raw)
 
 
+def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
+    """The RunConfig fields workspace, constraints, jacobian, length, checked against the costs."""
+    workspace = None if raw.get("workspace") is None else parse_workspace(raw["workspace"], reader.source)
+    constraints = parse_constraints(raw.get("constraints"), reader.source)
+    if workspace is None:
+        needing = next((i for i, cost in enumerate(costs) if cost in WORKSPACE_COSTS), None)
+        if needing is not None:
+            reader.fail(f"costs[{needing}]", f"{costs[needing]} is a cost over a workspace; add a workspace key")
+        if constraints.active():
+            reader.fail("constraints", "constraints are imposed on the workspace's poses; add a workspace key")
+    jacobian = raw.get("jacobian", "M")
+    if jacobian not in ("M", "J"):
+        reader.fail("jacobian", f"expected M (three-point) or J (classical), got {jacobian!r}")
+    length = None if raw.get("length") is None else reader.number(raw["length"], "length")
+    if length is not None and length <= 0:
+        reader.fail("length", f"expected a characteristic length > 0, got {length}")
+    if jacobian == "J" and length is None:
+        reader.fail("length", "missing; jacobian: J needs the characteristic length L (length > 0)")
+    return {"workspace": workspace, "constraints": constraints, "jacobian": jacobian, "length": length}
+
+
 def parse_config(raw, source: str = "<config>", default_name: str = "run") -> RunConfig:
     """Validate a YAML document (already parsed) into a RunConfig; ConfigError on any problem."""
     reader = _Reader(source)
@@ -270,10 +325,10 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run") -> Ru
     if not isinstance(costs, list) or not costs:
         reader.fail("costs", f"expected a non-empty list of cost names from {', '.join(COSTS)}")
     for index, cost in enumerate(costs):
-        if not isinstance(cost, str) or cost not in COSTS:
-            hint = difflib.get_close_matches(str(cost), COSTS, n=1)
+        if not isinstance(cost, str) or cost not in ALL_COSTS:
+            hint = difflib.get_close_matches(str(cost), ALL_COSTS, n=1)
             suggestion = f" (did you mean '{hint[0]}'?)" if hint else ""
-            reader.fail(f"costs[{index}]", f"unknown cost {cost!r}{suggestion}; valid costs: {', '.join(COSTS)}")
+            reader.fail(f"costs[{index}]", f"unknown cost {cost!r}{suggestion}; valid costs: {', '.join(ALL_COSTS)}")
     guesses_raw = raw.get("initial_guesses", [])
     if not isinstance(guesses_raw, list):
         reader.fail("initial_guesses", f"expected a list of starts, got {_kind(guesses_raw)}")
@@ -296,6 +351,7 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run") -> Ru
         random_starts=random_spec,
         source=source,
         initial_guesses=tuple(guesses),
+        **_workspace_keys(reader, raw, costs),
     )
 
 

@@ -1,0 +1,208 @@
+"""The `workspace` and `constraints` config keys: schema, validation, resolved form.
+
+YAML (every key optional; lengths in the design's unit, angles in degrees):
+  workspace:
+    translation   {x, y, z: [low, high]}: offsets from the neutral pose [0, 0, zp]; omitted axes 0
+    rotation_deg  {roll, pitch, yaw: [low, high]}: R = Rz(yaw) Ry(pitch) Rx(roll) about the platform centre
+    samples       corners [default] | {grid: N} (N >= 2 levels per axis) | {poses: [[x, y, z, roll, pitch, yaw], ...]}
+    verify        {grid: N} [5]: the grid every optimum is checked on
+    scale         factor >= 0 on every range and task pose [1.0]
+  constraints:
+    stroke_ratio     rho >= 1: every leg's max / min length over the workspace <= rho
+    leg_length       {min: Lmin [0], max: Lmax [none]}: every leg length within [Lmin, Lmax] at every pose
+    joint_angle_deg  {base: a, platform: b} in (0, 180]: leg vs base normal z, leg vs platform normal R e_z
+    base_radius      {max: Rmax > 0}: the base circumradius
+    leg_clearance    d >= 0: least distance between any two leg segments at every pose
+Errors are ConfigError(file, dotted key, what is expected).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass
+
+from ..model.workspace import ROTATION_AXES, TRANSLATION_AXES, Workspace
+from .errors import ConfigError
+
+WORKSPACE_KEYS = ("translation", "rotation_deg", "samples", "verify", "scale")
+CONSTRAINT_KEYS = ("stroke_ratio", "leg_length", "joint_angle_deg", "base_radius", "leg_clearance")
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """Limits imposed at every sampled pose (None: absent). Lengths in the design's unit.
+
+    stroke_ratio: max / min leg length bound; leg_length: (min, max), max may be inf;
+    joint_angle_deg: (base, platform) angle bounds in degrees, either None; base_radius_max:
+    bound on the base circumradius; leg_clearance: least distance between two legs.
+    """
+
+    stroke_ratio: float | None = None
+    leg_length: tuple[float, float] | None = None
+    joint_angle_deg: tuple[float | None, float | None] | None = None
+    base_radius_max: float | None = None
+    leg_clearance: float | None = None
+
+    def active(self) -> bool:
+        """Whether any constraint is set."""
+        return any(
+            value is not None
+            for value in (self.stroke_ratio, self.leg_length, self.joint_angle_deg, self.base_radius_max)
+        ) or (self.leg_clearance is not None)
+
+    def to_config(self) -> dict:
+        """The YAML form (JSON-safe: an absent leg_length max is null); absent constraints are left out."""
+        config: dict = {}
+        if self.stroke_ratio is not None:
+            config["stroke_ratio"] = self.stroke_ratio
+        if self.leg_length is not None:
+            low, high = self.leg_length
+            config["leg_length"] = {"min": low, "max": None if math.isinf(high) else high}
+        if self.joint_angle_deg is not None:
+            base, platform = self.joint_angle_deg
+            config["joint_angle_deg"] = {
+                name: value for name, value in (("base", base), ("platform", platform)) if value is not None
+            }
+        if self.base_radius_max is not None:
+            config["base_radius"] = {"max": self.base_radius_max}
+        if self.leg_clearance is not None:
+            config["leg_clearance"] = self.leg_clearance
+        return config
+
+
+def _kind(value) -> str:
+    return {dict: "a mapping", list: "a list", str: "a string", type(None): "nothing"}.get(type(value), repr(value))
+
+
+def _mapping(source: str, value, key: str, allowed: tuple[str, ...]) -> dict:
+    if not isinstance(value, dict):
+        raise ConfigError(source, key, f"expected a mapping with keys from {', '.join(allowed)}, got {_kind(value)}")
+    for name in value:
+        if not isinstance(name, str) or name not in allowed:
+            hint = difflib.get_close_matches(str(name), allowed, n=1)
+            suggestion = f" (did you mean '{hint[0]}'?)" if hint else ""
+            raise ConfigError(source, f"{key}.{name}", f"unknown key{suggestion}; expected one of {', '.join(allowed)}")
+    return value
+
+
+def _number(source: str, value, key: str, minimum: float | None = None, strict: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(source, key, f"expected a finite number, got {value!r}")
+    if minimum is not None and (value <= minimum if strict else value < minimum):
+        raise ConfigError(source, key, f"expected a number {'>' if strict else '>='} {minimum}, got {value}")
+    return float(value)
+
+
+def _integer(source: str, value, key: str, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(source, key, f"expected an integer, got {value!r}")
+    if value < minimum:
+        raise ConfigError(source, key, f"expected an integer >= {minimum}, got {value}")
+    return int(value)
+
+
+def _ranges(source: str, raw, key: str, axes: tuple[str, ...], unit: str) -> dict[str, tuple[float, float]]:
+    if raw is None:
+        return {}
+    raw = _mapping(source, raw, key, axes)
+    ranges = {}
+    for axis in axes:
+        if axis not in raw:
+            continue
+        bounds = raw[axis]
+        if not isinstance(bounds, list) or len(bounds) != 2:
+            raise ConfigError(source, f"{key}.{axis}", f"expected a range [low, high] ({unit}), got {bounds!r}")
+        low = _number(source, bounds[0], f"{key}.{axis}[0]")
+        high = _number(source, bounds[1], f"{key}.{axis}[1]")
+        if low > high:
+            raise ConfigError(source, f"{key}.{axis}", f"expected low <= high, got [{low}, {high}]")
+        ranges[axis] = (low, high)
+    return ranges
+
+
+def _grid(source: str, raw, key: str) -> int:
+    raw = _mapping(source, raw, key, ("grid",))
+    if "grid" not in raw:
+        raise ConfigError(source, f"{key}.grid", "missing; expected an integer >= 2 (levels per axis)")
+    return _integer(source, raw["grid"], f"{key}.grid", 2)
+
+
+def _samples(source: str, raw, key: str):
+    if raw is None or raw == "corners":
+        return "corners"
+    expected = "expected corners, {grid: N} or {poses: [[x, y, z, roll, pitch, yaw], ...]}"
+    if not isinstance(raw, dict):
+        raise ConfigError(source, key, f"{expected}, got {raw!r}")
+    raw = _mapping(source, raw, key, ("grid", "poses"))
+    if len(raw) != 1:
+        raise ConfigError(source, key, f"{expected} (exactly one of grid, poses)")
+    if "grid" in raw:
+        return {"grid": _integer(source, raw["grid"], f"{key}.grid", 2)}
+    poses = raw["poses"]
+    if not isinstance(poses, list) or not poses:
+        raise ConfigError(
+            source, f"{key}.poses", f"expected a non-empty list of [x, y, z, roll, pitch, yaw], got {poses!r}"
+        )
+    rows = []
+    for index, pose in enumerate(poses):
+        pose_key = f"{key}.poses[{index}]"
+        if not isinstance(pose, list) or len(pose) != 6:
+            raise ConfigError(source, pose_key, f"expected [x, y, z, roll, pitch, yaw] (length, degrees), got {pose!r}")
+        rows.append(tuple(_number(source, value, f"{pose_key}[{axis}]") for axis, value in enumerate(pose)))
+    return {"poses": tuple(rows)}
+
+
+def parse_workspace(raw, source: str) -> Workspace:
+    """Validate the `workspace` mapping of a config file into a Workspace; ConfigError on any problem."""
+    raw = _mapping(source, raw, "workspace", WORKSPACE_KEYS)
+    translation = _ranges(source, raw.get("translation"), "workspace.translation", TRANSLATION_AXES, "length")
+    rotation = _ranges(source, raw.get("rotation_deg"), "workspace.rotation_deg", ROTATION_AXES, "degrees")
+    samples = _samples(source, raw.get("samples"), "workspace.samples")
+    verify = 5 if raw.get("verify") is None else _grid(source, raw["verify"], "workspace.verify")
+    scale = _number(source, raw.get("scale", 1.0), "workspace.scale", 0.0)
+    try:
+        return Workspace(translation, rotation, samples, verify_grid=verify, scale=scale)
+    except ValueError as error:  # anything the checks above let through
+        raise ConfigError(source, "workspace", str(error)) from None
+
+
+def parse_constraints(raw, source: str) -> Constraints:
+    """Validate the `constraints` mapping of a config file (None: no constraints); ConfigError on any problem."""
+    if raw is None:
+        return Constraints()
+    raw = _mapping(source, raw, "constraints", CONSTRAINT_KEYS)
+    stroke_ratio = leg_length = joint_angle = base_radius = clearance = None
+    if raw.get("stroke_ratio") is not None:
+        stroke_ratio = _number(source, raw["stroke_ratio"], "constraints.stroke_ratio", 1.0)
+    if raw.get("leg_length") is not None:
+        spec = _mapping(source, raw["leg_length"], "constraints.leg_length", ("min", "max"))
+        if not spec:
+            raise ConfigError(source, "constraints.leg_length", "expected at least one of min, max")
+        low = _number(source, spec.get("min", 0.0), "constraints.leg_length.min", 0.0)
+        high = math.inf
+        if spec.get("max") is not None:
+            high = _number(source, spec["max"], "constraints.leg_length.max", 0.0, strict=True)
+        if low > high:
+            raise ConfigError(source, "constraints.leg_length", f"expected min <= max, got min {low} > max {high}")
+        leg_length = (low, high)
+    if raw.get("joint_angle_deg") is not None:
+        spec = _mapping(source, raw["joint_angle_deg"], "constraints.joint_angle_deg", ("base", "platform"))
+        if not spec:
+            raise ConfigError(source, "constraints.joint_angle_deg", "expected at least one of base, platform")
+        angles = []
+        for name in ("base", "platform"):
+            key = f"constraints.joint_angle_deg.{name}"
+            angle = None if spec.get(name) is None else _number(source, spec[name], key, 0.0, strict=True)
+            if angle is not None and angle > 180.0:
+                raise ConfigError(source, key, f"expected an angle in (0, 180] degrees, got {angle}")
+            angles.append(angle)
+        joint_angle = tuple(angles)
+    if raw.get("base_radius") is not None:
+        spec = _mapping(source, raw["base_radius"], "constraints.base_radius", ("max",))
+        if "max" not in spec:
+            raise ConfigError(source, "constraints.base_radius.max", "missing; expected a radius > 0")
+        base_radius = _number(source, spec["max"], "constraints.base_radius.max", 0.0, strict=True)
+    if raw.get("leg_clearance") is not None:
+        clearance = _number(source, raw["leg_clearance"], "constraints.leg_clearance", 0.0)
+    return Constraints(stroke_ratio, leg_length, joint_angle, base_radius, clearance)
