@@ -1,50 +1,211 @@
-"""`stewart-opt evaluate`: the indices of one design."""
+"""`stewart-opt evaluate`: the indices of a design or a 6-6 architecture at a pose, or over a workspace."""
 
 from __future__ import annotations
 
 import json
 
-from ..model.design import DESIGN_NAMES, parse_design
+import numpy as np
+
+from ..model.design import DESIGN_NAMES, hexagon_radius, parse_design
 from ..model.indices import evaluate_design
+from ..model.pose import POSE_NAMES
+from ..model.workspace import offset_record, sample_offsets, verify_offsets
+from ..model.workspace_indices import (
+    architecture_indices,
+    architecture_points,
+    evaluate_architecture_over_poses,
+    evaluate_over_poses,
+)
+from ..study.architecture_file import load_architecture, load_workspace_file, parse_length, parse_pose
 from ..study.errors import ConfigError
 from .common import EXIT_OK
 
 
-def _format_indices(design: dict, indices) -> str:
-    lines = ["design: " + ", ".join(f"{n}={design[n]:g}" for n in DESIGN_NAMES)]
-    if indices.reason:
-        lines.append(f"singular: {indices.reason}")
+def _number(value) -> str:
+    return "inf (singular)" if value == float("inf") else ("n/a" if value is None else f"{value:.10g}")
 
-    def number(value):
-        return "inf (singular)" if value == float("inf") else ("n/a" if value is None else f"{value:.10g}")
 
+def _pose_line(pose) -> str:
+    record = offset_record(pose)
+    return "pose: " + ", ".join(f"{name}={record[name]:g}" for name in POSE_NAMES) + "  (length, degrees)"
+
+
+def _indices_lines(indices, length_note: str) -> list[str]:
+    lines = [f"singular: {indices.reason}"] if indices.reason else []
     lines += [
-        f"cond(M)        {number(indices.cond_M)}",
-        f"cond(J)        {number(indices.cond_J)}   (L = platform circumradius)",
-        f"|det M|        {number(indices.det_M)}",
-        f"mean sigma(M)  {number(indices.mean_sigma_M)}",
-        f"min sigma(M)   {number(indices.min_sigma_M)}",
+        f"cond(M)        {_number(indices.cond_M)}",
+        f"cond(J)        {_number(indices.cond_J)}   ({length_note})",
+        f"|det M|        {_number(indices.det_M)}",
+        f"mean sigma(M)  {_number(indices.mean_sigma_M)}",
+        f"min sigma(M)   {_number(indices.min_sigma_M)}",
     ]
     if indices.sigma_M is not None:
         lines.append("sigma(M)       " + " ".join(f"{s:.6g}" for s in indices.sigma_M))
-    return "\n".join(lines)
+    if indices.sigma_J is not None:
+        lines.append("sigma(J)       " + " ".join(f"{s:.6g}" for s in indices.sigma_J))
+    return lines
 
 
-def cmd_evaluate(args) -> int:
+def _design_line(design: dict) -> str:
+    return "design: " + ", ".join(f"{n}={design[n]:g}" for n in DESIGN_NAMES)
+
+
+def _evaluate_design(args) -> int:
     try:
         design = parse_design(args.design)
-        indices = evaluate_design(design)
     except ValueError as error:
         raise ConfigError("--design", "", str(error)) from None
+    length = parse_length(args.length)
+    pose = None if args.pose is None else parse_pose(args.pose)
+    try:
+        indices = evaluate_design(design, pose=pose, length=length)
+    except ValueError as error:
+        raise ConfigError("--design", "", str(error)) from None
+    vector = np.array([design[n] for n in DESIGN_NAMES])
+    shown_pose = np.array([0, 0, vector[4], 0, 0, 0]) if pose is None else pose
+    legs = evaluate_over_poses(vector, [shown_pose - [0, 0, vector[4], 0, 0, 0]]).leg_lengths[0]
+    length_note = "L = platform circumradius" if length is None else f"L = {length:g}"
     if args.json:
-        print(json.dumps({"design": design} | indices.to_json(), indent=1))
+        record = {"design": design, "pose": offset_record(shown_pose), "length": length} | indices.to_json()
+        record["leg_lengths"] = [float(v) for v in legs]
+        print(json.dumps(record, indent=1))
     else:
-        print(_format_indices(design, indices))
+        lines = [_design_line(design)]
+        if pose is not None:
+            lines.append(_pose_line(pose))
+        lines += _indices_lines(indices, length_note)
+        lines.append("leg lengths    " + " ".join(f"{v:.6g}" for v in legs))
+        print("\n".join(lines))
     return EXIT_OK
 
 
+def _evaluate_architecture(args) -> int:
+    architecture = load_architecture(args.architecture)
+    if args.pose is None:
+        raise ConfigError("--pose", "", "missing; --architecture needs the absolute pose x=..,y=..,z=..,roll=..,...")
+    pose = parse_pose(args.pose)
+    length = parse_length(args.length)
+    radius = float(np.max(np.linalg.norm(architecture.platform[:, :2], axis=1)))
+    length_note = "L = platform radius" if length is None else f"L = {length:g}"
+    length = radius if length is None else length
+    points = architecture_points(architecture.platform, architecture.three_points)
+    try:
+        indices, legs = architecture_indices(architecture.base, architecture.platform, points, pose, length)
+        over = evaluate_architecture_over_poses(architecture.base, architecture.platform, points, [pose], length)
+    except ValueError as error:
+        raise ConfigError(architecture.source, "three_points", str(error)) from None
+    extra = {
+        "leg_lengths": [float(v) for v in legs],
+        "base_angle_deg": [float(v) for v in over.base_angle_deg[0]],
+        "platform_angle_deg": [float(v) for v in over.platform_angle_deg[0]],
+        "leg_clearance": float(over.clearance[0]),
+    }
+    if args.json:
+        record = {
+            "architecture": architecture.source,
+            "three_points": architecture.three_points.to_config(),
+            "pose": offset_record(pose),
+            "length": length,
+        }
+        print(json.dumps(record | indices.to_json() | extra, indent=1))
+        return EXIT_OK
+    lines = [f"architecture: {architecture.source}", _pose_line(pose)] + _indices_lines(indices, length_note)
+    lines += [
+        "leg lengths    " + " ".join(f"{v:.6g}" for v in legs),
+        "joint angles   base " + " ".join(f"{v:.3g}" for v in extra["base_angle_deg"]) + " deg",
+        "               platform " + " ".join(f"{v:.3g}" for v in extra["platform_angle_deg"]) + " deg",
+        f"leg clearance  {extra['leg_clearance']:.6g}",
+    ]
+    print("\n".join(lines))
+    return EXIT_OK
+
+
+def _workspace_table(design: dict, samples, together, length) -> str:
+    """samples: WorkspaceIndices over the samples; together: over the samples and the verify grid."""
+    worst = ", ".join(f"{k}={v:g}" for k, v in offset_record(together.worst_pose).items())
+    lines = [
+        _design_line(design),
+        f"poses: {len(samples.offsets)} samples + verify grid = {len(together.offsets)}; values over all of them",
+        f"worst cond(M)       {_number(together.worst_cond_M)}   (over the samples: {_number(samples.worst_cond_M)})",
+        f"  at offset         {worst}  (length, degrees)",
+        f"mean cond(M)        {_number(together.mean_cond_M)}",
+        f"conditioning index  {_number(together.conditioning_index)}   (mean of 1/cond(M))",
+        f"worst min sigma(M)  {_number(together.worst_min_sigma_M)}",
+    ]
+    if length is not None:
+        lines.append(f"worst cond(J)       {_number(together.worst_cond_J)}   (L = {length:g})")
+    lines.append("legs                min length  max length  max/min")
+    for leg, ((low, high), ratio) in enumerate(zip(together.leg_range, together.stroke_ratio), start=1):
+        lines.append(f"  leg {leg}             {low:<11.6g} {high:<11.6g} {ratio:.6g}")
+    base, platform = together.max_base_angle_deg, together.max_platform_angle_deg
+    lines += [
+        f"max joint angle     base {base:.4g} deg, platform {platform:.4g} deg",
+        f"min leg clearance   {together.min_clearance:.6g}",
+        f"base radius         {together.base_radius:.6g}",
+    ]
+    return "\n".join(lines)
+
+
+def _evaluate_workspace(args) -> int:
+    if args.pose is not None:
+        raise ConfigError("--pose", "", "not used with --workspace (the poses come from the workspace)")
+    try:
+        design = parse_design(args.design)
+    except ValueError as error:
+        raise ConfigError("--design", "", str(error)) from None
+    spec = load_workspace_file(args.workspace)
+    length = parse_length(args.length) if args.length is not None else spec.length
+    vector = [design[n] for n in DESIGN_NAMES]
+    if hexagon_radius(vector[2], vector[3]) == 0.0:
+        raise ConfigError("--design", "", "zero-size platform (b1 = b2 = 0): the three points T coincide")
+    samples = sample_offsets(spec.workspace)
+    everything = np.unique(np.vstack([samples, verify_offsets(spec.workspace)]), axis=0)
+    try:
+        over_samples = evaluate_over_poses(vector, samples, spec.three_points, length)
+        together = evaluate_over_poses(vector, everything, spec.three_points, length)
+    except ValueError as error:
+        raise ConfigError("--design", "", str(error)) from None
+    if args.json:
+        record = {
+            "design": design,
+            "workspace": spec.workspace.to_config(),
+            "three_points": spec.three_points.to_config(),
+            "samples": over_samples.to_json(),
+            "all": together.to_json(),
+        }
+        print(json.dumps(record, indent=1))
+    else:
+        print(_workspace_table(design, over_samples, together, length))
+    return EXIT_OK
+
+
+def cmd_evaluate(args) -> int:
+    if args.architecture is not None:
+        if args.workspace is not None:
+            raise ConfigError("--workspace", "", "works with --design only")
+        return _evaluate_architecture(args)
+    if args.workspace is not None:
+        return _evaluate_workspace(args)
+    return _evaluate_design(args)
+
+
 def add_parser(commands) -> None:
-    evaluate = commands.add_parser("evaluate", help="indices of one design at its neutral pose")
-    evaluate.add_argument("--design", required=True, help="e.g. a1=3.464,a2=0,b1=1.732,b2=0,zp=1.732")
+    evaluate = commands.add_parser(
+        "evaluate", help="indices of a design or a 6-6 architecture at a pose, or of a design over a workspace"
+    )
+    which = evaluate.add_mutually_exclusive_group(required=True)
+    which.add_argument("--design", help="e.g. a1=3.464,a2=0,b1=1.732,b2=0,zp=1.732")
+    which.add_argument(
+        "--architecture", metavar="FILE", help="YAML with base: [[x, y] x6], platform: [[x, y] x6] [, three_points]"
+    )
+    evaluate.add_argument(
+        "--pose",
+        help="absolute pose x=..,y=..,z=..,roll=..,pitch=..,yaw=.. (length, degrees; omitted: 0) "
+        "[the neutral pose for --design]",
+    )
+    evaluate.add_argument("--length", help="characteristic length L of J [platform radius]")
+    evaluate.add_argument(
+        "--workspace", metavar="CONFIG", help="YAML with a workspace key: indices of --design over it"
+    )
     evaluate.add_argument("--json", action="store_true", help="print a JSON object")
     evaluate.set_defaults(handler=cmd_evaluate)

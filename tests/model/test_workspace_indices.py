@@ -162,11 +162,12 @@ def test_segment_distance_matches_dense_sampling(rng):
     cases = _segments_cases(rng)
     exact = segment_distance(*np.array(cases).transpose(1, 0, 2))
     for case, value in zip(cases, exact):
-        sampled = reference.segment_distance_sampled(*case)
+        sampled = reference.segment_distance_sampled(*case, count=501)
         scale = np.linalg.norm(case[1] - case[0]) + np.linalg.norm(case[3] - case[2])
-        # sampling at spacing h overestimates by at most h * scale / 2; the closed form is a lower bound
+        # each closest point is within half a sample spacing of a sample: the sampled distance
+        # overestimates by at most scale / (2 * 500); the exact one is never above it
         assert value <= sampled + 1e-12
-        assert sampled - value <= scale / 2000
+        assert sampled - value <= scale / 1000 + 1e-12
 
 
 def test_leg_clearance_is_the_least_pair_distance(rng):
@@ -177,12 +178,13 @@ def test_leg_clearance_is_the_least_pair_distance(rng):
     for row, offset in enumerate(offsets):
         joints = reference.world_joints(platform, offset + [0, 0, design[4], 0, 0, 0])
         sampled = min(
-            reference.segment_distance_sampled(base[i], joints[i], base[j], joints[j], count=801)
+            reference.segment_distance_sampled(base[i], joints[i], base[j], joints[j], count=401)
             for i in range(6)
             for j in range(i + 1, 6)
         )
+        longest = np.linalg.norm(joints - base, axis=1).max()
         assert result.clearance[row] <= sampled + 1e-12
-        assert sampled - result.clearance[row] <= 5e-3
+        assert sampled - result.clearance[row] <= 2 * longest / (2 * 400) + 1e-12
         assert leg_clearance(base, joints) == pytest.approx(result.clearance[row], rel=1e-12)
     # a triangular platform makes two legs share a joint: clearance 0
     assert evaluate_over_poses(DESIGNS["fig4a"], offsets).min_clearance == pytest.approx(0.0, abs=1e-12)

@@ -1,0 +1,168 @@
+"""Inputs of `evaluate` beyond a design: a general 6-6 architecture file, a pose, a workspace file.
+
+Architecture YAML:
+  base          six [x, y] (or [x, y, z]) base joints in the base frame (length)
+  platform      six [x, y] (or [x, y, z]) platform joints in the platform frame, in one plane
+                z = const (length); leg i joins base[i] to platform[i]
+  three_points  optional, as in a run config: {joints: [i, j, k]} [1, 3, 5] or
+                {coordinates: [[x, y] x 3]} in units of the platform radius (the largest
+                distance of a platform joint from the platform frame's z axis)
+Errors are ConfigError(file or option, key, what is expected).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..model.pose import POSE_NAMES
+from ..model.three_points import ThreePoints
+from ..model.workspace import Workspace
+from .config import parse_config
+from .errors import ConfigError
+
+ARCHITECTURE_KEYS = ("base", "platform", "three_points")
+
+
+@dataclass(frozen=True)
+class Architecture:
+    """A general 6-6 architecture: base (6, 3) in the base frame, platform (6, 3) in the platform frame."""
+
+    base: np.ndarray
+    platform: np.ndarray
+    three_points: ThreePoints
+    source: str = ""
+
+
+def read_yaml(path: str | Path):
+    """The parsed YAML document of a file; ConfigError naming the file if it cannot be read or parsed."""
+    source = str(path)
+    try:
+        text = Path(path).read_text()
+    except FileNotFoundError:
+        raise ConfigError(source, "", "file not found") from None
+    except OSError as error:
+        raise ConfigError(source, "", f"cannot read the file ({error.strerror})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ConfigError(
+            source, "", f"malformed YAML{where}: {getattr(error, 'problem', None) or 'invalid YAML'}"
+        ) from None
+
+
+def _joints(source: str, raw, key: str) -> np.ndarray:
+    expected = "expected six [x, y] or [x, y, z] joints (length)"
+    if not isinstance(raw, list) or len(raw) != 6:
+        raise ConfigError(source, key, f"{expected}, got {raw!r}")
+    rows = []
+    for index, row in enumerate(raw):
+        if not isinstance(row, list) or len(row) not in (2, 3):
+            raise ConfigError(source, f"{key}[{index}]", f"{expected}, got {row!r}")
+        for value in row:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ConfigError(source, f"{key}[{index}]", f"expected finite numbers, got {row!r}")
+        rows.append([float(v) for v in row] + [0.0] * (3 - len(row)))
+    return np.array(rows)
+
+
+def _three_points(source: str, raw) -> ThreePoints:
+    if raw is None:
+        return ThreePoints()
+    # The run config owns the three_points schema; a minimal document reuses its parser and messages.
+    return parse_config({"three_points": raw, "random_starts": {"count": 1}}, source).three_points
+
+
+def load_architecture(path: str | Path) -> Architecture:
+    """Read and validate an architecture file; ConfigError (file, key, expectation) on any problem."""
+    source = str(path)
+    raw = read_yaml(path)
+    if not isinstance(raw, dict):
+        raise ConfigError(source, "top level", "expected a mapping with base, platform and optional three_points")
+    for name in raw:
+        if name not in ARCHITECTURE_KEYS:
+            raise ConfigError(source, str(name), f"unknown key; expected one of {', '.join(ARCHITECTURE_KEYS)}")
+    for name in ("base", "platform"):
+        if name not in raw:
+            raise ConfigError(source, name, "missing; expected six [x, y] joints (length)")
+    base = _joints(source, raw["base"], "base")
+    platform = _joints(source, raw["platform"], "platform")
+    if np.ptp(platform[:, 2]) > 1e-12 * max(1.0, float(np.abs(platform).max())):
+        raise ConfigError(source, "platform", "expected joints in one plane z = const of the platform frame")
+    if np.max(np.linalg.norm(platform[:, :2], axis=1)) == 0.0:
+        raise ConfigError(source, "platform", "expected joints not all on the platform axis (zero-size platform)")
+    three_points = _three_points(source, raw.get("three_points"))
+    if three_points.joints is not None:
+        chosen = platform[[j - 1 for j in three_points.joints], :2]
+        e1, e2 = chosen[0] - chosen[2], chosen[1] - chosen[2]
+        if abs(e1[0] * e2[1] - e1[1] * e2[0]) <= 1e-12 * max(1e-300, e1 @ e1, e2 @ e2):
+            raise ConfigError(source, "three_points.joints", f"joints {list(three_points.joints)} are collinear")
+    return Architecture(base, platform, three_points, source)
+
+
+def parse_pose(text: str) -> np.ndarray:
+    """'x=..,y=..,z=..,roll=..,pitch=..,yaw=..' (length, degrees; omitted: 0) -> pose (6,) in radians."""
+    values = dict.fromkeys(POSE_NAMES, 0.0)
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep:
+            raise ConfigError("--pose", "", f"item '{item}' is not of the form name=value")
+        if name not in POSE_NAMES:
+            raise ConfigError("--pose", "", f"unknown pose coordinate '{name}'; expected {', '.join(POSE_NAMES)}")
+        try:
+            number = float(value)
+        except ValueError:
+            raise ConfigError("--pose", "", f"'{name}' must be a number, got '{value.strip()}'") from None
+        if not math.isfinite(number):
+            raise ConfigError("--pose", "", f"'{name}' must be finite, got {value.strip()}")
+        values[name] = number
+    pose = np.array([values[name] for name in POSE_NAMES])
+    pose[3:] = np.radians(pose[3:])
+    return pose
+
+
+def parse_length(text: str | None) -> float | None:
+    """--length L: a finite number > 0 (length), or None."""
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError("--length", "", f"expected a number > 0, got '{text}'") from None
+    if not math.isfinite(value) or value <= 0:
+        raise ConfigError("--length", "", f"expected a finite number > 0, got {text}")
+    return value
+
+
+@dataclass(frozen=True)
+class WorkspaceFile:
+    """What `evaluate --workspace` takes from a file: the workspace, the three points and L."""
+
+    workspace: Workspace
+    three_points: ThreePoints
+    length: float | None
+
+
+def load_workspace_file(path: str | Path) -> WorkspaceFile:
+    """A run config (or a file with only workspace [, three_points, constraints, jacobian, length]).
+
+    Validated by the run config's own schema; ConfigError if it has no workspace key.
+    """
+    source = str(path)
+    raw = read_yaml(path)
+    if not isinstance(raw, dict):
+        raise ConfigError(source, "top level", "expected a mapping with a workspace key")
+    if raw.get("workspace") is None:
+        raise ConfigError(source, "workspace", "missing; expected {translation, rotation_deg, samples, verify}")
+    document = dict(raw)
+    if "initial_guesses" not in document and "random_starts" not in document:
+        document["random_starts"] = {"count": 1}  # a workspace-only file: a start only to satisfy the schema
+    config = parse_config(document, source, default_name=Path(path).stem)
+    return WorkspaceFile(config.workspace, config.three_points, config.length)
