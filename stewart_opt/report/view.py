@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +19,8 @@ import numpy as np
 from ..model.design import DESIGN_NAMES, design_vector
 from ..model.functions import semi_regular_model
 from ..model.three_points import ThreePoints
-from ..model.workspace import Workspace, absolute_pose, offset_record, sample_offsets
+from ..model.workspace import Workspace, absolute_pose, offset_record, sample_offsets, verify_offsets
+from ..model.workspace_indices import evaluate_over_poses
 from ..study.tables import best_record, optional_module, read_records
 
 #: Most poses one slider carries (each is a frame holding every moving trace).
@@ -50,22 +51,27 @@ class Geometry:
 
 
 def geometry(design, offsets: np.ndarray, three_points: ThreePoints = ThreePoints()) -> Geometry:
-    """Joints, leg lengths and cond(M) (numpy SVD) of `design` (5,) at the poses neutral + offsets (N, 6)."""
+    """Joints, leg lengths and cond(M) (SVD) of `design` (5,) at the poses neutral + offsets (N, 6)."""
     design = design_vector(design)
+    offsets = np.atleast_2d(np.asarray(offsets, dtype=float))
     model = semi_regular_model(three_points)
-    platform, points, lengths, cond = [], [], [], []
+    platform, points = [], []
     base = None
-    for offset in np.atleast_2d(offsets):
+    for offset in offsets:
         out = model(design=design, pose=absolute_pose(design[4], offset), length=1.0)
         base = np.array(out["base"])
         t = np.array(out["t"])
         # B_i = sum_j k_ij T_j (the barycentric coefficients of the model), in the base frame
         platform.append(np.array(out["k"]) @ t)
         points.append(t)
-        lengths.append(np.array(out["leg_lengths"]).ravel())
-        sigma = np.linalg.svd(np.array(out["M"]), compute_uv=False)
-        cond.append(sigma[0] / sigma[-1] if np.all(np.isfinite(sigma)) and sigma[-1] > 0 else math.inf)
-    return Geometry(base, np.array(platform), np.array(points), np.array(lengths), np.array(cond))
+    indices = evaluate_over_poses(design, offsets, three_points)
+    return Geometry(base, np.array(platform), np.array(points), indices.leg_lengths, indices.cond_M)
+
+
+def workspace_leg_range(design, workspace: Workspace, three_points: ThreePoints = ThreePoints()) -> np.ndarray:
+    """(6, 2) [min, max] length of each leg over the workspace's samples and verification grid."""
+    offsets = np.vstack([sample_offsets(workspace), verify_offsets(workspace)])
+    return evaluate_over_poses(design, offsets, three_points).leg_range
 
 
 def _number(value) -> str:
@@ -308,6 +314,14 @@ def view(
         raise ValueError(f"view needs a results directory or a design, got {source!r}")
     three_points = three_points if three_points is not None else run_points
     offsets = _slider_offsets(workspace, max_poses)
+    if workspace is not None:
+        # legs are coloured within the range the workspace needs: the run's, else computed here
+        items = [
+            item
+            if item.leg_range is not None
+            else replace(item, leg_range=workspace_leg_range(item.design, workspace, three_points))
+            for item in items
+        ]
     geos = [geometry(item.design, offsets, three_points) for item in items]
     relatives = [_relative_lengths(item, geo) for item, geo in zip(items, geos)]
 
@@ -341,7 +355,7 @@ def view(
             zaxis=dict(range=[low[2], high[2]], title="z"),
             aspectmode="manual",
             aspectratio=dict(zip("xyz", (high - low) / np.max(high - low))),
-            camera=dict(eye=dict(x=1.5, y=-1.5, z=0.9)),
+            camera=dict(eye=dict(x=1.2, y=-1.2, z=0.75)),
         )
     titles_now = list(figure.layout.annotations)
 
