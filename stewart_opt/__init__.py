@@ -19,7 +19,10 @@ from .model import (
 )
 from .nlp import COSTS, DesignProblem, Gauge, Solver, SolveResult, Variable, build_problem, get_cost
 from .report import draw_top_view, top_views
+from .report.mjcf import mjcf, write_mjcf
+from .report.view import view, write_view
 from .study import ConfigError, RunConfig, load_config, parse_config, run
+from .study.tables import load_results
 
 __all__ = [
     "COSTS",
@@ -48,4 +51,9 @@ __all__ = [
     "semi_regular_model",
     "draw_top_view",
     "top_views",
+    "load_results",
+    "mjcf",
+    "view",
+    "write_mjcf",
+    "write_view",
 ]
