@@ -9,7 +9,7 @@ YAML (every key optional; lengths in the design's unit, angles in degrees):
     scale         factor >= 0 on every range and task pose [1.0]
   constraints:
     stroke_ratio     rho >= 1: every leg's max / min length over the workspace <= rho
-    leg_length       {min: Lmin [0], max: Lmax [none]}: every leg length within [Lmin, Lmax] at every pose
+    leg_length       {min: Lmin > 0, max: Lmax}: every leg length within [Lmin, Lmax] at every pose
     joint_angle_deg  {base: a, platform: b} in (0, 180]: leg vs base normal z, leg vs platform normal R e_z
     base_radius      {max: Rmax > 0}: the base circumradius
     leg_clearance    d >= 0: least distance between any two leg segments at every pose
@@ -33,7 +33,7 @@ CONSTRAINT_KEYS = ("stroke_ratio", "leg_length", "joint_angle_deg", "base_radius
 class Constraints:
     """Limits imposed at every sampled pose (None: absent). Lengths in the design's unit.
 
-    stroke_ratio: max / min leg length bound; leg_length: (min, max), max may be inf;
+    stroke_ratio: max / min leg length bound; leg_length: (min, max), 0 < min <= max;
     joint_angle_deg: (base, platform) angle bounds in degrees, either None; base_radius_max:
     bound on the base circumradius; leg_clearance: least distance between two legs.
     """
@@ -52,13 +52,12 @@ class Constraints:
         ) or (self.leg_clearance is not None)
 
     def to_config(self) -> dict:
-        """The YAML form (JSON-safe: an absent leg_length max is null); absent constraints are left out."""
+        """The YAML form; absent constraints are left out."""
         config: dict = {}
         if self.stroke_ratio is not None:
             config["stroke_ratio"] = self.stroke_ratio
         if self.leg_length is not None:
-            low, high = self.leg_length
-            config["leg_length"] = {"min": low, "max": None if math.isinf(high) else high}
+            config["leg_length"] = {"min": self.leg_length[0], "max": self.leg_length[1]}
         if self.joint_angle_deg is not None:
             base, platform = self.joint_angle_deg
             config["joint_angle_deg"] = {
@@ -177,12 +176,11 @@ def parse_constraints(raw, source: str) -> Constraints:
         stroke_ratio = _number(source, raw["stroke_ratio"], "constraints.stroke_ratio", 1.0)
     if raw.get("leg_length") is not None:
         spec = _mapping(source, raw["leg_length"], "constraints.leg_length", ("min", "max"))
-        if not spec:
-            raise ConfigError(source, "constraints.leg_length", "expected at least one of min, max")
-        low = _number(source, spec.get("min", 0.0), "constraints.leg_length.min", 0.0)
-        high = math.inf
-        if spec.get("max") is not None:
-            high = _number(source, spec["max"], "constraints.leg_length.max", 0.0, strict=True)
+        for name in ("min", "max"):
+            if spec.get(name) is None:
+                raise ConfigError(source, f"constraints.leg_length.{name}", "missing; expected a length > 0")
+        low = _number(source, spec["min"], "constraints.leg_length.min", 0.0, strict=True)
+        high = _number(source, spec["max"], "constraints.leg_length.max", 0.0, strict=True)
         if low > high:
             raise ConfigError(source, "constraints.leg_length", f"expected min <= max, got min {low} > max {high}")
         leg_length = (low, high)

@@ -60,14 +60,12 @@ def test_defaults_without_the_new_keys(tmp_path):
     assert config.to_dict()["constraints"] == {}
 
 
-def test_task_poses_scale_and_one_sided_limits():
+def test_task_poses_scale_and_one_sided_angle_limits():
     workspace = parse_workspace({"samples": {"poses": [[0.1, 0, 0, 0, 5, 0]]}, "scale": 2}, "f.yaml")
     assert np.allclose(sample_offsets(workspace), [[0.2, 0, 0, 0, math.radians(10), 0]])
-    constraints = parse_constraints({"leg_length": {"max": 2.0}, "joint_angle_deg": {"platform": 45}}, "f.yaml")
-    assert constraints.leg_length == (0.0, 2.0) and constraints.joint_angle_deg == (None, 45.0)
-    assert parse_constraints({"leg_length": {"min": 1.0}}, "f.yaml").to_config() == {
-        "leg_length": {"min": 1.0, "max": None}
-    }
+    constraints = parse_constraints({"leg_length": {"min": 1, "max": 2.0}, "joint_angle_deg": {"platform": 45}}, "f")
+    assert constraints.leg_length == (1.0, 2.0) and constraints.joint_angle_deg == (None, 45.0)
+    assert constraints.to_config() == {"leg_length": {"min": 1.0, "max": 2.0}, "joint_angle_deg": {"platform": 45.0}}
 
 
 def _ws(text):
@@ -102,7 +100,8 @@ CASES = {
     "unknown constraint": (GOOD.replace("stroke_ratio:", "stroke_ration:"), "did you mean 'stroke_ratio'"),
     "stroke ratio below 1": (GOOD.replace("stroke_ratio: 1.6", "stroke_ratio: 0.5"), "constraints.stroke_ratio"),
     "leg length reversed": (GOOD.replace("{min: 0.5, max: 2.5}", "{min: 3, max: 2.5}"), "min <= max"),
-    "negative leg length": (GOOD.replace("{min: 0.5, max: 2.5}", "{min: -1}"), "constraints.leg_length.min"),
+    "negative leg length": (GOOD.replace("{min: 0.5, max: 2.5}", "{min: -1, max: 2}"), "constraints.leg_length.min"),
+    "leg length one-sided": (GOOD.replace("{min: 0.5, max: 2.5}", "{max: 2.5}"), "constraints.leg_length.min: missing"),
     "joint angle out of range": (GOOD.replace("base: 60", "base: 200"), "constraints.joint_angle_deg.base"),
     "negative joint angle": (GOOD.replace("platform: 70", "platform: -5"), "constraints.joint_angle_deg.platform"),
     "negative base radius": (GOOD.replace("{max: 3.0}", "{max: -3.0}"), "constraints.base_radius.max"),
