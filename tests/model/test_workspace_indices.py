@@ -59,6 +59,25 @@ def test_semi_regular_indices_at_arbitrary_poses_match_reference(name, rng):
     assert result.conditioning_index == pytest.approx(np.mean(1 / result.cond_M))
 
 
+@pytest.mark.parametrize(
+    "three_points",
+    [ThreePoints(joints=(2, 3, 6)), ThreePoints(joints=None, coordinates=((0.5, 0.1), (-0.3, 0.6), (-0.2, -0.7)))],
+)
+def test_other_three_points_at_poses_match_reference(three_points, rng):
+    design = DESIGNS["irregular"]
+    offsets = _random_offsets(rng, 5)
+    result = evaluate_over_poses(design, offsets, three_points)
+    base, platform = reference.joints(design)
+    if three_points.joints is not None:
+        points = platform[[j - 1 for j in three_points.joints], :2]
+    else:  # coordinates are in units of the platform circumradius
+        points = reference.hexagon(design[2], design[3])[0] * np.array(three_points.coordinates)
+    for row, offset in enumerate(offsets):
+        sigma = _svd(reference.pose_M(base, platform, points, offset + [0, 0, design[4], 0, 0, 0]))
+        assert result.cond_M[row] == pytest.approx(sigma[0] / sigma[-1], rel=1e-10)
+        assert result.min_sigma_M[row] == pytest.approx(sigma[-1], rel=1e-10)
+
+
 def test_reference_M_at_a_pose_is_the_derivative_of_the_lengths(rng):
     # The reference's closed-form M is itself checked against central differences at a tilted pose.
     base, platform, points = reference.general_architecture()
