@@ -120,11 +120,22 @@ def _ranges(source: str, raw, key: str, axes: tuple[str, ...], unit: str) -> dic
     return ranges
 
 
+#: Most levels per axis of a grid: 10^6 poses already take about half a minute to evaluate.
+MAX_GRID_LEVELS = 10
+
+
+def _grid_levels(source: str, value, key: str) -> int:
+    levels = _integer(source, value, key, 2)
+    if levels > MAX_GRID_LEVELS:
+        raise ConfigError(source, key, f"expected at most {MAX_GRID_LEVELS} levels per axis (N^6 poses), got {levels}")
+    return levels
+
+
 def _grid(source: str, raw, key: str) -> int:
     raw = _mapping(source, raw, key, ("grid",))
     if "grid" not in raw:
         raise ConfigError(source, f"{key}.grid", "missing; expected an integer >= 2 (levels per axis)")
-    return _integer(source, raw["grid"], f"{key}.grid", 2)
+    return _grid_levels(source, raw["grid"], f"{key}.grid")
 
 
 def _samples(source: str, raw, key: str):
@@ -137,7 +148,7 @@ def _samples(source: str, raw, key: str):
     if len(raw) != 1:
         raise ConfigError(source, key, f"{expected} (exactly one of grid, poses)")
     if "grid" in raw:
-        return {"grid": _integer(source, raw["grid"], f"{key}.grid", 2)}
+        return {"grid": _grid_levels(source, raw["grid"], f"{key}.grid")}
     poses = raw["poses"]
     if not isinstance(poses, list) or not poses:
         raise ConfigError(

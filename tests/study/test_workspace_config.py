@@ -85,6 +85,8 @@ CASES = {
     "grid below 2": (GOOD.replace("samples: corners", "samples: {grid: 1}"), "workspace.samples.grid"),
     "verify grid below 2": (GOOD.replace("verify: {grid: 3}", "verify: {grid: 1}"), "workspace.verify.grid"),
     "grid not an integer": (GOOD.replace("samples: corners", "samples: {grid: 2.5}"), "workspace.samples.grid"),
+    "grid too dense": (GOOD.replace("samples: corners", "samples: {grid: 11}"), "workspace.samples.grid"),
+    "verify grid too dense": (GOOD.replace("verify: {grid: 3}", "verify: {grid: 40}"), "workspace.verify.grid"),
     "unknown sampler": (GOOD.replace("samples: corners", "samples: edges"), "workspace.samples"),
     "task pose of 5 values": (
         GOOD.replace("samples: corners", "samples: {poses: [[0, 0, 0, 0, 0]]}"),
