@@ -373,8 +373,8 @@ def view(
         height=520 * rows if workspace is None else 520 * rows + 90,
         title=dict(
             text="neutral pose" if workspace is None else f"pose 1/{len(offsets)}: {_offset_label(offsets[0])}",
-            x=0.5,
-            xanchor="center",
+            x=0.01,
+            xanchor="left",
             y=0.99,
             yanchor="top",
         ),
@@ -385,8 +385,8 @@ def view(
         for pose in range(len(offsets)):
             data = [
                 trace
-                for item, geo, relative, scene in zip(items, geos, relatives, scenes)
-                for trace in _moving_traces(go, item, geo, pose, scene, relative, show_scale=False)
+                for index, (item, geo, relative, scene) in enumerate(zip(items, geos, relatives, scenes))
+                for trace in _moving_traces(go, item, geo, pose, scene, relative, show_scale=index == 0)
             ]
             frames.append(
                 go.Frame(
