@@ -24,6 +24,7 @@ from ..nlp.costs import COSTS, get_cost
 from ..nlp.problem import build_problem
 from ..nlp.solve import Solver
 from ..study.config import parse_config, random_designs
+from ..study.execution import Progress
 from ..study.multistart import run
 from ..study.summary import same_value
 from .baseline import baseline_solve, numpy_M
@@ -54,16 +55,22 @@ def _stats(times, evaluations, values, best, cost) -> dict:
     }
 
 
+def _counted(bar: Progress, result):
+    bar.step(bool(getattr(result, "success", True)))
+    return result
+
+
 def compare_solvers(starts: list[np.ndarray]) -> dict:
     """Per cost: time, evaluations and success share of ours, SLSQP-FD and Nelder-Mead."""
     report = {}
+    bar = Progress(len(COSTS) * len(starts) * (1 + len(BASELINES)), "bench solves")
     for name in COSTS:
         cost = get_cost(name)
         began = time.perf_counter()
         solver = Solver(build_problem(name))
         build_time = time.perf_counter() - began
-        ours = [solver.solve(s) for s in starts]
-        baselines = {m: [baseline_solve(name, s, m) for s in starts] for m in BASELINES}
+        ours = [_counted(bar, solver.solve(s)) for s in starts]
+        baselines = {m: [_counted(bar, baseline_solve(name, s, m)) for s in starts] for m in BASELINES}
         values = [r.fun for r in ours if r.fun is not None] + [r.fun for rs in baselines.values() for r in rs]
         finite = [v for v in values if np.isfinite(v)]
         best = min(finite) if cost.sense == "minimise" else max(finite)
@@ -97,6 +104,7 @@ def compare_solvers(starts: list[np.ndarray]) -> dict:
         ours_median = methods["stewart_opt (IPOPT)"]["median_time_s"]
         ratios = {m: methods[f"{m} (scipy, numpy SVD)"]["median_time_s"] / ours_median for m in BASELINES}
         report[name] = {"best_value": best, "methods": methods, "median_time_ratio_baseline_over_ours": ratios}
+    bar.close()
     return report
 
 

@@ -161,7 +161,7 @@ def three_point_dependence() -> list:
 
 def collect(config_path: Path, work_dir: Path) -> Facts:
     config = load_config(config_path)
-    records = run(config, work_dir / config.name, progress=False).records
+    records = run(config, work_dir / config.name).records
     return Facts(
         fig4_indices(),
         local_optimality(),
