@@ -10,8 +10,8 @@ from ..study.tables import best_record, read_records
 from .common import EXIT_OK
 
 
-def chosen_record(directory: str, cost: str | None) -> dict:
-    """The verified best successful record of `cost` in a results directory (ConfigError if none)."""
+def chosen_record(directory: str, cost: str | None) -> tuple[dict, dict]:
+    """(run config, the verified best successful record of `cost`) of a results directory."""
     config, records = read_records(directory)
     costs = list(config.get("costs") or dict.fromkeys(r["cost"] for r in records))
     if cost is None:
@@ -23,7 +23,22 @@ def chosen_record(directory: str, cost: str | None) -> dict:
     record = best_record(records, cost)
     if record is None:
         raise ConfigError(directory, "--cost", f"no successful solve of {cost} to export")
-    return record
+    return config, record
+
+
+def workspace_leg_range(config: dict, record: dict, source: str):
+    """(6, 2) leg-length range a workspace run needs: the record's, else computed over the config's
+    workspace (samples and verification grid); None for a run without a workspace."""
+    workspace = record.get("workspace") if isinstance(record.get("workspace"), dict) else {}
+    recorded = workspace.get("leg_range")
+    if recorded is not None and all(v is not None for row in recorded for v in row):
+        return recorded
+    if not config.get("workspace"):
+        return None
+    from ..report.view import workspace_leg_range as over_workspace
+    from ..study.workspace_config import parse_workspace
+
+    return over_workspace(record["design"], parse_workspace(config["workspace"], source))
 
 
 def cmd_export(args) -> int:
@@ -39,12 +54,14 @@ def cmd_export(args) -> int:
             raise ConfigError("--design", "", str(error)) from None
         what = "design"
     else:
-        record = chosen_record(args.source, args.cost)
+        config, record = chosen_record(args.source, args.cost)
         design = design_vector(record["design"])
-        workspace = record.get("workspace") if isinstance(record.get("workspace"), dict) else {}
         # a workspace run's actuators must reach every leg length its workspace needs
-        leg_range = workspace.get("leg_range")
-        what = f"{record['cost']} best (start {record['start']}, objective {record.get('objective')})"
+        leg_range = workspace_leg_range(config, record, args.source)
+        value = record.get("verified_objective", record.get("objective"))
+        what = (
+            f"{record['cost']} best (start {record['start']}, objective {'n/a' if value is None else f'{value:.6g}'})"
+        )
     if not args.unit_m > 0:
         raise ConfigError("--unit-m", "", f"expected metres per design unit > 0, got {args.unit_m}")
     try:

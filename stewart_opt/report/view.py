@@ -98,8 +98,15 @@ def _record_item(record: dict) -> ViewItem:
         design=design_vector(record["design"]),
         title=f"best {record['cost']}: {_number(record.get('verified_objective', record.get('objective')))}",
         notes=tuple(notes),
-        leg_range=None if leg_range is None else np.array(leg_range, dtype=float),
+        leg_range=_finite_range(leg_range),
     )
+
+
+def _finite_range(leg_range) -> np.ndarray | None:
+    if leg_range is None:
+        return None
+    values = np.array([[np.nan if v is None else v for v in row] for row in leg_range], dtype=float)
+    return values if values.shape == (6, 2) and np.all(np.isfinite(values)) else None
 
 
 def _design_item(design, title: str | None = None) -> ViewItem:

@@ -175,3 +175,24 @@ def test_export_from_a_run_with_several_costs_needs_cost(tmp_path, capsys):
     assert main(["export", "--design", "a1=1,a2=0", "--mjcf", str(tmp_path / "y.xml")]) == 2
     assert main(["export", "--design", "a1=3.464,a2=0,b1=1.732,b2=0,zp=1.732", "--mjcf", str(tmp_path / "z.xml")]) == 0
     mujoco.MjModel.from_xml_path(str(tmp_path / "z.xml"))
+
+
+def test_export_from_a_run_with_a_workspace_computes_the_leg_range(tmp_path):
+    workspace = {"translation": {"x": [-0.1, 0.1], "z": [-0.1, 0.1]}, "rotation_deg": {"yaw": [-5, 5]}}
+    records = [_record("condition_number", "a", 2.9, FIG4A)]
+    directory = _results_dir(tmp_path, records, {"costs": ["condition_number"], "workspace": workspace})
+    out = tmp_path / "ws.xml"
+    assert main(["export", "--from", str(directory), "--mjcf", str(out)]) == 0
+    # the leg lengths over the corners and the 5-level verification grid, from the reference joints
+    levels = [
+        np.linspace(-0.1, 0.1, 5),
+        [0.0],
+        np.linspace(-0.1, 0.1, 5),
+        [0.0],
+        [0.0],
+        np.radians(np.linspace(-5, 5, 5)),
+    ]
+    grid = np.array(np.meshgrid(*levels, indexing="ij")).reshape(6, -1).T
+    lengths = np.array([ik_lengths(FIG4A, offset + [0, 0, FIG4A[4], 0, 0, 0]) for offset in grid])
+    model = mujoco.MjModel.from_xml_path(str(out))
+    assert np.allclose(model.actuator_ctrlrange, np.column_stack([lengths.min(axis=0), lengths.max(axis=0)]), atol=1e-9)
