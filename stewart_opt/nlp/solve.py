@@ -1,14 +1,17 @@
 """Solve a DesignProblem with IPOPT from one start; verify the optimum by SVD.
 
 `Solver.solve` never raises on non-convergence or on a failed evaluation: the outcome is a
-`SolveResult` with IPOPT's return_status and success flag.
+`SolveResult` with IPOPT's return_status and a verified success flag. `success` is true only
+when IPOPT reports Solve_Succeeded, the SVD value of the returned design agrees with the
+NLP's objective and the design is not singular; otherwise `failure` says why. A start that
+is not a design (wrong shape or type, NaN, negative, outside the bounds) raises ValueError.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -20,6 +23,10 @@ from .problem import DesignProblem
 
 #: Relative gap between the NLP's objective and the SVD recomputation that is flagged.
 MISMATCH_RTOL = 1e-6
+#: The only IPOPT status that counts as converged (Solved_To_Acceptable_Level does not).
+CONVERGED = "Solve_Succeeded"
+#: Largest start value accepted: the gauge squares lengths, so far larger ones overflow.
+MAX_START = 1e100
 
 
 @dataclass(frozen=True)
@@ -48,43 +55,108 @@ class SolveResult:
     evaluations: dict[str, int] = field(default_factory=dict)
     #: wall time (s) spent evaluating those functions, the rest of wall_time_s is IPOPT itself
     evaluation_time_s: float = 0.0
+    #: why the solve is not a success (None when it is): IPOPT's status, a mismatch, a singular design
+    failure: str | None = None
+    #: IPOPT runs made (a start that does not converge is retried once with the other barrier strategy)
+    attempts: int = 1
 
     def __str__(self) -> str:
         design = ", ".join(f"{k}={v:.4f}" for k, v in self.x.items())
         value = "n/a" if self.fun is None else f"{self.fun:.10g}"
-        return f"{self.cost} from {self.start}: {self.status} after {self.nit} it, {value} at {design}"
+        why = "" if self.failure is None else f" (not a success: {self.failure})"
+        return f"{self.cost} from {self.start}: {self.status} after {self.nit} it, {value} at {design}{why}"
 
     def to_json(self) -> dict:
         """The results.json record (contract keys first, then extensions)."""
         indices = self.indices.to_json()
-        return {
-            "cost": self.cost,
-            "start": self.start,
-            "status": self.status,
-            "success": self.success,
-            "iterations": self.nit,
-            "wall_time_s": self.wall_time_s,
-            "design": self.x,
-            "objective": _json_number(self.fun),
-            "cond_M": indices["cond_M"],
-            "cond_J": indices["cond_J"],
-            "sigma_M": indices["sigma_M"],
-            "det_M": indices["det_M"],
-            "mean_sigma_M": indices["mean_sigma_M"],
-            "min_sigma_M": indices["min_sigma_M"],
-            "singular": indices["singular"],
-            "reason": indices["reason"],
-            "nlp_objective": _json_number(self.nlp_value),
-            "objective_mismatch": self.objective_mismatch,
-            "message": self.message,
-            "design_start_scale": self.x_start_scale,
-            "start_design": self.start_design,
-            "evaluations": self.evaluations,
-        }
+        return _json_safe(
+            {
+                "cost": self.cost,
+                "start": self.start,
+                "status": self.status,
+                "success": self.success,
+                "iterations": self.nit,
+                "wall_time_s": self.wall_time_s,
+                "design": self.x,
+                "objective": _json_number(self.fun),
+                "cond_M": indices["cond_M"],
+                "cond_J": indices["cond_J"],
+                "sigma_M": indices["sigma_M"],
+                "det_M": indices["det_M"],
+                "mean_sigma_M": indices["mean_sigma_M"],
+                "min_sigma_M": indices["min_sigma_M"],
+                "singular": indices["singular"],
+                "reason": indices["reason"],
+                "nlp_objective": _json_number(self.nlp_value),
+                "objective_mismatch": self.objective_mismatch,
+                "message": self.message,
+                "design_start_scale": self.x_start_scale,
+                "start_design": self.start_design,
+                "evaluations": self.evaluations,
+                "failure": self.failure,
+                "attempts": self.attempts,
+            }
+        )
 
 
 def _json_number(value):
     return float(value) if value is not None and math.isfinite(value) else None
+
+
+def _json_safe(value):
+    """The same JSON structure with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {key: _json_safe(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(item) for item in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def failure_reason(status: str, fun, nlp_value, mismatch: bool, indices: Indices) -> str | None:
+    """Why a solve is not a verified success, or None when it is one."""
+    if status != CONVERGED:
+        return f"IPOPT did not converge ({status})"
+    if indices.singular:
+        return f"singular design: {indices.reason}"
+    if fun is None or not math.isfinite(fun):
+        return "the cost has no finite value at the returned design"
+    if nlp_value is None or not math.isfinite(nlp_value):
+        return "the NLP's objective is not finite"
+    if mismatch:
+        return f"the SVD value {fun:.10g} disagrees with the NLP's {nlp_value:.10g} (not an optimum of the cost)"
+    return None
+
+
+def check_start(start_design, problem: DesignProblem) -> np.ndarray:
+    """A start as a float array (5,); ValueError for a wrong shape or type, NaN or infinity, a
+    negative length, or a free variable outside its bounds (the start is scaled into the gauge
+    afterwards, so with a gauge only the sign is checked)."""
+    if isinstance(start_design, (str, bytes, dict)):
+        raise ValueError(f"a start is a sequence of {len(DESIGN_NAMES)} numbers ({', '.join(DESIGN_NAMES)})")
+    try:
+        start = np.asarray(start_design, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"a start is a sequence of {len(DESIGN_NAMES)} numbers ({', '.join(DESIGN_NAMES)})") from None
+    if start.shape != (len(DESIGN_NAMES),):
+        raise ValueError(f"a start has shape ({len(DESIGN_NAMES)},) ({', '.join(DESIGN_NAMES)}), got {start.shape}")
+    if not np.all(np.isfinite(start)):
+        raise ValueError(f"start values must be finite, got {start.tolist()}")
+    negative = [n for n, v in zip(DESIGN_NAMES, start) if v < 0]
+    if negative:
+        raise ValueError(f"start values must be >= 0 (Eq. 16): {', '.join(negative)} negative")
+    if np.any(start > MAX_START):
+        raise ValueError(f"start values must be at most {MAX_START:g} (they are squared), got {start.max():g}")
+    if problem.gauge.kind == "none":
+        outside = [
+            f"{n}={v:g} not in [{problem.variables[n].lower:g}, {problem.variables[n].upper:g}]"
+            for n, v in zip(DESIGN_NAMES, start)
+            if n in problem.free and not problem.variables[n].lower <= v <= problem.variables[n].upper
+        ]
+        if outside:
+            raise ValueError(f"start outside the bounds: {'; '.join(outside)}")
+    return start
 
 
 EVALUATIONS = ("f", "g", "grad_f", "jac_g", "hess_l")
@@ -94,23 +166,69 @@ SINGULAR_START_FAILS = ("condition_number",)
 
 
 class Solver:
-    """IPOPT (casadi.nlpsol) for one DesignProblem, built once and reused for every start."""
+    """IPOPT (casadi.nlpsol) for one DesignProblem, built once and reused for every start.
+
+    A start that does not end in a verified success is solved once more with the other barrier
+    strategy (adaptive <-> monotone), unless the options fix `mu_strategy`: the two fail from
+    different starts, so the retry recovers almost every one (docs/formulation.md).
+    """
 
     def __init__(self, problem: DesignProblem, ipopt_options: dict | None = None, jit: bool = False):
+        if not isinstance(problem, DesignProblem):
+            raise ValueError(f"Solver needs a DesignProblem (from build_problem), got {type(problem).__name__}")
+        if ipopt_options is not None and not isinstance(ipopt_options, dict):
+            raise ValueError(f"ipopt_options must be a dict of IPOPT options, got {type(ipopt_options).__name__}")
         self.problem = problem
-        options = DEFAULT_IPOPT | dict(ipopt_options or {})
-        ipopt = QUIET_IPOPT | options
+        user = dict(ipopt_options or {})
+        options = DEFAULT_IPOPT | user
         self.ipopt_options = options
-        solver_options = {"ipopt": ipopt, "print_time": False, "show_eval_warnings": False, "error_on_fail": False}
-        if jit:
+        self._jit = jit
+        self._solver = self._build(options)
+        self._fallback_options = None
+        if "mu_strategy" not in user:
+            other = "monotone" if options.get("mu_strategy") == "adaptive" else "adaptive"
+            self._fallback_options = options | {"mu_strategy": other}
+        self._fallback = None
+
+    def _build(self, options: dict):
+        solver_options = {
+            "ipopt": QUIET_IPOPT | options,
+            "print_time": False,
+            "show_eval_warnings": False,
+            "error_on_fail": False,
+        }
+        if self._jit:
             # compile the NLP's functions to C (needs a C compiler; takes seconds per cost)
             solver_options |= {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}}
-        self._solver = ca.nlpsol(f"design_{problem.cost.name}", "ipopt", problem.nlp, solver_options)
+        try:
+            return ca.nlpsol(f"design_{self.problem.cost.name}", "ipopt", self.problem.nlp, solver_options)
+        except RuntimeError as error:
+            raise ValueError(f"IPOPT rejects the options: {str(error).splitlines()[-1][:200]}") from None
 
     def solve(self, start_design, start_name: str = "start") -> SolveResult:
-        """Solve from a full design start (5,) in any scale; never raises on solver failure."""
+        """Solve from a full design start (5,) in any scale; never raises on solver failure.
+
+        ValueError for a start that is not a design (see `check_start`) or a non-string name.
+        """
+        if not isinstance(start_name, str):
+            raise ValueError(f"start_name must be a string, got {type(start_name).__name__}")
+        start = check_start(start_design, self.problem)
+        result = self._solve_with(self._solver, start, start_name)
+        if result.success or self._fallback_options is None or result.status == "Invalid_Start":
+            return result
+        if self._fallback is None:
+            self._fallback = self._build(self._fallback_options)
+        retry = self._solve_with(self._fallback, start, start_name)
+        chosen = retry if retry.success else result
+        return replace(
+            chosen,
+            attempts=2,
+            wall_time_s=result.wall_time_s + retry.wall_time_s,
+            evaluation_time_s=result.evaluation_time_s + retry.evaluation_time_s,
+        )
+
+    def _solve_with(self, solver, start: np.ndarray, start_name: str) -> SolveResult:
         problem = self.problem
-        start = np.asarray(start_design, dtype=float)
         message, wall = "", 0.0
         gauged = problem.gauged_start(start)
         at_start = evaluate_design(gauged, problem.three_points, length=problem.length)
@@ -118,21 +236,27 @@ class Solver:
             if at_start.singular and problem.cost.name in SINGULAR_START_FAILS:
                 raise ValueError(f"singular start ({at_start.reason}): the eigenvalue bounds have no interior there")
             x0 = problem.initial_point(gauged)
+            if not np.all(np.isfinite(x0)):
+                raise ValueError("the NLP has no finite starting point here (degenerate start)")
             began = time.perf_counter()
-            out = self._solver(x0=x0, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg, p=problem.p)
+            out = solver(x0=x0, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg, p=problem.p)
             wall = time.perf_counter() - began  # the solve alone
-            stats = self._solver.stats()
+            stats = solver.stats()
             status = str(stats.get("return_status", "unknown"))
-            success = bool(stats.get("success", False))
             nit = int(stats.get("iter_count", 0))
             evaluations = {name: int(stats.get(f"n_call_nlp_{name}", 0)) for name in EVALUATIONS}
             evaluation_time = float(sum(stats.get(f"t_wall_nlp_{name}", 0.0) for name in EVALUATIONS))
             x = np.array(out["x"]).ravel()
-            nlp_value = problem.cost.from_objective(float(out["f"]))
-        except (RuntimeError, np.linalg.LinAlgError, ValueError) as error:
+            objective = float(out["f"])
+            nlp_value = problem.cost.from_objective(objective) if math.isfinite(objective) else None
+            if not np.all(np.isfinite(x[: problem.n_design])):
+                # IPOPT gave up on a non-finite iterate: report the start, never NaN
+                x = gauged[[DESIGN_NAMES.index(n) for n in problem.free]] / problem.scale
+                nlp_value, message = None, "IPOPT returned a non-finite point; the start is reported"
+        except (RuntimeError, np.linalg.LinAlgError, ValueError, OverflowError) as error:
             # e.g. the start itself is singular (no Cholesky slack exists there)
-            status, success, nit, nlp_value, evaluations, evaluation_time = "Invalid_Start", False, 0, None, {}, 0.0
-            x = gauged[[DESIGN_NAMES.index(n) for n in problem.free]]
+            status, nit, nlp_value, evaluations, evaluation_time = "Invalid_Start", 0, None, {}, 0.0
+            x = gauged[[DESIGN_NAMES.index(n) for n in problem.free]] / problem.scale
             message = str(error).splitlines()[0] if str(error) else type(error).__name__
         design = problem.full_design(x)
         # IPOPT may step outside the bounds by its bound_relax_factor; report the clipped point.
@@ -142,12 +266,12 @@ class Solver:
         indices = evaluate_design(design, problem.three_points, length=problem.length)
         sigma = indices.sigma_J if problem.jacobian == "J" else indices.sigma_M
         fun = None if sigma is None else problem.cost.value(sigma)
+        if fun is not None and not math.isfinite(fun):
+            fun = None
         mismatch = (
-            nlp_value is not None
-            and fun is not None
-            and math.isfinite(fun)
-            and abs(nlp_value - fun) > MISMATCH_RTOL * max(abs(fun), 1e-300)
+            nlp_value is not None and fun is not None and abs(nlp_value - fun) > MISMATCH_RTOL * max(abs(fun), 1e-300)
         )
+        failure = failure_reason(status, fun, nlp_value, bool(mismatch), indices)
         if not message:
             message = indices.reason or ""
         start_radius = problem.gauge.radius(start)
@@ -157,7 +281,7 @@ class Solver:
             start=start_name,
             x=design_dict(design),
             fun=fun,
-            success=success,
+            success=failure is None,
             status=status,
             message=message,
             nit=nit,
@@ -169,4 +293,5 @@ class Solver:
             x_start_scale=design_dict(design * scale),
             evaluations=evaluations,
             evaluation_time_s=evaluation_time,
+            failure=failure,
         )

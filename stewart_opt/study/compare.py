@@ -16,6 +16,7 @@ import numpy as np
 from ..model.design import DESIGN_NAMES
 from ..model.indices import evaluate_design
 from ..nlp.costs import COSTS, get_cost
+from .records import best_records
 from .summary import SAME_VALUE_RTOL, same_value
 
 SPECTRUM_RTOL = 1e-5
@@ -94,7 +95,8 @@ def group_optima(records: list[dict], cost: str) -> list[OptimumGroup]:
 
 
 def compare(records: list[dict], costs: list[str]) -> dict:
-    """Groups per cost, and for every ordered pair (A, B) whether A's best design is optimal for B."""
+    """The best verified success per cost, the groups of optima per cost, and for every ordered
+    pair (A, B) whether A's best design is optimal for B. Only verified successes count."""
     groups = {cost: group_optima(records, cost) for cost in costs}
     pairs = []
     for first in costs:
@@ -116,7 +118,11 @@ def compare(records: list[dict], costs: list[str]) -> dict:
                     "best_value": best_of_second,
                 }
             )
-    return {"groups": {c: [g.to_json() for g in gs] for c, gs in groups.items()}, "pairs": pairs}
+    return {
+        "best": best_records(records, costs),
+        "groups": {c: [g.to_json() for g in gs] for c, gs in groups.items()},
+        "pairs": pairs,
+    }
 
 
 SHORT = {

@@ -19,7 +19,7 @@ from ..nlp.problem import build_problem
 from ..nlp.solve import Solver
 from .config import RunConfig, Start
 from .execution import Progress, map_tasks, stop_on_signals
-from .records import RESULTS_FILE, RunLog, read_runs, run_key, write_json_atomic
+from .records import RunDirectory, best_records, config_fingerprint, run_key
 
 #: Use a process pool from this many solves on (below it the pool start-up is not worth it).
 PARALLEL_FROM = 40
@@ -76,7 +76,9 @@ def results_payload(config: RunConfig, records: list[dict]) -> dict:
     """The results.json document: resolved config and the runs in task order."""
     order = {(cost, start.name): i for i, cost, start in tasks(config)}
     runs = sorted(records, key=lambda r: order.get(run_key(r), len(order)))
-    return {"config": config.to_dict(), "runs": runs}
+    best = best_records(runs, list(config.costs))
+    resolved = config.to_dict()
+    return {"fingerprint": config_fingerprint(resolved), "config": resolved, "best": best, "runs": runs}
 
 
 def run(
@@ -87,6 +89,7 @@ def run(
     progress: bool = True,
     on_record: Callable[[dict], None] | None = None,
     scheduler: str | None = None,
+    force_new: bool = False,
 ) -> RunOutcome:
     """Solve every cost from every start; records land in out_dir/runs.jsonl as they finish.
 
@@ -94,14 +97,17 @@ def run(
     scheduler address (tcp://host:port), then every solve is a task on that cluster.
     With resume, solves already in runs.jsonl are kept and skipped. SIGINT/SIGTERM stop the
     run cleanly: results.json then holds every finished solve and `interrupted` is True.
+    The out directory is locked for the run (records.DirectoryBusy if another run holds it);
+    resuming results of a different config is a ConfigError unless force_new starts over.
     """
     out_dir = Path(out_dir)
-    known = {run_key(r): r for r in read_runs(out_dir)} if resume else {}
+    directory = RunDirectory(out_dir, config_fingerprint(config.to_dict()), resume=resume, force_new=force_new)
+    known = {run_key(r): r for r in directory.records}
     wanted = {(cost, start.name) for _, cost, start in tasks(config)}
     records = [r for key, r in known.items() if key in wanted]
     todo = [t for t in tasks(config) if (t[1], t[2].name) not in known]
     workers = default_workers(len(todo)) if workers is None else max(1, workers)
-    log = RunLog(out_dir, fresh=not resume)
+    log = directory.log
     failed = sum(not r.get("success") for r in records)
     bar = Progress(len(wanted), config.name, progress, initial=len(records), failed=failed)
     with stop_on_signals() as stop:
@@ -118,6 +124,8 @@ def run(
         finally:
             results.close()  # ends the workers of an interrupted run
             bar.close()
-            log.close()
-            write_json_atomic(out_dir / RESULTS_FILE, results_payload(config, records))
+            try:
+                directory.write_results(results_payload(config, records))
+            finally:
+                directory.release()
     return RunOutcome(records, bool(stop) and len(records) < len(wanted), len(known))

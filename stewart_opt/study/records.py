@@ -1,15 +1,39 @@
 """Result files of a run: runs.jsonl (one line per finished solve, flushed as it lands) and
-results.json (written atomically: temporary file, then rename)."""
+results.json (written atomically: temporary file, then rename).
+
+Both carry the fingerprint of the resolved config, so a resumed run only ever keeps solves of
+the same config. `RunDirectory` holds an out directory for the length of one run: an exclusive
+lock (a second run into it is refused at once), the records of a resumed run (invalid or
+foreign ones skipped and counted), a repaired torn last line, and the previous results kept
+aside until the new run has written its own.
+"""
 
 from __future__ import annotations
 
+import errno
+import fcntl
+import hashlib
 import json
+import math
 import os
+import sys
 import tempfile
 from pathlib import Path
 
+from .errors import ConfigError
+
 RUNS_FILE = "runs.jsonl"
 RESULTS_FILE = "results.json"
+LOCK_FILE = ".lock"
+#: Where a fresh run keeps the previous run's files until it has written its own results.
+PREVIOUS_SUFFIX = ".previous"
+#: Mode of every file written (rw-r--r--): results are meant to be read by others.
+FILE_MODE = 0o644
+DESIGN_KEYS = ("a1", "a2", "b1", "b2", "zp")
+
+
+class DirectoryBusy(RuntimeError):
+    """Another run holds the out directory's lock."""
 
 
 def run_key(record: dict) -> tuple[str, str]:
@@ -17,34 +41,229 @@ def run_key(record: dict) -> tuple[str, str]:
     return record["cost"], record["start"]
 
 
+def config_fingerprint(resolved: dict) -> str:
+    """SHA-256 (hex, 16 digits) of a resolved config dict, independent of key order."""
+    text = json.dumps(resolved, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _finite_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def valid_record(record, fingerprint: str | None = None) -> bool:
+    """Whether `record` is a solve record this toolbox wrote (and, given a fingerprint, of that config)."""
+    if not isinstance(record, dict):
+        return False
+    if fingerprint is not None and record.get("fingerprint") != fingerprint:
+        return False
+    if not all(isinstance(record.get(key), str) for key in ("cost", "start", "status")):
+        return False
+    if not isinstance(record.get("success"), bool):
+        return False
+    design = record.get("design")
+    if not isinstance(design, dict) or set(design) != set(DESIGN_KEYS):
+        return False
+    if not all(_finite_number(v) and v >= 0 for v in design.values()):
+        return False
+    objective = record.get("objective")
+    if objective is not None and not _finite_number(objective):
+        return False
+    # a success is only ever recorded with its value
+    return not (record["success"] and objective is None)
+
+
+def _parse_lines(text: str) -> tuple[list, int]:
+    """(parsed JSON values, count of lines that are not JSON)."""
+    values, broken = [], 0
+    for line in text.splitlines():
+        if not line.strip():
+            continue
+        try:
+            values.append(json.loads(line))
+        except json.JSONDecodeError:
+            broken += 1
+    return values, broken
+
+
 def read_runs(directory: Path) -> list[dict]:
-    """Records already in DIR/runs.jsonl; a torn last line (a kill mid-write) is skipped."""
+    """Valid records in DIR/runs.jsonl (any config); lines that are not records are skipped."""
     path = Path(directory) / RUNS_FILE
     if not path.exists():
         return []
-    records = []
-    for line in path.read_text().splitlines():
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError:
-            continue
-    return records
+    values, _ = _parse_lines(path.read_text(errors="replace"))
+    return [v for v in values if valid_record(v)]
+
+
+def read_runs_checked(directory: Path, fingerprint: str) -> tuple[list[dict], int]:
+    """(records of the config with this fingerprint, count of lines skipped as invalid or foreign)."""
+    path = Path(directory) / RUNS_FILE
+    if not path.exists():
+        return [], 0
+    values, broken = _parse_lines(path.read_text(errors="replace"))
+    records = [v for v in values if valid_record(v, fingerprint)]
+    return records, broken + len(values) - len(records)
+
+
+def repair_torn_line(path: Path) -> bool:
+    """Cut a last line without its newline (a kill or a full disk mid-write); True if one was cut."""
+    path = Path(path)
+    if not path.exists() or path.stat().st_size == 0:
+        return False
+    with open(path, "rb+") as file:
+        file.seek(-1, os.SEEK_END)
+        if file.read(1) == b"\n":
+            return False
+        file.seek(0)
+        data = file.read()
+        file.truncate(data.rfind(b"\n") + 1)
+    return True
+
+
+def _fingerprint_on_disk(directory: Path) -> str | None:
+    """The fingerprint the directory's results were written with (results.json, else runs.jsonl)."""
+    results = directory / RESULTS_FILE
+    try:
+        payload = json.loads(results.read_text())
+        if isinstance(payload, dict) and isinstance(payload.get("fingerprint"), str):
+            return payload["fingerprint"]
+    except (OSError, ValueError):
+        pass
+    runs = directory / RUNS_FILE
+    if runs.exists():
+        values, _ = _parse_lines(runs.read_text(errors="replace"))
+        for value in values:
+            if isinstance(value, dict) and isinstance(value.get("fingerprint"), str):
+                return value["fingerprint"]
+    return None
 
 
 class RunLog:
-    """Appends finished solves to DIR/runs.jsonl, one JSON object a line, flushed and synced."""
+    """Appends finished solves to DIR/runs.jsonl, one JSON object a line, flushed and synced.
 
-    def __init__(self, directory: Path, fresh: bool):
+    A torn last line is cut before the first append; every record gets the config's fingerprint.
+    """
+
+    def __init__(self, directory: Path, fresh: bool, fingerprint: str | None = None):
+        directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
-        self._file = open(directory / RUNS_FILE, "w" if fresh else "a")
+        path = directory / RUNS_FILE
+        if not fresh:
+            repair_torn_line(path)
+        self.fingerprint = fingerprint
+        self._file = open(path, "w" if fresh else "a")
+        os.chmod(path, FILE_MODE)
 
     def append(self, record: dict) -> None:
+        """Write one record; it is stamped (in place) with the config's fingerprint first."""
+        if self.fingerprint is not None:
+            record["fingerprint"] = self.fingerprint
         self._file.write(json.dumps(record, allow_nan=False) + "\n")
         self._file.flush()
         os.fsync(self._file.fileno())
 
     def close(self) -> None:
         self._file.close()
+
+
+class RunDirectory:
+    """An out directory held by one run: locked, resumed records checked, old results kept aside.
+
+    Raises DirectoryBusy when another run holds it, ConfigError (one line) when `resume` meets
+    results of a different config and `force_new` is not given.
+    """
+
+    def __init__(self, directory: Path, fingerprint: str, resume: bool = False, force_new: bool = False):
+        self.directory = Path(directory)
+        self.fingerprint = fingerprint
+        if self.directory.exists() and not self.directory.is_dir():
+            raise NotADirectoryError(errno.ENOTDIR, "not a directory", str(self.directory))
+        self.directory.mkdir(parents=True, exist_ok=True)
+        self._lock = open(self.directory / LOCK_FILE, "a")
+        try:
+            fcntl.flock(self._lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self._lock.close()
+            raise DirectoryBusy(f"{self.directory}: another run is writing into this directory") from None
+        try:
+            self.records, self.skipped = [], 0
+            on_disk = _fingerprint_on_disk(self.directory) if resume else None
+            if resume and on_disk is not None and on_disk != fingerprint and not force_new:
+                raise ConfigError(
+                    str(self.directory / RUNS_FILE),
+                    "",
+                    f"written by a different config (fingerprint {on_disk}, this config {fingerprint}); "
+                    "rerun without --resume, or add --force-new to start over",
+                )
+            fresh = not resume or (on_disk is not None and on_disk != fingerprint)
+            if not fresh:
+                self.records, self.skipped = read_runs_checked(self.directory, fingerprint)
+                if self.skipped:
+                    print(
+                        f"{self.directory / RUNS_FILE}: skipped {self.skipped} invalid or foreign records",
+                        file=sys.stderr,
+                    )
+            else:
+                self._set_aside_previous()
+            self.log = RunLog(self.directory, fresh=fresh, fingerprint=fingerprint)
+        except BaseException:
+            self.release()
+            raise
+
+    def _set_aside_previous(self) -> None:
+        # Keep the old results until this run has written its own (see write_results). An older
+        # copy set aside is only replaced by a complete set (a results.json exists next to it).
+        kept = self.directory / (RESULTS_FILE + PREVIOUS_SUFFIX)
+        if not (self.directory / RESULTS_FILE).exists() and kept.exists():
+            return
+        for name in (RUNS_FILE, RESULTS_FILE):
+            path = self.directory / name
+            if path.exists():
+                os.replace(path, self.directory / (name + PREVIOUS_SUFFIX))
+
+    def write_results(self, payload: dict) -> None:
+        """Write results.json (atomically), then drop the previous run's files set aside."""
+        write_json_atomic(self.directory / RESULTS_FILE, payload)
+        for name in (RUNS_FILE, RESULTS_FILE):
+            previous = self.directory / (name + PREVIOUS_SUFFIX)
+            if previous.exists():
+                previous.unlink()
+
+    def release(self) -> None:
+        """Close the log (if open) and release the lock."""
+        log = getattr(self, "log", None)
+        if log is not None:
+            log.close()
+        if not self._lock.closed:
+            fcntl.flock(self._lock.fileno(), fcntl.LOCK_UN)
+            self._lock.close()
+
+
+def minimised(cost: str) -> bool:
+    """Whether a cost (neutral-pose or workspace) is minimised (else maximised)."""
+    from ..nlp import workspace_costs
+    from ..nlp.costs import COSTS
+
+    entry = COSTS[cost] if cost in COSTS else workspace_costs.WORKSPACE_COSTS[cost]
+    return str(getattr(entry, "sense", entry)).startswith("min")
+
+
+def better(cost: str, a: float, b: float) -> bool:
+    """Whether value a of `cost` is strictly better than b."""
+    return a < b if minimised(cost) else a > b
+
+
+def best_records(records: list[dict], costs: list[str]) -> dict[str, dict | None]:
+    """Per cost, {start, objective, design} of the best verified success, or None."""
+    best: dict[str, dict | None] = {cost: None for cost in costs}
+    for record in records:
+        cost = record.get("cost")
+        if cost not in best or not record.get("success") or record.get("objective") is None:
+            continue
+        current = best[cost]
+        if current is None or better(cost, record["objective"], current["objective"]):
+            best[cost] = {"start": record["start"], "objective": record["objective"], "design": record["design"]}
+    return best
 
 
 def write_json_atomic(path: Path, payload: dict) -> None:
@@ -57,6 +276,7 @@ def write_json_atomic(path: Path, payload: dict) -> None:
             file.write("\n")
             file.flush()
             os.fsync(file.fileno())
+        os.chmod(temporary, FILE_MODE)  # mkstemp makes it 0600
         os.replace(temporary, path)
     except BaseException:
         if os.path.exists(temporary):

@@ -1,4 +1,8 @@
-"""Per-cost summary of a run's records: best objective, its design, how many starts reach it."""
+"""Per-cost summary of a run's records: best objective, its design, how many starts reach it.
+
+Only verified successes (IPOPT converged, the SVD value agrees with the NLP's, the design is
+not singular) count: the best design is the best of those, or none.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +10,7 @@ from collections import Counter
 from dataclasses import dataclass
 
 from ..model.design import DESIGN_NAMES
-from ..nlp.costs import get_cost
+from .records import best_records, minimised
 
 #: Two objectives within this relative gap count as the same optimum.
 SAME_VALUE_RTOL = 1e-6
@@ -15,46 +19,70 @@ SAME_VALUE_RTOL = 1e-6
 @dataclass(frozen=True)
 class CostSummary:
     cost: str
-    best: dict | None  # the best successful record (or best of all if none succeeded)
-    reached: int  # successful solves within SAME_VALUE_RTOL of the best
+    best: dict | None  # the best verified success {start, objective, design}, None if none succeeded
+    reached: int  # verified successes within SAME_VALUE_RTOL of the best
     solves: int
     statuses: dict[str, int]
+    #: why solves are not successes, by count (the records' `failure`)
+    failures: dict[str, int]
+    sense: str = "minimise"
+
+    @property
+    def succeeded(self) -> int:
+        return self.solves - sum(self.failures.values())
 
 
 def same_value(a: float, b: float, rtol: float = SAME_VALUE_RTOL) -> bool:
     return abs(a - b) <= rtol * max(abs(a), abs(b), 1e-300)
 
 
+def _failure(record: dict) -> str | None:
+    if record.get("success"):
+        return None
+    return record.get("failure") or f"IPOPT did not converge ({record.get('status')})"
+
+
 def summarise(records: list[dict], costs: list[str]) -> list[CostSummary]:
     """One CostSummary per cost, in the given order."""
+    best = best_records(records, costs)
     summaries = []
     for name in costs:
-        cost = get_cost(name)
         mine = [r for r in records if r["cost"] == name]
-        valued = [r for r in mine if r["objective"] is not None]
-        pool = [r for r in valued if r["success"]] or valued
-        best = None
-        for record in pool:
-            if best is None or cost.better(record["objective"], best["objective"]):
-                best = record
+        top = best[name]
         reached = (
-            0
-            if best is None
-            else sum(1 for r in valued if r["success"] and same_value(r["objective"], best["objective"]))
+            0 if top is None else sum(1 for r in mine if r["success"] and same_value(r["objective"], top["objective"]))
         )
-        summaries.append(CostSummary(name, best, reached, len(mine), dict(Counter(r["status"] for r in mine))))
+        failures = Counter(reason for reason in map(_failure, mine) if reason is not None)
+        summaries.append(
+            CostSummary(
+                name,
+                top,
+                reached,
+                len(mine),
+                dict(Counter(r["status"] for r in mine)),
+                dict(failures.most_common()),
+                "minimise" if minimised(name) else "maximise",
+            )
+        )
     return summaries
 
 
 def format_table(summaries: list[CostSummary]) -> str:
-    """A readable table: one line per cost, then its statuses."""
-    header = f"{'cost':<20} {'best':>12} {'reached':>9}  " + " ".join(f"{n:>7}" for n in DESIGN_NAMES)
+    """A readable table: one line per cost (best value, min or max), then its failures by reason."""
+    header = f"{'cost':<26} {'best':>12} {'reached':>9}  " + " ".join(f"{n:>7}" for n in DESIGN_NAMES)
     lines = [header, "-" * len(header)]
     for s in summaries:
+        label = f"{s.cost} ({'min' if s.sense == 'minimise' else 'max'})"
         if s.best is None:
-            lines.append(f"{s.cost:<20} {'n/a':>12} {0:>4}/{s.solves:<4}")
+            lines.append(f"{label:<26} {'n/a':>12} {0:>4}/{s.solves:<4}  no solve succeeded")
         else:
             design = " ".join(f"{s.best['design'][n]:7.4f}" for n in DESIGN_NAMES)
-            lines.append(f"{s.cost:<20} {s.best['objective']:12.8g} {s.reached:>4}/{s.solves:<4}  {design}")
-        lines.append("    " + ", ".join(f"{status}: {n}" for status, n in sorted(s.statuses.items())))
+            lines.append(f"{label:<26} {s.best['objective']:12.8g} {s.reached:>4}/{s.solves:<4}  {design}")
+        lines.append("    IPOPT: " + ", ".join(f"{status} {n}" for status, n in sorted(s.statuses.items())))
+        for reason, count in s.failures.items():
+            lines.append(f"    {count} not a success: {reason[:160]}")
+    lines.append(
+        f"reached: solves that succeeded (verified by SVD) and end within a relative {SAME_VALUE_RTOL:g} "
+        "of the best value; min / max: the cost is minimised / maximised"
+    )
     return "\n".join(lines)

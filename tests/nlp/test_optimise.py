@@ -40,7 +40,7 @@ def test_at_least_95_percent_of_solves_succeed(paper_records, random_records, co
         mine = _by_cost(records, cost)
         succeeded = sum(r["status"] == "Solve_Succeeded" for r in mine)
         assert succeeded >= 0.95 * len(mine), {r["status"] for r in mine}
-        assert all(r["success"] == (r["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")) for r in mine)
+        assert all(r["status"] == "Solve_Succeeded" for r in mine if r["success"])
 
 
 @pytest.mark.parametrize("cost", list(COSTS))

@@ -1,0 +1,116 @@
+"""Success means verified: IPOPT converged, the SVD value agrees with the NLP's, the design is
+not singular. Bad starts are ValueErrors; records are strict JSON."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import reference
+
+from stewart_opt import COSTS, Gauge, Variable, build_problem, evaluate_design
+from stewart_opt.model.design import DESIGN_NAMES
+from stewart_opt.nlp.solve import CONVERGED, Solver, failure_reason
+
+FIG4A = [3.464, 0.0, 1.732, 0.0, 1.732]
+START = [2.0, 0.7, 1.7, 0.1, 1.0]
+
+
+@pytest.fixture(scope="module")
+def solvers():
+    return {name: Solver(build_problem(name)) for name in COSTS}
+
+
+@pytest.mark.parametrize("cost", list(COSTS))
+def test_a_success_is_converged_verified_and_regular(solvers, cost):
+    result = solvers[cost].solve(START, "s")
+    assert result.success and result.status == CONVERGED and result.failure is None
+    design = [result.x[n] for n in DESIGN_NAMES]
+    sigma = reference.singular_values(design)
+    assert sigma[-1] > 1e-6 * sigma[0]
+    assert result.fun == pytest.approx(reference.COST_VALUES[cost](sigma), rel=1e-10)
+    assert result.nlp_value == pytest.approx(result.fun, rel=1e-6)
+
+
+@pytest.mark.parametrize("cost", list(COSTS))
+def test_iteration_limit_is_not_a_success_and_says_so(cost):
+    # mu_strategy fixed: no retry with the other barrier strategy
+    solver = Solver(build_problem(cost), {"max_iter": 2, "mu_strategy": "adaptive"})
+    result = solver.solve(START, "s")
+    assert result.status == "Maximum_Iterations_Exceeded"
+    assert not result.success and "Maximum_Iterations_Exceeded" in result.failure
+    assert result.to_json()["failure"] == result.failure and result.attempts == 1
+
+
+def test_acceptable_level_is_not_a_success():
+    options = {"tol": 1e-30, "acceptable_tol": 1e3, "acceptable_iter": 1, "mu_strategy": "adaptive"}
+    result = Solver(build_problem("condition_number"), options).solve(START, "s")
+    assert result.status == "Solved_To_Acceptable_Level"
+    assert not result.success and "Solved_To_Acceptable_Level" in result.failure
+
+
+def test_failure_reason_names_mismatch_and_singular_design():
+    regular = evaluate_design(FIG4A)
+    singular = evaluate_design(FIG4A[:4] + [0.0])
+    assert failure_reason(CONVERGED, 2.5, 2.5, False, regular) is None
+    assert "singular" in failure_reason(CONVERGED, 2.5, 2.5, False, singular)
+    assert "disagrees" in failure_reason(CONVERGED, 2.56, 666.8, True, regular)
+    assert "no finite value" in failure_reason(CONVERGED, None, 1.0, False, regular)
+    assert "Restoration_Failed" in failure_reason("Restoration_Failed", 2.5, 2.5, False, regular)
+
+
+def test_a_singular_design_is_never_a_success():
+    # zp fixed at 0: every design is coplanar, M is singular whatever IPOPT reports
+    variables = {"zp": Variable(0.0, 0.0)}
+    for cost in ("determinant", "mean_singular_value", "min_singular_value"):
+        result = Solver(build_problem(cost, variables)).solve(FIG4A[:4] + [0.0], "flat")
+        assert not result.success and result.failure
+        json.dumps(result.to_json(), allow_nan=False)
+
+
+BAD_STARTS = [
+    [1.0, 2.0, 3.0, 4.0],  # too short
+    [1.0] * 6,  # too long
+    [[1.0] * 5],  # (1, 5)
+    np.ones((5, 1)),
+    "1,2,3,4,5",
+    {"a1": 1},
+    None,
+    ["a", 1, 1, 1, 1],
+    [1.0, math.nan, 1.0, 1.0, 1.0],
+    [1.0, 1.0, math.inf, 1.0, 1.0],
+    [1.0, -0.5, 1.0, 1.0, 1.0],
+    [1e300, 1.0, 1.0, 1.0, 1.0],
+    [object()] * 5,
+]
+
+
+@pytest.mark.parametrize("start", BAD_STARTS, ids=range(len(BAD_STARTS)))
+def test_a_bad_start_is_a_value_error(solvers, start):
+    with pytest.raises(ValueError):
+        solvers["determinant"].solve(start, "bad")
+
+
+def test_out_of_bound_start_without_gauge_and_bad_name_are_value_errors():
+    variables = {n: Variable(0.0, 2.0) for n in DESIGN_NAMES}
+    solver = Solver(build_problem("determinant", variables, gauge=Gauge("none")))
+    with pytest.raises(ValueError, match="outside the bounds"):
+        solver.solve([1.0, 1.0, 3.0, 1.0, 1.0], "out")
+    with pytest.raises(ValueError):
+        solver.solve([1.0] * 5, 7)
+    with pytest.raises(ValueError):
+        Solver("not a problem")
+    with pytest.raises(ValueError):
+        Solver(build_problem("determinant"), ipopt_options=[("tol", 1)])
+
+
+@pytest.mark.parametrize(
+    "start",
+    [[1e-300] * 5, [0.0] * 5, [1.0, 0.0, 1.0, 0.0, 0.0], [5e-324] * 5, [1e99, 1.0, 1e99, 1.0, 1.0], FIG4A],
+    ids=["tiny", "zero", "flat", "subnormal", "huge", "fig4a"],
+)
+@pytest.mark.parametrize("cost", list(COSTS))
+def test_records_are_strict_json_whatever_the_start(solvers, cost, start):
+    record = solvers[cost].solve(start, "edge").to_json()
+    text = json.dumps(record, allow_nan=False)
+    assert json.loads(text)["success"] == (record["failure"] is None)
