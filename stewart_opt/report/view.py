@@ -134,11 +134,13 @@ def _config_three_points(config: dict, source: str) -> ThreePoints:
     raw = config.get("three_points")
     if not raw:
         return ThreePoints()
-    from ..study.config import parse_config
-
-    # The config module owns the three_points schema; a minimal document reuses its parser.
-    start = {"name": "view", **{name: 1.0 for name in DESIGN_NAMES}}
-    return parse_config({"three_points": raw, "initial_guesses": [start]}, source).three_points
+    # results.json holds the resolved form, ThreePoints.to_config(): {joints: [..]} or {coordinates: [..]}
+    try:
+        if "joints" in raw:
+            return ThreePoints(joints=tuple(raw["joints"]))
+        return ThreePoints(joints=None, coordinates=tuple(tuple(p) for p in raw["coordinates"]))
+    except (KeyError, TypeError, ValueError) as error:
+        raise ValueError(f"{source}: three_points in the results' config: {error}") from None
 
 
 def items_from_results(directory: str | Path, cost: str | None = None):

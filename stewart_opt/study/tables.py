@@ -46,7 +46,8 @@ def optional_module(name: str, extra: str):
     try:
         return importlib.import_module(name)
     except ModuleNotFoundError:
-        raise MissingExtra(f'{name} is not installed; install it with: pip install -e ".[{extra}]"') from None
+        package = name.split(".")[0]
+        raise MissingExtra(f'{package} is not installed; install it with: pip install -e ".[{extra}]"') from None
 
 
 def read_records(directory: str | Path) -> tuple[dict, list[dict]]:

@@ -5,6 +5,7 @@ import html.parser
 import json
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -271,3 +272,23 @@ def test_screenshot_is_not_blank(tmp_path):
     coloured = (pixels.max(axis=2) - pixels.min(axis=2) > 60).mean()
     assert drawn > 0.02, drawn
     assert coloured > 0.002, coloured
+
+
+def test_the_runs_three_points_are_drawn(run_dir, tmp_path):
+    payload = json.loads((run_dir / "results.json").read_text())
+    payload["config"]["three_points"] = {"joints": [2, 4, 6]}
+    (tmp_path / "results.json").write_text(json.dumps(payload))
+    figure = view(tmp_path, cost="determinant")
+    record = next(r for r in payload["runs"] if r["cost"] == "determinant")
+    design = [record["design"][n] for n in ("a1", "a2", "b1", "b2", "zp")]
+    _, platform = reference.joints(design)
+    top = reference.world_joints(platform, [0, 0, design[4], 0, 0, 0])
+    points = next(t for t in figure.data if t.type == "scatter3d" and t.mode == "markers+text")
+    assert np.allclose(_trace_xyz(points), top[[1, 3, 5]], atol=1e-9)
+
+
+def test_view_without_plotly_says_which_extra_to_install(run_dir, tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "plotly.graph_objects", None)  # what an environment without plotly gives
+    assert main(["view", str(run_dir), "--out", str(tmp_path / "v.html")]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error == 'error: plotly is not installed; install it with: pip install -e ".[view]"'
