@@ -132,3 +132,19 @@ def test_missing_pandas_names_the_extra_in_one_line(monkeypatch):
     with pytest.raises(MissingExtra) as error:
         optional_module("pandas", "tables")
     assert str(error.value) == 'pandas is not installed; install it with: pip install -e ".[tables]"'
+
+
+def test_a_real_sweep_reads_with_the_run_columns(tmp_path):
+    from stewart_opt.cli.main import main
+
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text(
+        "base:\n  costs: [determinant]\n"
+        "  initial_guesses: [{name: fig4a, a1: 3.464, a2: 0.0, b1: 1.732, b2: 0.0, zp: 1.732}]\n"
+        "grid:\n  variables.zp.upper: [2.0, 3.0]\n"
+    )
+    assert main(["sweep", str(sweep), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    frame = load_results(tmp_path / "out")
+    assert len(frame) == 2 and set(LEADING) <= set(frame.columns)
+    assert list(frame["variables.zp.upper"]) == [2.0, 3.0]
+    assert frame["success"].all() and np.all(frame["zp"] <= frame["variables.zp.upper"] + 1e-9)
