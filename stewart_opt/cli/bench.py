@@ -9,12 +9,25 @@ from .common import EXIT_OK
 
 
 def cmd_bench(args) -> int:
+    if getattr(args, "cluster", False):
+        return _cmd_cluster(args)
     from ..report.bench import benchmark, format_report
 
     report = benchmark(args.starts, args.seed, args.process_starts, args.parallel_starts, args.memory_starts, args.jit)
     print(format_report(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=1))
+    return EXIT_OK
+
+
+def _cmd_cluster(args) -> int:
+    # the sweep on a local Dask cluster against the same sweep serially, alone (it takes minutes)
+    from ..report.cluster_bench import cluster_speedup, format_cluster
+
+    entry = cluster_speedup()
+    print(format_cluster(entry))
+    if args.json:
+        Path(args.json).write_text(json.dumps({"cluster": entry}, indent=1))
     return EXIT_OK
 
 
@@ -27,4 +40,7 @@ def add_parser(commands) -> None:
     bench_cmd.add_argument("--parallel-starts", type=int, default=100, help="starts of the parallel timing [100]")
     bench_cmd.add_argument("--memory-starts", type=int, default=200, help="starts of the peak-memory run [200]")
     bench_cmd.add_argument("--jit", action="store_true", help="also time the NLP compiled to C (slow to build)")
+    bench_cmd.add_argument(
+        "--cluster", action="store_true", help="only: a 240-solve sweep serially and on a local 2-worker Dask cluster"
+    )
     bench_cmd.set_defaults(handler=cmd_bench)

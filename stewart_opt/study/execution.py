@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import math
 import multiprocessing
 import os
 import signal
@@ -187,11 +188,13 @@ def _dask(function, tasks, scheduler, stop) -> Iterator[tuple[int, object]]:
 
 def _dask_stream(client, function, tasks, stop) -> Iterator[tuple[int, object]]:
     """Submit a rolling window of tasks (pure=False: every solve runs) and yield them as completed."""
-    from distributed import wait as dask_wait
+    from distributed import as_completed
 
     pending = iter(enumerate(tasks))
     running: dict = {}
-    slots_checked, slots = 0.0, 1
+    # this client's loop, not the process's default client (a notebook may have another one)
+    completed = as_completed(loop=client.loop)
+    slots_checked, slots = -math.inf, 1
     try:
         while True:
             if time.monotonic() - slots_checked > 1.0:
@@ -202,12 +205,14 @@ def _dask_stream(client, function, tasks, stop) -> Iterator[tuple[int, object]]:
                 if item is None:
                     break
                 index, task = item
-                running[client.submit(_dask_task, function, *task, pure=False)] = index
+                future = client.submit(_dask_task, function, *task, pure=False)
+                running[future] = index
+                completed.add(future)
             if not running:
                 break
-            try:
-                done = dask_wait(list(running), timeout=POLL_S, return_when="FIRST_COMPLETED").done
-            except TimeoutError:  # nothing finished yet: look at the stop request again
+            done = completed.next_batch(block=False)
+            if not done:
+                time.sleep(0.01)  # look at the stop request and the worker count again soon
                 continue
             for future in done:
                 index = running.pop(future)

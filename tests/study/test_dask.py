@@ -68,7 +68,8 @@ def cluster(tmp_path_factory):
                 )
             )
         address = json.loads(scheduler_file.read_text())["address"]
-        client = distributed.Client(address, timeout=60)
+        # not the default client: the runs under test must use their own
+        client = distributed.Client(address, timeout=60, set_as_default=False)
         client.wait_for_workers(2, timeout=60)
         yield address, client
         client.shutdown()  # scheduler and workers stop at once, without waiting for a signal

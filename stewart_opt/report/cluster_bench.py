@@ -1,0 +1,80 @@
+"""Benchmark: a sweep run serially against the same sweep on a local 2-worker Dask cluster.
+
+Speed is reported, never asserted. Both runs go through `study.sweep.run_sweep`, so the cluster
+time includes what a user pays: task submission, each worker building its NLPs, streaming back.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..study.sweep import Sweep, parse_sweep, run_sweep
+
+#: The benchmark sweep: 6 grid points x 40 starts of cond(M) = 240 solves.
+SWEEP = {
+    "name": "cluster_bench",
+    "base": {"costs": ["condition_number"], "random_starts": {"count": 40, "seed": 0}},
+    "grid": {"variables.a2.lower": [0.0, 0.3, 0.6], "variables.zp.upper": [0.8, 10.0]},
+}
+
+
+def _without_times(frame):
+    return frame.drop(columns=[c for c in frame.columns if c.endswith("time_s")])
+
+
+def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool = True) -> dict:
+    """Wall time of the sweep serially and on a local cluster of `workers` one-thread workers.
+
+    Returns the JSON-ready entry: solves, median and min solve time (s, serial run), serial_s,
+    cluster_s, speedup, identical_results (tables equal but for timings).
+    """
+    import pandas as pd
+    from distributed import LocalCluster
+
+    sweep = sweep or parse_sweep(SWEEP, "cluster benchmark")
+    with tempfile.TemporaryDirectory() as work:
+        folder = Path(work)
+        began = time.perf_counter()
+        serial = run_sweep(sweep, folder / "serial", workers=1, progress=progress)
+        serial_s = time.perf_counter() - began
+        with LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, host="127.0.0.1"
+        ) as cluster:
+            began = time.perf_counter()
+            on_cluster = run_sweep(sweep, folder / "cluster", scheduler=cluster.scheduler_address, progress=progress)
+            cluster_s = time.perf_counter() - began
+        tables = {}
+        for name, outcome in (("serial", serial), ("cluster", on_cluster)):
+            tables[name] = (
+                _without_times(pd.read_parquet(outcome.solves_path)),
+                _without_times(pd.read_parquet(outcome.points_path)),
+            )
+        identical = all(tables["serial"][i].equals(tables["cluster"][i]) for i in range(2))
+    times = [r["wall_time_s"] for r in serial.records]
+    return {
+        "solves": len(serial.records),
+        "grid_points": len(sweep.points),
+        "cores": os.cpu_count(),
+        "workers": workers,
+        "median_solve_s": float(np.median(times)),
+        "min_solve_s": float(np.min(times)),
+        "serial_s": serial_s,
+        "cluster_s": cluster_s,
+        "speedup": serial_s / cluster_s,
+        "identical_results": identical,
+    }
+
+
+def format_cluster(entry: dict) -> str:
+    return (
+        f"sweep of {entry['solves']} solves ({entry['grid_points']} grid points; solve median"
+        f" {1e3 * entry['median_solve_s']:.0f} ms, min {1e3 * entry['min_solve_s']:.0f} ms):"
+        f" serial {entry['serial_s']:.1f} s, local Dask cluster of {entry['workers']} one-thread workers"
+        f" {entry['cluster_s']:.1f} s on {entry['cores']} cores: {entry['speedup']:.2f}x;"
+        f" identical results: {entry['identical_results']}"
+    )
