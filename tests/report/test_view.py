@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import matplotlib.image
 import numpy as np
 import pytest
 import reference
@@ -259,12 +260,11 @@ def test_page_draws_the_plot_and_moves_the_slider_without_errors(workspace_dir, 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not found (Debian package chromium)")
 def test_screenshot_is_not_blank(tmp_path):
-    image_module = pytest.importorskip("PIL.Image", reason="Pillow is needed to read the screenshot")
     page = write_view(view(FIG4A), tmp_path / "view.html")
     shot = tmp_path / "shot.png"
     result = _chromium(tmp_path, page, f"--screenshot={shot}")
     assert shot.is_file(), result.stderr[-2000:]
-    pixels = np.asarray(image_module.open(shot).convert("RGB"), dtype=float)
+    pixels = 255.0 * matplotlib.image.imread(shot)[:, :, :3]
     assert pixels.shape[:2] == (700, 1100)
     drawn = np.any(pixels < 235, axis=2).mean()
     # coloured pixels (base, platform, legs, points) come from the WebGL scene only: titles,
