@@ -18,6 +18,7 @@ import numpy as np
 
 from ..model.design import DESIGN_NAMES, design_vector
 from ..model.functions import semi_regular_model
+from ..model.indices import evaluate_design
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace, absolute_pose, offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
@@ -85,7 +86,8 @@ def _design_line(design: np.ndarray) -> str:
 def _record_item(record: dict) -> ViewItem:
     verified = record.get("verified_objective")
     notes = [
-        f"objective={_number(record.get('objective'))}" + (f", verified={_number(verified)}" if verified else ""),
+        f"objective={_number(record.get('objective'))}"
+        + (f", verified={_number(verified)}" if verified is not None else ""),
         f"cond(M)={_number(record.get('cond_M'))}, cond(J)={_number(record.get('cond_J'))}",
         f"|det M|={_number(record.get('det_M'))}, min sigma(M)={_number(record.get('min_sigma_M'))}",
         f"start={record.get('start')}, status={record.get('status')}",
@@ -96,7 +98,7 @@ def _record_item(record: dict) -> ViewItem:
         notes.append(f"worst cond(M) over the workspace={_number(workspace['worst_cond_M'])}")
     return ViewItem(
         design=design_vector(record["design"]),
-        title=f"best {record['cost']}: {_number(record.get('verified_objective', record.get('objective')))}",
+        title=f"best {record['cost']}: {_number(record.get('objective') if verified is None else verified)}",
         notes=tuple(notes),
         leg_range=_finite_range(leg_range),
     )
@@ -110,8 +112,6 @@ def _finite_range(leg_range) -> np.ndarray | None:
 
 
 def _design_item(design, title: str | None = None) -> ViewItem:
-    from ..model.indices import evaluate_design
-
     vector = design_vector(design)
     indices = evaluate_design(vector)
     notes = (
@@ -215,7 +215,7 @@ def _moving_traces(go, item: ViewItem, geo: Geometry, pose: int, scene: str, rel
     ]
     for leg in range(6):
         ends = np.vstack([geo.base[leg], platform[leg]])
-        low, high = item.leg_range[leg] if item.leg_range is not None else (lengths[leg], lengths[leg])
+        span = "" if item.leg_range is None else " (workspace range {:.5g} .. {:.5g})".format(*item.leg_range[leg])
         colour = dict(
             color=[relative[pose, leg]] * 2,
             colorscale=LEG_COLORSCALE,
@@ -233,7 +233,7 @@ def _moving_traces(go, item: ViewItem, geo: Geometry, pose: int, scene: str, rel
                 z=ends[:, 2],
                 mode="lines",
                 line=colour,
-                text=[f"{header}<br>leg {leg + 1}: length {lengths[leg]:.5g} (range {low:.5g} .. {high:.5g})"] * 2,
+                text=[f"{header}<br>leg {leg + 1}: length {lengths[leg]:.5g}{span}"] * 2,
                 hovertemplate="%{text}<extra></extra>",
                 scene=scene,
                 showlegend=False,
