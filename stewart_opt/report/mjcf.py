@@ -13,14 +13,17 @@ Layout of the model (lengths in the design's unit, everywhere):
   constraint `leg{i}_platform` (a ball joint closing the chain);
 - position actuators `leg1` .. `leg6` on the slide joints: the control of `leg{i}` is the length
   of leg i. `ctrlrange` is the leg-length range when one is given (a workspace run's).
-- sites `A{i}` (base) and `B{i}` (platform) mark the joint centres.
+- sites `A{i}` (base) and `B{i}` (platform) mark the joint centres;
+- keyframe `neutral`: qpos0 with every control at its neutral length (`mj_resetData` sets the
+  controls to 0, which would pull every leg to zero length: start from this keyframe).
 
 Dynamics, documented defaults: masses in kg (platform 1 kg, each cylinder 0.1 kg, each rod
 0.05 kg; inertias from the geoms); `unit_m` metres per design unit sets gravity (9.81 m/s^2
 along -z, written in design units per s^2). Gains: each leg's kp makes the static compression
 under a sixth of the whole weight `sag` platform radii (default 5e-5), kv damps the platform's
-heave critically. MuJoCo's default equality softness (solref 0.02 s) lets the closed chains
-sag by about 1e-3 of their size under such loads, so the connect constraints are stiffened
+heave critically. MuJoCo's default equality softness (solref 0.02 s, solimp 0.9..0.95) lets the
+platform of Fig. 4 (a) sag by 1.4e-3 platform radii under its weight, so the connect constraints
+are stiffened
 (solref = 2 time steps, critically damped; solimp close to 1). The time step resolves the
 servo's natural period; the integrator is `implicitfast` (damping treated implicitly).
 Contacts are off (contype = conaffinity = 0): legs meet at shared joints by design.
@@ -88,6 +91,9 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
         if leg_range.shape != (6, 2) or np.any(leg_range[:, 0] > leg_range[:, 1]):
             raise ValueError(f"leg_range must be (6, 2) rows [min, max], got {leg_range.tolist()}")
 
+    for name in ("platform_mass", "cylinder_mass", "rod_mass", "sag", "unit_m"):
+        if not getattr(dynamics, name) > 0:
+            raise ValueError(f"Dynamics.{name} must be > 0, got {getattr(dynamics, name)}")
     gravity = STANDARD_GRAVITY / dynamics.unit_m  # design units / s^2
     moving_mass = dynamics.platform_mass + 6 * (dynamics.rod_mass + dynamics.cylinder_mass / 2)
     kp = moving_mass * gravity / 6 / (dynamics.sag * platform_radius)
@@ -105,9 +111,6 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
     ET.SubElement(default, "geom", contype="0", conaffinity="0")
     ET.SubElement(default, "site", size=_vec([0.03 * platform_radius]))
     ET.SubElement(default, "equality", solref=_vec([2 * timestep, 1.0]), solimp="0.9999 0.9999 0.001 0.5 2")
-    ET.SubElement(
-        default, "joint", armature=_vec([1e-6 * dynamics.platform_mass * platform_radius**2 * dynamics.unit_m**2])
-    )
     visual = ET.SubElement(root, "visual")
     ET.SubElement(visual, "global", offwidth="1280", offheight="960")
 
