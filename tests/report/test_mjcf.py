@@ -2,6 +2,7 @@
 poses whose inverse-kinematics leg lengths they are given (lengths from tests/reference.py)."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -9,7 +10,7 @@ import reference
 
 from stewart_opt.cli.main import main
 from stewart_opt.model.workspace import Workspace, absolute_pose, sample_offsets
-from stewart_opt.report.mjcf import mjcf, write_mjcf
+from stewart_opt.report.mjcf import Dynamics, mjcf, write_mjcf
 
 mujoco = pytest.importorskip("mujoco", reason="mujoco is not installed (pip install -e '.[sim]')")
 
@@ -196,3 +197,32 @@ def test_export_from_a_run_with_a_workspace_computes_the_leg_range(tmp_path):
     lengths = np.array([ik_lengths(FIG4A, offset + [0, 0, FIG4A[4], 0, 0, 0]) for offset in grid])
     model = mujoco.MjModel.from_xml_path(str(out))
     assert np.allclose(model.actuator_ctrlrange, np.column_stack([lengths.min(axis=0), lengths.max(axis=0)]), atol=1e-9)
+
+
+def test_the_stiffened_chains_are_what_keeps_the_sag_small():
+    stiff = mjcf(FIG4A)
+    default = re.sub(r"<equality solref=\"[^\"]*\" solimp=\"[^\"]*\" />", "", stiff)
+    assert default != stiff
+    sags = []
+    for xml in (stiff, default):
+        model = mujoco.MjModel.from_xml_string(xml)
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, model.key("neutral").id)
+        mujoco.mj_step(model, data, nstep=round(1.0 / model.opt.timestep))
+        sags.append(FIG4A[4] - data.xpos[model.body("platform").id][2])
+    radius = reference.hexagon(FIG4A[2], FIG4A[3])[0]
+    # the servo alone compresses each leg by `sag` radii under a sixth of the weight
+    assert 0 < sags[0] / radius < 5 * Dynamics().sag
+    assert sags[1] / radius > 1e-3  # MuJoCo's default softness would miss the accuracy asked
+
+
+def test_a_design_in_millimetres_settles_as_accurately(tmp_path):
+    design = [1000 * v for v in FIG4A]
+    path = write_mjcf(design, tmp_path / "mm.xml", dynamics=Dynamics(unit_m=1e-3))
+    model = mujoco.MjModel.from_xml_path(str(path))
+    assert model.opt.gravity[2] == pytest.approx(-9810.0)
+    data = mujoco.MjData(model)
+    radius, poses = _poses(design)
+    drive_to(model, data, design, poses[-1])
+    position_error, angle_error = platform_error(model, data, poses[-1], radius)
+    assert position_error < 1e-3 and angle_error < 0.1
