@@ -16,6 +16,8 @@ def cmd_view(args) -> int:
 
     if (args.directory is None) == (not args.design):
         raise ConfigError("view", "", "give a results directory DIR or --design (not both)")
+    if args.workspace and not args.design:
+        raise ConfigError("--workspace", "", "goes with --design (a run's view takes the run's workspace)")
     if args.directory is not None and not Path(args.directory).is_dir():
         raise ConfigError(args.directory, "", "expected a results directory (holding results.json)")
     out = Path(args.out) if args.out else (Path(args.directory) / "view.html" if args.directory else None)
@@ -29,7 +31,13 @@ def cmd_view(args) -> int:
                     designs.append(parse_design(text))
                 except ValueError as error:
                     raise ConfigError("--design", "", str(error)) from None
-            figure = view(designs=designs)
+            workspace, three_points = None, None
+            if args.workspace:
+                from ..study.architecture_file import load_workspace_file
+
+                spec = load_workspace_file(args.workspace)
+                workspace, three_points = spec.workspace, spec.three_points
+            figure = view(designs=designs, workspace=workspace, three_points=three_points)
         else:
             try:
                 figure = view(args.directory, cost=args.cost)
@@ -46,6 +54,7 @@ def add_parser(commands) -> None:
     command = commands.add_parser("view", help="interactive 3-D view of designs as one self-contained HTML file")
     command.add_argument("directory", nargs="?", help="results directory: the verified best design of each cost")
     command.add_argument("--design", action="append", help="a design instead (repeat for several): a1=..,a2=..,...")
+    command.add_argument("--workspace", metavar="CONFIG", help="with --design: a slider through CONFIG's workspace")
     command.add_argument("--cost", help="only this cost's best design (with DIR)")
     command.add_argument("--out", help="HTML file to write [DIR/view.html]")
     command.set_defaults(handler=cmd_view)

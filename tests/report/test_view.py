@@ -292,3 +292,15 @@ def test_view_without_plotly_says_which_extra_to_install(run_dir, tmp_path, monk
     assert main(["view", str(run_dir), "--out", str(tmp_path / "v.html")]) == 2
     error = capsys.readouterr().err.strip()
     assert error == 'error: plotly is not installed; install it with: pip install -e ".[view]"'
+
+
+def test_view_command_with_a_design_and_a_workspace_file(tmp_path):
+    config = tmp_path / "workspace.yaml"
+    config.write_text(json.dumps({"workspace": WORKSPACE}))  # JSON is YAML
+    out = tmp_path / "design.html"
+    design = "a1=3.464,a2=0,b1=1.732,b2=0,zp=1.732"
+    assert main(["view", "--design", design, "--workspace", str(config), "--out", str(out)]) == 0
+    corners = len(sample_offsets(Workspace(**WORKSPACE)))
+    text = out.read_text()
+    assert f'"name":"{corners - 1}"' in text and f'"name":"{corners}"' not in text  # one frame per pose
+    assert main(["view", str(tmp_path), "--workspace", str(config), "--out", str(out)]) == 2
