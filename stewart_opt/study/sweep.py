@@ -17,7 +17,9 @@ and cost: the best verified value and its design).
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import fcntl
 import hashlib
 import itertools
 import json
@@ -36,7 +38,7 @@ from .config import RunConfig, Start, parse_config
 from .errors import ConfigError
 from .execution import Progress, map_tasks, stop_on_signals
 from .multistart import default_workers, solve_task
-from .records import write_json_atomic
+from .records import FILE_MODE, LOCK_FILE, DirectoryBusy, repair_torn_line, write_json_atomic
 
 SWEEP_KEYS = ("name", "base", "grid", "front")
 SWEEP_FILE, SOLVES_LOG, SOLVES_TABLE, POINTS_TABLE = "sweep.json", "solves.jsonl", "solves.parquet", "points.parquet"
@@ -243,13 +245,10 @@ class _SolvesLog:
     """Appends each finished solve to DIR/solves.jsonl, flushed and synced, after mending a torn last line."""
 
     def __init__(self, path: Path, fresh: bool):
-        if not fresh and path.exists() and path.stat().st_size:
-            with open(path, "rb+") as file:
-                data = file.read()
-                if not data.endswith(b"\n"):
-                    # a kill mid-write left half a line: drop it, so the next record starts clean
-                    file.truncate(data.rfind(b"\n") + 1)
+        if not fresh:
+            repair_torn_line(path)  # a kill mid-write left half a line: the next record starts clean
         self._file = open(path, "w" if fresh else "a")
+        os.chmod(path, FILE_MODE)
 
     def append(self, record: dict) -> None:
         self._file.write(json.dumps(record, allow_nan=False) + "\n")
@@ -292,9 +291,28 @@ def run_sweep(
     a different sweep in DIR is a ConfigError.
     """
     out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with _locked(out_dir):
+        return _run_sweep(sweep, out_dir, resume, workers, scheduler, progress, on_record)
+
+
+@contextlib.contextmanager
+def _locked(out_dir: Path):
+    """Hold DIR's lock for the block; DirectoryBusy if another run or sweep holds it."""
+    with open(out_dir / LOCK_FILE, "a") as lock:
+        try:
+            fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise DirectoryBusy(f"{out_dir}: another run is writing into this directory") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(lock.fileno(), fcntl.LOCK_UN)
+
+
+def _run_sweep(sweep, out_dir, resume, workers, scheduler, progress, on_record) -> SweepOutcome:
     if resume:
         _check_resume(sweep, out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     all_tasks = sweep.tasks()
     wanted = {(point, cost, start.name) for point, cost, start in all_tasks}
     known = {solve_key(r): r for r in read_solves(out_dir)} if resume else {}
