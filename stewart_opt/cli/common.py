@@ -1,11 +1,49 @@
-"""What every command shares: exit statuses and the multistart arguments."""
+"""What every command shares: exit statuses, output that survives a closed pipe, the multistart arguments."""
 
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 from pathlib import Path
 
+#: Exit statuses (README "Exit status"): 0 all solves succeeded; 1 some did not; 2 bad input
+#: (config, arguments, a missing optional dependency); 3 no solve succeeded; 4 a file could not
+#: be read or written (missing folder, permissions, disk full); 5 another run holds the out
+#: directory; 70 an internal error (a bug: rerun with --debug); 130 interrupted.
 EXIT_OK, EXIT_PARTIAL, EXIT_INPUT, EXIT_NONE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+EXIT_IO, EXIT_BUSY, EXIT_INTERNAL = 4, 5, 70
+
+
+def say(text: str = "") -> None:
+    """print() to stdout that ignores a reader who went away (`| head -1`): the command goes on,
+    its exit status still tells how the run went."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        silence_stdout()
+
+
+def silence_stdout() -> None:
+    """Point stdout at /dev/null (after a broken pipe), so that later output and the
+    interpreter's final flush are quiet."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text[:50]!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
 
 
 def add_multistart_parser(commands, name: str, description: str) -> argparse.ArgumentParser:
@@ -14,10 +52,20 @@ def add_multistart_parser(commands, name: str, description: str) -> argparse.Arg
     command.add_argument("config", help="YAML config file")
     command.add_argument("--out", help="output folder [results/<config name>/]")
     command.add_argument("--resume", action="store_true", help="keep the solves already in DIR/runs.jsonl")
-    command.add_argument("--workers", type=int, help="processes [all cores from 40 solves on, else 1]")
+    command.add_argument(
+        "--force-new",
+        action="store_true",
+        help="with --resume: start over when DIR holds results of a different config (else refused)",
+    )
+    command.add_argument("--workers", type=positive_int, help="processes, >= 1 [all cores from 40 solves on, else 1]")
     command.add_argument("--quiet", action="store_true", help="no progress bar")
     command.add_argument("--scheduler", help="run every solve on the Dask cluster at this address (tcp://HOST:PORT)")
     return command
+
+
+def out_directory(args, config) -> Path:
+    """The run's output folder: --out, else results/<config name>."""
+    return Path(args.out) if args.out else Path("results") / config.name
 
 
 def run_config(args):
@@ -26,12 +74,17 @@ def run_config(args):
     from ..study.multistart import run
 
     config = load_config(args.config)
-    out_dir = Path(args.out) if args.out else Path("results") / config.name
-    return config, out_dir, run(
+    out_dir = out_directory(args, config)
+    return (
         config,
         out_dir,
-        resume=args.resume,
-        workers=args.workers,
-        progress=not args.quiet,
-        scheduler=getattr(args, "scheduler", None),
+        run(
+            config,
+            out_dir,
+            resume=args.resume,
+            workers=args.workers,
+            progress=not args.quiet,
+            scheduler=getattr(args, "scheduler", None),
+            force_new=getattr(args, "force_new", False),
+        ),
     )

@@ -1,33 +1,80 @@
-"""`stewart-opt compare`: the distinct optima of every cost and which costs share them."""
+"""`stewart-opt compare`: the distinct optima of every cost and which costs share them.
+
+Reads the solves of the config already in the out directory (runs.jsonl of a run of the same
+config, checked by its fingerprint) and solves only what is missing, saying which it does.
+"""
 
 from __future__ import annotations
 
-from .common import EXIT_INTERRUPTED, EXIT_OK, add_multistart_parser, run_config
+import sys
+
+from .common import (
+    EXIT_INTERRUPTED,
+    EXIT_NONE,
+    EXIT_OK,
+    add_multistart_parser,
+    out_directory,
+    positive_int,
+    say,
+)
 
 
 def cmd_compare(args) -> int:
     from ..report.plot import top_views
     from ..study.compare import compare, format_comparison
-    from ..study.records import write_json_atomic
+    from ..study.config import load_config
+    from ..study.multistart import run, tasks
+    from ..study.records import config_fingerprint, read_runs_checked, write_json_atomic
 
-    config, out_dir, outcome = run_config(args)
+    config = load_config(args.config)
+    out_dir = out_directory(args, config)
+    total = len(tasks(config))
+    found, _ = read_runs_checked(out_dir, config_fingerprint(config.to_dict())) if out_dir.is_dir() else ([], 0)
+    wanted = {(cost, start.name) for _, cost, start in tasks(config)}
+    have = len({(r["cost"], r["start"]) for r in found} & wanted)
+    if have == total:
+        print(f"compare: reading all {total} solves of {config.name} from {out_dir}", file=sys.stderr)
+    elif have:
+        print(
+            f"compare: {have} of {total} solves found in {out_dir}; solving the other {total - have}", file=sys.stderr
+        )
+    else:
+        print(f"compare: no solves of this config in {out_dir}; solving all {total}", file=sys.stderr)
+    outcome = run(
+        config,
+        out_dir,
+        resume=True,
+        workers=args.workers,
+        progress=not args.quiet,
+        scheduler=getattr(args, "scheduler", None),
+        force_new=args.force_new,
+    )
     comparison = compare(outcome.records, list(config.costs))
     write_json_atomic(out_dir / "comparison.json", comparison)
-    print(format_comparison(comparison))
-    designs, titles = [], []
+    say(format_comparison(comparison))
+    designs, titles, values = [], [], []
     for cost, groups in comparison["groups"].items():
         for index, group in enumerate(groups, 1):
             for member, design in enumerate(group["designs"][: args.family_members], 1):
                 designs.append(design)
                 family = f", member {member}/{group['distinct_designs']}" if group["distinct_designs"] > 1 else ""
                 titles.append(f"{cost} optimum {index}{family}")
+                values.append(f"{cost} = {group['value']:.6g} ({group['count']} starts)")
     if designs:
-        print(f"top views: {top_views(designs, titles, out_dir / 'comparison.png')}")
-    print(f"comparison: {out_dir / 'comparison.json'}")
-    return EXIT_INTERRUPTED if outcome.interrupted else EXIT_OK
+        path = top_views(designs, titles, out_dir / "comparison.png", values=values, three_points=config.three_points)
+        say(f"top views: {path}")
+    say(f"comparison: {out_dir / 'comparison.json'}")
+    if outcome.interrupted:
+        return EXIT_INTERRUPTED
+    if not any(r["success"] for r in outcome.records):
+        print("compare: no solve succeeded, there is nothing to compare", file=sys.stderr)
+        return EXIT_NONE
+    return EXIT_OK
 
 
 def add_parser(commands) -> None:
     compare_cmd = add_multistart_parser(commands, "compare", "distinct optima of every cost and which costs share them")
-    compare_cmd.add_argument("--family-members", type=int, default=3, help="top views per family of optima [3]")
+    compare_cmd.add_argument(
+        "--family-members", type=positive_int, default=3, help="top views per family of optima [3]"
+    )
     compare_cmd.set_defaults(handler=cmd_compare)

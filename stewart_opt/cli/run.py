@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import EXIT_INTERRUPTED, EXIT_NONE, EXIT_OK, EXIT_PARTIAL, add_multistart_parser, run_config
+from .common import EXIT_INTERRUPTED, EXIT_NONE, EXIT_OK, EXIT_PARTIAL, add_multistart_parser, run_config, say
 
 
 def cmd_run(args) -> int:
@@ -13,14 +13,18 @@ def cmd_run(args) -> int:
 
     config, out_dir, outcome = run_config(args)
     summaries = summarise(outcome.records, list(config.costs))
-    print(f"{config.name}: {len(outcome.records)} solves ({outcome.skipped} resumed) -> {out_dir}")
-    print(format_table(summaries))
+    say(f"{config.name}: {len(outcome.records)} solves ({outcome.skipped} resumed) -> {out_dir}")
+    say(format_table(summaries))
     best = [s for s in summaries if s.best is not None]
     if best:
         path = top_views(
-            [s.best["design"] for s in best], [f"best {s.cost}" for s in best], out_dir / "best_designs.png"
+            [s.best["design"] for s in best],
+            [f"best {s.cost}" for s in best],
+            out_dir / "best_designs.png",
+            values=[f"{s.cost} = {s.best['objective']:.6g}" for s in best],
+            three_points=config.three_points,
         )
-        print(f"top views: {path}")
+        say(f"top views: {path}")
     if outcome.interrupted:
         print("interrupted: finished solves are saved; rerun with --resume to complete", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure  # no pyplot: saving figures never touches the user's backend
+from matplotlib.lines import Line2D
 
-from ..model.design import DESIGN_NAMES, design_vector
+from ..model.design import DESIGN_NAMES, design_vector, hexagon_radius
 from ..model.functions import semi_regular_model
+from ..model.three_points import ThreePoints
+
+BASE_COLOUR, PLATFORM_COLOUR, LEG_COLOUR, POINTS_COLOUR = "tab:blue", "tab:red", "0.35", "black"
+#: Mode of the figures written (rw-r--r--).
+FILE_MODE = 0o644
 
 
 def joints(design) -> tuple[np.ndarray, np.ndarray]:
@@ -20,44 +27,103 @@ def joints(design) -> tuple[np.ndarray, np.ndarray]:
     return np.array(out["base"]), platform
 
 
-def draw_top_view(ax, design, title: str = "") -> None:
-    """Base (solid), platform (dashed), legs and joint labels of one design, seen from above."""
+def point_positions(design, three_points: ThreePoints) -> np.ndarray:
+    """The points T_1..T_3 (3, 2) seen from above at the neutral pose (unit of the design)."""
+    _, platform = joints(design)
+    if three_points.joints is not None:
+        return platform[[j - 1 for j in three_points.joints], :2]
+    vector = design_vector(design)
+    return hexagon_radius(vector[2], vector[3]) * np.array(three_points.coordinates)
+
+
+def _legend_handles() -> list[Line2D]:
+    return [
+        Line2D([], [], color=BASE_COLOUR, marker="o", ms=4, lw=1.5, label="base joints A_i (z = 0)"),
+        Line2D([], [], color=PLATFORM_COLOUR, marker="o", ms=4, lw=1.5, ls="--", label="platform joints B_i"),
+        Line2D([], [], color=LEG_COLOUR, lw=1, label="legs A_i B_i"),
+        Line2D([], [], color=POINTS_COLOUR, marker="^", ms=6, lw=0.8, ls=":", label="points T_1, T_2, T_3"),
+    ]
+
+
+def draw_top_view(ax, design, title: str = "", value: str = "", three_points: ThreePoints | None = None) -> None:
+    """Base (solid), platform (dashed), legs, joint labels and the points T of one design,
+    seen from above. `value`: a line such as "cond_M = 2.32" shown under the title."""
+    three_points = ThreePoints() if three_points is None else three_points
     base, platform = joints(design)
-    for points, style, label, colour in ((base, "-", "A", "tab:blue"), (platform, "--", "B", "tab:red")):
+    reach = max(np.abs(base[:, :2]).max(), np.abs(platform[:, :2]).max(), 1e-9)
+    offset = 0.1 * reach
+    for points, style, label, colour in ((base, "-", "A", BASE_COLOUR), (platform, "--", "B", PLATFORM_COLOUR)):
         ring = np.vstack([points, points[:1]])
         ax.plot(ring[:, 0], ring[:, 1], style, color=colour, lw=1.5)
         ax.plot(points[:, 0], points[:, 1], "o", color=colour, ms=4)
+        # joints that (nearly) coincide, on a short side, share one label
+        groups: list[tuple[float, float, list[str]]] = []
         for i, (x, y, _) in enumerate(points):
+            home = next((g for g in groups if np.hypot(g[0] - x, g[1] - y) < 0.06 * reach), None)
+            if home is None:
+                groups.append((x, y, [f"{label}{i + 1}"]))
+            else:
+                home[2].append(f"{label}{i + 1}")
+        for x, y, names in groups:
             angle = np.arctan2(y, x)
-            offset = 0.08 * max(np.abs(base[:, :2]).max(), 1e-9)
+            # platform labels inside the platform, base labels outside the base: they never overlap
+            sign = -1.0 if label == "B" else 1.0
             ax.annotate(
-                f"{label}{i + 1}",
-                (x + offset * np.cos(angle), y + offset * np.sin(angle)),
+                ",".join(names),
+                (x + sign * offset * np.cos(angle), y + sign * offset * np.sin(angle)),
                 fontsize=7,
                 color=colour,
                 ha="center",
                 va="center",
             )
     for a, b in zip(base, platform):
-        ax.plot([a[0], b[0]], [a[1], b[1]], color="0.3", lw=1)
+        ax.plot([a[0], b[0]], [a[1], b[1]], color=LEG_COLOUR, lw=1)
+    try:
+        tee = point_positions(design, three_points)
+        ring = np.vstack([tee, tee[:1]])
+        ax.plot(ring[:, 0], ring[:, 1], ":", color=POINTS_COLOUR, lw=0.8)
+        ax.plot(tee[:, 0], tee[:, 1], "^", color=POINTS_COLOUR, ms=6)
+        for j, (x, y) in enumerate(tee, 1):
+            ax.annotate(f"T{j}", (x, y), xytext=(4, -9), textcoords="offset points", fontsize=6, color=POINTS_COLOUR)
+    except (ValueError, IndexError):
+        pass  # a degenerate platform has no points to draw
     values = design_vector(design)
     caption = ", ".join(f"{n}={v:.4g}" for n, v in zip(DESIGN_NAMES, values))
-    ax.set_title(f"{title}\n{caption}" if title else caption, fontsize=8)
+    lines = textwrap.wrap(title, 34) if title else []
+    if value:
+        lines.append(value)
+    lines += textwrap.wrap(caption, 44)
+    ax.set_title("\n".join(lines), fontsize=7.5)
+    limit = reach + 2.2 * offset  # room for the labels outside the base
+    ax.set_xlim(-limit, limit)
+    ax.set_ylim(-limit, limit)
     ax.set_aspect("equal")
     ax.axis("off")
 
 
-def top_views(designs: Sequence, titles: Sequence[str], path: Path, columns: int = 4) -> Path:
-    """Save a grid of top views to `path` (PNG)."""
+def top_views(
+    designs: Sequence,
+    titles: Sequence[str],
+    path: Path,
+    columns: int = 4,
+    values: Sequence[str] | None = None,
+    three_points: ThreePoints | None = None,
+) -> Path:
+    """Save a grid of top views to `path` (PNG), one legend for the figure.
+
+    values: one line per design (e.g. the cost value), shown under its title.
+    """
     count = max(len(designs), 1)
     columns = min(columns, count)
     rows = -(-count // columns)
-    figure = Figure(figsize=(3.2 * columns, 3.4 * rows))
+    figure = Figure(figsize=(3.3 * columns, 3.9 * rows + 0.6), layout="constrained")
     axes = figure.subplots(rows, columns, squeeze=False)
     for ax in axes.ravel():
         ax.axis("off")
-    for ax, design, title in zip(axes.ravel(), designs, titles):
-        draw_top_view(ax, design, title)
-    figure.tight_layout()
+    values = list(values) if values is not None else [""] * len(designs)
+    for ax, design, title, value in zip(axes.ravel(), designs, titles, values):
+        draw_top_view(ax, design, title, value, three_points)
+    figure.legend(handles=_legend_handles(), loc="outside lower center", ncols=min(4, 2 * columns), fontsize=7)
     figure.savefig(path, dpi=120)
+    Path(path).chmod(FILE_MODE)
     return Path(path)

@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
+import reprlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -58,6 +60,12 @@ TOP_KEYS = (
 )
 #: Every cost a config may name: the neutral-pose ones, then those over a workspace.
 ALL_COSTS = tuple(COSTS) + tuple(WORKSPACE_COSTS)
+#: Largest magnitude of a length (any unit): far larger ones overflow when squared in the model.
+MAX_LENGTH = 1e12
+#: Most starts a config may generate (each start is solved once per cost).
+MAX_STARTS = 100_000
+#: Longest run name in bytes (it names a folder, whose files add a suffix).
+MAX_NAME_BYTES = 200
 
 
 @dataclass(frozen=True)
@@ -132,28 +140,50 @@ class _Reader:
                 self.fail(path, f"unknown key{suggestion}; expected one of {', '.join(allowed)}")
         return value
 
-    def number(self, value, key: str, minimum: float | None = None) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            self.fail(key, f"expected a finite number, got {value!r}")
+    def number(self, value, key: str, minimum: float | None = None, maximum: float = MAX_LENGTH) -> float:
+        """A finite number in [minimum, maximum] (huge integers are refused, not overflowed)."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not _finite(value):
+            self.fail(key, f"expected a finite number, got {_show(value)}")
         if minimum is not None and value < minimum:
-            self.fail(key, f"expected a number >= {minimum}, got {value}")
+            self.fail(key, f"expected a number >= {minimum}, got {_show(value)}")
+        if abs(value) > maximum:
+            self.fail(key, f"expected a number of magnitude at most {maximum:g}, got {_show(value)}")
         return float(value)
 
-    def integer(self, value, key: str, minimum: int) -> int:
+    def integer(self, value, key: str, minimum: int, maximum: int | None = None) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(key, f"expected an integer, got {value!r}")
+            self.fail(key, f"expected an integer, got {_show(value)}")
         if value < minimum:
-            self.fail(key, f"expected an integer >= {minimum}, got {value}")
+            self.fail(key, f"expected an integer >= {minimum}, got {_show(value)}")
+        if maximum is not None and value > maximum:
+            self.fail(key, f"expected an integer <= {maximum}, got {_show(value)}")
         return int(value)
 
     def text(self, value, key: str) -> str:
         if not isinstance(value, str) or not value.strip():
-            self.fail(key, f"expected a non-empty string, got {value!r}")
+            self.fail(key, f"expected a non-empty string, got {_show(value)}")
         return value.strip()
 
 
+def _finite(value) -> bool:
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an integer beyond any float
+        return False
+
+
+_SHOW = reprlib.Repr()
+_SHOW.maxlevel, _SHOW.maxlist, _SHOW.maxdict, _SHOW.maxstring, _SHOW.maxother = 2, 6, 6, 60, 60
+
+
+def _show(value) -> str:
+    """repr of a value for an error message: at most about 200 characters, whatever it holds."""
+    text = _SHOW.repr(value)
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
 def _kind(value) -> str:
-    return {dict: "a mapping", list: "a list", str: "a string", type(None): "nothing"}.get(type(value), repr(value))
+    return {dict: "a mapping", list: "a list", str: "a string", type(None): "nothing"}.get(type(value), _show(value))
 
 
 def _variables(reader: _Reader, raw) -> dict[str, Variable]:
@@ -178,6 +208,8 @@ def _variables(reader: _Reader, raw) -> dict[str, Variable]:
         if lower > upper:
             reader.fail(key, f"expected lower <= upper, got lower {lower} > upper {upper}")
         variables[name] = Variable(lower, upper)
+    if all(v.fixed for v in variables.values()):
+        reader.fail("variables", "all five design variables are fixed: leave at least one free to optimise")
     return variables
 
 
@@ -195,11 +227,13 @@ def _three_points(reader: _Reader, raw) -> ThreePoints:
             or len(set(map(str, joints))) != 3
             or not all(isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= 6 for j in joints)
         ):
-            reader.fail("three_points.joints", f"expected three distinct platform joints from 1..6, got {joints!r}")
+            reader.fail(
+                "three_points.joints", f"expected three distinct platform joints from 1..6, got {_show(joints)}"
+            )
         return ThreePoints(joints=tuple(joints))
     points = raw["coordinates"]
     if not isinstance(points, list) or len(points) != 3 or not all(isinstance(p, list) and len(p) == 2 for p in points):
-        reader.fail("three_points.coordinates", f"expected three [x, y] points, got {points!r}")
+        reader.fail("three_points.coordinates", f"expected three [x, y] points, got {_show(points)}")
     values = [[reader.number(v, f"three_points.coordinates[{i}]") for v in p] for i, p in enumerate(points)]
     try:
         return ThreePoints(joints=None, coordinates=tuple(map(tuple, values)))
@@ -207,11 +241,40 @@ def _three_points(reader: _Reader, raw) -> ThreePoints:
         reader.fail("three_points.coordinates", f"expected three non-collinear points ({error})")
 
 
+#: Platform joints that meet when one side of the platform hexagon is zero: (i, j, side).
+_MEETING_JOINTS = ((1, 2, "b1"), (3, 4, "b1"), (5, 6, "b1"), (2, 3, "b2"), (4, 5, "b2"), (6, 1, "b2"))
+
+
+def _admissible_points(reader: _Reader, points: ThreePoints, variables: dict[str, Variable], gauge: Gauge):
+    """Refuse joints as T that coincide for some design within the bounds (two joints of one
+    side meet where that side is zero: M is not defined there and the NLPs degenerate near it).
+    Coordinates are fixed in the platform frame and were checked for collinearity already."""
+    if points.joints is None:
+        return points
+    for first, second, side in _MEETING_JOINTS:
+        if first not in points.joints or second not in points.joints:
+            continue
+        other = variables["b2" if side == "b1" else "b1"]
+        reachable = variables[side].lower == 0.0 and (
+            gauge.kind != "platform_radius" or hexagon_radius(0.0, other.upper) >= gauge.value
+        )
+        if reachable:
+            reader.fail(
+                "three_points.joints",
+                f"joints {first} and {second} coincide where {side} = 0, which the bounds allow; choose one joint "
+                f"of each pair (e.g. [1, 3, 5] or [2, 4, 6]) or a lower bound > 0 on {side}",
+            )
+    return points
+
+
 def _gauge(reader: _Reader, raw, variables: dict[str, Variable]) -> Gauge:
     scale_fixed = [n for n, v in variables.items() if v.fixed and v.lower > 0]
     if raw is None:
         # default: platform circumradius 1, unless a fixed length already sets the scale
-        return Gauge("none") if scale_fixed else Gauge()
+        if scale_fixed:
+            return Gauge("none")
+        _check_reach(reader, "gauge", Gauge(), variables, " (the default gauge: platform_radius 1.0)")
+        return Gauge()
     if raw == "none" or raw is False:
         return Gauge("none")
     raw = reader.mapping(raw, "gauge", ("platform_radius", "base_radius"))
@@ -223,10 +286,21 @@ def _gauge(reader: _Reader, raw, variables: dict[str, Variable]) -> Gauge:
         reader.fail(f"gauge.{kind}", f"expected a radius > 0, got {value}")
     if scale_fixed:
         reader.fail("gauge", f"the fixed non-zero {', '.join(scale_fixed)} already set the scale; use gauge: none")
-    sides = ("b1", "b2") if kind == "platform_radius" else ("a1", "a2")
-    if hexagon_radius(variables[sides[0]].upper, variables[sides[1]].upper) < value:
-        reader.fail(f"gauge.{kind}", f"radius {value} is out of reach of the bounds on {', '.join(sides)}")
+    _check_reach(reader, f"gauge.{kind}", Gauge(kind, value), variables, "")
     return Gauge(kind, value)
+
+
+def _check_reach(reader: _Reader, key: str, gauge: Gauge, variables: dict[str, Variable], which: str) -> None:
+    """The gauged circumradius must be reachable within the bounds on its two sides."""
+    sides = ("b1", "b2") if gauge.kind == "platform_radius" else ("a1", "a2")
+    long, short = variables[sides[0]], variables[sides[1]]
+    smallest, largest = hexagon_radius(long.lower, short.lower), hexagon_radius(long.upper, short.upper)
+    if not smallest <= gauge.value <= largest:
+        reader.fail(
+            key,
+            f"radius {gauge.value:g}{which} is out of reach of the bounds on {', '.join(sides)} "
+            f"(they allow radii {smallest:.6g} to {largest:.6g}); change the bounds or the gauge",
+        )
 
 
 def _start(reader: _Reader, raw, index: int, variables: dict[str, Variable]) -> Start:
@@ -258,21 +332,27 @@ def random_designs(count: int, seed: int, low: float, high: float) -> np.ndarray
     return np.random.default_rng(seed).uniform(low, high, size=(count, len(DESIGN_NAMES)))
 
 
-def _random_starts(reader: _Reader, raw) -> tuple[dict | None, list[Start]]:
+def _random_starts(
+    reader: _Reader, raw, variables: dict[str, Variable] | None = None
+) -> tuple[dict | None, list[Start]]:
     if raw is None:
         return None, []
     raw = reader.mapping(raw, "random_starts", ("count", "seed", "low", "high"))
     if "count" not in raw:
         reader.fail("random_starts.count", "missing; expected an integer >= 1")
-    count = reader.integer(raw["count"], "random_starts.count", 1)
+    count = reader.integer(raw["count"], "random_starts.count", 1, MAX_STARTS)
     seed = reader.integer(raw.get("seed", 0), "random_starts.seed", 0)
     low = reader.number(raw.get("low", 0.2), "random_starts.low", 0.0)
     high = reader.number(raw.get("high", 3.0), "random_starts.high", 0.0)
     if low > high:
         reader.fail("random_starts", f"expected low <= high, got low {low} > high {high}")
-    starts = [
-        Start(f"random{i:03d}", tuple(map(float, d))) for i, d in enumerate(random_designs(count, seed, low, high))
-    ]
+    designs = random_designs(count, seed, low, high)
+    if variables is not None:
+        # starts lie within the bounds (fixed values exact), whatever [low, high] is
+        lower = np.array([variables[n].lower for n in DESIGN_NAMES])
+        upper = np.array([variables[n].upper for n in DESIGN_NAMES])
+        designs = np.clip(designs, lower, upper)
+    starts = [Start(f"random{i:03d}", tuple(map(float, d))) for i, d in enumerate(designs)]
     return {"count": count, "seed": seed, "low": low, "high": high}, starts
 
 
@@ -285,11 +365,70 @@ def _ipopt(reader: _Reader, raw) -> dict:
         if not isinstance(key, str):
             reader.fail(f"ipopt.{key}", "expected an option name (a string)")
         if not isinstance(value, (int, float, str)) or isinstance(value, bool):
-            reader.fail(f"ipopt.{key}", f"expected a number or a string, got {value!r}")
+            reader.fail(f"ipopt.{key}", f"expected a number or a string, got {_show(value)}")
+        if isinstance(value, float) and not math.isfinite(value):
+            reader.fail(f"ipopt.{key}", f"expected a finite number, got {_show(value)}")
+        if key in INTEGER_IPOPT_OPTIONS and not isinstance(value, int):
+            reader.fail(f"ipopt.{key}", f"expected an integer (IPOPT's {key} is one), got {_show(value)}")
     rejected = rejected_option(raw)
     if rejected:
         reader.fail(f"ipopt.{rejected[0]}", rejected[1])
+    for key, value in raw.items():
+        problem = _unusable_option(key, value)
+        if problem:
+            reader.fail(f"ipopt.{key}", problem)
     return dict(raw)
+
+
+#: IPOPT options that take an integer (IPOPT itself would silently truncate 5.5 to 5).
+INTEGER_IPOPT_OPTIONS = frozenset(
+    (
+        "max_iter",
+        "print_level",
+        "file_print_level",
+        "print_frequency_iter",
+        "acceptable_iter",
+        "max_soc",
+        "max_resto_iter",
+        "max_filter_resets",
+        "filter_reset_trigger",
+        "watchdog_shortened_iter_trigger",
+        "watchdog_trial_iter_max",
+        "limited_memory_max_history",
+        "limited_memory_max_skipping",
+        "max_refinement_steps",
+        "min_refinement_steps",
+        "accept_after_max_steps",
+        "soc_method",
+        "num_linear_variables",
+        "mumps_mem_percent",
+        "mumps_permuting_scaling",
+        "mumps_pivot_order",
+        "mumps_scaling",
+    )
+)
+
+
+def _unusable_option(key: str, value) -> str | None:
+    """Why IPOPT cannot run with this one option as given (its own range and availability
+    checks, e.g. print_level 0..12 or a linear solver that is not installed), or None."""
+    import casadi as ca
+
+    from ..nlp.ipopt_options import _silenced_stdout
+
+    x = ca.SX.sym("x")
+    quiet = {"sb": "yes"} | ({} if key == "print_level" else {"print_level": 0})
+    try:
+        with _silenced_stdout():
+            solver = ca.nlpsol("check", "ipopt", {"x": x, "f": (x - 1) ** 2}, {"ipopt": quiet | {key: value}})
+            solver(x0=0)
+    except RuntimeError:
+        return f"IPOPT rejects the value {_show(value)} (see IPOPT's documentation of {key} for its range)"
+    if solver.stats().get("return_status") == "Invalid_Option":
+        if key == "linear_solver":
+            return f"linear solver {_show(value)} is not available in this IPOPT (mumps is)"
+        return f"IPOPT cannot use the value {_show(value)} here"
+    return None
 
 
 def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
@@ -304,7 +443,7 @@ def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
             reader.fail("constraints", "constraints are imposed on the workspace's poses; add a workspace key")
     jacobian = raw.get("jacobian", "M")
     if jacobian not in ("M", "J"):
-        reader.fail("jacobian", f"expected M (three-point) or J (classical), got {jacobian!r}")
+        reader.fail("jacobian", f"expected M (three-point) or J (classical), got {_show(jacobian)}")
     length = None if raw.get("length") is None else reader.number(raw["length"], "length")
     if length is not None and length <= 0:
         reader.fail("length", f"expected a characteristic length > 0, got {length}")
@@ -318,8 +457,10 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run") -> Ru
     reader = _Reader(source)
     raw = reader.mapping(raw, "", TOP_KEYS)
     name = reader.text(raw.get("name", default_name), "name")
-    if any(c in name for c in "/\\") or name in (".", ".."):
-        reader.fail("name", f"expected a plain name usable as a folder, got {name!r}")
+    if any(c in name for c in "/\\") or name in (".", "..") or not name.isprintable():
+        reader.fail("name", f"expected a plain name usable as a folder (no / \\ or control codes), got {_show(name)}")
+    if len(name.encode("utf-8")) > MAX_NAME_BYTES:
+        reader.fail("name", f"expected a name of at most {MAX_NAME_BYTES} bytes, got {len(name.encode('utf-8'))}")
     variables = _variables(reader, raw.get("variables"))
     costs = raw.get("costs", list(COSTS))
     if not isinstance(costs, list) or not costs:
@@ -328,7 +469,9 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run") -> Ru
         if not isinstance(cost, str) or cost not in ALL_COSTS:
             hint = difflib.get_close_matches(str(cost), ALL_COSTS, n=1)
             suggestion = f" (did you mean '{hint[0]}'?)" if hint else ""
-            reader.fail(f"costs[{index}]", f"unknown cost {cost!r}{suggestion}; valid costs: {', '.join(ALL_COSTS)}")
+            reader.fail(
+                f"costs[{index}]", f"unknown cost {_show(cost)}{suggestion}; valid costs: {', '.join(ALL_COSTS)}"
+            )
     guesses_raw = raw.get("initial_guesses", [])
     if not isinstance(guesses_raw, list):
         reader.fail("initial_guesses", f"expected a list of starts, got {_kind(guesses_raw)}")
@@ -337,13 +480,27 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run") -> Ru
     duplicate = next((n for n in names if names.count(n) > 1), None)
     if duplicate:
         reader.fail("initial_guesses", f"expected distinct names, '{duplicate}' appears twice")
-    random_spec, random = _random_starts(reader, raw.get("random_starts"))
+    if len(guesses) > MAX_STARTS:
+        reader.fail("initial_guesses", f"expected at most {MAX_STARTS} starts, got {len(guesses)}")
+    random_spec, random = _random_starts(reader, raw.get("random_starts"), variables)
+    generated = {start.name for start in random}
+    clash = next((i for i, g in enumerate(guesses) if g.name in generated), None)
+    if clash is not None:
+        reader.fail(
+            f"initial_guesses[{clash}].name",
+            f"{_show(guesses[clash].name)} is the name of a random start; start names must be unique",
+        )
     if not guesses and not random:
         reader.fail("initial_guesses", "no starts: give initial_guesses or random_starts (count >= 1)")
     return RunConfig(
         name=name,
         variables=variables,
-        three_points=_three_points(reader, raw.get("three_points")),
+        three_points=_admissible_points(
+            reader,
+            _three_points(reader, raw.get("three_points")),
+            variables,
+            _gauge(reader, raw.get("gauge"), variables),
+        ),
         gauge=_gauge(reader, raw.get("gauge"), variables),
         costs=tuple(dict.fromkeys(costs)),
         starts=tuple(guesses + random),
@@ -355,18 +512,101 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run") -> Ru
     )
 
 
+#: Limits of a config file: bytes, nesting depth, and nodes once every alias is expanded (a
+#: "billion laughs" file is small but expands without bound wherever its values are printed).
+MAX_FILE_BYTES = 1_000_000
+MAX_DEPTH = 64
+MAX_EXPANDED_NODES = 100_000
+#: YAML 1.2 floats, so that 1e3 (no dot) is a number as users expect, not the string "1e3".
+_FLOAT_1_2 = re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)[eE][-+]?[0-9]+$")
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader with YAML 1.2 exponent floats, duplicate keys as errors and bounded size."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                mark = self.peek_event().start_mark
+                raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_DEPTH} levels", mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def get_single_node(self):
+        node = super().get_single_node()
+        sizes: dict[int, int] = {}
+
+        def size(item) -> int:
+            # nodes reached through aliases count each time: the size of the expanded document
+            if id(item) not in sizes:
+                children = []
+                if isinstance(item, yaml.SequenceNode):
+                    children = item.value
+                elif isinstance(item, yaml.MappingNode):
+                    children = [part for pair in item.value for part in pair]
+                total = 1
+                for child in children:
+                    total += size(child)
+                    if total > MAX_EXPANDED_NODES:
+                        break
+                sizes[id(item)] = total
+            return sizes[id(item)]
+
+        if node is not None and size(node) > MAX_EXPANDED_NODES:
+            raise yaml.composer.ComposerError(
+                None, None, f"more than {MAX_EXPANDED_NODES} values once its aliases are expanded", node.start_mark
+            )
+        return node
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    duplicate = key in seen
+                    seen.add(key)
+                except TypeError:
+                    continue  # an unhashable key: the constructor reports it
+                if duplicate:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key {_show(key)}", key_node.start_mark
+                    )
+        return super().construct_mapping(node, deep)
+
+
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_1_2, list("-+0123456789."))
+
+
 def load_config(path: str | Path) -> RunConfig:
     """Read and validate a YAML config file; ConfigError (one line: file, key, expectation)."""
     path = Path(path)
     source = str(path)
     try:
-        text = path.read_text()
+        with open(path, "rb") as file:
+            data = file.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError(source, "", "file not found") from None
     except OSError as error:
         raise ConfigError(source, "", f"cannot read the file ({error.strerror})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ConfigError(source, "", f"expected a YAML file of at most {MAX_FILE_BYTES} bytes")
     try:
-        raw = yaml.safe_load(text)
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ConfigError(source, "", f"expected UTF-8 text, byte {error.start} is not ({_show(data[:8])})") from None
+    try:
+        raw = yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
+    except RecursionError:
+        raise ConfigError(source, "", f"malformed YAML: nested too deeply (at most {MAX_DEPTH} levels)") from None
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

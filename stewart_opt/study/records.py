@@ -193,7 +193,7 @@ class RunDirectory:
                     str(self.directory / RUNS_FILE),
                     "",
                     f"written by a different config (fingerprint {on_disk}, this config {fingerprint}); "
-                    "rerun without --resume, or add --force-new to start over",
+                    "choose another --out, or add --force-new to start over in this one",
                 )
             fresh = not resume or (on_disk is not None and on_disk != fingerprint)
             if not fresh:
