@@ -11,6 +11,21 @@ import casadi as ca
 #: IPOPT options used unless the config overrides them. The adaptive barrier update copes
 #: markedly better with the eigenvalue-bound constraints than the monotone default.
 DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 1000, "mu_strategy": "adaptive"}
+#: Added to DEFAULT_IPOPT for the costs whose optimum is degenerate (a double eigenvalue on a
+#: curve of optimal designs): there a limited-memory Hessian needs about 20 iterations where the
+#: exact one needs 45-70, and no Hessian code is generated. Chosen by measurement
+#: (docs/formulation.md, "Solver settings"); a start that fails is retried with DEFAULT_IPOPT.
+LIMITED_MEMORY_IPOPT = {
+    "hessian_approximation": "limited-memory",
+    "limited_memory_max_history": 3,
+    "fast_step_computation": "yes",
+    "mumps_scaling": 0,
+    "mumps_permuting_scaling": 0,
+    "max_soc": 0,
+    # a start this slow goes to the exact-Hessian retry sooner
+    "max_iter": 300,
+}
+COST_IPOPT = {"condition_number": LIMITED_MEMORY_IPOPT, "min_singular_value": LIMITED_MEMORY_IPOPT}
 #: Options the toolbox sets itself so that solves stay quiet.
 QUIET_IPOPT = {"print_level": 0, "sb": "yes"}
 

@@ -13,12 +13,12 @@ import math
 import time
 from dataclasses import dataclass, field, replace
 
-import casadi as ca
 import numpy as np
 
 from ..model.design import DESIGN_NAMES, design_dict
 from ..model.indices import Indices, evaluate_design
-from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
+from .compiled import nlpsol as compiled_nlpsol
+from .ipopt_options import COST_IPOPT, DEFAULT_IPOPT, QUIET_IPOPT
 from .problem import DesignProblem
 
 #: Relative gap between the NLP's objective and the SVD recomputation that is flagged.
@@ -173,14 +173,15 @@ class Solver:
     different starts, so the retry recovers almost every one (docs/formulation.md).
     """
 
-    def __init__(self, problem: DesignProblem, ipopt_options: dict | None = None, jit: bool = False):
+    def __init__(self, problem: DesignProblem, ipopt_options: dict | None = None, jit: bool | None = None):
         if not isinstance(problem, DesignProblem):
             raise ValueError(f"Solver needs a DesignProblem (from build_problem), got {type(problem).__name__}")
         if ipopt_options is not None and not isinstance(ipopt_options, dict):
             raise ValueError(f"ipopt_options must be a dict of IPOPT options, got {type(ipopt_options).__name__}")
         self.problem = problem
         user = dict(ipopt_options or {})
-        options = DEFAULT_IPOPT | user
+        tuned = COST_IPOPT.get(problem.cost.name, {})
+        options = DEFAULT_IPOPT | tuned | user
         self.ipopt_options = options
         self._jit = jit
         self._solver = self._build(options)
@@ -188,6 +189,8 @@ class Solver:
         if "mu_strategy" not in user:
             other = "monotone" if options.get("mu_strategy") == "adaptive" else "adaptive"
             self._fallback_options = options | {"mu_strategy": other}
+            if tuned and "hessian_approximation" not in user:
+                self._fallback_options = DEFAULT_IPOPT | user  # the per-cost settings' retry: exact Hessian
         self._fallback = None
 
     def _build(self, options: dict):
@@ -197,11 +200,13 @@ class Solver:
             "show_eval_warnings": False,
             "error_on_fail": False,
         }
-        if self._jit:
-            # compile the NLP's functions to C (needs a C compiler; takes seconds per cost)
-            solver_options |= {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}}
         try:
-            return ca.nlpsol(f"design_{self.problem.cost.name}", "ipopt", self.problem.nlp, solver_options)
+            # jit: True compiles the NLP's functions to C (cached on disk, nlp/compiled.py), None
+            # reuses a cached library if there is one, False stays interpreted
+            solver, self.build = compiled_nlpsol(
+                f"design_{self.problem.cost.name}", self.problem.nlp, solver_options, self._jit
+            )
+            return solver
         except RuntimeError as error:
             raise ValueError(f"IPOPT rejects the options: {str(error).splitlines()[-1][:200]}") from None
 
