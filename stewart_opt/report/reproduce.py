@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.design import DESIGN_NAMES, hexagon_radius
+from ..model.design import DESIGN_NAMES, design_vector, hexagon_radius
 from ..model.indices import evaluate_design
 from ..model.three_points import ThreePoints
 from ..nlp.costs import COSTS, get_cost
@@ -24,6 +24,7 @@ from ..study.config import load_config
 from ..study.local_check import check_local_optimum
 from ..study.multistart import run
 from ..study.summary import same_value
+from . import workspace_report as wr
 
 #: The three optimal designs of the paper's Fig. 4, as printed there (rounded).
 FIG4 = {
@@ -63,6 +64,7 @@ class Facts:
     units: dict
     lengths: list
     three_points: list
+    workspace: wr.WorkspaceFacts | None = None
 
 
 def fig4_indices() -> dict:
@@ -162,7 +164,7 @@ def three_point_dependence() -> list:
 def collect(config_path: Path, work_dir: Path) -> Facts:
     config = load_config(config_path)
     records = run(config, work_dir / config.name).records
-    return Facts(
+    facts = Facts(
         fig4_indices(),
         local_optimality(),
         compare(records, list(config.costs)),
@@ -171,6 +173,50 @@ def collect(config_path: Path, work_dir: Path) -> Facts:
         length_dependence(),
         three_point_dependence(),
     )
+    facts.workspace = workspace_over_grid(facts)
+    return facts
+
+
+def workspace_designs(facts: Facts) -> tuple[dict, dict, dict]:
+    """(designs the neutral-pose claim is checked on, the other neutral-pose optima, cost -> the
+    design label that stands for its optimum); designs label -> (5,).
+
+    An optimum is the local IPOPT solve of its cost from Fig. 4 (a). The cond(M) optimum joins
+    the Fig. 4 designs in the claim; the determinant is represented by the Fig. 4 designs when
+    they attain its best value, the smallest singular value by the cond(M) optimum when the two
+    costs share their best optimum (claim 3); the others get a row of their own.
+    """
+    claim = {f"Fig. 4 ({case})": np.array(design) for case, design in FIG4.items()}
+    cond_label = wr.OPTIMUM_LABELS["condition_number"]
+    claim[cond_label] = design_vector(facts.local[("condition_number", "a")]["solve"].x)
+    represented = {"condition_number": cond_label}
+    if len(fig4_globally_optimal(facts, "determinant")) == len(FIG4):
+        represented["determinant"] = "the Fig. 4 designs"
+    if pair_holds(facts, "condition_number", "min_singular_value"):
+        represented["min_singular_value"] = cond_label
+    optima = {}
+    for cost in COSTS:
+        solve = facts.local[(cost, "a")]["solve"]
+        if cost not in represented and solve.success:
+            optima[wr.OPTIMUM_LABELS[cost]] = design_vector(solve.x)
+            represented[cost] = wr.OPTIMUM_LABELS[cost]
+    return claim, optima, represented
+
+
+def cond_family(facts: Facts) -> list[dict]:
+    """Designs of the multistart's successful cond(M) solves that reach its best value."""
+    best = best_value(facts, "condition_number")
+    return [
+        r["design"]
+        for r in facts.records
+        if r["cost"] == "condition_number" and r["success"] and same_value(r["objective"], best, 1e-6)
+    ]
+
+
+def workspace_over_grid(facts: Facts) -> wr.WorkspaceFacts:
+    """The Fig. 4 designs and the neutral-pose optima over the report's workspace grid."""
+    claim, optima, _ = workspace_designs(facts)
+    return wr.collect_workspace(claim, optima, cond_family(facts))
 
 
 # ---- verdicts: each a plain function of the facts, so that tests can check them ----
@@ -284,7 +330,18 @@ def _figures(facts: Facts, out_dir: Path) -> dict[str, str]:
     figure.tight_layout()
     figure.savefig(out_dir / "cond_vs_zp.png", dpi=110)
     names["sweep"] = "cond_vs_zp.png"
+    if facts.workspace is not None:
+        names |= _workspace_figures(facts.workspace, out_dir)
     return names
+
+
+def _workspace_figures(workspace: wr.WorkspaceFacts, out_dir: Path) -> dict[str, str]:
+    """cond(M) maps and worst-pose views of Fig. 4 (a) and the cond(M) optimum."""
+    cond = wr.OPTIMUM_LABELS["condition_number"].removesuffix(" optimum")
+    drawn = {label: row for label, row in workspace.claim.items() if label == "Fig. 4 (a)" or label.startswith(cond)}
+    maps = wr.cond_maps({label: row.design for label, row in drawn.items()}, out_dir / "workspace_cond_maps.png")
+    worst = wr.worst_pose_views(drawn, out_dir / "workspace_worst_poses.png")
+    return {"maps": maps.name, "worst": worst.name}
 
 
 def _intro() -> list[str]:
@@ -509,8 +566,46 @@ def _three_points(facts: Facts) -> list[str]:
     return lines
 
 
+def _workspace_claim(facts: Facts, figures: dict[str, str]) -> list[str]:
+    """Over a workspace (a): is the neutral pose where cond(M) is smallest?"""
+    if facts.workspace is None:
+        return []
+    lines = [
+        "## Over a workspace",
+        "",
+        "The seed optimises every cost at the neutral pose alone. Here designs are judged over a workspace about it:",
+        f"offsets of +-{wr.TRANSLATION_RB:g} platform radii in x, y and z from the neutral pose [0, 0, zp] and",
+        f"+-{wr.ROTATION_DEG:g} deg in roll, pitch and yaw (R = Rz(yaw) Ry(pitch) Rx(roll) about the platform centre),",
+        f"sampled on a grid of {wr.GRID_LEVELS} levels per axis; every value is an SVD of M at a grid pose.",
+        "",
+    ]
+    return lines + wr.render_claim(facts.workspace, figures)
+
+
+def _workspace_optima(facts: Facts, figures: dict[str, str]) -> list[str]:
+    """Over a workspace (b): the neutral-pose optima and Fig. 4, worst case and limits."""
+    if facts.workspace is None:
+        return []
+    _, _, represented = workspace_designs(facts)
+    sources = []
+    for cost in COSTS:
+        solve = facts.local[(cost, "a")]["solve"]
+        reaches = solve.fun is not None and same_value(solve.fun, best_value(facts, cost), 1e-6)
+        where = represented.get(cost, "no row (the solve failed)")
+        sources.append(
+            f"{cost}: {where} (the solve from Fig. 4 (a): {solve.status}, {_g(solve.fun, 8)}, "
+            f"{'equal to' if reaches else 'not'} the multistart best)"
+        )
+    lines = [
+        "Each neutral-pose optimum is the local IPOPT solve of its cost from Fig. 4 (a) (claim 2); a cost whose",
+        "optimum another row already holds (claim 3) gets no row of its own: " + "; ".join(sources) + ".",
+        "",
+    ]
+    return wr.render_optima(facts.workspace, figures, lines)
+
+
 def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
-    """The whole report as Markdown: one section per claim, then the choice of T."""
+    """The whole report as Markdown: one section per claim, the choice of T, then the workspace."""
     sections = [
         _intro(),
         _claim1(facts, figures),
@@ -518,6 +613,8 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
         _claim3(facts, figures),
         _claim4(facts, figures),
         _three_points(facts),
+        _workspace_claim(facts, figures),
+        _workspace_optima(facts, figures),
     ]
     return "\n".join(line for section in sections for line in section)
 

@@ -1,0 +1,365 @@
+"""The workspace section of the reproduction report: designs judged over a workspace.
+
+The seed optimises at the neutral pose alone, because "the neutral pose gives the smallest
+condition number over the workspace". This module checks that claim on a grid of poses, and
+evaluates the neutral-pose optima and the Fig. 4 designs over the same workspace. Everything
+is computed here (SVD over the grid, `model.workspace_indices`); nothing holds timings.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..model.design import DESIGN_NAMES, design_vector, hexagon_radius
+from ..model.functions import semi_regular_model
+from ..model.pose import rotation_matrix
+from ..model.workspace import OFFSET_AXES, Workspace, grid_offsets, offset_record, sample_offsets
+from ..model.workspace_indices import WorkspaceIndices, evaluate_over_poses
+
+#: Half-width of the translation range, in units of the design's platform circumradius.
+TRANSLATION_RB = 0.2
+#: Half-width of the roll, pitch and yaw ranges (degrees).
+ROTATION_DEG = 10.0
+#: Levels per axis of the report's grid (odd, so the neutral pose is on it).
+GRID_LEVELS = 5
+#: Levels per axis of the two slices drawn in the cond(M) maps.
+SLICE_LEVELS = 41
+#: The neutral pose counts as the minimum when no grid pose is lower by more than this (relative).
+NEUTRAL_RTOL = 1e-9
+#: A leg clearance at or below this (length, platform radius 1) means two legs touch.
+TOUCHING = 1e-9
+
+
+def report_workspace(design) -> Workspace:
+    """The report's workspace for `design`: +-TRANSLATION_RB platform radii in x, y, z, +-ROTATION_DEG
+    in roll, pitch, yaw, sampled on a GRID_LEVELS grid."""
+    vector = design_vector(design)
+    half = TRANSLATION_RB * hexagon_radius(vector[2], vector[3])
+    return Workspace(
+        translation={axis: (-half, half) for axis in ("x", "y", "z")},
+        rotation_deg={axis: (-ROTATION_DEG, ROTATION_DEG) for axis in ("roll", "pitch", "yaw")},
+        samples={"grid": GRID_LEVELS},
+        verify_grid=GRID_LEVELS,
+    )
+
+
+@dataclass(frozen=True)
+class OverWorkspace:
+    """One design evaluated on the report's grid (offsets (N, 6), angles in radians)."""
+
+    label: str
+    design: np.ndarray
+    indices: WorkspaceIndices
+
+    @property
+    def neutral_row(self) -> int:
+        return int(np.flatnonzero(np.all(self.indices.offsets == 0.0, axis=1))[0])
+
+    @property
+    def neutral_cond(self) -> float:
+        return float(self.indices.cond_M[self.neutral_row])
+
+    @property
+    def min_row(self) -> int:
+        return int(np.argmin(self.indices.cond_M))
+
+    @property
+    def min_cond(self) -> float:
+        return float(self.indices.cond_M[self.min_row])
+
+    @property
+    def min_offset(self) -> np.ndarray:
+        return self.indices.offsets[self.min_row]
+
+    @property
+    def poses_below_neutral(self) -> int:
+        """Grid poses whose cond(M) is below the neutral pose's by more than NEUTRAL_RTOL."""
+        return int(np.sum(self.indices.cond_M < self.neutral_cond * (1.0 - NEUTRAL_RTOL)))
+
+    @property
+    def neutral_is_minimum(self) -> bool:
+        return self.poses_below_neutral == 0
+
+
+def over_workspace(label: str, design) -> OverWorkspace:
+    """`design` (5,) evaluated on the grid of `report_workspace(design)`."""
+    vector = design_vector(design)
+    workspace = report_workspace(vector)
+    return OverWorkspace(label, vector, evaluate_over_poses(vector, grid_offsets(workspace, GRID_LEVELS)))
+
+
+@dataclass(frozen=True)
+class WorkspaceFacts:
+    """claim: the designs the neutral-pose claim is checked on; optima: the neutral-pose optima
+    (label -> OverWorkspace); family: worst cond(M) over the workspace corners of each member
+    of the cond(M) optimum family a multistart found (None when not given)."""
+
+    claim: dict[str, OverWorkspace]
+    optima: dict[str, OverWorkspace]
+    family: dict | None = None
+
+
+def family_over_corners(designs) -> dict:
+    """Worst cond(M) over the corners (and the neutral pose) of the report's workspace, for each
+    design (5,) of a family: {"zp": (min, max), "worst_cond": (min, max), "count": n}."""
+    vectors = [design_vector(d) for d in designs]
+    corners = [sample_offsets(replace(report_workspace(v), samples="corners")) for v in vectors]
+    worst = [evaluate_over_poses(v, offsets).worst_cond_M for v, offsets in zip(vectors, corners)]
+    heights = [float(v[4]) for v in vectors]
+    return {"zp": (min(heights), max(heights)), "worst_cond": (min(worst), max(worst)), "count": len(vectors)}
+
+
+#: How each neutral-pose cost's optimum is named in the workspace tables.
+OPTIMUM_LABELS = {
+    "condition_number": "cond(M) optimum",
+    "determinant": "det(M) optimum",
+    "mean_singular_value": "mean sigma optimum",
+    "min_singular_value": "min sigma optimum",
+}
+
+
+def collect_workspace(claim_designs: Mapping, optimum_designs: Mapping, family=None) -> WorkspaceFacts:
+    """Evaluate every design (label -> (5,)) on the report's grid; `family` (designs) optional."""
+    claim = {label: over_workspace(label, d) for label, d in claim_designs.items()}
+    optima = {label: over_workspace(label, d) for label, d in optimum_designs.items()}
+    return WorkspaceFacts(claim, optima, None if family is None else family_over_corners(family))
+
+
+# ---- verdicts ----
+
+
+def neutral_claim_status(facts: WorkspaceFacts) -> bool | None:
+    """True if the neutral pose is the grid minimum of cond(M) for every claim design, False if
+    for none, None if for some."""
+    minima = [row.neutral_is_minimum for row in facts.claim.values()]
+    return True if all(minima) else (False if not any(minima) else None)
+
+
+def neutral_minimum_designs(facts: WorkspaceFacts) -> list[str]:
+    return [label for label, row in facts.claim.items() if row.neutral_is_minimum]
+
+
+def touching_legs(facts: WorkspaceFacts) -> list[str]:
+    """Labels of the designs (claim and optima) with two legs that touch somewhere on the grid."""
+    rows = {**facts.claim, **facts.optima}
+    return [label for label, row in rows.items() if row.indices.min_clearance <= TOUCHING]
+
+
+def below_base_plane(facts: WorkspaceFacts) -> list[str]:
+    """Designs with a leg more than 90 deg from the base normal somewhere: a platform joint below the base plane."""
+    rows = {**facts.claim, **facts.optima}
+    return [label for label, row in rows.items() if row.indices.max_base_angle_deg > 90.0]
+
+
+# ---- text ----
+
+
+def _g(value, digits: int = 6) -> str:
+    return "inf" if value is None or not np.isfinite(value) else f"{value:.{digits}g}"
+
+
+def design_text(design) -> str:
+    return ", ".join(f"{n}={_g(v, 4)}" for n, v in zip(DESIGN_NAMES, design_vector(design)))
+
+
+def offset_text(offset) -> str:
+    """An offset (6,) as 'dx=.., dy=.., dz=.., roll=.., pitch=.., yaw=..' (length, degrees)."""
+    record = offset_record(offset)
+    names = {"x": "dx", "y": "dy", "z": "dz"}
+    return ", ".join(f"{names.get(axis, axis)}={_g(record[axis] + 0.0, 4)}" for axis in OFFSET_AXES)
+
+
+def _verdict(holds: bool | None) -> str:
+    return {True: "**holds**", False: "**does not hold**", None: "**holds in part**"}[holds]
+
+
+def render_claim(facts: WorkspaceFacts, figures: Mapping[str, str]) -> list[str]:
+    """Markdown lines of (a): where cond(M) is smallest over the grid, and the claim's verdict."""
+    poses = len(next(iter(facts.claim.values())).indices.offsets)
+    status = neutral_claim_status(facts)
+    holding = neutral_minimum_designs(facts)
+    failing = [label for label in facts.claim if label not in holding]
+    lines = [
+        "### The neutral pose and the smallest cond(M) over the workspace",
+        "",
+        f"The seed optimises at the neutral pose because, it says, that pose gives the smallest condition number over "
+        f"the workspace. Checked on a grid of {GRID_LEVELS} levels per axis ({poses} poses, the neutral pose among "
+        f"them): verdict {_verdict(status)}. The neutral pose is the grid minimum of cond(M) for: "
+        f"{', '.join(holding) or 'none'}; it is not for: {', '.join(failing) or 'none'}.",
+        "",
+        "| design | cond(M) at neutral | smallest cond(M) on the grid | at offset | poses below neutral |",
+        "|---|---|---|---|---|",
+    ]
+    for label, row in facts.claim.items():
+        lines.append(
+            f"| {label} | {_g(row.neutral_cond, 7)} | {_g(row.min_cond, 7)} | {offset_text(row.min_offset)} | "
+            f"{row.poses_below_neutral} of {poses} |"
+        )
+    lowered = [label for label, row in facts.claim.items() if not row.neutral_is_minimum and row.min_offset[2] < 0]
+    lines += [""]
+    if lowered:
+        lines.append(
+            f"For {', '.join(lowered)} the smallest cond(M) lies at a lowered platform (dz < 0): cond(M) falls with "
+            "the height there, as in the zp sweep of claim 4, so poses below the neutral one are better conditioned."
+        )
+    if holding:
+        lines.append(
+            "A pose offset dz moves the platform as a change of zp does, so a design that minimises cond(M) over zp "
+            f"at the neutral pose is stationary in z; the neutral pose is the grid minimum for {', '.join(holding)}."
+        )
+    lines += ["", f"![cond(M) maps]({figures['maps']})", ""]
+    return lines
+
+
+def render_optima(facts: WorkspaceFacts, figures: Mapping[str, str], preamble: Sequence[str] = ()) -> list[str]:
+    """Markdown lines of (b): the neutral-pose optima and Fig. 4 over the workspace; `preamble`
+    lines go right after the heading."""
+    rows = {**facts.claim, **facts.optima}
+    lines = [
+        "### The neutral-pose optima and Fig. 4 over the workspace",
+        "",
+        *preamble,
+        "Each design on the same grid: the largest and the mean cond(M), the largest stroke ratio (max / min length",
+        "of a leg over the grid), the largest angle between a leg and the base normal z and between a leg and the",
+        "platform normal R e_z, and the least distance between two legs (segments; legs that share a joint touch).",
+        "",
+        "| design | worst cond(M) | worst pose | mean cond(M) | stroke ratio | base angle (deg) | "
+        "platform angle (deg) | leg clearance |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for label, row in rows.items():
+        indices = row.indices
+        lines.append(
+            f"| {label} | {_g(indices.worst_cond_M)} | {offset_text(indices.worst_pose)} | {_g(indices.mean_cond_M)} | "
+            f"{_g(float(np.max(indices.stroke_ratio)), 4)} | {_g(indices.max_base_angle_deg, 4)} | "
+            f"{_g(indices.max_platform_angle_deg, 4)} | {_g(indices.min_clearance, 3)} |"
+        )
+    lines += ["", "The designs: " + "; ".join(f"{label}: {design_text(row.design)}" for label, row in rows.items())]
+    best = min(rows.values(), key=lambda row: row.indices.worst_cond_M)
+    worst = max(rows.values(), key=lambda row: row.indices.worst_cond_M)
+    lines += [
+        "",
+        f"Over this workspace the best-conditioned design is {best.label} (worst cond(M) "
+        f"{_g(best.indices.worst_cond_M)}), the worst is {worst.label} ({_g(worst.indices.worst_cond_M)}, "
+        f"{_g(worst.indices.worst_cond_M / worst.neutral_cond, 4)} times its neutral value).",
+    ]
+    under = below_base_plane(facts)
+    if under:
+        lines.append(
+            "A leg more than 90 deg from the base normal means a platform joint below the base plane: "
+            + ", ".join(under)
+            + "."
+        )
+    touching = touching_legs(facts)
+    if touching:
+        lines.append(
+            "Legs touch (clearance 0) for "
+            + ", ".join(touching)
+            + ": a zero short side (a2 or b2) makes two legs share a joint."
+        )
+    if facts.family is not None:
+        family = facts.family
+        lines.append(
+            f"The cond(M) optimum is a family: the {family['count']} designs of the multistart that reach its best "
+            f"value span zp from {_g(family['zp'][0], 4)} to {_g(family['zp'][1], 4)}, and their worst cond(M) "
+            f"over the workspace corners (and the neutral pose) ranges from {_g(family['worst_cond'][0])} to "
+            f"{_g(family['worst_cond'][1])}."
+        )
+    lines += ["", f"![worst poses]({figures['worst']})", ""]
+    return lines
+
+
+# ---- figures ----
+
+
+def _slice_offsets(design, axes: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(levels of the first axis, of the second, offsets (levels^2, 6)) of a slice through the
+    neutral pose along two offset columns of the report's workspace; the other offsets 0."""
+    ranges = report_workspace(design).axis_ranges()
+    first = np.linspace(*ranges[axes[0]], SLICE_LEVELS)
+    second = np.linspace(*ranges[axes[1]], SLICE_LEVELS)
+    grid_first, grid_second = np.meshgrid(first, second, indexing="xy")
+    offsets = np.zeros((grid_first.size, 6))
+    offsets[:, axes[0]] = grid_first.ravel()
+    offsets[:, axes[1]] = grid_second.ravel()
+    return first, second, offsets
+
+
+#: The slices of the cond(M) maps: (offset columns, axis labels, factor from the offset's unit).
+SLICES = (
+    ((0, 1), "x-y", "dx (platform radius 1)", "dy", 1.0),
+    ((0, 2), "x-z", "dx (platform radius 1)", "dz", 1.0),
+    ((3, 4), "roll-pitch", "roll (deg)", "pitch (deg)", float(np.degrees(1.0))),
+)
+
+
+def cond_maps(designs: Mapping, path: Path) -> Path:
+    """PNG of cond(M) over slices of the report's workspace through the neutral pose (x-y, x-z:
+    no rotation; roll-pitch: no translation, yaw 0), one row per design (label -> (5,))."""
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(4.6 * len(SLICES), 3.8 * len(designs)))
+    axes = figure.subplots(len(designs), len(SLICES), squeeze=False)
+    for row, (label, design) in zip(axes, designs.items()):
+        for ax, (columns, name, xlabel, ylabel, unit) in zip(row, SLICES):
+            first, second, offsets = _slice_offsets(design, columns)
+            cond = evaluate_over_poses(design, offsets).cond_M.reshape(len(second), len(first))
+            mesh = ax.pcolormesh(first * unit, second * unit, cond, shading="auto", cmap="viridis")
+            ax.contour(first * unit, second * unit, cond, colors="white", linewidths=0.5, levels=8)
+            figure.colorbar(mesh, ax=ax, label="cond(M)")
+            low = np.unravel_index(np.argmin(cond), cond.shape)
+            neutral = cond[len(second) // 2, len(first) // 2]
+            ax.plot(0.0, 0.0, "r+", ms=12, mew=2, label=f"neutral: {neutral:.4g}")
+            ax.plot(first[low[1]] * unit, second[low[0]] * unit, "kx", ms=9, mew=2, label=f"slice min: {cond[low]:.4g}")
+            ax.set(xlabel=xlabel, ylabel=ylabel, title=f"{label}: {name} slice")
+            ax.legend(fontsize=7, loc="upper right")
+    figure.tight_layout()
+    figure.savefig(path, dpi=90)
+    return Path(path)
+
+
+def joints_at(design, offset) -> tuple[np.ndarray, np.ndarray]:
+    """(base joints (6, 3), platform joints (6, 3) in the base frame) of `design` at an offset (6,)."""
+    vector = design_vector(design)
+    out = semi_regular_model()(design=vector, pose=[0, 0, vector[4], 0, 0, 0], length=1.0)
+    base, platform = np.array(out["base"]), np.array(out["platform"])
+    offset = np.asarray(offset, dtype=float)
+    rotation = np.array(rotation_matrix(*offset[3:]), dtype=float)
+    position = offset[:3] + np.array([0.0, 0.0, vector[4]])
+    return base, position + platform @ rotation.T
+
+
+def worst_pose_views(rows: Mapping[str, OverWorkspace], path: Path) -> Path:
+    """PNG of 3-D views: each design at its worst grid pose (platform at the neutral pose dotted)."""
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(5.0 * len(rows), 5.0))
+    for index, row in enumerate(rows.values()):
+        ax = figure.add_subplot(1, len(rows), index + 1, projection="3d")
+        base, neutral = joints_at(row.design, np.zeros(6))
+        _, platform = joints_at(row.design, row.indices.worst_pose)
+        for points, style, colour in ((base, "-", "tab:blue"), (neutral, ":", "0.6"), (platform, "-", "tab:red")):
+            ring = np.vstack([points, points[:1]])
+            ax.plot(ring[:, 0], ring[:, 1], ring[:, 2], style, color=colour, lw=1.5)
+        for a, b in zip(base, platform):
+            ax.plot([a[0], b[0]], [a[1], b[1]], [a[2], b[2]], color="0.2", lw=1.2)
+        ax.scatter(*platform.T, color="tab:red", s=8)
+        ax.scatter(*base.T, color="tab:blue", s=8)
+        span = max(np.ptp(np.vstack([base, platform]), axis=0))
+        centre = np.vstack([base, platform]).mean(axis=0)
+        ax.set(xlim=centre[0] + np.array([-0.5, 0.5]) * span, ylim=centre[1] + np.array([-0.5, 0.5]) * span)
+        ax.set(zlim=centre[2] + np.array([-0.5, 0.5]) * span, xlabel="x", ylabel="y", zlabel="z")
+        ax.set_box_aspect((1, 1, 1))
+        ax.view_init(elev=18, azim=-60)
+        ax.set_title(
+            f"{row.label} at its worst pose, cond(M) = {row.indices.worst_cond_M:.4g}\n"
+            f"{offset_text(row.indices.worst_pose)}",
+            fontsize=8,
+        )
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    return Path(path)

@@ -1,0 +1,180 @@
+"""The workspace section of docs/reproduction.md: every verdict and number against the independent
+numpy model (tests/reference.py) on the same grid, its lines in the committed report, its figures."""
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+import reference
+
+from stewart_opt.nlp.problem import build_problem
+from stewart_opt.nlp.solve import Solver
+from stewart_opt.report import reproduce as rp
+from stewart_opt.report import workspace_report as wr
+
+ROOT = Path(__file__).parents[2]
+FIGURES = ("workspace_cond_maps.png", "workspace_worst_poses.png")
+#: Relative agreement of cond(M) from the toolbox and from the reference model (both SVDs of M).
+COND_RTOL = 1e-9
+
+
+def reference_offsets(design, levels: int) -> np.ndarray:
+    """The report's workspace as offsets (levels^6, 6): +-0.2 platform radii, +-10 deg, built here."""
+    radius = reference.hexagon(design[2], design[3])[0]
+    shifts = np.linspace(-wr.TRANSLATION_RB * radius, wr.TRANSLATION_RB * radius, levels)
+    angles = np.radians(np.linspace(-wr.ROTATION_DEG, wr.ROTATION_DEG, levels))
+    return np.array(list(itertools.product(shifts, shifts, shifts, angles, angles, angles)))
+
+
+def reference_over(design, offsets) -> dict:
+    """cond(M), leg lengths and joint angles (degrees) of the reference model at every offset."""
+    design = np.asarray(design, dtype=float)
+    base, platform = reference.joints(design)
+    points = platform[[0, 2, 4], :2]
+    k = reference.barycentric(platform[:, :2], points)
+    rotations = np.array([reference.rotation(*offset[3:]) for offset in offsets])
+    position = offsets[:, :3] + np.array([0.0, 0.0, design[4]])
+    joints = position[:, None, :] + np.einsum("nij,kj->nki", rotations, platform)
+    t = position[:, None, :] + np.einsum("nij,kj->nki", rotations, np.hstack([points, np.zeros((3, 1))]))
+    legs = joints - base
+    lengths = np.linalg.norm(legs, axis=-1)
+    units = legs / lengths[..., None]
+    # M of CONVENTIONS.md, every pose at once: rows k_ij n_i, then the three rigid-distance rows
+    M = np.zeros((len(offsets), 9, 9))
+    for j in range(3):
+        M[:, :6, 3 * j : 3 * j + 3] = k[None, :, j, None] * units
+    for row, (a, b) in enumerate(((0, 1), (1, 2), (2, 0))):
+        e = t[:, a] - t[:, b]
+        e /= np.linalg.norm(e, axis=-1, keepdims=True)
+        M[:, 6 + row, 3 * a : 3 * a + 3] = e
+        M[:, 6 + row, 3 * b : 3 * b + 3] = -e
+    for index in np.random.default_rng(0).choice(len(offsets), min(5, len(offsets)), replace=False):
+        pose = offsets[index] + np.array([0, 0, design[4], 0, 0, 0])
+        assert np.allclose(M[index], reference.pose_M(base, platform, points, pose), rtol=0, atol=1e-12)
+    sigma = np.linalg.svd(M, compute_uv=False)
+    normals = rotations[:, :, 2]
+    return {
+        "cond": sigma[:, 0] / sigma[:, -1],
+        "lengths": lengths,
+        "base_angle": np.degrees(np.arccos(np.clip(legs[..., 2] / lengths, -1, 1))),
+        "platform_angle": np.degrees(np.arccos(np.clip(np.einsum("nki,ni->nk", legs, normals) / lengths, -1, 1))),
+        "base": base,
+        "joints": joints,
+    }
+
+
+@pytest.fixture(scope="module")
+def designs():
+    """The report's designs, obtained as the report does: Fig. 4 and the local solves from Fig. 4 (a)."""
+    claim = {f"Fig. 4 ({case})": np.array(design) for case, design in rp.FIG4.items()}
+    optima = {}
+    for cost, target in (("condition_number", claim), ("mean_singular_value", optima)):
+        solve = Solver(build_problem(cost)).solve(rp.FIG4["a"], "fig4a")
+        assert solve.status == "Solve_Succeeded"
+        target[wr.OPTIMUM_LABELS[cost]] = np.array([solve.x[n] for n in ("a1", "a2", "b1", "b2", "zp")])
+    return claim, optima
+
+
+@pytest.fixture(scope="module")
+def facts(designs):
+    return wr.collect_workspace(*designs)
+
+
+@pytest.fixture(scope="module")
+def independent(designs):
+    everything = {**designs[0], **designs[1]}
+    return {label: reference_over(d, reference_offsets(d, wr.GRID_LEVELS)) for label, d in everything.items()}
+
+
+def test_neutral_pose_claim_against_reference(facts, independent):
+    minima = {}
+    for label, row in facts.claim.items():
+        cond = independent[label]["cond"]
+        neutral = cond[len(cond) // 2]  # the middle of an odd grid is the zero offset
+        below = int(np.sum(cond < neutral * (1 - wr.NEUTRAL_RTOL)))
+        minima[label] = below == 0
+        assert row.neutral_cond == pytest.approx(neutral, rel=COND_RTOL)
+        assert row.min_cond == pytest.approx(cond.min(), rel=COND_RTOL)
+        assert row.poses_below_neutral == below
+        assert row.neutral_is_minimum == minima[label]
+        # the reported place of the minimum is one: the reference model's cond(M) there is the least
+        at_min = reference_over(row.design, row.min_offset[None, :])["cond"][0]
+        assert at_min == pytest.approx(cond.min(), rel=COND_RTOL)
+    expected = True if all(minima.values()) else (False if not any(minima.values()) else None)
+    assert wr.neutral_claim_status(facts) == expected
+    assert wr.neutral_minimum_designs(facts) == [label for label, holds in minima.items() if holds]
+
+
+def test_indices_over_the_workspace_against_reference(facts, independent):
+    for label, row in {**facts.claim, **facts.optima}.items():
+        ref, indices = independent[label], row.indices
+        assert len(indices.offsets) == len(ref["cond"]) == wr.GRID_LEVELS**6
+        assert indices.worst_cond_M == pytest.approx(ref["cond"].max(), rel=COND_RTOL)
+        assert indices.mean_cond_M == pytest.approx(ref["cond"].mean(), rel=COND_RTOL)
+        worst_there = reference_over(row.design, indices.worst_pose[None, :])["cond"][0]
+        assert worst_there == pytest.approx(ref["cond"].max(), rel=COND_RTOL)
+        stroke = ref["lengths"].max(axis=0) / ref["lengths"].min(axis=0)
+        assert np.max(indices.stroke_ratio) == pytest.approx(stroke.max(), rel=1e-10)
+        assert indices.max_base_angle_deg == pytest.approx(ref["base_angle"].max(), abs=1e-6)
+        assert indices.max_platform_angle_deg == pytest.approx(ref["platform_angle"].max(), abs=1e-6)
+        # the least clearance, at the pose the toolbox finds it, by dense sampling of the 15 leg pairs
+        pose = int(np.argmin(indices.clearance))
+        base, joints = ref["base"], ref["joints"][pose]
+        sampled = min(
+            reference.segment_distance_sampled(base[i], joints[i], base[j], joints[j], count=401)
+            for i, j in itertools.combinations(range(6), 2)
+        )
+        step = ref["lengths"][pose].max() / 400
+        assert sampled - step <= indices.min_clearance <= sampled + 1e-12
+
+
+def test_touching_legs_and_joints_below_the_base(facts, independent, designs):
+    everything = {**designs[0], **designs[1]}
+    shared = []
+    for label, design in everything.items():
+        base, platform = reference.joints(design)
+        coincide = [
+            np.linalg.norm(points[i] - points[j]) <= 1e-12
+            for points in (base, platform)
+            for i, j in itertools.combinations(range(6), 2)
+        ]
+        if any(coincide):
+            shared.append(label)
+    assert wr.touching_legs(facts) == shared  # every touch here is a shared joint, as the report says
+    below = [label for label in everything if independent[label]["base_angle"].max() > 90.0]
+    assert wr.below_base_plane(facts) == below
+
+
+def test_family_over_corners_against_reference():
+    family = [np.array(d) for d in rp.FIG4.values()]
+    result = wr.family_over_corners(family)
+    worst = []
+    for design in family:
+        # the neutral pose and the 2^6 vertices of the workspace box
+        corners = np.vstack([np.zeros((1, 6)), reference_offsets(design, 2)])
+        worst.append(reference_over(design, corners)["cond"].max())
+    assert result["count"] == 3
+    assert result["worst_cond"] == pytest.approx((min(worst), max(worst)), rel=COND_RTOL)
+    assert result["zp"] == pytest.approx((1.0, 1.732))
+
+
+def test_section_lines_are_in_the_committed_report(facts):
+    report = (ROOT / "docs" / "reproduction.md").read_text()
+    figures = {"maps": FIGURES[0], "worst": FIGURES[1]}
+    claim = "\n".join(wr.render_claim(facts, figures))
+    assert claim in report, "run `stewart-opt reproduce --out docs` and commit"
+    lines = set(report.splitlines())
+    rows = [line for line in wr.render_optima(facts, figures) if line.startswith("| ")]
+    assert len(rows) == 1 + len(facts.claim) + len(facts.optima)  # the header, then one row per design
+    assert all(line in lines for line in rows)
+
+
+def test_figures_are_written(facts, tmp_path):
+    for name in FIGURES:
+        assert (ROOT / "docs" / name).stat().st_size > 0
+    drawn = {label: facts.claim[label] for label in ("Fig. 4 (a)", wr.OPTIMUM_LABELS["condition_number"])}
+    maps = wr.cond_maps({label: row.design for label, row in drawn.items()}, tmp_path / "maps.png")
+    views = wr.worst_pose_views(drawn, tmp_path / "worst.png")
+    for path in (maps, views):
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
