@@ -37,7 +37,7 @@ LEADING_COLUMNS = (
 )
 
 
-class MissingExtra(ImportError):
+class MissingExtra(ModuleNotFoundError):
     """An optional dependency is missing; str() is the one line saying which extra to install."""
 
 
@@ -47,7 +47,8 @@ def optional_module(name: str, extra: str):
         return importlib.import_module(name)
     except ModuleNotFoundError:
         package = name.split(".")[0]
-        raise MissingExtra(f'{package} is not installed; install it with: pip install -e ".[{extra}]"') from None
+        message = f'{package} is not installed; install it with: pip install -e ".[{extra}]"'
+        raise MissingExtra(message, name=package) from None
 
 
 def read_records(directory: str | Path) -> tuple[dict, list[dict]]:
