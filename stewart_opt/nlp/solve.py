@@ -168,9 +168,10 @@ SINGULAR_START_FAILS = ("condition_number",)
 class Solver:
     """IPOPT (casadi.nlpsol) for one DesignProblem, built once and reused for every start.
 
-    A start that does not end in a verified success is solved once more with the other barrier
-    strategy (adaptive <-> monotone), unless the options fix `mu_strategy`: the two fail from
-    different starts, so the retry recovers almost every one (docs/formulation.md).
+    A start that does not end in a verified success is solved again: with the exact Hessian if
+    the cost's tuned settings use a limited-memory one, then with the other barrier strategy
+    (adaptive <-> monotone), each unless the user's options fix it. The settings fail from
+    different starts, so the retries recover almost every one (docs/formulation.md).
     """
 
     def __init__(self, problem: DesignProblem, ipopt_options: dict | None = None, jit: bool | None = None):
@@ -185,13 +186,16 @@ class Solver:
         self.ipopt_options = options
         self._jit = jit
         self._solver = self._build(options)
-        self._fallback_options = None
+        # the retries, in order, each built when first needed
+        self._fallback_options: list[dict] = []
+        exact = options
+        if tuned and "hessian_approximation" not in user:
+            exact = DEFAULT_IPOPT | user  # the per-cost settings' retry: exact Hessian
+            self._fallback_options.append(exact)
         if "mu_strategy" not in user:
-            other = "monotone" if options.get("mu_strategy") == "adaptive" else "adaptive"
-            self._fallback_options = options | {"mu_strategy": other}
-            if tuned and "hessian_approximation" not in user:
-                self._fallback_options = DEFAULT_IPOPT | user  # the per-cost settings' retry: exact Hessian
-        self._fallback = None
+            other = "monotone" if exact.get("mu_strategy") == "adaptive" else "adaptive"
+            self._fallback_options.append(exact | {"mu_strategy": other})
+        self._fallbacks: list = [None] * len(self._fallback_options)
 
     def _build(self, options: dict):
         solver_options = {
@@ -218,19 +222,18 @@ class Solver:
         if not isinstance(start_name, str):
             raise ValueError(f"start_name must be a string, got {type(start_name).__name__}")
         start = check_start(start_design, self.problem)
-        result = self._solve_with(self._solver, start, start_name)
-        if result.success or self._fallback_options is None or result.status == "Invalid_Start":
-            return result
-        if self._fallback is None:
-            self._fallback = self._build(self._fallback_options)
-        retry = self._solve_with(self._fallback, start, start_name)
-        chosen = retry if retry.success else result
-        return replace(
-            chosen,
-            attempts=2,
-            wall_time_s=result.wall_time_s + retry.wall_time_s,
-            evaluation_time_s=result.evaluation_time_s + retry.evaluation_time_s,
-        )
+        first = result = self._solve_with(self._solver, start, start_name)
+        attempts, wall, evaluation = 1, result.wall_time_s, result.evaluation_time_s
+        for index, options in enumerate(self._fallback_options):
+            if result.success or result.status == "Invalid_Start":
+                break
+            if self._fallbacks[index] is None:
+                self._fallbacks[index] = self._build(options)
+            result = self._solve_with(self._fallbacks[index], start, start_name)
+            attempts, wall, evaluation = attempts + 1, wall + result.wall_time_s, evaluation + result.evaluation_time_s
+        # a start that fails every time is reported as the first attempt left it
+        chosen = result if result.success else first
+        return replace(chosen, attempts=attempts, wall_time_s=wall, evaluation_time_s=evaluation)
 
     def _solve_with(self, solver, start: np.ndarray, start_name: str) -> SolveResult:
         problem = self.problem

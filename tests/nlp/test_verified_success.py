@@ -34,12 +34,15 @@ def test_a_success_is_converged_verified_and_regular(solvers, cost):
 
 @pytest.mark.parametrize("cost", list(COSTS))
 def test_iteration_limit_is_not_a_success_and_says_so(cost):
-    # mu_strategy fixed: no retry with the other barrier strategy
-    solver = Solver(build_problem(cost), {"max_iter": 2, "mu_strategy": "adaptive"})
-    result = solver.solve(START, "s")
+    # barrier strategy and Hessian fixed by the user: no retry
+    fixed = {"max_iter": 2, "mu_strategy": "adaptive", "hessian_approximation": "exact"}
+    result = Solver(build_problem(cost), fixed).solve(START, "s")
     assert result.status == "Maximum_Iterations_Exceeded"
     assert not result.success and "Maximum_Iterations_Exceeded" in result.failure
     assert result.to_json()["failure"] == result.failure and result.attempts == 1
+    # otherwise every retry is made, and all of them failing is still a failure
+    retried = Solver(build_problem(cost), {"max_iter": 2}).solve(START, "s")
+    assert retried.attempts >= 2 and not retried.success and retried.status == "Maximum_Iterations_Exceeded"
 
 
 def test_acceptable_level_is_not_a_success():
