@@ -194,13 +194,22 @@ def _fan(points: np.ndarray) -> dict:
     )
 
 
-def _moving_traces(go, item: ViewItem, geo: Geometry, pose: int, scene: str, relative: np.ndarray, show_scale: bool):
+def _moving_traces(item: ViewItem, geo: Geometry, pose: int, scene: str, relative: np.ndarray, show_scale: bool):
     """The traces that move with the platform, at pose index `pose` (same order in every frame)."""
     header = f"<b>{item.title}</b><br>{_design_line(item.design)}<br>" + "<br>".join(item.notes)
     platform, points, lengths = geo.platform[pose], geo.points[pose], geo.leg_lengths[pose]
     traces = [
-        go.Mesh3d(**_fan(platform), color="#f28e2b", opacity=0.35, hoverinfo="skip", scene=scene, showlegend=False),
-        go.Scatter3d(
+        dict(
+            type="mesh3d",
+            **_fan(platform),
+            color="#f28e2b",
+            opacity=0.35,
+            hoverinfo="skip",
+            scene=scene,
+            showlegend=False,
+        ),
+        dict(
+            type="scatter3d",
             x=_closed(platform)[:, 0],
             y=_closed(platform)[:, 1],
             z=_closed(platform)[:, 2],
@@ -227,7 +236,8 @@ def _moving_traces(go, item: ViewItem, geo: Geometry, pose: int, scene: str, rel
         if show_scale and leg == 0:
             colour["colorbar"] = dict(title=dict(text="leg length<br>in its range"), len=0.5, x=1.0)
         traces.append(
-            go.Scatter3d(
+            dict(
+                type="scatter3d",
                 x=ends[:, 0],
                 y=ends[:, 1],
                 z=ends[:, 2],
@@ -240,7 +250,8 @@ def _moving_traces(go, item: ViewItem, geo: Geometry, pose: int, scene: str, rel
             )
         )
     traces.append(
-        go.Scatter3d(
+        dict(
+            type="scatter3d",
             x=points[:, 0],
             y=points[:, 1],
             z=points[:, 2],
@@ -257,12 +268,15 @@ def _moving_traces(go, item: ViewItem, geo: Geometry, pose: int, scene: str, rel
     return traces
 
 
-def _fixed_traces(go, item: ViewItem, geo: Geometry, scene: str):
+def _fixed_traces(item: ViewItem, geo: Geometry, scene: str):
     header = f"<b>{item.title}</b><br>{_design_line(item.design)}<br>" + "<br>".join(item.notes)
     base = geo.base
     return [
-        go.Mesh3d(**_fan(base), color="#4e79a7", opacity=0.3, hoverinfo="skip", scene=scene, showlegend=False),
-        go.Scatter3d(
+        dict(
+            type="mesh3d", **_fan(base), color="#4e79a7", opacity=0.3, hoverinfo="skip", scene=scene, showlegend=False
+        ),
+        dict(
+            type="scatter3d",
             x=_closed(base)[:, 0],
             y=_closed(base)[:, 1],
             z=_closed(base)[:, 2],
@@ -306,7 +320,7 @@ def view(
     designs: several designs instead (with optional `titles`). workspace: poses for the slider
     (default: the run's; none for single designs); three_points: default the run's, else B1, B3, B5.
     """
-    go = optional_module("plotly.graph_objects", "view")
+    optional_module("plotly.graph_objects", "view")  # the figure's classes: fail early, naming the extra
     subplots = optional_module("plotly.subplots", "view")
     run_points = ThreePoints()
     if designs is not None:
@@ -348,10 +362,10 @@ def view(
     for index, (item, geo, relative) in enumerate(zip(items, geos, relatives)):
         scene = "scene" if index == 0 else f"scene{index + 1}"
         scenes.append(scene)
-        for trace in _fixed_traces(go, item, geo, scene):
+        for trace in _fixed_traces(item, geo, scene):
             figure.add_trace(trace)
         first = len(figure.data)
-        for trace in _moving_traces(go, item, geo, 0, scene, relative, show_scale=index == 0 and workspace is not None):
+        for trace in _moving_traces(item, geo, 0, scene, relative, show_scale=index == 0 and workspace is not None):
             figure.add_trace(trace)
         moving.append(list(range(first, len(figure.data))))
         every = np.vstack([geo.base, geo.platform.reshape(-1, 3), geo.points.reshape(-1, 3)])
@@ -395,10 +409,11 @@ def view(
             data = [
                 trace
                 for index, (item, geo, relative, scene) in enumerate(zip(items, geos, relatives, scenes))
-                for trace in _moving_traces(go, item, geo, pose, scene, relative, show_scale=index == 0)
+                for trace in _moving_traces(item, geo, pose, scene, relative, show_scale=index == 0)
             ]
+            # plain dicts: plotly validates each frame once, when they are set on the figure
             frames.append(
-                go.Frame(
+                dict(
                     name=str(pose),
                     data=data,
                     traces=[i for group in moving for i in group],
