@@ -420,7 +420,9 @@ def _unusable_option(key: str, value) -> str | None:
     quiet = {"sb": "yes"} | ({} if key == "print_level" else {"print_level": 0})
     try:
         with _silenced_stdout():
-            solver = ca.nlpsol("check", "ipopt", {"x": x, "f": (x - 1) ** 2}, {"ipopt": quiet | {key: value}})
+            solver = ca.nlpsol(
+                "check", "ipopt", {"x": x, "f": (x - 1) ** 2}, {"ipopt": quiet | {key: value}, "print_time": False}
+            )
             solver(x0=0)
     except RuntimeError:
         return f"IPOPT rejects the value {_show(value)} (see IPOPT's documentation of {key} for its range)"
