@@ -18,12 +18,15 @@ import ctypes
 import math
 import multiprocessing
 import os
+import re
 import signal
 import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+from .errors import ConfigError
 
 #: How often (s) a waiting loop looks at the stop request.
 POLL_S = 0.1
@@ -177,12 +180,39 @@ def _dask_task(function, *task):
         return function(*task)
 
 
-def _dask(function, tasks, scheduler, stop) -> Iterator[tuple[int, object]]:
+#: A Dask scheduler address: [tcp|tls|ws|wss]://HOST:PORT or HOST:PORT.
+_ADDRESS = re.compile(r"((tcp|tls|ws|wss)://)?[^\s/:]+(:\d+)?|(tcp|tls)://\[[0-9a-fA-F:]+\](:\d+)?")
+#: Seconds to wait for the scheduler to answer before giving up.
+CONNECT_TIMEOUT_S = 20
+
+
+def check_scheduler(scheduler: str | None) -> None:
+    """Connect to the Dask scheduler once, so a bad address fails before a run writes anything.
+
+    ConfigError (one line) when the address is malformed or nothing answers there.
+    """
+    if scheduler:
+        _connect(scheduler).close()
+
+
+def _connect(scheduler: str):
+    from .tables import optional_module
+
+    distributed = optional_module("distributed", "cluster")
+    if not _ADDRESS.fullmatch(scheduler):
+        raise ConfigError("--scheduler", "", f"expected an address tcp://HOST:PORT, got {scheduler!r:.200}")
     try:
-        from distributed import Client
-    except ImportError as error:  # pragma: no cover - the cluster extra is missing
-        raise ImportError('--scheduler needs Dask distributed: pip install -e ".[cluster]"') from error
-    with Client(scheduler, set_as_default=False) as client:
+        client = distributed.Client(scheduler, set_as_default=False, timeout=CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError, ValueError, TypeError) as error:
+        reason = str(error).splitlines()[0][:200] if str(error) else type(error).__name__
+        raise ConfigError(
+            "--scheduler", "", f"cannot reach a Dask scheduler at {scheduler!r:.200} ({reason})"
+        ) from None
+    return client
+
+
+def _dask(function, tasks, scheduler, stop) -> Iterator[tuple[int, object]]:
+    with _connect(scheduler) as client:
         yield from _dask_stream(client, function, tasks, stop)
 
 

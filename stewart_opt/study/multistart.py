@@ -18,7 +18,7 @@ from pathlib import Path
 from ..nlp.problem import build_problem
 from ..nlp.solve import Solver
 from .config import RunConfig, Start
-from .execution import Progress, map_tasks, stop_on_signals
+from .execution import Progress, check_scheduler, map_tasks, stop_on_signals
 from .records import RunDirectory, best_records, config_fingerprint, run_key
 
 #: Use a process pool from this many solves on (below it the pool start-up is not worth it).
@@ -101,6 +101,7 @@ def run(
     resuming results of a different config is a ConfigError unless force_new starts over.
     """
     out_dir = Path(out_dir)
+    check_scheduler(scheduler)  # a bad address fails here, before the out directory is touched
     directory = RunDirectory(out_dir, config_fingerprint(config.to_dict()), resume=resume, force_new=force_new)
     known = {run_key(r): r for r in directory.records}
     wanted = {(cost, start.name) for _, cost, start in tasks(config)}

@@ -36,7 +36,7 @@ import yaml
 from ..model.design import DESIGN_NAMES
 from .config import RunConfig, Start, parse_config
 from .errors import ConfigError
-from .execution import Progress, map_tasks, stop_on_signals
+from .execution import Progress, check_scheduler, map_tasks, stop_on_signals
 from .multistart import default_workers, solve_task
 from .records import FILE_MODE, LOCK_FILE, DirectoryBusy, repair_torn_line, write_json_atomic
 
@@ -291,6 +291,7 @@ def run_sweep(
     a different sweep in DIR is a ConfigError.
     """
     out_dir = Path(out_dir)
+    check_scheduler(scheduler)  # a bad address fails here, before the out directory is touched
     out_dir.mkdir(parents=True, exist_ok=True)
     with _locked(out_dir):
         return _run_sweep(sweep, out_dir, resume, workers, scheduler, progress, on_record)

@@ -146,3 +146,20 @@ def test_sweep_on_the_cluster_equals_the_local_sweep(cluster, tmp_path):
     assert len(tables["dask"][0]) == 4 * 3
     pd.testing.assert_frame_equal(tables["local"][0], tables["dask"][0])
     pd.testing.assert_frame_equal(tables["local"][1], tables["dask"][1])
+
+
+@pytest.mark.parametrize("address", ["nonsense://", "tcp://127.0.0.1:1"])
+def test_a_bad_or_unreachable_scheduler_is_a_one_line_error(tmp_path, capsys, monkeypatch, address):
+    from stewart_opt.study import execution
+
+    monkeypatch.setattr(execution, "CONNECT_TIMEOUT_S", 1)
+    config = tmp_path / "on_dask.yaml"
+    config.write_text(CONFIG)
+    assert main(["run", str(config), "--out", str(tmp_path / "out"), "--scheduler", address, "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: --scheduler:") and "Traceback" not in err[0]
+    assert not (tmp_path / "out").exists()  # nothing written, so old results would be untouched
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text(SWEEP)
+    assert main(["sweep", str(sweep), "--out", str(tmp_path / "swept"), "--scheduler", address, "--quiet"]) == 2
+    assert not (tmp_path / "swept").exists()
