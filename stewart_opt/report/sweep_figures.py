@@ -45,7 +45,9 @@ def best_vs_parameters(points, keys: list[str], path: Path) -> Path:
                 best.append((values.min() if sense == "min" else values.max()) if len(values) else np.nan)
             ax.plot(levels, best, "-o", color="tab:blue", ms=5, label=f"best ({sense})")
             if labels is not None:
-                ax.set_xticks(range(len(labels)), labels, fontsize=7)
+                # long values (lists of points) are cut so that neighbouring labels stay apart
+                short = [label if len(label) <= 16 else label[:15] + "\u2026" for label in labels]
+                ax.set_xticks(range(len(labels)), short, fontsize=6, rotation=25, ha="right")
             ax.set_xlabel(key, fontsize=8)
             ax.set_ylabel(f"{cost}", fontsize=8)
             ax.tick_params(labelsize=7)
@@ -78,6 +80,7 @@ def front_figure(points, front: Front, path: Path) -> Path:
         ax.set_ylabel(f"{front.y} ({senses[1]})", fontsize=8)
         ax.set_title(cost, fontsize=9)
         ax.tick_params(labelsize=7)
+        ax.ticklabel_format(axis="both", useOffset=False)
         ax.legend(fontsize=7)
     figure.savefig(path, dpi=110)
     return Path(path)
