@@ -99,3 +99,150 @@ def baseline_solve(cost_name: str, start, method: str, upper: float = 10.0) -> B
     wall = time.perf_counter() - began
     sigma = np.linalg.svd(numpy_M(x), compute_uv=False)
     return BaselineResult(method, cost.value(sigma), x, bool(result.success), int(result.nfev), wall)
+
+
+# The workspace baseline: M at every sample pose in numpy, an epigraph NLP for scipy's SLSQP
+# with finite differences (min t s.t. log cond_k <= t, or max t s.t. log sigma_min_k >= t), and
+# the stroke, leg-length, joint-angle and base-radius constraints, the way a user would write it.
+
+
+def _rotations(angles: np.ndarray) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll) for rows [roll, pitch, yaw] (N, 3) -> (N, 3, 3)."""
+    roll, pitch, yaw = angles.T
+    cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+    return np.stack(
+        [
+            np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], axis=-1),
+            np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], axis=-1),
+            np.stack([-sp, cp * sr, cp * cr], axis=-1),
+        ],
+        axis=-2,
+    )
+
+
+def numpy_poses(design: np.ndarray, offsets: np.ndarray):
+    """M (N, 9, 9), leg vectors (N, 6, 3) and platform normals (N, 3) at the poses
+    [0, 0, zp, 0, 0, 0] + offsets (N, 6), T = B1, B3, B5, in plain numpy."""
+    a1, a2, b1, b2, zp = design
+    ra, tha2 = _hexagon(a1, a2)
+    rb, thb2 = _hexagon(b1, b2)
+    k = np.arange(3) * 2 * np.pi / 3
+    base_angles = np.ravel(np.column_stack([k - tha2 / 2, k + tha2 / 2]))
+    platform_angles = np.ravel(np.column_stack([k - SIXTY + thb2 / 2, k + SIXTY - thb2 / 2]))
+    base = np.column_stack([ra * np.cos(base_angles), ra * np.sin(base_angles), np.zeros(6)])
+    local = np.column_stack([rb * np.cos(platform_angles), rb * np.sin(platform_angles), np.zeros(6)])
+    # barycentric coefficients in the platform frame (unchanged by the motion)
+    system = np.vstack([local[[0, 2, 4], :2].T, np.ones(3)])
+    coeffs = np.linalg.solve(system, np.vstack([local[:, :2].T, np.ones(6)])).T
+    rotations = _rotations(offsets[:, 3:])
+    centres = offsets[:, :3] + np.array([0.0, 0.0, zp])
+    joints = centres[:, None, :] + np.einsum("nij,kj->nki", rotations, local)
+    legs = joints - base[None]
+    units = legs / np.linalg.norm(legs, axis=2, keepdims=True)
+    count = len(offsets)
+    M = np.zeros((count, 9, 9))
+    M[:, :6] = (coeffs[None, :, :, None] * units[:, :, None, :]).reshape(count, 6, 9)
+    points = joints[:, [0, 2, 4]]
+    for row, (i, j) in enumerate(((0, 1), (1, 2), (2, 0))):
+        edge = points[:, i] - points[:, j]
+        edge = edge / np.linalg.norm(edge, axis=1, keepdims=True)
+        M[:, 6 + row, 3 * i : 3 * i + 3] = edge
+        M[:, 6 + row, 3 * j : 3 * j + 3] = -edge
+    return M, legs, rotations[:, :, 2]
+
+
+#: cost -> (pose value from the singular values (N, 9), sense); the epigraph works on its log
+_WORKSPACE_VALUES = {
+    "worst_condition_number": (lambda s: s[:, 0] / np.maximum(s[:, -1], 1e-300), "minimise"),
+    "worst_min_singular_value": (lambda s: s[:, -1], "maximise"),
+    "conditioning_index": (lambda s: s[:, -1] / s[:, 0], "maximise"),
+}
+WORKSPACE_BASELINE_COSTS = tuple(_WORKSPACE_VALUES)
+
+
+def workspace_baseline_solve(
+    cost_name: str,
+    start,
+    offsets: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    gauge: tuple[str, float] | None = ("platform_radius", 1.0),
+    stroke_ratio: float | None = None,
+    leg_length: tuple[float, float] | None = None,
+    joint_angle_deg: tuple[float | None, float | None] | None = None,
+    base_radius_max: float | None = None,
+) -> BaselineResult:
+    """SLSQP with finite differences on the workspace cost over `offsets` (N, 6) from `start`
+    (5,): an epigraph variable t for the worst-case costs (conditioning_index, a mean, is
+    smooth as it is), bounds lower/upper (5,), the gauge equality and the constraints (None:
+    absent). fun: the cost at the returned design over the offsets (by SVD)."""
+    from scipy.optimize import minimize
+
+    value, sense = _WORKSPACE_VALUES[cost_name]
+    worst = cost_name != "conditioning_index"
+    offsets = np.asarray(offsets, dtype=float)
+
+    def evaluate(design):
+        M, legs, normals = numpy_poses(design, offsets)
+        sigma = np.linalg.svd(M, compute_uv=False)
+        return np.nan_to_num(np.log(value(sigma)), nan=-1e3, neginf=-1e3, posinf=1e3), legs, normals
+
+    def constraints(x):
+        design = x[:5]
+        logs, legs, normals = evaluate(design)
+        rows = []
+        if worst:
+            rows.append(x[5] - logs if sense == "minimise" else logs - x[5])
+        lengths = np.linalg.norm(legs, axis=2)
+        if stroke_ratio is not None:
+            rows.append(stroke_ratio * lengths.min(axis=0) - lengths.max(axis=0))
+        if leg_length is not None:
+            rows += [(lengths - leg_length[0]).ravel(), (leg_length[1] - lengths).ravel()]
+        if joint_angle_deg is not None:
+            base, platform = joint_angle_deg
+            if base is not None:
+                rows.append((legs[:, :, 2] / lengths - np.cos(np.radians(base))).ravel())
+            if platform is not None:
+                cosine = np.einsum("nki,ni->nk", legs, normals) / lengths
+                rows.append((cosine - np.cos(np.radians(platform))).ravel())
+        if base_radius_max is not None:
+            rows.append([base_radius_max - _hexagon(design[0], design[1])[0]])
+        return np.concatenate(rows) if rows else np.zeros(0)
+
+    def objective(x):
+        if worst:
+            return x[5] if sense == "minimise" else -x[5]
+        return -np.mean(np.exp(evaluate(x[:5])[0]))
+
+    start = np.clip(np.asarray(start, dtype=float), lower, upper)
+    bounds = list(zip(lower, upper))
+    problem_constraints = [{"type": "ineq", "fun": constraints}]
+    if gauge is not None:
+        kind, radius = gauge
+        sides = (2, 3) if kind == "platform_radius" else (0, 1)
+        start = np.clip(start * radius / _hexagon(start[sides[0]], start[sides[1]])[0], lower, upper)
+        problem_constraints.append(
+            {"type": "eq", "fun": lambda x: _hexagon(x[sides[0]], x[sides[1]])[0] ** 2 - radius**2}
+        )
+    x0 = start
+    if worst:
+        logs = evaluate(start)[0]
+        x0 = np.append(start, logs.max() if sense == "minimise" else logs.min())
+        bounds.append((None, None))
+    began = time.perf_counter()
+    result = minimize(
+        objective,
+        x0,
+        method="SLSQP",
+        bounds=bounds,
+        constraints=problem_constraints,
+        options={"ftol": 1e-10, "maxiter": 500},
+    )
+    wall = time.perf_counter() - began
+    design = np.clip(result.x[:5], lower, upper)
+    sigma = np.linalg.svd(numpy_poses(design, offsets)[0], compute_uv=False)
+    pose_values = value(sigma)
+    fun = float(
+        np.mean(pose_values) if not worst else (pose_values.max() if sense == "minimise" else pose_values.min())
+    )
+    return BaselineResult("SLSQP", fun, design, bool(result.success), int(result.nfev), wall)

@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..model.functions import neutral_jacobian
+from ..nlp.compiled import CACHE_ENV
 from ..nlp.costs import COSTS, get_cost
 from ..nlp.problem import build_problem
 from ..nlp.solve import Solver
@@ -67,7 +68,8 @@ def compare_solvers(starts: list[np.ndarray]) -> dict:
     for name in COSTS:
         cost = get_cost(name)
         began = time.perf_counter()
-        solver = Solver(build_problem(name))
+        # compiled functions, as every run gets them once the library is cached
+        solver = Solver(build_problem(name), jit=True)
         build_time = time.perf_counter() - began
         ours = [_counted(bar, solver.solve(s)) for s in starts]
         baselines = {m: [_counted(bar, baseline_solve(name, s, m)) for s in starts] for m in BASELINES}
@@ -86,6 +88,9 @@ def compare_solvers(starts: list[np.ndarray]) -> dict:
                 "solve_succeeded_share": float(np.mean([r.status == "Solve_Succeeded" for r in ours])),
                 "build_time_s": build_time,
                 "median_iterations": float(np.median([r.nit for r in ours])),
+                "retried_share": float(np.mean([r.attempts > 1 for r in ours])),
+                "compiled": solver.build.compiled,
+                "hessian": solver.ipopt_options.get("hessian_approximation", "exact"),
                 "median_hessian_evaluations": float(np.median([r.evaluations.get("hess_l", 0) for r in ours])),
                 "evaluation_share_of_solve_time": float(
                     np.sum([r.evaluation_time_s for r in ours]) / np.sum([r.wall_time_s for r in ours])
@@ -93,7 +98,6 @@ def compare_solvers(starts: list[np.ndarray]) -> dict:
                 "nlp_size": {
                     "x": solver.problem.nlp["x"].numel(),
                     "g": solver.problem.nlp["g"].numel(),
-                    "hessian_instructions": solver._solver.get_function("nlp_hess_l").n_instructions(),
                 },
             },
         }
@@ -108,20 +112,46 @@ def compare_solvers(starts: list[np.ndarray]) -> dict:
     return report
 
 
-def jit_effect(starts: list[np.ndarray], cost: str = "condition_number") -> dict:
-    """The same solves with the NLP compiled to C: build (compile) time and median solve time."""
-    problem = build_problem(cost)
-    timings = {}
-    for jit in (False, True):
-        began = time.perf_counter()
-        solver = Solver(problem, jit=jit)
-        build = time.perf_counter() - began
-        results = [solver.solve(s) for s in starts]
-        timings["jit" if jit else "sx"] = {
-            "build_s": build,
-            "median_time_s": float(np.median([r.wall_time_s for r in results])),
-        }
-    return {"cost": cost} | timings
+def compiled_effect(starts: list[np.ndarray], costs=tuple(COSTS)) -> dict:
+    """Per cost, in an empty cache folder: the interpreted build, the cold compiled build (C
+    generation and compilation), the warm one (the cached library), the median solve of each,
+    whether the results are identical, and after how many solves the compile pays back."""
+    entry = {}
+    saved = os.environ.get(CACHE_ENV)
+    with tempfile.TemporaryDirectory() as cache:
+        os.environ[CACHE_ENV] = cache
+        try:
+            for name in costs:
+                problem = build_problem(name)
+                builds, solvers = {}, {}
+                for label, jit in (("interpreted", False), ("cold", True), ("warm", True)):
+                    began = time.perf_counter()
+                    solvers[label] = Solver(problem, jit=jit)
+                    builds[label] = time.perf_counter() - began
+                interpreted = [solvers["interpreted"].solve(s) for s in starts]
+                compiled = [solvers["warm"].solve(s) for s in starts]
+                slow = float(np.median([r.wall_time_s for r in interpreted]))
+                fast = float(np.median([r.wall_time_s for r in compiled]))
+                saving = slow - fast + (builds["interpreted"] - builds["warm"]) / max(len(starts), 1)
+                entry[name] = {
+                    "compiled": solvers["warm"].build.compiled,
+                    "interpreted_build_s": builds["interpreted"],
+                    "cold_build_s": builds["cold"],
+                    "compile_s": solvers["cold"].build.compile_s,
+                    "warm_build_s": builds["warm"],
+                    "interpreted_median_time_s": slow,
+                    "compiled_median_time_s": fast,
+                    "identical_results": all(
+                        a.status == b.status and a.x == b.x and a.fun == b.fun for a, b in zip(interpreted, compiled)
+                    ),
+                    "payback_solves": solvers["cold"].build.compile_s / saving if saving > 0 else None,
+                }
+        finally:
+            if saved is None:
+                os.environ.pop(CACHE_ENV, None)
+            else:
+                os.environ[CACHE_ENV] = saved
+    return entry
 
 
 def _timed_run(folder: Path, count: int, seed: int, costs: list[str]) -> tuple[float, float]:
@@ -224,7 +254,7 @@ def benchmark(
     """Run every measurement; returns the JSON-ready report."""
     with tempfile.TemporaryDirectory() as work:
         folder = Path(work)
-        extra = {"jit": jit_effect(bench_starts(starts, seed))} if jit else {}
+        extra = {"compiled": compiled_effect(bench_starts(starts, seed))} if jit else {}
         return extra | {
             "date": date.today().isoformat(),
             "machine": {
@@ -266,16 +296,20 @@ def format_report(report: dict) -> str:
             f"  median-time ratio baseline / ours: {ratios}; IPOPT Solve_Succeeded {ours['solve_succeeded_share']:.0%}",
             f"  where our time goes: {ours['median_iterations']:.0f} iterations (median), "
             f"{ours['evaluation_share_of_solve_time']:.0%} of it evaluating the NLP's functions; "
-            f"{size['x']} variables, {size['g']} constraints, Hessian {size['hessian_instructions']} SX instructions; "
-            f"build {ours['build_time_s']:.3f} s",
+            f"{size['x']} variables, {size['g']} constraints, {ours['hessian']} Hessian, "
+            f"{'compiled' if ours['compiled'] else 'interpreted'} functions, build {ours['build_time_s']:.3f} s, "
+            f"{ours['retried_share']:.0%} of starts retried",
             "",
         ]
     w, t, p, m = report["whole_process"], report["throughput"], report["parallel"], report["memory"]
-    if "jit" in report:
-        j = report["jit"]
+    for cost, c in report.get("compiled", {}).items():
+        payback = "never" if c["payback_solves"] is None else f"after {c['payback_solves']:.0f} solves"
         lines.append(
-            f"jit ({j['cost']}): compiled build {j['jit']['build_s']:.1f} s, median solve "
-            f"{j['jit']['median_time_s']:.4f} s against {j['sx']['median_time_s']:.4f} s interpreted"
+            f"compiled {cost}: compile {c['compile_s']:.1f} s once, then build {c['warm_build_s'] * 1e3:.0f} ms "
+            f"(interpreted {c['interpreted_build_s'] * 1e3:.0f} ms); "
+            f"median solve {c['compiled_median_time_s'] * 1e3:.2f} ms against "
+            f"{c['interpreted_median_time_s'] * 1e3:.2f} ms; identical results: {c['identical_results']}; "
+            f"compile pays back {payback}"
         )
     lines += [
         f"whole process, {w['starts']} starts of cond(M): stewart-opt run {w['stewart_opt_run_s']:.2f} s, "
