@@ -15,11 +15,12 @@ import numpy as np
 
 from ..study.sweep import Sweep, parse_sweep, run_sweep
 
-#: The benchmark sweep: 6 grid points x 40 starts of cond(M) = 240 solves.
+#: The benchmark sweep: 4 grid points x 2 costs x 30 starts = 240 solves (cond(M) and sigma_min(M),
+#: the two slower costs, tens of milliseconds or more per solve).
 SWEEP = {
     "name": "cluster_bench",
-    "base": {"costs": ["condition_number"], "random_starts": {"count": 40, "seed": 0}},
-    "grid": {"variables.a2.lower": [0.0, 0.3, 0.6], "variables.zp.upper": [0.8, 10.0]},
+    "base": {"costs": ["condition_number", "min_singular_value"], "random_starts": {"count": 30, "seed": 0}},
+    "grid": {"variables.a2.lower": [0.0, 0.3], "variables.zp.upper": [0.8, 10.0]},
 }
 
 

@@ -161,12 +161,14 @@ def _pool(function, tasks, workers, stop) -> Iterator[tuple[int, object]]:
                 yield running.pop(future), future.result()
         finished = True
     finally:
+        # ProcessPoolExecutor has no public terminate, and shutdown forgets its processes
+        processes = list((getattr(executor, "_processes", None) or {}).values())
         executor.shutdown(wait=finished, cancel_futures=True)
         if not finished:
-            # ProcessPoolExecutor has no public terminate: end the workers of an interrupted run now
-            for process in list(getattr(executor, "_processes", {}).values()):
+            # an interrupted run (second signal, or an error): end the workers now
+            for process in processes:
                 process.terminate()
-            for process in list(getattr(executor, "_processes", {}).values()):
+            for process in processes:
                 process.join()
 
 

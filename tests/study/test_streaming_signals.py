@@ -118,3 +118,19 @@ def test_pool_workers_die_with_a_killed_parent(tmp_path):
     count = len(_lines(out / RUNS_FILE))
     time.sleep(0.5)
     assert len(_lines(out / RUNS_FILE)) == count
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_second_signal_stops_at_once_and_ends_the_workers(tmp_path):
+    process, out = _start_run(tmp_path, "2")
+    workers = _children(process.pid)
+    process.send_signal(signal.SIGINT)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=30)
+    assert process.returncode == 130, err
+    assert "Traceback" not in err
+    assert not [pid for pid in workers if _alive(pid)]
+    finished = _lines(out / RUNS_FILE)
+    results = json.loads((out / "results.json").read_text())["runs"]
+    key = lambda r: (r["cost"], r["start"])  # noqa: E731
+    assert sorted(map(key, results)) == sorted(map(key, finished))
