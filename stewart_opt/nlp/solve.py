@@ -17,9 +17,10 @@ import numpy as np
 
 from ..model.design import DESIGN_NAMES, design_dict
 from ..model.indices import Indices, evaluate_design
+from ..model.three_points import ThreePoints
 from .compiled import nlpsol as compiled_nlpsol
 from .ipopt_options import COST_IPOPT, DEFAULT_IPOPT, QUIET_IPOPT
-from .problem import DesignProblem
+from .problem import DesignProblem, build_problem
 
 #: Relative gap between the NLP's objective and the SVD recomputation that is flagged.
 MISMATCH_RTOL = 1e-6
@@ -57,8 +58,10 @@ class SolveResult:
     evaluation_time_s: float = 0.0
     #: why the solve is not a success (None when it is): IPOPT's status, a mismatch, a singular design
     failure: str | None = None
-    #: IPOPT runs made (a start that does not converge is retried once with the other barrier strategy)
+    #: IPOPT runs made (a start that does not converge is retried with other settings)
     attempts: int = 1
+    #: whether the solve started from the optimum of the same cost with the default points T
+    warm_start: bool = False
 
     def __str__(self) -> str:
         design = ", ".join(f"{k}={v:.4f}" for k, v in self.x.items())
@@ -95,6 +98,7 @@ class SolveResult:
                 "evaluations": self.evaluations,
                 "failure": self.failure,
                 "attempts": self.attempts,
+                "warm_start": self.warm_start,
             }
         )
 
@@ -196,6 +200,14 @@ class Solver:
             other = "monotone" if exact.get("mu_strategy") == "adaptive" else "adaptive"
             self._fallback_options.append(exact | {"mu_strategy": other})
         self._fallbacks: list = [None] * len(self._fallback_options)
+        # Other points T than the default make the NLP's landscape rougher (for asymmetric T the
+        # spectrum has no block structure): such a problem starts from the optimum of the same
+        # cost with T = B1, B3, B5 found from the user's start, which converges from almost every
+        # start, and falls back to the user's start itself.
+        self._guided = problem.jacobian == "M" and problem.three_points != ThreePoints()
+        self._guide: Solver | None = None
+        self._alternative: Solver | None = None
+        self._user_options = user
 
     def _build(self, options: dict):
         solver_options = {
@@ -222,23 +234,76 @@ class Solver:
         if not isinstance(start_name, str):
             raise ValueError(f"start_name must be a string, got {type(start_name).__name__}")
         start = check_start(start_design, self.problem)
-        first = result = self._solve_with(self._solver, start, start_name)
+        runs: list[SolveResult] = []  # every solve made for this start, to add up its cost
+        initials = [(start, False)]  # (initial design, whether it is the warm start)
+        if self._guided:
+            if self._guide is None:
+                problem = self.problem
+                guide = build_problem(problem.cost.name, problem.variables, ThreePoints(), problem.gauge)
+                self._guide = Solver(guide, self._user_options, self._jit)
+            guide = self._guide.solve(start, start_name)
+            runs.append(guide)
+            if guide.success:
+                initials.insert(0, (np.array([guide.x[n] for n in DESIGN_NAMES]), True))
+        first, chosen = None, None
+        for alternative in (False, True):
+            if alternative:
+                # last resort where IPOPT converged to a value the SVD refutes: every eigenvalue
+                # bound as a slack factorisation. Sylvester's minors admit a bound past a
+                # near-double eigenvalue by the square root of IPOPT's tolerance; a factor's
+                # residual does not.
+                refuted = any(r.status == CONVERGED and r.objective_mismatch for r in runs)
+                if self.problem.jacobian != "M" or not refuted:
+                    break
+                solver = self._alternative_solver()
+            else:
+                solver = self
+            for initial, warm in initials:
+                result = replace(solver._solve_from(initial, start, start_name), warm_start=warm)
+                runs.append(result)
+                first = first or result
+                if result.success:
+                    chosen = result
+                    break
+            if chosen is not None:
+                break
+        return replace(
+            chosen or first,
+            attempts=sum(r.attempts for r in runs),
+            wall_time_s=sum(r.wall_time_s for r in runs),
+            evaluation_time_s=sum(r.evaluation_time_s for r in runs),
+        )
+
+    def _alternative_solver(self) -> Solver:
+        """The same NLP with slack factorisations for every positive semidefinite constraint."""
+        if self._alternative is None:
+            p = self.problem
+            problem = build_problem(
+                p.cost.name, p.variables, p.three_points, p.gauge, "cholesky", jacobian=p.jacobian, length=p.length
+            )
+            self._alternative = Solver(problem, self._user_options, self._jit)
+            self._alternative._guided = False
+        return self._alternative
+
+    def _solve_from(self, initial: np.ndarray, start: np.ndarray, start_name: str) -> SolveResult:
+        """The solve from `initial` (5,) with the retries; the record names `start` as its start."""
+        first = result = self._solve_with(self._solver, initial, start_name, start)
         attempts, wall, evaluation = 1, result.wall_time_s, result.evaluation_time_s
         for index, options in enumerate(self._fallback_options):
             if result.success or result.status == "Invalid_Start":
                 break
             if self._fallbacks[index] is None:
                 self._fallbacks[index] = self._build(options)
-            result = self._solve_with(self._fallbacks[index], start, start_name)
+            result = self._solve_with(self._fallbacks[index], initial, start_name, start)
             attempts, wall, evaluation = attempts + 1, wall + result.wall_time_s, evaluation + result.evaluation_time_s
         # a start that fails every time is reported as the first attempt left it
         chosen = result if result.success else first
         return replace(chosen, attempts=attempts, wall_time_s=wall, evaluation_time_s=evaluation)
 
-    def _solve_with(self, solver, start: np.ndarray, start_name: str) -> SolveResult:
+    def _solve_with(self, solver, initial: np.ndarray, start_name: str, start: np.ndarray) -> SolveResult:
         problem = self.problem
         message, wall = "", 0.0
-        gauged = problem.gauged_start(start)
+        gauged = problem.gauged_start(initial)
         at_start = evaluate_design(gauged, problem.three_points, length=problem.length)
         try:
             if at_start.singular and problem.cost.name in SINGULAR_START_FAILS:
