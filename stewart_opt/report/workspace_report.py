@@ -317,7 +317,8 @@ def cond_maps(designs: Mapping, path: Path) -> Path:
             ax.plot(first[low[1]] * unit, second[low[0]] * unit, "kx", ms=9, mew=2, label=f"slice min: {cond[low]:.4g}")
             ax.set(xlabel=xlabel, ylabel=ylabel, title=f"{label}: {name} slice")
             ax.legend(fontsize=7, loc="upper right")
-    figure.tight_layout()
+    # fixed margins: a layout engine would cost more than drawing the maps
+    figure.subplots_adjust(left=0.06, right=0.98, bottom=0.07, top=0.95, wspace=0.32, hspace=0.32)
     figure.savefig(path, dpi=90)
     return Path(path)
 
@@ -342,11 +343,17 @@ def worst_pose_views(rows: Mapping[str, OverWorkspace], path: Path) -> Path:
         ax = figure.add_subplot(1, len(rows), index + 1, projection="3d")
         base, neutral = joints_at(row.design, np.zeros(6))
         _, platform = joints_at(row.design, row.indices.worst_pose)
-        for points, style, colour in ((base, "-", "tab:blue"), (neutral, ":", "0.6"), (platform, "-", "tab:red")):
+        rings = (
+            (base, "-", "tab:blue", "base"),
+            (neutral, ":", "0.6", "platform at the neutral pose"),
+            (platform, "-", "tab:red", "platform at the worst pose"),
+        )
+        for points, style, colour, name in rings:
             ring = np.vstack([points, points[:1]])
-            ax.plot(ring[:, 0], ring[:, 1], ring[:, 2], style, color=colour, lw=1.5)
-        for a, b in zip(base, platform):
-            ax.plot([a[0], b[0]], [a[1], b[1]], [a[2], b[2]], color="0.2", lw=1.2)
+            ax.plot(ring[:, 0], ring[:, 1], ring[:, 2], style, color=colour, lw=1.5, label=name)
+        for leg, (a, b) in enumerate(zip(base, platform)):
+            ax.plot([a[0], b[0]], [a[1], b[1]], [a[2], b[2]], color="0.2", lw=1.2, label="legs" if leg == 0 else None)
+        ax.legend(fontsize=7, loc="upper left")
         ax.scatter(*platform.T, color="tab:red", s=8)
         ax.scatter(*base.T, color="tab:blue", s=8)
         span = max(np.ptp(np.vstack([base, platform]), axis=0))
@@ -360,6 +367,6 @@ def worst_pose_views(rows: Mapping[str, OverWorkspace], path: Path) -> Path:
             f"{offset_text(row.indices.worst_pose)}",
             fontsize=8,
         )
-    figure.tight_layout()
+    figure.subplots_adjust(left=0.02, right=0.96, bottom=0.04, top=0.9, wspace=0.1)
     figure.savefig(path, dpi=100)
     return Path(path)
