@@ -345,6 +345,8 @@ class Solver:
             nlp_value is not None and fun is not None and abs(nlp_value - fun) > MISMATCH_RTOL * max(abs(fun), 1e-300)
         )
         failure = failure_reason(status, fun, nlp_value, bool(mismatch), indices)
+        if status == "Invalid_Start":
+            failure = f"the NLP cannot start here: {message}"  # IPOPT never ran
         if not message:
             message = indices.reason or ""
         start_radius = problem.gauge.radius(start)
