@@ -316,7 +316,9 @@ class Solver:
             wall = time.perf_counter() - began  # the solve alone
             stats = solver.stats()
             status = str(stats.get("return_status", "unknown"))
-            nit = int(stats.get("iter_count", 0))
+            # IPOPT leaves the count unset (garbage) when it refuses the options before iterating
+            nit = int(stats.get("iter_count", 0)) if status != "Invalid_Option" else 0
+            nit = max(nit, 0)
             evaluations = {name: int(stats.get(f"n_call_nlp_{name}", 0)) for name in EVALUATIONS}
             evaluation_time = float(sum(stats.get(f"t_wall_nlp_{name}", 0.0) for name in EVALUATIONS))
             x = np.array(out["x"]).ravel()

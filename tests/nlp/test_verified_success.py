@@ -117,3 +117,10 @@ def test_records_are_strict_json_whatever_the_start(solvers, cost, start):
     record = solvers[cost].solve(start, "edge").to_json()
     text = json.dumps(record, allow_nan=False)
     assert json.loads(text)["success"] == (record["failure"] is None)
+
+
+def test_options_ipopt_cannot_use_give_a_clean_record():
+    # ma57 is not part of this IPOPT: it refuses to start; the record stays sane JSON
+    result = Solver(build_problem("determinant"), {"linear_solver": "ma57"}).solve(START, "s")
+    assert result.status == "Invalid_Option" and not result.success and result.nit == 0
+    json.dumps(result.to_json(), allow_nan=False)
