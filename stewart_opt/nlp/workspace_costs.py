@@ -1,9 +1,24 @@
 """Costs over a prescribed workspace: the worst case and the global conditioning of M (or J).
 
-Names as used in YAML, with their sense.
+Each cost has a numeric value from the per-pose singular values (the SVD check) and an exact
+smooth NLP form on the per-pose blocks of X = M^T M (or J^T J): epigraph variables and
+eigenvalue bounds written as slack factorisations or principal minors (psd.py). Away from the
+neutral pose there is no three-fold symmetry, so X is a full 9x9 (6x6 for J) block there;
+poses on the symmetry axis (only z and yaw offsets) keep the symmetric blocks. Derivations:
+docs/formulation.md, section "Workspace NLPs".
 """
 
 from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .costs import POSITIVE_FLOOR, SymbolicBlock, get_cost
+from .psd import psd_constraint
 
 #: name -> "min" or "max"
 WORKSPACE_COSTS = {
@@ -11,3 +26,250 @@ WORKSPACE_COSTS = {
     "worst_min_singular_value": "max",  # min over the poses of sigma_min(M)
     "conditioning_index": "max",  # mean over the poses of 1 / cond(M)
 }
+
+# Starts of the eigenvalue bounds sit strictly inside, so that the slack factors exist there.
+_MARGIN = 0.05
+
+
+@dataclass(frozen=True)
+class WorkspaceFormulation:
+    """Slack variables, objective (minimised) and constraints lbg <= g <= ubg of one workspace cost."""
+
+    slack: ca.SX
+    objective: ca.SX
+    constraints: ca.SX
+    lbg: np.ndarray
+    ubg: np.ndarray
+    slack_lower: np.ndarray
+    slack_upper: np.ndarray
+    #: per-pose numeric blocks (list over poses of lists of arrays) -> slack start values
+    initial_slack: Callable[[Sequence[Sequence[np.ndarray]]], np.ndarray]
+
+
+@dataclass(frozen=True)
+class WorkspaceCost:
+    """A cost over a set of poses, from the per-pose condition numbers and smallest singular values."""
+
+    name: str
+    sense: str  # "minimise" or "maximise"
+    description: str
+    #: (cond (N,), sigma_min (N,)) -> the cost over those poses
+    value: Callable[[np.ndarray, np.ndarray], float]
+    #: (cond, sigma_min) -> per-pose value whose worst entry (by `sense`) is the cost; None for a mean
+    pose_value: Callable[[np.ndarray, np.ndarray], np.ndarray] | None
+    formulate: Callable[[Sequence[Sequence[SymbolicBlock]]], WorkspaceFormulation]
+    #: the NLP's optimal objective -> the cost value
+    from_objective: Callable[[float], float]
+
+    def better(self, a: float, b: float) -> bool:
+        """Whether cost value a is strictly better than b."""
+        return a < b if self.sense == "minimise" else a > b
+
+    @property
+    def worst_case(self) -> bool:
+        return self.pose_value is not None
+
+
+class _Collector:
+    """Slack variables with bounds and constraints with bounds, in order."""
+
+    def __init__(self):
+        self.slacks, self.lower, self.upper = [], [], []
+        self.g, self.lbg, self.ubg = [], [], []
+
+    def variable(self, symbol, lower, upper):
+        self.slacks.append(symbol)
+        size = symbol.numel()
+        self.lower.append(np.broadcast_to(np.asarray(lower, dtype=float), (size,)))
+        self.upper.append(np.broadcast_to(np.asarray(upper, dtype=float), (size,)))
+
+    def psd(self, re, im, name, method):
+        """re + i im >= 0; returns the PsdConstraint (its slack is registered here)."""
+        constraint = psd_constraint(re, im, name, method)
+        self.g.append(constraint.g)
+        self.lbg.append(constraint.lbg)
+        self.ubg.append(constraint.ubg)
+        self.variable(constraint.slack, -np.inf, np.inf)
+        return constraint
+
+    def build(self, objective, initial) -> WorkspaceFormulation:
+        def cat(parts):
+            return np.concatenate(parts) if parts else np.zeros(0)
+
+        return WorkspaceFormulation(
+            ca.vertcat(*self.slacks),
+            objective,
+            ca.vertcat(*self.g),
+            cat(self.lbg),
+            cat(self.ubg),
+            cat(self.lower),
+            cat(self.upper),
+            initial,
+        )
+
+
+def _eigen_range(numeric_blocks) -> tuple[float, float]:
+    eigenvalues = np.concatenate([np.linalg.eigvalsh(h) for h in numeric_blocks])
+    return float(eigenvalues.min()), float(eigenvalues.max())
+
+
+def _negated(im):
+    return None if im is None else -im
+
+
+def _eye_like(h: np.ndarray) -> np.ndarray:
+    return np.eye(h.shape[0])
+
+
+def _lower_bound(collector, block, t, name):
+    # lambda_min(X_k) >= t  <=>  X_k - t I >= 0 (principal minors for a 3x3 block, else a slack factor)
+    return collector.psd(block.re - t * ca.SX.eye(block.size), block.im, name, "minors")
+
+
+def _factor_start(constraints, matrices) -> list[np.ndarray]:
+    return [c.initial(m) for c, m in zip(constraints, matrices, strict=True)]
+
+
+def _formulate_worst_condition(pose_blocks):
+    # max_k cond(M_k)^2 = min exp(g)  s.t.  t_k I <= X_k <= s_k I and log s_k - log t_k <= g for
+    # every pose k: per pose the eigenvalue bounds of the neutral-pose NLP, and one epigraph
+    # variable g for the largest log ratio (the ratio's log keeps the rows scale free).
+    collector = _Collector()
+    g = ca.SX.sym("log_cond_squared")
+    collector.variable(g, 0.0, np.inf)
+    n = len(pose_blocks)
+    ts, ss = ca.SX.sym("t", n), ca.SX.sym("s", n)
+    collector.variable(ts, POSITIVE_FLOOR, np.inf)
+    collector.variable(ss, POSITIVE_FLOOR, np.inf)
+    lower, upper = [], []
+    for k, blocks in enumerate(pose_blocks):
+        for b, block in enumerate(blocks):
+            lower.append(_lower_bound(collector, block, ts[k], f"lower{k}_{b}"))
+            eye = ca.SX.eye(block.size)
+            upper.append(collector.psd(ss[k] * eye - block.re, _negated(block.im), f"upper{k}_{b}", "cholesky"))
+    epigraph = g - (ca.log(ss) - ca.log(ts))
+    collector.g.append(epigraph)
+    collector.lbg.append(np.zeros(n))
+    collector.ubg.append(np.full(n, np.inf))
+
+    def initial(numeric):
+        ranges = [_eigen_range(blocks) for blocks in numeric]
+        t0 = np.array([(1 - _MARGIN) * low for low, _ in ranges])
+        s0 = np.array([(1 + _MARGIN) * high for _, high in ranges])
+        g0 = float(np.max(np.log(s0) - np.log(t0)))
+        low_m = [h - t0[k] * _eye_like(h) for k, blocks in enumerate(numeric) for h in blocks]
+        up_m = [s0[k] * _eye_like(h) - h for k, blocks in enumerate(numeric) for h in blocks]
+        return np.concatenate([[g0], t0, s0, *_interleave(_factor_start(lower, low_m), _factor_start(upper, up_m))])
+
+    return collector.build(g, initial)
+
+
+def _interleave(first, second):
+    out = []
+    for a, b in zip(first, second, strict=True):
+        out += [a, b]
+    return out
+
+
+def _formulate_worst_min_sigma(pose_blocks):
+    # min_k sigma_min(M_k)^2 = max t  s.t.  X_k - t I >= 0 for every pose k.
+    collector = _Collector()
+    t = ca.SX.sym("t")
+    collector.variable(t, POSITIVE_FLOOR, np.inf)
+    lower = [
+        _lower_bound(collector, block, t, f"lower{k}_{b}")
+        for k, blocks in enumerate(pose_blocks)
+        for b, block in enumerate(blocks)
+    ]
+
+    def initial(numeric):
+        t0 = (1 - _MARGIN) * min(_eigen_range(blocks)[0] for blocks in numeric)
+        matrices = [h - t0 * _eye_like(h) for blocks in numeric for h in blocks]
+        return np.concatenate([[t0], *_factor_start(lower, matrices)])
+
+    return collector.build(-ca.log(t), initial)
+
+
+def _formulate_conditioning_index(pose_blocks):
+    # mean_k 1/cond(M_k) = max mean_k u_k  s.t.  X_k - t_k I >= 0 and t_k I - u_k^2 X_k >= 0:
+    # u_k^2 <= t_k / lambda_max <= lambda_min / lambda_max, with equality at the optimum.
+    collector = _Collector()
+    n = len(pose_blocks)
+    ts, us = ca.SX.sym("t", n), ca.SX.sym("u", n)
+    collector.variable(ts, POSITIVE_FLOOR, np.inf)
+    collector.variable(us, 0.0, 1.0)
+    lower, upper = [], []
+    for k, blocks in enumerate(pose_blocks):
+        for b, block in enumerate(blocks):
+            lower.append(_lower_bound(collector, block, ts[k], f"lower{k}_{b}"))
+            upper.append(
+                collector.psd(
+                    ts[k] * ca.SX.eye(block.size) - us[k] ** 2 * block.re,
+                    None if block.im is None else -(us[k] ** 2) * block.im,
+                    f"upper{k}_{b}",
+                    "cholesky",
+                )
+            )
+
+    def initial(numeric):
+        ranges = [_eigen_range(blocks) for blocks in numeric]
+        t0 = np.array([(1 - _MARGIN) * low for low, _ in ranges])
+        u0 = np.array([(1 - _MARGIN) * math.sqrt(t / high) for t, (_, high) in zip(t0, ranges, strict=True)])
+        low_m = [h - t0[k] * _eye_like(h) for k, blocks in enumerate(numeric) for h in blocks]
+        up_m = [t0[k] * _eye_like(h) - u0[k] ** 2 * h for k, blocks in enumerate(numeric) for h in blocks]
+        return np.concatenate([t0, u0, *_interleave(_factor_start(lower, low_m), _factor_start(upper, up_m))])
+
+    return collector.build(-ca.sum1(us) / n, initial)
+
+
+def _inverse_condition(cond: np.ndarray) -> np.ndarray:
+    return np.where(np.isfinite(cond), 1.0 / np.asarray(cond, dtype=float), 0.0)
+
+
+WORKSPACE_COST_FORMS: dict[str, WorkspaceCost] = {
+    cost.name: cost
+    for cost in (
+        WorkspaceCost(
+            "worst_condition_number",
+            "minimise",
+            "max over the poses of cond(M) (2-norm)",
+            lambda cond, sigma: float(np.max(cond)),
+            lambda cond, sigma: np.asarray(cond, dtype=float),
+            _formulate_worst_condition,
+            lambda f: math.exp(f / 2),  # f = log cond^2
+        ),
+        WorkspaceCost(
+            "worst_min_singular_value",
+            "maximise",
+            "min over the poses of sigma_min(M)",
+            lambda cond, sigma: float(np.min(sigma)),
+            lambda cond, sigma: np.asarray(sigma, dtype=float),
+            _formulate_worst_min_sigma,
+            lambda f: math.exp(-f / 2),
+        ),
+        WorkspaceCost(
+            "conditioning_index",
+            "maximise",
+            "mean over the poses of 1 / cond(M) (global conditioning index)",
+            lambda cond, sigma: float(np.mean(_inverse_condition(cond))),
+            None,
+            _formulate_conditioning_index,
+            lambda f: -f,
+        ),
+    )
+}
+
+
+def get_workspace_cost(name: str) -> WorkspaceCost:
+    """The workspace cost called `name`; ValueError listing the valid names otherwise."""
+    try:
+        return WORKSPACE_COST_FORMS[name]
+    except KeyError:
+        raise ValueError(f"unknown workspace cost '{name}'; valid: {', '.join(WORKSPACE_COSTS)}") from None
+
+
+def lookup_cost(name: str):
+    """Any cost by name, neutral-pose (costs.COSTS) or workspace; both answer `sense` and `better`."""
+    if name in WORKSPACE_COST_FORMS:
+        return WORKSPACE_COST_FORMS[name]
+    return get_cost(name)

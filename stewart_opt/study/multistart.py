@@ -16,7 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..nlp.problem import build_problem
+from ..nlp.exchange import WorkspaceSolver
 from ..nlp.solve import Solver
+from ..nlp.workspace_costs import WORKSPACE_COSTS
 from .config import RunConfig, Start
 from .execution import Progress, check_scheduler, map_tasks, stop_on_signals
 from .records import RunDirectory, best_records, config_fingerprint, run_key
@@ -51,8 +53,12 @@ def _solver(config: RunConfig, cost: str) -> Solver:
     if key in _SOLVERS:
         _SOLVERS.move_to_end(key)
         return _SOLVERS[key]
-    problem = build_problem(cost, config.variables, config.three_points, config.gauge)
-    _SOLVERS[key] = Solver(problem, config.ipopt)
+    if cost in WORKSPACE_COSTS:
+        # costs over a workspace: the exchange method over its samples and verify grid
+        _SOLVERS[key] = WorkspaceSolver.from_config(config, cost)
+    else:
+        problem = build_problem(cost, config.variables, config.three_points, config.gauge)
+        _SOLVERS[key] = Solver(problem, config.ipopt)
     while len(_SOLVERS) > SOLVER_CACHE_SIZE:
         _SOLVERS.popitem(last=False)
     return _SOLVERS[key]

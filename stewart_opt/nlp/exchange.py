@@ -1,0 +1,411 @@
+"""Workspace solves by the exchange method: solve on a set of poses, verify on a grid, add the
+poses where the design is worse, solve again from the last design.
+
+A sampled workspace is not the workspace: after every solve the design is evaluated by SVD
+over the samples and the verify grid (model.workspace_indices.evaluate_over_poses); poses
+where the cost is worse than the NLP's value, or a constraint is violated, by more than
+EXCHANGE_RTOL (relative) enter the NLP for the next round. The NLP keeps only the poses that
+matter: a worst-case cost starts from the samples worst at the start design, and each round
+adds a few poses, so the NLPs stay small and, having the same sizes across starts, are built
+once per process. `WorkspaceSolver.solve` never raises on non-convergence.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..model.design import DESIGN_NAMES, design_dict
+from ..model.functions import semi_regular_model
+from ..model.indices import SINGULAR_RTOL, evaluate_design
+from ..model.three_points import ThreePoints
+from ..model.workspace import offset_record, sample_offsets, verify_offsets
+from ..model.workspace_indices import WorkspaceIndices, evaluate_over_poses
+from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
+from .pose_constraints import PoseLimits, violations
+from .problem import Gauge, Variable
+from .solve import EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number
+from .workspace_costs import get_workspace_cost
+from .workspace_problem import WorkspaceProblem, build_workspace_problem
+
+#: A pose is worse than the NLP's poses when its cost or violation exceeds them by this (relative).
+EXCHANGE_RTOL = 1e-6
+#: Largest verified constraint violation of a successful result.
+VIOLATION_TOL = 1e-6
+#: Re-solves after the first solve, at most.
+MAX_ROUNDS = 4
+#: Poses a worst-case cost keeps after the first round (its worst ones; the first round has all samples).
+INITIAL_POSES = 8
+#: Poses added to the cost set and to the constraint set in each round.
+POSES_PER_ROUND = 4
+
+
+@dataclass(frozen=True)
+class WorkspaceSolveResult(SolveResult):
+    """One exchange-method solve of a workspace cost from one start.
+
+    fun / objective: the cost over the samples and the poses added by the exchange, by SVD;
+    verified_objective: over the samples and the verify grid; constraint_violation: largest
+    relative violation over samples and verify grid (0 when feasible); wall_time_s: every
+    solve round and the evaluations between them; verify_time_s: the final verification.
+    """
+
+    verified_objective: float | None = None
+    worst_pose: dict[str, float] = field(default_factory=dict)
+    exchange_rounds: int = 0
+    constraint_violation: float | None = None
+    verify_time_s: float = 0.0
+    workspace: dict = field(default_factory=dict)
+    exchange_poses: list[dict[str, float]] = field(default_factory=list)
+    round_statuses: list[str] = field(default_factory=list)
+
+    def __str__(self) -> str:
+        return (
+            f"{super().__str__()}; verified {self.verified_objective}, violation {self.constraint_violation}, "
+            f"{self.exchange_rounds} exchange rounds"
+        )
+
+    def to_json(self) -> dict:
+        """The results.json record: every key of SolveResult.to_json(), then the workspace keys."""
+        return super().to_json() | {
+            "verified_objective": _json_number(self.verified_objective),
+            "worst_pose": self.worst_pose,
+            "exchange_rounds": self.exchange_rounds,
+            "constraint_violation": _json_number(self.constraint_violation),
+            "verify_time_s": self.verify_time_s,
+            "workspace": self.workspace,
+            "exchange_poses": self.exchange_poses,
+            "round_statuses": self.round_statuses,
+        }
+
+
+def pose_values(design, offsets, three_points: ThreePoints, jacobian: str, length: float | None):
+    """(cond (N,), sigma_min (N,)) of M (or J) by SVD at offsets (N, 6); cond inf where singular.
+
+    J uses the characteristic length `length`, default the platform circumradius.
+    """
+    design = np.asarray(design, dtype=float)
+    if jacobian == "M":
+        indices = evaluate_over_poses(design, offsets, three_points)
+        return indices.cond_M, indices.min_sigma_M
+    if length is None:
+        length = math.sqrt((design[2] ** 2 + design[2] * design[3] + design[3] ** 2) / 3)
+    poses = np.asarray(offsets, dtype=float) + np.array([0, 0, design[4], 0, 0, 0])
+    out = semi_regular_model(three_points).map(len(poses))(design=design, pose=poses.T, length=length)
+    matrices = np.array(out["J"]).reshape(6, len(poses), 6).transpose(1, 0, 2)
+    finite = np.all(np.isfinite(matrices), axis=(1, 2))
+    sigma = np.zeros((len(poses), 6))
+    sigma[finite] = np.linalg.svd(matrices[finite], compute_uv=False)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cond = np.where(sigma[:, -1] > SINGULAR_RTOL * sigma[:, 0], sigma[:, 0] / sigma[:, -1], math.inf)
+    return cond, sigma[:, -1]
+
+
+def _unique_rows(*arrays) -> np.ndarray:
+    """Rows of the arrays, in order, each once."""
+    rows, seen = [], set()
+    for array in arrays:
+        for row in np.asarray(array, dtype=float).reshape(-1, 6):
+            key = tuple(np.round(row, 12))
+            if key not in seen:
+                seen.add(key)
+                rows.append(row)
+    return np.array(rows).reshape(-1, 6)
+
+
+def _contains(rows: np.ndarray, row: np.ndarray) -> bool:
+    return bool(len(rows)) and bool(np.any(np.all(np.abs(rows - row) <= 1e-12, axis=1)))
+
+
+class WorkspaceSolver:
+    """IPOPT over a workspace by the exchange method, for one cost; reuse it for every start.
+
+    samples (N, 6) and verify (n, 6) are offsets; by default those of `workspace`
+    (model.workspace.sample_offsets / verify_offsets). constraints: PoseLimits or any object
+    with its attribute names.
+    """
+
+    def __init__(
+        self,
+        cost_name: str,
+        workspace=None,
+        variables: dict[str, Variable] | None = None,
+        three_points: ThreePoints = ThreePoints(),
+        gauge: Gauge = Gauge(),
+        constraints=None,
+        jacobian: str = "M",
+        length: float | None = None,
+        ipopt_options: dict | None = None,
+        samples=None,
+        verify=None,
+        max_rounds: int = MAX_ROUNDS,
+    ):
+        self.cost = get_workspace_cost(cost_name)
+        if samples is None and workspace is None:
+            raise ValueError("a workspace solve needs a workspace or explicit sample offsets")
+        self.samples = np.asarray(sample_offsets(workspace) if samples is None else samples, dtype=float).reshape(-1, 6)
+        if verify is None:
+            verify = verify_offsets(workspace) if workspace is not None else np.zeros((0, 6))
+        self.verify = np.asarray(verify, dtype=float).reshape(-1, 6)
+        self.limits = constraints if isinstance(constraints, PoseLimits) else PoseLimits.of(constraints)
+        self.variables, self.three_points, self.gauge = variables, three_points, gauge
+        self.jacobian, self.length, self.max_rounds = jacobian, length, max_rounds
+        self.ipopt_options = DEFAULT_IPOPT | dict(ipopt_options or {})
+        self._solvers: dict[tuple[int, int], tuple[WorkspaceProblem, ca.Function]] = {}
+        # built now, so that bad input fails here and not in the middle of a run
+        self._first = self._problem(*self._initial_sizes())[0]
+
+    @classmethod
+    def from_config(cls, config, cost_name: str) -> WorkspaceSolver:
+        """From a run configuration (fields workspace, constraints, jacobian, length, variables, ...)."""
+        return cls(
+            cost_name,
+            workspace=config.workspace,
+            variables=config.variables,
+            three_points=config.three_points,
+            gauge=config.gauge,
+            constraints=getattr(config, "constraints", None),
+            jacobian=getattr(config, "jacobian", "M"),
+            length=getattr(config, "length", None),
+            ipopt_options=config.ipopt,
+        )
+
+    def _initial_sizes(self) -> tuple[int, int]:
+        return len(self.samples), len(self.samples) if self.limits.per_pose else 0
+
+    def _problem(self, cost_poses: int, constraint_poses: int) -> tuple[WorkspaceProblem, ca.Function]:
+        """The NLP and its IPOPT instance for these numbers of poses (built once)."""
+        key = (cost_poses, constraint_poses)
+        if key not in self._solvers:
+            # placeholders: the poses are parameters and set per solve (a mean cost's are built in)
+            offsets = self.samples[:cost_poses] if not self.cost.worst_case else np.zeros((cost_poses, 6))
+            problem = build_workspace_problem(
+                self.cost.name,
+                offsets,
+                self.variables,
+                self.three_points,
+                self.gauge,
+                self.limits,
+                self.jacobian,
+                self.length,
+                constraint_offsets=np.zeros((constraint_poses, 6)),
+                fixed_poses=0 if self.cost.worst_case else cost_poses,
+            )
+            options = {
+                "ipopt": QUIET_IPOPT | self.ipopt_options,
+                "print_time": False,
+                "show_eval_warnings": False,
+                "error_on_fail": False,
+            }
+            solver = ca.nlpsol(
+                f"workspace_{self.cost.name}_{cost_poses}_{constraint_poses}", "ipopt", problem.nlp, options
+            )
+            self._solvers[key] = (problem, solver)
+        return self._solvers[key]
+
+    def _indices(self, design, offsets) -> WorkspaceIndices:
+        return evaluate_over_poses(design, offsets, self.three_points, self.length)
+
+    def _cost_values(self, design, offsets) -> tuple[np.ndarray, np.ndarray]:
+        return pose_values(design, offsets, self.three_points, self.jacobian, self.length)
+
+    def solve(self, start_design, start_name: str = "start") -> WorkspaceSolveResult:
+        """Solve from a full design start (5,) in any scale; never raises on solver failure."""
+        cost, limits = self.cost, self.limits
+        start = np.asarray(start_design, dtype=float)
+        design = self._first.gauged_start(start)
+        cost_set = self.samples.copy()
+        constraint_set = self.samples.copy() if limits.per_pose else np.zeros((0, 6))
+        pool = _unique_rows(self.samples, self.verify)
+        added: list[np.ndarray] = []
+        statuses: list[str] = []
+        status, success, nit, nlp_value, message = "Invalid_Start", False, 0, None, ""
+        evaluations, evaluation_time, wall = {}, 0.0, 0.0
+        rounds = 0
+        while True:
+            problem, solver = self._problem(len(cost_set), len(constraint_set))
+            problem = problem.at_poses(cost_set, constraint_set)
+            began = time.perf_counter()
+            try:
+                x0 = problem.initial_point(design)
+                if not np.all(np.isfinite(x0)):
+                    raise ValueError("the start is singular at a pose: the eigenvalue bounds have no interior there")
+                out = solver(x0=x0, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg, p=problem.p)
+            except (RuntimeError, np.linalg.LinAlgError, ValueError) as error:
+                status, success = "Invalid_Start", False
+                message = str(error).splitlines()[0] if str(error) else type(error).__name__
+                statuses.append(status)
+                wall += time.perf_counter() - began
+                break
+            stats = solver.stats()
+            status = str(stats.get("return_status", "unknown"))
+            success = status == "Solve_Succeeded"
+            statuses.append(status)
+            nit += int(stats.get("iter_count", 0))
+            for name in EVALUATIONS:
+                evaluations[name] = evaluations.get(name, 0) + int(stats.get(f"n_call_nlp_{name}", 0))
+            evaluation_time += float(sum(stats.get(f"t_wall_nlp_{name}", 0.0) for name in EVALUATIONS))
+            x = np.array(out["x"]).ravel()
+            design = self._clip(problem.full_design(x))
+            f = float(out["f"])
+            nlp_value = cost.from_objective(f) if math.isfinite(f) else None
+            if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level") or rounds >= self.max_rounds:
+                wall += time.perf_counter() - began
+                break
+            exchange = self._exchange(design, nlp_value, pool, cost_set, constraint_set, rounds)
+            wall += time.perf_counter() - began
+            if exchange is None:
+                break
+            cost_set, new_cost, constraint_set, new_constraint = exchange
+            for row in list(new_cost) + list(new_constraint):
+                if not _contains(self.samples, row) and not any(np.array_equal(row, a) for a in added):
+                    added.append(row)
+            cost_set = np.vstack([cost_set, new_cost])
+            constraint_set = np.vstack([constraint_set, new_constraint])
+            rounds += 1
+        return self._result(
+            start,
+            start_name,
+            design,
+            status,
+            success,
+            message,
+            nit,
+            wall,
+            nlp_value,
+            evaluations,
+            evaluation_time,
+            rounds,
+            np.array(added).reshape(-1, 6),
+            statuses,
+        )
+
+    def _clip(self, design: np.ndarray) -> np.ndarray:
+        # IPOPT may step outside the bounds by its bound_relax_factor; report the clipped point
+        problem = self._first
+        for i, name in enumerate(DESIGN_NAMES):
+            variable = problem.variables[name]
+            design[i] = min(max(design[i], variable.lower), variable.upper)
+        return design
+
+    def _exchange(self, design, nlp_value, pool, cost_set, constraint_set, finished_rounds):
+        """The next round's poses, or None when no pose of `pool` is worse than the NLP's poses
+        by more than EXCHANGE_RTOL (cost or constraint violation).
+
+        Returns (kept cost poses, new cost poses, constraint poses, new constraint poses). A
+        worst-case cost keeps its INITIAL_POSES + POSES_PER_ROUND * finished_rounds worst poses
+        (the others are inactive; should one become worse again, it comes back); each set gains
+        its POSES_PER_ROUND worst poses of the pool, so the NLP sizes do not depend on the start.
+        """
+        cost, limits = self.cost, self.limits
+        cost_excess = constraint_excess = None
+        if cost.worst_case and nlp_value is not None:
+            cost_excess = self._excess(design, pool, nlp_value)
+        if limits.per_pose:
+            reference = self._indices(design, constraint_set)
+            constraint_excess = violations(limits, self._indices(design, pool), reference)[1]
+        outside_cost = np.array([not _contains(cost_set, row) for row in pool], dtype=bool)
+        outside_constraint = np.array([not _contains(constraint_set, row) for row in pool], dtype=bool)
+        worse = (cost_excess is not None and np.any(outside_cost & (cost_excess > EXCHANGE_RTOL))) or (
+            constraint_excess is not None and np.any(outside_constraint & (constraint_excess > EXCHANGE_RTOL))
+        )
+        if not worse:
+            return None
+        new_cost = new_constraint = np.zeros((0, 6))
+        if cost_excess is not None:
+            keep = INITIAL_POSES + POSES_PER_ROUND * finished_rounds
+            if len(cost_set) > keep:
+                own = self._excess(design, cost_set, nlp_value)
+                cost_set = cost_set[np.sort(np.argsort(-own, kind="stable")[:keep])]
+                outside_cost = np.array([not _contains(cost_set, row) for row in pool], dtype=bool)
+            new_cost = self._worst(pool, cost_excess, outside_cost)
+        if constraint_excess is not None:
+            new_constraint = self._worst(pool, constraint_excess, outside_constraint)
+        return cost_set, new_cost, constraint_set, new_constraint
+
+    def _excess(self, design, offsets, nlp_value) -> np.ndarray:
+        """Relative amount (N,) by which each pose's cost is worse than the NLP's worst-case value."""
+        values = self.cost.pose_value(*self._cost_values(design, offsets))
+        excess = (values - nlp_value) if self.cost.sense == "minimise" else (nlp_value - values)
+        return np.where(np.isnan(excess), np.inf, excess) / max(abs(nlp_value), 1e-300)
+
+    @staticmethod
+    def _worst(pool: np.ndarray, excess: np.ndarray, outside: np.ndarray) -> np.ndarray:
+        """The POSES_PER_ROUND poses of the pool outside the set with the largest excess."""
+        candidates = np.flatnonzero(outside)
+        chosen = candidates[np.argsort(-excess[candidates], kind="stable")[:POSES_PER_ROUND]]
+        return pool[np.sort(chosen)]
+
+    def _result(
+        self,
+        start,
+        start_name,
+        design,
+        status,
+        success,
+        message,
+        nit,
+        wall,
+        nlp_value,
+        evaluations,
+        evaluation_time,
+        rounds,
+        added,
+        statuses,
+    ) -> WorkspaceSolveResult:
+        cost, limits = self.cost, self.limits
+        began = time.perf_counter()
+        objective_set = _unique_rows(self.samples, added) if cost.worst_case else self.samples
+        fun = cost.value(*self._cost_values(design, objective_set))
+        everything = _unique_rows(self.samples, added, self.verify)
+        verified_values = self._cost_values(design, everything)
+        verified = cost.value(*verified_values)
+        indices = self._indices(design, everything)
+        violation = max(0.0, *violations(limits, indices)[1], violations(limits, indices)[0])
+        if cost.worst_case:
+            per_pose = cost.pose_value(*verified_values)
+            worst = int(np.argmax(per_pose) if cost.sense == "minimise" else np.argmin(per_pose))
+        else:
+            worst = int(np.argmax(verified_values[0]))
+        verify_time = time.perf_counter() - began
+        neutral = evaluate_design(design, self.three_points, length=self.length)
+        mismatch = (
+            nlp_value is not None
+            and math.isfinite(fun)
+            and abs(nlp_value - fun) > MISMATCH_RTOL * max(abs(fun), 1e-300)
+        )
+        if not message:
+            message = neutral.reason or ""
+        gauge = self._first.gauge
+        start_radius = gauge.radius(start)
+        scale = start_radius / gauge.value if gauge.kind != "none" and start_radius > 0 else 1.0
+        return WorkspaceSolveResult(
+            cost=cost.name,
+            start=start_name,
+            x=design_dict(design),
+            fun=fun if math.isfinite(fun) else None,
+            success=bool(success and not mismatch and violation <= VIOLATION_TOL),
+            status=status,
+            message=message,
+            nit=nit,
+            wall_time_s=wall,
+            nlp_value=nlp_value,
+            objective_mismatch=bool(mismatch),
+            indices=neutral,
+            start_design=design_dict(start),
+            x_start_scale=design_dict(design * scale),
+            evaluations=evaluations,
+            evaluation_time_s=evaluation_time,
+            verified_objective=verified if math.isfinite(verified) else None,
+            worst_pose=offset_record(everything[worst]),
+            exchange_rounds=rounds,
+            constraint_violation=violation,
+            verify_time_s=verify_time,
+            workspace=indices.to_json(),
+            exchange_poses=[offset_record(row) for row in added],
+            round_statuses=statuses,
+        )

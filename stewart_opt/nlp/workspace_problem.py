@@ -1,0 +1,266 @@
+"""Problem builder over a workspace: one NLP per workspace cost, at explicit sets of poses.
+
+Builds, never solves. x = [free design variables; cost slacks; constraint slacks],
+p = [values of all five design variables (only the fixed ones are read); gauge value; pose offsets],
+g = [cost rows; constraint rows; gauge row (= 0)]. Poses are offsets (N, 6) from the neutral
+pose [0, 0, zp, 0, 0, 0]: [dx, dy, dz] in the design's unit, [roll, pitch, yaw] in radians.
+
+Lengths are divided by the reference length as in the neutral-pose NLPs (problem.py). The
+offsets are not scale free: with a workspace in the design's unit, the gauge fixes how large
+the design is against it, and the translations are divided by the same reference length.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import casadi as ca
+import numpy as np
+
+from ..model.design import DESIGN_NAMES
+from ..model.functions import semi_regular_model
+from ..model.geometry import hexagon_radius_expr
+from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
+from ..model.three_points import ThreePoints
+from .costs import SymbolicBlock
+from .pose_constraints import PoseLimits, constraint_rows
+from .problem import JACOBIANS, DesignProblem, Gauge, Variable, _design_expression, reference_length
+from .workspace_costs import WorkspaceCost, get_workspace_cost
+
+#: Offsets below this (length or radian) count as zero when deciding whether a pose keeps the
+#: three-fold symmetry (pure z and yaw offsets do).
+_SYMMETRY_ATOL = 1e-15
+
+
+def symmetric_offset(offset) -> bool:
+    """Whether the 120 deg turn about z maps the manipulator at this offset onto itself:
+    no x, y, roll or pitch offset."""
+    offset = np.asarray(offset, dtype=float)
+    return bool(np.all(np.abs(offset[[0, 1, 3, 4]]) <= _SYMMETRY_ATOL))
+
+
+def _scaled(offsets: np.ndarray, scale: float) -> np.ndarray:
+    offsets = np.array(offsets, dtype=float).reshape(-1, 6)
+    offsets[:, :3] /= scale
+    return offsets
+
+
+def _pose_blocks(design, offset, three_points, jacobian, length, symmetric: bool):
+    """The blocks (re, im, multiplicity) of X = M^T M (or J^T J) at one offset (6,) (numbers or SX),
+    as SX of `design`; `symmetric` uses the three-fold symmetric blocks (only for a pose that keeps it)."""
+    model = semi_regular_model(three_points)
+    pose = offset + ca.vertcat(0, 0, design[4], 0, 0, 0)
+    if jacobian == "J":
+        if length is None:
+            length = hexagon_radius_expr(design[2], design[3])
+        matrix = model(design=design, pose=pose, length=length)["J"]
+        blocks = twist_blocks() if symmetric else None
+    else:
+        matrix = model(design=design, pose=pose, length=1.0)["M"]
+        blocks = spectral_blocks(three_points) if symmetric else None
+    if blocks is None:
+        return [SymbolicBlock(matrix.T @ matrix, None, 1)]
+    out = []
+    for block in blocks:
+        re, im = block_parts(matrix, block)
+        out.append(SymbolicBlock(re, im, block.multiplicity))
+    return out
+
+
+@dataclass(frozen=True)
+class WorkspaceProblem:
+    """One NLP of a workspace cost at given poses, with bounds and names; solve with exchange.WorkspaceSolver."""
+
+    cost: WorkspaceCost
+    nlp: dict
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    p: np.ndarray
+    x_names: list[str]
+    free: list[str]
+    variables: dict[str, Variable]
+    gauge: Gauge
+    three_points: ThreePoints
+    jacobian: str
+    length: float | None
+    scale: float
+    #: offsets (N, 6) in the user's unit where the cost is imposed (the first `fixed_poses` built
+    #: into the NLP, the others its parameters), and where the constraints are (parameters)
+    offsets: np.ndarray
+    constraint_offsets: np.ndarray
+    fixed_poses: int
+    limits: PoseLimits
+    #: (scaled free values, scaled design (5,)) -> per-pose blocks (re, then im for complex blocks)
+    block_function: ca.Function = field(repr=False)
+    block_structure: tuple[tuple[bool, ...], ...] = ()
+    cost_initial: object = field(default=None, repr=False)
+    constraint_initial: object = field(default=None, repr=False)
+
+    @property
+    def n_design(self) -> int:
+        return len(self.free)
+
+    def full_design(self, x: np.ndarray) -> np.ndarray:
+        """All five design values (5,) in the user's unit from an NLP point x (fixed ones exact)."""
+        return DesignProblem.full_design(self, x)
+
+    def gauged_start(self, start) -> np.ndarray:
+        """A full design start (5,) with the fixed values set, scaled into the gauge and clipped."""
+        return DesignProblem.gauged_start(self, start)
+
+    def numeric_blocks(self, design: np.ndarray) -> list[list[np.ndarray]]:
+        """Per pose, the blocks of X at `design` (5,) in the user's unit (real or complex arrays)."""
+        scaled = np.asarray(design, dtype=float) / self.scale
+        free = scaled[[DESIGN_NAMES.index(n) for n in self.free]]
+        parts = iter(self.block_function.call([free, scaled, self.p[6:]]))
+        return [
+            [np.array(next(parts)) if real else np.array(next(parts)) + 1j * np.array(next(parts)) for real in pose]
+            for pose in self.block_structure
+        ]
+
+    def initial_point(self, design: np.ndarray) -> np.ndarray:
+        """NLP start x0 at a full design (5,, user unit): scaled free values, cost slacks, constraint slacks."""
+        free_index = [DESIGN_NAMES.index(n) for n in self.free]
+        scaled = np.asarray(design, dtype=float) / self.scale
+        return np.concatenate(
+            [
+                scaled[free_index],
+                self.cost_initial(self.numeric_blocks(design)),
+                self.constraint_initial(scaled, _scaled(self.constraint_offsets, self.scale)),
+            ]
+        )
+
+    def at_poses(self, offsets, constraint_offsets) -> WorkspaceProblem:
+        """The same NLP at other poses of the same counts (the fixed ones unchanged): new p."""
+        offsets = np.array(offsets, dtype=float).reshape(-1, 6)
+        constraint_offsets = np.array(constraint_offsets, dtype=float).reshape(-1, 6)
+        if offsets.shape != self.offsets.shape or constraint_offsets.shape != self.constraint_offsets.shape:
+            raise ValueError("at_poses keeps the numbers of poses; build a new problem for others")
+        if not np.array_equal(offsets[: self.fixed_poses], self.offsets[: self.fixed_poses]):
+            raise ValueError("at_poses cannot move the poses built into the NLP")
+        p = _parameters(self.p[:6], offsets[self.fixed_poses :], constraint_offsets, self.scale)
+        return replace(self, offsets=offsets, constraint_offsets=constraint_offsets, p=p)
+
+
+def _parameters(head, slot_offsets, constraint_offsets, scale) -> np.ndarray:
+    """p = [design values (5); gauge; slot offsets (6 per pose); constraint offsets (6 per pose)], scaled."""
+    return np.concatenate([head, _scaled(slot_offsets, scale).ravel(), _scaled(constraint_offsets, scale).ravel()])
+
+
+def build_workspace_problem(
+    cost_name: str,
+    offsets,
+    variables: dict[str, Variable] | None = None,
+    three_points: ThreePoints = ThreePoints(),
+    gauge: Gauge = Gauge(),
+    constraints=None,
+    jacobian: str = "M",
+    length: float | None = None,
+    constraint_offsets=None,
+    fixed_poses: int | None = None,
+) -> WorkspaceProblem:
+    """The NLP of a workspace cost over the free variables, imposed at `offsets` (N, 6).
+
+    constraints: PoseLimits or any object with its attribute names (None: no pose constraints),
+    imposed at `constraint_offsets` (default: `offsets`). jacobian "M" or "J" (J with the
+    characteristic length `length`, default the platform circumradius). The first `fixed_poses`
+    offsets (default all) are built into the NLP, poses on the symmetry axis with X's symmetric
+    blocks; the others and the constraint offsets are parameters (`at_poses` moves them without
+    a rebuild). ValueError on bad input.
+    """
+    cost = get_workspace_cost(cost_name)
+    if jacobian not in JACOBIANS:
+        raise ValueError(f"unknown jacobian '{jacobian}'; valid: {', '.join(JACOBIANS)}")
+    offsets = np.array(offsets, dtype=float).reshape(-1, 6)
+    if len(offsets) == 0 or not np.all(np.isfinite(offsets)):
+        raise ValueError(f"offsets must be a finite array (N, 6) with N >= 1, got shape {offsets.shape}")
+    constraint_offsets = offsets if constraint_offsets is None else np.array(constraint_offsets, dtype=float)
+    constraint_offsets = constraint_offsets.reshape(-1, 6)
+    limits = constraints if isinstance(constraints, PoseLimits) else PoseLimits.of(constraints)
+    variables = {name: Variable() for name in DESIGN_NAMES} | dict(variables or {})
+    unknown = sorted(set(variables) - set(DESIGN_NAMES))
+    if unknown:
+        raise ValueError(f"unknown design variables {', '.join(unknown)}; valid: {', '.join(DESIGN_NAMES)}")
+    free = [name for name in DESIGN_NAMES if not variables[name].fixed]
+    if not free:
+        raise ValueError("all design variables are fixed: nothing to optimise")
+    scale_fixers = [name for name in DESIGN_NAMES if variables[name].fixed and variables[name].lower > 0]
+    if gauge.kind != "none" and scale_fixers:
+        raise ValueError(
+            f"gauge {gauge.kind} conflicts with fixed non-zero {', '.join(scale_fixers)} (the scale is already "
+            "fixed): use gauge: none"
+        )
+
+    scale = reference_length(variables, free, gauge)
+    scaled_length = None if length is None else length / scale
+    p_design = ca.SX.sym("design_values", 5)
+    p_gauge = ca.SX.sym("gauge_value")
+    design, x_design = _design_expression(free, p_design)
+    fixed_poses = len(offsets) if fixed_poses is None else int(fixed_poses)
+    if not 0 <= fixed_poses <= len(offsets):
+        raise ValueError(f"fixed_poses must be in 0..{len(offsets)}, got {fixed_poses}")
+    slot_symbols = ca.SX.sym("pose_offsets", 6, len(offsets) - fixed_poses)
+    constraint_symbols = ca.SX.sym("constraint_offsets", 6, len(constraint_offsets))
+    pose_blocks = [
+        _pose_blocks(design, ca.DM(o), three_points, jacobian, scaled_length, symmetric_offset(o))
+        for o in _scaled(offsets[:fixed_poses], scale)
+    ] + [
+        _pose_blocks(design, slot_symbols[:, k], three_points, jacobian, scaled_length, False)
+        for k in range(slot_symbols.shape[1])
+    ]
+    formulation = cost.formulate(pose_blocks)
+    rows = constraint_rows(limits, design, constraint_symbols, scale)
+    p_offsets = ca.vertcat(ca.vec(slot_symbols), ca.vec(constraint_symbols))
+
+    g_parts = [formulation.constraints, rows.g]
+    if gauge.kind != "none":
+        long, short = (design[2], design[3]) if gauge.kind == "platform_radius" else (design[0], design[1])
+        g_parts.append((long**2 + long * short + short**2) / 3 - p_gauge**2)
+    g = ca.vertcat(*g_parts)
+    n_gauge = g.numel() - formulation.lbg.size - rows.lbg.size
+
+    # the same SX graph evaluated numerically gives the slacks' start values
+    block_outputs, structure = [], []
+    for blocks in pose_blocks:
+        structure.append(tuple(block.real for block in blocks))
+        for block in blocks:
+            block_outputs += [block.re] if block.im is None else [block.re, block.im]
+    block_function = ca.Function("X_blocks_over_poses", [x_design, p_design, p_offsets], block_outputs)
+
+    nlp = {
+        "x": ca.vertcat(x_design, formulation.slack, rows.slack),
+        "f": ca.cse(formulation.objective),
+        "g": ca.cse(g),
+        "p": ca.vertcat(p_design, p_gauge, p_offsets),
+    }
+    lbx = np.concatenate([[variables[n].lower / scale for n in free], formulation.slack_lower, rows.slack_lower])
+    ubx = np.concatenate([[variables[n].upper / scale for n in free], formulation.slack_upper, rows.slack_upper])
+    fixed_values = [variables[n].lower / scale if variables[n].fixed else 0.0 for n in DESIGN_NAMES]
+    n_slack = formulation.slack.numel() + rows.slack.numel()
+    return WorkspaceProblem(
+        cost=cost,
+        nlp=nlp,
+        lbx=lbx,
+        ubx=ubx,
+        lbg=np.concatenate([formulation.lbg, rows.lbg, np.zeros(n_gauge)]),
+        ubg=np.concatenate([formulation.ubg, rows.ubg, np.zeros(n_gauge)]),
+        p=_parameters(np.array(fixed_values + [gauge.value / scale]), offsets[fixed_poses:], constraint_offsets, scale),
+        x_names=free + [f"slack{i}" for i in range(n_slack)],
+        free=free,
+        variables=variables,
+        gauge=gauge,
+        three_points=three_points,
+        jacobian=jacobian,
+        length=length,
+        scale=scale,
+        offsets=offsets,
+        constraint_offsets=constraint_offsets,
+        fixed_poses=fixed_poses,
+        limits=limits,
+        block_function=block_function,
+        block_structure=tuple(structure),
+        cost_initial=formulation.initial_slack,
+        constraint_initial=rows.initial,
+    )
