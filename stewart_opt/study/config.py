@@ -19,7 +19,11 @@ YAML keys (unknown keys are errors), defaults in brackets:
   length            characteristic length L of J (length, > 0); required with jacobian: J
 Costs may be the neutral-pose ones or worst_condition_number, worst_min_singular_value,
 conditioning_index (these need workspace).
-At least one start (an initial guess or random starts) is required.
+At least one start (an initial guess or random starts) is required; start names are unique.
+The file is UTF-8 YAML with YAML 1.2 numbers (1e3 is a number); duplicate keys are errors and
+its size, nesting and expanded aliases are bounded (MAX_FILE_BYTES, MAX_DEPTH,
+MAX_EXPANDED_NODES). Lengths are at most MAX_LENGTH in magnitude; random starts are clipped into
+the bounds; joints as T that coincide for a design within the bounds are refused.
 """
 
 from __future__ import annotations
