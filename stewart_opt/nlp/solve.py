@@ -175,7 +175,10 @@ class Solver:
     A start that does not end in a verified success is solved again: with the exact Hessian if
     the cost's tuned settings use a limited-memory one, then with the other barrier strategy
     (adaptive <-> monotone), each unless the user's options fix it. The settings fail from
-    different starts, so the retries recover almost every one (docs/formulation.md).
+    different starts, so the retries recover almost every one (tests/nlp/test_robustness.py).
+    With points T other than the default, the start goes first through the same cost's NLP with
+    T = B1, B3, B5, and a converged value that the SVD refutes is solved again with slack
+    factorisations for every semidefinite bound.
     """
 
     def __init__(self, problem: DesignProblem, ipopt_options: dict | None = None, jit: bool | None = None):
