@@ -84,7 +84,18 @@ def draw_top_view(ax, design, title: str = "", value: str = "", three_points: Th
         ax.plot(ring[:, 0], ring[:, 1], ":", color=POINTS_COLOUR, lw=0.8)
         ax.plot(tee[:, 0], tee[:, 1], "^", color=POINTS_COLOUR, ms=6)
         for j, (x, y) in enumerate(tee, 1):
-            ax.annotate(f"T{j}", (x, y), xytext=(4, -9), textcoords="offset points", fontsize=6, color=POINTS_COLOUR)
+            # outward of the point, away from the platform labels drawn inward of the joints
+            angle = np.arctan2(y, x)
+            ax.annotate(
+                f"T{j}",
+                (x, y),
+                xytext=(9 * np.cos(angle), 9 * np.sin(angle)),
+                textcoords="offset points",
+                fontsize=6,
+                color=POINTS_COLOUR,
+                ha="center",
+                va="center",
+            )
     except (ValueError, IndexError):
         pass  # a degenerate platform has no points to draw
     values = design_vector(design)
