@@ -32,6 +32,15 @@ WORKSPACE = {
     "samples": "corners",
     "verify": {"grid": 3},
 }
+#: Bounds on the design (platform radius 1): the short sides kept >= 0.2 so that the joints of a
+#: pair stay apart (configs/workspace_demo.yaml).
+VARIABLES = {
+    "a1": {"lower": 0.5, "upper": 4.0},
+    "a2": {"lower": 0.2, "upper": 4.0},
+    "b1": {"lower": 0.5, "upper": 4.0},
+    "b2": {"lower": 0.2, "upper": 4.0},
+    "zp": {"lower": 0.5, "upper": 4.0},
+}
 #: The stroke-ratio bounds of the epsilon-constraint method.
 RATIOS = (1.05, 1.1, 1.15, 1.2, 1.25, 1.3, 1.4, 1.5)
 #: Hypervolume reference point (worst cond(M), stroke ratio), both minimised: the front runs from
@@ -48,6 +57,7 @@ def front_config(ratio: float | None, starts: int, seed: int) -> RunConfig:
     """The run config of one epsilon-constraint point (ratio None: no stroke constraint)."""
     raw = {
         "name": "front",
+        "variables": VARIABLES,
         "costs": [COST],
         "workspace": WORKSPACE,
         "random_starts": {"count": starts, "seed": seed},
@@ -200,6 +210,7 @@ def front_benchmark(starts: int = 3, seed: int = 0, progress: bool = True) -> di
     target = REACHED * best
     return {
         "workspace": WORKSPACE,
+        "variables": VARIABLES,
         "reference_point": list(REFERENCE),
         "wall_time_s": epsilon_s,
         "epsilon_constraint": {

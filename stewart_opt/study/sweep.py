@@ -371,7 +371,8 @@ def _verified(record: dict):
 def solves_frame(sweep: Sweep, records: list[dict]):
     """pandas DataFrame, one row per solve in task order: point, the grid columns, cost, start,
     status, success, objective, verified_objective, a1..zp (design), wall_time_s, then the
-    other scalars of the record."""
+    other scalars of the record and, for workspace costs, workspace.* (its indices at the design:
+    workspace.worst_cond_M, workspace.max_stroke_ratio, ...)."""
     import pandas as pd
 
     order = {(p, c, s.name): i for i, (p, c, s) in enumerate(sweep.tasks())}
@@ -394,6 +395,10 @@ def solves_frame(sweep: Sweep, records: list[dict]):
         for key, value in record.items():
             if key not in row and key != "grid" and isinstance(value, (int, float, str, bool)):
                 row[key] = value
+        # a workspace solve's indices at its design (worst_cond_M, max_stroke_ratio, ...)
+        for key, value in (record.get("workspace") or {}).items():
+            if isinstance(value, (int, float, str, bool)):
+                row[f"workspace.{key}"] = value
         rows.append(row)
     columns = ["point", *sweep.keys, "cost", "start", "status", "success", "objective", "verified_objective"]
     frame = pd.DataFrame(rows) if rows else pd.DataFrame(columns=[*columns, *DESIGN_NAMES, "wall_time_s"])

@@ -208,3 +208,41 @@ def test_resume_refuses_a_different_sweep_and_mends_a_torn_line(tmp_path, capsys
     (tmp_path / "base.yaml").write_text(BASE.replace("seed: 7", "seed: 8"))
     assert main(["sweep", str(sweep), "--out", str(out), "--resume", "--quiet"]) == 2
     assert "different sweep" in capsys.readouterr().err
+
+
+WORKSPACE_BASE = """
+costs: [worst_condition_number]
+variables:
+  a1: {lower: 0.5, upper: 4.0}
+  a2: {lower: 0.2, upper: 4.0}
+  b1: {lower: 0.5, upper: 4.0}
+  b2: {lower: 0.2, upper: 4.0}
+  zp: {lower: 0.5, upper: 4.0}
+workspace: {translation: {z: [-0.1, 0.1]}, rotation_deg: {yaw: [-5, 5]}, verify: {grid: 3}}
+initial_guesses: [{name: tall, a1: 2.5, a2: 0.4, b1: 1.6, b2: 0.3, zp: 1.5}]
+"""
+
+
+def test_a_workspace_sweep_scales_the_workspace_and_bounds_the_stroke(tmp_path):
+    sweep = "base: base.yaml\ngrid:\n  workspace.scale: [0.5, 1.0]\n  constraints.stroke_ratio: [2.0]\n"
+    outcome = run_sweep(load_sweep(_write(tmp_path, sweep, WORKSPACE_BASE)), tmp_path / "out", progress=False)
+    solves = pd.read_parquet(tmp_path / "out" / "solves.parquet")
+    assert list(solves["workspace.scale"]) == [0.5, 1.0]
+    assert list(solves["constraints.stroke_ratio"]) == [2.0, 2.0]
+    assert "workspace.max_stroke_ratio" in solves.columns
+    for record in outcome.records:
+        scale = record["grid"]["workspace.scale"]
+        design = [record["design"][n] for n in ("a1", "a2", "b1", "b2", "zp")]
+        base, platform = reference.joints(design)
+        # the legs over the scaled verify grid (the corners are among its poses), by the numpy model
+        lengths = np.array(
+            [
+                np.linalg.norm(reference.leg_vectors(base, platform, [0, 0, design[4] + dz, 0, 0, yaw]), axis=1)
+                for dz in (-0.1 * scale, 0.0, 0.1 * scale)
+                for yaw in np.radians([-5 * scale, 0.0, 5 * scale])
+            ]
+        )
+        ratio = lengths.max(axis=0) / lengths.min(axis=0)
+        assert record["workspace"]["stroke_ratio"] == pytest.approx(list(ratio), rel=1e-9)
+        if record["success"]:
+            assert ratio.max() <= 2.0 * (1 + 1e-6)
