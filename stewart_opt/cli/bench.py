@@ -11,12 +11,48 @@ from .common import EXIT_OK
 def cmd_bench(args) -> int:
     if getattr(args, "cluster", False):
         return _cmd_cluster(args)
+    if getattr(args, "front", False):
+        return _cmd_front(args)
+    if args.workspace or args.scaling:
+        return _cmd_workspace(args)
     from ..report.bench import benchmark, format_report
 
-    report = benchmark(args.starts, args.seed, args.process_starts, args.parallel_starts, args.memory_starts, args.jit)
+    starts = 30 if args.starts is None else args.starts
+    report = benchmark(starts, args.seed, args.process_starts, args.parallel_starts, args.memory_starts, args.jit)
     print(format_report(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=1))
+    return EXIT_OK
+
+
+def _cmd_workspace(args) -> int:
+    # a workspace config: IPOPT (exchange method) against the SLSQP-FD epigraph baseline, and scaling
+    from ..report.workspace_bench import format_workspace, workspace_benchmark
+    from ..study.errors import ConfigError
+
+    if not args.workspace:
+        raise ConfigError("bench", "--scaling", "a workspace config: --workspace CONFIG --scaling")
+    try:
+        grids = tuple(int(g) for g in args.scaling_grids.split(","))
+    except ValueError:
+        grids = ()
+    if not grids or min(grids) < 2:
+        raise ConfigError("bench", "--scaling-grids", f"comma-separated grid levels >= 2, got {args.scaling_grids!r}")
+    report = workspace_benchmark(args.workspace, args.starts, args.seed, args.scaling, grids)
+    print(format_workspace(report))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=1))
+    return EXIT_OK
+
+
+def _cmd_front(args) -> int:
+    # the worst-cond(M) / stroke-ratio front: epsilon-constraint with IPOPT against NSGA-II, alone
+    from ..report.front_bench import format_front, front_benchmark
+
+    entry = front_benchmark(seed=args.seed)
+    print(format_front(entry))
+    if args.json:
+        Path(args.json).write_text(json.dumps({"front": entry}, indent=1))
     return EXIT_OK
 
 
@@ -33,7 +69,11 @@ def _cmd_cluster(args) -> int:
 
 def add_parser(commands) -> None:
     bench_cmd = commands.add_parser("bench", help="speed and robustness against the scipy baseline, in one run")
-    bench_cmd.add_argument("--starts", type=int, default=30, help="random starts besides the paper's guesses [30]")
+    bench_cmd.add_argument(
+        "--starts",
+        type=int,
+        help="random starts besides the paper's guesses [30; with --workspace: the config's starts]",
+    )
     bench_cmd.add_argument("--seed", type=int, default=0, help="seed of the random starts [0]")
     bench_cmd.add_argument("--json", help="write the whole report to this file")
     bench_cmd.add_argument("--process-starts", type=int, default=30, help="starts of the whole-process timing [30]")
@@ -42,5 +82,19 @@ def add_parser(commands) -> None:
     bench_cmd.add_argument("--jit", action="store_true", help="also time the NLP compiled to C (slow to build)")
     bench_cmd.add_argument(
         "--cluster", action="store_true", help="only: a 240-solve sweep serially and on a local 2-worker Dask cluster"
+    )
+    bench_cmd.add_argument(
+        "--workspace",
+        metavar="CONFIG",
+        help="only: IPOPT against the SLSQP-FD epigraph baseline on this workspace config",
+    )
+    bench_cmd.add_argument(
+        "--scaling", action="store_true", help="with --workspace: time and peak memory for 65 to 15625 sample poses"
+    )
+    bench_cmd.add_argument(
+        "--scaling-grids", default="3,4,5", help="grid levels of the scaling study after the corners [3,4,5]"
+    )
+    bench_cmd.add_argument(
+        "--front", action="store_true", help="only: a trade-off front, epsilon-constraint (IPOPT) against NSGA-II"
     )
     bench_cmd.set_defaults(handler=cmd_bench)

@@ -5,6 +5,8 @@ import math
 import subprocess
 import sys
 
+import pytest
+
 from stewart_opt import COSTS
 
 
@@ -44,3 +46,58 @@ def test_bench_smoke(tmp_path):
     assert report["parallel"]["identical_results"] is True
     assert report["memory"]["peak_rss_mb"] > 0 and report["whole_process"]["ratio_slsqp_over_ours"] > 0
     assert report["throughput"]["designs_per_second"]["numpy_loop"] > 0
+
+
+WORKSPACE_CONFIG = """
+name: bench_smoke
+costs: [worst_condition_number]
+workspace:
+  translation: {x: [-0.05, 0.05]}
+  rotation_deg: {roll: [-3, 3]}
+  samples: corners
+  verify: {grid: 3}
+constraints:
+  stroke_ratio: 2
+  joint_angle_deg: {base: 60, platform: 60}
+  base_radius: {max: 2}
+initial_guesses:
+  - {name: fig4a, a1: 3.464, a2: 0, b1: 1.732, b2: 0, zp: 1.732}
+  - {name: other, a1: 2.0, a2: 0.7, b1: 1.7, b2: 0.1, zp: 1.0}
+"""
+
+
+@pytest.mark.slow
+def test_workspace_bench_smoke(tmp_path):
+    """bench --workspace --scaling on a two-axis box (5 corners, then a 3 x 3 grid): both methods
+    from the same starts, judged alike; the scaling rows carry poses, times and peak memory."""
+    config = tmp_path / "ws.yaml"
+    config.write_text(WORKSPACE_CONFIG)
+    out = tmp_path / "ws_bench.json"
+    arguments = ["--workspace", str(config), "--scaling", "--scaling-grids", "3", "--json", str(out)]
+    result = subprocess.run(
+        [sys.executable, "-m", "stewart_opt.cli", "bench", *arguments], capture_output=True, text=True, timeout=600
+    )
+    assert result.returncode == 0, result.stderr
+    assert "median-time ratio baseline / ours" in result.stdout
+    report = json.loads(out.read_text())
+    assert report["starts"] == 2
+    entry = report["comparison"]["worst_condition_number"]
+    assert entry["poses"] == 5  # 2^2 box corners and the neutral pose
+    ours, theirs = entry["stewart_opt (IPOPT, exchange)"], entry["SLSQP-FD epigraph (scipy, numpy SVD)"]
+    for stats in (ours, theirs):
+        assert 0.0 <= stats["reached_best_share"] <= stats["feasible_share"] <= 1.0
+        assert stats["median_time_s"] > 0
+    best = entry["best_value"]
+    assert math.isfinite(best) and best >= 1.0
+    assert min(v for v in (ours["best_value"], theirs["best_value"]) if v is not None) == best
+    assert [row["poses"] for row in report["scaling"]] == [5, 9]
+    for row in report["scaling"]:
+        assert row["peak_rss_mb"] > 0 and row["costs"]["worst_condition_number"]["median_time_s"] > 0
+    assert report["scaling"][1]["pose_ratio"] == 9 / 5
+
+
+def test_bench_scaling_needs_a_workspace_config(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "stewart_opt.cli", "bench", "--scaling"], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 2 and "--workspace" in result.stderr and len(result.stderr.strip().splitlines()) == 1

@@ -1,0 +1,271 @@
+"""Workspace benchmark: a config's discretised workspace problem solved by IPOPT (the exchange
+method) and by the numpy + scipy SLSQP-FD epigraph baseline from the same starts, and how the
+IPOPT time and memory grow with the number of sample poses.
+
+Both methods are judged alike, at the design each returns: its cost over the config's samples
+by numpy's SVD, and feasible when the largest relative constraint violation over the samples is
+at most FEASIBLE_TOL. Speed is reported, never asserted.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from ..model.design import DESIGN_NAMES
+from ..model.three_points import ThreePoints
+from ..model.workspace import sample_offsets
+from ..model.workspace_indices import evaluate_over_poses
+from ..nlp.exchange import WorkspaceSolver
+from ..nlp.pose_constraints import PoseLimits, violations
+from ..nlp.workspace_costs import WORKSPACE_COSTS, get_workspace_cost
+from ..study.config import RunConfig, load_config
+from ..study.summary import same_value
+from .baseline import WORKSPACE_BASELINE_COSTS, workspace_baseline_solve
+from .bench import bench_starts
+
+#: Largest relative constraint violation (over the samples) of a design counted as feasible.
+FEASIBLE_TOL = 1e-6
+#: Grid levels of the scaling study after the corners: with all six axes free, 65 (corners),
+#: 729, 4096 and 15625 poses.
+SCALING_GRIDS = (3, 4, 5)
+
+
+def _judge(config: RunConfig, cost_name: str, design: np.ndarray, offsets: np.ndarray) -> tuple[float, float]:
+    """(cost over the offsets by SVD, largest relative violation (0 if feasible)) of a design."""
+    indices = evaluate_over_poses(design, offsets, config.three_points, config.length)
+    limits = PoseLimits.of(config.constraints)
+    design_violation, per_pose = violations(limits, indices)
+    violation = max(0.0, float(design_violation), float(np.max(per_pose, initial=-np.inf)))
+    value = {
+        "worst_condition_number": indices.worst_cond_M,
+        "worst_min_singular_value": indices.worst_min_sigma_M,
+        "conditioning_index": indices.conditioning_index,
+    }[cost_name]
+    return float(value), violation
+
+
+def _baseline_unsupported(config: RunConfig, cost_name: str) -> str:
+    """Why the baseline cannot solve this problem ('' if it can)."""
+    if cost_name not in WORKSPACE_BASELINE_COSTS:
+        return f"no baseline for {cost_name}"
+    if config.jacobian != "M" or config.three_points != ThreePoints():
+        return "the baseline knows M with T = B1, B3, B5 only"
+    if getattr(config.constraints, "leg_clearance", None) is not None:
+        return "the baseline has no leg clearance constraint"
+    return ""
+
+
+def _baseline(config: RunConfig, cost_name: str, start: np.ndarray, offsets: np.ndarray):
+    variables = config.variables
+    lower = np.array([variables[n].lower if n in variables else 0.0 for n in DESIGN_NAMES])
+    upper = np.array([variables[n].upper if n in variables else 10.0 for n in DESIGN_NAMES])
+    gauge = None if config.gauge.kind == "none" else (config.gauge.kind, config.gauge.value)
+    constraints = config.constraints
+    return workspace_baseline_solve(
+        cost_name,
+        start,
+        offsets,
+        lower,
+        upper,
+        gauge,
+        constraints.stroke_ratio,
+        constraints.leg_length,
+        constraints.joint_angle_deg,
+        constraints.base_radius_max,
+    )
+
+
+def _method_stats(times, values, violations_, best, sense) -> dict:
+    feasible = [v is not None and math.isfinite(v) and g <= FEASIBLE_TOL for v, g in zip(values, violations_)]
+    reached = [f and same_value(v, best) for f, v in zip(feasible, values)]
+    good = [v for f, v in zip(feasible, values) if f]
+    return {
+        "median_time_s": float(np.median(times)),
+        "max_time_s": float(np.max(times)),
+        "feasible_share": float(np.mean(feasible)),
+        "reached_best_share": float(np.mean(reached)),
+        "best_value": (min(good) if sense == "minimise" else max(good)) if good else None,
+    }
+
+
+def workspace_comparison(config: RunConfig, starts: list[np.ndarray], names: list[str] | None = None) -> dict:
+    """Per workspace cost of the config: IPOPT (exchange method) and the SLSQP-FD baseline from
+    the same starts (5,) over the config's samples, judged alike."""
+    offsets = sample_offsets(config.workspace)
+    names = names or [f"start {i}" for i in range(len(starts))]
+    report = {}
+    for cost_name in config.costs:
+        if cost_name not in WORKSPACE_COSTS:
+            continue
+        cost = get_workspace_cost(cost_name)
+        began = time.perf_counter()
+        solver = WorkspaceSolver.from_config(config, cost_name)
+        build = time.perf_counter() - began
+        ours = [solver.solve(s, n) for s, n in zip(starts, names)]
+        ours_judged = [_judge(config, cost_name, np.array([r.x[k] for k in DESIGN_NAMES]), offsets) for r in ours]
+        entry = {
+            "poses": len(offsets),
+            "ipopt_build_s": build,
+            "stewart_opt (IPOPT, exchange)": {
+                "solve_succeeded_share": float(np.mean([r.status == "Solve_Succeeded" for r in ours])),
+                "verified_success_share": float(np.mean([r.success for r in ours])),
+                "median_iterations": float(np.median([r.nit for r in ours])),
+                "median_exchange_rounds": float(np.median([r.exchange_rounds for r in ours])),
+                "median_verify_time_s": float(np.median([r.verify_time_s for r in ours])),
+            },
+        }
+        unsupported = _baseline_unsupported(config, cost_name)
+        theirs, theirs_judged = [], []
+        if not unsupported:
+            theirs = [_baseline(config, cost_name, s, offsets) for s in starts]
+            theirs_judged = [_judge(config, cost_name, r.x, offsets) for r in theirs]
+        feasible_values = [v for v, g in ours_judged + theirs_judged if math.isfinite(v) and g <= FEASIBLE_TOL]
+        best = (min(feasible_values) if cost.sense == "minimise" else max(feasible_values)) if feasible_values else None
+        entry["best_value"] = best
+        entry["stewart_opt (IPOPT, exchange)"] |= _method_stats(
+            [r.wall_time_s for r in ours], [v for v, _ in ours_judged], [g for _, g in ours_judged], best, cost.sense
+        )
+        if unsupported:
+            entry["baseline"] = unsupported
+        else:
+            entry["SLSQP-FD epigraph (scipy, numpy SVD)"] = _method_stats(
+                [r.wall_time_s for r in theirs],
+                [v for v, _ in theirs_judged],
+                [g for _, g in theirs_judged],
+                best,
+                cost.sense,
+            ) | {"median_evaluations": float(np.median([r.nfev for r in theirs]))}
+            entry["median_time_ratio_baseline_over_ours"] = (
+                entry["SLSQP-FD epigraph (scipy, numpy SVD)"]["median_time_s"]
+                / entry["stewart_opt (IPOPT, exchange)"]["median_time_s"]
+            )
+        report[cost_name] = entry
+    return report
+
+
+def _starts(config: RunConfig, count: int | None, seed: int) -> tuple[list[np.ndarray], list[str]]:
+    if count is None:
+        return [np.array(s.design) for s in config.starts], [s.name for s in config.starts]
+    starts = bench_starts(count, seed)
+    return starts, [f"start {i}" for i in range(len(starts))]
+
+
+def scaling_child(config_path: str, samples: str, count: int | None, seed: int) -> dict:
+    """In this process: the config with `samples` (JSON) solved by IPOPT from the starts, per
+    workspace cost: median time per solve, success share (the parent reads the peak memory)."""
+    config = load_config(config_path)
+    config = replace(config, workspace=replace(config.workspace, samples=json.loads(samples)))
+    starts, names = _starts(config, count, seed)
+    entry = {"poses": len(sample_offsets(config.workspace)), "costs": {}}
+    for cost_name in config.costs:
+        if cost_name not in WORKSPACE_COSTS:
+            continue
+        began = time.perf_counter()
+        solver = WorkspaceSolver.from_config(config, cost_name)
+        build = time.perf_counter() - began
+        results = [solver.solve(s, n) for s, n in zip(starts, names)]
+        entry["costs"][cost_name] = {
+            "build_s": build,
+            "median_time_s": float(np.median([r.wall_time_s for r in results])),
+            "median_verify_time_s": float(np.median([r.verify_time_s for r in results])),
+            "verified_success_share": float(np.mean([r.success for r in results])),
+            "median_exchange_rounds": float(np.median([r.exchange_rounds for r in results])),
+        }
+    return entry
+
+
+def scaling_study(config_path: str, count: int | None, seed: int, grids=SCALING_GRIDS) -> list[dict]:
+    """The corners, then grids of `grids` levels, each in a fresh child process: median IPOPT
+    time per solve, peak memory, and both as ratios to the corners."""
+    rows = []
+    for label, samples in [("corners", "corners")] + [(f"grid {g}", {"grid": g}) for g in grids]:
+        arguments = [sys.executable, "-m", __name__, config_path, json.dumps(samples), str(seed)]
+        if count is not None:
+            arguments.append(str(count))
+        began = time.perf_counter()
+        child = subprocess.Popen(arguments, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        out = child.stdout.read()
+        _, status, usage = os.wait4(child.pid, 0)
+        if os.waitstatus_to_exitcode(status) != 0:
+            raise RuntimeError(f"scaling child failed for samples {label}")
+        entry = json.loads(out)
+        rows.append(
+            {"samples": label, "wall_s": time.perf_counter() - began, "peak_rss_mb": usage.ru_maxrss / 1024.0} | entry
+        )
+    base = rows[0]
+    for row in rows:
+        row["pose_ratio"] = row["poses"] / base["poses"]
+        row["time_ratio"] = {
+            c: row["costs"][c]["median_time_s"] / base["costs"][c]["median_time_s"] for c in row["costs"]
+        }
+    return rows
+
+
+def workspace_benchmark(
+    config_path: str, starts: int | None = None, seed: int = 0, scaling: bool = False, grids=SCALING_GRIDS
+) -> dict:
+    """The comparison (and with `scaling` the scaling study over `grids`) of the config at `config_path`."""
+    config = load_config(config_path)
+    if config.workspace is None:
+        from ..study.errors import ConfigError
+
+        raise ConfigError(config_path, "workspace", "a workspace to benchmark (bench --workspace)")
+    start_designs, names = _starts(config, starts, seed)
+    report = {
+        "config": str(config_path),
+        "starts": len(start_designs),
+        "constraints": config.constraints.to_config(),
+        "comparison": workspace_comparison(config, start_designs, names),
+    }
+    if scaling:
+        report["scaling"] = scaling_study(str(config_path), starts, seed, grids)
+    return report
+
+
+def format_workspace(report: dict) -> str:
+    lines = [f"workspace benchmark of {report['config']}: {report['starts']} starts", ""]
+    header = f"{'cost / method':<40} {'median s':>9} {'max s':>8} {'feasible':>9} {'reach best':>10} {'best value':>13}"
+    for cost, entry in report["comparison"].items():
+        lines += [f"{cost} over {entry['poses']} poses (best feasible {entry['best_value']})", header]
+        for method, s in entry.items():
+            if isinstance(s, dict):
+                best = "n/a" if s["best_value"] is None else f"{s['best_value']:.9g}"
+                lines.append(
+                    f"  {method:<38} {s['median_time_s']:9.4f} {s['max_time_s']:8.4f} {s['feasible_share']:9.0%} "
+                    f"{s['reached_best_share']:10.0%} {best:>13}"
+                )
+        ours = entry["stewart_opt (IPOPT, exchange)"]
+        lines.append(
+            f"  IPOPT Solve_Succeeded {ours['solve_succeeded_share']:.0%}, "
+            f"verified {ours['verified_success_share']:.0%}, "
+            f"median {ours['median_exchange_rounds']:.0f} exchange rounds, {ours['median_iterations']:.0f} iterations"
+        )
+        if "median_time_ratio_baseline_over_ours" in entry:
+            lines.append(f"  median-time ratio baseline / ours: {entry['median_time_ratio_baseline_over_ours']:.1f}x")
+        else:
+            lines.append(f"  baseline: {entry['baseline']}")
+        lines.append("")
+    for row in report.get("scaling", []):
+        costs = ", ".join(
+            f"{c} {v['median_time_s'] * 1e3:.1f} ms ({row['time_ratio'][c]:.2f}x)" for c, v in row["costs"].items()
+        )
+        lines.append(
+            f"scaling {row['samples']:>7}: {row['poses']:6d} poses ({row['pose_ratio']:.0f}x), peak "
+            f"{row['peak_rss_mb']:.0f} MB; median per solve: {costs}"
+        )
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    # scaling child: CONFIG SAMPLES_JSON SEED [COUNT]
+    config_arg, samples_arg, seed_arg = sys.argv[1:4]
+    count_arg = int(sys.argv[4]) if len(sys.argv) > 4 else None
+    print(json.dumps(scaling_child(config_arg, samples_arg, count_arg, int(seed_arg))))
