@@ -222,3 +222,24 @@ def test_no_derivative_free_result_beats_ipopt(cost, limits):
     nelder_mead = _nelder_mead_best(cost, TASK, limits, starts)
     gap = (ipopt_best - nelder_mead) if cost == "worst_condition_number" else (nelder_mead - ipopt_best)
     assert gap <= 1e-6 * abs(ipopt_best), (ipopt_best, nelder_mead)
+
+
+def test_leg_clearance_is_an_exact_constraint():
+    # without it the optimum collapses joint pairs (clearance 0); with it the legs stay d apart
+    bounds = BOUNDS | {"a2": Variable(0.0, 4.0), "b2": Variable(0.0, 4.0)}
+    gap = 0.25
+    solver = WorkspaceSolver(
+        "worst_condition_number", samples=TASK, variables=bounds, constraints=PoseLimits(leg_clearance=gap)
+    )
+    result = solver.solve(STARTS[0], "clear")
+    assert result.status == "Solve_Succeeded" and result.success, result
+    design = _design(result)
+    base, platform = reference.joints(design)
+    distances = []
+    for offset in TASK:
+        joints = reference.world_joints(platform, offset + np.array([0, 0, design[4], 0, 0, 0]))
+        for i, j in itertools.combinations(range(6), 2):
+            distances.append(reference.segment_distance_sampled(base[i], joints[i], base[j], joints[j], count=401))
+    # the sampled distance is an upper bound of the exact one, itself >= gap
+    assert min(distances) >= gap * (1 - 1e-6)
+    assert min(distances) <= gap * 1.01  # the constraint is active
