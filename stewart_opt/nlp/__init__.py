@@ -5,6 +5,25 @@ Imports only from `stewart_opt.model`.
 
 from .costs import COSTS, get_cost
 from .problem import DesignProblem, Gauge, Variable, build_problem
+from .exchange import WorkspaceSolver, WorkspaceSolveResult
+from .pose_constraints import PoseLimits
 from .solve import Solver, SolveResult
+from .workspace_costs import WORKSPACE_COSTS
+from .workspace_problem import WorkspaceProblem, build_workspace_problem
 
-__all__ = ["COSTS", "DesignProblem", "Gauge", "SolveResult", "Solver", "Variable", "build_problem", "get_cost"]
+__all__ = [
+    "COSTS",
+    "WORKSPACE_COSTS",
+    "DesignProblem",
+    "Gauge",
+    "PoseLimits",
+    "SolveResult",
+    "Solver",
+    "Variable",
+    "WorkspaceProblem",
+    "WorkspaceSolveResult",
+    "WorkspaceSolver",
+    "build_problem",
+    "build_workspace_problem",
+    "get_cost",
+]
