@@ -65,6 +65,7 @@ class Facts:
     lengths: list
     three_points: list
     workspace: wr.WorkspaceFacts | None = None
+    constrained: list | None = None
 
 
 def fig4_indices() -> dict:
@@ -174,6 +175,7 @@ def collect(config_path: Path, work_dir: Path) -> Facts:
         three_point_dependence(),
     )
     facts.workspace = workspace_over_grid(facts)
+    facts.constrained = wr.constrained_optima()
     return facts
 
 
@@ -604,6 +606,11 @@ def _workspace_optima(facts: Facts, figures: dict[str, str]) -> list[str]:
     return wr.render_optima(facts.workspace, figures, lines)
 
 
+def _workspace_optimum(facts: Facts) -> list[str]:
+    """Over a workspace (c): the constrained worst-case optimum at growing workspace sizes."""
+    return [] if not facts.constrained else wr.render_constrained(facts.constrained)
+
+
 def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
     """The whole report as Markdown: one section per claim, the choice of T, then the workspace."""
     sections = [
@@ -615,6 +622,7 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
         _three_points(facts),
         _workspace_claim(facts, figures),
         _workspace_optima(facts, figures),
+        _workspace_optimum(facts),
     ]
     return "\n".join(line for section in sections for line in section)
 

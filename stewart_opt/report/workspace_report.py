@@ -8,6 +8,7 @@ is computed here (SVD over the grid, `model.workspace_indices`); nothing holds t
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -370,3 +371,183 @@ def worst_pose_views(rows: Mapping[str, OverWorkspace], path: Path) -> Path:
     figure.subplots_adjust(left=0.02, right=0.96, bottom=0.04, top=0.9, wspace=0.1)
     figure.savefig(path, dpi=100)
     return Path(path)
+
+
+# ---- the workspace optimum under constraints, as the workspace grows ----
+
+#: Limits of the constrained workspace optimum (platform radius 1): every leg's stroke ratio,
+#: the joint angles (degrees) at the base and at the platform, and the base circumradius.
+STROKE_RATIO = 1.6
+JOINT_ANGLE_DEG = (50.0, 60.0)
+BASE_RADIUS_MAX = 2.0
+#: Lower bound on both short sides a2, b2 (platform radius 1): keeps the joints of a pair apart.
+SHORT_SIDE_MIN = 0.2
+#: Workspace sizes of the constrained optimum: factors on the report's workspace.
+SIZES = (0.5, 1.0, 1.5)
+#: Levels per axis of the grid the exchange method verifies on (the report re-checks on GRID_LEVELS).
+EXCHANGE_VERIFY = 3
+#: First start: Fig. 4 (a) with its short sides raised to SHORT_SIDE_MIN.
+FIRST_START = (3.464, SHORT_SIDE_MIN, 1.732, SHORT_SIDE_MIN, 1.732)
+#: A limit counts as active when the optimum is within this (relative) of it.
+ACTIVE_RTOL = 1e-4
+
+
+def constrained_limits():
+    """The PoseLimits of the constrained optimum."""
+    from ..nlp.pose_constraints import PoseLimits
+
+    return PoseLimits(stroke_ratio=STROKE_RATIO, joint_angle_deg=JOINT_ANGLE_DEG, base_radius_max=BASE_RADIUS_MAX)
+
+
+def constrained_workspace(size: float) -> Workspace:
+    """The report's workspace (platform radius 1) times `size`, sampled at its corners and the neutral pose."""
+    unit = np.array([0.0, 0.0, math.sqrt(3.0), 0.0, 0.0])  # platform radius 1
+    return replace(report_workspace(unit), samples="corners", verify_grid=EXCHANGE_VERIFY, scale=size)
+
+
+@dataclass(frozen=True)
+class ConstrainedOptimum:
+    """One worst_condition_number solve under the limits at one workspace size.
+
+    size: factor on the report's workspace; bounded: a2, b2 >= SHORT_SIDE_MIN (else >= 0);
+    start: its label; result: the WorkspaceSolveResult; check: indices of its design on the
+    GRID_LEVELS grid of the workspace; grid_violation: the largest violation of the limits there.
+    """
+
+    size: float
+    bounded: bool
+    start: str
+    result: object
+    check: WorkspaceIndices
+    grid_violation: float
+
+    @property
+    def design(self) -> np.ndarray:
+        return design_vector(self.result.x)
+
+
+def constrained_optimum(size: float, start, start_label: str, bounded: bool = True) -> ConstrainedOptimum:
+    """Minimise the worst cond(M) over `constrained_workspace(size)` under the limits from `start`
+    (5,) by the exchange method, then evaluate the result on the GRID_LEVELS grid."""
+    from ..nlp.exchange import WorkspaceSolver
+    from ..nlp.pose_constraints import total_violation
+    from ..nlp.problem import Variable
+
+    workspace = constrained_workspace(size)
+    lower = {name: SHORT_SIDE_MIN if bounded and name in ("a2", "b2") else 0.0 for name in DESIGN_NAMES}
+    variables = {name: Variable(lower[name]) for name in DESIGN_NAMES}
+    solver = WorkspaceSolver("worst_condition_number", workspace, variables=variables, constraints=constrained_limits())
+    result = solver.solve(design_vector(start), start_label)
+    check = evaluate_over_poses(design_vector(result.x), grid_offsets(workspace, GRID_LEVELS))
+    return ConstrainedOptimum(size, bounded, start_label, result, check, total_violation(constrained_limits(), check))
+
+
+def constrained_optima() -> list[ConstrainedOptimum]:
+    """The bounded optimum at each size of SIZES, each from the previous size's optimum (the first
+    from FIRST_START), then the optimum without the short-side bound at size 1 from the bounded one."""
+    rows: list[ConstrainedOptimum] = []
+    start, label = FIRST_START, "Fig. 4 (a), short sides 0.2"
+    for size in SIZES:
+        rows.append(constrained_optimum(size, start, label))
+        if rows[-1].result.success:
+            start, label = rows[-1].design, f"optimum at size {size:g}"
+    at_one = next((row for row in rows if row.size == 1.0 and row.result.success), None)
+    if at_one is not None:
+        rows.append(constrained_optimum(1.0, at_one.design, "bounded optimum at size 1", bounded=False))
+    return rows
+
+
+def active_limits(row: ConstrainedOptimum) -> list[str]:
+    """The limits (and short-side bounds) the optimum sits on, measured on the grid."""
+    check, design = row.check, row.design
+    active = []
+    if np.max(check.stroke_ratio) >= STROKE_RATIO * (1 - ACTIVE_RTOL):
+        active.append(f"stroke ratio {STROKE_RATIO:g}")
+    if check.max_base_angle_deg >= JOINT_ANGLE_DEG[0] * (1 - ACTIVE_RTOL):
+        active.append(f"base angle {JOINT_ANGLE_DEG[0]:g} deg")
+    if check.max_platform_angle_deg >= JOINT_ANGLE_DEG[1] * (1 - ACTIVE_RTOL):
+        active.append(f"platform angle {JOINT_ANGLE_DEG[1]:g} deg")
+    if check.base_radius >= BASE_RADIUS_MAX * (1 - ACTIVE_RTOL):
+        active.append(f"base radius {BASE_RADIUS_MAX:g}")
+    bound = SHORT_SIDE_MIN if row.bounded else 0.0
+    for name, value in (("a2", design[1]), ("b2", design[3])):
+        if value <= bound + ACTIVE_RTOL * max(bound, 1.0):
+            active.append(f"{name} = {bound:g}")
+    return active
+
+
+def collapsed(row: ConstrainedOptimum) -> bool:
+    """Whether both short sides are 0: a 3-3 platform, its legs meeting in pairs at the joints."""
+    return bool(row.design[1] <= 1e-6 and row.design[3] <= 1e-6)
+
+
+def full_design_text(design) -> str:
+    """A design with 10 significant digits, as `evaluate --design` takes it."""
+    return ",".join(f"{n}={v:.10g}" for n, v in zip(DESIGN_NAMES, design_vector(design)))
+
+
+def render_constrained(rows: Sequence[ConstrainedOptimum]) -> list[str]:
+    """Markdown lines of the constrained workspace optimum and its change with the workspace size."""
+    unit = report_workspace(np.array([0.0, 0.0, math.sqrt(3.0), 0.0, 0.0]))
+    half = unit.translation["x"][1]
+    sizes = ", ".join(f"{s:g} (+-{s * half:g} R, +-{s * ROTATION_DEG:g} deg)" for s in SIZES)
+    lines = [
+        "### The workspace optimum under constraints, and how it moves as the workspace grows",
+        "",
+        "Minimising `worst_condition_number` (the largest cond(M) over the samples) by the exchange method, with",
+        f"every leg's stroke ratio <= {STROKE_RATIO:g}, the legs within {JOINT_ANGLE_DEG[0]:g} deg of the base normal "
+        f"and {JOINT_ANGLE_DEG[1]:g} deg of the platform normal, the base circumradius <= {BASE_RADIUS_MAX:g} and the "
+        f"short sides a2, b2 >= {SHORT_SIDE_MIN:g} (platform radius 1). Samples: the 2^6 corners of the workspace and "
+        f"the neutral pose; verify grid: {EXCHANGE_VERIFY} levels per axis. Workspace sizes, as factors on the one "
+        f"above: {sizes}. Each size starts from the previous optimum; each result is re-checked on the "
+        f"{GRID_LEVELS}-level grid of its workspace (columns from 'on the grid' on).",
+        "",
+        "| size | a2, b2 >= | start | IPOPT status | success | exchange rounds | worst cond(M), samples | on the grid "
+        "| stroke ratio | base angle (deg) | platform angle (deg) | base radius | leg clearance | limit violation "
+        "| design |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        r, c = row.result, row.check
+        lines.append(
+            f"| {row.size:g} | {SHORT_SIDE_MIN if row.bounded else 0:g} | {row.start} | {r.status} | "
+            f"{'yes' if r.success else 'no'} | {r.exchange_rounds} | {_g(r.fun, 8)} | {_g(c.worst_cond_M, 8)} | "
+            f"{_g(float(np.max(c.stroke_ratio)), 6)} | {_g(c.max_base_angle_deg, 6)} | "
+            f"{_g(c.max_platform_angle_deg, 6)} | {_g(c.base_radius, 6)} | {_g(c.min_clearance, 4)} | "
+            f"{_g(row.grid_violation, 2)} | {full_design_text(row.design)} |"
+        )
+    bounded = [row for row in rows if row.bounded and row.result.success]
+    lines.append("")
+    for row in rows:
+        lines.append(
+            f"- size {row.size:g}{'' if row.bounded else ', no short-side bound'}: active limits "
+            + (", ".join(active_limits(row)) or "none")
+            + "."
+        )
+    if len(bounded) >= 2:
+        first, last = bounded[0], bounded[-1]
+        lines += [
+            "",
+            f"As the workspace grows from size {first.size:g} to {last.size:g} the worst cond(M) on the grid goes "
+            f"from {_g(first.check.worst_cond_M, 5)} to {_g(last.check.worst_cond_M, 5)}, zp from "
+            f"{_g(first.design[4], 4)} to {_g(last.design[4], 4)}, the base radius from "
+            f"{_g(first.check.base_radius, 4)} to {_g(last.check.base_radius, 4)}, a1 from {_g(first.design[0], 4)} "
+            f"to {_g(last.design[0], 4)} and b1 "
+            f"from {_g(first.design[2], 4)} to {_g(last.design[2], 4)}.",
+        ]
+    free = next((row for row in rows if not row.bounded), None)
+    reference_row = next((row for row in bounded if row.size == 1.0), None)
+    if free is not None and reference_row is not None:
+        shape = (
+            "both short sides go to 0: the joint pairs merge into a 3-3 platform whose legs meet at the joints "
+            f"(leg clearance {_g(free.check.min_clearance, 3)})"
+            if collapsed(free)
+            else f"the short sides end at a2 = {_g(free.design[1], 4)}, b2 = {_g(free.design[3], 4)}"
+        )
+        lines.append(
+            f"Without the short-side bound (size 1) {shape}, at a worst cond(M) of {_g(free.check.worst_cond_M, 5)} "
+            f"against {_g(reference_row.check.worst_cond_M, 5)} with it"
+            + (": the bound is what keeps the joints of a pair apart." if collapsed(free) else ".")
+        )
+    lines.append("")
+    return lines

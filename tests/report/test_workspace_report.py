@@ -178,3 +178,119 @@ def test_figures_are_written(facts, tmp_path):
     views = wr.worst_pose_views(drawn, tmp_path / "worst.png")
     for path in (maps, views):
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# ---- the constrained optimum: read from the committed report (full-precision designs), checked here ----
+
+
+def constrained_rows() -> list[dict]:
+    """The rows of the constrained-optimum table of docs/reproduction.md, as numbers."""
+    text = (ROOT / "docs" / "reproduction.md").read_text()
+    section = text.split("### The workspace optimum under constraints")[1]
+    rows = []
+    for line in section.splitlines():
+        if not line.startswith("| ") or "a1=" not in line:
+            continue
+        cells = [cell.strip() for cell in line.strip("|").split("|")]
+        design = np.array([float(item.split("=")[1]) for item in cells[14].split(",")])
+        rows.append(
+            {
+                "size": float(cells[0]),
+                "short_min": float(cells[1]),
+                "success": cells[4] == "yes",
+                "samples_cond": float(cells[6]),
+                "grid_cond": float(cells[7]),
+                "design": design,
+                "line": line,
+            }
+        )
+    return rows
+
+
+def sized_offsets(size: float, levels: int) -> np.ndarray:
+    """The report's workspace times `size` (platform radius 1), as a grid built here."""
+    shifts = np.linspace(-wr.TRANSLATION_RB * size, wr.TRANSLATION_RB * size, levels)
+    angles = np.radians(np.linspace(-wr.ROTATION_DEG * size, wr.ROTATION_DEG * size, levels))
+    return np.array(list(itertools.product(shifts, shifts, shifts, angles, angles, angles)))
+
+
+def corners(size: float) -> np.ndarray:
+    return np.vstack([np.zeros((1, 6)), sized_offsets(size, 2)])
+
+
+def limits_hold(ref, design, rtol=1e-6) -> bool:
+    stroke = ref["lengths"].max(axis=0) / ref["lengths"].min(axis=0)
+    return bool(
+        stroke.max() <= wr.STROKE_RATIO * (1 + rtol)
+        and ref["base_angle"].max() <= wr.JOINT_ANGLE_DEG[0] * (1 + rtol)
+        and ref["platform_angle"].max() <= wr.JOINT_ANGLE_DEG[1] * (1 + rtol)
+        and reference.hexagon(design[0], design[1])[0] <= wr.BASE_RADIUS_MAX * (1 + rtol)
+    )
+
+
+def test_constrained_optima_in_the_report_against_reference():
+    rows = constrained_rows()
+    bounded = [row for row in rows if row.get("short_min") == wr.SHORT_SIDE_MIN]
+    assert [row["size"] for row in bounded] == list(wr.SIZES)
+    assert all(row["success"] for row in rows)
+    for row in rows:
+        design = row["design"]
+        assert reference.hexagon(design[2], design[3])[0] == pytest.approx(1.0, abs=1e-8)  # the gauge
+        grid = reference_over(design, sized_offsets(row["size"], wr.GRID_LEVELS))
+        at_corners = reference_over(design, corners(row["size"]))
+        # the printed values are rounded to 8 digits, the designs to 10
+        assert grid["cond"].max() == pytest.approx(row["grid_cond"], rel=1e-7)
+        assert at_corners["cond"].max() == pytest.approx(row["samples_cond"], rel=1e-7)
+        assert limits_hold(grid, design)
+        assert min(design[1], design[3]) >= row["short_min"] - 1e-9
+    # the optimum moves as the workspace grows: every size is worse conditioned and has a higher platform
+    worst = [reference_over(r["design"], sized_offsets(r["size"], 3))["cond"].max() for r in bounded]
+    assert worst == sorted(worst) and worst[0] < worst[-1]
+    heights = [r["design"][4] for r in bounded]
+    assert heights == sorted(heights) and heights[0] < heights[-1]
+    text = (ROOT / "docs" / "reproduction.md").read_text()
+    for first, last in ((bounded[0], bounded[-1]),):
+        assert f"zp from {first['design'][4]:.4g} to {last['design'][4]:.4g}" in text
+
+
+def test_without_the_short_side_bound_the_joints_merge_in_pairs():
+    rows = constrained_rows()
+    free = [row for row in rows if row["short_min"] == 0.0]
+    assert len(free) == 1
+    design = free[0]["design"]
+    base, platform = reference.joints(design)
+    merged = all(
+        min(np.linalg.norm(points[i] - points[j]) for i, j in itertools.combinations(range(6), 2)) <= 1e-6
+        for points in (base, platform)
+    )
+    bounded = next(row for row in rows if row["size"] == 1.0 and row["short_min"] == wr.SHORT_SIDE_MIN)
+    better = (
+        reference_over(design, corners(1.0))["cond"].max()
+        < reference_over(bounded["design"], corners(1.0))["cond"].max()
+    )
+    text = (ROOT / "docs" / "reproduction.md").read_text()
+    assert merged and better
+    assert ("the joint pairs merge into a 3-3 platform" in text) == merged
+
+
+def test_bounded_optimum_is_a_local_minimum_on_its_samples():
+    """No feasible random perturbation (about 1e-3) of the size-1 optimum lowers the worst cond(M)
+    over its samples, by the reference model. The short sides only grow (they sit on their bound);
+    b1 follows from the gauge, platform radius 1."""
+    row = next(r for r in constrained_rows() if r["size"] == 1.0 and r["short_min"] == wr.SHORT_SIDE_MIN)
+    design, poses = row["design"], corners(1.0)
+    value = reference_over(design, poses)["cond"].max()
+    rng = np.random.default_rng(1)
+    feasible, best = 0, np.inf
+    for _ in range(120):
+        step = 1e-3 * rng.standard_normal(5)
+        a1, a2, b2, zp = design[0] * (1 + step[0]), design[1] + abs(step[1]), design[3] + abs(step[3]), design[4]
+        zp *= 1 + step[4]
+        b1 = (-b2 + np.sqrt(12.0 - 3.0 * b2**2)) / 2.0  # b1^2 + b1 b2 + b2^2 = 3
+        trial = np.array([a1, a2, b1, b2, zp])
+        ref = reference_over(trial, poses)
+        if limits_hold(ref, trial, rtol=0.0):
+            feasible += 1
+            best = min(best, ref["cond"].max())
+    assert feasible >= 10
+    assert best >= value * (1 - 1e-6)
