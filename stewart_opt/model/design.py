@@ -27,11 +27,20 @@ def design_vector(design: Mapping[str, float] | Sequence[float]) -> np.ndarray:
         if extra:
             raise ValueError(f"design has unknown keys {', '.join(extra)}; expected {', '.join(DESIGN_NAMES)}")
         values = [design[name] for name in DESIGN_NAMES]
+    elif isinstance(design, (str, bytes)) or not isinstance(design, (Sequence, np.ndarray)):
+        raise ValueError(
+            f"design must be a sequence of {len(DESIGN_NAMES)} numbers or a mapping, got {type(design).__name__}"
+        )
     else:
         values = list(design)
         if len(values) != len(DESIGN_NAMES):
             raise ValueError(f"design needs {len(DESIGN_NAMES)} values ({', '.join(DESIGN_NAMES)}), got {len(values)}")
-    vector = np.asarray(values, dtype=float)
+    try:
+        vector = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"design values must be numbers, got {str(values)[:200]}") from None
+    if vector.shape != (len(DESIGN_NAMES),):
+        raise ValueError(f"design values must be numbers, got {str(values)[:200]}")
     if not np.all(np.isfinite(vector)):
         raise ValueError(f"design values must be finite numbers, got {values}")
     return vector

@@ -11,6 +11,7 @@ whatever the user's unit; M does not change under that scaling, and J's L is sca
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -36,6 +37,11 @@ class Variable:
     upper: float = DEFAULT_UPPER
 
     def __post_init__(self):
+        for bound in (self.lower, self.upper):
+            if isinstance(bound, bool) or not isinstance(bound, (int, float, np.floating, np.integer)):
+                raise ValueError(f"bounds must be numbers, got {bound!r}"[:200])
+            if math.isnan(bound):
+                raise ValueError("bounds must not be NaN")
         if not self.lower >= 0.0:
             raise ValueError(f"lower bound must be >= 0 (Eq. 16), got {self.lower}")
         if not self.lower <= self.upper:
@@ -193,6 +199,9 @@ def build_problem(
     unknown = sorted(set(variables) - set(DESIGN_NAMES))
     if unknown:
         raise ValueError(f"unknown design variables {', '.join(unknown)}; valid: {', '.join(DESIGN_NAMES)}")
+    wrong = sorted(name for name, v in variables.items() if not isinstance(v, Variable))
+    if wrong:
+        raise ValueError(f"variables {', '.join(wrong)} must be Variable(lower, upper) (lower == upper fixes one)")
     free = [name for name in DESIGN_NAMES if not variables[name].fixed]
     if not free:
         raise ValueError("all design variables are fixed: nothing to optimise")
