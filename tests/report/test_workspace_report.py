@@ -249,8 +249,7 @@ def test_constrained_optima_in_the_report_against_reference():
     heights = [r["design"][4] for r in bounded]
     assert heights == sorted(heights) and heights[0] < heights[-1]
     text = (ROOT / "docs" / "reproduction.md").read_text()
-    for first, last in ((bounded[0], bounded[-1]),):
-        assert f"zp from {first['design'][4]:.4g} to {last['design'][4]:.4g}" in text
+    assert f"zp from {heights[0]:.4g} to {heights[-1]:.4g}" in text
 
 
 def test_without_the_short_side_bound_the_joints_merge_in_pairs():
