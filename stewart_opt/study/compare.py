@@ -15,7 +15,8 @@ import numpy as np
 
 from ..model.design import DESIGN_NAMES
 from ..model.indices import evaluate_design
-from ..nlp.costs import COSTS, get_cost
+from ..nlp.costs import COSTS
+from ..nlp.workspace_costs import lookup_cost
 from .records import best_records
 from .summary import SAME_VALUE_RTOL, same_value
 
@@ -72,7 +73,7 @@ def _clusters(records: list[dict], same) -> list[list[dict]]:
 
 def group_optima(records: list[dict], cost: str) -> list[OptimumGroup]:
     """Distinct optima of `cost` among its successful records, best value first."""
-    rule = get_cost(cost)
+    rule = lookup_cost(cost)
     mine = [r for r in records if r["cost"] == cost and r["success"] and r["sigma_M"] is not None]
     mine.sort(key=lambda r: r["objective"], reverse=rule.sense == "maximise")
     groups = []
@@ -103,6 +104,8 @@ def compare(records: list[dict], costs: list[str]) -> dict:
         for second in costs:
             if first == second or not groups[first] or not groups[second]:
                 continue
+            if second not in groups[first][0].values[0]:
+                continue  # a workspace cost: its value at another design needs the workspace's poses
             best_of_second = groups[second][0].value
             value_there = groups[first][0].values[0][second]
             pairs.append(
@@ -112,7 +115,7 @@ def compare(records: list[dict], costs: list[str]) -> dict:
                     "holds": value_there is not None
                     and (
                         same_value(value_there, best_of_second, SAME_VALUE_RTOL)
-                        or get_cost(second).better(value_there, best_of_second)
+                        or lookup_cost(second).better(value_there, best_of_second)
                     ),
                     "value_there": value_there,
                     "best_value": best_of_second,

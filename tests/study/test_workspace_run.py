@@ -10,6 +10,7 @@ import reference
 
 from stewart_opt import load_config, run
 from stewart_opt.model.design import DESIGN_NAMES
+from stewart_opt.study.compare import compare
 from stewart_opt.study.summary import format_table, summarise
 
 CONFIG = Path(__file__).parents[2] / "configs" / "workspace_demo.yaml"
@@ -112,3 +113,14 @@ def test_summary_reads_workspace_records(demo):
     # the worst cond over the samples is at least the mean, so 1 / worst <= mean of 1 / cond
     assert 1.0 / worst["objective"] <= index["objective"] + 1e-9
     assert math.isfinite(worst["objective"])
+
+
+def test_compare_groups_workspace_optima(demo):
+    config, records, _ = demo
+    result = compare(records, list(config.costs))
+    for cost in config.costs:
+        groups = result["groups"][cost]
+        assert groups, cost
+        successes = [r["objective"] for r in records if r["cost"] == cost and r["success"]]
+        best = min(successes) if cost == "worst_condition_number" else max(successes)
+        assert groups[0]["value"] == best
