@@ -13,8 +13,6 @@ def cmd_bench(args) -> int:
         return _cmd_cluster(args)
     if getattr(args, "front", False):
         return _cmd_front(args)
-    if getattr(args, "front", False):
-        return _cmd_front(args)
     if args.workspace or args.scaling:
         return _cmd_workspace(args)
     from ..report.bench import benchmark, format_report
@@ -44,17 +42,6 @@ def _cmd_workspace(args) -> int:
     print(format_workspace(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=1))
-    return EXIT_OK
-
-
-def _cmd_front(args) -> int:
-    # the worst-cond(M) / stroke-ratio front: epsilon-constraint with IPOPT against NSGA-II, alone
-    from ..report.front_bench import format_front, front_benchmark
-
-    entry = front_benchmark(seed=args.seed)
-    print(format_front(entry))
-    if args.json:
-        Path(args.json).write_text(json.dumps({"front": entry}, indent=1))
     return EXIT_OK
 
 
@@ -106,9 +93,6 @@ def add_parser(commands) -> None:
     )
     bench_cmd.add_argument(
         "--scaling-grids", default="3,4,5", help="grid levels of the scaling study after the corners [3,4,5]"
-    )
-    bench_cmd.add_argument(
-        "--front", action="store_true", help="only: a trade-off front, epsilon-constraint (IPOPT) against NSGA-II"
     )
     bench_cmd.add_argument(
         "--front", action="store_true", help="only: a trade-off front, epsilon-constraint (IPOPT) against NSGA-II"
