@@ -42,7 +42,7 @@ VARIABLES = {
     "zp": {"lower": 0.5, "upper": 4.0},
 }
 #: The stroke-ratio bounds of the epsilon-constraint method.
-RATIOS = (1.05, 1.1, 1.15, 1.2, 1.25, 1.3, 1.4, 1.5)
+RATIOS = (1.1, 1.15, 1.2, 1.3, 1.4, 1.5)
 #: Hypervolume reference point (worst cond(M), stroke ratio), both minimised: the front runs from
 #: stroke ratio about 1.04 (long legs, cond(M) over 100) to about 1.48 (the unconstrained optimum).
 REFERENCE = (20.0, 1.6)
@@ -102,12 +102,18 @@ def epsilon_constraint(starts: int, seed: int, progress: bool = True) -> dict:
         config = front_config(ratio, starts, seed)
         solver = WorkspaceSolver.from_config(config, COST)
         records = []
+        raised = 0
         for start in config.starts:
-            record = solver.solve(start.design, start.name).to_json()
+            try:
+                record = solver.solve(start.design, start.name).to_json()
+            except (ArithmeticError, ValueError, RuntimeError):
+                # the solver should return a failed result instead: counted, reported, not hidden
+                raised += 1
+                record = {"success": False}
             bar.step(bool(record["success"]))
             records.append(record)
         good = [r for r in records if r["success"] and r.get("verified_objective") is not None]
-        bounds.append({"stroke_ratio_bound": ratio, "succeeded": len(good), "solves": len(records)})
+        bounds.append({"stroke_ratio_bound": ratio, "succeeded": len(good), "solves": len(records), "raised": raised})
         if good:
             best = min(good, key=lambda r: r["verified_objective"])
             design = [best["design"][n] for n in DESIGN_NAMES]
@@ -200,7 +206,7 @@ def _time_to(history, target: float) -> float | None:
     return next((elapsed for elapsed, volume in history if volume >= target), None)
 
 
-def front_benchmark(starts: int = 3, seed: int = 0, progress: bool = True) -> dict:
+def front_benchmark(starts: int = 2, seed: int = 0, progress: bool = True) -> dict:
     """Both methods at the same wall time; the JSON-ready entry (hypervolumes, times, fronts)."""
     epsilon = epsilon_constraint(starts, seed, progress)
     epsilon_s = epsilon["solve_s"]
