@@ -365,7 +365,8 @@ class WorkspaceSolver:
         verified_values = self._cost_values(design, everything)
         verified = cost.value(*verified_values)
         indices = self._indices(design, everything)
-        violation = max(0.0, *violations(limits, indices)[1], violations(limits, indices)[0])
+        design_violation, pose_violation = violations(limits, indices)
+        violation = max(0.0, design_violation, float(np.max(pose_violation)))
         if cost.worst_case:
             per_pose = cost.pose_value(*verified_values)
             worst = int(np.argmax(per_pose) if cost.sense == "minimise" else np.argmin(per_pose))

@@ -146,6 +146,7 @@ def constrained_results():
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cost", list(REFERENCE_COSTS))
 def test_successful_results_satisfy_their_constraints_on_a_denser_grid(constrained_results, cost):
     results = constrained_results[cost]
@@ -159,10 +160,15 @@ def test_successful_results_satisfy_their_constraints_on_a_denser_grid(constrain
 
 
 def test_an_infeasible_constraint_set_is_a_result_not_a_crash():
-    # legs cannot stay within a 1 % stroke over +-0.15 in z when zp <= 1
+    # legs cannot stay within a 1 % stroke over the task poses' 0.2 in z when zp <= 1
     bounds = BOUNDS | {"zp": Variable(0.5, 1.0), "a1": Variable(0.5, 1.5)}
     solver = WorkspaceSolver(
-        "worst_condition_number", BOX, variables=bounds, constraints=PoseLimits(stroke_ratio=1.01), max_rounds=1
+        "worst_condition_number",
+        samples=TASK,
+        variables=bounds,
+        constraints=PoseLimits(stroke_ratio=1.01),
+        ipopt_options={"max_iter": 150},
+        max_rounds=1,
     )
     result = solver.solve(STARTS[2], "infeasible")
     record = result.to_json()
