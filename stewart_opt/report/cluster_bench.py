@@ -15,12 +15,27 @@ import numpy as np
 
 from ..study.sweep import Sweep, parse_sweep, run_sweep
 
-#: The benchmark sweep: 4 grid points x 2 costs x 30 starts = 240 solves (cond(M) and sigma_min(M),
-#: the two slower costs, tens of milliseconds or more per solve).
+#: The benchmark sweep: the conditioning index over a small workspace (its 9 corners, verified on
+#: a 27-pose grid) at 4 scales x 60 starts = 240 solves of about a tenth of a second each.
 SWEEP = {
     "name": "cluster_bench",
-    "base": {"costs": ["condition_number", "min_singular_value"], "random_starts": {"count": 30, "seed": 0}},
-    "grid": {"variables.a2.lower": [0.0, 0.3], "variables.zp.upper": [0.8, 10.0]},
+    "base": {
+        "costs": ["conditioning_index"],
+        "variables": {
+            "a1": {"lower": 0.5, "upper": 4.0},
+            "a2": {"lower": 0.2, "upper": 4.0},
+            "b1": {"lower": 0.5, "upper": 4.0},
+            "b2": {"lower": 0.2, "upper": 4.0},
+            "zp": {"lower": 0.5, "upper": 4.0},
+        },
+        "workspace": {
+            "translation": {"z": [-0.1, 0.1]},
+            "rotation_deg": {"roll": [-5, 5], "yaw": [-5, 5]},
+            "verify": {"grid": 3},
+        },
+        "random_starts": {"count": 60, "seed": 0, "low": 0.6, "high": 2.0},
+    },
+    "grid": {"workspace.scale": [0.5, 1.0, 1.5, 2.0]},
 }
 
 
