@@ -16,7 +16,7 @@ import numpy as np
 from ..study.sweep import Sweep, parse_sweep, run_sweep
 
 #: The benchmark sweep: the conditioning index over a small workspace (its 9 corners, verified on
-#: a 27-pose grid) at 4 scales x 60 starts = 240 solves of about a tenth of a second each.
+#: a 27-pose grid) at 4 scales x 60 starts = 240 solves of a tenth of a second or more each.
 SWEEP = {
     "name": "cluster_bench",
     "base": {
