@@ -222,6 +222,14 @@ def _formulate_conditioning_index(pose_blocks):
     return collector.build(-ca.sum1(us) / n, initial)
 
 
+def _exp_or_inf(value: float) -> float:
+    """exp(value), inf where it overflows: a diverged iterate is a result to record, not a crash."""
+    try:
+        return math.exp(value)
+    except OverflowError:
+        return math.inf
+
+
 def _inverse_condition(cond: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(cond), 1.0 / np.asarray(cond, dtype=float), 0.0)
 
@@ -236,7 +244,7 @@ WORKSPACE_COST_FORMS: dict[str, WorkspaceCost] = {
             lambda cond, sigma: float(np.max(cond)),
             lambda cond, sigma: np.asarray(cond, dtype=float),
             _formulate_worst_condition,
-            lambda f: math.exp(f / 2),  # f = log cond^2
+            lambda f: _exp_or_inf(f / 2),  # f = log cond^2
         ),
         WorkspaceCost(
             "worst_min_singular_value",
@@ -245,7 +253,7 @@ WORKSPACE_COST_FORMS: dict[str, WorkspaceCost] = {
             lambda cond, sigma: float(np.min(sigma)),
             lambda cond, sigma: np.asarray(sigma, dtype=float),
             _formulate_worst_min_sigma,
-            lambda f: math.exp(-f / 2),
+            lambda f: _exp_or_inf(-f / 2),
         ),
         WorkspaceCost(
             "conditioning_index",
