@@ -38,7 +38,7 @@ def _cmd_workspace(args) -> int:
         grids = ()
     if not grids or min(grids) < 2:
         raise ConfigError("bench", "--scaling-grids", f"comma-separated grid levels >= 2, got {args.scaling_grids!r}")
-    report = workspace_benchmark(args.workspace, args.starts, args.seed, args.scaling, grids)
+    report = workspace_benchmark(args.workspace, args.starts, args.seed, args.scaling, grids, args.scaling_time_limit)
     print(format_workspace(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=1))
@@ -93,6 +93,9 @@ def add_parser(commands) -> None:
     )
     bench_cmd.add_argument(
         "--scaling-grids", default="3,4,5", help="grid levels of the scaling study after the corners [3,4,5]"
+    )
+    bench_cmd.add_argument(
+        "--scaling-time-limit", type=float, help="seconds per scaling size; a slower one ends the study [none]"
     )
     bench_cmd.add_argument(
         "--front", action="store_true", help="only: a trade-off front, epsilon-constraint (IPOPT) against NSGA-II"

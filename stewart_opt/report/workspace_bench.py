@@ -14,6 +14,7 @@ import math
 import os
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import replace
 
@@ -182,9 +183,13 @@ def scaling_child(config_path: str, samples: str, count: int | None, seed: int) 
     return entry
 
 
-def scaling_study(config_path: str, count: int | None, seed: int, grids=SCALING_GRIDS) -> list[dict]:
+def scaling_study(
+    config_path: str, count: int | None, seed: int, grids=SCALING_GRIDS, time_limit_s: float | None = None
+) -> list[dict]:
     """The corners, then grids of `grids` levels, each in a fresh child process: median IPOPT
-    time per solve, peak memory, and both as ratios to the corners."""
+    time per solve, peak memory, and both as ratios to the corners. A child that fails or runs
+    past `time_limit_s` ends the study with a row saying so (its peak memory is kept)."""
+    config = load_config(config_path)
     rows = []
     for label, samples in [("corners", "corners")] + [(f"grid {g}", {"grid": g}) for g in grids]:
         arguments = [sys.executable, "-m", __name__, config_path, json.dumps(samples), str(seed)]
@@ -192,25 +197,38 @@ def scaling_study(config_path: str, count: int | None, seed: int, grids=SCALING_
             arguments.append(str(count))
         began = time.perf_counter()
         child = subprocess.Popen(arguments, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        timer = threading.Timer(time_limit_s, child.kill) if time_limit_s else None
+        if timer:
+            timer.start()
         out = child.stdout.read()
         _, status, usage = os.wait4(child.pid, 0)
+        if timer:
+            timer.cancel()
+        row = {"samples": label, "wall_s": time.perf_counter() - began, "peak_rss_mb": usage.ru_maxrss / 1024.0}
         if os.waitstatus_to_exitcode(status) != 0:
-            raise RuntimeError(f"scaling child failed for samples {label}")
-        entry = json.loads(out)
-        rows.append(
-            {"samples": label, "wall_s": time.perf_counter() - began, "peak_rss_mb": usage.ru_maxrss / 1024.0} | entry
-        )
+            poses = len(sample_offsets(replace(config.workspace, samples=samples)))
+            killed = time_limit_s and row["wall_s"] >= time_limit_s
+            reason = f"stopped after {time_limit_s:g} s" if killed else "the child process failed"
+            rows.append(row | {"poses": poses, "finished": False, "reason": reason, "costs": {}})
+            break
+        rows.append(row | {"finished": True} | json.loads(out))
     base = rows[0]
     for row in rows:
         row["pose_ratio"] = row["poses"] / base["poses"]
-        row["time_ratio"] = {
-            c: row["costs"][c]["median_time_s"] / base["costs"][c]["median_time_s"] for c in row["costs"]
-        }
+        if row["finished"] and base["finished"]:
+            row["time_ratio"] = {
+                c: row["costs"][c]["median_time_s"] / base["costs"][c]["median_time_s"] for c in row["costs"]
+            }
     return rows
 
 
 def workspace_benchmark(
-    config_path: str, starts: int | None = None, seed: int = 0, scaling: bool = False, grids=SCALING_GRIDS
+    config_path: str,
+    starts: int | None = None,
+    seed: int = 0,
+    scaling: bool = False,
+    grids=SCALING_GRIDS,
+    time_limit_s: float | None = None,
 ) -> dict:
     """The comparison (and with `scaling` the scaling study over `grids`) of the config at `config_path`."""
     config = load_config(config_path)
@@ -226,7 +244,7 @@ def workspace_benchmark(
         "comparison": workspace_comparison(config, start_designs, names),
     }
     if scaling:
-        report["scaling"] = scaling_study(str(config_path), starts, seed, grids)
+        report["scaling"] = scaling_study(str(config_path), starts, seed, grids, time_limit_s)
     return report
 
 
@@ -254,6 +272,12 @@ def format_workspace(report: dict) -> str:
             lines.append(f"  baseline: {entry['baseline']}")
         lines.append("")
     for row in report.get("scaling", []):
+        if not row["finished"]:
+            lines.append(
+                f"scaling {row['samples']:>7}: {row['poses']:6d} poses ({row['pose_ratio']:.0f}x), not finished: "
+                f"{row['reason']} (peak {row['peak_rss_mb']:.0f} MB)"
+            )
+            continue
         costs = ", ".join(
             f"{c} {v['median_time_s'] * 1e3:.1f} ms ({row['time_ratio'][c]:.2f}x)" for c, v in row["costs"].items()
         )
