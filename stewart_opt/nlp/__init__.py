@@ -4,9 +4,9 @@ Imports only from `stewart_opt.model`.
 """
 
 from .costs import COSTS, get_cost
-from .problem import DesignProblem, Gauge, Variable, build_problem
 from .exchange import WorkspaceSolver, WorkspaceSolveResult
 from .pose_constraints import PoseLimits
+from .problem import DesignProblem, Gauge, Variable, build_problem
 from .solve import Solver, SolveResult
 from .workspace_costs import WORKSPACE_COSTS
 from .workspace_problem import WorkspaceProblem, build_workspace_problem

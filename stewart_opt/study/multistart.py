@@ -15,8 +15,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..nlp.problem import build_problem
 from ..nlp.exchange import WorkspaceSolver
+from ..nlp.problem import build_problem
 from ..nlp.solve import Solver
 from ..nlp.workspace_costs import WORKSPACE_COSTS
 from .config import RunConfig, Start
