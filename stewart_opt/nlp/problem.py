@@ -176,6 +176,28 @@ def _design_expression(free: list[str], p_design):
     return design, ca.vertcat(*[symbols[name] for name in free])
 
 
+def resolve_variables(variables: dict[str, Variable] | None, gauge: Gauge) -> tuple[dict[str, Variable], list[str]]:
+    """All five variables (unnamed ones [0, 10]) and the names of the free ones; ValueError for a
+    bad name or type, nothing free, or a gauge that conflicts with a fixed non-zero length."""
+    variables = {name: Variable() for name in DESIGN_NAMES} | dict(variables or {})
+    unknown = sorted(set(variables) - set(DESIGN_NAMES))
+    if unknown:
+        raise ValueError(f"unknown design variables {', '.join(unknown)}; valid: {', '.join(DESIGN_NAMES)}")
+    wrong = sorted(name for name, v in variables.items() if not isinstance(v, Variable))
+    if wrong:
+        raise ValueError(f"variables {', '.join(wrong)} must be Variable(lower, upper) (lower == upper fixes one)")
+    free = [name for name in DESIGN_NAMES if not variables[name].fixed]
+    if not free:
+        raise ValueError("all design variables are fixed: nothing to optimise")
+    scale_fixers = [name for name in DESIGN_NAMES if variables[name].fixed and variables[name].lower > 0]
+    if gauge.kind != "none" and scale_fixers:
+        raise ValueError(
+            f"gauge {gauge.kind} conflicts with fixed non-zero {', '.join(scale_fixers)} (the scale is already "
+            "fixed): use gauge: none"
+        )
+    return variables, free
+
+
 def build_problem(
     cost_name: str,
     variables: dict[str, Variable] | None = None,
@@ -195,22 +217,7 @@ def build_problem(
         raise ValueError(f"unknown jacobian '{jacobian}'; valid: {', '.join(JACOBIANS)}")
     if jacobian == "J" and length is not None and gauge.kind != "none":
         raise ValueError("a fixed characteristic length L fixes the scale of J: use gauge none")
-    variables = {name: Variable() for name in DESIGN_NAMES} | dict(variables or {})
-    unknown = sorted(set(variables) - set(DESIGN_NAMES))
-    if unknown:
-        raise ValueError(f"unknown design variables {', '.join(unknown)}; valid: {', '.join(DESIGN_NAMES)}")
-    wrong = sorted(name for name, v in variables.items() if not isinstance(v, Variable))
-    if wrong:
-        raise ValueError(f"variables {', '.join(wrong)} must be Variable(lower, upper) (lower == upper fixes one)")
-    free = [name for name in DESIGN_NAMES if not variables[name].fixed]
-    if not free:
-        raise ValueError("all design variables are fixed: nothing to optimise")
-    scale_fixers = [name for name in DESIGN_NAMES if variables[name].fixed and variables[name].lower > 0]
-    if gauge.kind != "none" and scale_fixers:
-        raise ValueError(
-            f"gauge {gauge.kind} conflicts with fixed non-zero {', '.join(scale_fixers)} (the scale is already "
-            "fixed): use gauge: none"
-        )
+    variables, free = resolve_variables(variables, gauge)
 
     scale = reference_length(variables, free, gauge)
     scaled_length = None if length is None else length / scale

@@ -24,7 +24,7 @@ from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
 from ..model.three_points import ThreePoints
 from .costs import SymbolicBlock
 from .pose_constraints import PoseLimits, constraint_rows
-from .problem import JACOBIANS, DesignProblem, Gauge, Variable, _design_expression, reference_length
+from .problem import JACOBIANS, DesignProblem, Gauge, Variable, _design_expression, reference_length, resolve_variables
 from .workspace_costs import WorkspaceCost, get_workspace_cost
 
 #: Offsets below this (length or radian) count as zero when deciding whether a pose keeps the
@@ -179,19 +179,7 @@ def build_workspace_problem(
     constraint_offsets = offsets if constraint_offsets is None else np.array(constraint_offsets, dtype=float)
     constraint_offsets = constraint_offsets.reshape(-1, 6)
     limits = constraints if isinstance(constraints, PoseLimits) else PoseLimits.of(constraints)
-    variables = {name: Variable() for name in DESIGN_NAMES} | dict(variables or {})
-    unknown = sorted(set(variables) - set(DESIGN_NAMES))
-    if unknown:
-        raise ValueError(f"unknown design variables {', '.join(unknown)}; valid: {', '.join(DESIGN_NAMES)}")
-    free = [name for name in DESIGN_NAMES if not variables[name].fixed]
-    if not free:
-        raise ValueError("all design variables are fixed: nothing to optimise")
-    scale_fixers = [name for name in DESIGN_NAMES if variables[name].fixed and variables[name].lower > 0]
-    if gauge.kind != "none" and scale_fixers:
-        raise ValueError(
-            f"gauge {gauge.kind} conflicts with fixed non-zero {', '.join(scale_fixers)} (the scale is already "
-            "fixed): use gauge: none"
-        )
+    variables, free = resolve_variables(variables, gauge)
 
     scale = reference_length(variables, free, gauge)
     scaled_length = None if length is None else length / scale
