@@ -4,6 +4,15 @@ Layers, each a subpackage importing only the ones before it:
 `model` -> `nlp` -> `study` -> `report` -> `cli` (see docs/architecture.md).
 """
 
+import os as _os
+
+# One BLAS/OpenMP thread in every process, set before numpy and casadi load their libraries:
+# a multithreaded reduction changes the last bits, and with them the path of a solve that does
+# not converge, so a result would depend on where it ran (Dask workers always use one thread).
+for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ.setdefault(_name, "1")
+
+
 from .model import (
     DESIGN_NAMES,
     Indices,
