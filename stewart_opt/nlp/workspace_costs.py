@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .costs import POSITIVE_FLOOR, SymbolicBlock, get_cost
+from .costs import POSITIVE_FLOOR, Formulation, SymbolicBlock, get_cost
 from .psd import psd_constraint
 
 #: name -> "min" or "max"
@@ -32,21 +32,6 @@ _MARGIN = 0.05
 
 
 @dataclass(frozen=True)
-class WorkspaceFormulation:
-    """Slack variables, objective (minimised) and constraints lbg <= g <= ubg of one workspace cost."""
-
-    slack: ca.SX
-    objective: ca.SX
-    constraints: ca.SX
-    lbg: np.ndarray
-    ubg: np.ndarray
-    slack_lower: np.ndarray
-    slack_upper: np.ndarray
-    #: per-pose numeric blocks (list over poses of lists of arrays) -> slack start values
-    initial_slack: Callable[[Sequence[Sequence[np.ndarray]]], np.ndarray]
-
-
-@dataclass(frozen=True)
 class WorkspaceCost:
     """A cost over a set of poses, from the per-pose condition numbers and smallest singular values."""
 
@@ -57,7 +42,8 @@ class WorkspaceCost:
     value: Callable[[np.ndarray, np.ndarray], float]
     #: (cond, sigma_min) -> per-pose value whose worst entry (by `sense`) is the cost; None for a mean
     pose_value: Callable[[np.ndarray, np.ndarray], np.ndarray] | None
-    formulate: Callable[[Sequence[Sequence[SymbolicBlock]]], WorkspaceFormulation]
+    #: per-pose symbolic blocks -> a Formulation whose initial_slack takes per-pose numeric blocks
+    formulate: Callable[[Sequence[Sequence[SymbolicBlock]]], Formulation]
     #: the NLP's optimal objective -> the cost value
     from_objective: Callable[[float], float]
 
@@ -92,11 +78,11 @@ class _Collector:
         self.variable(constraint.slack, -np.inf, np.inf)
         return constraint
 
-    def build(self, objective, initial) -> WorkspaceFormulation:
+    def build(self, objective, initial) -> Formulation:
         def cat(parts):
             return np.concatenate(parts) if parts else np.zeros(0)
 
-        return WorkspaceFormulation(
+        return Formulation(
             ca.vertcat(*self.slacks),
             objective,
             ca.vertcat(*self.g),
