@@ -177,8 +177,35 @@ def _pool(function, tasks, workers, stop) -> Iterator[tuple[int, object]]:
 _SOLVE_LOCK = threading.Lock()
 
 
+#: glibc mallopt parameters: M_TRIM_THRESHOLD, M_MMAP_THRESHOLD.
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_allocator_tuned = False
+
+
+def tune_allocator() -> bool:
+    """Undo, in this process, the allocator setting a Dask nanny gives its workers.
+
+    The nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536, and setting any threshold stops
+    glibc from raising its mmap threshold as it sees large blocks freed: every IPOPT solve then
+    maps and unmaps its work arrays afresh, and the page faults add about 12% of system time to
+    each solve. Fixed thresholds (32 MiB mmap, 64 MiB trim) give the solve back the speed it has
+    in a plain process, at the cost of keeping up to 64 MiB freed memory for reuse.
+    Returns whether the thresholds were set (glibc only; elsewhere nothing to undo).
+    """
+    global _allocator_tuned
+    if _allocator_tuned or not sys.platform.startswith("linux"):
+        return _allocator_tuned
+    try:
+        libc = ctypes.CDLL(None)
+        _allocator_tuned = bool(libc.mallopt(_M_MMAP_THRESHOLD, 32 << 20) and libc.mallopt(_M_TRIM_THRESHOLD, 64 << 20))
+    except (OSError, AttributeError):  # not glibc
+        _allocator_tuned = False
+    return _allocator_tuned
+
+
 def _dask_task(function, *task):
     with _SOLVE_LOCK:
+        tune_allocator()
         return function(*task)
 
 

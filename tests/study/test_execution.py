@@ -2,6 +2,8 @@
 
 import os
 import re
+import subprocess
+import sys
 import time
 
 import pytest
@@ -89,3 +91,36 @@ def test_progress_off_a_terminal_prints_one_summary_line(capsys):
     quiet.step()
     quiet.close()
     assert capsys.readouterr().err == ""
+
+
+_FAULTS_CHILD = """
+import resource, sys
+import numpy as np
+from stewart_opt.study.execution import tune_allocator
+
+def faults():
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(100):
+        block = np.ones(1 << 19)  # 4 MiB, freed at once
+        del block
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+
+faults()
+untuned = faults()
+assert tune_allocator() and tune_allocator()
+faults()
+print(untuned, faults())
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's allocator thresholds are Linux-only")
+def test_allocator_tuning_stops_the_page_faults_of_a_dask_workers_environment():
+    # a Dask nanny starts its workers with MALLOC_TRIM_THRESHOLD_=65536: every large block is
+    # then mapped afresh and faults in page by page, which tune_allocator() undoes
+    environment = os.environ | {"MALLOC_TRIM_THRESHOLD_": "65536"}
+    out = subprocess.run(
+        [sys.executable, "-c", _FAULTS_CHILD], env=environment, capture_output=True, text=True, check=True
+    ).stdout
+    untuned, tuned = map(int, out.split())
+    assert untuned > 100 * 256  # 100 blocks of 1024 pages (the kernel maps a few at a time)
+    assert tuned < untuned / 50
