@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -37,9 +37,13 @@ EXCHANGE_RTOL = 1e-6
 #: Largest verified constraint violation of a successful result.
 VIOLATION_TOL = 1e-6
 #: Re-solves after the first solve, at most.
-MAX_ROUNDS = 4
-#: Poses a worst-case cost keeps after the first round (its worst ones; the first round has all samples).
+MAX_ROUNDS = 6
+#: Poses of a worst-case cost in the first round: the samples worst at the start design (and
+#: after each round its INITIAL_POSES + POSES_PER_ROUND * rounds worst poses).
 INITIAL_POSES = 8
+#: Poses of the pose constraints in the first round: the samples nearest to violating them (or
+#: violating them most) at the start design; the set only grows.
+INITIAL_CONSTRAINT_POSES = 12
 #: Poses added to the cost set and to the constraint set in each round.
 POSES_PER_ROUND = 4
 
@@ -175,7 +179,39 @@ class WorkspaceSolver:
         )
 
     def _initial_sizes(self) -> tuple[int, int]:
-        return len(self.samples), len(self.samples) if self.limits.per_pose else 0
+        count = len(self.samples)
+        cost_poses = min(INITIAL_POSES, count) if self.cost.worst_case else count
+        return cost_poses, min(INITIAL_CONSTRAINT_POSES, count) if self.limits.per_pose else 0
+
+    @property
+    def prunes(self) -> bool:
+        """Whether the first round holds fewer poses than the samples (so a retry with all of them exists)."""
+        cost_poses, constraint_poses = self._initial_sizes()
+        return cost_poses < len(self.samples) or 0 < constraint_poses < len(self.samples)
+
+    def _initial_sets(self, design, pruned: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """The first round's cost and constraint poses: all samples where there are no more than
+        the first round holds (or not `pruned`), else the samples worst at `design` (in sample order)."""
+        if not pruned:
+            return self.samples.copy(), (self.samples.copy() if self.limits.per_pose else np.zeros((0, 6)))
+        cost_poses, constraint_poses = self._initial_sizes()
+        cost_set = self.samples
+        if cost_poses < len(self.samples):
+            values = self.cost.pose_value(*self._cost_values(design, self.samples))
+            badness = values if self.cost.sense == "minimise" else -values
+            cost_set = self._worst_rows(self.samples, np.where(np.isnan(badness), np.inf, badness), cost_poses)
+        constraint_set = np.zeros((0, 6))
+        if constraint_poses:
+            constraint_set = self.samples
+            if constraint_poses < len(self.samples):
+                per_pose = violations(self.limits, self._indices(design, self.samples))[1]
+                constraint_set = self._worst_rows(self.samples, np.nan_to_num(per_pose, nan=np.inf), constraint_poses)
+        return cost_set.copy(), constraint_set.copy()
+
+    @staticmethod
+    def _worst_rows(rows: np.ndarray, badness: np.ndarray, count: int) -> np.ndarray:
+        """The `count` rows of largest badness, in their order."""
+        return rows[np.sort(np.argsort(-badness, kind="stable")[:count])]
 
     def _problem(self, cost_poses: int, constraint_poses: int) -> tuple[WorkspaceProblem, ca.Function]:
         """The NLP and its IPOPT instance for these numbers of poses (built once)."""
@@ -214,18 +250,42 @@ class WorkspaceSolver:
         return pose_values(design, offsets, self.three_points, self.jacobian, self.length)
 
     def solve(self, start_design, start_name: str = "start") -> WorkspaceSolveResult:
-        """Solve from a full design start (5,) in any scale; never raises on solver failure."""
-        cost, limits = self.cost, self.limits
+        """Solve from a full design start (5,) in any scale; never raises on solver failure.
+
+        The first attempt starts from the few poses worst at the start; should it not end in a
+        verified success, a second starts from all samples (slower, the NLP is larger, but a
+        small first set can let the iterates wander where the other poses would have stopped
+        them). The record is the successful attempt's (else the first's), with both times.
+        """
+        first = self._attempt(start_design, start_name, pruned=True)
+        if first.success or not self.prunes:
+            return first
+        second = self._attempt(start_design, start_name, pruned=False)
+        chosen = second if second.success else first
+        return replace(
+            chosen,
+            attempts=2,
+            nit=first.nit + second.nit,
+            wall_time_s=first.wall_time_s + second.wall_time_s,
+            evaluation_time_s=first.evaluation_time_s + second.evaluation_time_s,
+            verify_time_s=first.verify_time_s + second.verify_time_s,
+            round_statuses=first.round_statuses + second.round_statuses,
+        )
+
+    def _attempt(self, start_design, start_name: str, pruned: bool) -> WorkspaceSolveResult:
+        cost = self.cost
         start = np.asarray(start_design, dtype=float)
         design = self._first.gauged_start(start)
-        cost_set = self.samples.copy()
-        constraint_set = self.samples.copy() if limits.per_pose else np.zeros((0, 6))
+        began = time.perf_counter()
+        cost_set, constraint_set = self._initial_sets(design, pruned)
         pool = _unique_rows(self.samples, self.verify)
         added: list[np.ndarray] = []
         statuses: list[str] = []
         status, success, nit, nlp_value, message = "Invalid_Start", False, 0, None, ""
-        evaluations, evaluation_time, wall = {}, 0.0, 0.0
+        evaluations, evaluation_time = {}, 0.0
+        wall = time.perf_counter() - began
         rounds = 0
+        restarted = False
         while True:
             problem, solver = self._problem(len(cost_set), len(constraint_set))
             problem = problem.at_poses(cost_set, constraint_set)
@@ -253,6 +313,13 @@ class WorkspaceSolver:
             design = self._clip(problem.full_design(x))
             f = float(out["f"])
             nlp_value = cost.from_objective(f) if math.isfinite(f) else None
+            if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and rounds and not restarted:
+                # a round warm-started at the last round's optimum can stall there (new poses'
+                # slacks start near their bound); once per attempt, solve it again from the start
+                restarted = True
+                design = self._first.gauged_start(start)
+                wall += time.perf_counter() - began
+                continue
             if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level") or rounds >= self.max_rounds:
                 wall += time.perf_counter() - began
                 break

@@ -18,6 +18,9 @@ DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 1000, "mu_strategy": "adaptive"}
 LIMITED_MEMORY_IPOPT = {
     "hessian_approximation": "limited-memory",
     "limited_memory_max_history": 3,
+    # the quasi-Newton term as extra rows of the KKT system: one MUMPS solve per step instead of
+    # the Sherman-Morrison updates' several (4.5 against 7.0 ms per cond(M) solve, same iterates)
+    "limited_memory_aug_solver": "extended",
     "fast_step_computation": "yes",
     "mumps_scaling": 0,
     "mumps_permuting_scaling": 0,

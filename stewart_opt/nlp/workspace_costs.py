@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from . import factorisation as fz
 from .costs import POSITIVE_FLOOR, Formulation, SymbolicBlock, get_cost
 from .psd import psd_constraint
 
@@ -26,6 +27,10 @@ WORKSPACE_COSTS = {
     "worst_min_singular_value": "max",  # min over the poses of sigma_min(M)
     "conditioning_index": "max",  # mean over the poses of 1 / cond(M)
 }
+
+#: Slack factors whose diagonal is bounded >= 0: those of the eigenvalue bounds (measured on
+#: workspace_demo from 23 starts: 21, 20, 21 successes of the three costs against 14, 6, 14 free).
+BOUNDED_DIAGONAL = ("lower", "upper")
 
 # Starts of the eigenvalue bounds sit strictly inside, so that the slack factors exist there.
 _MARGIN = 0.05
@@ -75,7 +80,12 @@ class _Collector:
         self.g.append(constraint.g)
         self.lbg.append(constraint.lbg)
         self.ubg.append(constraint.ubg)
-        self.variable(constraint.slack, -np.inf, np.inf)
+        lower = np.full(constraint.slack.numel(), -np.inf)
+        if constraint.diagonal and name.startswith(BOUNDED_DIAGONAL):
+            # a factor with a non-negative diagonal is unique: without the bound every sign
+            # pattern of the diagonal is another solution, and IPOPT can wander between them
+            lower[fz.diagonal_indices(re.shape[0])] = 0.0
+        self.variable(constraint.slack, lower, np.inf)
         return constraint
 
     def build(self, objective, initial) -> Formulation:

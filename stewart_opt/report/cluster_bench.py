@@ -38,6 +38,11 @@ SWEEP = {
     "grid": {"workspace.scale": [0.5, 1.0, 1.5, 2.0]},
 }
 
+#: Dask settings of the benchmark cluster (README: the same for `dask worker`): the workers'
+#: statistical profiler samples the task thread's stack every 10 ms, which costs a busy core
+#: about a tenth of its time when workers fill every core (1.6x instead of 1.8x here).
+CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False}
+
 
 def _without_times(frame):
     return frame.drop(columns=[c for c in frame.columns if c.endswith("time_s")])
@@ -49,6 +54,7 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
     Returns the JSON-ready entry: solves, median and min solve time (s, serial run), serial_s,
     cluster_s, speedup, identical_results (tables equal but for timings).
     """
+    import dask
     import pandas as pd
     from distributed import LocalCluster
 
@@ -58,7 +64,8 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
         began = time.perf_counter()
         serial = run_sweep(sweep, folder / "serial", workers=1, progress=progress)
         serial_s = time.perf_counter() - began
-        with LocalCluster(
+        # the workers are spawned with this configuration
+        with dask.config.set(CLUSTER_CONFIG), LocalCluster(
             n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, host="127.0.0.1"
         ) as cluster:
             began = time.perf_counter()
