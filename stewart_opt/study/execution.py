@@ -211,6 +211,8 @@ def _dask_task(function, *task):
 
 #: A Dask scheduler address: [tcp|tls|ws|wss]://HOST:PORT or HOST:PORT.
 _ADDRESS = re.compile(r"((tcp|tls|ws|wss)://)?[^\s/:]+(:\d+)?|(tcp|tls)://\[[0-9a-fA-F:]+\](:\d+)?")
+#: Seconds between looks at the stop request while every running task is still running.
+WAIT_S = 0.25
 #: Seconds to wait for the scheduler to answer before giving up.
 CONNECT_TIMEOUT_S = 20
 
@@ -247,7 +249,7 @@ def _dask(function, tasks, scheduler, stop) -> Iterator[tuple[int, object]]:
 
 def _dask_stream(client, function, tasks, stop) -> Iterator[tuple[int, object]]:
     """Submit a rolling window of tasks (pure=False: every solve runs) and yield them as completed."""
-    from distributed import as_completed
+    from distributed import as_completed, wait
 
     pending = iter(enumerate(tasks))
     running: dict = {}
@@ -271,7 +273,13 @@ def _dask_stream(client, function, tasks, stop) -> Iterator[tuple[int, object]]:
                 break
             done = completed.next_batch(block=False)
             if not done:
-                time.sleep(0.01)  # look at the stop request and the worker count again soon
+                # sleep until a task ends, but look at the stop request and the worker count
+                # again soon (a polling loop here costs the busy workers a few percent)
+                try:
+                    with client.as_current():
+                        wait(list(running), timeout=WAIT_S, return_when="FIRST_COMPLETED")
+                except TimeoutError:
+                    pass
                 continue
             for future in done:
                 index = running.pop(future)
