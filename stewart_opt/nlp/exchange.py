@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -183,17 +183,9 @@ class WorkspaceSolver:
         cost_poses = min(INITIAL_POSES, count) if self.cost.worst_case else count
         return cost_poses, min(INITIAL_CONSTRAINT_POSES, count) if self.limits.per_pose else 0
 
-    @property
-    def prunes(self) -> bool:
-        """Whether the first round holds fewer poses than the samples (so a retry with all of them exists)."""
-        cost_poses, constraint_poses = self._initial_sizes()
-        return cost_poses < len(self.samples) or 0 < constraint_poses < len(self.samples)
-
-    def _initial_sets(self, design, pruned: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    def _initial_sets(self, design) -> tuple[np.ndarray, np.ndarray]:
         """The first round's cost and constraint poses: all samples where there are no more than
-        the first round holds (or not `pruned`), else the samples worst at `design` (in sample order)."""
-        if not pruned:
-            return self.samples.copy(), (self.samples.copy() if self.limits.per_pose else np.zeros((0, 6)))
+        the first round holds, else the samples worst at `design` (in sample order)."""
         cost_poses, constraint_poses = self._initial_sizes()
         cost_set = self.samples
         if cost_poses < len(self.samples):
@@ -250,34 +242,12 @@ class WorkspaceSolver:
         return pose_values(design, offsets, self.three_points, self.jacobian, self.length)
 
     def solve(self, start_design, start_name: str = "start") -> WorkspaceSolveResult:
-        """Solve from a full design start (5,) in any scale; never raises on solver failure.
-
-        The first attempt starts from the few poses worst at the start; should it not end in a
-        verified success, a second starts from all samples (slower, the NLP is larger, but a
-        small first set can let the iterates wander where the other poses would have stopped
-        them). The record is the successful attempt's (else the first's), with both times.
-        """
-        first = self._attempt(start_design, start_name, pruned=True)
-        if first.success or not self.prunes:
-            return first
-        second = self._attempt(start_design, start_name, pruned=False)
-        chosen = second if second.success else first
-        return replace(
-            chosen,
-            attempts=2,
-            nit=first.nit + second.nit,
-            wall_time_s=first.wall_time_s + second.wall_time_s,
-            evaluation_time_s=first.evaluation_time_s + second.evaluation_time_s,
-            verify_time_s=first.verify_time_s + second.verify_time_s,
-            round_statuses=first.round_statuses + second.round_statuses,
-        )
-
-    def _attempt(self, start_design, start_name: str, pruned: bool) -> WorkspaceSolveResult:
+        """Solve from a full design start (5,) in any scale; never raises on solver failure."""
         cost = self.cost
         start = np.asarray(start_design, dtype=float)
         design = self._first.gauged_start(start)
         began = time.perf_counter()
-        cost_set, constraint_set = self._initial_sets(design, pruned)
+        cost_set, constraint_set = self._initial_sets(design)
         pool = _unique_rows(self.samples, self.verify)
         added: list[np.ndarray] = []
         statuses: list[str] = []
@@ -315,7 +285,7 @@ class WorkspaceSolver:
             nlp_value = cost.from_objective(f) if math.isfinite(f) else None
             if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and rounds and not restarted:
                 # a round warm-started at the last round's optimum can stall there (new poses'
-                # slacks start near their bound); once per attempt, solve it again from the start
+                # slacks start near their bound); once per solve, solve it again from the start
                 restarted = True
                 design = self._first.gauged_start(start)
                 wall += time.perf_counter() - began

@@ -258,3 +258,17 @@ def test_a_diverged_objective_maps_to_inf_not_an_overflow():
     assert WORKSPACE_COST_FORMS["worst_condition_number"].from_objective(1e6) == math.inf
     assert WORKSPACE_COST_FORMS["worst_min_singular_value"].from_objective(-1e6) == math.inf
     assert math.isclose(WORKSPACE_COST_FORMS["worst_condition_number"].from_objective(2 * math.log(3.0)), 3.0)
+
+
+@pytest.mark.parametrize("cost", ["worst_condition_number", "worst_min_singular_value"])
+def test_the_first_round_holds_the_samples_worst_at_the_start(box_solvers, cost):
+    solver = box_solvers[cost]
+    start = np.array([2.0, 0.5, 1.0, 1.0, 1.2])  # platform circumradius 1: the gauge leaves it
+    assert reference.hexagon(start[2], start[3])[0] == pytest.approx(1.0)
+    cond, sigma_min = reference_values(start, solver.samples)
+    badness = cond if cost == "worst_condition_number" else -sigma_min
+    count = len(solver._first.offsets)
+    assert 0 < count < len(solver.samples)  # the first NLP is smaller than the sample set
+    expected = solver.samples[np.sort(np.argsort(-badness)[:count])]
+    cost_set, _ = solver._initial_sets(start)
+    np.testing.assert_array_equal(cost_set, expected)
