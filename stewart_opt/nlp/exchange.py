@@ -283,14 +283,18 @@ class WorkspaceSolver:
             design = self._clip(problem.full_design(x))
             f = float(out["f"])
             nlp_value = cost.from_objective(f) if math.isfinite(f) else None
-            if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level") and rounds and not restarted:
-                # a round warm-started at the last round's optimum can stall there (new poses'
-                # slacks start near their bound); once per solve, solve it again from the start
+            failed = status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+            if failed and not restarted and np.all(np.isfinite(design)):
+                # once per solve, a failed round is solved again with fresh slacks and multipliers:
+                # the first round from the design it stopped at (IPOPT had stalled in heavy
+                # regularisation far from the start), a later one from the start design (its warm
+                # start at the last round's optimum can stall, new poses' slacks near their bound)
                 restarted = True
-                design = self._first.gauged_start(start)
+                if rounds:
+                    design = self._first.gauged_start(start)
                 wall += time.perf_counter() - began
                 continue
-            if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level") or rounds >= self.max_rounds:
+            if failed or rounds >= self.max_rounds:
                 wall += time.perf_counter() - began
                 break
             exchange = self._exchange(design, nlp_value, pool, cost_set, constraint_set, rounds)
