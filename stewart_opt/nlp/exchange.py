@@ -189,9 +189,7 @@ class WorkspaceSolver:
         cost_poses, constraint_poses = self._initial_sizes()
         cost_set = self.samples
         if cost_poses < len(self.samples):
-            values = self.cost.pose_value(*self._cost_values(design, self.samples))
-            badness = values if self.cost.sense == "minimise" else -values
-            cost_set = self._worst_rows(self.samples, np.where(np.isnan(badness), np.inf, badness), cost_poses)
+            cost_set = self._worst_rows(self.samples, self._badness(design, self.samples), cost_poses)
         constraint_set = np.zeros((0, 6))
         if constraint_poses:
             constraint_set = self.samples
@@ -360,19 +358,23 @@ class WorkspaceSolver:
         if cost_excess is not None:
             keep = INITIAL_POSES + POSES_PER_ROUND * finished_rounds
             if len(cost_set) > keep:
-                own = self._excess(design, cost_set, nlp_value)
-                cost_set = cost_set[np.sort(np.argsort(-own, kind="stable")[:keep])]
+                cost_set = self._worst_rows(cost_set, self._excess(design, cost_set, nlp_value), keep)
                 outside_cost = np.array([not _contains(cost_set, row) for row in pool], dtype=bool)
             new_cost = self._worst(pool, cost_excess, outside_cost)
         if constraint_excess is not None:
             new_constraint = self._worst(pool, constraint_excess, outside_constraint)
         return cost_set, new_cost, constraint_set, new_constraint
 
+    def _badness(self, design, offsets) -> np.ndarray:
+        """Each pose's cost (N,), signed so that larger is worse; inf where it is undefined."""
+        values = self.cost.pose_value(*self._cost_values(design, offsets))
+        badness = values if self.cost.sense == "minimise" else -values
+        return np.where(np.isnan(badness), np.inf, badness)
+
     def _excess(self, design, offsets, nlp_value) -> np.ndarray:
         """Relative amount (N,) by which each pose's cost is worse than the NLP's worst-case value."""
-        values = self.cost.pose_value(*self._cost_values(design, offsets))
-        excess = (values - nlp_value) if self.cost.sense == "minimise" else (nlp_value - values)
-        return np.where(np.isnan(excess), np.inf, excess) / max(abs(nlp_value), 1e-300)
+        signed = nlp_value if self.cost.sense == "minimise" else -nlp_value
+        return (self._badness(design, offsets) - signed) / max(abs(nlp_value), 1e-300)
 
     @staticmethod
     def _worst(pool: np.ndarray, excess: np.ndarray, outside: np.ndarray) -> np.ndarray:

@@ -28,10 +28,6 @@ WORKSPACE_COSTS = {
     "conditioning_index": "max",  # mean over the poses of 1 / cond(M)
 }
 
-#: Slack factors whose diagonal is bounded >= 0: those of the eigenvalue bounds (measured on
-#: workspace_demo from 23 starts: 21, 20, 21 successes of the three costs against 14, 6, 14 free).
-BOUNDED_DIAGONAL = ("lower", "upper")
-
 # Starts of the eigenvalue bounds sit strictly inside, so that the slack factors exist there.
 _MARGIN = 0.05
 
@@ -81,9 +77,10 @@ class _Collector:
         self.lbg.append(constraint.lbg)
         self.ubg.append(constraint.ubg)
         lower = np.full(constraint.slack.numel(), -np.inf)
-        if constraint.diagonal and name.startswith(BOUNDED_DIAGONAL):
+        if constraint.diagonal:
             # a factor with a non-negative diagonal is unique: without the bound every sign
             # pattern of the diagonal is another solution, and IPOPT can wander between them
+            # (workspace_demo, 23 starts: 21, 20, 21 successes of the three costs against 14, 6, 14)
             lower[fz.diagonal_indices(re.shape[0])] = 0.0
         self.variable(constraint.slack, lower, np.inf)
         return constraint
