@@ -1,11 +1,13 @@
 """Costs over a prescribed workspace: the worst case and the global conditioning of M (or J).
 
 Each cost has a numeric value from the per-pose singular values (the SVD check) and an exact
-smooth NLP form on the per-pose blocks of X = M^T M (or J^T J): epigraph variables and
-eigenvalue bounds written as slack factorisations or principal minors (psd.py). Away from the
-neutral pose there is no three-fold symmetry, so X is a full 9x9 (6x6 for J) block there;
-poses on the symmetry axis (only z and yaw offsets) keep the symmetric blocks. Derivations:
-docs/formulation.md, section "Workspace NLPs".
+NLP form. The worst-case costs are smooth forms on the per-pose blocks of X = M^T M (or J^T J):
+epigraph variables and eigenvalue bounds written as slack factorisations or principal minors
+(psd.py). Away from the neutral pose there is no three-fold symmetry, so X is a full 9x9 (6x6
+for J) block there; poses on the symmetry axis (only z and yaw offsets) keep the symmetric
+blocks. The conditioning index, a mean over every sample, is written on the extreme singular
+values themselves (singular_vectors.py), without slacks. Derivations: docs/formulation.md,
+section "Workspace NLPs".
 """
 
 from __future__ import annotations
@@ -44,9 +46,13 @@ class WorkspaceCost:
     #: (cond, sigma_min) -> per-pose value whose worst entry (by `sense`) is the cost; None for a mean
     pose_value: Callable[[np.ndarray, np.ndarray], np.ndarray] | None
     #: per-pose symbolic blocks -> a Formulation whose initial_slack takes per-pose numeric blocks
-    formulate: Callable[[Sequence[Sequence[SymbolicBlock]]], Formulation]
+    #: (None: the cost is stated without slacks, by `direct`)
+    formulate: Callable[[Sequence[Sequence[SymbolicBlock]]], Formulation] | None
     #: the NLP's optimal objective -> the cost value
     from_objective: Callable[[float], float]
+    #: (sigma_max (1, N), sigma_min (1, N)) as MX -> the NLP objective, for a cost written
+    #: directly on the singular values (singular_vectors.py); None for the slack formulations
+    direct: Callable[[ca.MX, ca.MX], ca.MX] | None = None
 
     def better(self, a: float, b: float) -> bool:
         """Whether cost value a is strictly better than b."""
@@ -183,38 +189,6 @@ def _formulate_worst_min_sigma(pose_blocks):
     return collector.build(-ca.log(t), initial)
 
 
-def _formulate_conditioning_index(pose_blocks):
-    # mean_k 1/cond(M_k) = max mean_k u_k  s.t.  X_k - t_k I >= 0 and t_k I - u_k^2 X_k >= 0:
-    # u_k^2 <= t_k / lambda_max <= lambda_min / lambda_max, with equality at the optimum.
-    collector = _Collector()
-    n = len(pose_blocks)
-    ts, us = ca.SX.sym("t", n), ca.SX.sym("u", n)
-    collector.variable(ts, POSITIVE_FLOOR, np.inf)
-    collector.variable(us, 0.0, 1.0)
-    lower, upper = [], []
-    for k, blocks in enumerate(pose_blocks):
-        for b, block in enumerate(blocks):
-            lower.append(_lower_bound(collector, block, ts[k], f"lower{k}_{b}"))
-            upper.append(
-                collector.psd(
-                    ts[k] * ca.SX.eye(block.size) - us[k] ** 2 * block.re,
-                    None if block.im is None else -(us[k] ** 2) * block.im,
-                    f"upper{k}_{b}",
-                    "cholesky",
-                )
-            )
-
-    def initial(numeric):
-        ranges = [_eigen_range(blocks) for blocks in numeric]
-        t0 = np.array([(1 - _MARGIN) * low for low, _ in ranges])
-        u0 = np.array([(1 - _MARGIN) * math.sqrt(t / high) for t, (_, high) in zip(t0, ranges, strict=True)])
-        low_m = [h - t0[k] * _eye_like(h) for k, blocks in enumerate(numeric) for h in blocks]
-        up_m = [t0[k] * _eye_like(h) - u0[k] ** 2 * h for k, blocks in enumerate(numeric) for h in blocks]
-        return np.concatenate([t0, u0, *_interleave(_factor_start(lower, low_m), _factor_start(upper, up_m))])
-
-    return collector.build(-ca.sum1(us) / n, initial)
-
-
 def _exp_or_inf(value: float) -> float:
     """exp(value), inf where it overflows: a diverged iterate is a result to record, not a crash."""
     try:
@@ -254,8 +228,11 @@ WORKSPACE_COST_FORMS: dict[str, WorkspaceCost] = {
             "mean over the poses of 1 / cond(M) (global conditioning index)",
             lambda cond, sigma: float(np.mean(_inverse_condition(cond))),
             None,
-            _formulate_conditioning_index,
+            None,
             lambda f: -f,
+            # a mean over every sample: smooth where the extreme singular values are simple, and
+            # with no slacks the NLP has the design variables alone whatever the sample count
+            lambda sigma_max, sigma_min: -ca.sum2(sigma_min / sigma_max) / sigma_max.numel(),
         ),
     )
 }

@@ -24,6 +24,7 @@ from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
 from ..model.three_points import ThreePoints
 from .costs import SymbolicBlock
 from .pose_constraints import PoseLimits, constraint_rows
+from .singular_vectors import extreme_singular_values
 from .problem import JACOBIANS, DesignProblem, Gauge, Variable, _design_expression, reference_length, resolve_variables
 from .workspace_costs import WorkspaceCost, get_workspace_cost
 
@@ -144,6 +145,36 @@ class WorkspaceProblem:
         return replace(self, offsets=offsets, constraint_offsets=constraint_offsets, p=p)
 
 
+def _pose_matrix(three_points, jacobian, length) -> ca.Function:
+    """Function(design (5), offset (6)) -> M (9, 9) or J (6, 6), scaled design and offset."""
+    design, offset = ca.SX.sym("design", 5), ca.SX.sym("offset", 6)
+    model = semi_regular_model(three_points)
+    pose = offset + ca.vertcat(0, 0, design[4], 0, 0, 0)
+    if jacobian == "J":
+        length = hexagon_radius_expr(design[2], design[3]) if length is None else length
+        matrix = model(design=design, pose=pose, length=length)["J"]
+    else:
+        matrix = model(design=design, pose=pose, length=1.0)["M"]
+    return ca.Function("pose_matrix", [design, offset], [matrix])
+
+
+def _direct_nlp(
+    cost, x_design, rows, gauge_rows, p, design, scaled_fixed, slot_symbols, three_points, jacobian, length
+) -> dict:
+    """The MX NLP of a cost written on the per-pose extreme singular values: x = [free design;
+    constraint slacks], the pose constraint and gauge rows from their SX graph."""
+    inner = ca.Function("design_and_rows", [x_design, rows.slack, p], [design, ca.vertcat(rows.g, *gauge_rows)])
+    x_mx, slack_mx, p_mx = ca.MX.sym("x", x_design.numel()), ca.MX.sym("slack", rows.slack.numel()), ca.MX.sym("p", p.numel())
+    design_mx, g_mx = inner(x_mx, slack_mx, p_mx)
+    slots = slot_symbols.shape[1]
+    slot_values = ca.reshape(p_mx[6 : 6 + 6 * slots], 6, slots)
+    offsets_mx = ca.horzcat(ca.DM(scaled_fixed).T, slot_values) if len(scaled_fixed) else slot_values
+    count = len(scaled_fixed) + slots
+    matrix = _pose_matrix(three_points, jacobian, length)
+    sigma_max, sigma_min = extreme_singular_values(matrix, count, design_mx, offsets_mx)
+    return {"x": ca.vertcat(x_mx, slack_mx), "f": cost.direct(sigma_max, sigma_min), "g": g_mx, "p": p_mx}
+
+
 def _parameters(head, slot_offsets, constraint_offsets, scale) -> np.ndarray:
     """p = [design values (5); gauge; slot offsets (6 per pose); constraint offsets (6 per pose)], scaled."""
     return np.concatenate([head, _scaled(slot_offsets, scale).ravel(), _scaled(constraint_offsets, scale).ravel()])
@@ -191,49 +222,63 @@ def build_workspace_problem(
         raise ValueError(f"fixed_poses must be in 0..{len(offsets)}, got {fixed_poses}")
     slot_symbols = ca.SX.sym("pose_offsets", 6, len(offsets) - fixed_poses)
     constraint_symbols = ca.SX.sym("constraint_offsets", 6, len(constraint_offsets))
-    pose_blocks = [
-        _pose_blocks(design, ca.DM(o), three_points, jacobian, scaled_length, symmetric_offset(o))
-        for o in _scaled(offsets[:fixed_poses], scale)
-    ] + [
-        _pose_blocks(design, slot_symbols[:, k], three_points, jacobian, scaled_length, False)
-        for k in range(slot_symbols.shape[1])
-    ]
-    formulation = cost.formulate(pose_blocks)
     rows = constraint_rows(limits, design, constraint_symbols, scale)
     p_offsets = ca.vertcat(ca.vec(slot_symbols), ca.vec(constraint_symbols))
-
-    g_parts = [formulation.constraints, rows.g]
+    gauge_rows = []
     if gauge.kind != "none":
         long, short = (design[2], design[3]) if gauge.kind == "platform_radius" else (design[0], design[1])
-        g_parts.append((long**2 + long * short + short**2) / 3 - p_gauge**2)
-    g = ca.vertcat(*g_parts)
-    n_gauge = g.numel() - formulation.lbg.size - rows.lbg.size
+        gauge_rows.append((long**2 + long * short + short**2) / 3 - p_gauge**2)
+    p = ca.vertcat(p_design, p_gauge, p_offsets)
+    scaled_fixed = _scaled(offsets[:fixed_poses], scale)
+    if cost.direct is None:
+        pose_blocks = [
+            _pose_blocks(design, ca.DM(o), three_points, jacobian, scaled_length, symmetric_offset(o))
+            for o in scaled_fixed
+        ] + [
+            _pose_blocks(design, slot_symbols[:, k], three_points, jacobian, scaled_length, False)
+            for k in range(slot_symbols.shape[1])
+        ]
+        formulation = cost.formulate(pose_blocks)
+        cost_slack, cost_lower, cost_upper = formulation.slack, formulation.slack_lower, formulation.slack_upper
+        cost_lbg, cost_ubg, cost_initial = formulation.lbg, formulation.ubg, formulation.initial_slack
+        g = ca.vertcat(formulation.constraints, rows.g, *gauge_rows)
+        nlp = {
+            "x": ca.vertcat(x_design, cost_slack, rows.slack),
+            "f": ca.cse(formulation.objective),
+            "g": ca.cse(g),
+            "p": p,
+        }
+        # the same SX graph evaluated numerically gives the slacks' start values
+        block_outputs, structure = [], []
+        for blocks in pose_blocks:
+            structure.append(tuple(block.real for block in blocks))
+            for block in blocks:
+                block_outputs += [block.re] if block.im is None else [block.re, block.im]
+    else:
+        cost_slack, cost_lower, cost_upper = ca.SX(0, 1), np.zeros(0), np.zeros(0)
+        cost_lbg, cost_ubg = np.zeros(0), np.zeros(0)
 
-    # the same SX graph evaluated numerically gives the slacks' start values
-    block_outputs, structure = [], []
-    for blocks in pose_blocks:
-        structure.append(tuple(block.real for block in blocks))
-        for block in blocks:
-            block_outputs += [block.re] if block.im is None else [block.re, block.im]
+        def cost_initial(numeric):
+            return np.zeros(0)
+
+        nlp = _direct_nlp(
+            cost, x_design, rows, gauge_rows, p, design, scaled_fixed, slot_symbols, three_points, jacobian, scaled_length
+        )
+        block_outputs, structure = [], []
     block_function = ca.Function("X_blocks_over_poses", [x_design, p_design, p_offsets], block_outputs)
+    n_gauge = len(gauge_rows)
 
-    nlp = {
-        "x": ca.vertcat(x_design, formulation.slack, rows.slack),
-        "f": ca.cse(formulation.objective),
-        "g": ca.cse(g),
-        "p": ca.vertcat(p_design, p_gauge, p_offsets),
-    }
-    lbx = np.concatenate([[variables[n].lower / scale for n in free], formulation.slack_lower, rows.slack_lower])
-    ubx = np.concatenate([[variables[n].upper / scale for n in free], formulation.slack_upper, rows.slack_upper])
+    lbx = np.concatenate([[variables[n].lower / scale for n in free], cost_lower, rows.slack_lower])
+    ubx = np.concatenate([[variables[n].upper / scale for n in free], cost_upper, rows.slack_upper])
     fixed_values = [variables[n].lower / scale if variables[n].fixed else 0.0 for n in DESIGN_NAMES]
-    n_slack = formulation.slack.numel() + rows.slack.numel()
+    n_slack = cost_slack.numel() + rows.slack.numel()
     return WorkspaceProblem(
         cost=cost,
         nlp=nlp,
         lbx=lbx,
         ubx=ubx,
-        lbg=np.concatenate([formulation.lbg, rows.lbg, np.zeros(n_gauge)]),
-        ubg=np.concatenate([formulation.ubg, rows.ubg, np.zeros(n_gauge)]),
+        lbg=np.concatenate([cost_lbg, rows.lbg, np.zeros(n_gauge)]),
+        ubg=np.concatenate([cost_ubg, rows.ubg, np.zeros(n_gauge)]),
         p=_parameters(np.array(fixed_values + [gauge.value / scale]), offsets[fixed_poses:], constraint_offsets, scale),
         x_names=free + [f"slack{i}" for i in range(n_slack)],
         free=free,
@@ -249,6 +294,6 @@ def build_workspace_problem(
         limits=limits,
         block_function=block_function,
         block_structure=tuple(structure),
-        cost_initial=formulation.initial_slack,
+        cost_initial=cost_initial,
         constraint_initial=rows.initial,
     )
