@@ -65,9 +65,12 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
         serial = run_sweep(sweep, folder / "serial", workers=1, progress=progress)
         serial_s = time.perf_counter() - began
         # the workers are spawned with this configuration
-        with dask.config.set(CLUSTER_CONFIG), LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, host="127.0.0.1"
-        ) as cluster:
+        with (
+            dask.config.set(CLUSTER_CONFIG),
+            LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, host="127.0.0.1"
+            ) as cluster,
+        ):
             began = time.perf_counter()
             on_cluster = run_sweep(sweep, folder / "cluster", scheduler=cluster.scheduler_address, progress=progress)
             cluster_s = time.perf_counter() - began

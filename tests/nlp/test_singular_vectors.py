@@ -56,6 +56,15 @@ def _gradient_fd(function, x, step=1e-6):
     return np.array([(function(x + step * e) - function(x - step * e)) / (2 * step) for e in np.eye(len(x))])
 
 
+def _hessian_fd(function, x, step=1e-4):
+    """Central differences of the finite-difference gradient, column by column."""
+    columns = [
+        (_gradient_fd(function, x + step * e) - _gradient_fd(function, x - step * e)) / (2 * step)
+        for e in np.eye(len(x))
+    ]
+    return np.array(columns)
+
+
 @pytest.mark.parametrize("design", DESIGNS)
 def test_values_gradient_and_hessian_match_the_svd_and_finite_differences(design):
     offsets = _offsets(12, 3)
@@ -66,17 +75,7 @@ def test_values_gradient_and_hessian_match_the_svd_and_finite_differences(design
     np.testing.assert_allclose(sigma_min.ravel(), expected_min, rtol=1e-10)
     assert index.item() == pytest.approx(_index(design, offsets), rel=1e-12)
     np.testing.assert_allclose(gradient.ravel(), _gradient_fd(lambda x: _index(x, offsets), design), atol=1e-8)
-    # the Hessian's columns: central differences of the finite-difference gradient
-    expected = np.array(
-        [
-            (
-                _gradient_fd(lambda x: _index(x, offsets), design + 1e-4 * e)
-                - _gradient_fd(lambda x: _index(x, offsets), design - 1e-4 * e)
-            )
-            / 2e-4
-            for e in np.eye(5)
-        ]
-    )
+    expected = _hessian_fd(lambda x: _index(x, offsets), design)
     assert np.abs(expected).max() > 1e-2  # a Hessian to compare, not zeros
     np.testing.assert_allclose(hessian, expected, atol=5e-6 * np.abs(expected).max())
 
@@ -91,9 +90,7 @@ def test_the_neutral_pose_alone_keeps_exact_derivatives_with_its_double_eigenval
     function = lambda x: _index(x, neutral)  # noqa: E731
     assert index.item() == pytest.approx(function(design), rel=1e-12)
     np.testing.assert_allclose(gradient.ravel(), _gradient_fd(function, design), atol=1e-8)
-    expected = np.array(
-        [(_gradient_fd(function, design + 1e-4 * e) - _gradient_fd(function, design - 1e-4 * e)) / 2e-4 for e in np.eye(5)]
-    )  # fmt: skip
+    expected = _hessian_fd(function, design)
     np.testing.assert_allclose(hessian, expected, atol=5e-6 * np.abs(expected).max())
 
 
