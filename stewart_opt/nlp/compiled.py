@@ -89,7 +89,8 @@ def structure_key(nlp: dict, options: dict | None = None) -> str:
     return digest.hexdigest()[:32]
 
 
-def _notice(text: str) -> None:
+def notice(text: str) -> None:
+    """A one-line notice on stderr, once per process."""
     # once per process and reason: a run builds many solvers
     if text not in _noticed:
         _noticed.add(text)
@@ -150,6 +151,6 @@ def nlpsol(name: str, nlp: dict, options: dict, compiled: bool | None = None) ->
     build = compiled_library(name, nlp, options, compile_missing=compiled is True)
     if build.library is None:
         if build.notice:
-            _notice(build.notice)
+            notice(build.notice)
         return ca.nlpsol(name, "ipopt", nlp, options), build
     return ca.nlpsol(name, "ipopt", str(build.library), options), build

@@ -50,9 +50,10 @@ class WorkspaceCost:
     formulate: Callable[[Sequence[Sequence[SymbolicBlock]]], Formulation] | None
     #: the NLP's optimal objective -> the cost value
     from_objective: Callable[[float], float]
-    #: (sigma_max (1, N), sigma_min (1, N)) as MX -> the NLP objective, for a cost written
-    #: directly on the singular values (singular_vectors.py); None for the slack formulations
-    direct: Callable[[ca.MX, ca.MX], ca.MX] | None = None
+    #: (sigma_max, sigma_min) of one pose (SX) -> the term whose mean over the poses is the
+    #: cost, for a cost written directly on the singular values (singular_vectors.py); None for
+    #: the slack formulations
+    direct: Callable[[ca.SX, ca.SX], ca.SX] | None = None
 
     def better(self, a: float, b: float) -> bool:
         """Whether cost value a is strictly better than b."""
@@ -232,7 +233,7 @@ WORKSPACE_COST_FORMS: dict[str, WorkspaceCost] = {
             lambda f: -f,
             # a mean over every sample: smooth where the extreme singular values are simple, and
             # with no slacks the NLP has the design variables alone whatever the sample count
-            lambda sigma_max, sigma_min: -ca.sum2(sigma_min / sigma_max) / sigma_max.numel(),
+            lambda sigma_max, sigma_min: sigma_min / sigma_max,
         ),
     )
 }

@@ -25,7 +25,7 @@ from ..model.three_points import ThreePoints
 from .costs import SymbolicBlock
 from .pose_constraints import PoseLimits, constraint_rows
 from .problem import JACOBIANS, DesignProblem, Gauge, Variable, _design_expression, reference_length, resolve_variables
-from .singular_vectors import extreme_singular_values
+from .singular_vectors import mean_over_matrices
 from .workspace_costs import WorkspaceCost, get_workspace_cost
 
 #: Offsets below this (length or radian) count as zero when deciding whether a pose keeps the
@@ -158,18 +158,16 @@ def _pose_matrix(three_points, jacobian, length) -> ca.Function:
     return ca.Function("pose_matrix", [design, offset], [matrix])
 
 
-def _direct_nlp(cost, matrix: ca.Function, x_design, design, rows, g_rows, p, scaled_fixed, slots: int) -> dict:
-    """The MX NLP of a cost written on the extreme singular values of `matrix` at the poses (the
-    fixed ones, then `slots` from p): x = [free design; constraint slacks], g = g_rows (SX)."""
+def _direct_nlp(cost, matrix: ca.Function, x_design, design, rows, g_rows, p, scaled_offsets) -> dict:
+    """The MX NLP of a cost written on the extreme singular values of `matrix` at the poses
+    (N, 6), built in: x = [free design; constraint slacks], g = g_rows (SX)."""
     inner = ca.Function("design_and_rows", [x_design, rows.slack, p], [design, g_rows])
     x_mx, slack_mx = ca.MX.sym("x", x_design.numel()), ca.MX.sym("slack", rows.slack.numel())
     p_mx = ca.MX.sym("p", p.numel())
     design_mx, g_mx = inner(x_mx, slack_mx, p_mx)
-    slot_values = ca.reshape(p_mx[6 : 6 + 6 * slots], 6, slots)
-    offsets_mx = ca.horzcat(ca.DM(scaled_fixed).T, slot_values) if len(scaled_fixed) else slot_values
-    count = len(scaled_fixed) + slots
-    sigma_max, sigma_min = extreme_singular_values(matrix, count, design_mx, offsets_mx)
-    return {"x": ca.vertcat(x_mx, slack_mx), "f": cost.direct(sigma_max, sigma_min), "g": g_mx, "p": p_mx}
+    mean = mean_over_matrices(cost.direct, matrix, scaled_offsets, design_mx)
+    objective = mean if cost.sense == "minimise" else -mean
+    return {"x": ca.vertcat(x_mx, slack_mx), "f": objective, "g": g_mx, "p": p_mx}
 
 
 def _parameters(head, slot_offsets, constraint_offsets, scale) -> np.ndarray:
@@ -260,7 +258,9 @@ def build_workspace_problem(
 
         matrix = _pose_matrix(three_points, jacobian, scaled_length)
         g_rows = ca.vertcat(rows.g, *gauge_rows)
-        nlp = _direct_nlp(cost, matrix, x_design, design, rows, g_rows, p, scaled_fixed, slot_symbols.shape[1])
+        if slot_symbols.shape[1]:
+            raise ValueError(f"{cost.name} needs all its poses built into the NLP (fixed_poses = N)")
+        nlp = _direct_nlp(cost, matrix, x_design, design, rows, g_rows, p, scaled_fixed)
         block_outputs, structure = [], []
     block_function = ca.Function("X_blocks_over_poses", [x_design, p_design, p_offsets], block_outputs)
     n_gauge = len(gauge_rows)

@@ -11,7 +11,7 @@ import reference
 
 from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.model.workspace import Workspace, sample_offsets
-from stewart_opt.nlp.singular_vectors import extreme_singular_values, second_order_weights
+from stewart_opt.nlp.singular_vectors import mean_over_matrices, second_order_weights
 from stewart_opt.nlp.workspace_problem import _pose_matrix, build_workspace_problem
 
 DEG = math.pi / 180
@@ -43,13 +43,13 @@ def _index(design, offsets):
 
 
 def _functions(offsets):
+    """design -> (mean sigma_max, mean sigma_min, index, its gradient, its Hessian) by the module."""
     design = ca.MX.sym("design", 5)
-    sigma_max, sigma_min = extreme_singular_values(
-        _pose_matrix(ThreePoints(), "M", None), len(offsets), design, ca.DM(offsets).T
-    )
-    index = ca.sum2(sigma_min / sigma_max) / len(offsets)
+    matrix = _pose_matrix(ThreePoints(), "M", None)
+    means = [mean_over_matrices(term, matrix, offsets, design) for term in (lambda a, b: a, lambda a, b: b)]
+    index = mean_over_matrices(lambda a, b: b / a, matrix, offsets, design)
     hessian, gradient = ca.hessian(index, design)
-    return ca.Function("f", [design], [sigma_max, sigma_min, index, gradient, hessian])
+    return ca.Function("f", [design], [*means, index, gradient, hessian])
 
 
 def _gradient_fd(function, x, step=1e-6):
@@ -71,8 +71,8 @@ def test_values_gradient_and_hessian_match_the_svd_and_finite_differences(design
     design = np.array(design)
     sigma_max, sigma_min, index, gradient, hessian = (np.array(v) for v in _functions(offsets)(design))
     expected_max, expected_min = _reference_sigma(design, offsets)
-    np.testing.assert_allclose(sigma_max.ravel(), expected_max, rtol=1e-12)
-    np.testing.assert_allclose(sigma_min.ravel(), expected_min, rtol=1e-10)
+    assert sigma_max.item() == pytest.approx(np.mean(expected_max), rel=1e-12)
+    assert sigma_min.item() == pytest.approx(np.mean(expected_min), rel=1e-10)
     assert index.item() == pytest.approx(_index(design, offsets), rel=1e-12)
     np.testing.assert_allclose(gradient.ravel(), _gradient_fd(lambda x: _index(x, offsets), design), atol=1e-8)
     expected = _hessian_fd(lambda x: _index(x, offsets), design)
@@ -111,3 +111,28 @@ def test_the_conditioning_index_nlp_has_the_same_size_for_any_sample_count():
         sizes.append((len(offsets), problem.nlp["x"].numel(), problem.nlp["g"].numel()))
     (few, x_few, g_few), (many, x_many, g_many) = sizes
     assert many > 4 * few and (x_few, g_few) == (x_many, g_many)
+
+
+def test_the_compiled_mean_equals_the_interpreted_one(monkeypatch, tmp_path):
+    import stewart_opt.nlp.singular_vectors as module
+
+    offsets, design = _offsets(6, 5), np.array(DESIGNS[1])
+    interpreted = [np.array(v) for v in _functions(offsets)(design)]
+    monkeypatch.setattr(module, "COMPILE_COUNT", 1)
+    monkeypatch.chdir(tmp_path)  # CasADi's jit writes its sources in the working folder
+    compiled = [np.array(v) for v in _functions(offsets)(design)]
+    for a, b in zip(interpreted, compiled, strict=True):
+        np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-14)
+
+
+def test_without_a_compiler_the_mean_stays_interpreted_after_a_notice(monkeypatch, capsys):
+    import stewart_opt.nlp.compiled as compiled
+    import stewart_opt.nlp.singular_vectors as module
+
+    monkeypatch.setattr(module, "COMPILE_COUNT", 1)
+    monkeypatch.setattr(compiled, "_noticed", set())
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    offsets, design = _offsets(4, 6), np.array(DESIGNS[0])
+    index = np.array(_functions(offsets)(design)[2]).item()
+    assert index == pytest.approx(_index(design, offsets), rel=1e-12)
+    assert "no C compiler found" in capsys.readouterr().err
