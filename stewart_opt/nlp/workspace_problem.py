@@ -46,26 +46,15 @@ def _scaled(offsets: np.ndarray, scale: float) -> np.ndarray:
     return offsets
 
 
-def _pose_blocks(design, offset, three_points, jacobian, length, symmetric: bool):
+def _pose_blocks(matrix: ca.Function, design, offset, three_points, jacobian, symmetric: bool):
     """The blocks (re, im, multiplicity) of X = M^T M (or J^T J) at one offset (6,) (numbers or SX),
-    as SX of `design`; `symmetric` uses the three-fold symmetric blocks (only for a pose that keeps it)."""
-    model = semi_regular_model(three_points)
-    pose = offset + ca.vertcat(0, 0, design[4], 0, 0, 0)
-    if jacobian == "J":
-        if length is None:
-            length = hexagon_radius_expr(design[2], design[3])
-        matrix = model(design=design, pose=pose, length=length)["J"]
-        blocks = twist_blocks() if symmetric else None
-    else:
-        matrix = model(design=design, pose=pose, length=1.0)["M"]
-        blocks = spectral_blocks(three_points) if symmetric else None
-    if blocks is None:
-        return [SymbolicBlock(matrix.T @ matrix, None, 1)]
-    out = []
-    for block in blocks:
-        re, im = block_parts(matrix, block)
-        out.append(SymbolicBlock(re, im, block.multiplicity))
-    return out
+    as SX of `design`, with `matrix` from _pose_matrix; `symmetric` uses the three-fold symmetric
+    blocks (only for a pose that keeps it)."""
+    at_pose = matrix(design, offset)
+    if not symmetric:
+        return [SymbolicBlock(at_pose.T @ at_pose, None, 1)]
+    blocks = twist_blocks() if jacobian == "J" else spectral_blocks(three_points)
+    return [SymbolicBlock(*block_parts(at_pose, block), block.multiplicity) for block in blocks]
 
 
 @dataclass(frozen=True)
@@ -225,12 +214,12 @@ def build_workspace_problem(
         gauge_rows.append((long**2 + long * short + short**2) / 3 - p_gauge**2)
     p = ca.vertcat(p_design, p_gauge, p_offsets)
     scaled_fixed = _scaled(offsets[:fixed_poses], scale)
+    matrix = _pose_matrix(three_points, jacobian, scaled_length)
     if cost.direct is None:
         pose_blocks = [
-            _pose_blocks(design, ca.DM(o), three_points, jacobian, scaled_length, symmetric_offset(o))
-            for o in scaled_fixed
+            _pose_blocks(matrix, design, ca.DM(o), three_points, jacobian, symmetric_offset(o)) for o in scaled_fixed
         ] + [
-            _pose_blocks(design, slot_symbols[:, k], three_points, jacobian, scaled_length, False)
+            _pose_blocks(matrix, design, slot_symbols[:, k], three_points, jacobian, False)
             for k in range(slot_symbols.shape[1])
         ]
         formulation = cost.formulate(pose_blocks)
@@ -250,16 +239,15 @@ def build_workspace_problem(
             for block in blocks:
                 block_outputs += [block.re] if block.im is None else [block.re, block.im]
     else:
+        if slot_symbols.shape[1]:
+            raise ValueError(f"{cost.name} needs all its poses built into the NLP (fixed_poses = N)")
         cost_slack, cost_lower, cost_upper = ca.SX(0, 1), np.zeros(0), np.zeros(0)
         cost_lbg, cost_ubg = np.zeros(0), np.zeros(0)
 
         def cost_initial(numeric):
             return np.zeros(0)
 
-        matrix = _pose_matrix(three_points, jacobian, scaled_length)
         g_rows = ca.vertcat(rows.g, *gauge_rows)
-        if slot_symbols.shape[1]:
-            raise ValueError(f"{cost.name} needs all its poses built into the NLP (fixed_poses = N)")
         nlp = _direct_nlp(cost, matrix, x_design, design, rows, g_rows, p, scaled_fixed)
         block_outputs, structure = [], []
     block_function = ca.Function("X_blocks_over_poses", [x_design, p_design, p_offsets], block_outputs)

@@ -113,13 +113,12 @@ def test_the_conditioning_index_nlp_has_the_same_size_for_any_sample_count():
     assert many > 4 * few and (x_few, g_few) == (x_many, g_many)
 
 
-def test_the_compiled_mean_equals_the_interpreted_one(monkeypatch, tmp_path):
+def test_the_compiled_mean_equals_the_interpreted_one(monkeypatch):
     import stewart_opt.nlp.singular_vectors as module
 
     offsets, design = _offsets(6, 5), np.array(DESIGNS[1])
     interpreted = [np.array(v) for v in _functions(offsets)(design)]
     monkeypatch.setattr(module, "COMPILE_COUNT", 1)
-    monkeypatch.chdir(tmp_path)  # CasADi's jit writes its sources in the working folder
     compiled = [np.array(v) for v in _functions(offsets)(design)]
     for a, b in zip(interpreted, compiled, strict=True):
         np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-14)
