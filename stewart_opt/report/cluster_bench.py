@@ -15,12 +15,12 @@ import numpy as np
 
 from ..study.sweep import Sweep, parse_sweep, run_sweep
 
-#: The benchmark sweep: the conditioning index over a small workspace (its 9 corners, verified on
-#: a 27-pose grid) at 4 scales x 60 starts = 240 solves of a tenth of a second or more each.
+#: The benchmark sweep: the worst cond(M) over a small workspace (its 9 corners, verified on a
+#: 27-pose grid) at 4 scales x 60 starts = 240 solves of 50 ms or more each (64 ms the least here).
 SWEEP = {
     "name": "cluster_bench",
     "base": {
-        "costs": ["conditioning_index"],
+        "costs": ["worst_condition_number"],
         "variables": {
             "a1": {"lower": 0.5, "upper": 4.0},
             "a2": {"lower": 0.2, "upper": 4.0},
