@@ -48,6 +48,25 @@ INITIAL_CONSTRAINT_POSES = 12
 POSES_PER_ROUND = 4
 
 
+def workspace_failure(
+    status: str, message: str, converged: bool, fun, nlp_value, mismatch: bool, violation: float
+) -> str | None:
+    """Why an exchange-method solve is not a verified success, or None when it is one."""
+    if status == "Invalid_Start":
+        return f"the NLP cannot start here: {message or 'no reason given'}"
+    if not converged:
+        return f"IPOPT did not converge ({status})"
+    if fun is None or not math.isfinite(fun):
+        return "the cost has no finite value over the workspace at the returned design"
+    if nlp_value is None or not math.isfinite(nlp_value):
+        return "the NLP's objective is not finite"
+    if mismatch:
+        return f"the SVD value {fun:.10g} disagrees with the NLP's {nlp_value:.10g} (not an optimum of the cost)"
+    if not violation <= VIOLATION_TOL:
+        return f"a constraint is violated by {violation:.3g} (relative) on the samples or the verify grid"
+    return None
+
+
 @dataclass(frozen=True)
 class WorkspaceSolveResult(SolveResult):
     """One exchange-method solve of a workspace cost from one start.
@@ -424,6 +443,7 @@ class WorkspaceSolver:
         )
         if not message:
             message = neutral.reason or ""
+        failure = workspace_failure(status, message, success, fun, nlp_value, bool(mismatch), violation)
         gauge = self._first.gauge
         start_radius = gauge.radius(start)
         scale = start_radius / gauge.value if gauge.kind != "none" and start_radius > 0 else 1.0
@@ -432,7 +452,8 @@ class WorkspaceSolver:
             start=start_name,
             x=design_dict(design),
             fun=fun if math.isfinite(fun) else None,
-            success=bool(success and not mismatch and violation <= VIOLATION_TOL),
+            success=failure is None,
+            failure=failure,
             status=status,
             message=message,
             nit=nit,

@@ -63,6 +63,12 @@ class SolveResult:
     #: whether the solve started from the optimum of the same cost with the default points T
     warm_start: bool = False
 
+    def __post_init__(self):
+        # every non-success says why, whichever solver built the record
+        if not self.success and not self.failure:
+            why = f"{self.status}: {self.message}" if self.message else self.status
+            object.__setattr__(self, "failure", f"not a verified success ({why})")
+
     def __str__(self) -> str:
         design = ", ".join(f"{k}={v:.4f}" for k, v in self.x.items())
         value = "n/a" if self.fun is None else f"{self.fun:.10g}"

@@ -175,6 +175,14 @@ def test_an_infeasible_constraint_set_is_a_result_not_a_crash():
     assert not result.success and record["success"] is False
     assert record["status"] != "Solve_Succeeded"
     assert record["constraint_violation"] is not None and record["constraint_violation"] > 1e-6
+    assert record["failure"] and record["status"] in record["failure"]
+
+
+def test_every_unsuccessful_workspace_solve_says_why():
+    solver = WorkspaceSolver("worst_min_singular_value", samples=TASK, ipopt_options={"max_iter": 2}, max_rounds=0)
+    record = solver.solve(STARTS[0], "two iterations").to_json()
+    assert record["success"] is False and record["status"] == "Maximum_Iterations_Exceeded"
+    assert record["failure"] == "IPOPT did not converge (Maximum_Iterations_Exceeded)"
 
 
 def test_the_j_version_is_the_svd_cost_of_j():
