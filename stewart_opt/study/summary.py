@@ -26,6 +26,10 @@ class CostSummary:
     #: why solves are not successes, by count (the records' `failure`)
     failures: dict[str, int]
     sense: str = "minimise"
+    #: a workspace cost's value at the best design over the samples and the verify grid
+    verified: float | None = None
+    #: design_warnings of the best record
+    warnings: tuple[str, ...] = ()
 
     @property
     def succeeded(self) -> int:
@@ -40,6 +44,30 @@ def _failure(record: dict) -> str | None:
     if record.get("success"):
         return None
     return record.get("failure") or f"IPOPT did not converge ({record.get('status')})"
+
+
+#: A short side below this share of its long side makes the joints of a pair one joint.
+COINCIDENT_RTOL = 1e-6
+
+
+def design_warnings(record: dict) -> list[str]:
+    """What a best design hides behind its success: joints of a pair that coincide (a2 or b2 at 0,
+    a 3-3 platform) and legs that touch somewhere in the workspace, each with what prevents it."""
+    design, warnings = record.get("design") or {}, []
+    for short, long, where in (("a2", "a1", "base"), ("b2", "b1", "platform")):
+        if short in design and long in design and design[short] <= COINCIDENT_RTOL * max(design[long], 1e-300):
+            warnings.append(
+                f"the {where} joints of each pair coincide ({short} = {design[short]:.3g}): "
+                f"a lower bound (variables: {short}: {{lower: ...}}) keeps them apart"
+            )
+    clearance = (record.get("workspace") or {}).get("min_clearance")
+    scale = max(design.get("a1", 0.0), design.get("b1", 0.0), 1e-300)
+    if clearance is not None and clearance <= COINCIDENT_RTOL * scale:
+        warnings.append(
+            f"legs touch in the workspace (least clearance {clearance:.3g}): "
+            "constraints: {leg_clearance: ...} keeps them apart"
+        )
+    return warnings
 
 
 def summarise(records: list[dict], costs: list[str]) -> list[CostSummary]:
@@ -62,9 +90,30 @@ def summarise(records: list[dict], costs: list[str]) -> list[CostSummary]:
                 dict(Counter(r["status"] for r in mine)),
                 dict(failures.most_common()),
                 "minimise" if minimised(name) else "maximise",
+                _verified(mine, top),
+                tuple(design_warnings(_record_of(mine, top))) if top is not None else (),
             )
         )
     return summaries
+
+
+def _record_of(records: list[dict], top: dict) -> dict:
+    """The record behind a best entry {start, objective, design}, among one cost's records."""
+    for record in records:
+        if (
+            record.get("success")
+            and record.get("start") == top.get("start")
+            and record.get("design") == top.get("design")
+        ):
+            return record
+    return top
+
+
+def _verified(records: list[dict], top: dict | None) -> float | None:
+    if top is None:
+        return None
+    record = _record_of(records, top)
+    return record.get("verified_objective") if "workspace" in record else None
 
 
 def format_table(summaries: list[CostSummary]) -> str:
@@ -78,11 +127,18 @@ def format_table(summaries: list[CostSummary]) -> str:
         else:
             design = " ".join(f"{s.best['design'][n]:7.4f}" for n in DESIGN_NAMES)
             lines.append(f"{label:<26} {s.best['objective']:12.8g} {s.reached:>4}/{s.solves:<4}  {design}")
+            if s.verified is not None:
+                lines.append(
+                    f"    best on the samples {s.best['objective']:.8g}; over samples and verify grid "
+                    f"{s.verified:.8g} (verified_objective)"
+                )
+            lines.extend(f"    warning: {w}" for w in s.warnings)
         lines.append("    IPOPT: " + ", ".join(f"{status} {n}" for status, n in sorted(s.statuses.items())))
         for reason, count in s.failures.items():
             lines.append(f"    {count} not a success: {reason[:160]}")
     lines.append(
         f"reached: solves that succeeded (verified by SVD) and end within a relative {SAME_VALUE_RTOL:g} "
-        "of the best value; min / max: the cost is minimised / maximised"
+        "of the best value; min / max: the cost is minimised / maximised; a workspace cost's best is its value "
+        "on the samples (the NLP's poses), its verified_objective the value over samples and verify grid"
     )
     return "\n".join(lines)
