@@ -57,6 +57,11 @@ def add_multistart_parser(commands, name: str, description: str) -> argparse.Arg
         action="store_true",
         help="with --resume: start over when DIR holds results of a different config (else refused)",
     )
+    command.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="resume, and solve again the starts whose solves in DIR/runs.jsonl did not succeed",
+    )
     command.add_argument("--workers", type=positive_int, help="processes, >= 1 [all cores from 40 solves on, else 1]")
     command.add_argument("--quiet", action="store_true", help="no progress bar")
     command.add_argument("--scheduler", help="run every solve on the Dask cluster at this address (tcp://HOST:PORT)")
@@ -81,7 +86,8 @@ def run_config(args):
         run(
             config,
             out_dir,
-            resume=args.resume,
+            resume=args.resume or getattr(args, "retry_failed", False),
+            retry_failed=getattr(args, "retry_failed", False),
             workers=args.workers,
             progress=not args.quiet,
             scheduler=getattr(args, "scheduler", None),

@@ -96,6 +96,7 @@ def run(
     on_record: Callable[[dict], None] | None = None,
     scheduler: str | None = None,
     force_new: bool = False,
+    retry_failed: bool = False,
 ) -> RunOutcome:
     """Solve every cost from every start; records land in out_dir/runs.jsonl as they finish.
 
@@ -105,11 +106,13 @@ def run(
     run cleanly: results.json then holds every finished solve and `interrupted` is True.
     The out directory is locked for the run (records.DirectoryBusy if another run holds it);
     resuming results of a different config is a ConfigError unless force_new starts over.
+    retry_failed (with resume): the solves that did not succeed are solved again (their old
+    records stay in runs.jsonl, the newer record of a start is the one kept).
     """
     out_dir = Path(out_dir)
     check_scheduler(scheduler)  # a bad address fails here, before the out directory is touched
     directory = RunDirectory(out_dir, config_fingerprint(config.to_dict()), resume=resume, force_new=force_new)
-    known = {run_key(r): r for r in directory.records}
+    known = {run_key(r): r for r in directory.records if not retry_failed or r.get("success")}
     wanted = {(cost, start.name) for _, cost, start in tasks(config)}
     records = [r for key, r in known.items() if key in wanted]
     todo = [t for t in tasks(config) if (t[1], t[2].name) not in known]

@@ -75,3 +75,20 @@ def test_same_config_same_results_serial_and_parallel(tmp_path):
     assert [(r["cost"], r["start"]) for r in on_disk] == [
         (c, f"random{i:03d}") for c in config.costs for i in range(40)
     ]
+
+
+def test_retry_failed_solves_again_only_the_starts_that_did_not_succeed(tmp_path):
+    config = tmp_path / "run.yaml"
+    config.write_text("name: retry\ncosts: [condition_number]\nrandom_starts: {count: 3, seed: 1}\n")
+    out = tmp_path / "out"
+    assert main(["run", str(config), "--out", str(out), "--quiet"]) == 0
+    lines = _lines(out / "runs.jsonl")
+    # the record of one start as a failed solve would leave it
+    lines[1] |= {"success": False, "status": "Maximum_Iterations_Exceeded", "failure": "IPOPT did not converge"}
+    (out / "runs.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    assert main(["run", str(config), "--out", str(out), "--resume", "--quiet"]) == 1  # kept as it was
+    assert main(["run", str(config), "--out", str(out), "--retry-failed", "--quiet"]) == 0
+    after = _lines(out / "runs.jsonl")
+    assert len(after) == 4 and after[-1]["start"] == lines[1]["start"] and after[-1]["success"]
+    runs = json.loads((out / "results.json").read_text())["runs"]
+    assert sorted(r["start"] for r in runs) == sorted(r["start"] for r in lines) and all(r["success"] for r in runs)
