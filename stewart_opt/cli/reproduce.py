@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+import time
 from pathlib import Path
 
 from .common import EXIT_OK
@@ -10,7 +12,12 @@ from .common import EXIT_OK
 def cmd_reproduce(args) -> int:
     from ..report.reproduce import reproduce
 
-    path, _ = reproduce(Path(args.out), Path(args.config))
+    began = time.perf_counter()
+
+    def say(step: str) -> None:  # every step is named as it starts: no long silences
+        print(f"reproduce [{time.perf_counter() - began:5.1f} s]: {step}", file=sys.stderr, flush=True)
+
+    path, _ = reproduce(Path(args.out), Path(args.config), say)
     print(f"report: {path}")
     return EXIT_OK
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -162,19 +163,31 @@ def three_point_dependence() -> list:
     return rows
 
 
-def collect(config_path: Path, work_dir: Path) -> Facts:
+def _silent(step: str) -> None:
+    pass
+
+
+def collect(config_path: Path, work_dir: Path, say: Callable[[str], None] = _silent) -> Facts:
+    """Every fact of the report; `say` hears each step's name before it starts."""
     config = load_config(config_path)
+    say(f"multistart of {config.name}")
     records = run(config, work_dir / config.name).records
-    facts = Facts(
-        fig4_indices(),
-        local_optimality(),
-        compare(records, list(config.costs)),
-        records,
-        unit_invariance(),
-        length_dependence(),
-        three_point_dependence(),
+    steps = (
+        ("cond(J) at the Fig. 4 designs", fig4_indices),
+        ("local solves from the Fig. 4 designs", local_optimality),
+        ("distinct optima of every cost", lambda: compare(records, list(config.costs))),
+        ("metres against millimetres", unit_invariance),
+        ("cond(J) against its characteristic length", length_dependence),
+        ("choices of the three points T", three_point_dependence),
     )
+    values = {}
+    for name, step in steps:
+        say(name)
+        values[name] = step()
+    facts = Facts(*(values[name] for name, _ in steps[:3]), records, *(values[name] for name, _ in steps[3:]))
+    say("the designs over the workspace grid")
     facts.workspace = workspace_over_grid(facts)
+    say("constrained workspace optima")
     facts.constrained = wr.constrained_optima()
     return facts
 
@@ -627,12 +640,14 @@ def render(facts: Facts, figures: dict[str, str], config_name: str) -> str:
     return "\n".join(line for section in sections for line in section)
 
 
-def reproduce(out_dir: Path, config_path: Path) -> tuple[Path, Facts]:
-    """Compute every fact, write out_dir/reproduction.md and its figures; return its path and the facts."""
+def reproduce(out_dir: Path, config_path: Path, say: Callable[[str], None] = _silent) -> tuple[Path, Facts]:
+    """Compute every fact, write out_dir/reproduction.md and its figures; return its path and the
+    facts. `say` hears the name of each step before it starts."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as work:
-        facts = collect(Path(config_path), Path(work))
+        facts = collect(Path(config_path), Path(work), say)
+    say("figures")
     figures = _figures(facts, out_dir)
     path = out_dir / "reproduction.md"
     path.write_text(render(facts, figures, load_config(config_path).name))

@@ -18,8 +18,16 @@ FIG4 = {case: np.array(design) for case, design in rp.FIG4.items()}
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory):
     out = tmp_path_factory.mktemp("docs")
-    path, facts = rp.reproduce(out, ROOT / "configs" / "paper_fig4.yaml")
+    steps = []
+    path, facts = rp.reproduce(out, ROOT / "configs" / "paper_fig4.yaml", steps.append)
+    facts.steps = steps
     return path, facts
+
+
+def test_every_step_is_named_as_it_starts(generated):
+    steps = generated[1].steps
+    assert steps[0] == "multistart of paper_fig4" and steps[-1] == "figures"
+    assert {"local solves from the Fig. 4 designs", "constrained workspace optima"} <= set(steps)
 
 
 def test_report_regenerates_byte_for_byte(generated):
