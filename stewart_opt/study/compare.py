@@ -21,6 +21,8 @@ from .records import best_records
 from .summary import SAME_VALUE_RTOL, same_value
 
 SPECTRUM_RTOL = 1e-5
+#: Two designs (in the gauge) are one geometry when no variable differs by more than this, relative.
+GEOMETRY_RTOL = 1e-4
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,7 @@ class OptimumGroup:
     designs: list[dict[str, float]]  # one per distinct spectrum, best first (in the gauge)
     values: list[dict[str, float | None]]  # all four costs and cond_J at each of `designs`
     design_range: dict[str, list[float]]  # [min, max] of each variable over the group's solves
+    geometries: int = 1  # distinct design vectors among the group's solves (GEOMETRY_RTOL)
 
     def to_json(self) -> dict:
         return {
@@ -40,7 +43,9 @@ class OptimumGroup:
             "value": self.value,
             "starts": self.starts,
             "count": len(self.starts),
-            "distinct_designs": len(self.designs),
+            "distinct_designs": len(self.designs),  # distinct spectra, as below (the report's name)
+            "distinct_spectra": len(self.designs),
+            "distinct_geometries": self.geometries,
             "designs": self.designs,
             "values": self.values,
             "design_range": self.design_range,
@@ -58,6 +63,12 @@ def all_values(design: dict[str, float]) -> dict[str, float | None]:
     values = {name: (None if indices.sigma_M is None else cost.value(indices.sigma_M)) for name, cost in COSTS.items()}
     values["cond_J"] = indices.cond_J if np.isfinite(indices.cond_J) else None
     return values
+
+
+def same_geometry(a: dict, b: dict, rtol: float = GEOMETRY_RTOL) -> bool:
+    """Whether two designs (in the gauge) have the same variables to within rtol of the largest."""
+    u, v = (np.array([d[n] for n in DESIGN_NAMES]) for d in (a, b))
+    return bool(np.max(np.abs(u - v)) <= rtol * max(np.max(np.abs(u)), np.max(np.abs(v)), 1e-300))
 
 
 def _clusters(records: list[dict], same) -> list[list[dict]]:
@@ -90,6 +101,7 @@ def group_optima(records: list[dict], cost: str) -> list[OptimumGroup]:
                 design_range={
                     n: [float(designs[:, i].min()), float(designs[:, i].max())] for i, n in enumerate(DESIGN_NAMES)
                 },
+                geometries=len(_clusters(cluster, lambda a, b: same_geometry(a["design"], b["design"]))),
             )
         )
     return groups
@@ -138,10 +150,12 @@ SHORT = {
 
 
 def format_comparison(comparison: dict) -> str:
-    """A readable table: each optimum of each cost with all four costs and cond(J) at its best design."""
+    """A readable table: each optimum of each cost, its own value, how many designs and spectra
+    reach it, and the four neutral-pose costs and cond(J) at its best design."""
     names = list(COSTS) + ["cond_J"]
+    width = max([24] + [len(cost) for cost in comparison["groups"]])
     header = (
-        f"{'cost':<20} {'#':>2} {'starts':>6} {'designs':>7}  "
+        f"{'cost':<{width}} {'#':>2} {'value':>12} {'starts':>6} {'designs':>7} {'spectra':>7}  "
         + " ".join(f"{SHORT[n]:>9}" for n in names)
         + "  "
         + " ".join(f"{n:>7}" for n in DESIGN_NAMES)
@@ -153,9 +167,16 @@ def format_comparison(comparison: dict) -> str:
             values = " ".join("      n/a" if first[n] is None else f"{first[n]:9.6f}" for n in names)
             design = " ".join(f"{group['designs'][0][n]:7.4f}" for n in DESIGN_NAMES)
             lines.append(
-                f"{cost if index == 1 else '':<20} {index:>2} {group['count']:>6} "
-                f"{group['distinct_designs']:>7}  {values}  {design}"
+                f"{cost if index == 1 else '':<{width}} {index:>2} {group['value']:12.8g} {group['count']:>6} "
+                f"{group['distinct_geometries']:>7} {group['distinct_spectra']:>7}  {values}  {design}"
             )
+    columns = ", ".join(SHORT[n] for n in names)
+    lines.append(
+        f"value: the cost's own optimal value (a workspace cost's over its samples); designs: distinct design "
+        f"vectors among its starts (relative {GEOMETRY_RTOL:g}; many = a family); spectra: distinct singular-value "
+        f"spectra of M at the neutral pose (equal for designs alike up to symmetry); {columns}: the neutral-pose "
+        "costs and cond(J) at the group's first design"
+    )
     lines.append("")
     for pair in comparison["pairs"]:
         verdict = "is" if pair["holds"] else "is not"

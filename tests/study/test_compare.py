@@ -55,3 +55,19 @@ def test_groups_are_best_first_with_svd_values(comparison):
             design = np.array([group["designs"][0][n] for n in ("a1", "a2", "b1", "b2", "zp")])
             assert group["values"][0][cost] == pytest.approx(_value(cost, design), rel=1e-10)
             assert group["count"] == len(group["starts"]) >= group["distinct_designs"] >= 1
+
+
+def test_the_table_counts_geometries_and_spectra_apart_and_shows_the_costs_own_value():
+    from stewart_opt.study.compare import compare, format_comparison
+
+    sigma = [2.0, 1.5, 1.2, 1.0, 1.0, 0.9, 0.8, 0.7, 0.6]  # one spectrum for both members of a family
+    family = [
+        {"cost": "worst_condition_number", "start": name, "success": True, "objective": 3.90939927, "sigma_M": sigma}
+        | {"design": {"a1": 2.0, "a2": 0.3, "b1": 1.7, "b2": 0.3, "zp": zp}}
+        for name, zp in (("low", 0.9), ("high", 1.1))
+    ]
+    comparison = compare(family, ["worst_condition_number"])
+    group = comparison["groups"]["worst_condition_number"][0]
+    assert (group["distinct_geometries"], group["distinct_spectra"], group["count"]) == (2, 1, 2)
+    row = next(line for line in format_comparison(comparison).splitlines() if line.startswith("worst_condition"))
+    assert row.split()[1:5] == ["1", "3.9093993", "2", "2"] and row.split()[5] == "1"
