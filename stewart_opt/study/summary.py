@@ -118,15 +118,16 @@ def _verified(records: list[dict], top: dict | None) -> float | None:
 
 def format_table(summaries: list[CostSummary]) -> str:
     """A readable table: one line per cost (best value, min or max), then its failures by reason."""
-    header = f"{'cost':<26} {'best':>12} {'reached':>9}  " + " ".join(f"{n:>7}" for n in DESIGN_NAMES)
+    labels = [f"{s.cost} ({'min' if s.sense == 'minimise' else 'max'})" for s in summaries]
+    width = max([26] + [len(label) for label in labels])
+    header = f"{'cost':<{width}} {'best':>12} {'reached':>9}  " + " ".join(f"{n:>7}" for n in DESIGN_NAMES)
     lines = [header, "-" * len(header)]
-    for s in summaries:
-        label = f"{s.cost} ({'min' if s.sense == 'minimise' else 'max'})"
+    for label, s in zip(labels, summaries):
         if s.best is None:
-            lines.append(f"{label:<26} {'n/a':>12} {0:>4}/{s.solves:<4}  no solve succeeded")
+            lines.append(f"{label:<{width}} {'n/a':>12} {0:>4}/{s.solves:<4}  no solve succeeded")
         else:
             design = " ".join(f"{s.best['design'][n]:7.4f}" for n in DESIGN_NAMES)
-            lines.append(f"{label:<26} {s.best['objective']:12.8g} {s.reached:>4}/{s.solves:<4}  {design}")
+            lines.append(f"{label:<{width}} {s.best['objective']:12.8g} {s.reached:>4}/{s.solves:<4}  {design}")
             if s.verified is not None:
                 lines.append(
                     f"    best on the samples {s.best['objective']:.8g}; over samples and verify grid "
@@ -138,7 +139,11 @@ def format_table(summaries: list[CostSummary]) -> str:
             lines.append(f"    {count} not a success: {reason[:160]}")
     lines.append(
         f"reached: solves that succeeded (verified by SVD) and end within a relative {SAME_VALUE_RTOL:g} "
-        "of the best value; min / max: the cost is minimised / maximised; a workspace cost's best is its value "
-        "on the samples (the NLP's poses), its verified_objective the value over samples and verify grid"
+        "of the best value; min / max: the cost is minimised / maximised"
     )
+    if any(s.verified is not None for s in summaries):
+        lines.append(
+            "a workspace cost's best is its value over the samples (the NLP's poses); verified_objective "
+            "is over the samples and the verify grid"
+        )
     return "\n".join(lines)
