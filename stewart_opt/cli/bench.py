@@ -9,6 +9,8 @@ from .common import EXIT_OK
 
 
 def cmd_bench(args) -> int:
+    if getattr(args, "page", None):
+        return _cmd_page(args)
     if getattr(args, "cluster", False):
         return _cmd_cluster(args)
     if getattr(args, "front", False):
@@ -42,6 +44,15 @@ def _cmd_workspace(args) -> int:
     print(format_workspace(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=1))
+    return EXIT_OK
+
+
+def _cmd_page(args) -> int:
+    # no measuring: the page's generated tables rewritten from the reports beside it
+    from ..report.performance_page import update_page
+
+    count = update_page(Path(args.page))
+    print(f"{args.page}: {count} tables rendered from the benchmark reports beside it")
     return EXIT_OK
 
 
@@ -99,5 +110,10 @@ def add_parser(commands) -> None:
     )
     bench_cmd.add_argument(
         "--front", action="store_true", help="only: a trade-off front, epsilon-constraint (IPOPT) against NSGA-II"
+    )
+    bench_cmd.add_argument(
+        "--page",
+        metavar="MD",
+        help="only: rewrite the generated tables of this page (docs/performance.md) from the reports beside it",
     )
     bench_cmd.set_defaults(handler=cmd_bench)

@@ -1,0 +1,161 @@
+"""docs/performance.md's tables, rendered from the benchmark reports next to it (docs/bench_*.json).
+
+The page's prose is written by hand; each table sits between `<!-- generated from FILE -->` and
+`<!-- end generated -->` and is rendered here from FILE, so that no figure on the page can drift
+from the run that measured it (`stewart-opt bench --page docs/performance.md` rewrites them).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+BLOCK = re.compile(r"(<!-- generated from (?P<file>[\w.-]+) -->\n)(?P<body>.*?)(<!-- end generated -->)", re.S)
+
+
+def _ms(seconds) -> str:
+    return "n/a" if seconds is None else f"{seconds * 1e3:.1f} ms"
+
+
+def _share(value) -> str:
+    return "n/a" if value is None else f"{value:.0%}"
+
+
+def _ratio(value) -> str:
+    return "n/a" if value is None else f"{value:.2f}x"
+
+
+def neutral_table(report: dict) -> str:
+    """Per neutral-pose cost: each method's median time per solve and share of starts at the best."""
+    costs = report["solvers"]
+    methods = list(next(iter(costs.values()))["methods"])
+    ratios = list(next(iter(costs.values()))["median_time_ratio_baseline_over_ours"])
+    header = ["cost", *methods, *(f"{name} / ours" for name in ratios)]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for cost, entry in costs.items():
+        cells = [
+            f"{_ms(entry['methods'][m]['median_time_s'])}, {_share(entry['methods'][m]['reached_best_share'])}"
+            for m in methods
+        ]
+        cells += [_ratio(entry["median_time_ratio_baseline_over_ours"][name]) for name in ratios]
+        lines.append("| " + " | ".join([cost, *cells]) + " |")
+    return "\n".join(lines)
+
+
+def _methods(entry: dict) -> list[str]:
+    """The methods of one workspace cost's comparison: the entries that hold a median time."""
+    return [key for key, value in entry.items() if isinstance(value, dict) and "median_time_s" in value]
+
+
+def _method_cell(stats: dict) -> str:
+    verified = stats.get("verified_success_share", stats.get("feasible_share"))
+    return (
+        f"{_ms(stats['median_time_s'])}, {_share(verified)} verified/feasible, "
+        f"{_share(stats.get('reached_best_share'))} at the best, {stats.get('best_value', float('nan')):.9g}"
+    )
+
+
+def workspace_table(report: dict) -> str:
+    """Per workspace cost: each method's median time, verified (or feasible) share, share at the
+    best and best value, then the baselines' time over ours."""
+    lines = [f"`{report['config']}`, {report['starts']} starts per cost:", ""]
+    entries = report["comparison"]
+    methods = _methods(next(iter(entries.values())))
+    ratio_keys = sorted({k for e in entries.values() for k in e if k.startswith("median_time_ratio")})
+    header = [
+        "cost (poses)",
+        *methods,
+        *(key.replace("median_time_ratio_", "").replace("_", " ") for key in ratio_keys),
+    ]
+    lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for cost, entry in entries.items():
+        cells = [_method_cell(entry[m]) if m in entry else "n/a" for m in methods]
+        for key in ratio_keys:
+            value = entry.get(key)
+            if isinstance(value, dict):
+                cells.append(", ".join(f"{name} {_ratio(v)}" for name, v in value.items()))
+            else:
+                cells.append(_ratio(value))
+        lines.append("| " + " | ".join([f"{cost} ({entry.get('poses', '?')})", *cells]) + " |")
+    scaling = report.get("scaling") or []
+    if scaling:
+        costs = list(scaling[0].get("costs", {}))
+        lines += ["", "| samples | poses | " + " | ".join(costs) + " | peak memory |", "|" + "---|" * (len(costs) + 3)]
+        for row in scaling:
+            if not row.get("finished", True):
+                lines.append(f"| {row['samples']} | {row.get('poses', '?')} | not finished: {row.get('reason', '')} |")
+                continue
+            cells = []
+            for cost in costs:
+                entry, ratio = row["costs"].get(cost), row.get("time_ratio", {}).get(cost)
+                cells.append("n/a" if entry is None else f"{_ms(entry['median_time_s'])} ({ratio:.1f}x)")
+            lines.append(
+                f"| {row['samples']} | {row['poses']} ({row['pose_ratio']:.0f}x) | "
+                + " | ".join(cells)
+                + f" | {row['peak_rss_mb']:.0f} MB |"
+            )
+    return "\n".join(lines)
+
+
+def cluster_line(report: dict) -> str:
+    c = report["cluster"]
+    return (
+        f"{c['solves']} solves over {c['grid_points']} grid points (median solve {_ms(c['median_solve_s'])}, "
+        f"least {_ms(c['min_solve_s'])}): serial {c['serial_s']:.1f} s, {c['workers']} one-thread Dask workers "
+        f"{c['cluster_s']:.1f} s: **{c['speedup']:.2f}x**; identical tables: {c['identical_results']}."
+    )
+
+
+def front_line(report: dict) -> str:
+    f = report["front"]
+    eps, nsga = f["epsilon_constraint"], f["nsga2"]
+
+    def when(entry):
+        seconds = entry.get("time_to_99_percent_s")
+        return "never" if seconds is None else f"after {seconds:.1f} s"
+
+    return (
+        f"Hypervolume against {tuple(f['reference_point'])}: epsilon-constraint {eps['hypervolume']:.3f}, "
+        f"NSGA-II (population {nsga['population']}) {nsga['hypervolume']:.3f}, in {f['wall_time_s']:.1f} s each; "
+        f"99% of the better one reached {when(eps)} (epsilon-constraint) and {when(nsga)} (NSGA-II)."
+    )
+
+
+def render(file: str, report: dict) -> str:
+    """The generated text for one benchmark report file."""
+    if "solvers" in report:
+        return neutral_table(report)
+    if "comparison" in report:
+        return workspace_table(report)
+    if "cluster" in report:
+        return cluster_line(report)
+    if "front" in report:
+        return front_line(report)
+    raise ValueError(f"{file}: not a benchmark report this page knows (keys {sorted(report)[:6]})")
+
+
+def generated_blocks(page: Path) -> list[tuple[str, str]]:
+    """(file, body) of every generated block of the page, in order."""
+    return [(m.group("file"), m.group("body")) for m in BLOCK.finditer(Path(page).read_text())]
+
+
+def rendered(page: Path, file: str) -> str:
+    """The body a block of `page` generated from `file` (beside the page) should hold."""
+    report = json.loads((Path(page).parent / file).read_text())
+    return render(file, report).rstrip("\n") + "\n"
+
+
+def update_page(page: Path) -> int:
+    """Rewrite every generated block of `page` from its report; the number of blocks."""
+    page = Path(page)
+    text = page.read_text()
+    count = 0
+
+    def replace(match):
+        nonlocal count
+        count += 1
+        return match.group(1) + rendered(page, match.group("file")) + match.group(4)
+
+    page.write_text(BLOCK.sub(replace, text))
+    return count
