@@ -128,7 +128,24 @@ def grid_offsets(workspace: Workspace, levels: int) -> np.ndarray:
     if isinstance(levels, bool) or not isinstance(levels, int) or levels < 2:
         raise ValueError(f"grid levels must be an integer >= 2, got {levels!r}")
     axes = _levels(workspace.axis_ranges(), levels)
-    return np.array(list(itertools.product(*axes)), dtype=float).reshape(-1, 6)
+    # the rows of itertools.product(*axes) (last axis fastest), built as one array: a list of
+    # 10^6 tuples would take 200 MB
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 6)
+
+
+def grid_pose_count(workspace: Workspace, levels: int) -> int:
+    """Rows of `grid_offsets(workspace, levels)` (levels^k), counted without building the grid."""
+    ranges = workspace.axis_ranges()
+    return levels ** int(np.sum(ranges[:, 0] != ranges[:, 1]))
+
+
+def sample_count(workspace: Workspace) -> int:
+    """Rows of `sample_offsets(workspace)`, counted without building them."""
+    if workspace.samples == "corners":
+        return len(sample_offsets(workspace))  # at most 65
+    if "grid" in workspace.samples:
+        return grid_pose_count(workspace, workspace.samples["grid"])
+    return len(workspace.samples["poses"])
 
 
 def verify_offsets(workspace: Workspace) -> np.ndarray:

@@ -240,22 +240,55 @@ def _over_poses(outputs: dict, base: np.ndarray, platform: np.ndarray, poses: np
     }
 
 
+#: Poses per block of the evaluation over many poses: a block's model outputs (M, J, joints, ...)
+#: take about 2 kB per pose, so a block holds some 20 MB whatever the number of poses; only the
+#: per-pose indices (29 floats, 232 bytes per pose) are kept for all of them.
+BLOCK = 8192
+
+
+def _blockwise(evaluate_block, poses: np.ndarray) -> dict:
+    """Per-pose arrays of `evaluate_block(poses[block])` (name -> (n, ...) arrays), block by block.
+
+    Bounded memory: the large intermediate arrays live for one block only; the results are
+    written into arrays allocated once for all N poses.
+    """
+    count = len(poses)
+    result: dict = {}
+    for start in range(0, count, BLOCK):
+        arrays = evaluate_block(poses[start : start + BLOCK])
+        if not result:
+            result = {
+                name: None if value is None else np.empty((count,) + value.shape[1:]) for name, value in arrays.items()
+            }
+        for name, value in arrays.items():
+            if value is not None:
+                result[name][start : start + len(value)] = value
+    return result
+
+
 def evaluate_over_poses(design, offsets, three_points: ThreePoints = ThreePoints(), length: float | None = None):
     """WorkspaceIndices of a semi-regular design over offsets (N, 6) from its neutral pose.
 
     design: mapping or sequence [a1, a2, b1, b2, zp] (length, >= 0); offsets rows
     [dx, dy, dz, roll, pitch, yaw] (length, radians); length: L of the classical J (cond_J is
-    None without it). Raises ValueError on negative design variables or a bad offsets shape.
+    None without it). Evaluated in blocks of BLOCK poses: memory is about 250 bytes per pose
+    plus a fixed 20 MB (10^6 poses: some 300 MB). Raises ValueError on negative design
+    variables or a bad offsets shape.
     """
     vector = design_vector(design)
     negative = [name for name, v in zip(DESIGN_NAMES, vector) if v < 0]
     if negative:
         raise ValueError(f"design variables must be >= 0 (Eq. 16): {', '.join(negative)} negative")
     offsets = _rows(offsets, "offsets")
-    poses = absolute_pose(vector[4], offsets)
-    arguments = {"design": vector, "pose": poses, "length": 1.0 if length is None else length}
-    outputs = _evaluate_mapped(semi_regular_model(three_points), arguments, len(poses))
-    arrays = _over_poses(outputs, outputs["base"][0], outputs["platform"][0], poses, length)
+    model = semi_regular_model(three_points)
+
+    def block(rows: np.ndarray) -> dict:
+        poses = absolute_pose(vector[4], rows)
+        arguments = {"design": vector, "pose": poses, "length": 1.0 if length is None else length}
+        outputs = _evaluate_mapped(model, arguments, len(poses))
+        return _over_poses(outputs, outputs["base"][0], outputs["platform"][0], poses, length)
+
+    arrays = _blockwise(block, offsets)
     return WorkspaceIndices(offsets=offsets, base_radius=hexagon_radius(vector[0], vector[1]), length=length, **arrays)
 
 
@@ -322,8 +355,12 @@ def evaluate_architecture_over_poses(base, platform, points, poses, length: floa
     if _collinear(points):
         raise ValueError("the three points T are collinear")
     poses = _rows(poses, "poses")
-    outputs = _general_outputs(base, platform, points, poses, 1.0 if length is None else length)
-    arrays = _over_poses(outputs, base, platform, poses, length)
+
+    def block(rows: np.ndarray) -> dict:
+        outputs = _general_outputs(base, platform, points, rows, 1.0 if length is None else length)
+        return _over_poses(outputs, base, platform, rows, length)
+
+    arrays = _blockwise(block, poses)
     base_radius = float(np.max(np.linalg.norm(base[:, :2], axis=1)))
     return WorkspaceIndices(offsets=poses, base_radius=base_radius, length=length, **arrays)
 

@@ -5,8 +5,10 @@ YAML (every key optional; lengths in the design's unit, angles in degrees):
     translation   {x, y, z: [low, high]}: offsets from the neutral pose [0, 0, zp]; omitted axes 0
     rotation_deg  {roll, pitch, yaw: [low, high]}: R = Rz(yaw) Ry(pitch) Rx(roll) about the platform centre
     samples       corners [default] | {grid: N} (N >= 2 levels per axis) | {poses: [[x, y, z, roll, pitch, yaw], ...]}
-    verify        {grid: N} [5]: the grid every optimum is checked on
+                  (at most 15625 poses)
+    verify        {grid: N} [5]: the grid every optimum is checked on (N <= 10)
     scale         factor >= 0 on every range and task pose [1.0]
+  Translations within +-1e6, rotations within +-360 degrees (after the scale).
   constraints:
     stroke_ratio     rho >= 1: every leg's max / min length over the workspace <= rho
     leg_length       {min: Lmin > 0, max: Lmax}: every leg length within [Lmin, Lmax] at every pose
@@ -22,7 +24,9 @@ import difflib
 import math
 from dataclasses import dataclass
 
-from ..model.workspace import ROTATION_AXES, TRANSLATION_AXES, Workspace
+import numpy as np
+
+from ..model.workspace import ROTATION_AXES, TRANSLATION_AXES, Workspace, sample_count
 from .errors import ConfigError
 
 WORKSPACE_KEYS = ("translation", "rotation_deg", "samples", "verify", "scale")
@@ -101,7 +105,15 @@ def _integer(source: str, value, key: str, minimum: int) -> int:
     return int(value)
 
 
-def _ranges(source: str, raw, key: str, axes: tuple[str, ...], unit: str) -> dict[str, tuple[float, float]]:
+def _within(source: str, values, key: str, limit: float, unit: str) -> None:
+    for value in values:
+        if abs(value) > limit:
+            raise ConfigError(source, key, f"expected values within +-{limit:g} {unit}, got {value:g}")
+
+
+def _ranges(
+    source: str, raw, key: str, axes: tuple[str, ...], unit: str, limit: float
+) -> dict[str, tuple[float, float]]:
     if raw is None:
         return {}
     raw = _mapping(source, raw, key, axes)
@@ -114,14 +126,25 @@ def _ranges(source: str, raw, key: str, axes: tuple[str, ...], unit: str) -> dic
             raise ConfigError(source, f"{key}.{axis}", f"expected a range [low, high] ({unit}), got {bounds!r}")
         low = _number(source, bounds[0], f"{key}.{axis}[0]")
         high = _number(source, bounds[1], f"{key}.{axis}[1]")
+        _within(source, (low, high), f"{key}.{axis}", limit, unit)
         if low > high:
             raise ConfigError(source, f"{key}.{axis}", f"expected low <= high, got [{low}, {high}]")
         ranges[axis] = (low, high)
     return ranges
 
 
-#: Most levels per axis of a grid: 10^6 poses already take about half a minute to evaluate.
+#: Most levels per axis of a grid: 10^6 poses already take about half a minute to evaluate
+#: (the verification grid is evaluated in blocks: 10^6 poses in 360 MB).
 MAX_GRID_LEVELS = 10
+#: Most sample poses: every one is a set of constraints in the NLP. 15625 (5^6) is the largest
+#: the scaling study measured (all three workspace costs within 300 MB); 10^6 would need some 20 GB.
+MAX_SAMPLE_POSES = 15625
+#: Largest |translation| (design units) and |rotation| (degrees) of a range or task pose: far
+#: beyond any platform, small enough that squared lengths stay finite (1e300 overflowed).
+MAX_TRANSLATION = 1e6
+MAX_ROTATION_DEG = 360.0
+#: Largest workspace scale: with MAX_TRANSLATION, offsets stay below 1e12.
+MAX_SCALE = 1e6
 
 
 def _grid_levels(source: str, value, key: str) -> int:
@@ -159,22 +182,53 @@ def _samples(source: str, raw, key: str):
         pose_key = f"{key}.poses[{index}]"
         if not isinstance(pose, list) or len(pose) != 6:
             raise ConfigError(source, pose_key, f"expected [x, y, z, roll, pitch, yaw] (length, degrees), got {pose!r}")
-        rows.append(tuple(_number(source, value, f"{pose_key}[{axis}]") for axis, value in enumerate(pose)))
+        row = tuple(_number(source, value, f"{pose_key}[{axis}]") for axis, value in enumerate(pose))
+        _within(source, row[:3], pose_key, MAX_TRANSLATION, "(length)")
+        _within(source, row[3:], pose_key, MAX_ROTATION_DEG, "degrees")
+        rows.append(row)
     return {"poses": tuple(rows)}
 
 
 def parse_workspace(raw, source: str) -> Workspace:
     """Validate the `workspace` mapping of a config file into a Workspace; ConfigError on any problem."""
     raw = _mapping(source, raw, "workspace", WORKSPACE_KEYS)
-    translation = _ranges(source, raw.get("translation"), "workspace.translation", TRANSLATION_AXES, "length")
-    rotation = _ranges(source, raw.get("rotation_deg"), "workspace.rotation_deg", ROTATION_AXES, "degrees")
+    translation = _ranges(
+        source, raw.get("translation"), "workspace.translation", TRANSLATION_AXES, "length", MAX_TRANSLATION
+    )
+    rotation = _ranges(
+        source, raw.get("rotation_deg"), "workspace.rotation_deg", ROTATION_AXES, "degrees", MAX_ROTATION_DEG
+    )
     samples = _samples(source, raw.get("samples"), "workspace.samples")
     verify = 5 if raw.get("verify") is None else _grid(source, raw["verify"], "workspace.verify")
     scale = _number(source, raw.get("scale", 1.0), "workspace.scale", 0.0)
+    if scale > MAX_SCALE:
+        raise ConfigError(source, "workspace.scale", f"expected a factor in [0, {MAX_SCALE:g}], got {scale:g}")
     try:
-        return Workspace(translation, rotation, samples, verify_grid=verify, scale=scale)
+        workspace = Workspace(translation, rotation, samples, verify_grid=verify, scale=scale)
     except ValueError as error:  # anything the checks above let through
         raise ConfigError(source, "workspace", str(error)) from None
+    # the scaled offsets too: a scale of 1000 on 1 degree would be 1000 degrees
+    ranges = np.abs(workspace.axis_ranges())
+    if workspace.samples != "corners" and "poses" in workspace.samples:
+        poses = np.abs(np.array(workspace.samples["poses"])) * scale
+        poses[:, 3:] = np.radians(poses[:, 3:])
+        ranges = np.hstack([ranges, poses.T])
+    if ranges[:3].max() > MAX_TRANSLATION or np.degrees(ranges[3:].max()) > MAX_ROTATION_DEG + 1e-9:
+        raise ConfigError(
+            source,
+            "workspace.scale",
+            f"scaled offsets must stay within +-{MAX_TRANSLATION:g} (length) and +-{MAX_ROTATION_DEG:g} degrees, "
+            f"got scale {scale:g}",
+        )
+    count = sample_count(workspace)
+    if count > MAX_SAMPLE_POSES:
+        raise ConfigError(
+            source,
+            "workspace.samples",
+            f"{count} sample poses, expected at most {MAX_SAMPLE_POSES} (each is a set of NLP constraints; "
+            "use fewer grid levels, and a finer verify grid)",
+        )
+    return workspace
 
 
 def parse_constraints(raw, source: str) -> Constraints:
