@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from ..model.design import DESIGN_NAMES, design_vector, parse_design
@@ -42,7 +43,7 @@ def workspace_leg_range(config: dict, record: dict, source: str):
 
 
 def cmd_export(args) -> int:
-    from ..report.mjcf import Dynamics, write_mjcf
+    from ..report.mjcf import UNIT_M_RANGE, Dynamics, write_mjcf
 
     if (args.design is None) == (args.source is None):
         raise ConfigError("export", "", "give --design or --from DIR (one of them)")
@@ -62,12 +63,17 @@ def cmd_export(args) -> int:
         what = (
             f"{record['cost']} best (start {record['start']}, objective {'n/a' if value is None else f'{value:.6g}'})"
         )
-    if not args.unit_m > 0:
-        raise ConfigError("--unit-m", "", f"expected metres per design unit > 0, got {args.unit_m}")
+    low, high = UNIT_M_RANGE
+    if not (math.isfinite(args.unit_m) and low <= args.unit_m <= high):
+        raise ConfigError(
+            "--unit-m", "", f"expected metres per design unit within [{low:g}, {high:g}], got {args.unit_m:g}"
+        )
     try:
         path = write_mjcf(design, Path(args.mjcf), leg_range=leg_range, dynamics=Dynamics(unit_m=args.unit_m))
-    except ValueError as error:
-        raise ConfigError("--design" if args.design else args.source, "", str(error)) from None
+    except ValueError as error:  # the design or the model refused before anything is written
+        raise ConfigError(
+            "--design" if args.design else args.source, "" if args.design else "design", str(error)
+        ) from None
     values = ", ".join(f"{n}={v:.6g}" for n, v in zip(DESIGN_NAMES, design))
     ranges = "" if leg_range is None else " with the workspace's leg-length ranges as ctrlrange"
     print(f"mjcf: {path} ({what}: {values}){ranges}")

@@ -62,10 +62,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _io_message(error: OSError) -> str:
+#: After a full disk, where each command's finished work is (None: the command keeps none).
+KEPT_ON_ENOSPC = {
+    "run": "finished solves are in DIR/runs.jsonl",
+    "reproduce": "finished solves are in DIR/runs.jsonl",
+    "sweep": "finished solves are in DIR/solves.jsonl",
+    "view": "a previous file of that name is unchanged",
+    "export": "a previous file of that name is unchanged",
+}
+
+
+def _io_message(error: OSError, command: str | None = None) -> str:
     where = f"{error.filename}: " if error.filename else ""
     if error.errno == errno.ENOSPC:
-        return f"{where}no space left on the device; finished solves are in runs.jsonl"
+        kept = KEPT_ON_ENOSPC.get(command or "")
+        return f"{where}no space left on the device" + (f"; {kept}" if kept else "")
     return f"{where}{error.strerror or error}"
 
 
@@ -81,12 +92,13 @@ def main(argv: list[str] | None = None) -> int:
     argv = [a for a in argv if a != "--debug"]
     parser = build_parser()
     caught: BaseException | None = None
+    args = None
     try:
         args = parser.parse_args(argv)
         return args.handler(args)
     except (Exception, KeyboardInterrupt) as error:
         caught = error
-        status, message = _classify(error)
+        status, message = _classify(error, getattr(args, "command", None))
     if status is None:
         return EXIT_OK
     if debug:
@@ -95,8 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     return status
 
 
-def _classify(error: BaseException) -> tuple[int | None, str]:
-    """(exit status, one-line message) of an error; status None: nothing to report."""
+def _classify(error: BaseException, command: str | None = None) -> tuple[int | None, str]:
+    """(exit status, one-line message) of an error in `command`; status None: nothing to report."""
     try:
         raise error
     except ConfigError as error:
@@ -114,7 +126,7 @@ def _classify(error: BaseException) -> tuple[int | None, str]:
         silence_stdout()  # the reader went away (`| head`): nothing more to say
         status, message = None, ""
     except OSError as error:
-        status, message = EXIT_IO, _io_message(error)
+        status, message = EXIT_IO, _io_message(error, command)
     except KeyboardInterrupt:
         status, message = EXIT_INTERRUPTED, "interrupted"
     except Exception as error:

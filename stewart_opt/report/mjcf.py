@@ -64,8 +64,53 @@ def joints(design) -> tuple[np.ndarray, np.ndarray]:
     return np.array(out["base"]), np.array(out["platform"])
 
 
-def _vec(values) -> str:
-    return " ".join(f"{float(v):.12g}" for v in values)
+#: Limits of the model's lengths (platform and base radii, zp) in design units, and of unit_m:
+#: MuJoCo works in double precision but refuses sizes below 1e-15 and beyond 1e10, and the
+#: model's smallest geoms are 0.03 platform radii.
+LENGTH_RANGE = (1e-6, 1e6)
+UNIT_M_RANGE = (1e-6, 1e6)
+
+
+def _vec(values, resolution: float = 0.0) -> str:
+    """Kinematic values (positions, lengths): 12 significant digits, so that the closed chains
+    close to 1e-12; a value within `resolution` of 0 is written 0 (no 6e-17 or -0 from trigonometry)."""
+    return " ".join(f"{(0.0 if abs(float(v)) <= resolution else float(v)) + 0.0:.12g}" for v in values)
+
+
+def _size(values) -> str:
+    """Sizes of the drawn geoms and sites (cosmetic, no effect on the kinematics): 4 significant
+    digits, as a reader would choose them, not the design's float noise."""
+    return " ".join(f"{float(v):.4g}" for v in values)
+
+
+def _design_text(design) -> str:
+    return ", ".join(f"{n}={float(v):.10g}" for n, v in zip(DESIGN_NAMES, design))
+
+
+def check_model_inputs(design, unit_m: float) -> None:
+    """ValueError (one line) unless `design` (5,) gives a platform, a base and a height MuJoCo can
+    represent (each within LENGTH_RANGE design units) and `unit_m` is within UNIT_M_RANGE."""
+    design = np.asarray(design, dtype=float)
+    if design.shape != (5,) or not np.all(np.isfinite(design)) or np.any(design < 0):
+        raise ValueError(f"a design is five finite numbers >= 0, got {_design_text(design.ravel()[:5])}")
+    low, high = UNIT_M_RANGE
+    if not (math.isfinite(unit_m) and low <= unit_m <= high):
+        raise ValueError(f"unit_m (metres per design unit) must be within [{low:g}, {high:g}], got {unit_m:g}")
+    from ..model.design import hexagon_radius
+
+    low, high = LENGTH_RANGE
+    with np.errstate(over="ignore", invalid="ignore"):
+        lengths = {
+            "base radius (a1, a2)": hexagon_radius(design[0], design[1]),
+            "platform radius (b1, b2)": hexagon_radius(design[2], design[3]),
+            "height zp": design[4],
+        }
+    for what, value in lengths.items():
+        if not (math.isfinite(value) and low <= value <= high):
+            raise ValueError(
+                f"a model needs a {what} within [{low:g}, {high:g}] design units, got {value:.6g} "
+                f"({_design_text(design)})"
+            )
 
 
 def _radius(points: np.ndarray) -> float:
@@ -76,24 +121,22 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
     """MJCF text of `design` (5,) [a1, a2, b1, b2, zp]; leg_range (6, 2) [min, max] per leg gives
     the actuators' ctrlrange. See the module docstring for the model's layout and dynamics."""
     design = design_vector(design)
+    check_model_inputs(design, dynamics.unit_m)
     base, platform = joints(design)
     zp = design[4]
     platform_radius = _radius(platform)
     base_radius = _radius(base)
-    if not (platform_radius > 0 and zp > 0):
-        raise ValueError(
-            f"a model needs a platform of positive size above the base, got {dict(zip(DESIGN_NAMES, design))}"
-        )
     top = platform + [0.0, 0.0, zp]
     lengths = np.linalg.norm(top - base, axis=1)
     if leg_range is not None:
         leg_range = np.asarray(leg_range, dtype=float)
-        if leg_range.shape != (6, 2) or np.any(leg_range[:, 0] > leg_range[:, 1]):
+        if leg_range.shape != (6, 2) or not np.all(np.isfinite(leg_range)) or np.any(leg_range[:, 0] > leg_range[:, 1]):
             raise ValueError(f"leg_range must be (6, 2) rows [min, max], got {leg_range.tolist()}")
 
-    for name in ("platform_mass", "cylinder_mass", "rod_mass", "sag", "unit_m"):
-        if not getattr(dynamics, name) > 0:
-            raise ValueError(f"Dynamics.{name} must be > 0, got {getattr(dynamics, name)}")
+    for field in ("platform_mass", "cylinder_mass", "rod_mass", "sag", "unit_m"):
+        value = getattr(dynamics, field)
+        if not (value > 0 and math.isfinite(value)):
+            raise ValueError(f"Dynamics.{field} must be a finite number > 0, got {value}")
     gravity = STANDARD_GRAVITY / dynamics.unit_m  # design units / s^2
     moving_mass = dynamics.platform_mass + 6 * (dynamics.rod_mass + dynamics.cylinder_mass / 2)
     kp = moving_mass * gravity / 6 / (dynamics.sag * platform_radius)
@@ -102,20 +145,21 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
     kv = 2 * math.sqrt(kp * dynamics.platform_mass / 6)
     timestep = min(1e-3, 0.1 / omega)
     size = max(platform_radius, base_radius, zp)
+    tiny = 1e-13 * size  # below the model's double-precision accuracy: written 0
 
     root = ET.Element("mujoco", model=name)
     ET.SubElement(root, "compiler", angle="radian", autolimits="true")
     ET.SubElement(root, "option", timestep=f"{timestep:.6g}", integrator="implicitfast", gravity=_vec([0, 0, -gravity]))
-    ET.SubElement(root, "statistic", center=_vec([0, 0, zp / 2]), extent=f"{2 * size:.6g}")
+    ET.SubElement(root, "statistic", center=_size([0, 0, zp / 2]), extent=_size([2 * size]))
     default = ET.SubElement(root, "default")
     ET.SubElement(default, "geom", contype="0", conaffinity="0")
-    ET.SubElement(default, "site", size=_vec([0.03 * platform_radius]))
+    ET.SubElement(default, "site", size=_size([0.03 * platform_radius]))
     ET.SubElement(default, "equality", solref=_vec([2 * timestep, 1.0]), solimp="0.9999 0.9999 0.001 0.5 2")
     visual = ET.SubElement(root, "visual")
     ET.SubElement(visual, "global", offwidth="1280", offheight="960")
 
     world = ET.SubElement(root, "worldbody")
-    ET.SubElement(world, "light", pos=_vec([0, 0, 4 * size]), dir="0 0 -1", directional="true")
+    ET.SubElement(world, "light", pos=_size([0, 0, 4 * size]), dir="0 0 -1", directional="true")
     base_body = ET.SubElement(world, "body", name="base", pos="0 0 0")
     thickness = 0.04 * platform_radius
     ET.SubElement(
@@ -123,16 +167,16 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
         "geom",
         name="base_plate",
         type="cylinder",
-        size=_vec([1.1 * base_radius, thickness / 2]),
-        pos=_vec([0, 0, -thickness / 2]),
+        size=_size([1.1 * base_radius, thickness / 2]),
+        pos=_size([0, 0, -thickness / 2]),
         rgba="0.31 0.47 0.65 1",
     )
     for i, joint in enumerate(base, 1):
-        ET.SubElement(base_body, "site", name=f"A{i}", pos=_vec(joint), rgba="0.18 0.35 0.52 1")
+        ET.SubElement(base_body, "site", name=f"A{i}", pos=_vec(joint, tiny), rgba="0.18 0.35 0.52 1")
 
     for i, (a, b, length) in enumerate(zip(base, top, lengths), 1):
         axis = (b - a) / length
-        cylinder = ET.SubElement(base_body, "body", name=f"leg{i}_cylinder", pos=_vec(a), zaxis=_vec(axis))
+        cylinder = ET.SubElement(base_body, "body", name=f"leg{i}_cylinder", pos=_vec(a, tiny), zaxis=_vec(axis, 1e-13))
         ET.SubElement(cylinder, "joint", name=f"leg{i}_base", type="ball", damping=_vec([dynamics.ball_damping]))
         ET.SubElement(
             cylinder,
@@ -140,7 +184,7 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
             name=f"leg{i}_cylinder",
             type="cylinder",
             fromto=_vec([0, 0, 0, 0, 0, 0.55 * length]),
-            size=_vec([0.05 * platform_radius]),
+            size=_size([0.05 * platform_radius]),
             mass=_vec([dynamics.cylinder_mass]),
             rgba="0.5 0.5 0.55 1",
         )
@@ -153,7 +197,7 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
             name=f"leg{i}_rod",
             type="cylinder",
             fromto=_vec([0, 0, 0.45 * length, 0, 0, length]),
-            size=_vec([0.03 * platform_radius]),
+            size=_size([0.03 * platform_radius]),
             mass=_vec([dynamics.rod_mass]),
             rgba="0.8 0.8 0.82 1",
         )
@@ -165,12 +209,12 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
         "geom",
         name="platform_plate",
         type="cylinder",
-        size=_vec([platform_radius, thickness / 2]),
+        size=_size([platform_radius, thickness / 2]),
         mass=_vec([dynamics.platform_mass]),
         rgba="0.95 0.56 0.17 1",
     )
     for i, joint in enumerate(platform, 1):
-        ET.SubElement(platform_body, "site", name=f"B{i}", pos=_vec(joint), rgba="0.83 0.4 0.11 1")
+        ET.SubElement(platform_body, "site", name=f"B{i}", pos=_vec(joint, tiny), rgba="0.83 0.4 0.11 1")
 
     equality = ET.SubElement(root, "equality")
     for i, length in enumerate(lengths, 1):
@@ -195,7 +239,7 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
     ET.SubElement(keyframe, "key", name="neutral", ctrl=_vec(lengths), qpos=_neutral_qpos(zp, lengths))
     ET.indent(root)
     comment = (
-        f"stewart_opt design {', '.join(f'{n}={v:.10g}' for n, v in zip(DESIGN_NAMES, design))}; "
+        f"stewart_opt design {_design_text(design)}; "
         f"control of leg{{i}} = length of leg i (design unit, 1 unit = {dynamics.unit_m:g} m); "
         f"kp = {kp:.6g}, kv = {kv:.6g}"
     )
@@ -208,9 +252,29 @@ def _neutral_qpos(zp: float, lengths: np.ndarray) -> str:
     return _vec(legs + [0.0, 0.0, zp, 1.0, 0.0, 0.0, 0.0])
 
 
+def check_loads(text: str) -> None:
+    """ValueError (one line, MuJoCo's reason) when MuJoCo is installed and refuses the MJCF `text`;
+    nothing to check without MuJoCo (the `sim` extra)."""
+    try:
+        import mujoco
+    except ModuleNotFoundError:
+        return
+    try:
+        mujoco.MjModel.from_xml_string(text)
+    except ValueError as error:
+        reason = " ".join(str(error).split())[:200]
+        raise ValueError(f"MuJoCo refuses the model: {reason}") from None
+
+
 def write_mjcf(design, path: str | Path, leg_range=None, dynamics: Dynamics = Dynamics()) -> Path:
-    """Write `mjcf(design, leg_range, dynamics)` to `path` (a .xml file MuJoCo loads)."""
+    """Write `mjcf(design, leg_range, dynamics)` to `path` (a .xml file MuJoCo loads), atomically:
+    the model is checked first (MuJoCo loads it, when installed), then written to a temporary
+    file renamed to `path`, so a refused model or a full disk leaves any previous file intact."""
+    from ..study.records import write_text_atomic
+
+    text = mjcf(design, leg_range, dynamics)
+    check_loads(text)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(mjcf(design, leg_range, dynamics))
+    write_text_atomic(path, text)
     return path

@@ -442,11 +442,15 @@ def view(
 
 
 def write_view(figure, path: str | Path) -> Path:
-    """Write `figure` as one self-contained HTML file (plotly.js inlined: opens with no network)."""
+    """Write `figure` as one self-contained HTML file (plotly.js inlined: opens with no network),
+    atomically (temporary file, then rename): a full disk leaves any previous view intact."""
+    from ..study.records import write_text_atomic
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     # include_mathjax=False and no CDN: the page must not reach for any URL.
-    figure.write_html(path, include_plotlyjs=True, include_mathjax=False, full_html=True, auto_play=False)
+    html = figure.to_html(include_plotlyjs=True, include_mathjax=False, full_html=True, auto_play=False)
+    write_text_atomic(path, html)
     return path
 
 

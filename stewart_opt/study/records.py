@@ -268,12 +268,17 @@ def best_records(records: list[dict], costs: list[str]) -> dict[str, dict | None
 
 def write_json_atomic(path: Path, payload: dict) -> None:
     """Write JSON to `path` so that a reader sees the old file or the new one, never a torn one."""
+    write_text_atomic(path, json.dumps(payload, indent=1, allow_nan=False) + "\n")
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write `text` to `path` through a temporary file in the same folder, synced, then renamed:
+    a reader (or a full disk) sees the old file or the new one, never a torn or empty one."""
     path = Path(path)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
     try:
         with os.fdopen(handle, "w") as file:
-            json.dump(payload, file, indent=1, allow_nan=False)
-            file.write("\n")
+            file.write(text)
             file.flush()
             os.fsync(file.fileno())
         os.chmod(temporary, FILE_MODE)  # mkstemp makes it 0600
