@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 
@@ -19,6 +20,27 @@ from ..model.workspace_indices import (
 from ..study.architecture_file import load_architecture, load_workspace_file, parse_length, parse_pose
 from ..study.errors import ConfigError
 from .common import EXIT_OK
+
+
+def strict_json(record: dict) -> str:
+    """JSON text of `record` without NaN or Infinity (which JSON does not have): each non-finite
+    number is written null and listed under "non_finite" (its path: "inf" or "nan")."""
+    reasons: dict[str, str] = {}
+
+    def clean(value, path: str):
+        if isinstance(value, float) and not math.isfinite(value):
+            reasons[path] = "nan" if math.isnan(value) else "inf"
+            return None
+        if isinstance(value, dict):
+            return {key: clean(item, f"{path}.{key}" if path else str(key)) for key, item in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [clean(item, f"{path}[{index}]") for index, item in enumerate(value)]
+        return value
+
+    cleaned = clean(record, "")
+    if reasons:
+        cleaned["non_finite"] = reasons
+    return json.dumps(cleaned, indent=1, allow_nan=False)
 
 
 def _number(value) -> str:
@@ -68,7 +90,7 @@ def _evaluate_design(args) -> int:
     if args.json:
         record = {"design": design, "pose": offset_record(shown_pose), "length": length} | indices.to_json()
         record["leg_lengths"] = [float(v) for v in legs]
-        print(json.dumps(record, indent=1))
+        print(strict_json(record))
     else:
         lines = [_design_line(design)]
         if pose is not None:
@@ -107,7 +129,7 @@ def _evaluate_architecture(args) -> int:
             "pose": offset_record(pose),
             "length": length,
         }
-        print(json.dumps(record | indices.to_json() | extra, indent=1))
+        print(strict_json(record | indices.to_json() | extra))
         return EXIT_OK
     lines = [f"architecture: {architecture.source}", _pose_line(pose)] + _indices_lines(indices, length_note)
     lines += [
@@ -173,7 +195,7 @@ def _evaluate_workspace(args) -> int:
             "samples": over_samples.to_json(),
             "all": together.to_json(),
         }
-        print(json.dumps(record, indent=1))
+        print(strict_json(record))
     else:
         print(_workspace_table(design, over_samples, together, length))
     return EXIT_OK

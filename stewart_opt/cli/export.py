@@ -15,6 +15,8 @@ def chosen_record(directory: str, cost: str | None) -> tuple[dict, dict]:
     """(run config, the verified best successful record of `cost`) of a results directory."""
     config, records = read_records(directory)
     costs = list(config.get("costs") or dict.fromkeys(r["cost"] for r in records))
+    if not costs:
+        raise ConfigError(directory, "", "no valid solve records to export")
     if cost is None:
         if len(costs) != 1:
             raise ConfigError(directory, "--cost", f"the run has costs {', '.join(costs)}; choose one with --cost")

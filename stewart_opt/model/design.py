@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -51,8 +52,28 @@ def design_dict(vector: Sequence[float]) -> dict[str, float]:
     return {name: float(value) for name, value in zip(DESIGN_NAMES, vector, strict=True)}
 
 
+#: Largest |length| a design or a pose may hold (design units), as in a run config: far beyond
+#: any platform in any unit, and far from where squared lengths overflow (1e300 gave NaN legs).
+MAX_LENGTH = 1e12
+
+#: A decimal number as a user writes it: float() alone also reads '1_7' as 17, 'inf' and 'nan'.
+_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+
+
+def parse_number(text: str, what: str, limit: float) -> float:
+    """A decimal number within [-limit, limit] from `text`; ValueError naming `what` otherwise."""
+    text = text.strip()
+    if not _NUMBER.fullmatch(text):
+        raise ValueError(f"{what} must be a decimal number (like 1.5 or 2e-3), got '{text[:50]}'")
+    value = float(text)
+    if abs(value) > limit:
+        raise ValueError(f"{what} must be within +-{limit:g}, got {text}")
+    return value
+
+
 def parse_design(text: str) -> dict[str, float]:
-    """Parse 'a1=3.464,a2=0,b1=1.732,b2=0,zp=1.732' into a design dict."""
+    """Parse 'a1=3.464,a2=0,b1=1.732,b2=0,zp=1.732' into a design dict (each value within
+    +-MAX_LENGTH, each name once)."""
     design: dict[str, float] = {}
     for item in filter(None, (part.strip() for part in text.split(","))):
         name, sep, value = item.partition("=")
@@ -61,8 +82,7 @@ def parse_design(text: str) -> dict[str, float]:
             raise ValueError(f"design item '{item}' is not of the form name=value")
         if name not in DESIGN_NAMES:
             raise ValueError(f"unknown design variable '{name}'; expected {', '.join(DESIGN_NAMES)}")
-        try:
-            design[name] = float(value)
-        except ValueError:
-            raise ValueError(f"design variable '{name}' must be a number, got '{value.strip()}'") from None
+        if name in design:
+            raise ValueError(f"design variable '{name}' is given twice")
+        design[name] = parse_number(value, f"design variable '{name}'", MAX_LENGTH)
     return design_dict(design_vector(design))

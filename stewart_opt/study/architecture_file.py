@@ -19,11 +19,13 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..model.design import MAX_LENGTH, parse_number
 from ..model.pose import POSE_NAMES
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
 from .config import parse_config
 from .errors import ConfigError
+from .workspace_config import MAX_ROTATION_DEG
 
 ARCHITECTURE_KEYS = ("base", "platform", "three_points")
 
@@ -68,6 +70,8 @@ def _joints(source: str, raw, key: str) -> np.ndarray:
         for value in row:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ConfigError(source, f"{key}[{index}]", f"expected finite numbers, got {row!r}")
+            if abs(value) > MAX_LENGTH:  # beyond, products of coordinates overflow in the model
+                raise ConfigError(source, f"{key}[{index}]", f"expected coordinates within +-{MAX_LENGTH:g}, got {row}")
         rows.append([float(v) for v in row] + [0.0] * (3 - len(row)))
     return np.array(rows)
 
@@ -107,8 +111,11 @@ def load_architecture(path: str | Path) -> Architecture:
 
 
 def parse_pose(text: str) -> np.ndarray:
-    """'x=..,y=..,z=..,roll=..,pitch=..,yaw=..' (length, degrees; omitted: 0) -> pose (6,) in radians."""
+    """'x=..,y=..,z=..,roll=..,pitch=..,yaw=..' (length, degrees; omitted: 0) -> pose (6,) in radians.
+
+    Each coordinate once; lengths within +-MAX_LENGTH, angles within +-360 degrees."""
     values = dict.fromkeys(POSE_NAMES, 0.0)
+    given: set[str] = set()
     for item in filter(None, (part.strip() for part in text.split(","))):
         name, sep, value = item.partition("=")
         name = name.strip()
@@ -116,13 +123,14 @@ def parse_pose(text: str) -> np.ndarray:
             raise ConfigError("--pose", "", f"item '{item}' is not of the form name=value")
         if name not in POSE_NAMES:
             raise ConfigError("--pose", "", f"unknown pose coordinate '{name}'; expected {', '.join(POSE_NAMES)}")
+        if name in given:
+            raise ConfigError("--pose", "", f"'{name}' is given twice")
+        given.add(name)
+        limit = MAX_LENGTH if name in ("x", "y", "z") else MAX_ROTATION_DEG
         try:
-            number = float(value)
-        except ValueError:
-            raise ConfigError("--pose", "", f"'{name}' must be a number, got '{value.strip()}'") from None
-        if not math.isfinite(number):
-            raise ConfigError("--pose", "", f"'{name}' must be finite, got {value.strip()}")
-        values[name] = number
+            values[name] = parse_number(value, f"'{name}'", limit)
+        except ValueError as error:
+            raise ConfigError("--pose", "", str(error)) from None
     pose = np.array([values[name] for name in POSE_NAMES])
     pose[3:] = np.radians(pose[3:])
     return pose

@@ -311,6 +311,8 @@ def _start(reader: _Reader, raw, index: int, variables: dict[str, Variable]) -> 
     key = f"initial_guesses[{index}]"
     raw = reader.mapping(raw, key, ("name",) + DESIGN_NAMES)
     name = reader.text(raw.get("name", f"guess{index}"), f"{key}.name")
+    if not name.isprintable():  # it is printed in progress lines, tables and reports
+        reader.fail(f"{key}.name", f"expected a printable name (no control codes), got {_show(name)}")
     values = []
     for variable in DESIGN_NAMES:
         if variable not in raw:

@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import importlib
 import json
+import math
+import sys
 from pathlib import Path
 
 from ..model.design import DESIGN_NAMES
 from .errors import ConfigError
-from .records import RESULTS_FILE, RUNS_FILE, read_runs
+from .records import RESULTS_FILE, RUNS_FILE, read_runs, valid_record
 
 #: A sweep's table of solves (already flat), read as it is.
 SWEEP_SOLVES_FILE = "solves.parquet"
@@ -51,24 +53,72 @@ def optional_module(name: str, extra: str):
         raise MissingExtra(message, name=package) from None
 
 
+def _optional_number(value) -> bool:
+    return value is None or (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value))
+
+
+def readable_record(record) -> bool:
+    """Whether a results.json record is one this toolbox wrote (`records.valid_record`): of a
+    known cost, printable start and status (no terminal control codes), a finite
+    verified_objective or none, and a workspace summary (if any) whose leg_range is six
+    [min, max] rows of numbers or nulls."""
+    if not valid_record(record) or record["cost"] not in _known_costs():
+        return False
+    if not (record["start"].isprintable() and record["status"].isprintable()):  # printed by view and export
+        return False
+    if not _optional_number(record.get("verified_objective")):
+        return False
+    workspace = record.get("workspace")
+    if workspace is None:
+        return True
+    if not isinstance(workspace, dict):
+        return False
+    leg_range = workspace.get("leg_range")
+    return leg_range is None or (
+        isinstance(leg_range, list)
+        and len(leg_range) == 6
+        and all(isinstance(row, list) and len(row) == 2 and all(map(_optional_number, row)) for row in leg_range)
+    )
+
+
+def _checked_config(config, source: str) -> dict:
+    if config is None:
+        return {}
+    if not isinstance(config, dict):
+        raise ConfigError(source, "config", f"expected the run's config as a mapping, got {type(config).__name__}")
+    costs = config.get("costs")
+    if costs is not None and not (isinstance(costs, list) and all(isinstance(c, str) for c in costs)):
+        raise ConfigError(source, "config.costs", f"expected a list of cost names, got {str(costs)[:80]}")
+    return config
+
+
 def read_records(directory: str | Path) -> tuple[dict, list[dict]]:
     """(resolved config, records) of a results directory (or of its results.json).
 
     results.json when it exists, else the solves finished so far in runs.jsonl (config {}).
-    ConfigError when neither is there.
+    Checked once, here, for every reader: records that are not `readable_record` are skipped
+    (and counted on stderr); a config that is not a mapping, or costs that are not a list of
+    names, is a ConfigError, as is a directory with neither file.
     """
     path = Path(directory)
     results = path if path.is_file() else path / RESULTS_FILE
     if results.is_file():
+        source = str(results)
         try:
             payload = json.loads(results.read_text())
         except json.JSONDecodeError as error:
-            raise ConfigError(str(results), "", f"not valid JSON ({error.msg} at line {error.lineno})") from None
+            raise ConfigError(source, "", f"not valid JSON ({error.msg} at line {error.lineno})") from None
+        except RecursionError:
+            raise ConfigError(source, "", "not a results file (nested too deeply)") from None
         if not isinstance(payload, dict) or not isinstance(payload.get("runs"), list):
-            raise ConfigError(str(results), "runs", "expected a results.json with a list of runs")
-        return payload.get("config") or {}, payload["runs"]
+            raise ConfigError(source, "runs", "expected a results.json with a list of runs")
+        config = _checked_config(payload.get("config"), source)
+        records = [record for record in payload["runs"] if readable_record(record)]
+        if len(records) < len(payload["runs"]):
+            print(f"{source}: skipped {len(payload['runs']) - len(records)} invalid records", file=sys.stderr)
+        return config, records
     if (path / RUNS_FILE).is_file():
-        return {}, read_runs(path)
+        return {}, [record for record in read_runs(path) if readable_record(record)]
     raise ConfigError(str(path), "", f"expected a results directory holding {RESULTS_FILE} or {RUNS_FILE}")
 
 
@@ -111,6 +161,13 @@ def load_results(directory: str | Path):
         return pd.read_parquet(path / SWEEP_SOLVES_FILE)
     _, records = read_records(path)
     return records_frame(records)
+
+
+def _known_costs() -> set[str]:
+    from ..nlp.costs import COSTS
+    from ..nlp.workspace_costs import WORKSPACE_COSTS
+
+    return {*COSTS, *WORKSPACE_COSTS}
 
 
 def _minimises(cost: str) -> bool:

@@ -8,7 +8,7 @@ YAML (every key optional; lengths in the design's unit, angles in degrees):
                   (at most 15625 poses)
     verify        {grid: N} [5]: the grid every optimum is checked on (N <= 10)
     scale         factor >= 0 on every range and task pose [1.0]
-  Translations within +-1e6, rotations within +-360 degrees (after the scale).
+  Translations within +-1e12, rotations within +-360 degrees (after the scale).
   constraints:
     stroke_ratio     rho >= 1: every leg's max / min length over the workspace <= rho
     leg_length       {min: Lmin > 0, max: Lmax}: every leg length within [Lmin, Lmax] at every pose
@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.design import MAX_LENGTH
 from ..model.workspace import ROTATION_AXES, TRANSLATION_AXES, Workspace, sample_count
 from .errors import ConfigError
 
@@ -139,11 +140,11 @@ MAX_GRID_LEVELS = 10
 #: Most sample poses: every one is a set of constraints in the NLP. 15625 (5^6) is the largest
 #: the scaling study measured (all three workspace costs within 300 MB); 10^6 would need some 20 GB.
 MAX_SAMPLE_POSES = 15625
-#: Largest |translation| (design units) and |rotation| (degrees) of a range or task pose: far
-#: beyond any platform, small enough that squared lengths stay finite (1e300 overflowed).
-MAX_TRANSLATION = 1e6
+#: Largest |translation| (design units) and |rotation| (degrees) of a range or task pose: the
+#: design's own bound (squared lengths stay finite; 1e300 overflowed) and one full turn.
+MAX_TRANSLATION = MAX_LENGTH
 MAX_ROTATION_DEG = 360.0
-#: Largest workspace scale: with MAX_TRANSLATION, offsets stay below 1e12.
+#: Largest workspace scale (the scaled offsets are bounded as well).
 MAX_SCALE = 1e6
 
 
