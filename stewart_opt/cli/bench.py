@@ -5,7 +5,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .common import EXIT_OK
+from .common import EXIT_OK, bounded_float, bounded_int
+
+#: Most starts of any benchmark part: 10^4 solves already take minutes.
+MAX_BENCH_STARTS = 10_000
 
 
 def cmd_bench(args) -> int:
@@ -32,17 +35,41 @@ def _cmd_workspace(args) -> int:
 
     if not args.workspace:
         raise ConfigError("bench", "--scaling", "a workspace config: --workspace CONFIG --scaling")
-    try:
-        grids = tuple(int(g) for g in args.scaling_grids.split(","))
-    except ValueError:
-        grids = ()
-    if not grids or min(grids) < 2:
-        raise ConfigError("bench", "--scaling-grids", f"comma-separated grid levels >= 2, got {args.scaling_grids!r}")
+    grids = _scaling_grids(args.workspace, args.scaling_grids) if args.scaling else ()
     report = workspace_benchmark(args.workspace, args.starts, args.seed, args.scaling, grids, args.scaling_time_limit)
     print(format_workspace(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=1))
     return EXIT_OK
+
+
+def _scaling_grids(config_path: str, text: str) -> tuple[int, ...]:
+    """Grid levels of --scaling-grids: each 2 to MAX_GRID_LEVELS, and at most MAX_SAMPLE_POSES
+    sample poses on the config's workspace (what a run of that config would accept)."""
+    from ..model.workspace import grid_pose_count
+    from ..study.config import load_config
+    from ..study.errors import ConfigError
+    from ..study.workspace_config import MAX_GRID_LEVELS, MAX_SAMPLE_POSES
+
+    items = [item.strip() for item in text.split(",")]
+    if not all(item.isdigit() and 2 <= int(item) <= MAX_GRID_LEVELS for item in items):
+        raise ConfigError(
+            "bench", "--scaling-grids", f"comma-separated grid levels from 2 to {MAX_GRID_LEVELS}, got {text[:50]!r}"
+        )
+    grids = tuple(int(item) for item in items)
+    workspace = load_config(config_path).workspace
+    if workspace is None:
+        raise ConfigError(config_path, "workspace", "missing; --scaling needs a workspace config")
+    for levels in grids:
+        count = grid_pose_count(workspace, levels)
+        if count > MAX_SAMPLE_POSES:
+            raise ConfigError(
+                "bench",
+                "--scaling-grids",
+                f"grid {levels} gives {count} sample poses on {config_path}'s workspace, "
+                f"expected at most {MAX_SAMPLE_POSES}",
+            )
+    return grids
 
 
 def _cmd_front(args) -> int:
@@ -71,14 +98,29 @@ def add_parser(commands) -> None:
     bench_cmd = commands.add_parser("bench", help="speed and robustness against the scipy baseline, in one run")
     bench_cmd.add_argument(
         "--starts",
-        type=int,
+        type=bounded_int(0, MAX_BENCH_STARTS),
         help="random starts besides the paper's guesses [30; with --workspace: the config's starts]",
     )
-    bench_cmd.add_argument("--seed", type=int, default=0, help="seed of the random starts [0]")
+    bench_cmd.add_argument("--seed", type=bounded_int(0, 2**32 - 1), default=0, help="seed of the random starts [0]")
     bench_cmd.add_argument("--json", help="write the whole report to this file")
-    bench_cmd.add_argument("--process-starts", type=int, default=30, help="starts of the whole-process timing [30]")
-    bench_cmd.add_argument("--parallel-starts", type=int, default=100, help="starts of the parallel timing [100]")
-    bench_cmd.add_argument("--memory-starts", type=int, default=200, help="starts of the peak-memory run [200]")
+    bench_cmd.add_argument(
+        "--process-starts",
+        type=bounded_int(1, MAX_BENCH_STARTS),
+        default=30,
+        help="starts of the whole-process timing [30]",
+    )
+    bench_cmd.add_argument(
+        "--parallel-starts",
+        type=bounded_int(1, MAX_BENCH_STARTS),
+        default=100,
+        help="starts of the parallel timing [100]",
+    )
+    bench_cmd.add_argument(
+        "--memory-starts",
+        type=bounded_int(1, MAX_BENCH_STARTS),
+        default=200,
+        help="starts of the peak-memory run [200]",
+    )
     bench_cmd.add_argument("--jit", action="store_true", help="also time the NLP compiled to C (slow to build)")
     bench_cmd.add_argument(
         "--cluster", action="store_true", help="only: a 240-solve sweep serially and on a local 2-worker Dask cluster"
@@ -95,7 +137,9 @@ def add_parser(commands) -> None:
         "--scaling-grids", default="3,4,5", help="grid levels of the scaling study after the corners [3,4,5]"
     )
     bench_cmd.add_argument(
-        "--scaling-time-limit", type=float, help="seconds per scaling size; a slower one ends the study [none]"
+        "--scaling-time-limit",
+        type=bounded_float(0.0, 86400.0),
+        help="seconds per scaling size, > 0; a slower one ends the study [none]",
     )
     bench_cmd.add_argument(
         "--front", action="store_true", help="only: a trade-off front, epsilon-constraint (IPOPT) against NSGA-II"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
@@ -46,6 +47,49 @@ def positive_int(text: str) -> int:
     return value
 
 
+def bounded_int(low: int, high: int):
+    """argparse type: an integer in [low, high] (a decimal integer as written: no 1_7, no 1e3)."""
+
+    def parse(text: str) -> int:
+        if not text.strip().lstrip("+-").isdigit():
+            raise argparse.ArgumentTypeError(f"expected an integer from {low} to {high}, got {text[:50]!r}")
+        value = int(text)
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected an integer from {low} to {high}, got {value}")
+        return value
+
+    return parse
+
+
+def bounded_float(low: float, high: float):
+    """argparse type: a finite number in (low, high]."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number in ({low:g}, {high:g}], got {text[:50]!r}") from None
+        if not (math.isfinite(value) and low < value <= high):
+            raise argparse.ArgumentTypeError(f"expected a number in ({low:g}, {high:g}], got {text[:50]}")
+        return value
+
+    return parse
+
+
+def available_cores() -> int:
+    """The cores this process may run on (its CPU affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def worker_count(text: str) -> int:
+    """argparse type of --workers: 1 to the cores available (more processes only share them and
+    multiply the memory: 64 workers on 2 cores took 5.2 GB)."""
+    return bounded_int(1, available_cores())(text)
+
+
 def add_multistart_parser(commands, name: str, description: str) -> argparse.ArgumentParser:
     """A subcommand that runs a config's multistart: CONFIG, --out, --resume, --workers, --quiet."""
     command = commands.add_parser(name, help=description)
@@ -57,7 +101,9 @@ def add_multistart_parser(commands, name: str, description: str) -> argparse.Arg
         action="store_true",
         help="with --resume: start over when DIR holds results of a different config (else refused)",
     )
-    command.add_argument("--workers", type=positive_int, help="processes, >= 1 [all cores from 40 solves on, else 1]")
+    command.add_argument(
+        "--workers", type=worker_count, help="processes, 1 to the cores available [all cores from 40 solves on, else 1]"
+    )
     command.add_argument("--quiet", action="store_true", help="no progress bar")
     command.add_argument("--scheduler", help="run every solve on the Dask cluster at this address (tcp://HOST:PORT)")
     return command

@@ -13,8 +13,8 @@ from .common import (
     EXIT_NONE,
     EXIT_OK,
     add_multistart_parser,
+    bounded_int,
     out_directory,
-    positive_int,
     say,
 )
 
@@ -75,6 +75,6 @@ def cmd_compare(args) -> int:
 def add_parser(commands) -> None:
     compare_cmd = add_multistart_parser(commands, "compare", "distinct optima of every cost and which costs share them")
     compare_cmd.add_argument(
-        "--family-members", type=positive_int, default=3, help="top views per family of optima [3]"
+        "--family-members", type=bounded_int(1, 100), default=3, help="top views per family of optima [3]"
     )
     compare_cmd.set_defaults(handler=cmd_compare)

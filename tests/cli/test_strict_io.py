@@ -3,43 +3,14 @@ files refused or skipped by every reader, and no terminal control codes in start
 through the CLI in subprocesses (no input may end in exit 70)."""
 
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 import yaml
+from cli_driver import cli, cli_many
 
 FIG4A = "a1=3.464,a2=0,b1=1.732,b2=0,zp=1.732"
 DESIGN = dict(zip(("a1", "a2", "b1", "b2", "zp"), (3.464, 0.0, 1.732, 0.0, 1.732)))
-
-
-def _cli(*args):
-    """One command in a subprocess: (status, stdout, stderr)."""
-    return _cli_many([list(args)])[0]
-
-
-def _cli_many(commands):
-    """Several commands in one subprocess (the interpreter starts once), each through the CLI's
-    entry point with its own stdout and stderr: [(status, stdout, stderr)]."""
-    driver = (
-        "import contextlib, io, json, sys\n"
-        "from stewart_opt.cli.main import main\n"
-        "done = []\n"
-        "for argv in json.loads(sys.stdin.read()):\n"
-        "    out, err = io.StringIO(), io.StringIO()\n"
-        "    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):\n"
-        "        status = main(argv)\n"
-        "    done.append([status, out.getvalue(), err.getvalue()])\n"
-        "sys.__stdout__.write(json.dumps(done))\n"
-    )
-    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-    finished = subprocess.run(
-        [sys.executable, "-c", driver], input=json.dumps(commands), capture_output=True, text=True, timeout=300, env=env
-    )
-    assert finished.returncode == 0, finished.stderr[-2000:]
-    return [tuple(entry) for entry in json.loads(finished.stdout)]
 
 
 def _strict(text):
@@ -69,7 +40,7 @@ REFUSED = {
 
 def test_evaluate_refuses_numbers_it_cannot_take_as_written():
     names = sorted(REFUSED)
-    for name, done in zip(names, _cli_many([["evaluate", *REFUSED[name][0], "--json"] for name in names])):
+    for name, done in zip(names, cli_many([["evaluate", *REFUSED[name][0], "--json"] for name in names])):
         assert REFUSED[name][1] in _one_line(done), name
 
 
@@ -83,7 +54,7 @@ def test_evaluate_json_is_strict_with_a_reason_for_each_null(tmp_path):
         ["evaluate", "--architecture", str(architecture), "--pose", "z=0", "--json"],
         ["evaluate", "--design", "a1=0,a2=0,b1=0,b2=0,zp=1", "--json"],
     ]
-    for code, out, err in _cli_many(commands):
+    for code, out, err in cli_many(commands):
         assert code == 0, err
         record = _strict(out)
         assert record["singular"] is True
@@ -147,7 +118,7 @@ def test_tampered_results_are_a_one_line_error_not_a_crash(tmp_path):
         outputs += [tmp_path / f"{case}.html", tmp_path / f"{case}.xml"]
         commands.append(["view", str(directory), "--out", str(outputs[-2])])
         commands.append(["export", "--from", str(directory), "--mjcf", str(outputs[-1])])
-    for command, done, out in zip(commands, _cli_many(commands), outputs):
+    for command, done, out in zip(commands, cli_many(commands), outputs):
         code, _, err = done
         *notes, message = err.strip().splitlines()
         assert code == 2 and message.startswith("error: "), (command, err)
@@ -165,7 +136,7 @@ def test_a_tampered_record_is_skipped_and_the_rest_is_used(tmp_path):
     frame = load_results(directory)
     assert list(frame["start"]) == ["fig4a"] and frame["success"].dtype == bool
     assert frame["objective"].dtype == float
-    code, _, err = _cli("export", "--from", str(directory), "--mjcf", str(tmp_path / "m.xml"))
+    code, _, err = cli("export", "--from", str(directory), "--mjcf", str(tmp_path / "m.xml"))
     assert code == 0 and "skipped 2 invalid records" in err
 
 
@@ -176,6 +147,6 @@ def test_start_names_with_control_codes_are_refused(tmp_path):
             {"name": "c", "costs": ["condition_number"], "initial_guesses": [{"name": "a\x1b[31mred", **DESIGN}]}
         )
     )
-    message = _one_line(_cli("run", str(config), "--out", str(tmp_path / "out"), "--quiet"))
+    message = _one_line(cli("run", str(config), "--out", str(tmp_path / "out"), "--quiet"))
     assert "initial_guesses[0].name" in message and "control codes" in message and "\x1b" not in message
     assert not (tmp_path / "out" / "runs.jsonl").exists()
