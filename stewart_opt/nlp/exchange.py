@@ -24,7 +24,7 @@ from ..model.functions import semi_regular_model
 from ..model.indices import SINGULAR_RTOL, evaluate_design
 from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record, sample_offsets, verify_offsets
-from ..model.workspace_indices import WorkspaceIndices, evaluate_over_poses
+from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
 from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
 from .pose_constraints import PoseLimits, violations
 from .problem import Gauge, Variable
@@ -99,26 +99,25 @@ def pose_values(design, offsets, three_points: ThreePoints, jacobian: str, lengt
     if length is None:
         length = math.sqrt((design[2] ** 2 + design[2] * design[3] + design[3] ** 2) / 3)
     poses = np.asarray(offsets, dtype=float) + np.array([0, 0, design[4], 0, 0, 0])
-    out = semi_regular_model(three_points).map(len(poses))(design=design, pose=poses.T, length=length)
-    matrices = np.array(out["J"]).reshape(6, len(poses), 6).transpose(1, 0, 2)
-    finite = np.all(np.isfinite(matrices), axis=(1, 2))
     sigma = np.zeros((len(poses), 6))
-    sigma[finite] = np.linalg.svd(matrices[finite], compute_uv=False)
+    # block by block, as evaluate_over_poses: memory bounded whatever the number of poses
+    for start in range(0, len(poses), BLOCK):
+        block = poses[start : start + BLOCK]
+        out = semi_regular_model(three_points).map(len(block))(design=design, pose=block.T, length=length)
+        matrices = np.array(out["J"]).reshape(6, len(block), 6).transpose(1, 0, 2)
+        finite = np.all(np.isfinite(matrices), axis=(1, 2))
+        sigma[start : start + len(block)][finite] = np.linalg.svd(matrices[finite], compute_uv=False)
     with np.errstate(divide="ignore", invalid="ignore"):
         cond = np.where(sigma[:, -1] > SINGULAR_RTOL * sigma[:, 0], sigma[:, 0] / sigma[:, -1], math.inf)
     return cond, sigma[:, -1]
 
 
 def _unique_rows(*arrays) -> np.ndarray:
-    """Rows of the arrays, in order, each once."""
-    rows, seen = [], set()
-    for array in arrays:
-        for row in np.asarray(array, dtype=float).reshape(-1, 6):
-            key = tuple(np.round(row, 12))
-            if key not in seen:
-                seen.add(key)
-                rows.append(row)
-    return np.array(rows).reshape(-1, 6)
+    """Rows of the arrays, in order, each once (rows equal to 12 decimals are one row)."""
+    rows = np.vstack([np.asarray(array, dtype=float).reshape(-1, 6) for array in arrays])
+    # one array, not a set of tuples: 10^6 verify poses took 300 MB as Python objects
+    _, first = np.unique(np.round(rows, 12) + 0.0, axis=0, return_index=True)
+    return rows[np.sort(first)]
 
 
 def _contains(rows: np.ndarray, row: np.ndarray) -> bool:
