@@ -42,7 +42,9 @@ def cmd_view(args) -> int:
             try:
                 figure = view(args.directory, cost=args.cost)
             except ValueError as error:
-                raise ConfigError(args.directory, "--cost" if args.cost else "", str(error)) from None
+                # messages of the run's own files already start with their path
+                source = "" if str(error).startswith(args.directory) else args.directory
+                raise ConfigError(source, "--cost" if args.cost else "", str(error)) from None
     except MissingExtra as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_INPUT

@@ -12,7 +12,7 @@ import math
 import sys
 from pathlib import Path
 
-from ..model.design import DESIGN_NAMES
+from ..model.design import DESIGN_NAMES, MAX_LENGTH
 from .errors import ConfigError
 from .records import RESULTS_FILE, RUNS_FILE, read_runs, valid_record
 
@@ -59,10 +59,12 @@ def _optional_number(value) -> bool:
 
 def readable_record(record) -> bool:
     """Whether a results.json record is one this toolbox wrote (`records.valid_record`): of a
-    known cost, printable start and status (no terminal control codes), a finite
+    known cost, a design within MAX_LENGTH, printable start and status (no control codes), a finite
     verified_objective or none, and a workspace summary (if any) whose leg_range is six
     [min, max] rows of numbers or nulls."""
     if not valid_record(record) or record["cost"] not in _known_costs():
+        return False
+    if max(record["design"].values()) > MAX_LENGTH:  # as a config's bounds: beyond, lengths overflow
         return False
     if not (record["start"].isprintable() and record["status"].isprintable()):  # printed by view and export
         return False
@@ -89,6 +91,11 @@ def _checked_config(config, source: str) -> dict:
     costs = config.get("costs")
     if costs is not None and not (isinstance(costs, list) and all(isinstance(c, str) for c in costs)):
         raise ConfigError(source, "config.costs", f"expected a list of cost names, got {str(costs)[:80]}")
+    unknown = [cost for cost in costs or [] if cost not in _known_costs()]
+    if unknown:
+        raise ConfigError(
+            source, "config.costs", f"unknown cost {unknown[0][:60]!r}; expected this toolbox's cost names"
+        )
     return config
 
 

@@ -107,6 +107,8 @@ TAMPERED = {
     "unknown_cost": {"config": {}, "runs": [_record(cost="nonsense")]},
     "control_codes": {"config": {}, "runs": [_record(start="\x1b[2J\x1b]0;owned\x07")]},
     "deep": "[" * 100_000 + "]" * 100_000,
+    "costs_unknown": {"config": {"costs": ["nonsense"]}, "runs": [_record()]},
+    "design_huge": {"config": {}, "runs": [_record(design=dict(DESIGN, a1=1e300))]},
 }
 
 
