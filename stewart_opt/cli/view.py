@@ -37,7 +37,10 @@ def cmd_view(args) -> int:
 
                 spec = load_workspace_file(args.workspace)
                 workspace, three_points = spec.workspace, spec.three_points
-            figure = view(designs=designs, workspace=workspace, three_points=three_points)
+            try:
+                figure = view(designs=designs, workspace=workspace, three_points=three_points)
+            except ValueError as error:
+                raise ConfigError("--design", "", str(error)) from None
         else:
             try:
                 figure = view(args.directory, cost=args.cost)

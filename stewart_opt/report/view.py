@@ -97,7 +97,7 @@ def _record_item(record: dict) -> ViewItem:
     if workspace.get("worst_cond_M") is not None:
         notes.append(f"worst cond(M) over the workspace={_number(workspace['worst_cond_M'])}")
     return ViewItem(
-        design=design_vector(record["design"]),
+        design=_drawable(design_vector(record["design"])),
         title=f"best {record['cost']}: {_number(record.get('objective') if verified is None else verified)}",
         notes=tuple(notes),
         leg_range=_finite_range(leg_range),
@@ -111,8 +111,17 @@ def _finite_range(leg_range) -> np.ndarray | None:
     return values if values.shape == (6, 2) and np.all(np.isfinite(values)) else None
 
 
+def _drawable(vector: np.ndarray) -> np.ndarray:
+    """`vector`, or ValueError for a platform of zero size (its three points T coincide: no M)."""
+    from ..model.design import hexagon_radius
+
+    if hexagon_radius(vector[2], vector[3]) <= 0:
+        raise ValueError(f"nothing to draw: a platform of zero size, b1 = b2 = 0 ({_design_line(vector)})")
+    return vector
+
+
 def _design_item(design, title: str | None = None) -> ViewItem:
-    vector = design_vector(design)
+    vector = _drawable(design_vector(design))
     indices = evaluate_design(vector)
     notes = (
         f"cond(M)={_number(indices.cond_M)}, cond(J)={_number(indices.cond_J)}",

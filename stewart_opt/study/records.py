@@ -275,6 +275,8 @@ def write_text_atomic(path: Path, text: str) -> None:
     """Write `text` to `path` through a temporary file in the same folder, synced, then renamed:
     a reader (or a full disk) sees the old file or the new one, never a torn or empty one."""
     path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(errno.EISDIR, "is a folder, expected a file name", str(path))
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
     try:
         with os.fdopen(handle, "w") as file:
@@ -283,7 +285,9 @@ def write_text_atomic(path: Path, text: str) -> None:
             os.fsync(file.fileno())
         os.chmod(temporary, FILE_MODE)  # mkstemp makes it 0600
         os.replace(temporary, path)
-    except BaseException:
+    except BaseException as error:
         if os.path.exists(temporary):
             os.unlink(temporary)
+        if isinstance(error, OSError) and error.filename in (None, temporary):
+            error.filename = str(path)  # the error is about the file asked for, not the temporary one
         raise

@@ -114,3 +114,22 @@ def test_no_space_names_no_solves_file_for_an_export(tmp_path, monkeypatch, caps
     message = capsys.readouterr().err
     assert "no space left" in message and "runs.jsonl" not in message and "unchanged" in message
     assert out.read_text() == "previous"
+
+
+def test_degenerate_designs_and_folders_as_files_are_one_line_errors(tmp_path):
+    from cli_driver import cli_many
+
+    pytest.importorskip("plotly")
+    commands = [
+        (
+            ["view", "--design", "a1=1,a2=0,b1=0,b2=0,zp=0", "--out", str(tmp_path / "v.html")],
+            2,
+            "platform of zero size",
+        ),
+        (["view", "--design", FIG4A, "--out", str(tmp_path)], 4, "is a folder"),  # named, not the temporary file
+        (["export", "--design", FIG4A, "--mjcf", str(tmp_path)], 4, "is a folder"),
+    ]
+    for (argv, status, text), (code, _, err) in zip(commands, cli_many([argv for argv, _, _ in commands])):
+        assert code == status and text in err and len(err.strip().splitlines()) == 1, (argv, err)
+        assert ".tmp" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
