@@ -61,12 +61,13 @@ def test_drawn_sizes_carry_no_float_noise_and_the_chains_still_close():
     "options, expected",
     [
         (["--design", "a1=0,a2=0,b1=1,b2=0,zp=1"], "base radius (a1, a2)"),  # a zero-size base plate
-        (["--design", "a1=1e300,a2=0,b1=1,b2=0,zp=1"], "base radius (a1, a2)"),  # NaN sizes
+        (["--design", "a1=1e300,a2=0,b1=1,b2=0,zp=1"], "'a1' must be within"),  # NaN sizes
+        (["--design", "a1=1e9,a2=0,b1=1,b2=0,zp=1"], "base radius (a1, a2)"),  # beyond MuJoCo's range
         (["--design", "a1=2,a2=0,b1=1e-300,b2=0,zp=1"], "platform radius (b1, b2)"),
         (["--design", "a1=2,a2=0,b1=1,b2=0,zp=1", "--unit-m", "inf"], "--unit-m"),  # was ZeroDivisionError
         (["--design", "a1=2,a2=0,b1=1,b2=0,zp=1", "--unit-m", "1e-300"], "--unit-m"),
     ],
-    ids=["zero_base", "huge_base", "tiny_platform", "unit_inf", "unit_tiny"],
+    ids=["zero_base", "huge_base", "large_base", "tiny_platform", "unit_inf", "unit_tiny"],
 )
 def test_export_refuses_a_model_mujoco_cannot_take_and_keeps_the_previous_file(tmp_path, options, expected):
     out = tmp_path / "model.xml"
