@@ -57,25 +57,28 @@ def test_drawn_sizes_carry_no_float_noise_and_the_chains_still_close():
     assert np.max(np.abs(data.efc_pos[: 3 * model.neq])) < 1e-9
 
 
-@pytest.mark.parametrize(
-    "options, expected",
-    [
-        (["--design", "a1=0,a2=0,b1=1,b2=0,zp=1"], "base radius (a1, a2)"),  # a zero-size base plate
-        (["--design", "a1=1e300,a2=0,b1=1,b2=0,zp=1"], "'a1' must be within"),  # NaN sizes
-        (["--design", "a1=1e9,a2=0,b1=1,b2=0,zp=1"], "base radius (a1, a2)"),  # beyond MuJoCo's range
-        (["--design", "a1=2,a2=0,b1=1e-300,b2=0,zp=1"], "platform radius (b1, b2)"),
-        (["--design", "a1=2,a2=0,b1=1,b2=0,zp=1", "--unit-m", "inf"], "--unit-m"),  # was ZeroDivisionError
-        (["--design", "a1=2,a2=0,b1=1,b2=0,zp=1", "--unit-m", "1e-300"], "--unit-m"),
-    ],
-    ids=["zero_base", "huge_base", "large_base", "tiny_platform", "unit_inf", "unit_tiny"],
-)
-def test_export_refuses_a_model_mujoco_cannot_take_and_keeps_the_previous_file(tmp_path, options, expected):
+REFUSED = {
+    "zero_base": (["--design", "a1=0,a2=0,b1=1,b2=0,zp=1"], "base radius (a1, a2)"),  # a zero-size base plate
+    "huge_base": (["--design", "a1=1e300,a2=0,b1=1,b2=0,zp=1"], "'a1' must be within"),  # NaN sizes
+    "large_base": (["--design", "a1=1e9,a2=0,b1=1,b2=0,zp=1"], "base radius (a1, a2)"),  # beyond MuJoCo's range
+    "tiny_platform": (["--design", "a1=2,a2=0,b1=1e-300,b2=0,zp=1"], "platform radius (b1, b2)"),
+    "unit_inf": (["--design", "a1=2,a2=0,b1=1,b2=0,zp=1", "--unit-m", "inf"], "--unit-m"),  # ZeroDivisionError
+    "unit_tiny": (["--design", "a1=2,a2=0,b1=1,b2=0,zp=1", "--unit-m", "1e-300"], "--unit-m"),
+}
+
+
+def test_export_refuses_a_model_mujoco_cannot_take_and_keeps_the_previous_file(tmp_path):
+    from cli_driver import cli_many
+
     out = tmp_path / "model.xml"
     out.write_text("previous")
-    done = _cli("export", *options, "--mjcf", str(out))
-    assert done.returncode == 2, done.stderr
-    assert expected in done.stderr and "np.float64" not in done.stderr
-    assert len(done.stderr.strip().splitlines()) == 1
+    names = sorted(REFUSED)
+    for name, (code, _, err) in zip(
+        names, cli_many([["export", *REFUSED[name][0], "--mjcf", str(out)] for name in names])
+    ):
+        assert code == 2, (name, err)
+        assert REFUSED[name][1] in err and "np.float64" not in err, (name, err)
+        assert len(err.strip().splitlines()) == 1, (name, err)
     assert out.read_text() == "previous"
 
 
