@@ -138,7 +138,7 @@ def _ranges(
 #: (the verification grid is evaluated in blocks: 10^6 poses in 360 MB).
 MAX_GRID_LEVELS = 10
 #: Most sample poses: every one is a set of constraints in the NLP. 15625 (5^6) is the largest
-#: the scaling study measured (all three workspace costs within 300 MB); 10^6 would need some 20 GB.
+#: the scaling study measured (all three workspace costs within 300 MB); 10^6 ran out of 8 GB.
 MAX_SAMPLE_POSES = 15625
 #: Largest |translation| (design units) and |rotation| (degrees) of a range or task pose: the
 #: design's own bound (squared lengths stay finite; 1e300 overflowed) and one full turn.
