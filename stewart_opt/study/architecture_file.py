@@ -137,15 +137,15 @@ def parse_pose(text: str) -> np.ndarray:
 
 
 def parse_length(text: str | None) -> float | None:
-    """--length L: a finite number > 0 (length), or None."""
+    """--length L: a decimal number in (0, MAX_LENGTH] (length), or None."""
     if text is None:
         return None
     try:
-        value = float(text)
-    except ValueError:
-        raise ConfigError("--length", "", f"expected a number > 0, got '{text}'") from None
-    if not math.isfinite(value) or value <= 0:
-        raise ConfigError("--length", "", f"expected a finite number > 0, got {text}")
+        value = parse_number(text, "L", MAX_LENGTH)
+    except ValueError as error:
+        raise ConfigError("--length", "", f"expected a number > 0: {error}") from None
+    if value <= 0:
+        raise ConfigError("--length", "", f"expected a number > 0, got {text}")
     return value
 
 

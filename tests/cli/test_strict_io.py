@@ -35,6 +35,7 @@ REFUSED = {
     "pose_underscore": (["--design", "a1=2,a2=0,b1=1,b2=0,zp=1", "--pose", "z=1_7"], "must be a decimal"),  # was 17
     "design_twice": (["--design", "a1=2,a1=3,a2=0,b1=1,b2=0,zp=1"], "'a1' is given twice"),
     "underscore": (["--design", "a1=2,a2=0,b1=1,b2=0,zp=1_0"], "must be a decimal number"),
+    "huge_length": (["--design", "a1=2,a2=0,b1=1,b2=0,zp=1", "--length", "1e300"], "--length"),
 }
 
 
