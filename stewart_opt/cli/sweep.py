@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
-from .common import EXIT_INTERRUPTED, EXIT_NONE, EXIT_OK, EXIT_PARTIAL
+from .common import EXIT_INTERRUPTED, EXIT_NONE, EXIT_OK, EXIT_PARTIAL, worker_count
 
 
 def cmd_sweep(args) -> int:
@@ -38,22 +37,16 @@ def cmd_sweep(args) -> int:
     return EXIT_PARTIAL if succeeded else EXIT_NONE
 
 
-def _at_least_one(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return value
-
-
 def add_parser(commands) -> None:
     command = commands.add_parser("sweep", help="solve a grid of config values (a parameter sweep)")
     command.add_argument("sweep", help="sweep YAML file: base config, grid of dotted keys, optional front")
     command.add_argument("--out", required=True, help="output folder (solves.parquet, points.parquet, figures)")
     command.add_argument("--resume", action="store_true", help="keep the finished solves of the same sweep in DIR")
-    command.add_argument("--workers", type=_at_least_one, help="local processes [all cores from 40 solves on, else 1]")
+    command.add_argument(
+        "--workers",
+        type=worker_count,
+        help="local processes, 1 to the cores available [all cores from 40 solves on, else 1]",
+    )
     command.add_argument("--scheduler", help="run every solve on the Dask cluster at this address (tcp://HOST:PORT)")
     command.add_argument("--quiet", action="store_true", help="no progress bar")
     command.set_defaults(handler=cmd_sweep)

@@ -25,6 +25,17 @@ def test_out_of_bounds_options_are_refused_in_one_line(tmp_path):
             ["run", config, "--workers", str(len(os.sched_getaffinity(0)) + 1), "--out", str(tmp_path / "r")],
             "--workers",
         ),
+        "sweep_workers": (
+            [
+                "sweep",
+                os.path.join(ROOT, "configs", "sweep_demo.yaml"),
+                "--out",
+                str(tmp_path / "s"),
+                "--workers",
+                "64",
+            ],
+            "--workers",
+        ),
         "family_members": (["compare", config, "--family-members", "1000000"], "--family-members"),
         "unit_m": (
             ["export", "--design", "a1=2,a2=0,b1=1,b2=0,zp=1", "--unit-m", "1e300", "--mjcf", "x.xml"],
@@ -35,7 +46,7 @@ def test_out_of_bounds_options_are_refused_in_one_line(tmp_path):
     for name, (code, _, err) in zip(names, cli_many([cases[name][0] for name in names])):
         assert code == 2, (name, code, err)
         assert cases[name][1] in err and len(err.strip().splitlines()) == 1, (name, err)
-    assert not (tmp_path / "r").exists() and not os.path.exists("x.xml")
+    assert not (tmp_path / "r").exists() and not (tmp_path / "s").exists() and not os.path.exists("x.xml")
 
 
 def test_workspace_ranges_are_bounded(tmp_path):
