@@ -84,10 +84,15 @@ def available_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def max_workers() -> int:
+    """Most --workers: twice the cores available. More processes only share the cores and
+    multiply the memory (64 workers on 2 cores took 5.2 GB)."""
+    return 2 * available_cores()
+
+
 def worker_count(text: str) -> int:
-    """argparse type of --workers: 1 to the cores available (more processes only share them and
-    multiply the memory: 64 workers on 2 cores took 5.2 GB)."""
-    return bounded_int(1, available_cores())(text)
+    """argparse type of --workers: 1 to `max_workers()`."""
+    return bounded_int(1, max_workers())(text)
 
 
 def add_multistart_parser(commands, name: str, description: str) -> argparse.ArgumentParser:
@@ -102,7 +107,9 @@ def add_multistart_parser(commands, name: str, description: str) -> argparse.Arg
         help="with --resume: start over when DIR holds results of a different config (else refused)",
     )
     command.add_argument(
-        "--workers", type=worker_count, help="processes, 1 to the cores available [all cores from 40 solves on, else 1]"
+        "--workers",
+        type=worker_count,
+        help="processes, 1 to twice the cores available [all cores from 40 solves on, else 1]",
     )
     command.add_argument("--quiet", action="store_true", help="no progress bar")
     command.add_argument("--scheduler", help="run every solve on the Dask cluster at this address (tcp://HOST:PORT)")

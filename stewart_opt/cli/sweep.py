@@ -45,7 +45,7 @@ def add_parser(commands) -> None:
     command.add_argument(
         "--workers",
         type=worker_count,
-        help="local processes, 1 to the cores available [all cores from 40 solves on, else 1]",
+        help="local processes, 1 to twice the cores available [all cores from 40 solves on, else 1]",
     )
     command.add_argument("--scheduler", help="run every solve on the Dask cluster at this address (tcp://HOST:PORT)")
     command.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -22,7 +22,7 @@ def test_out_of_bounds_options_are_refused_in_one_line(tmp_path):
         "grid_50": (["bench", "--workspace", demo, "--scaling", "--scaling-grids", "50"], "from 2 to 10"),
         "grid_9": (["bench", "--workspace", demo, "--scaling", "--scaling-grids", "3,9"], "59049 sample poses"),
         "workers": (
-            ["run", config, "--workers", str(len(os.sched_getaffinity(0)) + 1), "--out", str(tmp_path / "r")],
+            ["run", config, "--workers", str(2 * len(os.sched_getaffinity(0)) + 1), "--out", str(tmp_path / "r")],
             "--workers",
         ),
         "sweep_workers": (
