@@ -61,24 +61,24 @@ def test_grid_offsets_are_the_itertools_product():
     assert sample_count(Workspace(workspace.translation, workspace.rotation_deg, {"grid": 4})) == 4**3
 
 
-def test_evaluate_over_a_hundred_thousand_poses_in_bounded_memory(tmp_path):
-    # 10^5 poses (verify grid 10 on five axes): about 900 MB of address space before the
-    # evaluation went by blocks, now well within the 400 MB allowed here
+def test_evaluate_over_sixty_thousand_poses_in_bounded_memory(tmp_path):
+    # 9^5 = 59049 poses (verify grid 9 on five axes): some 500 MB of address space before the
+    # evaluation went by blocks (10^5 poses: 900 MB), now well within the 250 MB allowed here
     config = tmp_path / "ws.yaml"
-    config.write_text(f"workspace:\n  {FIVE_AXES}\n  verify: {{grid: 10}}\n")
+    config.write_text(f"workspace:\n  {FIVE_AXES}\n  verify: {{grid: 9}}\n")
     done = _limited(
         f"""
         import sys
         sys.exit(cli_main(["evaluate", "--design", "a1=2,a2=0.5,b1=1,b2=0.2,zp=1.5",
                                              "--workspace", {str(config)!r}, "--json"]))
         """,
-        headroom_mb=400,
+        headroom_mb=250,
     )
     assert done.returncode == 0, done.stderr[-2000:]
     import json
 
     record = json.loads(done.stdout)
-    assert record["all"]["poses"] == 10**5 + 1  # the corners are grid points; the neutral offset 0 is not
+    assert record["all"]["poses"] == 9**5  # the corners and the neutral offset 0 are grid points
     assert 1.0 < record["all"]["worst_cond_M"] < 100.0
 
 
