@@ -37,12 +37,17 @@ def cmd_view(args) -> int:
 
                 spec = load_workspace_file(args.workspace)
                 workspace, three_points = spec.workspace, spec.three_points
-            figure = view(designs=designs, workspace=workspace, three_points=three_points)
+            try:
+                figure = view(designs=designs, workspace=workspace, three_points=three_points)
+            except ValueError as error:
+                raise ConfigError("--design", "", str(error)) from None
         else:
             try:
                 figure = view(args.directory, cost=args.cost)
             except ValueError as error:
-                raise ConfigError(args.directory, "--cost" if args.cost else "", str(error)) from None
+                # messages of the run's own files already start with their path
+                source = "" if str(error).startswith(args.directory) else args.directory
+                raise ConfigError(source, "--cost" if args.cost else "", str(error)) from None
     except MissingExtra as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_INPUT
