@@ -17,13 +17,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..model.pose import POSE_NAMES
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
 from .config import parse_config
 from .errors import ConfigError
+from .yaml_file import read_yaml
 
 ARCHITECTURE_KEYS = ("base", "platform", "three_points")
 
@@ -36,25 +36,6 @@ class Architecture:
     platform: np.ndarray
     three_points: ThreePoints
     source: str = ""
-
-
-def read_yaml(path: str | Path):
-    """The parsed YAML document of a file; ConfigError naming the file if it cannot be read or parsed."""
-    source = str(path)
-    try:
-        text = Path(path).read_text()
-    except FileNotFoundError:
-        raise ConfigError(source, "", "file not found") from None
-    except OSError as error:
-        raise ConfigError(source, "", f"cannot read the file ({error.strerror})") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise ConfigError(
-            source, "", f"malformed YAML{where}: {getattr(error, 'problem', None) or 'invalid YAML'}"
-        ) from None
 
 
 def _joints(source: str, raw, key: str) -> np.ndarray:

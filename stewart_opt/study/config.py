@@ -21,8 +21,8 @@ Costs may be the neutral-pose ones or worst_condition_number, worst_min_singular
 conditioning_index (these need workspace).
 At least one start (an initial guess or random starts) is required; start names are unique.
 The file is UTF-8 YAML with YAML 1.2 numbers (1e3 is a number); duplicate keys are errors and
-its size, nesting and expanded aliases are bounded (MAX_FILE_BYTES, MAX_DEPTH,
-MAX_EXPANDED_NODES). Lengths are at most MAX_LENGTH in magnitude; random starts are clipped into
+its size, nesting and expanded aliases are bounded (study/yaml_file.py, the reader of every
+YAML file). Lengths are at most MAX_LENGTH in magnitude; random starts are clipped into
 the bounds; joints as T that coincide for a design within the bounds are refused.
 """
 
@@ -30,13 +30,11 @@ from __future__ import annotations
 
 import difflib
 import math
-import re
 import reprlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..model.design import DESIGN_NAMES, hexagon_radius
 from ..model.three_points import ThreePoints
@@ -47,6 +45,8 @@ from ..nlp.problem import DEFAULT_UPPER, Gauge, Variable
 from ..nlp.workspace_costs import WORKSPACE_COSTS
 from .errors import ConfigError
 from .workspace_config import Constraints, parse_constraints, parse_workspace
+from .yaml_file import MAX_DEPTH, read_yaml  # noqa: F401 (MAX_DEPTH: kept importable here)
+from .yaml_file import HardenedLoader as _Loader  # noqa: F401 (kept importable here)
 
 TOP_KEYS = (
     "name",
@@ -518,104 +518,7 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run") -> Ru
     )
 
 
-#: Limits of a config file: bytes, nesting depth, and nodes once every alias is expanded (a
-#: "billion laughs" file is small but expands without bound wherever its values are printed).
-MAX_FILE_BYTES = 1_000_000
-MAX_DEPTH = 64
-MAX_EXPANDED_NODES = 100_000
-#: YAML 1.2 floats, so that 1e3 (no dot) is a number as users expect, not the string "1e3".
-_FLOAT_1_2 = re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)[eE][-+]?[0-9]+$")
-
-
-class _Loader(yaml.SafeLoader):
-    """SafeLoader with YAML 1.2 exponent floats, duplicate keys as errors and bounded size."""
-
-    def __init__(self, stream):
-        super().__init__(stream)
-        self._depth = 0
-
-    def compose_node(self, parent, index):
-        self._depth += 1
-        try:
-            if self._depth > MAX_DEPTH:
-                mark = self.peek_event().start_mark
-                raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_DEPTH} levels", mark)
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
-
-    def get_single_node(self):
-        node = super().get_single_node()
-        sizes: dict[int, int] = {}
-
-        def size(item) -> int:
-            # nodes reached through aliases count each time: the size of the expanded document
-            if id(item) not in sizes:
-                children = []
-                if isinstance(item, yaml.SequenceNode):
-                    children = item.value
-                elif isinstance(item, yaml.MappingNode):
-                    children = [part for pair in item.value for part in pair]
-                total = 1
-                for child in children:
-                    total += size(child)
-                    if total > MAX_EXPANDED_NODES:
-                        break
-                sizes[id(item)] = total
-            return sizes[id(item)]
-
-        if node is not None and size(node) > MAX_EXPANDED_NODES:
-            raise yaml.composer.ComposerError(
-                None, None, f"more than {MAX_EXPANDED_NODES} values once its aliases are expanded", node.start_mark
-            )
-        return node
-
-    def construct_mapping(self, node, deep=False):
-        if isinstance(node, yaml.MappingNode):
-            seen = set()
-            for key_node, _ in node.value:
-                if key_node.tag == "tag:yaml.org,2002:merge":
-                    continue
-                key = self.construct_object(key_node, deep=True)
-                try:
-                    duplicate = key in seen
-                    seen.add(key)
-                except TypeError:
-                    continue  # an unhashable key: the constructor reports it
-                if duplicate:
-                    raise yaml.constructor.ConstructorError(
-                        None, None, f"duplicate key {_show(key)}", key_node.start_mark
-                    )
-        return super().construct_mapping(node, deep)
-
-
-_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_1_2, list("-+0123456789."))
-
-
 def load_config(path: str | Path) -> RunConfig:
     """Read and validate a YAML config file; ConfigError (one line: file, key, expectation)."""
     path = Path(path)
-    source = str(path)
-    try:
-        with open(path, "rb") as file:
-            data = file.read(MAX_FILE_BYTES + 1)
-    except FileNotFoundError:
-        raise ConfigError(source, "", "file not found") from None
-    except OSError as error:
-        raise ConfigError(source, "", f"cannot read the file ({error.strerror})") from None
-    if len(data) > MAX_FILE_BYTES:
-        raise ConfigError(source, "", f"expected a YAML file of at most {MAX_FILE_BYTES} bytes")
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        raise ConfigError(source, "", f"expected UTF-8 text, byte {error.start} is not ({_show(data[:8])})") from None
-    try:
-        raw = yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
-    except RecursionError:
-        raise ConfigError(source, "", f"malformed YAML: nested too deeply (at most {MAX_DEPTH} levels)") from None
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(error, "problem", None) or "invalid YAML"
-        raise ConfigError(source, "", f"malformed YAML{where}: {problem}") from None
-    return parse_config(raw, source, default_name=path.stem)
+    return parse_config(read_yaml(path), str(path), default_name=path.stem)

@@ -31,7 +31,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..model.design import DESIGN_NAMES
 from .config import RunConfig, Start, parse_config
@@ -39,6 +38,7 @@ from .errors import ConfigError
 from .execution import Progress, check_scheduler, map_tasks, stop_on_signals
 from .multistart import default_workers, solve_task
 from .records import FILE_MODE, LOCK_FILE, DirectoryBusy, repair_torn_line, write_json_atomic
+from .yaml_file import read_yaml
 
 SWEEP_KEYS = ("name", "base", "grid", "front")
 SWEEP_FILE, SOLVES_LOG, SOLVES_TABLE, POINTS_TABLE = "sweep.json", "solves.jsonl", "solves.parquet", "points.parquet"
@@ -100,22 +100,6 @@ class Sweep:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _read_yaml(path: Path, source: str):
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise ConfigError(source, "", "file not found") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(source, "", f"cannot read the file ({getattr(error, 'strerror', None) or error})") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(error, "problem", None) or "invalid YAML"
-        raise ConfigError(source, "", f"malformed YAML{where}: {problem}") from None
-
-
 def _set_dotted(raw: dict, key: str, value, source: str) -> None:
     node = raw
     parts = key.split(".")
@@ -168,7 +152,7 @@ def parse_sweep(raw, source: str = "<sweep>", base_dir: Path | None = None, defa
     if isinstance(base, str):
         path = (base_dir or Path(".")) / base
         base_source = str(path)
-        base_raw = _read_yaml(path, base_source)
+        base_raw = read_yaml(path, base_source)
         default_base_name = path.stem
     elif isinstance(base, dict):
         base_raw, base_source, default_base_name = base, f"{source} (base)", name
@@ -208,7 +192,7 @@ def parse_sweep(raw, source: str = "<sweep>", base_dir: Path | None = None, defa
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file; ConfigError (one line: file, key, expectation)."""
     path = Path(path)
-    return parse_sweep(_read_yaml(path, str(path)), str(path), path.parent, path.stem)
+    return parse_sweep(read_yaml(path), str(path), path.parent, path.stem)
 
 
 @dataclass(frozen=True)
