@@ -13,6 +13,7 @@ once per process. `WorkspaceSolver.solve` never raises on non-convergence.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -130,7 +131,8 @@ class WorkspaceSolver:
 
     samples (N, 6) and verify (n, 6) are offsets; by default those of `workspace`
     (model.workspace.sample_offsets / verify_offsets). constraints: PoseLimits or any object
-    with its attribute names.
+    with its attribute names. One WorkspaceSolver may be shared by threads: its solves then run
+    one at a time (a lock, as `Solver`); give each thread its own for solves in parallel.
     """
 
     def __init__(
@@ -160,6 +162,7 @@ class WorkspaceSolver:
         self.jacobian, self.length, self.max_rounds = jacobian, length, max_rounds
         self.ipopt_options = DEFAULT_IPOPT | dict(ipopt_options or {})
         self._solvers: dict[tuple[int, int], tuple[WorkspaceProblem, ca.Function]] = {}
+        self._lock = threading.RLock()
         # built now, so that bad input fails here and not in the middle of a run
         self._first = self._problem(*self._initial_sizes())[0]
 
@@ -240,7 +243,12 @@ class WorkspaceSolver:
         return pose_values(design, offsets, self.three_points, self.jacobian, self.length)
 
     def solve(self, start_design, start_name: str = "start") -> WorkspaceSolveResult:
-        """Solve from a full design start (5,) in any scale; never raises on solver failure."""
+        """Solve from a full design start (5,) in any scale; never raises on solver failure.
+        Thread-safe: concurrent calls on one WorkspaceSolver wait for each other."""
+        with self._lock:
+            return self._solve(start_design, start_name)
+
+    def _solve(self, start_design, start_name: str) -> WorkspaceSolveResult:
         cost = self.cost
         start = np.asarray(start_design, dtype=float)
         design = self._first.gauged_start(start)

@@ -10,6 +10,7 @@ is not a design (wrong shape or type, NaN, negative, outside the bounds) raises 
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass, field, replace
 
@@ -179,6 +180,10 @@ class Solver:
     With points T other than the default, the start goes first through the same cost's NLP with
     T = B1, B3, B5, and a converged value that the SVD refutes is solved again with slack
     factorisations for every semidefinite bound.
+
+    Threads: one Solver may be shared by several threads; its solves then run one at a time (a
+    lock: IPOPT's and MUMPS's work arrays belong to the solver, and two solves at once in them
+    crash the interpreter). For solves in parallel, give each thread its own Solver.
     """
 
     def __init__(self, problem: DesignProblem, ipopt_options: dict | None = None, jit: bool | None = None):
@@ -187,6 +192,8 @@ class Solver:
         if ipopt_options is not None and not isinstance(ipopt_options, dict):
             raise ValueError(f"ipopt_options must be a dict of IPOPT options, got {type(ipopt_options).__name__}")
         self.problem = problem
+        # re-entrant: a solve builds and calls other Solvers, never this one, but be safe
+        self._lock = threading.RLock()
         user = dict(ipopt_options or {})
         tuned = COST_IPOPT.get(problem.cost.name, {})
         options = DEFAULT_IPOPT | tuned | user
@@ -233,7 +240,12 @@ class Solver:
         """Solve from a full design start (5,) in any scale; never raises on solver failure.
 
         ValueError for a start that is not a design (see `check_start`) or a non-string name.
+        Thread-safe: concurrent calls on one Solver wait for each other.
         """
+        with self._lock:
+            return self._solve(start_design, start_name)
+
+    def _solve(self, start_design, start_name: str) -> SolveResult:
         if not isinstance(start_name, str):
             raise ValueError(f"start_name must be a string, got {type(start_name).__name__}")
         start = check_start(start_design, self.problem)
