@@ -11,8 +11,9 @@ Sweep file (YAML), unknown keys are errors:
           (the column `best` stands for the cost's best verified value, in the cost's sense)
 
 Output in DIR: sweep.json (the resolved sweep and its fingerprint), solves.jsonl (each solve
-as it finishes), solves.parquet (one row per solve), points.parquet (one row per grid point
-and cost: the best verified value and its design).
+as it finishes, with the fingerprint; what --resume keeps of it: study/sweep_log.py),
+solves.parquet (one row per solve), points.parquet (one row per grid point and cost: the best
+verified value and its design).
 """
 
 from __future__ import annotations
@@ -20,12 +21,14 @@ from __future__ import annotations
 import contextlib
 import copy
 import fcntl
+import functools
 import hashlib
 import itertools
 import json
 import math
 import os
 import signal
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,14 +40,16 @@ from .config import RunConfig, Start, parse_config
 from .errors import ConfigError
 from .execution import Progress, check_scheduler, map_tasks, stop_on_signals
 from .multistart import default_workers, solve_task
-from .records import FILE_MODE, LOCK_FILE, DirectoryBusy, repair_torn_line, write_json_atomic
+from .records import LOCK_FILE, DirectoryBusy, write_json_atomic
+from .sweep_log import SOLVES_LOG, Resumed, SolvesLog, logged_fingerprint, resumable
 from .yaml_file import read_yaml
 
 SWEEP_KEYS = ("name", "base", "grid", "front")
-SWEEP_FILE, SOLVES_LOG, SOLVES_TABLE, POINTS_TABLE = "sweep.json", "solves.jsonl", "solves.parquet", "points.parquet"
+SWEEP_FILE, SOLVES_TABLE, POINTS_TABLE = "sweep.json", "solves.parquet", "points.parquet"
 #: Most grid points a sweep may have (a typo such as a 10^6-long list is an input error, not a run).
 MAX_POINTS = 100_000
 SENSES = ("min", "max")
+_CANONICAL = {"sort_keys": True, "separators": (",", ":"), "default": str}
 
 
 @dataclass(frozen=True)
@@ -95,9 +100,17 @@ class Sweep:
 
     def fingerprint(self) -> str:
         """sha256 of the resolved grid points: equal exactly when every task is the same."""
-        points = [{"values": p.values, "config": p.config.to_dict()} for p in self.points]
-        text = json.dumps(points, sort_keys=True, separators=(",", ":"), default=str)
-        return hashlib.sha256(text.encode()).hexdigest()
+        return self._fingerprint
+
+    @functools.cached_property
+    def _fingerprint(self) -> str:
+        # the JSON text of the list of points, hashed point by point (a large grid is never one string)
+        digest = hashlib.sha256(b"[")
+        for position, p in enumerate(self.points):
+            point = {"values": p.values, "config": p.config.to_dict()}
+            digest.update((b"," if position else b"") + json.dumps(point, **_CANONICAL).encode())
+        digest.update(b"]")
+        return digest.hexdigest()
 
 
 def _set_dotted(raw: dict, key: str, value, source: str) -> None:
@@ -202,6 +215,8 @@ class SweepOutcome:
     skipped: int  # solves taken from solves.jsonl (--resume)
     solves_path: Path
     points_path: Path
+    invalid: int = 0  # lines of solves.jsonl skipped as invalid or foreign (--resume)
+    refuted: int = 0  # resumed successes the SVD did not confirm, solved again
 
 
 def solve_key(record: dict) -> tuple[int, str, str]:
@@ -209,48 +224,18 @@ def solve_key(record: dict) -> tuple[int, str, str]:
     return int(record["point"]), record["cost"], record["start"]
 
 
-def read_solves(out_dir: Path) -> list[dict]:
-    """The solves in DIR/solves.jsonl; lines that are not whole JSON records (a torn last line) are skipped."""
-    path = Path(out_dir) / SOLVES_LOG
-    if not path.exists():
-        return []
-    records = []
-    for line in path.read_text().splitlines():
-        try:
-            record = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        if isinstance(record, dict) and {"point", "cost", "start"} <= set(record):
-            records.append(record)
-    return records
-
-
-class _SolvesLog:
-    """Appends each finished solve to DIR/solves.jsonl, flushed and synced, after mending a torn last line."""
-
-    def __init__(self, path: Path, fresh: bool):
-        if not fresh:
-            repair_torn_line(path)  # a kill mid-write left half a line: the next record starts clean
-        self._file = open(path, "w" if fresh else "a")
-        os.chmod(path, FILE_MODE)
-
-    def append(self, record: dict) -> None:
-        self._file.write(json.dumps(record, allow_nan=False) + "\n")
-        self._file.flush()
-        os.fsync(self._file.fileno())
-
-    def close(self) -> None:
-        self._file.close()
-
-
 def _check_resume(sweep: Sweep, out_dir: Path) -> None:
     path = out_dir / SWEEP_FILE
-    if not path.exists():
-        return
-    try:
-        previous = json.loads(path.read_text()).get("fingerprint")
-    except (json.JSONDecodeError, AttributeError):
-        previous = None
+    if path.exists():
+        try:
+            previous = json.loads(path.read_text()).get("fingerprint")
+        except (ValueError, AttributeError):
+            previous = None
+    else:
+        # sweep.json lost: the log's own fingerprint says whose solves these are
+        previous = logged_fingerprint(out_dir)
+        if previous is None:
+            return
     if previous != sweep.fingerprint():
         raise ConfigError(
             sweep.source,
@@ -300,12 +285,19 @@ def _run_sweep(sweep, out_dir, resume, workers, scheduler, progress, on_record) 
         _check_resume(sweep, out_dir)
     all_tasks = sweep.tasks()
     wanted = {(point, cost, start.name) for point, cost, start in all_tasks}
-    known = {solve_key(r): r for r in read_solves(out_dir)} if resume else {}
+    resumed = resumable(sweep, out_dir) if resume else Resumed([], 0, 0)
+    if resumed.invalid or resumed.refuted:
+        print(
+            f"{out_dir / SOLVES_LOG}: skipped {resumed.invalid} invalid or foreign records,"
+            f" {resumed.refuted} successes the SVD does not confirm (solved again)",
+            file=sys.stderr,
+        )
+    known = {solve_key(r): r for r in resumed.records}
     records = [r for key, r in known.items() if key in wanted]
     todo = [t for t in all_tasks if (t[0], t[1], t[2].name) not in known]
     write_json_atomic(out_dir / SWEEP_FILE, {"fingerprint": sweep.fingerprint(), "sweep": sweep.to_dict()})
     workers = default_workers(len(todo)) if workers is None else max(1, workers)
-    log = _SolvesLog(out_dir / SOLVES_LOG, fresh=not resume)
+    log = SolvesLog(out_dir / SOLVES_LOG, sweep.fingerprint(), fresh=not resume)
     bar = Progress(
         len(wanted), sweep.name, progress, initial=len(records), failed=sum(not r.get("success") for r in records)
     )
@@ -330,7 +322,15 @@ def _run_sweep(sweep, out_dir, resume, workers, scheduler, progress, on_record) 
             bar.close()
             log.close()
             solves_path, points_path = write_tables(sweep, records, out_dir)
-    return SweepOutcome(records, bool(stop) and len(records) < len(wanted), len(known), solves_path, points_path)
+    return SweepOutcome(
+        records,
+        bool(stop) and len(records) < len(wanted),
+        len(known),
+        solves_path,
+        points_path,
+        resumed.invalid,
+        resumed.refuted,
+    )
 
 
 def _column_value(value):
@@ -377,7 +377,7 @@ def solves_frame(sweep: Sweep, records: list[dict]):
         row.update({name: (record.get("design") or {}).get(name) for name in DESIGN_NAMES})
         row["wall_time_s"] = record.get("wall_time_s")
         for key, value in record.items():
-            if key not in row and key != "grid" and isinstance(value, (int, float, str, bool)):
+            if key not in row and key not in ("grid", "fingerprint") and isinstance(value, (int, float, str, bool)):
                 row[key] = value
         # a workspace solve's indices at its design (worst_cond_M, max_stroke_ratio, ...)
         for key, value in (record.get("workspace") or {}).items():
