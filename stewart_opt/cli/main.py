@@ -3,8 +3,9 @@
 Exit status: 0 success; 1 some solves did not succeed (`run`); 2 bad input (one line on
 stderr naming the file, the key and what is expected, or the missing optional dependency);
 3 no solve succeeded; 4 a file could not be read or written; 5 another run holds the out
-directory; 70 internal error; 130 interrupted (finished solves are in DIR/runs.jsonl and
-DIR/results.json). Every error is one line on stderr; --debug (anywhere) adds the traceback.
+directory; 6 the Dask scheduler was lost mid-run; 70 internal error; 130 interrupted
+(finished solves are in DIR/runs.jsonl and DIR/results.json, or DIR/solves.jsonl of a sweep).
+Every error is one line on stderr; --debug (anywhere) adds the traceback.
 """
 
 from __future__ import annotations
@@ -15,9 +16,19 @@ import sys
 import traceback
 
 from ..study.errors import ConfigError
+from ..study.execution import ClusterLost
 from ..study.records import DirectoryBusy
 from . import bench, compare, evaluate, export, reproduce, run, sweep, view
-from .common import EXIT_BUSY, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_IO, EXIT_OK, silence_stdout
+from .common import (
+    EXIT_BUSY,
+    EXIT_CLUSTER,
+    EXIT_INPUT,
+    EXIT_INTERNAL,
+    EXIT_INTERRUPTED,
+    EXIT_IO,
+    EXIT_OK,
+    silence_stdout,
+)
 
 # One module per command, each registering its own subparser: a new command is a new module here.
 COMMANDS = (evaluate, run, compare, reproduce, bench, sweep, view, export)
@@ -103,6 +114,8 @@ def _classify(error: BaseException) -> tuple[int | None, str]:
         status, message = EXIT_INPUT, str(error)
     except DirectoryBusy as error:
         status, message = EXIT_BUSY, f"{error}; wait for it to finish or choose another --out"
+    except ClusterLost as error:
+        status, message = EXIT_CLUSTER, str(error)
     except ModuleNotFoundError as error:
         root = (error.name or "").split(".")[0]
         if root in EXTRAS:

@@ -13,13 +13,16 @@ are yielded, then it returns. A second signal stops at once (KeyboardInterrupt).
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import ctypes
+import logging
 import math
 import multiprocessing
 import os
 import re
 import signal
+import socket
 import sys
 import threading
 import time
@@ -27,6 +30,7 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from .errors import ConfigError
+from .scheduler_probe import probe_scheduler
 
 #: How often (s) a waiting loop looks at the stop request.
 POLL_S = 0.1
@@ -232,6 +236,7 @@ def _connect(scheduler: str):
     distributed = optional_module("distributed", "cluster")
     if not _ADDRESS.fullmatch(scheduler):
         raise ConfigError("--scheduler", "", f"expected an address tcp://HOST:PORT, got {scheduler!r:.200}")
+    probe_scheduler(scheduler)  # refused, silent or another protocol: one line at once, not a hang
     try:
         client = distributed.Client(scheduler, set_as_default=False, timeout=CONNECT_TIMEOUT_S)
     except (OSError, TimeoutError, ValueError, TypeError) as error:
@@ -242,9 +247,65 @@ def _connect(scheduler: str):
     return client
 
 
+class ClusterLost(RuntimeError):
+    """The Dask scheduler went away mid-run (killed, its machine down): the results already
+    yielded are whole, the tasks in flight are lost."""
+
+
+#: Seconds to look for the scheduler again when a task's result fails to arrive.
+ALIVE_CHECK_S = 2.0
+
+
+def _scheduler_alive(scheduler: str) -> bool:
+    """Whether the scheduler still takes TCP connections (True for addresses other than TCP)."""
+    from .scheduler_probe import tcp_endpoint
+
+    endpoint = tcp_endpoint(scheduler)
+    if endpoint is None:
+        return True
+    try:
+        socket.create_connection(endpoint, timeout=ALIVE_CHECK_S).close()
+    except OSError:
+        return False
+    return True
+
+
+@contextlib.contextmanager
+def _quiet_distributed():
+    """Keep Dask's own logging (reconnect attempts and their tracebacks) off stderr for the block:
+    a lost scheduler is reported once, as one line, by the caller."""
+    # Dask's configuration gives some of its loggers levels of their own: quiet each one
+    names = [n for n in logging.root.manager.loggerDict if n == "distributed" or n.startswith("distributed.")]
+    loggers = [logging.getLogger(name) for name in ["distributed", *names]]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels):
+            logger.setLevel(level)
+
+
 def _dask(function, tasks, scheduler, stop) -> Iterator[tuple[int, object]]:
-    with _connect(scheduler) as client:
-        yield from _dask_stream(client, function, tasks, stop)
+    from .tables import optional_module
+
+    optional_module("distributed", "cluster")  # its loggers exist before they are quieted
+    yielded = 0
+    with _quiet_distributed():
+        try:
+            with _connect(scheduler) as client:
+                for item in _dask_stream(client, function, tasks, stop):
+                    yielded += 1
+                    yield item
+        except (Exception, asyncio.CancelledError) as error:
+            # a task's own error is raised as it is; a connection that broke because the
+            # scheduler is gone is a ClusterLost, whichever of Dask's errors reported it
+            if isinstance(error, ConfigError) or _scheduler_alive(scheduler):
+                raise
+            raise ClusterLost(
+                f"the Dask scheduler at {scheduler} was lost after {yielded} of {len(tasks)} solves"
+            ) from error
 
 
 def _dask_stream(client, function, tasks, stop) -> Iterator[tuple[int, object]]:

@@ -20,8 +20,8 @@ from ..nlp.problem import build_problem
 from ..nlp.solve import Solver
 from ..nlp.workspace_costs import WORKSPACE_COSTS
 from .config import RunConfig, Start
-from .execution import Progress, check_scheduler, map_tasks, stop_on_signals
-from .records import RunDirectory, best_records, config_fingerprint, run_key
+from .execution import ClusterLost, Progress, check_scheduler, map_tasks, stop_on_signals
+from .records import RESULTS_FILE, RUNS_FILE, RunDirectory, best_records, config_fingerprint, run_key
 
 #: Use a process pool from this many solves on (below it the pool start-up is not worth it).
 PARALLEL_FROM = 40
@@ -128,6 +128,9 @@ def run(
                     on_record(record)
         except KeyboardInterrupt:
             stop.request(signal.SIGINT)
+        except ClusterLost as error:
+            where = f"the {len(records)} finished solves are in {out_dir / RUNS_FILE} and {out_dir / RESULTS_FILE}"
+            raise ClusterLost(f"{error}; {where}, --resume completes the rest") from None
         finally:
             results.close()  # ends the workers of an interrupted run
             bar.close()

@@ -38,7 +38,7 @@ import numpy as np
 from ..model.design import DESIGN_NAMES
 from .config import RunConfig, Start, parse_config
 from .errors import ConfigError
-from .execution import Progress, check_scheduler, map_tasks, stop_on_signals
+from .execution import ClusterLost, Progress, check_scheduler, map_tasks, stop_on_signals
 from .multistart import default_workers, solve_task
 from .records import LOCK_FILE, DirectoryBusy, write_json_atomic
 from .sweep_log import SOLVES_LOG, Resumed, SolvesLog, logged_fingerprint, resumable
@@ -317,6 +317,9 @@ def _run_sweep(sweep, out_dir, resume, workers, scheduler, progress, on_record) 
                     on_record(record)
         except KeyboardInterrupt:
             stop.request(signal.SIGINT)
+        except ClusterLost as error:
+            where = f"the {len(records)} finished solves are in {out_dir / SOLVES_LOG}"
+            raise ClusterLost(f"{error}; {where}, --resume completes the rest") from None
         finally:
             results.close()
             bar.close()
