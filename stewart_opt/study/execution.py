@@ -44,12 +44,23 @@ class StopRequest:
 
     def __init__(self):
         self.signals: list[int] = []
+        self.holding = False
 
     def __bool__(self) -> bool:
         return bool(self.signals)
 
     def request(self, signum: int) -> None:
         self.signals.append(signum)
+
+    @contextlib.contextmanager
+    def hold(self):
+        """A block that further signals do not interrupt (they are still recorded): the writing
+        of the final tables, which a second Ctrl-C used to lose."""
+        self.holding = True
+        try:
+            yield
+        finally:
+            self.holding = False
 
 
 NEVER = StopRequest()
@@ -63,7 +74,7 @@ def stop_on_signals() -> Iterator[StopRequest]:
     def handler(signum, frame):
         # Raising at the first signal would be swallowed by CasADi's own interrupt check inside a
         # serial solve and end that solve as failed: record the request, let the solve land.
-        if stop:
+        if stop and not stop.holding:
             raise KeyboardInterrupt
         stop.request(signum)
 

@@ -321,10 +321,11 @@ def _run_sweep(sweep, out_dir, resume, workers, scheduler, progress, on_record) 
             where = f"the {len(records)} finished solves are in {out_dir / SOLVES_LOG}"
             raise ClusterLost(f"{error}; {where}, --resume completes the rest") from None
         finally:
-            results.close()
-            bar.close()
-            log.close()
-            solves_path, points_path = write_tables(sweep, records, out_dir)
+            with stop.hold():  # a second Ctrl-C must not lose the tables of the solves kept
+                results.close()
+                bar.close()
+                log.close()
+                solves_path, points_path = write_tables(sweep, records, out_dir)
     return SweepOutcome(
         records,
         bool(stop) and len(records) < len(wanted),
@@ -397,30 +398,46 @@ def solves_frame(sweep: Sweep, records: list[dict]):
 def points_frame(sweep: Sweep, solves):
     """pandas DataFrame, one row per grid point and cost: point, the grid columns, cost, sense,
     solves, succeeded, best (the best verified value over the successful solves, NaN if none),
-    best_start, and the best solve's design a1..zp and other numeric columns."""
+    best_start, and the best solve's design a1..zp and other numeric columns.
+
+    Grouped, not filtered per point: time and memory grow with points + solves (a 20,000-point
+    grid took a minute per write when each point scanned every solve)."""
     import pandas as pd
 
     numeric = [c for c in solves.columns if c not in ("point", "success") and pd.api.types.is_numeric_dtype(solves[c])]
-    numeric = [c for c in numeric if c not in sweep.keys]
+    numeric = [c for c in numeric if c not in sweep.keys and c != "verified_objective"]
+    senses: dict[str, str] = {}
     rows = []
     for point in sweep.points:
+        grid = {k: _column_value(v) for k, v in point.values.items()}
         for cost in point.config.costs:
-            group = solves[(solves["point"] == point.index) & (solves["cost"] == cost)] if len(solves) else solves
-            row = {"point": point.index, **{k: _column_value(v) for k, v in point.values.items()}, "cost": cost}
-            row.update({"sense": _sense(cost), "solves": len(group), "succeeded": int(group["success"].sum())})
-            good = group[group["success"].astype(bool) & group["verified_objective"].notna()]
-            if len(good):
-                best = good.loc[
-                    good["verified_objective"].idxmin()
-                    if row["sense"] == "min"
-                    else good["verified_objective"].idxmax()
-                ]
-                row.update({"best": float(best["verified_objective"]), "best_start": best["start"]})
-                row.update({c: best[c] for c in numeric if c != "verified_objective"})
-            else:
-                row.update({"best": math.nan, "best_start": None})
-            rows.append(row)
-    return pd.DataFrame(rows)
+            sense = senses.setdefault(cost, _sense(cost))
+            rows.append({"point": point.index, **grid, "cost": cost, "sense": sense})
+    frame = pd.DataFrame(rows)
+    if not len(solves):
+        return frame.assign(solves=0, succeeded=0, best=math.nan, best_start=None)
+    keys = ["point", "cost"]
+    success = solves["success"].astype(bool)
+    counts = pd.DataFrame(
+        {"solves": solves.groupby(keys).size(), "succeeded": success.groupby([solves["point"], solves["cost"]]).sum()}
+    ).reset_index()
+    good = solves[success & solves["verified_objective"].notna()]
+    picks = []
+    for sense, part in good.groupby(good["cost"].map(lambda c: senses.get(c) or _sense(c))):
+        values = part.groupby(keys, sort=False)["verified_objective"]
+        # the first best solve of each point and cost, in task order (as idxmin/idxmax give)
+        picks.append(part.loc[values.idxmin() if sense == "min" else values.idxmax()])
+    best_columns = ["best", "best_start", *numeric]
+    if picks:
+        best = pd.concat(picks)[[*keys, "verified_objective", "start", *numeric]]
+        best = best.rename(columns={"verified_objective": "best", "start": "best_start"})
+    else:
+        best = pd.DataFrame(columns=[*keys, *best_columns])
+    frame = frame.merge(counts, on=keys, how="left").merge(best, on=keys, how="left")
+    frame["solves"] = frame["solves"].fillna(0).astype(int)
+    frame["succeeded"] = frame["succeeded"].fillna(0).astype(int)
+    frame["best"] = frame["best"].astype(float)
+    return frame
 
 
 def non_dominated(values, senses) -> np.ndarray:
