@@ -75,8 +75,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _io_message(error: OSError) -> str:
     where = f"{error.filename}: " if error.filename else ""
+    notes = getattr(error, "__notes__", None)
     if error.errno == errno.ENOSPC:
-        return f"{where}no space left on the device; finished solves are in runs.jsonl"
+        # the command says where its finished solves are (a sweep: solves.jsonl)
+        kept = notes[0] if notes else "finished solves are in runs.jsonl"
+        return f"{where}no space left on the device; {kept}"
+    if notes:
+        return f"{where}{error.strerror or error}; {notes[0]}"
     return f"{where}{error.strerror or error}"
 
 

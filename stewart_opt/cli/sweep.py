@@ -11,7 +11,7 @@ from .common import EXIT_INTERRUPTED, EXIT_NONE, EXIT_OK, EXIT_PARTIAL
 
 def cmd_sweep(args) -> int:
     from ..report.sweep_figures import sweep_figures
-    from ..study.sweep import load_sweep, run_sweep
+    from ..study.sweep import SOLVES_LOG, load_sweep, naming_the_file, run_sweep
 
     sweep = load_sweep(args.sweep)
     out_dir = Path(args.out)
@@ -28,8 +28,10 @@ def cmd_sweep(args) -> int:
     )
     print(f"tables: {outcome.solves_path}, {outcome.points_path}")
     if len(points):
-        for path in sweep_figures(sweep, points, out_dir):
-            print(f"figure: {path}")
+        kept = f"the solves are in {outcome.solves_path.parent / SOLVES_LOG} and the tables written"
+        with naming_the_file(None, lambda: kept):
+            for path in sweep_figures(sweep, points, out_dir):
+                print(f"figure: {path}")
     if outcome.interrupted:
         print("interrupted: finished solves are saved; rerun with --resume to complete", file=sys.stderr)
         return EXIT_INTERRUPTED

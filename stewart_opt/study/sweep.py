@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import difflib
+import errno
 import fcntl
 import functools
 import hashlib
@@ -131,7 +133,54 @@ def _label(values: dict) -> str:
     return ", ".join(f"{k}={json.dumps(v)}" for k, v in values.items())
 
 
-def _front(raw, source: str, keys: list[str]) -> Front | None:
+#: Numeric scalars of a solve record that points.parquet carries for the best solve: those of
+#: every record, then those of a workspace cost's record and its indices (workspace.*).
+RECORD_COLUMNS = (
+    "objective",
+    "iterations",
+    "wall_time_s",
+    "cond_M",
+    "cond_J",
+    "det_M",
+    "mean_sigma_M",
+    "min_sigma_M",
+    "singular",
+    "nlp_objective",
+    "objective_mismatch",
+    "attempts",
+    "warm_start",
+)
+WORKSPACE_RECORD_COLUMNS = ("exchange_rounds", "constraint_violation", "verify_time_s") + tuple(
+    f"workspace.{key}"
+    for key in (
+        "poses",
+        "worst_cond_M",
+        "mean_cond_M",
+        "conditioning_index",
+        "worst_min_sigma_M",
+        "worst_cond_J",
+        "mean_cond_J",
+        "length",
+        "max_stroke_ratio",
+        "max_base_angle_deg",
+        "max_platform_angle_deg",
+        "min_clearance",
+        "base_radius",
+    )
+)
+
+
+def front_columns(keys: list[str], costs) -> tuple[str, ...]:
+    """The numeric columns of points.parquet a front may name, known before any solve."""
+    from ..nlp.workspace_costs import WORKSPACE_COSTS
+
+    columns = ("best", "point", "solves", "succeeded", *keys, *DESIGN_NAMES, *RECORD_COLUMNS)
+    if any(cost in WORKSPACE_COSTS for cost in costs):
+        columns += WORKSPACE_RECORD_COLUMNS
+    return tuple(dict.fromkeys(columns))
+
+
+def _front(raw, source: str, keys: list[str], costs=()) -> Front | None:
     if raw is None:
         return None
     allowed = ("x", "y", "x_sense", "y_sense")
@@ -140,6 +189,16 @@ def _front(raw, source: str, keys: list[str]) -> Front | None:
     for axis in ("x", "y"):
         if not isinstance(raw[axis], str) or not raw[axis]:
             raise ConfigError(source, f"front.{axis}", f"expected a column name, got {raw[axis]!r:.200}")
+        columns = front_columns(keys, costs)
+        if raw[axis] not in columns:
+            # refused here, not after every solve when the figure is drawn
+            hint = difflib.get_close_matches(raw[axis], columns, n=1)
+            suggestion = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise ConfigError(
+                source,
+                f"front.{axis}",
+                f"no column {raw[axis]!r:.100} in points.parquet{suggestion}; expected one of {', '.join(columns)}",
+            )
         sense = raw.get(f"{axis}_sense", "min")
         if sense not in SENSES:
             raise ConfigError(source, f"front.{axis}_sense", f"expected min or max, got {sense!r:.200}")
@@ -198,7 +257,7 @@ def parse_sweep(raw, source: str = "<sweep>", base_dir: Path | None = None, defa
         source,
         {k: list(v) for k, v in grid.items()},
         tuple(points),
-        _front(raw.get("front"), source, keys),
+        _front(raw.get("front"), source, keys, {cost for p in points for cost in p.config.costs}),
     )
 
 
@@ -295,9 +354,18 @@ def _run_sweep(sweep, out_dir, resume, workers, scheduler, progress, on_record) 
     known = {solve_key(r): r for r in resumed.records}
     records = [r for key, r in known.items() if key in wanted]
     todo = [t for t in all_tasks if (t[0], t[1], t[2].name) not in known]
-    write_json_atomic(out_dir / SWEEP_FILE, {"fingerprint": sweep.fingerprint(), "sweep": sweep.to_dict()})
+    logged = [len(known)]  # solves in solves.jsonl: what a failed write leaves behind
+
+    def kept() -> str:
+        if not logged[0]:
+            return "no solve had finished"
+        return f"the {logged[0]} finished solves are in {out_dir / SOLVES_LOG}, --resume completes the rest"
+
+    with naming_the_file(out_dir / SWEEP_FILE, kept):
+        write_json_atomic(out_dir / SWEEP_FILE, {"fingerprint": sweep.fingerprint(), "sweep": sweep.to_dict()})
     workers = default_workers(len(todo)) if workers is None else max(1, workers)
-    log = SolvesLog(out_dir / SOLVES_LOG, sweep.fingerprint(), fresh=not resume)
+    with naming_the_file(out_dir / SOLVES_LOG, kept):
+        log = SolvesLog(out_dir / SOLVES_LOG, sweep.fingerprint(), fresh=not resume)
     bar = Progress(
         len(wanted), sweep.name, progress, initial=len(records), failed=sum(not r.get("success") for r in records)
     )
@@ -311,7 +379,9 @@ def _run_sweep(sweep, out_dir, resume, workers, scheduler, progress, on_record) 
                 point = todo[index][0]
                 record = {"point": point, "grid": points[point].values, **record}
                 records.append(record)
-                log.append(record)
+                with naming_the_file(out_dir / SOLVES_LOG, kept):
+                    log.append(record)
+                logged[0] += 1
                 bar.step(bool(record.get("success")))
                 if on_record:
                     on_record(record)
@@ -325,7 +395,8 @@ def _run_sweep(sweep, out_dir, resume, workers, scheduler, progress, on_record) 
                 results.close()
                 bar.close()
                 log.close()
-                solves_path, points_path = write_tables(sweep, records, out_dir)
+                with naming_the_file(None, kept):
+                    solves_path, points_path = write_tables(sweep, records, out_dir)
     return SweepOutcome(
         records,
         bool(stop) and len(records) < len(wanted),
@@ -458,6 +529,24 @@ def non_dominated(values, senses) -> np.ndarray:
     return mask
 
 
+@contextlib.contextmanager
+def naming_the_file(path: Path | None, kept: Callable[[], str] | None = None):
+    """An OSError in the block names `path` when it names no file (a failed write() does not),
+    reads as ENOSPC when its text says so (pyarrow's errors), and carries a note saying where
+    the finished solves are (`kept()`)."""
+    try:
+        yield
+    except OSError as error:
+        code = error.errno or (errno.ENOSPC if "No space left" in str(error) else None)
+        if (error.filename is None and path is not None) or code != error.errno:
+            named = OSError(code, error.strerror or str(error), str(path) if path else error.filename)
+            named.__notes__ = list(getattr(error, "__notes__", []))
+            error = named
+        if kept is not None and not getattr(error, "__notes__", None):
+            error.add_note(kept())
+        raise error from None
+
+
 def write_tables(sweep: Sweep, records: list[dict], out_dir: Path) -> tuple[Path, Path]:
     """Write DIR/solves.parquet and DIR/points.parquet (each atomically); their paths."""
     solves = solves_frame(sweep, records)
@@ -466,7 +555,13 @@ def write_tables(sweep: Sweep, records: list[dict], out_dir: Path) -> tuple[Path
     for frame, name in ((solves, SOLVES_TABLE), (points, POINTS_TABLE)):
         path = Path(out_dir) / name
         temporary = path.with_name(f".{name}.tmp")
-        frame.to_parquet(temporary, index=False)
-        os.replace(temporary, path)
+        with naming_the_file(path):
+            try:
+                frame.to_parquet(temporary, index=False)
+                os.replace(temporary, path)
+            except BaseException:
+                with contextlib.suppress(OSError):
+                    temporary.unlink()  # a torn temporary file is no table
+                raise
         paths.append(path)
     return paths[0], paths[1]

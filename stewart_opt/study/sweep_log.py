@@ -44,14 +44,16 @@ class SolvesLog:
         if not fresh:
             repair_torn_line(path)  # a kill mid-write left half a line: the next record starts clean
         self.fingerprint = fingerprint
-        self._file = open(path, "w" if fresh else "a")
+        # unbuffered: a write that fails (a full disk) leaves nothing behind for close() to fail on
+        self._file = open(path, "wb" if fresh else "ab", buffering=0)
         os.chmod(path, FILE_MODE)
 
     def append(self, record: dict) -> None:
         """Write one record; it is stamped (in place) with the fingerprint first."""
         record["fingerprint"] = self.fingerprint
-        self._file.write(json.dumps(record, allow_nan=False) + "\n")
-        self._file.flush()
+        data = memoryview((json.dumps(record, allow_nan=False) + "\n").encode())
+        while data:
+            data = data[self._file.write(data) :]
         os.fsync(self._file.fileno())
 
     def close(self) -> None:
