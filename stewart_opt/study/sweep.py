@@ -10,7 +10,7 @@ Sweep file (YAML), unknown keys are errors:
           columns of points.parquet whose non-dominated points the front figure shows
           (the column `best` stands for the cost's best verified value, in the cost's sense)
 
-Output in DIR: sweep.json (the resolved sweep and its fingerprint), solves.jsonl (each solve
+Output in DIR: sweep.json (the grid, its first resolved point and the fingerprint of all), solves.jsonl (each solve
 as it finishes, with the fingerprint; what --resume keeps of it: study/sweep_log.py),
 solves.parquet (one row per solve), points.parquet (one row per grid point and cost: the best
 verified value and its design).
@@ -92,12 +92,17 @@ class Sweep:
         return [(p.index, cost, start) for p in self.points for cost in p.config.costs for start in p.config.starts]
 
     def to_dict(self) -> dict:
-        """The resolved sweep (every grid point's resolved config), as kept in DIR/sweep.json."""
+        """The sweep as kept in DIR/sweep.json: name, grid, front, the number of grid points and
+        the first point's values and resolved config (each point is the base config with its grid
+        values set; the fingerprint covers every point's resolved config). Its size grows with the
+        grid's lists, not with their product (every point's config was 132 MB at 100,000 points)."""
+        first = self.points[0]
         return {
             "name": self.name,
             "grid": self.grid,
             "front": None if self.front is None else vars(self.front),
-            "points": [{"values": p.values, "config": p.config.to_dict()} for p in self.points],
+            "points": len(self.points),
+            "first_point": {"values": first.values, "config": first.config.to_dict()},
         }
 
     def fingerprint(self) -> str:

@@ -2,6 +2,7 @@
 their product) and agrees with a per-point brute force; Ctrl-C of a 5,000-point sweep ends
 within seconds with both tables written, also when a second Ctrl-C follows the first."""
 
+import json
 import math
 import os
 import signal
@@ -122,4 +123,7 @@ def test_ctrl_c_twice_of_a_5000_point_sweep_stops_in_seconds_with_its_tables(tmp
     solved = points[points["solves"] > 0].merge(solves[["point", "verified_objective", "success"]], on="point")
     good = solved[solved["success"]]
     assert (good["best"] == good["verified_objective"]).all()
-    assert os.path.getsize(out / "sweep.json") > 0
+    # sweep.json grows with the grid's lists, not with the number of points (6 MB here before)
+    kept = json.loads((out / "sweep.json").read_text())
+    assert kept["sweep"]["points"] == 5000 and os.path.getsize(out / "sweep.json") < 20_000
+    assert kept["sweep"]["first_point"]["config"]["variables"]["zp"]["upper"] == 1.0
