@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from stewart_opt.study.errors import ConfigError
-from stewart_opt.study.sweep import front_columns, parse_sweep, run_sweep
+from stewart_opt.study.sweep import front_columns, load_sweep, parse_sweep, run_sweep
 
 BASE = "costs: [determinant]\nrandom_starts: {count: 2, seed: 3}\n"
 SWEEP = "name: writes\nbase: base.yaml\ngrid: {variables.zp.upper: [1.0, 3.0]}\n"
@@ -71,8 +71,8 @@ def test_a_full_solves_log_is_named_with_what_is_kept(tmp_path):
 def test_full_tables_are_named_and_the_solves_kept(tmp_path):
     (tmp_path / "base.yaml").write_text(BASE)
     (tmp_path / "sweep.yaml").write_text(SWEEP)
-    assert _sweep(tmp_path)[0] in (0, 1)
     out = tmp_path / "out"
+    run_sweep(load_sweep(tmp_path / "sweep.yaml"), out, progress=False)
     before = pd.read_parquet(out / "solves.parquet")
     lines = (out / "solves.jsonl").read_text().splitlines()
     (out / "solves.jsonl").write_text("\n".join(lines[:-1]) + "\n")  # one solve left to do

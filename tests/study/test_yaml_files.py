@@ -10,6 +10,7 @@ import time
 
 import pytest
 
+from stewart_opt.cli import main
 from stewart_opt.study.architecture_file import load_architecture, load_workspace_file
 from stewart_opt.study.errors import ConfigError
 from stewart_opt.study.sweep import load_sweep
@@ -79,7 +80,7 @@ def test_an_alias_bomb_in_any_yaml_file_is_refused_fast_under_a_memory_limit(tmp
     assert not (tmp_path / "out").exists()
 
 
-def test_duplicate_keys_are_errors_in_sweeps_architectures_and_workspace_files(tmp_path):
+def test_duplicate_keys_are_errors_in_sweeps_architectures_and_workspace_files(tmp_path, capsys):
     (tmp_path / "base.yaml").write_text(BASE)
     cases = {
         "sweep.yaml": "base: base.yaml\ngrid: {variables.a2.lower: [0.1]}\ngrid: {variables.a2.upper: [5]}\n",
@@ -93,7 +94,8 @@ def test_duplicate_keys_are_errors_in_sweeps_architectures_and_workspace_files(t
         ("arch.yaml", "architecture", "base"),
         ("ws.yaml", "workspace", "workspace"),
     ):
-        code, _, err, _ = _cli(*_command(kind, tmp_path / name, tmp_path / "out"))
+        code = main(_command(kind, tmp_path / name, tmp_path / "out"))  # the CLI, in process
+        err = capsys.readouterr().err
         assert code == 2, err
         _one_line(err)
         assert f"duplicate key '{key}'" in err and str(tmp_path / name) in err
