@@ -10,41 +10,48 @@ Sweep file (YAML), unknown keys are errors:
           columns of points.parquet whose non-dominated points the front figure shows
           (the column `best` stands for the cost's best verified value, in the cost's sense)
 
-Output in DIR: sweep.json (the resolved sweep and its fingerprint), solves.jsonl (each solve
-as it finishes), solves.parquet (one row per solve), points.parquet (one row per grid point
-and cost: the best verified value and its design).
+Output in DIR: sweep.json (the grid, its first resolved point and the fingerprint of all), solves.jsonl (each solve
+as it finishes, with the fingerprint; what --resume keeps of it: study/sweep_log.py),
+solves.parquet (one row per solve), points.parquet (one row per grid point and cost: the best
+verified value and its design).
 """
 
 from __future__ import annotations
 
 import contextlib
 import copy
+import difflib
+import errno
 import fcntl
+import functools
 import hashlib
 import itertools
 import json
 import math
 import os
 import signal
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..model.design import DESIGN_NAMES
 from .config import RunConfig, Start, parse_config
 from .errors import ConfigError
-from .execution import Progress, check_scheduler, map_tasks, stop_on_signals
+from .execution import ClusterLost, Progress, check_scheduler, map_tasks, stop_on_signals
 from .multistart import default_workers, solve_task
-from .records import FILE_MODE, LOCK_FILE, DirectoryBusy, repair_torn_line, write_json_atomic
+from .records import LOCK_FILE, DirectoryBusy, write_json_atomic
+from .sweep_log import SOLVES_LOG, Resumed, SolvesLog, logged_fingerprint, resumable
+from .yaml_file import read_yaml
 
 SWEEP_KEYS = ("name", "base", "grid", "front")
-SWEEP_FILE, SOLVES_LOG, SOLVES_TABLE, POINTS_TABLE = "sweep.json", "solves.jsonl", "solves.parquet", "points.parquet"
+SWEEP_FILE, SOLVES_TABLE, POINTS_TABLE = "sweep.json", "solves.parquet", "points.parquet"
 #: Most grid points a sweep may have (a typo such as a 10^6-long list is an input error, not a run).
 MAX_POINTS = 100_000
 SENSES = ("min", "max")
+_CANONICAL = {"sort_keys": True, "separators": (",", ":"), "default": str}
 
 
 @dataclass(frozen=True)
@@ -85,35 +92,32 @@ class Sweep:
         return [(p.index, cost, start) for p in self.points for cost in p.config.costs for start in p.config.starts]
 
     def to_dict(self) -> dict:
-        """The resolved sweep (every grid point's resolved config), as kept in DIR/sweep.json."""
+        """The sweep as kept in DIR/sweep.json: name, grid, front, the number of grid points and
+        the first point's values and resolved config (each point is the base config with its grid
+        values set; the fingerprint covers every point's resolved config). Its size grows with the
+        grid's lists, not with their product (every point's config was 132 MB at 100,000 points)."""
+        first = self.points[0]
         return {
             "name": self.name,
             "grid": self.grid,
             "front": None if self.front is None else vars(self.front),
-            "points": [{"values": p.values, "config": p.config.to_dict()} for p in self.points],
+            "points": len(self.points),
+            "first_point": {"values": first.values, "config": first.config.to_dict()},
         }
 
     def fingerprint(self) -> str:
         """sha256 of the resolved grid points: equal exactly when every task is the same."""
-        points = [{"values": p.values, "config": p.config.to_dict()} for p in self.points]
-        text = json.dumps(points, sort_keys=True, separators=(",", ":"), default=str)
-        return hashlib.sha256(text.encode()).hexdigest()
+        return self._fingerprint
 
-
-def _read_yaml(path: Path, source: str):
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise ConfigError(source, "", "file not found") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(source, "", f"cannot read the file ({getattr(error, 'strerror', None) or error})") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(error, "problem", None) or "invalid YAML"
-        raise ConfigError(source, "", f"malformed YAML{where}: {problem}") from None
+    @functools.cached_property
+    def _fingerprint(self) -> str:
+        # the JSON text of the list of points, hashed point by point (a large grid is never one string)
+        digest = hashlib.sha256(b"[")
+        for position, p in enumerate(self.points):
+            point = {"values": p.values, "config": p.config.to_dict()}
+            digest.update((b"," if position else b"") + json.dumps(point, **_CANONICAL).encode())
+        digest.update(b"]")
+        return digest.hexdigest()
 
 
 def _set_dotted(raw: dict, key: str, value, source: str) -> None:
@@ -134,7 +138,54 @@ def _label(values: dict) -> str:
     return ", ".join(f"{k}={json.dumps(v)}" for k, v in values.items())
 
 
-def _front(raw, source: str, keys: list[str]) -> Front | None:
+#: Numeric scalars of a solve record that points.parquet carries for the best solve: those of
+#: every record, then those of a workspace cost's record and its indices (workspace.*).
+RECORD_COLUMNS = (
+    "objective",
+    "iterations",
+    "wall_time_s",
+    "cond_M",
+    "cond_J",
+    "det_M",
+    "mean_sigma_M",
+    "min_sigma_M",
+    "singular",
+    "nlp_objective",
+    "objective_mismatch",
+    "attempts",
+    "warm_start",
+)
+WORKSPACE_RECORD_COLUMNS = ("exchange_rounds", "constraint_violation", "verify_time_s") + tuple(
+    f"workspace.{key}"
+    for key in (
+        "poses",
+        "worst_cond_M",
+        "mean_cond_M",
+        "conditioning_index",
+        "worst_min_sigma_M",
+        "worst_cond_J",
+        "mean_cond_J",
+        "length",
+        "max_stroke_ratio",
+        "max_base_angle_deg",
+        "max_platform_angle_deg",
+        "min_clearance",
+        "base_radius",
+    )
+)
+
+
+def front_columns(keys: list[str], costs) -> tuple[str, ...]:
+    """The numeric columns of points.parquet a front may name, known before any solve."""
+    from ..nlp.workspace_costs import WORKSPACE_COSTS
+
+    columns = ("best", "point", "solves", "succeeded", *keys, *DESIGN_NAMES, *RECORD_COLUMNS)
+    if any(cost in WORKSPACE_COSTS for cost in costs):
+        columns += WORKSPACE_RECORD_COLUMNS
+    return tuple(dict.fromkeys(columns))
+
+
+def _front(raw, source: str, keys: list[str], costs=()) -> Front | None:
     if raw is None:
         return None
     allowed = ("x", "y", "x_sense", "y_sense")
@@ -143,6 +194,16 @@ def _front(raw, source: str, keys: list[str]) -> Front | None:
     for axis in ("x", "y"):
         if not isinstance(raw[axis], str) or not raw[axis]:
             raise ConfigError(source, f"front.{axis}", f"expected a column name, got {raw[axis]!r:.200}")
+        columns = front_columns(keys, costs)
+        if raw[axis] not in columns:
+            # refused here, not after every solve when the figure is drawn
+            hint = difflib.get_close_matches(raw[axis], columns, n=1)
+            suggestion = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise ConfigError(
+                source,
+                f"front.{axis}",
+                f"no column {raw[axis]!r:.100} in points.parquet{suggestion}; expected one of {', '.join(columns)}",
+            )
         sense = raw.get(f"{axis}_sense", "min")
         if sense not in SENSES:
             raise ConfigError(source, f"front.{axis}_sense", f"expected min or max, got {sense!r:.200}")
@@ -168,7 +229,7 @@ def parse_sweep(raw, source: str = "<sweep>", base_dir: Path | None = None, defa
     if isinstance(base, str):
         path = (base_dir or Path(".")) / base
         base_source = str(path)
-        base_raw = _read_yaml(path, base_source)
+        base_raw = read_yaml(path, base_source)
         default_base_name = path.stem
     elif isinstance(base, dict):
         base_raw, base_source, default_base_name = base, f"{source} (base)", name
@@ -201,14 +262,14 @@ def parse_sweep(raw, source: str = "<sweep>", base_dir: Path | None = None, defa
         source,
         {k: list(v) for k, v in grid.items()},
         tuple(points),
-        _front(raw.get("front"), source, keys),
+        _front(raw.get("front"), source, keys, {cost for p in points for cost in p.config.costs}),
     )
 
 
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file; ConfigError (one line: file, key, expectation)."""
     path = Path(path)
-    return parse_sweep(_read_yaml(path, str(path)), str(path), path.parent, path.stem)
+    return parse_sweep(read_yaml(path), str(path), path.parent, path.stem)
 
 
 @dataclass(frozen=True)
@@ -218,6 +279,8 @@ class SweepOutcome:
     skipped: int  # solves taken from solves.jsonl (--resume)
     solves_path: Path
     points_path: Path
+    invalid: int = 0  # lines of solves.jsonl skipped as invalid or foreign (--resume)
+    refuted: int = 0  # resumed successes the SVD did not confirm, solved again
 
 
 def solve_key(record: dict) -> tuple[int, str, str]:
@@ -225,48 +288,18 @@ def solve_key(record: dict) -> tuple[int, str, str]:
     return int(record["point"]), record["cost"], record["start"]
 
 
-def read_solves(out_dir: Path) -> list[dict]:
-    """The solves in DIR/solves.jsonl; lines that are not whole JSON records (a torn last line) are skipped."""
-    path = Path(out_dir) / SOLVES_LOG
-    if not path.exists():
-        return []
-    records = []
-    for line in path.read_text().splitlines():
-        try:
-            record = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        if isinstance(record, dict) and {"point", "cost", "start"} <= set(record):
-            records.append(record)
-    return records
-
-
-class _SolvesLog:
-    """Appends each finished solve to DIR/solves.jsonl, flushed and synced, after mending a torn last line."""
-
-    def __init__(self, path: Path, fresh: bool):
-        if not fresh:
-            repair_torn_line(path)  # a kill mid-write left half a line: the next record starts clean
-        self._file = open(path, "w" if fresh else "a")
-        os.chmod(path, FILE_MODE)
-
-    def append(self, record: dict) -> None:
-        self._file.write(json.dumps(record, allow_nan=False) + "\n")
-        self._file.flush()
-        os.fsync(self._file.fileno())
-
-    def close(self) -> None:
-        self._file.close()
-
-
 def _check_resume(sweep: Sweep, out_dir: Path) -> None:
     path = out_dir / SWEEP_FILE
-    if not path.exists():
-        return
-    try:
-        previous = json.loads(path.read_text()).get("fingerprint")
-    except (json.JSONDecodeError, AttributeError):
-        previous = None
+    if path.exists():
+        try:
+            previous = json.loads(path.read_text()).get("fingerprint")
+        except (ValueError, AttributeError):
+            previous = None
+    else:
+        # sweep.json lost: the log's own fingerprint says whose solves these are
+        previous = logged_fingerprint(out_dir)
+        if previous is None:
+            return
     if previous != sweep.fingerprint():
         raise ConfigError(
             sweep.source,
@@ -316,12 +349,28 @@ def _run_sweep(sweep, out_dir, resume, workers, scheduler, progress, on_record) 
         _check_resume(sweep, out_dir)
     all_tasks = sweep.tasks()
     wanted = {(point, cost, start.name) for point, cost, start in all_tasks}
-    known = {solve_key(r): r for r in read_solves(out_dir)} if resume else {}
+    resumed = resumable(sweep, out_dir) if resume else Resumed([], 0, 0)
+    if resumed.invalid or resumed.refuted:
+        print(
+            f"{out_dir / SOLVES_LOG}: skipped {resumed.invalid} invalid or foreign records,"
+            f" {resumed.refuted} successes the SVD does not confirm (solved again)",
+            file=sys.stderr,
+        )
+    known = {solve_key(r): r for r in resumed.records}
     records = [r for key, r in known.items() if key in wanted]
     todo = [t for t in all_tasks if (t[0], t[1], t[2].name) not in known]
-    write_json_atomic(out_dir / SWEEP_FILE, {"fingerprint": sweep.fingerprint(), "sweep": sweep.to_dict()})
+    logged = [len(known)]  # solves in solves.jsonl: what a failed write leaves behind
+
+    def kept() -> str:
+        if not logged[0]:
+            return "no solve had finished"
+        return f"the {logged[0]} finished solves are in {out_dir / SOLVES_LOG}, --resume completes the rest"
+
+    with naming_the_file(out_dir / SWEEP_FILE, kept):
+        write_json_atomic(out_dir / SWEEP_FILE, {"fingerprint": sweep.fingerprint(), "sweep": sweep.to_dict()})
     workers = default_workers(len(todo)) if workers is None else max(1, workers)
-    log = _SolvesLog(out_dir / SOLVES_LOG, fresh=not resume)
+    with naming_the_file(out_dir / SOLVES_LOG, kept):
+        log = SolvesLog(out_dir / SOLVES_LOG, sweep.fingerprint(), fresh=not resume)
     bar = Progress(
         len(wanted), sweep.name, progress, initial=len(records), failed=sum(not r.get("success") for r in records)
     )
@@ -335,18 +384,33 @@ def _run_sweep(sweep, out_dir, resume, workers, scheduler, progress, on_record) 
                 point = todo[index][0]
                 record = {"point": point, "grid": points[point].values, **record}
                 records.append(record)
-                log.append(record)
+                with naming_the_file(out_dir / SOLVES_LOG, kept):
+                    log.append(record)
+                logged[0] += 1
                 bar.step(bool(record.get("success")))
                 if on_record:
                     on_record(record)
         except KeyboardInterrupt:
             stop.request(signal.SIGINT)
+        except ClusterLost as error:
+            where = f"the {len(records)} finished solves are in {out_dir / SOLVES_LOG}"
+            raise ClusterLost(f"{error}; {where}, --resume completes the rest") from None
         finally:
-            results.close()
-            bar.close()
-            log.close()
-            solves_path, points_path = write_tables(sweep, records, out_dir)
-    return SweepOutcome(records, bool(stop) and len(records) < len(wanted), len(known), solves_path, points_path)
+            with stop.hold():  # a second Ctrl-C must not lose the tables of the solves kept
+                results.close()
+                bar.close()
+                log.close()
+                with naming_the_file(None, kept):
+                    solves_path, points_path = write_tables(sweep, records, out_dir)
+    return SweepOutcome(
+        records,
+        bool(stop) and len(records) < len(wanted),
+        len(known),
+        solves_path,
+        points_path,
+        resumed.invalid,
+        resumed.refuted,
+    )
 
 
 def _column_value(value):
@@ -393,7 +457,7 @@ def solves_frame(sweep: Sweep, records: list[dict]):
         row.update({name: (record.get("design") or {}).get(name) for name in DESIGN_NAMES})
         row["wall_time_s"] = record.get("wall_time_s")
         for key, value in record.items():
-            if key not in row and key != "grid" and isinstance(value, (int, float, str, bool)):
+            if key not in row and key not in ("grid", "fingerprint") and isinstance(value, (int, float, str, bool)):
                 row[key] = value
         # a workspace solve's indices at its design (worst_cond_M, max_stroke_ratio, ...)
         for key, value in (record.get("workspace") or {}).items():
@@ -410,30 +474,46 @@ def solves_frame(sweep: Sweep, records: list[dict]):
 def points_frame(sweep: Sweep, solves):
     """pandas DataFrame, one row per grid point and cost: point, the grid columns, cost, sense,
     solves, succeeded, best (the best verified value over the successful solves, NaN if none),
-    best_start, and the best solve's design a1..zp and other numeric columns."""
+    best_start, and the best solve's design a1..zp and other numeric columns.
+
+    Grouped, not filtered per point: time and memory grow with points + solves (a 20,000-point
+    grid took a minute per write when each point scanned every solve)."""
     import pandas as pd
 
     numeric = [c for c in solves.columns if c not in ("point", "success") and pd.api.types.is_numeric_dtype(solves[c])]
-    numeric = [c for c in numeric if c not in sweep.keys]
+    numeric = [c for c in numeric if c not in sweep.keys and c != "verified_objective"]
+    senses: dict[str, str] = {}
     rows = []
     for point in sweep.points:
+        grid = {k: _column_value(v) for k, v in point.values.items()}
         for cost in point.config.costs:
-            group = solves[(solves["point"] == point.index) & (solves["cost"] == cost)] if len(solves) else solves
-            row = {"point": point.index, **{k: _column_value(v) for k, v in point.values.items()}, "cost": cost}
-            row.update({"sense": _sense(cost), "solves": len(group), "succeeded": int(group["success"].sum())})
-            good = group[group["success"].astype(bool) & group["verified_objective"].notna()]
-            if len(good):
-                best = good.loc[
-                    good["verified_objective"].idxmin()
-                    if row["sense"] == "min"
-                    else good["verified_objective"].idxmax()
-                ]
-                row.update({"best": float(best["verified_objective"]), "best_start": best["start"]})
-                row.update({c: best[c] for c in numeric if c != "verified_objective"})
-            else:
-                row.update({"best": math.nan, "best_start": None})
-            rows.append(row)
-    return pd.DataFrame(rows)
+            sense = senses.setdefault(cost, _sense(cost))
+            rows.append({"point": point.index, **grid, "cost": cost, "sense": sense})
+    frame = pd.DataFrame(rows)
+    if not len(solves):
+        return frame.assign(solves=0, succeeded=0, best=math.nan, best_start=None)
+    keys = ["point", "cost"]
+    success = solves["success"].astype(bool)
+    counts = pd.DataFrame(
+        {"solves": solves.groupby(keys).size(), "succeeded": success.groupby([solves["point"], solves["cost"]]).sum()}
+    ).reset_index()
+    good = solves[success & solves["verified_objective"].notna()]
+    picks = []
+    for sense, part in good.groupby(good["cost"].map(lambda c: senses.get(c) or _sense(c))):
+        values = part.groupby(keys, sort=False)["verified_objective"]
+        # the first best solve of each point and cost, in task order (as idxmin/idxmax give)
+        picks.append(part.loc[values.idxmin() if sense == "min" else values.idxmax()])
+    best_columns = ["best", "best_start", *numeric]
+    if picks:
+        best = pd.concat(picks)[[*keys, "verified_objective", "start", *numeric]]
+        best = best.rename(columns={"verified_objective": "best", "start": "best_start"})
+    else:
+        best = pd.DataFrame(columns=[*keys, *best_columns])
+    frame = frame.merge(counts, on=keys, how="left").merge(best, on=keys, how="left")
+    frame["solves"] = frame["solves"].fillna(0).astype(int)
+    frame["succeeded"] = frame["succeeded"].fillna(0).astype(int)
+    frame["best"] = frame["best"].astype(float)
+    return frame
 
 
 def non_dominated(values, senses) -> np.ndarray:
@@ -454,6 +534,24 @@ def non_dominated(values, senses) -> np.ndarray:
     return mask
 
 
+@contextlib.contextmanager
+def naming_the_file(path: Path | None, kept: Callable[[], str] | None = None):
+    """An OSError in the block names `path` when it names no file (a failed write() does not),
+    reads as ENOSPC when its text says so (pyarrow's errors), and carries a note saying where
+    the finished solves are (`kept()`)."""
+    try:
+        yield
+    except OSError as error:
+        code = error.errno or (errno.ENOSPC if "No space left" in str(error) else None)
+        if (error.filename is None and path is not None) or code != error.errno:
+            named = OSError(code, error.strerror or str(error), str(path) if path else error.filename)
+            named.__notes__ = list(getattr(error, "__notes__", []))
+            error = named
+        if kept is not None and not getattr(error, "__notes__", None):
+            error.add_note(kept())
+        raise error from None
+
+
 def write_tables(sweep: Sweep, records: list[dict], out_dir: Path) -> tuple[Path, Path]:
     """Write DIR/solves.parquet and DIR/points.parquet (each atomically); their paths."""
     solves = solves_frame(sweep, records)
@@ -462,7 +560,13 @@ def write_tables(sweep: Sweep, records: list[dict], out_dir: Path) -> tuple[Path
     for frame, name in ((solves, SOLVES_TABLE), (points, POINTS_TABLE)):
         path = Path(out_dir) / name
         temporary = path.with_name(f".{name}.tmp")
-        frame.to_parquet(temporary, index=False)
-        os.replace(temporary, path)
+        with naming_the_file(path):
+            try:
+                frame.to_parquet(temporary, index=False)
+                os.replace(temporary, path)
+            except BaseException:
+                with contextlib.suppress(OSError):
+                    temporary.unlink()  # a torn temporary file is no table
+                raise
         paths.append(path)
     return paths[0], paths[1]
