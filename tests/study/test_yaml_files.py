@@ -129,7 +129,8 @@ def test_exponent_floats_are_numbers_in_every_file(tmp_path):
     assert architecture.base[0, 0] == 2.0 and architecture.platform[5, 0] == 1.0
     # a huge exponent is a number too, and the error says so in the file's terms (not "got '1.0e300'")
     (tmp_path / "huge.yaml").write_text(exponent.replace("[2e0, 0]", "[1.0e300, 0]"))
-    assert load_architecture(tmp_path / "huge.yaml").base[0, 0] == 1e300
+    with pytest.raises(ConfigError, match=r"within \+-1e\+12, got \[1e\+300, 0\]"):
+        load_architecture(tmp_path / "huge.yaml")  # read as the number 1e300, then refused as too long
     (tmp_path / "ws.yaml").write_text("workspace: {translation: {z: [-1e-1, 1e-1]}}\n")
     assert load_workspace_file(tmp_path / "ws.yaml").workspace.translation["z"] == (-0.1, 0.1)
     # and through the CLI: the architecture's M by the command equals M of the plain-number file
