@@ -25,6 +25,7 @@ def cmd_sweep(args) -> int:
         f"{sweep.name}: {len(sweep.points)} grid points, {len(outcome.records)} solves ({outcome.skipped} resumed),"
         f" {succeeded} succeeded -> {out_dir}"
     )
+    print(best_table(points, sweep.keys))
     print(f"tables: {outcome.solves_path}, {outcome.points_path}")
     if len(points):
         kept = f"the solves are in {outcome.solves_path.parent / SOLVES_LOG} and the tables written"
@@ -37,6 +38,22 @@ def cmd_sweep(args) -> int:
     if succeeded == len(outcome.records):
         return EXIT_OK
     return EXIT_PARTIAL if succeeded else EXIT_NONE
+
+
+#: Rows of the per-point table printed at the end of a sweep (the rest are in points.parquet).
+TABLE_ROWS = 40
+
+
+def best_table(points, keys: list[str], rows: int = TABLE_ROWS) -> str:
+    """Each grid point's best verified value per cost, as `run` prints its best per cost."""
+    if not len(points):
+        return "no grid point has a solve yet"
+    columns = ["point", *[k for k in keys if k in points.columns], "cost", "best", "succeeded", "solves", "best_start"]
+    shown = points[[c for c in columns if c in points.columns]].head(rows)
+    text = shown.to_string(index=False, max_colwidth=28, float_format=lambda v: f"{v:.8g}")
+    more = len(points) - len(shown)
+    note = f"\n... {more} more rows in points.parquet" if more > 0 else ""
+    return f"best per grid point and cost (verified successes only; n/a: none succeeded):\n{text}{note}"
 
 
 def add_parser(commands) -> None:

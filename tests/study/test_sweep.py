@@ -246,3 +246,16 @@ def test_a_workspace_sweep_scales_the_workspace_and_bounds_the_stroke(tmp_path):
         assert record["workspace"]["stroke_ratio"] == pytest.approx(list(ratio), rel=1e-9)
         if record["success"]:
             assert ratio.max() <= 2.0 * (1 + 1e-6)
+
+
+def test_the_sweep_command_ends_with_the_best_of_each_grid_point(uninterrupted, tmp_path, capsys):
+    out, _ = uninterrupted
+    folder = out.parent
+    assert main(["sweep", str(folder / "sweep.yaml"), "--out", str(out), "--resume", "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "best per grid point and cost" in printed
+    points = pd.read_parquet(out / "points.parquet")
+    rows = [line.split() for line in printed.splitlines() if line.split()[:1] in ([str(p)] for p in range(8))]
+    assert len(rows) == len(points) == 8
+    for row, (_, point) in zip(rows, points.iterrows()):
+        assert row[3] == point["cost"] and float(row[4]) == pytest.approx(point["best"], rel=1e-7)
