@@ -1,0 +1,41 @@
+"""python-flint's arb (outward-rounded ball arithmetic), imported once, with a clear message when missing."""
+
+from __future__ import annotations
+
+MISSING = "certification needs python-flint: pip install -e '.[certify]' (or pip install python-flint)"
+
+try:
+    from flint import arb, arb_mat
+except ImportError:  # the certify extra is optional; callers check `available()`
+    arb = arb_mat = None
+
+
+def available() -> bool:
+    """True when python-flint is installed."""
+    return arb is not None
+
+
+def require() -> None:
+    """Raise ImportError with the extra to install when python-flint is missing."""
+    if arb is None:
+        raise ImportError(MISSING)
+
+
+def interval(low: float, high: float):
+    """The arb ball enclosing [low, high] (floats, low <= high)."""
+    return arb(low).union(arb(high)) if high > low else arb(low)
+
+
+def upper(value) -> float:
+    """A float >= every point of the ball `value` (an arb's upper end is an exact double at 53 bits)."""
+    return float(value.upper())
+
+
+def lower(value) -> float:
+    """A float <= every point of the ball `value`."""
+    return float(value.lower())
+
+
+def magnitude(value) -> float:
+    """A float >= |x| for every x in the ball `value`."""
+    return float(value.abs_upper())

@@ -1,0 +1,292 @@
+"""Branch and bound over sub-boxes of a workspace: proven bounds on cond, sigma_min, legs and joint angles.
+
+Every quantity is written as one to bound from above (a lower bound of sigma_min is an upper
+bound of -sigma_min). Each sub-box gets an upper bound of each quantity from the interval
+model, and each box centre (and, first, each vertex of the workspace box) a value found at a
+pose. The box whose bound exceeds the best value found by the most, relative to it, is bisected
+along the axis that widens M's enclosure most; a box whose every bound is within the target
+gap of the best values is set aside. The bounds over the whole workspace are the largest over
+all boxes, kept or set aside, so no box is ever dropped.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import time
+
+import numpy as np
+
+from ..model.indices import SINGULAR_RTOL
+from ..model.three_points import ThreePoints
+from ..model.workspace import Workspace
+from . import arb as arb_support
+from .arb import arb
+from .clearance_bound import clearance_lower
+from .interval_model import Geometry, IntervalModel, PointValues, design_geometry
+from .result import CertifiedBounds
+from .singular_bounds import midpoint_and_radius, singular_value_bounds
+
+#: Quantity rows: 0 cond, 1 -sigma_min(M), 2..7 -leg length, 8..13 leg length, 14 base angle,
+#: 15 platform angle (degrees), 16 -clearance.
+COND, SIGMA, LEG_LOW, LEG_HIGH, BASE, PLATFORM, CLEARANCE = 0, 1, 2, 8, 14, 15, 16
+QUANTITIES = 17
+#: Sampled cond at or above this is a singular pose (as model.indices.SINGULAR_RTOL).
+SINGULAR_COND = 1.0 / SINGULAR_RTOL
+#: A box that cannot exclude sigma_min = 0 and is narrower than this (relative to the
+#: workspace's widths) is not split further: a singular pose is there to this resolution.
+MIN_RELATIVE_WIDTH = 1e-9
+
+
+def _angle_upper(cosines) -> float:
+    """Upper bound (degrees) of the angles whose cosines lie in the balls `cosines`."""
+    least = max(-1.0, min(float(c.lower()) for c in cosines))
+    return float((arb(least).acos() * 180 / arb.pi()).upper()) if least < 1.0 else 0.0
+
+
+def _found(point: PointValues, jacobian: str, clearance: bool, base) -> tuple[np.ndarray, np.ndarray]:
+    """Values at one pose (floats), in the quantity rows; and the float SVD's values of M."""
+    M0, _ = midpoint_and_radius(point.M)
+    sigma = np.linalg.svd(M0, compute_uv=False)
+    values = np.full(QUANTITIES, -np.inf)
+    if jacobian == "J":
+        sigma_J = np.linalg.svd(midpoint_and_radius(point.J)[0], compute_uv=False)
+        values[COND] = math.inf if sigma_J[-1] <= SINGULAR_RTOL * sigma_J[0] else sigma_J[0] / sigma_J[-1]
+    else:
+        values[COND] = math.inf if sigma[-1] <= SINGULAR_RTOL * sigma[0] else sigma[0] / sigma[-1]
+    values[SIGMA] = -sigma[-1]
+    legs = np.array([float(v.mid()) for v in point.legs])
+    values[LEG_LOW : LEG_LOW + 6] = -legs
+    values[LEG_HIGH : LEG_HIGH + 6] = legs
+    values[BASE] = np.degrees(np.arccos(np.clip([float(c.mid()) for c in point.cos_base], -1, 1))).max()
+    values[PLATFORM] = np.degrees(np.arccos(np.clip([float(c.mid()) for c in point.cos_platform], -1, 1))).max()
+    if clearance:
+        values[CLEARANCE] = -clearance_lower(base, point.vectors, np.zeros(6))
+    return values, sigma
+
+
+def _bounds(box, jacobian: str, clearance: bool, base) -> np.ndarray:
+    """Upper bounds over a box (BoxValues), in the quantity rows."""
+    bounds = np.full(QUANTITIES, -np.inf)
+    low, high, _ = singular_value_bounds(box.M, box.centre.M)
+    bounds[SIGMA] = -low[-1]
+    if jacobian == "J":
+        low_J, high_J, _ = singular_value_bounds(box.J, box.centre.J)
+        low, high = low_J, high_J
+    bounds[COND] = math.inf if low[-1] <= 0.0 else float((arb(float(high[0])) / float(low[-1])).upper())
+    bounds[LEG_LOW : LEG_LOW + 6] = [-float(v.lower()) for v in box.legs]
+    bounds[LEG_HIGH : LEG_HIGH + 6] = [float(v.upper()) for v in box.legs]
+    bounds[BASE] = _angle_upper(box.cos_base)
+    bounds[PLATFORM] = _angle_upper(box.cos_platform)
+    if clearance:
+        bounds[CLEARANCE] = -clearance_lower(base, box.centre.vectors, box.displacement)
+    return bounds
+
+
+def _scales(found: np.ndarray, geometry: Geometry) -> np.ndarray:
+    """What a relative gap is relative to, per quantity: |best found|, with floors for values near 0."""
+    floors = np.full(QUANTITIES, 1e-9)
+    floors[LEG_LOW : LEG_HIGH + 6] = 1e-6 * geometry.platform_radius
+    floors[[BASE, PLATFORM]] = 0.1  # degrees
+    floors[CLEARANCE] = 1e-3 * geometry.platform_radius
+    return np.maximum(np.abs(found), floors)
+
+
+class _Box:
+    __slots__ = ("low", "high", "bounds", "weight", "centre")
+
+    def __init__(self, low, high, bounds, weight, centre):
+        self.low, self.high, self.bounds, self.weight, self.centre = low, high, bounds, weight, centre
+
+
+def certify_box(
+    geometry: Geometry,
+    low,
+    high,
+    gap: float = 0.01,
+    max_boxes: int = 20000,
+    jacobian: str = "M",
+    clearance: bool = False,
+    progress: bool = False,
+    split=None,
+) -> CertifiedBounds:
+    """Proven bounds over the box of offsets low <= p <= high (6,) (length, radians).
+
+    gap: target relative gap between each bound and the best value found (> 0); max_boxes:
+    the budget of sub-boxes evaluated; jacobian: 'M' or 'J' for the condition number (J needs
+    geometry.length); clearance: also bound the leg clearance (linear convergence, costly);
+    progress: a tqdm bar on stderr for runs over a second. split: a function (box) -> children,
+    for tests only (None: bisection).
+    """
+    arb_support.require()
+    if jacobian not in ("M", "J"):
+        raise ValueError(f"jacobian must be 'M' or 'J', got {jacobian!r}")
+    if jacobian == "J" and geometry.length is None:
+        raise ValueError("jacobian 'J' needs the characteristic length L (geometry.length)")
+    if not gap > 0:
+        raise ValueError(f"gap must be > 0, got {gap!r}")
+    started = time.perf_counter()
+    low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
+    widths = np.where(high > low, high - low, 1.0)
+    model = IntervalModel(geometry)
+    base = model._base
+
+    found = np.full(QUANTITIES, -np.inf)
+    found_pose = np.zeros((QUANTITIES, 6))
+
+    def record(values, offset):
+        better = values > found
+        found[better] = values[better]
+        found_pose[better] = offset
+
+    ranges = [sorted({lo, hi}) for lo, hi in zip(low, high)]
+    for vertex in itertools.product(*ranges):
+        record(_found(model.at(vertex), jacobian, clearance, base)[0], np.array(vertex))
+
+    counter = itertools.count()
+    heap: list = []
+    kept: list[np.ndarray] = []
+    boxes = 0
+
+    def evaluate(lo, hi) -> _Box:
+        nonlocal boxes
+        boxes += 1
+        values = model.over(lo, hi)
+        record(_found(values.centre, jacobian, clearance, base)[0], values.centre_offset)
+        bounds = _bounds(values, jacobian, clearance, base)
+        return _Box(lo, hi, bounds, values.split_weight, values.centre_offset)
+
+    def excess(box: _Box) -> float:
+        with np.errstate(invalid="ignore"):
+            ratios = (box.bounds - found) / _scales(found, geometry)
+        ratios = np.where(np.isnan(ratios), 0.0, ratios)  # -inf - -inf: a quantity not bounded
+        return float(np.max(ratios))
+
+    def push(box: _Box) -> None:
+        heapq.heappush(heap, (-excess(box), next(counter), box))
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=max_boxes, desc="certify", unit="box", delay=1.0, disable=not progress, leave=False)
+    push(evaluate(low, high))
+    bar.update(1)
+    status, singular_pose = "certified", None
+    while heap:
+        if math.isinf(found[COND]):
+            status, singular_pose = "singular", found_pose[COND]
+            break
+        _, _, box = heapq.heappop(heap)
+        current = excess(box)
+        if current <= gap:
+            kept.append(box.bounds)
+            continue
+        if heap and -heap[0][0] > current:
+            push(box)  # its priority went stale as better values were found
+            continue
+        if boxes >= max_boxes:
+            heapq.heappush(heap, (-current, next(counter), box))
+            status = "budget"
+            break
+        active = np.flatnonzero(box.high > box.low)
+        too_small = np.all((box.high - box.low)[active] <= MIN_RELATIVE_WIDTH * widths[active])
+        if active.size == 0 or too_small:
+            heapq.heappush(heap, (-current, next(counter), box))
+            status = "singular" if math.isinf(box.bounds[COND]) else "budget"
+            singular_pose = box.centre if status == "singular" else None
+            break
+        children = (split or _bisect)(box, widths)
+        for lo, hi in children:
+            push(evaluate(lo, hi))
+        bar.update(len(children))
+    bar.close()
+
+    leaves = kept + [entry[2].bounds for entry in heap]
+    bound = np.max(np.vstack(leaves), axis=0)
+    return _result(bound, found, found_pose, geometry, jacobian, clearance, gap, boxes, started, status, singular_pose)
+
+
+def _bisect(box: _Box, widths: np.ndarray):
+    """Two halves of the box across the axis with the largest split weight (M's widening)."""
+    active = np.flatnonzero(box.high > box.low)
+    weight = box.weight[active]
+    axis = (
+        active[np.argmax(weight)]
+        if np.any(weight > 0)
+        else active[np.argmax((box.high - box.low)[active] / widths[active])]
+    )
+    middle = box.centre[axis]
+    if not box.low[axis] < middle < box.high[axis]:
+        middle = 0.5 * (box.low[axis] + box.high[axis])
+    left_high, right_low = box.high.copy(), box.low.copy()
+    left_high[axis], right_low[axis] = middle, middle
+    return [(box.low, left_high), (right_low, box.high)]
+
+
+def _result(bound, found, found_pose, geometry, jacobian, clearance, gap, boxes, started, status, singular_pose):
+    scales = _scales(found, geometry)
+    rows = [COND, SIGMA, *range(LEG_LOW, PLATFORM + 1)] + ([CLEARANCE] if clearance else [])
+    with np.errstate(invalid="ignore"):
+        gaps = (bound[rows] - found[rows]) / scales[rows]
+    achieved = float(np.max(gaps))
+    cond_upper = float(bound[COND]) if math.isfinite(bound[COND]) and status != "singular" else None
+    cond_gap = None if cond_upper is None else float((cond_upper - found[COND]) / found[COND])
+    leg_lower, leg_upper = -bound[LEG_LOW : LEG_LOW + 6], bound[LEG_HIGH : LEG_HIGH + 6]
+    stroke = max(
+        float((arb(float(hi)) / float(lo)).upper()) if lo > 0 else math.inf for lo, hi in zip(leg_lower, leg_upper)
+    )
+    name = f"cond({jacobian})"
+    if status == "singular":
+        where = ", ".join(f"{v:.6g}" for v in np.concatenate([singular_pose[:3], np.degrees(singular_pose[3:])]))
+        message = f"not certified: a singular pose cannot be excluded near offset [{where}] (length, degrees)"
+    elif cond_upper is None:
+        message = f"not certified: the budget of {boxes} boxes ended before sigma_min was bounded away from 0"
+    elif status == "budget":
+        message = f"budget of {boxes} boxes reached: {name} <= {cond_upper:.6g} proven, gap {achieved:.3g} > {gap:g}"
+    else:
+        message = f"certified: {name} <= {cond_upper:.6g} on the whole box (found {found[COND]:.6g}), gap <= {gap:g}"
+    return CertifiedBounds(
+        jacobian=jacobian,
+        cond_upper=cond_upper,
+        cond_lower=float(found[COND]),
+        cond_lower_pose=found_pose[COND],
+        sigma_min_lower=max(0.0, float(-bound[SIGMA])),
+        sigma_min_upper=float(-found[SIGMA]),
+        leg_length=np.stack([leg_lower, leg_upper], axis=1),
+        leg_length_found=np.stack([-found[LEG_LOW : LEG_LOW + 6], found[LEG_HIGH : LEG_HIGH + 6]], axis=1),
+        stroke_ratio_upper=stroke,
+        base_angle_deg=(float(bound[BASE]), float(found[BASE])),
+        platform_angle_deg=(float(bound[PLATFORM]), float(found[PLATFORM])),
+        clearance_lower=max(0.0, float(-bound[CLEARANCE])) if clearance else None,
+        clearance_found=float(-found[CLEARANCE]) if clearance else None,
+        gap=gap,
+        achieved_gap=achieved,
+        cond_gap=cond_gap,
+        boxes=boxes,
+        seconds=time.perf_counter() - started,
+        status=status,
+        message=message,
+        singular_pose=singular_pose,
+    )
+
+
+def certify_workspace(
+    design,
+    workspace: Workspace,
+    three_points: ThreePoints = ThreePoints(),
+    length: float | None = None,
+    jacobian: str = "M",
+    gap: float = 0.01,
+    max_boxes: int = 20000,
+    clearance: bool = False,
+    progress: bool = False,
+) -> CertifiedBounds:
+    """Proven bounds for a semi-regular design (5,) over the continuous box of `workspace`.
+
+    length: L of J (None: the platform radius, used only with jacobian 'J'). See certify_box.
+    """
+    geometry = design_geometry(design, three_points, length)
+    if jacobian == "J" and length is None:
+        geometry = design_geometry(design, three_points, geometry.platform_radius)
+    ranges = workspace.axis_ranges()
+    return certify_box(geometry, ranges[:, 0], ranges[:, 1], gap, max_boxes, jacobian, clearance, progress)

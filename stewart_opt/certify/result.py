@@ -1,0 +1,91 @@
+"""The result of a certification: proven bounds over a continuous box of poses, and the best values found."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.workspace import offset_record
+
+#: Why a certification ended.
+STATUSES = ("certified", "budget", "singular")
+
+
+def _finite(value) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+@dataclass(frozen=True)
+class CertifiedBounds:
+    """Bounds valid at every pose of the box (proven), with the worst values found at poses.
+
+    cond_upper: cond(M) (or cond(J) with jacobian 'J') <= cond_upper everywhere, None when a
+    singular pose could not be excluded; cond_lower: the largest cond found at a pose
+    (cond_lower_pose, offset (6,), radians); sigma_min_lower <= sigma_min(M) everywhere,
+    sigma_min_upper: the least sigma_min found. leg_length (6, 2): [lower bound of the least,
+    upper bound of the greatest] length (length); leg_length_found (6, 2) the extremes found.
+    stroke_ratio_upper >= max/min length of every leg; base_angle_deg, platform_angle_deg:
+    upper bounds (degrees) with the largest found; clearance_lower: a lower bound of the least
+    leg clearance (None when not asked). gap: the target relative gap; achieved_gap: the
+    largest relative gap (bound - found) / found left over the quantities; boxes: sub-boxes
+    evaluated; status in STATUSES; message: one line saying what holds.
+    """
+
+    jacobian: str
+    cond_upper: float | None
+    cond_lower: float
+    cond_lower_pose: np.ndarray
+    sigma_min_lower: float
+    sigma_min_upper: float
+    leg_length: np.ndarray
+    leg_length_found: np.ndarray
+    stroke_ratio_upper: float
+    base_angle_deg: tuple[float, float]
+    platform_angle_deg: tuple[float, float]
+    clearance_lower: float | None
+    clearance_found: float | None
+    gap: float
+    achieved_gap: float
+    cond_gap: float | None
+    boxes: int
+    seconds: float
+    status: str
+    message: str
+    singular_pose: np.ndarray | None = None
+
+    @property
+    def certified(self) -> bool:
+        """True when every bound reached the target gap and no singular pose remains possible."""
+        return self.status == "certified"
+
+    def to_json(self) -> dict:
+        """The `certified` record: JSON-safe, angles in degrees, poses as offset records."""
+        cond = {
+            "upper": _finite(self.cond_upper),
+            "lower": _finite(self.cond_lower),
+            "lower_pose": offset_record(self.cond_lower_pose),
+        }
+        return {
+            f"cond_{self.jacobian}": cond,
+            "min_sigma_M": {"lower": float(self.sigma_min_lower), "upper": float(self.sigma_min_upper)},
+            "leg_length": [[float(lo), float(hi)] for lo, hi in self.leg_length],
+            "leg_length_found": [[float(lo), float(hi)] for lo, hi in self.leg_length_found],
+            "stroke_ratio": {"upper": _finite(self.stroke_ratio_upper)},
+            "joint_angle_deg": {
+                "base": float(self.base_angle_deg[0]),
+                "platform": float(self.platform_angle_deg[0]),
+                "base_found": float(self.base_angle_deg[1]),
+                "platform_found": float(self.platform_angle_deg[1]),
+            },
+            "leg_clearance": {"lower": _finite(self.clearance_lower), "found": _finite(self.clearance_found)},
+            "gap": self.gap,
+            "achieved_gap": _finite(self.achieved_gap),
+            "cond_gap": _finite(self.cond_gap),
+            "boxes": self.boxes,
+            "seconds": round(self.seconds, 3),
+            "status": self.status,
+            "message": self.message,
+            "singular_pose": None if self.singular_pose is None else offset_record(self.singular_pose),
+        }
