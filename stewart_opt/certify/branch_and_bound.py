@@ -26,7 +26,7 @@ from .arb import arb
 from .clearance_bound import clearance_lower
 from .interval_model import Geometry, IntervalModel, PointValues, design_geometry
 from .result import CertifiedBounds
-from .singular_bounds import midpoint_and_radius, singular_value_bounds
+from .singular_bounds import extreme_bounds, midpoint_and_radius
 
 #: Quantity rows: 0 cond, 1 -sigma_min(M), 2..7 -leg length, 8..13 leg length, 14 base angle,
 #: 15 platform angle (degrees), 16 -clearance.
@@ -69,12 +69,11 @@ def _found(point: PointValues, jacobian: str, clearance: bool, base) -> tuple[np
 def _bounds(box, jacobian: str, clearance: bool, base) -> np.ndarray:
     """Upper bounds over a box (BoxValues), in the quantity rows."""
     bounds = np.full(QUANTITIES, -np.inf)
-    low, high, _ = singular_value_bounds(box.M, box.centre.M)
-    bounds[SIGMA] = -low[-1]
+    _, sigma_min, cond, _ = extreme_bounds(box.M, box.centre.M, box.dM, box.deviations)
+    bounds[SIGMA] = -sigma_min
     if jacobian == "J":
-        low_J, high_J, _ = singular_value_bounds(box.J, box.centre.J)
-        low, high = low_J, high_J
-    bounds[COND] = math.inf if low[-1] <= 0.0 else float((arb(float(high[0])) / float(low[-1])).upper())
+        _, _, cond, _ = extreme_bounds(box.J, box.centre.J, box.dJ, box.deviations)
+    bounds[COND] = cond
     bounds[LEG_LOW : LEG_LOW + 6] = [-float(v.lower()) for v in box.legs]
     bounds[LEG_HIGH : LEG_HIGH + 6] = [float(v.upper()) for v in box.legs]
     bounds[BASE] = _angle_upper(box.cos_base)
@@ -161,6 +160,9 @@ def certify_box(
         with np.errstate(invalid="ignore"):
             ratios = (box.bounds - found) / _scales(found, geometry)
         ratios = np.where(np.isnan(ratios), 0.0, ratios)  # -inf - -inf: a quantity not bounded
+        if math.isinf(ratios[COND]):
+            # sigma_min not yet away from 0: first the boxes where its lower bound is least.
+            return 1e6 + float(ratios[SIGMA])
         return float(np.max(ratios))
 
     def push(box: _Box) -> None:

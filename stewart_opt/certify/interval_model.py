@@ -101,7 +101,9 @@ class PointValues:
 class BoxValues:
     """Enclosures over a box of poses: every field as in PointValues (as balls containing the
     value at every pose of the box) plus the centre's PointValues, the displacement bound of
-    each leg vector (6 floats, |v_i(p) - v_i(c)| over the box) and a per-axis split weight."""
+    each leg vector (6 floats, |v_i(p) - v_i(c)| over the box), a per-axis split weight, and for
+    each non-degenerate axis k its deviation ball P_k - c_k and the enclosures over the box of
+    dM/dp_k (arb_mat 9 x 9) and dJ/dp_k (6 x 6, or None)."""
 
     centre: PointValues
     centre_offset: np.ndarray
@@ -112,6 +114,9 @@ class BoxValues:
     cos_platform: list
     displacement: np.ndarray
     split_weight: np.ndarray
+    deviations: list
+    dM: list
+    dJ: list | None
 
 
 class IntervalModel:
@@ -203,6 +208,8 @@ class IntervalModel:
         unit_axes = {k: [one if r == k else zero for r in range(3)] for k in TRANSLATIONS}
         shift_units, shift_legs, shift_vectors, shift_cross, shift_platform = [], [], [], [], []
         split_weight = np.zeros(6)
+        d_units = {k: [] for k in active}
+        d_crosses = {k: [] for k in active}
         for i in range(6):
             n, length = units[i], legs[i]
             du_sum, dl_sum, dv_sum = [zero] * 3, zero, [zero] * 3
@@ -211,6 +218,7 @@ class IntervalModel:
                 dv = unit_axes[k] if k < 3 else d_joints[k][i]
                 along = _dot(n, dv)
                 dn = [(dv[r] - n[r] * along) / length for r in range(3)]
+                d_units[k].append(dn)
                 step = deviation[k]
                 du_sum = [du_sum[r] + dn[r] * step for r in range(3)]
                 dl_sum = dl_sum + along * step
@@ -221,6 +229,7 @@ class IntervalModel:
                     d_joint = [zero] * 3 if k < 3 else d_joints[k][i]
                     dcross = [a + b for a, b in zip(_cross(d_joint, n), _cross(joints[i], dn))]
                     dc_sum = [dc_sum[r] + dcross[r] * step for r in range(3)]
+                    d_crosses[k].append(dcross)
                 split_weight[k] += sum(float(v.abs_upper()) for v in dn) * float(step.abs_upper())
             shift_units.append(du_sum)
             shift_legs.append(dl_sum)
@@ -253,7 +262,40 @@ class IntervalModel:
             parts = [a.intersection(b) for a, b in zip(natural, shift_vectors[i])]
             squares = [arb(float(p.abs_upper())) * arb(float(p.abs_upper())) for p in parts]
             displacement[i] = float((squares[0] + squares[1] + squares[2]).sqrt().upper())
-        return BoxValues(centre, centre_offset, M, J, leg_box, cos_base, cos_platform, displacement, split_weight)
+        dM = [self._derivative(d_units[k], None if k < 3 else d_rotation[k - 3]) for k in active]
+        dJ = None
+        if self._length is not None:
+            dJ = [
+                arb_mat([d_units[k][i] + [v / self._length for v in d_crosses[k][i]] for i in range(6)]) for k in active
+            ]
+        return BoxValues(
+            centre,
+            centre_offset,
+            M,
+            J,
+            leg_box,
+            cos_base,
+            cos_platform,
+            displacement,
+            split_weight,
+            [deviation[k] for k in active],
+            dM,
+            dJ,
+        )
+
+    def _derivative(self, d_units, d_rotation):
+        """dM/dp_k (arb_mat 9 x 9) from the leg units' derivatives and dR/dp_k (None: a translation)."""
+        zero = arb(0)
+        rows = [[self._k[i][j] * d_units[i][m] for j in range(3) for m in range(3)] for i in range(6)]
+        if d_rotation is None:
+            rows += [[zero] * 9 for _ in range(3)]
+            return arb_mat(rows)
+        edges = _columns(d_rotation * self._edges, 3)
+        empty = [zero] * 3
+        rows.append(edges[0] + [-v for v in edges[0]] + empty)
+        rows.append(empty + edges[1] + [-v for v in edges[1]])
+        rows.append([-v for v in edges[2]] + empty + edges[2])
+        return arb_mat(rows)
 
     def _rigid_shift(self, d_rotation, deviation, active, shift_units):
         """arb_mat (9, 9): the centred form's shift of M, rows 1-6 k_ij dn_i, rows 7-9 dR e_ab."""

@@ -14,6 +14,8 @@ with ||U^T U - I||_2 <= ||U^T U - I||_F = alpha giving sigma(U) in [sqrt(1 - alp
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .arb import arb, arb_mat
@@ -89,6 +91,34 @@ def midpoint_and_radius(matrix) -> tuple[np.ndarray, np.ndarray]:
     return mid, radius
 
 
+def _vector(values: np.ndarray):
+    return arb_mat([[float(v)] for v in values])
+
+
+def _norm(vector) -> object:
+    """Ball of the Euclidean norm of an arb_mat column."""
+    total = arb(0)
+    for r in range(vector.nrows()):
+        total += vector[r, 0] * vector[r, 0]
+    return total.sqrt()
+
+
+def weyl_bounds(box_matrix, M0: np.ndarray, point=None) -> tuple[np.ndarray, np.ndarray, float]:
+    """(lower, upper, margin): every matrix in `box_matrix` has sigma_i in [lower_i, upper_i],
+    by Weyl's inequality about the float matrix M0; margin >= ||A - M0||_2 over the box.
+    point: `point_singular_values(M0)` if already computed."""
+    rows, cols = box_matrix.nrows(), box_matrix.ncols()
+    radius = np.array(
+        [[float((box_matrix[r, c] - float(M0[r, c])).abs_upper()) for c in range(cols)] for r in range(rows)]
+    )
+    margin = spectral_norm_upper(radius)
+    lower, upper, _ = point_singular_values(M0) if point is None else point
+    # lower - margin and upper + margin rounded outward in ball arithmetic.
+    low = np.array([float((arb(float(v)) - margin).lower()) for v in lower])
+    high = np.array([float((arb(float(v)) + margin).upper()) for v in upper])
+    return np.maximum(low, 0.0), high, margin
+
+
 def singular_value_bounds(box_matrix, centre_matrix) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(lower, upper, S) of the singular values of every matrix in `box_matrix` (arb_mat n x n).
 
@@ -96,13 +126,85 @@ def singular_value_bounds(box_matrix, centre_matrix) -> tuple[np.ndarray, np.nda
     the box centre); S are numpy's singular values of M0 (a sampled value, not a bound).
     """
     M0, _ = midpoint_and_radius(centre_matrix)
-    rows, cols = box_matrix.nrows(), box_matrix.ncols()
-    radius = np.array(
-        [[float((box_matrix[r, c] - float(M0[r, c])).abs_upper()) for c in range(cols)] for r in range(rows)]
-    )
-    margin = spectral_norm_upper(radius)
-    lower, upper, S = point_singular_values(M0)
-    # lower - margin and upper + margin rounded outward in ball arithmetic.
-    low = np.array([float((arb(float(v)) - margin).lower()) for v in lower])
-    high = np.array([float((arb(float(v)) + margin).upper()) for v in upper])
-    return np.maximum(low, 0.0), high, S
+    low, high, _ = weyl_bounds(box_matrix, M0)
+    return low, high, np.linalg.svd(M0, compute_uv=False)
+
+
+def _derivative_enclosures(M0, U, S, V, index, delta, margin, derivatives):
+    """Balls of d sigma_index / dp_k over the box, one per derivative matrix, or None.
+
+    (u~, v~) the float singular pair of M0; for every A = M(p) of the box (||A - M0|| <= margin)
+    the Davis-Kahan bound on the Jordan-Wielandt matrix [[0, A], [A^T, 0]] gives
+    ||(u, v) - (u^, v^)|| <= 2 eta, eta = ||residual|| / (delta ||(u~, v~)||), where delta bounds
+    the distance of S_index from every other eigenvalue. Then d sigma / dp_k = u^T dM_k v lies in
+    u^^T dM_k(P) v^ +- ||dM_k(P)||_F (2 sqrt(2) eta + 2 eta^2).
+    """
+    if not delta > 0:
+        return None
+    u, v, mu = _vector(U[:, index]), _vector(V[:, index]), float(S[index])
+    A = _as_arb(M0)
+    residual_u = _norm(A * v - u * mu) + _norm(v) * margin
+    residual_v = _norm(A.transpose() * u - v * mu) + _norm(u) * margin
+    length = (_norm(u) * _norm(u) + _norm(v) * _norm(v)).sqrt()
+    eta = (residual_u * residual_u + residual_v * residual_v).sqrt() / (arb(delta) * length)
+    if not float(eta.upper()) < 0.5:
+        return None
+    eta = arb(float(eta.upper()))
+    scale = arb(2).sqrt() / length
+    u_hat, v_hat = u * scale, v * scale
+    spread = 2 * arb(2).sqrt() * eta + 2 * eta * eta
+    enclosures = []
+    for derivative in derivatives:
+        first = (u_hat.transpose() * derivative * v_hat)[0, 0]
+        width = float((_frobenius_upper(derivative) * spread).upper())
+        enclosures.append(first + arb(0, width))
+    return enclosures
+
+
+def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[float, float, float, np.ndarray]:
+    """(sigma_max upper, sigma_min lower, cond upper, S) over a box for a square matrix function.
+
+    box_matrix: ball matrix of M over the box; centre_matrix: ball of M at the centre c;
+    derivatives: balls of dM/dp_k over the box; deviations: balls of p_k - c_k. Weyl's bounds
+    always; where sigma_max and sigma_min are simple over the box, also their centred forms
+    sigma(c) + sum_k [d sigma / dp_k](P) (p_k - c_k) and that of cond = sigma_max / sigma_min,
+    whose excess shrinks quadratically with the box. cond upper is inf when sigma_min cannot
+    be bounded away from 0. S: numpy's singular values of the centre's midpoint.
+    """
+    M0, centre_radius = midpoint_and_radius(centre_matrix)
+    point = point_singular_values(M0)
+    centre_low, centre_high, _ = point
+    low, high, margin = weyl_bounds(box_matrix, M0, point)
+    U, S, Vt = np.linalg.svd(M0)
+    V = Vt.T
+    n = len(S)
+    weyl_cond = math.inf if low[-1] <= 0 else float((arb(float(high[0])) / float(low[-1])).upper())
+    # ||M(c) - M0||_2 <= its Frobenius norm: tiny (rounding only), no need for a sharper bound.
+    centre_margin = float(_frobenius_upper(_as_arb(centre_radius)).upper())
+    sigma_max = arb(float(low[0])).union(arb(float(high[0])))
+    sigma_min = arb(float(low[-1])).union(arb(float(high[-1])))
+    top = bottom = None
+    if deviations and n > 1:
+        top = _derivative_enclosures(M0, U, S, V, 0, float(S[0]) - high[1], margin, derivatives)
+        # Other eigenvalues of the Jordan-Wielandt matrix: sigma_j >= low[-2] and -sigma_j <= 0.
+        bottom = _derivative_enclosures(
+            M0, U, S, V, n - 1, min(low[-2] - float(S[-1]), float(S[-1])), margin, derivatives
+        )
+    sigma_max_centre = arb(float(centre_low[0])).union(arb(float(centre_high[0]))) + arb(0, centre_margin)
+    sigma_min_centre = arb(float(centre_low[-1])).union(arb(float(centre_high[-1]))) + arb(0, centre_margin)
+    if top is not None:
+        centred = sigma_max_centre + sum((d * x for d, x in zip(top, deviations)), arb(0))
+        sigma_max = sigma_max.intersection(centred)
+    if bottom is not None:
+        centred = sigma_min_centre + sum((d * x for d, x in zip(bottom, deviations)), arb(0))
+        sigma_min = sigma_min.intersection(centred)
+    sigma_min_lower = max(0.0, float(sigma_min.lower()))
+    cond = weyl_cond
+    if sigma_min_lower > 0:
+        cond = min(cond, float((sigma_max.upper() / sigma_min_lower).upper()))
+        if top is not None and bottom is not None and float(sigma_min_centre.lower()) > 0:
+            # d cond / dp_k = (d sigma_max sigma_min - sigma_max d sigma_min) / sigma_min^2 over the box.
+            slope = [(dt * sigma_min - sigma_max * db) / (sigma_min * sigma_min) for dt, db in zip(top, bottom)]
+            centred = sigma_max_centre / sigma_min_centre + sum((d * x for d, x in zip(slope, deviations)), arb(0))
+            cond = min(cond, float(centred.upper()))
+    return float(sigma_max.upper()), sigma_min_lower, cond, S
