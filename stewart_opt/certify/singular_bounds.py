@@ -26,13 +26,17 @@ def _as_arb(matrix: np.ndarray):
 
 
 def _frobenius_upper(matrix) -> object:
-    """An arb ball whose upper end bounds the Frobenius norm of every matrix in `matrix`."""
-    total = arb(0)
-    for r in range(matrix.nrows()):
-        for c in range(matrix.ncols()):
-            m = arb(float(matrix[r, c].abs_upper()))
-            total += m * m
-    return arb(float(total.sqrt().upper()))
+    """An exact arb whose value bounds the Frobenius norm of every matrix in `matrix`.
+
+    The magnitudes are exact floats; their sum of squares in floating point is within a
+    factor (1 + gamma) of the exact sum, gamma = 2 n eps (Higham, Thm. 4.3, with the squares'
+    own rounding), so inflating by 1 + 4 n eps before the square root covers it.
+    """
+    magnitudes = np.array(
+        [float(matrix[r, c].abs_upper()) for r in range(matrix.nrows()) for c in range(matrix.ncols())]
+    )
+    total = float(np.dot(magnitudes, magnitudes)) * (1.0 + 4.0 * (magnitudes.size + 2) * np.finfo(float).eps)
+    return arb(float(arb(total).sqrt().upper()))
 
 
 def spectral_norm_upper(radius: np.ndarray) -> float:
