@@ -62,7 +62,7 @@ class Workspace:
 
     translation: {x, y, z: (low, high)} in the design's unit of length; rotation_deg:
     {roll, pitch, yaw: (low, high)} in degrees. An omitted axis is fixed at 0; a range
-    (v, v) fixes it at v. samples: "corners" (the box vertices plus the neutral offset),
+    (v, v) fixes it at v. samples: "corners" (the box vertices, and the neutral offset if inside),
     {"grid": N} (N levels per axis) or {"poses": ((x, y, z, roll, pitch, yaw), ...)} (task
     offsets, degrees). verify_grid: levels per axis of the verification grid. scale
     multiplies every range and every task-pose offset and angle.
@@ -139,14 +139,17 @@ def verify_offsets(workspace: Workspace) -> np.ndarray:
 def sample_offsets(workspace: Workspace) -> np.ndarray:
     """Offsets (N, 6) the costs and constraints are imposed on.
 
-    corners: the neutral offset 0 first, then the 2^k vertices of the box of the k
-    non-degenerate axes (a vertex equal to 0 is not repeated); grid: `grid_offsets` with N
+    corners: the neutral offset 0 first when it lies in the box (not otherwise: the samples are
+    the workspace's own poses), then the 2^k vertices of the box of the k non-degenerate axes
+    (a vertex equal to 0 is not repeated); grid: `grid_offsets` with N
     levels; poses: the task offsets, scaled, angles converted to radians.
     """
     if workspace.samples == "corners":
         ranges = workspace.axis_ranges()
         vertices = np.array(list(itertools.product(*[sorted({low, high}) for low, high in ranges])), dtype=float)
         vertices = vertices.reshape(-1, 6)
+        if not np.all((ranges[:, 0] <= 0.0) & (0.0 <= ranges[:, 1])):
+            return vertices
         vertices = vertices[np.any(vertices != 0.0, axis=1)]
         return np.vstack([np.zeros((1, 6)), vertices])
     if "grid" in workspace.samples:

@@ -39,10 +39,10 @@ def test_corners_are_the_64_vertices_and_the_neutral_offset():
 def test_omitted_and_degenerate_axes_are_fixed():
     workspace = Workspace(translation={"x": (-1.0, 1.0), "z": (0.25, 0.25)}, rotation_deg={"yaw": (-30, 30)})
     offsets = sample_offsets(workspace)
-    assert offsets.shape == (1 + 4, 6)
-    assert np.all(offsets[1:, 2] == 0.25)  # degenerate z at its value
+    assert offsets.shape == (4, 6)  # z = 0.25 fixed: the neutral offset is not in the workspace
+    assert np.all(offsets[:, 2] == 0.25)  # degenerate z at its value
     assert np.all(offsets[:, [1, 3, 4]] == 0.0)  # omitted y, roll, pitch
-    assert _as_set(offsets[1:, [0, 5]]) == _as_set(itertools.product((-1, 1), (-math.pi / 6, math.pi / 6)))
+    assert _as_set(offsets[:, [0, 5]]) == _as_set(itertools.product((-1, 1), (-math.pi / 6, math.pi / 6)))
     grid = grid_offsets(workspace, 4)
     assert grid.shape == (16, 6)  # z collapsed: 4 levels of x times 4 of yaw
     assert np.all(grid[:, 2] == 0.25)
@@ -55,6 +55,15 @@ def test_corner_at_zero_is_not_repeated_and_empty_workspace_is_the_neutral_pose(
     empty = Workspace()
     assert sample_offsets(empty).shape == (1, 6)
     assert grid_offsets(empty, 7).shape == (1, 6)
+
+
+def test_corners_leave_out_the_neutral_offset_outside_the_box():
+    """yaw 80..95 deg does not hold yaw 0: the samples are the workspace's two vertices only."""
+    offsets = sample_offsets(Workspace(rotation_deg={"yaw": (80, 95)}))
+    assert offsets.shape == (2, 6)
+    assert np.allclose(np.degrees(offsets[:, 5]), [80, 95]) and np.all(offsets[:, :5] == 0.0)
+    shifted = sample_offsets(Workspace(translation={"x": (0.1, 0.2), "y": (-0.1, 0.1)}))
+    assert shifted.shape == (4, 6) and not np.any(np.all(shifted == 0.0, axis=1))
 
 
 def test_grid_counts_and_verify_grid():
