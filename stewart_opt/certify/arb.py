@@ -16,9 +16,9 @@ def available() -> bool:
 
 
 def require() -> None:
-    """Raise ImportError with the extra to install when python-flint is missing."""
+    """Raise ModuleNotFoundError (name 'flint', so the CLI names the extra) when python-flint is missing."""
     if arb is None:
-        raise ImportError(MISSING)
+        raise ModuleNotFoundError(MISSING, name="flint")
 
 
 def interval(low: float, high: float):

@@ -18,7 +18,7 @@ from ..model.workspace_indices import (
 )
 from ..study.architecture_file import load_architecture, load_workspace_file, parse_length, parse_pose
 from ..study.errors import ConfigError
-from .common import EXIT_OK
+from .common import EXIT_OK, positive_int
 
 
 def _number(value) -> str:
@@ -165,6 +165,7 @@ def _evaluate_workspace(args) -> int:
         together = evaluate_over_poses(vector, everything, spec.three_points, length)
     except ValueError as error:
         raise ConfigError("--design", "", str(error)) from None
+    certified = _certify(args, vector, spec, length) if args.certify else None
     if args.json:
         record = {
             "design": design,
@@ -173,13 +174,50 @@ def _evaluate_workspace(args) -> int:
             "samples": over_samples.to_json(),
             "all": together.to_json(),
         }
+        if certified is not None:
+            record["certified"] = certified.to_json()
         print(json.dumps(record, indent=1))
     else:
         print(_workspace_table(design, over_samples, together, length))
+        if certified is not None:
+            print(_certified_table(certified))
     return EXIT_OK
 
 
+def _certify(args, vector, spec, length):
+    """Proven bounds over the continuous workspace box (stewart_opt.certify)."""
+    from ..certify import certify_workspace
+
+    if not args.gap > 0:
+        raise ConfigError("--gap", "", f"expected a relative gap > 0, got {args.gap:g}")
+    clearance = bool(spec.constraints is not None and spec.constraints.leg_clearance)
+    return certify_workspace(
+        vector, spec.workspace, spec.three_points, length, spec.jacobian, args.gap, args.max_boxes, clearance, True
+    )
+
+
+def _certified_table(result) -> str:
+    """The certified bounds as text, below the sampled table."""
+    name = f"cond({result.jacobian})"
+    upper = "null (not certified)" if result.cond_upper is None else f"{result.cond_upper:.6g}"
+    lines = [
+        f"certified over the whole box ({result.boxes} boxes, {result.seconds:.2f} s): {result.message}",
+        f"  {name} upper bound  {upper}   (worst found {_number(result.cond_lower)})",
+        f"  min sigma(M) lower bound  {result.sigma_min_lower:.6g}   (least found {result.sigma_min_upper:.6g})",
+        f"  stroke ratio upper bound  {result.stroke_ratio_upper:.6g}",
+        f"  joint angle upper bounds  base {result.base_angle_deg[0]:.4g} deg, "
+        f"platform {result.platform_angle_deg[0]:.4g} deg",
+    ]
+    for leg, (low, high) in enumerate(result.leg_length, start=1):
+        lines.append(f"  leg {leg} length in          [{low:.6g}, {high:.6g}]")
+    if result.clearance_lower is not None:
+        lines.append(f"  leg clearance lower bound {result.clearance_lower:.6g}")
+    return "\n".join(lines)
+
+
 def cmd_evaluate(args) -> int:
+    if args.certify and args.workspace is None:
+        raise ConfigError("--certify", "", "needs --design with --workspace CONFIG (it bounds over a workspace box)")
     if args.architecture is not None:
         if args.workspace is not None:
             raise ConfigError("--workspace", "", "works with --design only")
@@ -208,4 +246,11 @@ def add_parser(commands) -> None:
         "--workspace", metavar="CONFIG", help="YAML with a workspace key: indices of --design over it"
     )
     evaluate.add_argument("--json", action="store_true", help="print a JSON object")
+    evaluate.add_argument(
+        "--certify", action="store_true", help="with --workspace: proven bounds over the whole continuous box"
+    )
+    evaluate.add_argument("--gap", type=float, default=0.01, help="--certify's target relative gap [0.01]")
+    evaluate.add_argument(
+        "--max-boxes", type=positive_int, default=20000, help="--certify's budget of sub-boxes [20000]"
+    )
     evaluate.set_defaults(handler=cmd_evaluate)

@@ -33,6 +33,7 @@ EXTRAS = {
     "distributed": "cluster",
     "plotly": "view",
     "mujoco": "sim",
+    "flint": "certify",
 }
 
 

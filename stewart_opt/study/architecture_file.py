@@ -143,11 +143,14 @@ def parse_length(text: str | None) -> float | None:
 
 @dataclass(frozen=True)
 class WorkspaceFile:
-    """What `evaluate --workspace` takes from a file: the workspace, the three points and L."""
+    """What `evaluate --workspace` takes from a file: the workspace, the three points and L
+    (and, for `--certify`, the jacobian and the constraints)."""
 
     workspace: Workspace
     three_points: ThreePoints
     length: float | None
+    jacobian: str = "M"
+    constraints: object = None
 
 
 def load_workspace_file(path: str | Path) -> WorkspaceFile:
@@ -165,4 +168,4 @@ def load_workspace_file(path: str | Path) -> WorkspaceFile:
     if "initial_guesses" not in document and "random_starts" not in document:
         document["random_starts"] = {"count": 1}  # a workspace-only file: a start only to satisfy the schema
     config = parse_config(document, source, default_name=Path(path).stem)
-    return WorkspaceFile(config.workspace, config.three_points, config.length)
+    return WorkspaceFile(config.workspace, config.three_points, config.length, config.jacobian, config.constraints)
