@@ -17,6 +17,8 @@ YAML keys (unknown keys are errors), defaults in brackets:
                     sampled pose [none]; needs workspace
   jacobian          M [default] or J: the matrix of the workspace costs
   length            characteristic length L of J (length, > 0); required with jacobian: J
+  certify           {gap [0.01], max_boxes [20000]}: proven bounds over the continuous workspace box
+                    for every successful workspace solve (needs workspace and python-flint) [none]
 Costs may be the neutral-pose ones or worst_condition_number, worst_min_singular_value,
 conditioning_index (these need workspace).
 At least one start (an initial guess or random starts) is required; start names are unique.
@@ -61,6 +63,7 @@ TOP_KEYS = (
     "constraints",
     "jacobian",
     "length",
+    "certify",
 )
 #: Every cost a config may name: the neutral-pose ones, then those over a workspace.
 ALL_COSTS = tuple(COSTS) + tuple(WORKSPACE_COSTS)
@@ -98,9 +101,11 @@ class RunConfig:
     constraints: Constraints = Constraints()
     jacobian: str = "M"
     length: float | None = None
+    #: {gap (relative, > 0), max_boxes (>= 1)} or None: certify the workspace optima.
+    certify: dict | None = None
 
     def to_dict(self) -> dict:
-        return {
+        resolved = {
             "name": self.name,
             "variables": {
                 n: ({"value": v.lower} if v.fixed else {"lower": v.lower, "upper": _json_bound(v.upper)})
@@ -118,6 +123,10 @@ class RunConfig:
             "jacobian": self.jacobian,
             "length": self.length,
         }
+        if self.certify is not None:
+            # only when set, so that the fingerprints of configs without it do not change
+            resolved["certify"] = self.certify
+        return resolved
 
 
 def _json_bound(value: float):
@@ -455,7 +464,28 @@ def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
         reader.fail("length", f"expected a characteristic length > 0, got {length}")
     if jacobian == "J" and length is None:
         reader.fail("length", "missing; jacobian: J needs the characteristic length L (length > 0)")
-    return {"workspace": workspace, "constraints": constraints, "jacobian": jacobian, "length": length}
+    certify = _certify(reader, raw.get("certify"), workspace)
+    return {
+        "workspace": workspace,
+        "constraints": constraints,
+        "jacobian": jacobian,
+        "length": length,
+        "certify": certify,
+    }
+
+
+def _certify(reader: _Reader, raw, workspace) -> dict | None:
+    """The certify key: {gap, max_boxes}, or None when absent."""
+    if raw is None:
+        return None
+    raw = reader.mapping(raw, "certify", ("gap", "max_boxes"))
+    if workspace is None:
+        reader.fail("certify", "certifies results over a workspace; add a workspace key")
+    gap = reader.number(raw.get("gap", 0.01), "certify.gap", maximum=1e6)
+    if gap <= 0:
+        reader.fail("certify.gap", f"expected a relative gap > 0, got {gap}")
+    max_boxes = reader.integer(raw.get("max_boxes", 20000), "certify.max_boxes", 1, 10_000_000)
+    return {"gap": gap, "max_boxes": max_boxes}
 
 
 def parse_config(raw, source: str = "<config>", default_name: str = "run") -> RunConfig:

@@ -39,7 +39,7 @@ class RunOutcome:
 _SOLVERS: OrderedDict[str, Solver] = OrderedDict()
 #: Solvers kept per process (a sweep visits its grid points one after the other).
 SOLVER_CACHE_SIZE = 16
-_NOT_IN_THE_NLP = ("name", "starts", "initial_guesses", "random_starts")
+_NOT_IN_THE_NLP = ("name", "starts", "initial_guesses", "random_starts", "certify")
 
 
 def _problem_key(config: RunConfig, cost: str) -> str:
@@ -66,7 +66,12 @@ def _solver(config: RunConfig, cost: str) -> Solver:
 
 def solve_task(config: RunConfig, cost: str, start: Start) -> dict:
     """One solve as its results.json record (solvers are built once per process and cost)."""
-    return _solver(config, cost).solve(start.design, start.name).to_json()
+    record = _solver(config, cost).solve(start.design, start.name).to_json()
+    if config.certify is not None and cost in WORKSPACE_COSTS and record.get("success"):
+        from .certification import certify_record
+
+        record.update(certify_record(config, record["design"]))
+    return record
 
 
 def tasks(config: RunConfig) -> list[tuple[int, str, Start]]:

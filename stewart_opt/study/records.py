@@ -253,6 +253,14 @@ def better(cost: str, a: float, b: float) -> bool:
     return a < b if minimised(cost) else a > b
 
 
+def _sampled_worst(record: dict):
+    """The worst cond over the samples and verify grid of a workspace record, where it says."""
+    workspace = record.get("workspace") or {}
+    key = "worst_cond_J" if "cond_J" in record["certified"] else "worst_cond_M"
+    value = workspace.get(key) if isinstance(workspace, dict) else None
+    return "n/a" if value is None else f"{value:.6g}"
+
+
 def best_records(records: list[dict], costs: list[str]) -> dict[str, dict | None]:
     """Per cost, {start, objective, design} of the best verified success, or None."""
     best: dict[str, dict | None] = {cost: None for cost in costs}
@@ -263,6 +271,10 @@ def best_records(records: list[dict], costs: list[str]) -> dict[str, dict | None
         current = best[cost]
         if current is None or better(cost, record["objective"], current["objective"]):
             best[cost] = {"start": record["start"], "objective": record["objective"], "design": record["design"]}
+            if "certified" in record:
+                best[cost]["certified"] = record["certified"]
+                best[cost]["certified_feasible"] = record.get("certified_feasible")
+                best[cost]["sampled_worst"] = _sampled_worst(record)
     return best
 
 

@@ -67,6 +67,19 @@ def summarise(records: list[dict], costs: list[str]) -> list[CostSummary]:
     return summaries
 
 
+def certified_line(best: dict) -> str:
+    """The certified worst value beside the sampled one, for a best record with a `certified` key."""
+    certified = best["certified"]
+    name = next(key for key in certified if key.startswith("cond_"))
+    upper = certified[name]["upper"]
+    bound = "not certified (singular pose not excluded)" if upper is None else f"<= {upper:.6g}"
+    feasible = {True: "all constraints proven", False: "constraints not all proven", None: "no constraints"}
+    return (
+        f"certified over the box: {name.replace('_', '(')}) {bound}, sampled worst {best.get('sampled_worst')}, "
+        f"{feasible[best.get('certified_feasible')]} ({certified['boxes']} boxes, {certified['status']})"
+    )
+
+
 def format_table(summaries: list[CostSummary]) -> str:
     """A readable table: one line per cost (best value, min or max), then its failures by reason."""
     header = f"{'cost':<26} {'best':>12} {'reached':>9}  " + " ".join(f"{n:>7}" for n in DESIGN_NAMES)
@@ -79,6 +92,8 @@ def format_table(summaries: list[CostSummary]) -> str:
             design = " ".join(f"{s.best['design'][n]:7.4f}" for n in DESIGN_NAMES)
             lines.append(f"{label:<26} {s.best['objective']:12.8g} {s.reached:>4}/{s.solves:<4}  {design}")
         lines.append("    IPOPT: " + ", ".join(f"{status} {n}" for status, n in sorted(s.statuses.items())))
+        if s.best is not None and s.best.get("certified") is not None:
+            lines.append("    " + certified_line(s.best))
         for reason, count in s.failures.items():
             lines.append(f"    {count} not a success: {reason[:160]}")
     lines.append(
