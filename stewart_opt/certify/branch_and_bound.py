@@ -109,13 +109,15 @@ def certify_box(
     clearance: bool = False,
     progress: bool = False,
     split=None,
+    max_seconds: float | None = None,
 ) -> CertifiedBounds:
     """Proven bounds over the box of offsets low <= p <= high (6,) (length, radians).
 
     gap: target relative gap between each bound and the best value found (> 0); max_boxes:
     the budget of sub-boxes evaluated; jacobian: 'M' or 'J' for the condition number (J needs
     geometry.length); clearance: also bound the leg clearance (linear convergence, costly);
-    progress: a tqdm bar on stderr for runs over a second. split: a function (box) -> children,
+    progress: a tqdm bar on stderr for runs over a second; max_seconds: a time budget (None:
+    none), which ends the run like the box budget. split: a function (box) -> children,
     for tests only (None: bisection).
     """
     arb_support.require()
@@ -170,7 +172,14 @@ def certify_box(
 
     from tqdm import tqdm
 
-    bar = tqdm(total=max_boxes, desc="certify", unit="box", delay=1.0, disable=not progress, leave=False)
+    bar = tqdm(
+        total=max_boxes if max_boxes < 10**6 else None,
+        desc="certify",
+        unit="box",
+        delay=1.0,
+        disable=not progress,
+        leave=False,
+    )
     push(evaluate(low, high))
     bar.update(1)
     status, singular_pose = "certified", None
@@ -186,7 +195,8 @@ def certify_box(
         if heap and -heap[0][0] > current:
             push(box)  # its priority went stale as better values were found
             continue
-        if boxes >= max_boxes:
+        out_of_time = max_seconds is not None and time.perf_counter() - started > max_seconds
+        if boxes >= max_boxes or out_of_time:
             heapq.heappush(heap, (-current, next(counter), box))
             status = "budget"
             break
@@ -242,9 +252,9 @@ def _result(bound, found, found_pose, geometry, jacobian, clearance, gap, boxes,
         where = ", ".join(f"{v:.6g}" for v in np.concatenate([singular_pose[:3], np.degrees(singular_pose[3:])]))
         message = f"not certified: a singular pose cannot be excluded near offset [{where}] (length, degrees)"
     elif cond_upper is None:
-        message = f"not certified: the budget of {boxes} boxes ended before sigma_min was bounded away from 0"
+        message = f"not certified: the budget ended after {boxes} boxes, before sigma_min was bounded away from 0"
     elif status == "budget":
-        message = f"budget of {boxes} boxes reached: {name} <= {cond_upper:.6g} proven, gap {achieved:.3g} > {gap:g}"
+        message = f"budget reached after {boxes} boxes: {name} <= {cond_upper:.6g} proven, gap {achieved:.3g} > {gap:g}"
     else:
         message = f"certified: {name} <= {cond_upper:.6g} on the whole box (found {found[COND]:.6g}), gap <= {gap:g}"
     return CertifiedBounds(
@@ -282,6 +292,7 @@ def certify_workspace(
     max_boxes: int = 20000,
     clearance: bool = False,
     progress: bool = False,
+    max_seconds: float | None = None,
 ) -> CertifiedBounds:
     """Proven bounds for a semi-regular design (5,) over the continuous box of `workspace`.
 
@@ -291,4 +302,6 @@ def certify_workspace(
     if jacobian == "J" and length is None:
         geometry = design_geometry(design, three_points, geometry.platform_radius)
     ranges = workspace.axis_ranges()
-    return certify_box(geometry, ranges[:, 0], ranges[:, 1], gap, max_boxes, jacobian, clearance, progress)
+    return certify_box(
+        geometry, ranges[:, 0], ranges[:, 1], gap, max_boxes, jacobian, clearance, progress, max_seconds=max_seconds
+    )

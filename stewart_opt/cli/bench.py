@@ -9,6 +9,8 @@ from .common import EXIT_OK
 
 
 def cmd_bench(args) -> int:
+    if getattr(args, "certify", False):
+        return _cmd_certify(args)
     if getattr(args, "cluster", False):
         return _cmd_cluster(args)
     if getattr(args, "front", False):
@@ -67,6 +69,17 @@ def _cmd_cluster(args) -> int:
     return EXIT_OK
 
 
+def _cmd_certify(args) -> int:
+    # proven bounds for the workspace demo's optima, on its box and a six-axis box, at three gaps
+    from ..report.certify_bench import certify_benchmark, format_certify
+
+    report = certify_benchmark(args.workspace or "configs/workspace_demo.yaml", args.certify_seconds, progress=True)
+    print(format_certify(report))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=1))
+    return EXIT_OK
+
+
 def add_parser(commands) -> None:
     bench_cmd = commands.add_parser("bench", help="speed and robustness against the scipy baseline, in one run")
     bench_cmd.add_argument(
@@ -99,5 +112,14 @@ def add_parser(commands) -> None:
     )
     bench_cmd.add_argument(
         "--front", action="store_true", help="only: a trade-off front, epsilon-constraint (IPOPT) against NSGA-II"
+    )
+    bench_cmd.add_argument(
+        "--certify",
+        action="store_true",
+        help="only: certified bounds of the optima of --workspace CONFIG [configs/workspace_demo.yaml] "
+        "at gaps 5%%, 1%%, 0.1%%",
+    )
+    bench_cmd.add_argument(
+        "--certify-seconds", type=float, default=60.0, help="with --certify: time budget of each certification [60]"
     )
     bench_cmd.set_defaults(handler=cmd_bench)

@@ -1,0 +1,105 @@
+"""Benchmark of the certification: gap reached, boxes and time for workspace optima, against the sampled worst.
+
+The designs are the constrained optima of a workspace config (one solve per cost from its first
+start); each is certified over the config's own box and over a six-axis box of +-0.2 platform
+radii and +-10 deg, at target gaps 5 %, 1 % and 0.1 %, each run within a time budget. The
+reference beside each bound is the worst cond(M) over the config's samples and verify grid
+(what an uncertified result reports). Times are of one run on a shared machine: compare them
+within the report (as ratios), not across machines.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ..certify import certify_workspace
+from ..model.design import DESIGN_NAMES
+from ..model.workspace import Workspace, sample_offsets, verify_offsets
+from ..model.workspace_indices import evaluate_over_poses
+from ..study.config import load_config
+from ..study.multistart import solve_task
+
+SIX_AXES = Workspace(
+    translation={axis: (-0.2, 0.2) for axis in ("x", "y", "z")},
+    rotation_deg={axis: (-10.0, 10.0) for axis in ("roll", "pitch", "yaw")},
+    verify_grid=3,
+)
+GAPS = (0.05, 0.01, 0.001)
+
+
+def _sampled_worst(design, workspace: Workspace, three_points) -> float:
+    offsets = np.unique(np.vstack([sample_offsets(workspace), verify_offsets(workspace)]), axis=0)
+    return evaluate_over_poses(design, offsets, three_points).worst_cond_M
+
+
+def certify_benchmark(config_path: str, max_seconds: float = 60.0, gaps=GAPS, progress: bool = False) -> dict:
+    """The report: per design and box, per gap, the bound, the best value found, gap, boxes, seconds."""
+    config = load_config(config_path)
+    start = config.starts[0]
+    entries = []
+    for cost in config.costs:
+        record = solve_task(config, cost, start)
+        if not record.get("success"):
+            entries.append({"cost": cost, "start": start.name, "success": False, "failure": record.get("failure")})
+            continue
+        design = [record["design"][name] for name in DESIGN_NAMES]
+        radius = config.gauge.value if config.gauge.kind == "platform_radius" else 1.0
+        boxes = {
+            "config": config.workspace,
+            "six_axes": replace(SIX_AXES, scale=radius) if radius != 1.0 else SIX_AXES,
+        }
+        entry = {"cost": cost, "start": start.name, "success": True, "design": record["design"], "boxes": {}}
+        for label, workspace in boxes.items():
+            runs = []
+            for gap in gaps:
+                result = certify_workspace(
+                    design, workspace, config.three_points, gap=gap, max_boxes=10**7,
+                    progress=progress, max_seconds=max_seconds,
+                )  # fmt: skip
+                runs.append(
+                    {
+                        "target_gap": gap,
+                        "status": result.status,
+                        "cond_upper": result.cond_upper,
+                        "cond_found": result.cond_lower,
+                        "cond_gap": result.cond_gap,
+                        "achieved_gap": result.achieved_gap,
+                        "boxes": result.boxes,
+                        "seconds": round(result.seconds, 2),
+                        "message": result.message,
+                    }
+                )
+            entry["boxes"][label] = {
+                "workspace": workspace.to_config(),
+                "sampled_worst_cond_M": _sampled_worst(design, workspace, config.three_points),
+                "runs": runs,
+            }
+        entries.append(entry)
+    return {"config": str(config_path), "max_seconds_per_run": max_seconds, "designs": entries}
+
+
+def format_certify(report: dict) -> str:
+    """A table: one line per design, box and target gap."""
+    lines = [
+        f"certification of the optima of {report['config']} (time budget {report['max_seconds_per_run']:g} s per run)",
+        f"{'cost':<26} {'box':<9} {'sampled':>9} {'target':>7} {'bound':>9} {'found':>9} {'gap':>8} "
+        f"{'boxes':>7} {'s':>7}  status",
+    ]
+    for entry in report["designs"]:
+        if not entry["success"]:
+            lines.append(f"{entry['cost']:<26} solve failed: {entry['failure']}")
+            continue
+        for label, box in entry["boxes"].items():
+            for run in box["runs"]:
+                bound = "null" if run["cond_upper"] is None else f"{run['cond_upper']:.5g}"
+                gap = "n/a" if run["cond_gap"] is None else f"{100 * run['cond_gap']:.3g}%"
+                lines.append(
+                    f"{entry['cost']:<26} {label:<9} {box['sampled_worst_cond_M']:>9.5g} "
+                    f"{100 * run['target_gap']:>6.3g}% {bound:>9} {run['cond_found']:>9.5g} {gap:>8} "
+                    f"{run['boxes']:>7} {run['seconds']:>7.1f}  {run['status']}"
+                )
+    lines.append("sampled: worst cond(M) over the samples and verify grid; bound: proven upper bound over the box;")
+    lines.append("found: the worst value at a pose found by the search; gap = bound / found - 1")
+    return "\n".join(lines)
