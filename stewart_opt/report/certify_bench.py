@@ -27,11 +27,43 @@ SIX_AXES = Workspace(
     verify_grid=3,
 )
 GAPS = (0.05, 0.01, 0.001)
+#: Smaller boxes (one to two axes) where every gap is reached: how boxes and time grow as it shrinks.
+SMALL_BOXES = {
+    "yaw": Workspace(rotation_deg={"yaw": (-10.0, 10.0)}),
+    "z_roll": Workspace(translation={"z": (-0.2, 0.2)}, rotation_deg={"roll": (-10.0, 10.0)}),
+    "roll_pitch": Workspace(rotation_deg={"roll": (-10.0, 10.0), "pitch": (-10.0, 10.0)}),
+}
 
 
 def _sampled_worst(design, workspace: Workspace, three_points) -> float:
     offsets = np.unique(np.vstack([sample_offsets(workspace), verify_offsets(workspace)]), axis=0)
     return evaluate_over_poses(design, offsets, three_points).worst_cond_M
+
+
+def gap_scaling(design, three_points, max_seconds: float = 60.0, gaps=GAPS) -> dict:
+    """Per small box and target gap: status, bound, found, boxes, seconds, and seconds relative to the 5 % run."""
+    report = {}
+    for label, workspace in SMALL_BOXES.items():
+        runs = []
+        for gap in gaps:
+            result = certify_workspace(
+                design, workspace, three_points, gap=gap, max_boxes=10**7, max_seconds=max_seconds
+            )
+            runs.append(
+                {
+                    "target_gap": gap,
+                    "status": result.status,
+                    "cond_upper": result.cond_upper,
+                    "cond_found": result.cond_lower,
+                    "cond_gap": result.cond_gap,
+                    "boxes": result.boxes,
+                    "seconds": round(result.seconds, 3),
+                }
+            )
+        for run in runs:
+            run["time_ratio_to_first_gap"] = round(run["seconds"] / max(runs[0]["seconds"], 1e-9), 2)
+        report[label] = {"workspace": workspace.to_config(), "runs": runs}
+    return report
 
 
 def certify_benchmark(config_path: str, max_seconds: float = 60.0, gaps=GAPS, progress: bool = False) -> dict:
@@ -77,7 +109,12 @@ def certify_benchmark(config_path: str, max_seconds: float = 60.0, gaps=GAPS, pr
                 "runs": runs,
             }
         entries.append(entry)
-    return {"config": str(config_path), "max_seconds_per_run": max_seconds, "designs": entries}
+    first = next((e for e in entries if e["success"]), None)
+    scaling = None
+    if first is not None:
+        design = [first["design"][name] for name in DESIGN_NAMES]
+        scaling = {"cost": first["cost"], "boxes": gap_scaling(design, config.three_points, max_seconds)}
+    return {"config": str(config_path), "max_seconds_per_run": max_seconds, "designs": entries, "gap_scaling": scaling}
 
 
 def format_certify(report: dict) -> str:
@@ -99,6 +136,17 @@ def format_certify(report: dict) -> str:
                     f"{entry['cost']:<26} {label:<9} {box['sampled_worst_cond_M']:>9.5g} "
                     f"{100 * run['target_gap']:>6.3g}% {bound:>9} {run['cond_found']:>9.5g} {gap:>8} "
                     f"{run['boxes']:>7} {run['seconds']:>7.1f}  {run['status']}"
+                )
+    scaling = report.get("gap_scaling")
+    if scaling:
+        lines.append(f"smaller boxes, optimum of {scaling['cost']}: how the work grows as the gap shrinks")
+        for label, box in scaling["boxes"].items():
+            for run in box["runs"]:
+                bound = "null" if run["cond_upper"] is None else f"{run['cond_upper']:.6g}"
+                lines.append(
+                    f"  {label:<11} target {100 * run['target_gap']:>5.3g}%  bound {bound:>9}  found "
+                    f"{run['cond_found']:.6g}  {run['boxes']:>7} boxes  {run['seconds']:>7.2f} s "
+                    f"({run['time_ratio_to_first_gap']:g}x)  {run['status']}"
                 )
     lines.append("sampled: worst cond(M) over the samples and verify grid; bound: proven upper bound over the box;")
     lines.append("found: the worst value at a pose found by the search; gap = bound / found - 1")
