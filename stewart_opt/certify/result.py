@@ -55,6 +55,9 @@ class CertifiedBounds:
     message: str
     singular_pose: np.ndarray | None = None
 
+    def __str__(self) -> str:
+        return f"{self.message} ({self.boxes} boxes, {self.seconds:.2f} s)"
+
     @property
     def certified(self) -> bool:
         """True when every bound reached the target gap and no singular pose remains possible."""
