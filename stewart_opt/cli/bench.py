@@ -14,6 +14,8 @@ MAX_BENCH_STARTS = 10_000
 def cmd_bench(args) -> int:
     if getattr(args, "page", None):
         return _cmd_page(args)
+    if getattr(args, "certify", False):
+        return _cmd_certify(args)
     if getattr(args, "cluster", False):
         return _cmd_cluster(args)
     if getattr(args, "front", False):
@@ -105,6 +107,17 @@ def _cmd_cluster(args) -> int:
     return EXIT_OK
 
 
+def _cmd_certify(args) -> int:
+    # proven bounds for the workspace demo's optima, on its box and a six-axis box, at three gaps
+    from ..report.certify_bench import certify_benchmark, format_certify
+
+    report = certify_benchmark(args.workspace or "configs/workspace_demo.yaml", args.certify_seconds, progress=True)
+    print(format_certify(report))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=1))
+    return EXIT_OK
+
+
 def add_parser(commands) -> None:
     bench_cmd = commands.add_parser("bench", help="speed and robustness against the scipy baseline, in one run")
     bench_cmd.add_argument(
@@ -159,5 +172,12 @@ def add_parser(commands) -> None:
         "--page",
         metavar="MD",
         help="only: rewrite the generated tables of this page (docs/performance.md) from the reports beside it",
+        "--certify",
+        action="store_true",
+        help="only: certified bounds of the optima of --workspace CONFIG [configs/workspace_demo.yaml] "
+        "at gaps 5%%, 1%%, 0.1%%",
+    )
+    bench_cmd.add_argument(
+        "--certify-seconds", type=float, default=60.0, help="with --certify: time budget of each certification [60]"
     )
     bench_cmd.set_defaults(handler=cmd_bench)

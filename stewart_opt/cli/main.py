@@ -44,6 +44,7 @@ EXTRAS = {
     "distributed": "cluster",
     "plotly": "view",
     "mujoco": "sim",
+    "flint": "certify",
 }
 
 
