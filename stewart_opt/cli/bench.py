@@ -172,12 +172,17 @@ def add_parser(commands) -> None:
         "--page",
         metavar="MD",
         help="only: rewrite the generated tables of this page (docs/performance.md) from the reports beside it",
+    )
+    bench_cmd.add_argument(
         "--certify",
         action="store_true",
         help="only: certified bounds of the optima of --workspace CONFIG [configs/workspace_demo.yaml] "
         "at gaps 5%%, 1%%, 0.1%%",
     )
     bench_cmd.add_argument(
-        "--certify-seconds", type=float, default=60.0, help="with --certify: time budget of each certification [60]"
+        "--certify-seconds",
+        type=bounded_float(0.0, 86400.0),
+        default=60.0,
+        help="with --certify: time budget of each certification, > 0 [60]",
     )
     bench_cmd.set_defaults(handler=cmd_bench)
