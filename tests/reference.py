@@ -203,3 +203,79 @@ def segment_distance_sampled(p0, p1, q0, q1, count: int = 2001) -> float:
     for chunk in np.array_split(first, 20):
         best = min(best, float(np.sqrt(((chunk[:, None, :] - second[None, :, :]) ** 2).sum(-1)).min()))
     return best
+
+
+# --- statics and dynamics in SI units ---------------------------------------------------------
+
+
+def _leg_lengths_complex(base, platform, position, rotation_matrix):
+    """Leg lengths (6,) for complex-valued position (3,) and rotation (3, 3) (complex-step use)."""
+    legs = position + platform @ rotation_matrix.T - base
+    return np.sqrt(np.sum(legs * legs, axis=1))  # no abs: complex-step differentiable
+
+
+def twist_jacobian_complex_step(base, platform, pose, step: float = 1e-30) -> np.ndarray:
+    """d(leg lengths) / d(twist [v; w] of the platform centre) (6, 6) by complex steps.
+
+    A translation moves the centre; a rotation w eps turns the platform about its centre,
+    R -> (I + eps [w]x) R to first order. Exact to rounding, sharing nothing with J's formula.
+    """
+    position, rot = np.asarray(pose[:3], dtype=complex), rotation(*pose[3:]).astype(complex)
+    columns = []
+    for j in range(6):
+        p, r = position.copy(), rot.copy()
+        if j < 3:
+            p[j] += 1j * step
+        else:
+            axis = np.zeros(3)
+            axis[j - 3] = 1.0
+            r = (np.eye(3) + 1j * step * _skew(axis)) @ rot
+        columns.append(_leg_lengths_complex(base, platform, p, r).imag / step)
+    return np.array(columns).T
+
+
+def _skew(v) -> np.ndarray:
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def rigid_body_mass_matrix(mass: float, arm: np.ndarray, inertia_base: np.ndarray) -> np.ndarray:
+    """M_rb (6, 6) as the Hessian of the kinetic energy in the twist of the platform centre:
+    T = m |v + w x r|^2 / 2 + w^T I w / 2 (r the centre-to-com arm, I about the com, base axes),
+    a quadratic form recovered by polarisation."""
+
+    def energy(twist):
+        v, w = twist[:3], twist[3:]
+        velocity = v + np.cross(w, arm)
+        return 0.5 * mass * velocity @ velocity + 0.5 * w @ inertia_base @ w
+
+    eye = np.eye(6)
+    hessian = np.zeros((6, 6))
+    for i in range(6):
+        for j in range(6):
+            hessian[i, j] = energy(eye[i] + eye[j]) - energy(eye[i]) - energy(eye[j])
+    # T(e_i + e_j) - T(e_i) - T(e_j) = e_i^T M e_j for a quadratic form T = x^T M x / 2
+    return hessian
+
+
+def physics_reference(base, platform, pose, unit, gravity, mass, com, inertia, wrenches, stiffness):
+    """(leg forces (C, 6), K (6, 6), M_rb (6, 6), frequencies (6,) Hz) in SI units.
+
+    Lengths (base, platform, pose position, com) in design units times `unit` metres. Forces
+    from equilibrium of the platform with the legs' axial forces: sum f_i n_i + F = 0 and
+    sum (R b_i) x f_i n_i + tau = 0, with the leg directions from the complex-step Jacobian.
+    """
+    pose = np.asarray(pose, dtype=float)
+    si_pose = np.concatenate([pose[:3] * unit, pose[3:]])
+    jac = twist_jacobian_complex_step(base * unit, platform * unit, si_pose)
+    rot = rotation(*pose[3:])
+    arm = rot @ np.asarray(com) * unit
+    weight = np.array([0.0, 0.0, -mass * gravity])
+    forces = []
+    for extra in [np.zeros(6)] + [np.asarray(w, dtype=float) for w in wrenches]:
+        load = np.concatenate([weight, np.cross(arm, weight)]) + extra
+        forces.append(np.linalg.lstsq(jac.T, -load, rcond=None)[0])
+    stiffness_matrix = stiffness * jac.T @ jac
+    mass_matrix = rigid_body_mass_matrix(mass, arm, rot @ np.asarray(inertia) @ rot.T)
+    eigenvalues = np.linalg.eigvals(np.linalg.solve(mass_matrix, stiffness_matrix))
+    frequencies = np.sort(np.sqrt(np.abs(eigenvalues.real))) / (2 * np.pi)
+    return np.array(forces), stiffness_matrix, mass_matrix, frequencies
