@@ -17,7 +17,6 @@ from functools import cache
 
 import casadi as ca
 import numpy as np
-import scipy.linalg
 
 from .geometry import semi_regular_joints
 from .kinematics import legs
@@ -186,7 +185,10 @@ SINGULAR_RTOL = 1e-12
 
 def natural_frequencies(stiffness: np.ndarray, mass_matrix: np.ndarray) -> np.ndarray:
     """sqrt(eig(K, M_rb)) / (2 pi) (6,) ascending, Hz; K symmetric PSD, M_rb symmetric PD."""
-    eigenvalues = scipy.linalg.eigh(stiffness, mass_matrix, eigvals_only=True)
+    # M_rb = L L^T (Cholesky) turns K v = lambda M_rb v into the symmetric L^-1 K L^-T
+    lower = np.linalg.cholesky(mass_matrix)
+    reduced = np.linalg.solve(lower, np.linalg.solve(lower, stiffness).T)
+    eigenvalues = np.linalg.eigvalsh(0.5 * (reduced + reduced.T))
     return np.sqrt(np.clip(eigenvalues, 0.0, None)) / (2.0 * math.pi)
 
 

@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 import pytest
-
 import reference
+
 from stewart_opt.model.physics import Physics, evaluate_design_physics, evaluate_physics, general_physics
 
 G = 9.81
