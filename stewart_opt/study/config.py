@@ -17,6 +17,9 @@ YAML keys (unknown keys are errors), defaults in brackets:
                     sampled pose [none]; needs workspace
   jacobian          M [default] or J: the matrix of the workspace costs
   length            characteristic length L of J (length, > 0); required with jacobian: J
+  physics           {unit_m, gravity_m_s2, payload, wrenches, leg_stiffness_N_per_m}: SI data for leg
+                    forces, stiffness and natural frequencies [none]; with it the constraints may
+                    also hold leg_force_N and natural_frequency_hz (schema: study/physics_config.py)
 Costs may be the neutral-pose ones or worst_condition_number, worst_min_singular_value,
 conditioning_index (these need workspace).
 At least one start (an initial guess or random starts) is required; start names are unique.
@@ -39,6 +42,7 @@ import numpy as np
 import yaml
 
 from ..model.design import DESIGN_NAMES, hexagon_radius
+from ..model.physics import Physics
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
 from ..nlp.costs import COSTS
@@ -46,6 +50,7 @@ from ..nlp.ipopt_options import rejected_option
 from ..nlp.problem import DEFAULT_UPPER, Gauge, Variable
 from ..nlp.workspace_costs import WORKSPACE_COSTS
 from .errors import ConfigError
+from .physics_config import PhysicsLimits, parse_physics, parse_physics_limits, split_constraints
 from .workspace_config import Constraints, parse_constraints, parse_workspace
 
 TOP_KEYS = (
@@ -61,6 +66,7 @@ TOP_KEYS = (
     "constraints",
     "jacobian",
     "length",
+    "physics",
 )
 #: Every cost a config may name: the neutral-pose ones, then those over a workspace.
 ALL_COSTS = tuple(COSTS) + tuple(WORKSPACE_COSTS)
@@ -98,6 +104,8 @@ class RunConfig:
     constraints: Constraints = Constraints()
     jacobian: str = "M"
     length: float | None = None
+    physics: Physics | None = None
+    physics_limits: PhysicsLimits = PhysicsLimits()
 
     def to_dict(self) -> dict:
         return {
@@ -117,7 +125,13 @@ class RunConfig:
             "constraints": self.constraints.to_config(),
             "jacobian": self.jacobian,
             "length": self.length,
-        }
+        } | self._physics_dict()
+
+    def _physics_dict(self) -> dict:
+        # only configs with physics carry the key, so the records of the others are unchanged
+        if self.physics is None:
+            return {}
+        return {"physics": self.physics.to_config(), "physics_constraints": self.physics_limits.to_config()}
 
 
 def _json_bound(value: float):
@@ -440,12 +454,15 @@ def _unusable_option(key: str, value) -> str | None:
 def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
     """The RunConfig fields workspace, constraints, jacobian, length, checked against the costs."""
     workspace = None if raw.get("workspace") is None else parse_workspace(raw["workspace"], reader.source)
-    constraints = parse_constraints(raw.get("constraints"), reader.source)
+    kinematic, physical = split_constraints(raw.get("constraints"))
+    constraints = parse_constraints(kinematic, reader.source)
+    physics = parse_physics(raw.get("physics"), reader.source)
+    physics_limits = parse_physics_limits(physical, physics, reader.source)
     if workspace is None:
         needing = next((i for i, cost in enumerate(costs) if cost in WORKSPACE_COSTS), None)
         if needing is not None:
             reader.fail(f"costs[{needing}]", f"{costs[needing]} is a cost over a workspace; add a workspace key")
-        if constraints.active():
+        if constraints.active() or physics_limits.active():
             reader.fail("constraints", "constraints are imposed on the workspace's poses; add a workspace key")
     jacobian = raw.get("jacobian", "M")
     if jacobian not in ("M", "J"):
@@ -455,7 +472,14 @@ def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
         reader.fail("length", f"expected a characteristic length > 0, got {length}")
     if jacobian == "J" and length is None:
         reader.fail("length", "missing; jacobian: J needs the characteristic length L (length > 0)")
-    return {"workspace": workspace, "constraints": constraints, "jacobian": jacobian, "length": length}
+    return {
+        "workspace": workspace,
+        "constraints": constraints,
+        "jacobian": jacobian,
+        "length": length,
+        "physics": physics,
+        "physics_limits": physics_limits,
+    }
 
 
 def parse_config(raw, source: str = "<config>", default_name: str = "run") -> RunConfig:

@@ -1,0 +1,159 @@
+"""The `physics` config key and the physical constraints: schema, validation, resolved form.
+
+YAML (SI units; lengths of the geometry stay in design units):
+  physics:
+    unit_m                  metres per design unit (> 0)
+    gravity_m_s2            along -z of the base frame (>= 0) [9.81]
+    payload                 {mass_kg > 0, com [x, y, z] in the platform frame, design units [0, 0, 0],
+                            inertia_kgm2: principal moments [Ixx, Iyy, Izz] about the com along the
+                            platform axes, or a symmetric 3x3 list; physically realisable}; the
+                            whole moving mass (platform plate included), the legs massless
+    wrenches                optional load cases [[fx, fy, fz, mx, my, mz], ...] (N, N m, base frame, at
+                            the platform centre), each added to the weight [none]
+    leg_stiffness_N_per_m   axial stiffness of one leg (> 0)
+  constraints:
+    leg_force_N             {max: F > 0}: |f_i| <= F for every leg, pose and load case (needs physics)
+    natural_frequency_hz    {min: f > 0}: the first natural frequency >= f at every pose (needs physics)
+Errors are ConfigError(file, dotted key, what is expected).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.physics import Physics
+from .errors import ConfigError
+from .workspace_config import _mapping, _number
+
+PHYSICS_KEYS = ("unit_m", "gravity_m_s2", "payload", "wrenches", "leg_stiffness_N_per_m")
+PAYLOAD_KEYS = ("mass_kg", "com", "inertia_kgm2")
+#: Keys of the `constraints` block that this module owns (the others: workspace_config.py).
+PHYSICS_CONSTRAINT_KEYS = ("leg_force_N", "natural_frequency_hz")
+#: Most load cases (each multiplies the force rows of the NLP).
+MAX_WRENCHES = 20
+#: Largest magnitude of any physical value: far larger ones overflow when squared.
+MAX_VALUE = 1e12
+
+
+@dataclass(frozen=True)
+class PhysicsLimits:
+    """Limits on the physical indices at every sampled pose (None: absent)."""
+
+    leg_force_max_N: float | None = None
+    natural_frequency_min_hz: float | None = None
+
+    def active(self) -> bool:
+        return self.leg_force_max_N is not None or self.natural_frequency_min_hz is not None
+
+    def to_config(self) -> dict:
+        config: dict = {}
+        if self.leg_force_max_N is not None:
+            config["leg_force_N"] = {"max": self.leg_force_max_N}
+        if self.natural_frequency_min_hz is not None:
+            config["natural_frequency_hz"] = {"min": self.natural_frequency_min_hz}
+        return config
+
+
+def _value(source, value, key, minimum=None, strict=False) -> float:
+    number = _number(source, value, key, minimum, strict)
+    if abs(number) > MAX_VALUE:
+        raise ConfigError(source, key, f"expected a number of magnitude at most {MAX_VALUE:g}, got {value!r}")
+    return number
+
+
+def _vector(source: str, raw, key: str, size: int, what: str) -> tuple[float, ...]:
+    if not isinstance(raw, list) or len(raw) != size:
+        raise ConfigError(source, key, f"expected {what}, got {raw!r}")
+    return tuple(_value(source, v, f"{key}[{i}]") for i, v in enumerate(raw))
+
+
+def _inertia(source: str, raw, key: str) -> tuple[tuple[float, ...], ...]:
+    expected = "expected principal moments [Ixx, Iyy, Izz] (kg m^2) or a symmetric 3x3 list"
+    if isinstance(raw, list) and len(raw) == 3 and all(not isinstance(v, list) for v in raw):
+        matrix = np.diag(_vector(source, raw, key, 3, expected))
+    elif isinstance(raw, list) and len(raw) == 3 and all(isinstance(row, list) for row in raw):
+        matrix = np.array([_vector(source, row, f"{key}[{i}]", 3, expected) for i, row in enumerate(raw)])
+        if not np.allclose(matrix, matrix.T, rtol=1e-12, atol=0.0):
+            raise ConfigError(source, key, f"expected a symmetric 3x3 inertia, got {raw!r}")
+    else:
+        raise ConfigError(source, key, f"{expected}, got {raw!r}")
+    moments = np.linalg.eigvalsh(matrix)
+    # a rigid body: principal moments > 0 and each at most the sum of the other two
+    if moments[0] <= 0 or moments[2] > (moments[0] + moments[1]) * (1 + 1e-12):
+        raise ConfigError(
+            source,
+            key,
+            f"expected a rigid body's inertia (principal moments > 0, each <= the sum of the other two), "
+            f"got moments {[float(f'{m:.6g}') for m in moments]}",
+        )
+    return tuple(tuple(float(v) for v in row) for row in matrix)
+
+
+def parse_physics(raw, source: str) -> Physics | None:
+    """Validate the `physics` mapping (None: absent) into a Physics; ConfigError on any problem."""
+    if raw is None:
+        return None
+    raw = _mapping(source, raw, "physics", PHYSICS_KEYS)
+    for name in ("unit_m", "payload", "leg_stiffness_N_per_m"):
+        if raw.get(name) is None:
+            raise ConfigError(source, f"physics.{name}", f"missing; expected {_EXPECTED[name]}")
+    unit = _value(source, raw["unit_m"], "physics.unit_m", 0.0, strict=True)
+    gravity = _value(source, raw.get("gravity_m_s2", 9.81), "physics.gravity_m_s2", 0.0)
+    payload = _mapping(source, raw["payload"], "physics.payload", PAYLOAD_KEYS)
+    for name in ("mass_kg", "inertia_kgm2"):
+        if payload.get(name) is None:
+            raise ConfigError(source, f"physics.payload.{name}", f"missing; expected {_EXPECTED[name]}")
+    mass = _value(source, payload["mass_kg"], "physics.payload.mass_kg", 0.0, strict=True)
+    com = (0.0, 0.0, 0.0)
+    if payload.get("com") is not None:
+        com = _vector(source, payload["com"], "physics.payload.com", 3, "[x, y, z] (design units)")
+    inertia = _inertia(source, payload["inertia_kgm2"], "physics.payload.inertia_kgm2")
+    wrenches_raw = raw.get("wrenches") or []
+    if not isinstance(wrenches_raw, list) or len(wrenches_raw) > MAX_WRENCHES:
+        raise ConfigError(
+            source, "physics.wrenches", f"expected a list of at most {MAX_WRENCHES} [fx, fy, fz, mx, my, mz]"
+        )
+    wrenches = tuple(
+        _vector(source, w, f"physics.wrenches[{i}]", 6, "[fx, fy, fz, mx, my, mz] (N, N m)")
+        for i, w in enumerate(wrenches_raw)
+    )
+    stiffness = _value(source, raw["leg_stiffness_N_per_m"], "physics.leg_stiffness_N_per_m", 0.0, strict=True)
+    return Physics(unit, gravity, mass, com, inertia, wrenches, stiffness)
+
+
+_EXPECTED = {
+    "unit_m": "metres per design unit (> 0)",
+    "payload": "{mass_kg, com, inertia_kgm2}",
+    "leg_stiffness_N_per_m": "the axial stiffness of one leg (N/m, > 0)",
+    "mass_kg": "the moving mass (kg, > 0)",
+    "inertia_kgm2": "principal moments [Ixx, Iyy, Izz] about the com (kg m^2)",
+}
+
+
+def split_constraints(raw) -> tuple[object, dict]:
+    """(the `constraints` mapping without the physical keys, the physical keys); non-mappings unchanged."""
+    if not isinstance(raw, dict):
+        return raw, {}
+    rest = {k: v for k, v in raw.items() if k not in PHYSICS_CONSTRAINT_KEYS}
+    return rest, {k: v for k, v in raw.items() if k in PHYSICS_CONSTRAINT_KEYS}
+
+
+def parse_physics_limits(raw: dict, physics: Physics | None, source: str) -> PhysicsLimits:
+    """Validate `constraints.leg_force_N` and `constraints.natural_frequency_hz`; ConfigError on any problem."""
+    values = {}
+    for name, bound, field in (
+        ("leg_force_N", "max", "leg_force_max_N"),
+        ("natural_frequency_hz", "min", "natural_frequency_min_hz"),
+    ):
+        if raw.get(name) is None:
+            continue
+        key = f"constraints.{name}"
+        if physics is None:
+            raise ConfigError(source, key, "needs a physics key (unit_m, payload, leg_stiffness_N_per_m)")
+        spec = _mapping(source, raw[name], key, (bound,))
+        if spec.get(bound) is None:
+            raise ConfigError(source, f"{key}.{bound}", "missing; expected a number > 0")
+        values[field] = _value(source, spec[bound], f"{key}.{bound}", 0.0, strict=True)
+    return PhysicsLimits(**values)
