@@ -102,7 +102,8 @@ def _physics_expressions(base, platform, pose, unit_m, gravity, mass, com, inert
         ca.horzcat(mass * ca.DM.eye(3), -mass * cross),
         ca.horzcat(mass * cross, rotational),
     )
-    return jacobian, load, forces, stiffness_matrix, mass_matrix
+    # dense outputs: numpy buffers of mapped evaluations hold every entry, structural zeros too
+    return tuple(ca.densify(e) for e in (jacobian, load, forces, stiffness_matrix, mass_matrix))
 
 
 def _symbols():
@@ -184,46 +185,82 @@ SINGULAR_RTOL = 1e-12
 
 
 def natural_frequencies(stiffness: np.ndarray, mass_matrix: np.ndarray) -> np.ndarray:
-    """sqrt(eig(K, M_rb)) / (2 pi) (6,) ascending, Hz; K symmetric PSD, M_rb symmetric PD."""
+    """sqrt(eig(K, M_rb)) / (2 pi), Hz, ascending; K (..., 6, 6) symmetric PSD, M_rb (..., 6, 6) symmetric PD."""
     # M_rb = L L^T (Cholesky) turns K v = lambda M_rb v into the symmetric L^-1 K L^-T
     lower = np.linalg.cholesky(mass_matrix)
-    reduced = np.linalg.solve(lower, np.linalg.solve(lower, stiffness).T)
-    eigenvalues = np.linalg.eigvalsh(0.5 * (reduced + reduced.T))
+    half = np.linalg.solve(lower, stiffness)
+    reduced = np.linalg.solve(lower, np.swapaxes(half, -1, -2))
+    eigenvalues = np.linalg.eigvalsh(0.5 * (reduced + np.swapaxes(reduced, -1, -2)))
     return np.sqrt(np.clip(eigenvalues, 0.0, None)) / (2.0 * math.pi)
 
 
-def translational_stiffness(stiffness: np.ndarray) -> np.ndarray:
-    """(3,) N/m: force over displacement along x, y, z under a force there alone, 1 / (K^-1)_ii."""
-    sigma = np.linalg.svd(stiffness, compute_uv=False)
-    if not np.all(np.isfinite(stiffness)) or sigma[-1] <= SINGULAR_RTOL**2 * sigma[0]:
-        return np.zeros(3)
-    return 1.0 / np.diag(np.linalg.inv(stiffness))[:3]
+def _regular(matrices: np.ndarray, rtol: float) -> np.ndarray:
+    """(N,) whether each of the stack (N, n, n) is finite with sigma_min > rtol sigma_max."""
+    finite = np.all(np.isfinite(matrices), axis=(1, 2))
+    regular = np.zeros(len(matrices), dtype=bool)
+    if finite.any():
+        sigma = np.linalg.svd(matrices[finite], compute_uv=False)
+        regular[finite] = sigma[:, -1] > rtol * sigma[:, 0]
+    return regular
+
+
+def indices_from_stacks(jacobians, weight_loads, mass_matrices, physics: Physics) -> dict[str, np.ndarray]:
+    """Leg forces (N, C, 6), K (N, 6, 6), frequencies (N, 6), translational stiffness (N, 3) from
+    J_SI (N, 6, 6), the weight's load (N, 6) and M_rb (N, 6, 6) at N poses. Where J_SI is singular:
+    forces inf and stiffness 0; where K or M_rb is not finite: frequencies nan."""
+    jacobians, weight_loads = np.asarray(jacobians), np.asarray(weight_loads)
+    count = len(jacobians)
+    loads = weight_loads[:, None, :] + physics.load_cases[None, :, :]
+    forces = np.full(loads.shape, math.inf)
+    regular = _regular(jacobians, SINGULAR_RTOL)
+    if regular.any():
+        transposed = np.swapaxes(jacobians[regular], 1, 2)
+        forces[regular] = np.swapaxes(np.linalg.solve(transposed, -np.swapaxes(loads[regular], 1, 2)), 1, 2)
+    stiffness = physics.leg_stiffness_N_per_m * np.swapaxes(jacobians, 1, 2) @ jacobians
+    frequencies = np.full((count, 6), math.nan)
+    usable = np.all(np.isfinite(stiffness), axis=(1, 2)) & np.all(np.isfinite(mass_matrices), axis=(1, 2))
+    if usable.any():
+        frequencies[usable] = natural_frequencies(stiffness[usable], np.asarray(mass_matrices)[usable])
+    translational = np.zeros((count, 3))
+    if regular.any():
+        compliance = np.linalg.inv(stiffness[regular])
+        translational[regular] = 1.0 / np.diagonal(compliance, axis1=1, axis2=2)[:, :3]
+    return {
+        "leg_forces": forces,
+        "stiffness": stiffness,
+        "frequencies": frequencies,
+        "translational_stiffness": translational,
+    }
+
+
+def _pose_physics(outputs: dict, physics: Physics, row: int = 0) -> PosePhysics:
+    jacobian, load, mass_matrix = (np.asarray(outputs[n])[row : row + 1] for n in ("J_SI", "load", "M_rb"))
+    stacks = indices_from_stacks(jacobian, load.reshape(1, 6), mass_matrix, physics)
+    return PosePhysics(
+        jacobian[0],
+        stacks["leg_forces"][0],
+        stacks["stiffness"][0],
+        mass_matrix[0],
+        stacks["frequencies"][0],
+        stacks["translational_stiffness"][0],
+    )
 
 
 def evaluate_physics(base: np.ndarray, platform: np.ndarray, pose, physics: Physics) -> PosePhysics:
     """Indices at an absolute pose (6,) (design units, radians) of a 6-6 architecture:
     base (6, 3), platform (6, 3) in design units."""
-    function = general_physics()
-    parameters = physics.parameters()
-    common = {"base": base, "platform": platform, "pose": np.asarray(pose, dtype=float)} | parameters
-    first = function(**common, wrench=np.zeros(6))
-    jacobian = np.array(first["J_SI"])
-    loads = np.array([np.array(function(**common, wrench=w)["load"]).ravel() for w in physics.load_cases])
-    sigma = np.linalg.svd(jacobian, compute_uv=False)
-    if np.all(np.isfinite(jacobian)) and sigma[-1] > SINGULAR_RTOL * sigma[0]:
-        forces = np.linalg.solve(jacobian.T, -loads.T).T
-    else:
-        forces = np.full(loads.shape, math.inf)
-    stiffness = np.array(first["K"])
-    mass_matrix = np.array(first["M_rb"])
-    try:
-        frequencies = natural_frequencies(stiffness, mass_matrix)
-    except (np.linalg.LinAlgError, ValueError):
-        frequencies = np.full(6, math.nan)
-    return PosePhysics(jacobian, forces, stiffness, mass_matrix, frequencies, translational_stiffness(stiffness))
+    out = general_physics()(
+        base=base, platform=platform, pose=np.asarray(pose, dtype=float), wrench=np.zeros(6), **physics.parameters()
+    )
+    return _pose_physics({name: np.array(value)[None] for name, value in out.items()}, physics)
 
 
 def evaluate_design_physics(design, pose, physics: Physics) -> PosePhysics:
     """`evaluate_physics` for a semi-regular design (5,) at an absolute pose (6,)."""
-    base, platform = semi_regular_joints(ca.DM(np.asarray(design, dtype=float)))
-    return evaluate_physics(np.array(base), np.array(platform), pose, physics)
+    out = semi_regular_physics()(
+        design=np.asarray(design, dtype=float),
+        pose=np.asarray(pose, dtype=float),
+        wrench=np.zeros(6),
+        **physics.parameters(),
+    )
+    return _pose_physics({name: np.array(value)[None] for name, value in out.items()}, physics)

@@ -122,3 +122,33 @@ def test_singular_pose_reports_infinite_forces_not_a_crash():
     assert np.all(np.isinf(result.leg_forces_N))
     assert np.all(result.translational_stiffness_N_per_m == 0)
     assert np.isfinite(evaluate_design_physics(design, [0, 0, 1, 0, 0, 0], Physics()).leg_forces_N).all()
+
+
+def test_over_poses_matches_the_reference_and_names_the_worst(rng):
+    from stewart_opt.model.workspace_physics import physics_over_poses
+
+    design = np.array([2.3, 0.6, 1.1, 0.4, 1.3])
+    physics = Physics(
+        unit_m=0.2,
+        mass_kg=7.0,
+        com=(0.05, -0.02, 0.3),
+        inertia_kgm2=tuple(map(tuple, _random_inertia(rng))),
+        wrenches=((5.0, 0.0, 0.0, 0.0, 0.0, 1.0), (0.0, -8.0, 3.0, 0.5, 0.0, 0.0)),
+        leg_stiffness_N_per_m=2e7,
+    )
+    offsets = np.column_stack([rng.uniform(-0.2, 0.2, (30, 3)), np.radians(rng.uniform(-10, 10, (30, 3)))])
+    result = physics_over_poses(design, offsets, physics)
+    base, platform = reference.joints(design)
+    largest, first = [], []
+    for row, offset in enumerate(offsets):
+        forces, stiffness, _, frequencies = _reference(base, platform, offset + [0, 0, design[4], 0, 0, 0], physics)
+        _close(result.leg_forces_N[row], forces)
+        _close(result.frequencies_hz[row], frequencies)
+        _close(result.translational_stiffness_N_per_m[row], 1.0 / np.diag(np.linalg.inv(stiffness))[:3])
+        largest.append(np.abs(forces).max())
+        first.append(frequencies[0])
+    worst = result.worst_leg_force()
+    assert worst["value_N"] == pytest.approx(max(largest), rel=1e-9)
+    row = int(np.argmax(largest))
+    assert worst["offset"]["x"] == pytest.approx(offsets[row, 0])
+    assert result.lowest_first_frequency()["value_hz"] == pytest.approx(min(first), rel=1e-9)
