@@ -8,17 +8,26 @@ import numpy as np
 
 from ..model.design import DESIGN_NAMES, hexagon_radius, parse_design
 from ..model.indices import evaluate_design
+from ..model.physics import evaluate_design_physics, evaluate_physics
 from ..model.pose import POSE_NAMES
-from ..model.workspace import offset_record, sample_offsets, verify_offsets
+from ..model.workspace import absolute_pose, offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import (
     architecture_indices,
     architecture_points,
     evaluate_architecture_over_poses,
     evaluate_over_poses,
 )
-from ..study.architecture_file import load_architecture, load_workspace_file, parse_length, parse_pose
+from ..model.workspace_physics import physics_over_poses
+from ..study.architecture_file import (
+    load_architecture,
+    load_physics_file,
+    load_workspace_file,
+    parse_length,
+    parse_pose,
+)
 from ..study.errors import ConfigError
 from .common import EXIT_OK
+from .physics_output import offset_lines, physics_lines, pose_lines, workspace_physics_lines, workspace_physics_record
 
 
 def _number(value) -> str:
@@ -50,13 +59,28 @@ def _design_line(design: dict) -> str:
     return "design: " + ", ".join(f"{n}={design[n]:g}" for n in DESIGN_NAMES)
 
 
+def _physics(args):
+    """The Physics of --config, or None."""
+    return None if args.config is None else load_physics_file(args.config)
+
+
+def _design_pose(args, zp: float):
+    """The absolute pose (6,) from --pose, or from --offset about the neutral pose; None: neither."""
+    if args.offset is not None:
+        if args.pose is not None:
+            raise ConfigError("--offset", "", "give either --pose (absolute) or --offset (about the neutral pose)")
+        return parse_pose(args.offset, "--offset") + np.array([0.0, 0.0, zp, 0.0, 0.0, 0.0])
+    return None if args.pose is None else parse_pose(args.pose)
+
+
 def _evaluate_design(args) -> int:
     try:
         design = parse_design(args.design)
     except ValueError as error:
         raise ConfigError("--design", "", str(error)) from None
     length = parse_length(args.length)
-    pose = None if args.pose is None else parse_pose(args.pose)
+    pose = _design_pose(args, design["zp"])
+    physics = _physics(args)
     try:
         indices = evaluate_design(design, pose=pose, length=length)
     except ValueError as error:
@@ -65,25 +89,34 @@ def _evaluate_design(args) -> int:
     shown_pose = np.array([0, 0, vector[4], 0, 0, 0]) if pose is None else pose
     legs = evaluate_over_poses(vector, [shown_pose - [0, 0, vector[4], 0, 0, 0]]).leg_lengths[0]
     length_note = "L = platform circumradius" if length is None else f"L = {length:g}"
+    at_pose = None if physics is None else evaluate_design_physics(vector, shown_pose, physics)
     if args.json:
         record = {"design": design, "pose": offset_record(shown_pose), "length": length} | indices.to_json()
+        record["offset"] = offset_record(shown_pose - [0, 0, vector[4], 0, 0, 0])
         record["leg_lengths"] = [float(v) for v in legs]
+        if at_pose is not None:
+            record |= at_pose.to_json()
         print(json.dumps(record, indent=1))
     else:
         lines = [_design_line(design)]
         if pose is not None:
-            lines.append(_pose_line(pose))
+            lines += pose_lines(pose, vector[4])
         lines += _indices_lines(indices, length_note)
         lines.append("leg lengths    " + " ".join(f"{v:.6g}" for v in legs))
+        if at_pose is not None:
+            lines += physics_lines(at_pose)
         print("\n".join(lines))
     return EXIT_OK
 
 
 def _evaluate_architecture(args) -> int:
     architecture = load_architecture(args.architecture)
+    if args.offset is not None:
+        raise ConfigError("--offset", "", "works with --design only (an architecture file has no neutral pose)")
     if args.pose is None:
         raise ConfigError("--pose", "", "missing; --architecture needs the absolute pose x=..,y=..,z=..,roll=..,...")
     pose = parse_pose(args.pose)
+    physics = _physics(args)
     length = parse_length(args.length)
     radius = float(np.max(np.linalg.norm(architecture.platform[:, :2], axis=1)))
     length_note = "L = platform radius" if length is None else f"L = {length:g}"
@@ -100,6 +133,7 @@ def _evaluate_architecture(args) -> int:
         "platform_angle_deg": [float(v) for v in over.platform_angle_deg[0]],
         "leg_clearance": float(over.clearance[0]),
     }
+    at_pose = None if physics is None else evaluate_physics(architecture.base, architecture.platform, pose, physics)
     if args.json:
         record = {
             "architecture": architecture.source,
@@ -107,7 +141,8 @@ def _evaluate_architecture(args) -> int:
             "pose": offset_record(pose),
             "length": length,
         }
-        print(json.dumps(record | indices.to_json() | extra, indent=1))
+        physical = {} if at_pose is None else at_pose.to_json()
+        print(json.dumps(record | indices.to_json() | extra | physical, indent=1))
         return EXIT_OK
     lines = [f"architecture: {architecture.source}", _pose_line(pose)] + _indices_lines(indices, length_note)
     lines += [
@@ -116,18 +151,19 @@ def _evaluate_architecture(args) -> int:
         "               platform " + " ".join(f"{v:.3g}" for v in extra["platform_angle_deg"]) + " deg",
         f"leg clearance  {extra['leg_clearance']:.6g}",
     ]
+    if at_pose is not None:
+        lines += physics_lines(at_pose)
     print("\n".join(lines))
     return EXIT_OK
 
 
 def _workspace_table(design: dict, samples, together, length) -> str:
     """samples: WorkspaceIndices over the samples; together: over the samples and the verify grid."""
-    worst = ", ".join(f"{k}={v:g}" for k, v in offset_record(together.worst_pose).items())
     lines = [
         _design_line(design),
         f"poses: {len(samples.offsets)} samples + verify grid = {len(together.offsets)}; values over all of them",
         f"worst cond(M)       {_number(together.worst_cond_M)}   (over the samples: {_number(samples.worst_cond_M)})",
-        f"  at offset         {worst}  (length, degrees)",
+        *offset_lines(together.worst_pose, design["zp"], "  at "),
         f"mean cond(M)        {_number(together.mean_cond_M)}",
         f"conditioning index  {_number(together.conditioning_index)}   (mean of 1/cond(M))",
         f"worst min sigma(M)  {_number(together.worst_min_sigma_M)}",
@@ -147,13 +183,15 @@ def _workspace_table(design: dict, samples, together, length) -> str:
 
 
 def _evaluate_workspace(args) -> int:
-    if args.pose is not None:
-        raise ConfigError("--pose", "", "not used with --workspace (the poses come from the workspace)")
+    if args.pose is not None or args.offset is not None:
+        option = "--pose" if args.pose is not None else "--offset"
+        raise ConfigError(option, "", "not used with --workspace (the poses come from the workspace)")
     try:
         design = parse_design(args.design)
     except ValueError as error:
         raise ConfigError("--design", "", str(error)) from None
     spec = load_workspace_file(args.workspace)
+    physics = _physics(args) or spec.physics
     length = parse_length(args.length) if args.length is not None else spec.length
     vector = [design[n] for n in DESIGN_NAMES]
     if hexagon_radius(vector[2], vector[3]) == 0.0:
@@ -165,6 +203,7 @@ def _evaluate_workspace(args) -> int:
         together = evaluate_over_poses(vector, everything, spec.three_points, length)
     except ValueError as error:
         raise ConfigError("--design", "", str(error)) from None
+    physical = None if physics is None else physics_over_poses(vector, everything, physics)
     if args.json:
         record = {
             "design": design,
@@ -173,9 +212,16 @@ def _evaluate_workspace(args) -> int:
             "samples": over_samples.to_json(),
             "all": together.to_json(),
         }
+        record["all"]["worst_pose_absolute"] = offset_record(absolute_pose(vector[4], together.worst_pose))
+        record["samples"]["worst_pose_absolute"] = offset_record(absolute_pose(vector[4], over_samples.worst_pose))
+        if physical is not None:
+            record["physics"] = workspace_physics_record(physical, vector[4])
         print(json.dumps(record, indent=1))
     else:
-        print(_workspace_table(design, over_samples, together, length))
+        lines = [_workspace_table(design, over_samples, together, length)]
+        if physical is not None:
+            lines += workspace_physics_lines(physical, vector[4])
+        print("\n".join(lines))
     return EXIT_OK
 
 
@@ -203,7 +249,18 @@ def add_parser(commands) -> None:
         help="absolute pose x=..,y=..,z=..,roll=..,pitch=..,yaw=.. (length, degrees; omitted: 0) "
         "[the neutral pose for --design]",
     )
+    evaluate.add_argument(
+        "--offset",
+        help="pose about the neutral pose [0, 0, zp, 0, 0, 0], as the workspace and every reported worst_pose "
+        "use: x=..,y=..,z=..,roll=..,pitch=..,yaw=.. (length, degrees; omitted: 0); --design only",
+    )
     evaluate.add_argument("--length", help="characteristic length L of J [platform radius]")
+    evaluate.add_argument(
+        "--config",
+        metavar="CONFIG",
+        help="YAML with a physics key: leg forces, stiffness and natural frequencies at the pose "
+        "(with --workspace: over it; default there the workspace file's own physics)",
+    )
     evaluate.add_argument(
         "--workspace", metavar="CONFIG", help="YAML with a workspace key: indices of --design over it"
     )

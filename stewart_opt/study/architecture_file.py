@@ -19,10 +19,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..model.physics import Physics
 from ..model.pose import POSE_NAMES
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
-from .config import parse_config
+from .config import _Loader, parse_config
 from .errors import ConfigError
 
 ARCHITECTURE_KEYS = ("base", "platform", "three_points")
@@ -48,7 +49,8 @@ def read_yaml(path: str | Path):
     except OSError as error:
         raise ConfigError(source, "", f"cannot read the file ({error.strerror})") from None
     try:
-        return yaml.safe_load(text)
+        # the run config's loader: YAML 1.2 numbers (2.0e7 is a number), duplicate keys are errors
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -106,22 +108,25 @@ def load_architecture(path: str | Path) -> Architecture:
     return Architecture(base, platform, three_points, source)
 
 
-def parse_pose(text: str) -> np.ndarray:
-    """'x=..,y=..,z=..,roll=..,pitch=..,yaw=..' (length, degrees; omitted: 0) -> pose (6,) in radians."""
+def parse_pose(text: str, option: str = "--pose") -> np.ndarray:
+    """'x=..,y=..,z=..,roll=..,pitch=..,yaw=..' (length, degrees; omitted: 0) -> pose (6,) in radians.
+
+    `option` names the argument in errors (--pose for an absolute pose, --offset for one about
+    the neutral pose: the same form)."""
     values = dict.fromkeys(POSE_NAMES, 0.0)
     for item in filter(None, (part.strip() for part in text.split(","))):
         name, sep, value = item.partition("=")
         name = name.strip()
         if not sep:
-            raise ConfigError("--pose", "", f"item '{item}' is not of the form name=value")
+            raise ConfigError(option, "", f"item '{item}' is not of the form name=value")
         if name not in POSE_NAMES:
-            raise ConfigError("--pose", "", f"unknown pose coordinate '{name}'; expected {', '.join(POSE_NAMES)}")
+            raise ConfigError(option, "", f"unknown pose coordinate '{name}'; expected {', '.join(POSE_NAMES)}")
         try:
             number = float(value)
         except ValueError:
-            raise ConfigError("--pose", "", f"'{name}' must be a number, got '{value.strip()}'") from None
+            raise ConfigError(option, "", f"'{name}' must be a number, got '{value.strip()}'") from None
         if not math.isfinite(number):
-            raise ConfigError("--pose", "", f"'{name}' must be finite, got {value.strip()}")
+            raise ConfigError(option, "", f"'{name}' must be finite, got {value.strip()}")
         values[name] = number
     pose = np.array([values[name] for name in POSE_NAMES])
     pose[3:] = np.radians(pose[3:])
@@ -148,6 +153,7 @@ class WorkspaceFile:
     workspace: Workspace
     three_points: ThreePoints
     length: float | None
+    physics: Physics | None = None
 
 
 def load_workspace_file(path: str | Path) -> WorkspaceFile:
@@ -161,8 +167,26 @@ def load_workspace_file(path: str | Path) -> WorkspaceFile:
         raise ConfigError(source, "top level", "expected a mapping with a workspace key")
     if raw.get("workspace") is None:
         raise ConfigError(source, "workspace", "missing; expected {translation, rotation_deg, samples, verify}")
+    config = _as_run_config(raw, path)
+    return WorkspaceFile(config.workspace, config.three_points, config.length, config.physics)
+
+
+def _as_run_config(raw: dict, path: str | Path):
     document = dict(raw)
     if "initial_guesses" not in document and "random_starts" not in document:
-        document["random_starts"] = {"count": 1}  # a workspace-only file: a start only to satisfy the schema
-    config = parse_config(document, source, default_name=Path(path).stem)
-    return WorkspaceFile(config.workspace, config.three_points, config.length)
+        document["random_starts"] = {"count": 1}  # a file of some keys only: a start only to satisfy the schema
+    return parse_config(document, str(path), default_name=Path(path).stem)
+
+
+def load_physics_file(path: str | Path) -> Physics:
+    """The physics block of a run config (or of a file with only physics [and other run-config keys]).
+
+    Validated by the run config's own schema; ConfigError if it has no physics key.
+    """
+    source = str(path)
+    raw = read_yaml(path)
+    if not isinstance(raw, dict):
+        raise ConfigError(source, "top level", "expected a mapping with a physics key")
+    if raw.get("physics") is None:
+        raise ConfigError(source, "physics", "missing; expected {unit_m, payload, leg_stiffness_N_per_m, ...}")
+    return _as_run_config(raw, path).physics
