@@ -26,6 +26,7 @@ from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import WorkspaceIndices, evaluate_over_poses
 from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
+from .physics_constraints import PhysicalLimits
 from .pose_constraints import PoseLimits, violations
 from .problem import Gauge, Variable
 from .solve import EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number
@@ -172,7 +173,7 @@ class WorkspaceSolver:
             variables=config.variables,
             three_points=config.three_points,
             gauge=config.gauge,
-            constraints=getattr(config, "constraints", None),
+            constraints=PoseLimits.of(getattr(config, "constraints", None), PhysicalLimits.of_config(config)),
             jacobian=getattr(config, "jacobian", "M"),
             length=getattr(config, "length", None),
             ipopt_options=config.ipopt,
@@ -194,7 +195,7 @@ class WorkspaceSolver:
         if constraint_poses:
             constraint_set = self.samples
             if constraint_poses < len(self.samples):
-                per_pose = violations(self.limits, self._indices(design, self.samples))[1]
+                per_pose = violations(self.limits, self._indices(design, self.samples), design=design)[1]
                 constraint_set = self._worst_rows(self.samples, np.nan_to_num(per_pose, nan=np.inf), constraint_poses)
         return cost_set.copy(), constraint_set.copy()
 
@@ -346,7 +347,7 @@ class WorkspaceSolver:
             cost_excess = self._excess(design, pool, nlp_value)
         if limits.per_pose:
             reference = self._indices(design, constraint_set)
-            constraint_excess = violations(limits, self._indices(design, pool), reference)[1]
+            constraint_excess = violations(limits, self._indices(design, pool), reference, design=design)[1]
         outside_cost = np.array([not _contains(cost_set, row) for row in pool], dtype=bool)
         outside_constraint = np.array([not _contains(constraint_set, row) for row in pool], dtype=bool)
         worse = (cost_excess is not None and np.any(outside_cost & (cost_excess > EXCHANGE_RTOL))) or (
@@ -408,7 +409,7 @@ class WorkspaceSolver:
         verified_values = self._cost_values(design, everything)
         verified = cost.value(*verified_values)
         indices = self._indices(design, everything)
-        design_violation, pose_violation = violations(limits, indices)
+        design_violation, pose_violation = violations(limits, indices, design=design)
         violation = max(0.0, design_violation, float(np.max(pose_violation)))
         if cost.worst_case:
             per_pose = cost.pose_value(*verified_values)

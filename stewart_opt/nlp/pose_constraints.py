@@ -24,6 +24,7 @@ import numpy as np
 from ..model.geometry import semi_regular_joints
 from ..model.kinematics import platform_joints_in_base
 from ..model.pose import split_pose
+from .physics_constraints import physical_rows, physical_violations
 
 LEG_PAIRS: tuple[tuple[int, int], ...] = tuple((i, j) for i in range(6) for j in range(i + 1, 6))
 #: Smallest squared leg length the stroke variables admit (keeps the ratio defined).
@@ -39,14 +40,17 @@ class PoseLimits:
     joint_angle_deg: tuple[float | None, float | None] | None = None
     base_radius_max: float | None = None
     leg_clearance: float | None = None
+    #: the physics and its leg-force and frequency limits (physics_constraints.PhysicalLimits), or None
+    physical: object = None
 
     @classmethod
-    def of(cls, constraints) -> PoseLimits:
-        """From any object with these attribute names (the config's Constraints), or None."""
+    def of(cls, constraints, physical=None) -> PoseLimits:
+        """From any object with these attribute names (the config's Constraints), or None;
+        `physical` a PhysicalLimits (physics_constraints.py) or None."""
         if constraints is None:
-            return cls()
+            return cls(physical=physical)
         names = ("stroke_ratio", "leg_length", "joint_angle_deg", "base_radius_max", "leg_clearance")
-        return cls(**{name: getattr(constraints, name, None) for name in names})
+        return cls(**{name: getattr(constraints, name, None) for name in names}, physical=physical)
 
     @property
     def base_angle(self) -> float | None:
@@ -59,9 +63,11 @@ class PoseLimits:
     @property
     def per_pose(self) -> bool:
         """Whether any constraint needs rows at the poses (base radius does not)."""
-        return any(
-            v is not None for v in (self.stroke_ratio, self.leg_length, self.base_angle, self.platform_angle)
-        ) or bool(self.leg_clearance)
+        return (
+            any(v is not None for v in (self.stroke_ratio, self.leg_length, self.base_angle, self.platform_angle))
+            or bool(self.leg_clearance)
+            or (self.physical is not None and self.physical.per_pose)
+        )
 
     def active(self) -> bool:
         return self.per_pose or self.base_radius_max is not None
@@ -163,6 +169,18 @@ def constraint_rows(limits: PoseLimits, design, offsets, scale: float) -> Constr
                 rows(ca.vertcat(c - gap - base[j, :] @ w, c - gap - joints[j, :] @ w), 0.0, np.inf)
                 rows(w.T @ w, -np.inf, 1.0)
         starts.append(_clearance_start)
+    if limits.physical is not None and limits.physical.per_pose and count:
+        # leg forces and the first natural frequency (physics_constraints.py)
+        slack, physical_g, low, high, slack_low, slack_high, start = physical_rows(
+            limits.physical, design, offsets, scale
+        )
+        slacks.append(slack)
+        slack_lower.append(slack_low)
+        slack_upper.append(slack_high)
+        g.append(physical_g)
+        lbg.append(low)
+        ubg.append(high)
+        starts.append(start)
 
     def initial(design_value, offset_values):
         values = []
@@ -215,15 +233,16 @@ def _clearance_start(design, offsets):
     return _cat(values)
 
 
-def violations(limits: PoseLimits, indices, reference=None) -> tuple[float, np.ndarray]:
+def violations(limits: PoseLimits, indices, reference=None, design=None) -> tuple[float, np.ndarray]:
     """(design violation, per-pose violation (N,)) of the limits on WorkspaceIndices `indices`.
 
     Violations are relative (stroke ratio / rho - 1, (Lmin - l) / Lmin, (d - clearance) / d,
     radius / Rmax - 1) or the cosine gap for angles (cos limit - cos angle); <= 0 where feasible.
     The stroke ratio of a pose is measured against the leg ranges of `reference` (indices of the
     set the ranges come from; default `indices` itself): the pose violates it if it stretches
-    a leg's range beyond rho.
+    a leg's range beyond rho. Leg-force and frequency limits need the `design` (5,) too.
     """
+    design_values = design
     count = len(indices.leg_lengths)
     per_pose = np.full(count, -np.inf)
     design = -np.inf
@@ -249,11 +268,15 @@ def violations(limits: PoseLimits, indices, reference=None) -> tuple[float, np.n
         per_pose = np.maximum(per_pose, np.max(np.nan_to_num(stretch, nan=np.inf), axis=1) - 1.0)
     if limits.leg_clearance:
         per_pose = np.maximum(per_pose, (limits.leg_clearance - indices.clearance) / limits.leg_clearance)
+    if limits.physical is not None and limits.physical.per_pose:
+        if design_values is None:
+            raise ValueError("leg-force and frequency limits are verified with the design: pass design=")
+        per_pose = np.maximum(per_pose, physical_violations(limits.physical, design_values, indices.offsets))
     return float(design), per_pose
 
 
-def total_violation(limits: PoseLimits, indices) -> float:
+def total_violation(limits: PoseLimits, indices, design_values=None) -> float:
     """Largest violation of the limits over all poses of `indices` (0 when feasible)."""
-    design, per_pose = violations(limits, indices)
+    design, per_pose = violations(limits, indices, design=design_values)
     worst = max(design, float(np.max(per_pose)) if per_pose.size else -np.inf)
     return max(0.0, worst)
