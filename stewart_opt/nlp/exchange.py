@@ -238,6 +238,8 @@ class WorkspaceSolver:
         return evaluate_over_poses(design, offsets, self.three_points, self.length)
 
     def _cost_values(self, design, offsets) -> tuple[np.ndarray, np.ndarray]:
+        if self.cost.pose_values is not None:  # a cost on the physical indices
+            return self.cost.pose_values(design, offsets, self.limits.physical.physics)
         return pose_values(design, offsets, self.three_points, self.jacobian, self.length)
 
     def solve(self, start_design, start_name: str = "start") -> WorkspaceSolveResult:

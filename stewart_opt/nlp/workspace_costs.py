@@ -54,6 +54,12 @@ class WorkspaceCost:
     #: cost, for a cost written directly on the singular values (singular_vectors.py); None for
     #: the slack formulations
     direct: Callable[[ca.SX, ca.SX], ca.SX] | None = None
+    #: (physics, design, offset, scale) -> one pose's blocks, for a cost on the physical indices
+    #: (physics_costs.py); None: the blocks of X = M^T M (or J^T J)
+    pose_blocks: Callable | None = None
+    #: (design, offsets, physics) -> the two per-pose arrays that `value` and `pose_value` take,
+    #: for a cost on the physical indices; None: (cond, sigma_min) by SVD
+    pose_values: Callable | None = None
 
     def better(self, a: float, b: float) -> bool:
         """Whether cost value a is strictly better than b."""
@@ -252,3 +258,10 @@ def lookup_cost(name: str):
     if name in WORKSPACE_COST_FORMS:
         return WORKSPACE_COST_FORMS[name]
     return get_cost(name)
+
+
+# Costs on the physical indices (leg forces, natural frequencies) register under their YAML names.
+from .physics_costs import PHYSICAL_COST_FORMS  # noqa: E402
+
+WORKSPACE_COST_FORMS.update(PHYSICAL_COST_FORMS)
+WORKSPACE_COSTS.update({name: "min" if c.sense == "minimise" else "max" for name, c in PHYSICAL_COST_FORMS.items()})

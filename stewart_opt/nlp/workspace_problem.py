@@ -215,13 +215,23 @@ def build_workspace_problem(
     p = ca.vertcat(p_design, p_gauge, p_offsets)
     scaled_fixed = _scaled(offsets[:fixed_poses], scale)
     matrix = _pose_matrix(three_points, jacobian, scaled_length)
-    if cost.direct is None:
-        pose_blocks = [
-            _pose_blocks(matrix, design, ca.DM(o), three_points, jacobian, symmetric_offset(o)) for o in scaled_fixed
-        ] + [
-            _pose_blocks(matrix, design, slot_symbols[:, k], three_points, jacobian, False)
-            for k in range(slot_symbols.shape[1])
+    if cost.pose_blocks is not None:
+        # a cost on the physical indices (physics_costs.py): its own blocks per pose
+        if limits.physical is None:
+            raise ValueError(f"{cost.name} needs physics (constraints=PoseLimits(physical=PhysicalLimits(...)))")
+        physics = limits.physical.physics
+        pose_blocks = [cost.pose_blocks(physics, design, ca.DM(o), scale) for o in scaled_fixed] + [
+            cost.pose_blocks(physics, design, slot_symbols[:, k], scale) for k in range(slot_symbols.shape[1])
         ]
+    if cost.direct is None:
+        if cost.pose_blocks is None:
+            pose_blocks = [
+                _pose_blocks(matrix, design, ca.DM(o), three_points, jacobian, symmetric_offset(o))
+                for o in scaled_fixed
+            ] + [
+                _pose_blocks(matrix, design, slot_symbols[:, k], three_points, jacobian, False)
+                for k in range(slot_symbols.shape[1])
+            ]
         formulation = cost.formulate(pose_blocks)
         cost_slack, cost_lower, cost_upper = formulation.slack, formulation.slack_lower, formulation.slack_upper
         cost_lbg, cost_ubg, cost_initial = formulation.lbg, formulation.ubg, formulation.initial_slack

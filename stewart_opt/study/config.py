@@ -47,6 +47,7 @@ from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
 from ..nlp.costs import COSTS
 from ..nlp.ipopt_options import rejected_option
+from ..nlp.physics_costs import PHYSICAL_COST_FORMS
 from ..nlp.problem import DEFAULT_UPPER, Gauge, Variable
 from ..nlp.workspace_costs import WORKSPACE_COSTS
 from .errors import ConfigError
@@ -470,6 +471,9 @@ def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
     length = None if raw.get("length") is None else reader.number(raw["length"], "length")
     if length is not None and length <= 0:
         reader.fail("length", f"expected a characteristic length > 0, got {length}")
+    physical_cost = next((i for i, cost in enumerate(costs) if cost in PHYSICAL_COST_FORMS), None)
+    if physical_cost is not None and physics is None:
+        reader.fail(f"costs[{physical_cost}]", f"{costs[physical_cost]} is a physical cost; add a physics key")
     if jacobian == "J" and length is None:
         reader.fail("length", "missing; jacobian: J needs the characteristic length L (length > 0)")
     return {

@@ -1,0 +1,121 @@
+"""Workspace costs on the physical indices: the worst leg force and the lowest first natural frequency.
+
+Registered in workspace_costs.WORKSPACE_COST_FORMS under their YAML names. Their per-pose
+blocks come from the physics (physics_constraints.pose_physics), not from M or J:
+- worst_leg_force: min t over the poses k and load cases c, t = exp(s), with force slacks
+  f_kc (N) and rows J_k^T f_kc + load_kc = 0, -t <= f_kc <= t (the epigraph of max |f_i|);
+- lowest_natural_frequency: max lambda = exp(s) ((rad/s)^2) with
+  T^-1 (K_k - lambda M_rb) T^-1 / k >= 0 at every pose (slack Cholesky factors), so that
+  lambda is the least first eigenvalue of (K, M_rb) over the poses; f = sqrt(lambda) / (2 pi).
+The log variable s keeps the objective of order one whatever the units (N or (rad/s)^2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from ..model.workspace_physics import physics_over_poses
+from .costs import SymbolicBlock
+from .physics_constraints import _psd_start, pose_physics
+from .workspace_costs import _MARGIN, WorkspaceCost, _Collector, _exp_or_inf
+
+
+def force_blocks(physics, design, offset, scale):
+    """Per pose [J_SI^T (6, 6), loads (6, C)] as SymbolicBlocks (real)."""
+    jacobian, loads, _, _ = pose_physics(physics, design, offset, scale)
+    return [SymbolicBlock(jacobian.T, None, 1), SymbolicBlock(loads, None, 1)]
+
+
+def frequency_blocks(physics, design, offset, scale):
+    """Per pose [T^-1 K T^-1 / k, T^-1 M_rb T^-1 / k] (6, 6) as SymbolicBlocks (real)."""
+    jacobian, _, mass_matrix, inverse_t = pose_physics(physics, design, offset, scale)
+    k = physics.leg_stiffness_N_per_m
+    stiffness = inverse_t @ (jacobian.T @ jacobian) @ inverse_t
+    return [SymbolicBlock(stiffness, None, 1), SymbolicBlock(inverse_t @ mass_matrix @ inverse_t / k, None, 1)]
+
+
+def _formulate_worst_force(pose_blocks):
+    collector = _Collector()
+    s = ca.SX.sym("log_force")
+    collector.variable(s, -np.inf, np.inf)
+    forces = []
+    for k, (transposed, loads) in enumerate(pose_blocks):
+        f = ca.SX.sym(f"force{k}", *loads.re.shape)
+        collector.variable(ca.vec(f), -np.inf, np.inf)
+        forces.append(f)
+        residual = ca.vec(transposed.re @ f + loads.re)
+        collector.g += [residual, ca.vec(f) - ca.exp(s), ca.vec(f) + ca.exp(s)]
+        n = residual.numel()
+        collector.lbg += [np.zeros(n), np.full(n, -np.inf), np.zeros(n)]
+        collector.ubg += [np.zeros(n), np.zeros(n), np.full(n, np.inf)]
+
+    def initial(numeric):
+        values = [np.linalg.solve(transposed, -loads) for transposed, loads in numeric]
+        largest = max(float(np.abs(v).max()) for v in values)
+        return np.concatenate([[math.log((1 + _MARGIN) * max(largest, 1e-300))], *[v.ravel(order="F") for v in values]])
+
+    return collector.build(s, initial)
+
+
+def _formulate_lowest_frequency(pose_blocks):
+    collector = _Collector()
+    s = ca.SX.sym("log_eigenvalue")
+    collector.variable(s, -np.inf, np.inf)
+    factors = [
+        collector.psd(stiffness.re - ca.exp(s) * mass.re, None, f"frequency{k}", "cholesky")
+        for k, (stiffness, mass) in enumerate(pose_blocks)
+    ]
+
+    def initial(numeric):
+        least = min(_least_eigenvalue(stiffness, mass) for stiffness, mass in numeric)
+        eigenvalue = (1 - _MARGIN) * max(least, 1e-300)
+        starts = [
+            _psd_start(stiffness - eigenvalue * mass) for (stiffness, mass), _ in zip(numeric, factors, strict=True)
+        ]
+        return np.concatenate([[math.log(eigenvalue)], *starts])
+
+    return collector.build(-s, initial)
+
+
+def _least_eigenvalue(stiffness: np.ndarray, mass: np.ndarray) -> float:
+    lower = np.linalg.cholesky(mass)
+    reduced = np.linalg.solve(lower, np.linalg.solve(lower, stiffness).T)
+    return float(np.linalg.eigvalsh(0.5 * (reduced + reduced.T))[0])
+
+
+def physical_pose_values(design, offsets, physics) -> tuple[np.ndarray, np.ndarray]:
+    """(largest |f_i| over legs and load cases (N,) in N, first natural frequency (N,) in Hz) at offsets (N, 6)."""
+    over = physics_over_poses(design, offsets, physics)
+    return over.pose_max_force, over.first_frequency
+
+
+PHYSICAL_COST_FORMS: dict[str, WorkspaceCost] = {
+    cost.name: cost
+    for cost in (
+        WorkspaceCost(
+            "worst_leg_force",
+            "minimise",
+            "max over the poses and load cases of |f_i| (N)",
+            lambda force, frequency: float(np.max(force)),
+            lambda force, frequency: np.asarray(force, dtype=float),
+            _formulate_worst_force,
+            _exp_or_inf,  # f = log t
+            pose_blocks=force_blocks,
+            pose_values=physical_pose_values,
+        ),
+        WorkspaceCost(
+            "lowest_natural_frequency",
+            "maximise",
+            "min over the poses of the first natural frequency (Hz)",
+            lambda force, frequency: float(np.min(frequency)),
+            lambda force, frequency: np.asarray(frequency, dtype=float),
+            _formulate_lowest_frequency,
+            lambda f: math.sqrt(_exp_or_inf(-f)) / (2 * math.pi),  # f = -log lambda
+            pose_blocks=frequency_blocks,
+            pose_values=physical_pose_values,
+        ),
+    )
+}
