@@ -27,6 +27,10 @@ are stiffened
 (solref = 2 time steps, critically damped; solimp close to 1). The time step resolves the
 servo's natural period; the integrator is `implicitfast` (damping treated implicitly).
 Contacts are off (contype = conaffinity = 0): legs meet at shared joints by design.
+
+With a config's `physics` (mjcf(..., physics=...)), masses, gravity and gains are the physics'
+instead (report/mjcf_physics.py): the platform body carries the payload, the legs are nearly
+massless, kp is the leg stiffness, so that the simulated leg forces and ringing are the computed ones.
 """
 
 from __future__ import annotations
@@ -40,6 +44,7 @@ import numpy as np
 
 from ..model.design import DESIGN_NAMES, design_vector
 from ..model.functions import semi_regular_model
+from .mjcf_physics import physical_gains
 
 STANDARD_GRAVITY = 9.81  # m/s^2
 
@@ -72,9 +77,18 @@ def _radius(points: np.ndarray) -> float:
     return float(np.max(np.linalg.norm(points[:, :2], axis=1)))
 
 
-def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "stewart_platform") -> str:
+def mjcf(
+    design,
+    leg_range=None,
+    dynamics: Dynamics = Dynamics(),
+    name: str = "stewart_platform",
+    physics=None,
+    damping_ratio: float = 0.02,
+) -> str:
     """MJCF text of `design` (5,) [a1, a2, b1, b2, zp]; leg_range (6, 2) [min, max] per leg gives
-    the actuators' ctrlrange. See the module docstring for the model's layout and dynamics."""
+    the actuators' ctrlrange; physics (model.physics.Physics) replaces `dynamics`' masses, gravity
+    and gains, the servos then damping the first mode by `damping_ratio`. See the module docstring
+    for the model's layout and dynamics."""
     design = design_vector(design)
     base, platform = joints(design)
     zp = design[4]
@@ -101,6 +115,11 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
     omega = math.sqrt(6 * kp / dynamics.platform_mass)
     kv = 2 * math.sqrt(kp * dynamics.platform_mass / 6)
     timestep = min(1e-3, 0.1 / omega)
+    gains = None
+    if physics is not None:
+        gains = physical_gains(design, physics, damping_ratio)
+        gravity, kp, kv, timestep = gains.gravity, gains.kp, gains.kv, gains.timestep
+        dynamics = Dynamics(0.0, gains.leg_mass, gains.leg_mass, dynamics.sag, physics.unit_m, dynamics.ball_damping)
     size = max(platform_radius, base_radius, zp)
 
     root = ET.Element("mujoco", model=name)
@@ -160,6 +179,11 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
 
     platform_body = ET.SubElement(world, "body", name="platform", pos=_vec([0, 0, zp]))
     ET.SubElement(platform_body, "freejoint", name="platform_free")
+    if gains is not None:
+        # the payload (the whole moving mass): the plate's geom is then only drawn
+        ET.SubElement(
+            platform_body, "inertial", pos=_vec(gains.com), mass=_vec([gains.mass]), fullinertia=_vec(gains.fullinertia)
+        )
     ET.SubElement(
         platform_body,
         "geom",
@@ -208,9 +232,9 @@ def _neutral_qpos(zp: float, lengths: np.ndarray) -> str:
     return _vec(legs + [0.0, 0.0, zp, 1.0, 0.0, 0.0, 0.0])
 
 
-def write_mjcf(design, path: str | Path, leg_range=None, dynamics: Dynamics = Dynamics()) -> Path:
-    """Write `mjcf(design, leg_range, dynamics)` to `path` (a .xml file MuJoCo loads)."""
+def write_mjcf(design, path: str | Path, leg_range=None, dynamics: Dynamics = Dynamics(), physics=None) -> Path:
+    """Write `mjcf(design, leg_range, dynamics, physics=physics)` to `path` (a .xml file MuJoCo loads)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(mjcf(design, leg_range, dynamics))
+    path.write_text(mjcf(design, leg_range, dynamics, physics=physics))
     return path
