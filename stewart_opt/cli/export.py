@@ -5,7 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..model.design import DESIGN_NAMES, design_vector, parse_design
+from ..study.architecture_file import load_physics_file
 from ..study.errors import ConfigError
+from ..study.physics_config import parse_physics
 from ..study.tables import best_record, read_records
 from .common import EXIT_OK
 
@@ -47,6 +49,7 @@ def cmd_export(args) -> int:
     if (args.design is None) == (args.source is None):
         raise ConfigError("export", "", "give --design or --from DIR (one of them)")
     leg_range = None
+    physics = None if args.config is None else load_physics_file(args.config)
     if args.design is not None:
         try:
             design = design_vector(parse_design(args.design))
@@ -58,6 +61,8 @@ def cmd_export(args) -> int:
         design = design_vector(record["design"])
         # a workspace run's actuators must reach every leg length its workspace needs
         leg_range = workspace_leg_range(config, record, args.source)
+        if physics is None:  # the run's own physics, when it had one
+            physics = parse_physics(config.get("physics"), args.source)
         value = record.get("verified_objective", record.get("objective"))
         what = (
             f"{record['cost']} best (start {record['start']}, objective {'n/a' if value is None else f'{value:.6g}'})"
@@ -65,12 +70,16 @@ def cmd_export(args) -> int:
     if not args.unit_m > 0:
         raise ConfigError("--unit-m", "", f"expected metres per design unit > 0, got {args.unit_m}")
     try:
-        path = write_mjcf(design, Path(args.mjcf), leg_range=leg_range, dynamics=Dynamics(unit_m=args.unit_m))
+        dynamics = Dynamics(unit_m=args.unit_m)
+        path = write_mjcf(design, Path(args.mjcf), leg_range=leg_range, dynamics=dynamics, physics=physics)
     except ValueError as error:
         raise ConfigError("--design" if args.design else args.source, "", str(error)) from None
     values = ", ".join(f"{n}={v:.6g}" for n, v in zip(DESIGN_NAMES, design))
     ranges = "" if leg_range is None else " with the workspace's leg-length ranges as ctrlrange"
-    print(f"mjcf: {path} ({what}: {values}){ranges}")
+    physical = (
+        "" if physics is None else f"; masses and leg stiffness {physics.leg_stiffness_N_per_m:g} N/m from the physics"
+    )
+    print(f"mjcf: {path} ({what}: {values}){ranges}{physical}")
     return EXIT_OK
 
 
@@ -81,4 +90,9 @@ def add_parser(commands) -> None:
     command.add_argument("--cost", help="which cost's best (with --from; needed when the run has several)")
     command.add_argument("--mjcf", required=True, metavar="FILE.xml", help="MJCF file to write")
     command.add_argument("--unit-m", type=float, default=1.0, help="metres per design unit, for gravity [1]")
+    command.add_argument(
+        "--config",
+        metavar="CONFIG",
+        help="YAML with a physics key: payload, leg stiffness and unit for the model (with --from: the run's own)",
+    )
     command.set_defaults(handler=cmd_export)

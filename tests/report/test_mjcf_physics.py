@@ -118,3 +118,24 @@ def test_a_small_push_rings_at_the_first_natural_frequency(model):
     ringing = (len(crossings) - 1) / (crossings[-1] - crossings[0])
     print(f"ringing {ringing:.6g} Hz, first natural frequency {first:.6g} Hz ({ringing / first - 1:+.2e})")
     assert ringing == pytest.approx(first, rel=2e-2)
+
+
+def test_export_takes_the_physics_of_a_config(tmp_path, capsys):
+    from stewart_opt.cli.main import main
+
+    config = tmp_path / "physics.yaml"
+    config.write_text(
+        "physics: {unit_m: 0.1, payload: {mass_kg: 10, com: [0.02, 0, 0.3], inertia_kgm2: [0.05, 0.06, 0.08]},"
+        " leg_stiffness_N_per_m: 2.0e7}\n"
+    )
+    out = tmp_path / "model.xml"
+    assert (
+        main(["export", "--design", "a1=2,a2=0.5,b1=1,b2=0.5,zp=1.2", "--config", str(config), "--mjcf", str(out)]) == 0
+    )
+    assert "from the physics" in capsys.readouterr().out
+    exported = mujoco.MjModel.from_xml_path(str(out))
+    platform = exported.body("platform")
+    assert platform.mass[0] == pytest.approx(10.0)
+    assert np.allclose(platform.ipos, [0.02, 0.0, 0.3])
+    assert np.allclose(exported.actuator_gainprm[:, 0], 2e7)
+    assert exported.opt.gravity[2] == pytest.approx(-98.1)  # 9.81 m/s^2 in units of 0.1 m
