@@ -73,7 +73,7 @@ def _psd_start(matrix: np.ndarray) -> np.ndarray:
     """Cholesky slack values of a symmetric matrix made positive definite (a start outside the
     limit is projected: the equality rows are then violated there, IPOPT restores them)."""
     eigenvalues, vectors = np.linalg.eigh(0.5 * (matrix + matrix.T))
-    floor = 1e-6 * max(1.0, float(np.abs(eigenvalues).max()))
+    floor = 1e-2 * max(1e-12, float(np.abs(eigenvalues).max()))
     return fz.factor_values((vectors * np.maximum(eigenvalues, floor)) @ vectors.T, True)
 
 

@@ -2,8 +2,9 @@
 
 Registered in workspace_costs.WORKSPACE_COST_FORMS under their YAML names. Their per-pose
 blocks come from the physics (physics_constraints.pose_physics), not from M or J:
-- worst_leg_force: min t over the poses k and load cases c, t = exp(s), with force slacks
-  f_kc (N) and rows J_k^T f_kc + load_kc = 0, -t <= f_kc <= t (the epigraph of max |f_i|);
+- worst_leg_force: min t over the poses k and load cases c, t = F0 exp(s), with force slacks
+  f_kc (in units of F0, a leg's share of the weight) and rows J_k^T f_kc + load_kc / F0 = 0,
+  -exp(s) <= f_kc <= exp(s) (the epigraph of max |f_i|);
 - lowest_natural_frequency: max lambda = exp(s) ((rad/s)^2) with
   T^-1 (K_k - lambda M_rb) T^-1 / k >= 0 at every pose (slack Cholesky factors), so that
   lambda is the least first eigenvalue of (K, M_rb) over the poses; f = sqrt(lambda) / (2 pi).
@@ -24,9 +25,21 @@ from .workspace_costs import _MARGIN, WorkspaceCost, _Collector, _exp_or_inf
 
 
 def force_blocks(physics, design, offset, scale):
-    """Per pose [J_SI^T (6, 6), loads (6, C)] as SymbolicBlocks (real)."""
+    """Per pose [J_SI^T (6, 6), loads / F0 (6, C), log F0 (1, 1)] as SymbolicBlocks (real), F0 the
+    share of the weight on one leg (N): the force slacks and rows are then of order one."""
     jacobian, loads, _, _ = pose_physics(physics, design, offset, scale)
-    return [SymbolicBlock(jacobian.T, None, 1), SymbolicBlock(loads, None, 1)]
+    nominal = _nominal_force(physics)
+    return [
+        SymbolicBlock(jacobian.T, None, 1),
+        SymbolicBlock(loads / nominal, None, 1),
+        SymbolicBlock(ca.SX(math.log(nominal)), None, 1),
+    ]
+
+
+def _nominal_force(physics) -> float:
+    weight = physics.mass_kg * physics.gravity_m_s2 / 6
+    wrenches = np.abs(physics.load_cases[:, :3]).max() / 6
+    return max(weight, wrenches, 1e-6)
 
 
 def frequency_blocks(physics, design, offset, scale):
@@ -42,7 +55,8 @@ def _formulate_worst_force(pose_blocks):
     s = ca.SX.sym("log_force")
     collector.variable(s, -np.inf, np.inf)
     forces = []
-    for k, (transposed, loads) in enumerate(pose_blocks):
+    log_nominal = pose_blocks[0][2].re if pose_blocks else 0.0
+    for k, (transposed, loads, _) in enumerate(pose_blocks):
         f = ca.SX.sym(f"force{k}", *loads.re.shape)
         collector.variable(ca.vec(f), -np.inf, np.inf)
         forces.append(f)
@@ -53,11 +67,12 @@ def _formulate_worst_force(pose_blocks):
         collector.ubg += [np.zeros(n), np.zeros(n), np.full(n, np.inf)]
 
     def initial(numeric):
-        values = [np.linalg.solve(transposed, -loads) for transposed, loads in numeric]
-        largest = max(float(np.abs(v).max()) for v in values)
+        values = [np.linalg.solve(transposed, -loads) for transposed, loads, _ in numeric]
+        largest = max(float(np.abs(v).max()) for v in values)  # in units of F0
         return np.concatenate([[math.log((1 + _MARGIN) * max(largest, 1e-300))], *[v.ravel(order="F") for v in values]])
 
-    return collector.build(s, initial)
+    # t = F0 exp(s): the objective log t (N) is s + log F0
+    return collector.build(s + log_nominal, initial)
 
 
 def _formulate_lowest_frequency(pose_blocks):
