@@ -173,3 +173,17 @@ def test_cubic_architecture_frequencies_in_closed_form(tmp_path, stewart_opt):
     assert np.allclose(record["natural_frequencies_hz"], expected, rtol=1e-10)
     # the payload at the cube centre: every leg carries m g / (6 n_z) and n_z = 1 / sqrt(3) for cube edges
     assert np.allclose(record["leg_forces_N"][0], m * 9.81 * np.sqrt(3) / 6, rtol=1e-10)
+
+
+def test_physical_costs_and_limits_need_physics():
+    from stewart_opt.study.config import parse_config
+    from stewart_opt.study.errors import ConfigError
+
+    base = {"random_starts": {"count": 1}, "workspace": {"translation": {"x": [-0.1, 0.1]}}}
+    with pytest.raises(ConfigError, match=r"costs\[0\]: worst_leg_force is a physical cost; add a physics key"):
+        parse_config(base | {"costs": ["worst_leg_force"]})
+    with pytest.raises(ConfigError, match=r"constraints.natural_frequency_hz: needs a physics key"):
+        parse_config(base | {"constraints": {"natural_frequency_hz": {"min": 100}}})
+    with pytest.raises(ConfigError, match="constraints: constraints are imposed on the workspace's poses"):
+        physics = {"unit_m": 0.1, "payload": {"mass_kg": 1, "inertia_kgm2": [1, 1, 1]}, "leg_stiffness_N_per_m": 1}
+        parse_config({"random_starts": {"count": 1}, "physics": physics, "constraints": {"leg_force_N": {"max": 5}}})
