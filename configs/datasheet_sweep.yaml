@@ -16,7 +16,7 @@ base:
     gravity_m_s2: 9.81
     payload: {mass_kg: 40, com: [0, 0, 0.3], inertia_kgm2: [0.4, 0.4, 0.6]}
     wrenches: [[0, 60, -100, 2, 0, 0]]
-    leg_stiffness_N_per_m: 2.0e7
+    leg_stiffness_N_per_m: 2.0e+7  # sweep files are read as YAML 1.1: the exponent needs its sign
   workspace:
     translation: {x: [-0.1, 0.1], y: [-0.1, 0.1], z: [-0.1, 0.1]}
     rotation_deg: {roll: [-5, 5], pitch: [-5, 5]}
