@@ -174,3 +174,10 @@ def test_from_objective_inverts_the_log_forms():
     omega = 2 * math.pi * 150.0
     assert WORKSPACE_COST_FORMS["lowest_natural_frequency"].from_objective(-math.log(omega**2)) == pytest.approx(150.0)
     assert WORKSPACE_COST_FORMS["worst_leg_force"].from_objective(1e6) == math.inf
+
+
+def test_a_start_singular_at_a_pose_is_a_result_not_a_crash():
+    # every leg nearly in one plane at the low corner: J_SI^T is singular there, no forces
+    result = _solver("worst_leg_force", leg_force_max_N=40.0).solve([0.2, 0.2, 0.2, 0.2, 0.5], "flat")
+    assert not result.success and result.status == "Invalid_Start"
+    assert "singular" in result.message.lower()
