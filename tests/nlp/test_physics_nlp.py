@@ -177,7 +177,7 @@ def test_from_objective_inverts_the_log_forms():
 
 
 def test_a_start_singular_at_a_pose_is_a_result_not_a_crash():
-    # every leg nearly in one plane at the low corner: J_SI^T is singular there, no forces
+    # two regular hexagons (a1 = a2, b1 = b2): an architecturally singular platform, J_SI^T has no inverse
     result = _solver("worst_leg_force", leg_force_max_N=40.0).solve([0.2, 0.2, 0.2, 0.2, 0.5], "flat")
     assert not result.success and result.status == "Invalid_Start"
     assert "singular" in result.message.lower()
