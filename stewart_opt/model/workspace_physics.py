@@ -6,6 +6,7 @@ the poses, then numpy (batched solves and eigenvalues), independently of any NLP
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,12 +66,23 @@ class WorkspacePhysics:
         return result
 
     def to_json(self) -> dict:
-        return {
-            "poses": len(self.offsets),
-            "worst_leg_force": self.worst_leg_force(),
-            "lowest_first_frequency": self.lowest_first_frequency(),
-            "least_stiffness": self.least_stiffness(),
-        }
+        """Summary as a JSON-safe dict: infinite values (a singular pose) as null."""
+        return _finite_values(
+            {
+                "poses": len(self.offsets),
+                "worst_leg_force": self.worst_leg_force(),
+                "lowest_first_frequency": self.lowest_first_frequency(),
+                "least_stiffness": self.least_stiffness(),
+            }
+        )
+
+
+def _finite_values(item):
+    if isinstance(item, dict):
+        return {key: _finite_values(value) for key, value in item.items()}
+    if isinstance(item, float) and not math.isfinite(item):
+        return None
+    return item
 
 
 def physics_over_poses(design, offsets, physics: Physics) -> WorkspacePhysics:

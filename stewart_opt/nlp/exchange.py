@@ -25,6 +25,7 @@ from ..model.indices import SINGULAR_RTOL, evaluate_design
 from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import WorkspaceIndices, evaluate_over_poses
+from ..model.workspace_physics import physics_over_poses
 from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
 from .physics_constraints import PhysicalLimits
 from .pose_constraints import PoseLimits, violations
@@ -326,6 +327,12 @@ class WorkspaceSolver:
             statuses,
         )
 
+    def _physics_summary(self, design, offsets) -> dict:
+        """{"physics": the physical indices over the poses} when the run has physics, else {}."""
+        if self.limits.physical is None or not np.all(np.isfinite(design)):
+            return {}
+        return {"physics": physics_over_poses(design, offsets, self.limits.physical.physics).to_json()}
+
     def _clip(self, design: np.ndarray) -> np.ndarray:
         # IPOPT may step outside the bounds by its bound_relax_factor; report the clipped point
         problem = self._first
@@ -452,7 +459,7 @@ class WorkspaceSolver:
             exchange_rounds=rounds,
             constraint_violation=violation,
             verify_time_s=verify_time,
-            workspace=indices.to_json(),
+            workspace=indices.to_json() | self._physics_summary(design, everything),
             exchange_poses=[offset_record(row) for row in added],
             round_statuses=statuses,
         )

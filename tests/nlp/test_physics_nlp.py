@@ -136,6 +136,11 @@ def test_optimum_is_verified_by_the_reference_on_the_grid(optima, cost):
         expected = forces.max() if cost == "worst_leg_force" else frequencies.min()
         assert result.verified_objective == pytest.approx(expected, rel=1e-9)
         assert result.nlp_value == pytest.approx(expected, rel=1e-6)  # the NLP's own value, tol-limited
+        # the record carries the physical indices over the same poses
+        summary = result.to_json()["workspace"]["physics"]
+        assert summary["poses"] == len(np.unique(np.vstack([SAMPLES, VERIFY]), axis=0))
+        assert summary["worst_leg_force"]["value_N"] == pytest.approx(forces.max(), rel=1e-9)
+        assert summary["lowest_first_frequency"]["value_hz"] == pytest.approx(frequencies.min(), rel=1e-9)
 
 
 @pytest.mark.slow
