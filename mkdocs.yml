@@ -27,6 +27,7 @@ nav:
   - Tasks:
       - Neutral-pose design: neutral-design.md
       - Workspace design: workspace-design.md
+      - Designs to a data sheet: datasheet-design.md
       - Sweeps and clusters: sweeps-and-clusters.md
       - Views, tables and MuJoCo models: exports.md
   - Reference:

@@ -13,6 +13,7 @@ from stewart_opt.cli import main
 from stewart_opt.cli.main import build_parser
 from stewart_opt.study.config import parse_config
 from stewart_opt.study.errors import ConfigError
+from stewart_opt.study.yaml_file import parse_yaml
 
 ROOT = Path(__file__).parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -77,7 +78,7 @@ def test_every_command_line_parses_and_names_existing_configs(page, text):
 
 @pytest.mark.parametrize("page, text", list(_blocks("yaml")))
 def test_every_yaml_block_parses_and_a_config_fragment_validates(page, text):
-    document = yaml.safe_load(text)
+    document = parse_yaml(text, page.name)  # the toolbox's own reader (YAML 1.2 numbers)
     assert isinstance(document, dict), f"{page.name}: a YAML block is not a mapping"
     if "grid" in document:
         return  # a sweep file: its base names a file of the reader's

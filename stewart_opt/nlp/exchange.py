@@ -26,7 +26,9 @@ from ..model.indices import SINGULAR_RTOL, evaluate_design
 from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
+from ..model.workspace_physics import physics_over_poses
 from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
+from .physics_constraints import PhysicalLimits
 from .pose_constraints import PoseLimits, violations
 from .problem import Gauge, Variable
 from .solve import EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number
@@ -193,7 +195,7 @@ class WorkspaceSolver:
             variables=config.variables,
             three_points=config.three_points,
             gauge=config.gauge,
-            constraints=getattr(config, "constraints", None),
+            constraints=PoseLimits.of(getattr(config, "constraints", None), PhysicalLimits.of_config(config)),
             jacobian=getattr(config, "jacobian", "M"),
             length=getattr(config, "length", None),
             ipopt_options=config.ipopt,
@@ -215,7 +217,7 @@ class WorkspaceSolver:
         if constraint_poses:
             constraint_set = self.samples
             if constraint_poses < len(self.samples):
-                per_pose = violations(self.limits, self._indices(design, self.samples))[1]
+                per_pose = violations(self.limits, self._indices(design, self.samples), design=design)[1]
                 constraint_set = self._worst_rows(self.samples, np.nan_to_num(per_pose, nan=np.inf), constraint_poses)
         return cost_set.copy(), constraint_set.copy()
 
@@ -258,6 +260,8 @@ class WorkspaceSolver:
         return evaluate_over_poses(design, offsets, self.three_points, self.length)
 
     def _cost_values(self, design, offsets) -> tuple[np.ndarray, np.ndarray]:
+        if self.cost.pose_values is not None:  # a cost on the physical indices
+            return self.cost.pose_values(design, offsets, self.limits.physical.physics)
         return pose_values(design, offsets, self.three_points, self.jacobian, self.length)
 
     def solve(self, start_design, start_name: str = "start") -> WorkspaceSolveResult:
@@ -349,6 +353,12 @@ class WorkspaceSolver:
             statuses,
         )
 
+    def _physics_summary(self, design, offsets) -> dict:
+        """{"physics": the physical indices over the poses} when the run has physics, else {}."""
+        if self.limits.physical is None or not np.all(np.isfinite(design)):
+            return {}
+        return {"physics": physics_over_poses(design, offsets, self.limits.physical.physics).to_json()}
+
     def _clip(self, design: np.ndarray) -> np.ndarray:
         # IPOPT may step outside the bounds by its bound_relax_factor; report the clipped point
         problem = self._first
@@ -372,7 +382,7 @@ class WorkspaceSolver:
             cost_excess = self._excess(design, pool, nlp_value)
         if limits.per_pose:
             reference = self._indices(design, constraint_set)
-            constraint_excess = violations(limits, self._indices(design, pool), reference)[1]
+            constraint_excess = violations(limits, self._indices(design, pool), reference, design=design)[1]
         outside_cost = np.array([not _contains(cost_set, row) for row in pool], dtype=bool)
         outside_constraint = np.array([not _contains(constraint_set, row) for row in pool], dtype=bool)
         worse = (cost_excess is not None and np.any(outside_cost & (cost_excess > EXCHANGE_RTOL))) or (
@@ -434,7 +444,7 @@ class WorkspaceSolver:
         verified_values = self._cost_values(design, everything)
         verified = cost.value(*verified_values)
         indices = self._indices(design, everything)
-        design_violation, pose_violation = violations(limits, indices)
+        design_violation, pose_violation = violations(limits, indices, design=design)
         violation = max(0.0, design_violation, float(np.max(pose_violation)))
         if cost.worst_case:
             per_pose = cost.pose_value(*verified_values)
@@ -477,7 +487,7 @@ class WorkspaceSolver:
             exchange_rounds=rounds,
             constraint_violation=violation,
             verify_time_s=verify_time,
-            workspace=indices.to_json(),
+            workspace=indices.to_json() | self._physics_summary(design, everything),
             exchange_poses=[offset_record(row) for row in added],
             round_statuses=statuses,
         )

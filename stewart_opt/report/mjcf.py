@@ -27,6 +27,10 @@ are stiffened
 (solref = 2 time steps, critically damped; solimp close to 1). The time step resolves the
 servo's natural period; the integrator is `implicitfast` (damping treated implicitly).
 Contacts are off (contype = conaffinity = 0): legs meet at shared joints by design.
+
+With a config's `physics` (mjcf(..., physics=...)), masses, gravity and gains are the physics'
+instead (report/mjcf_physics.py): the platform body carries the payload, the legs are nearly
+massless, kp is the leg stiffness, so that the simulated leg forces and ringing are the computed ones.
 """
 
 from __future__ import annotations
@@ -40,6 +44,7 @@ import numpy as np
 
 from ..model.design import DESIGN_NAMES, design_vector
 from ..model.functions import semi_regular_model
+from .mjcf_physics import physical_gains
 
 STANDARD_GRAVITY = 9.81  # m/s^2
 
@@ -117,9 +122,18 @@ def _radius(points: np.ndarray) -> float:
     return float(np.max(np.linalg.norm(points[:, :2], axis=1)))
 
 
-def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "stewart_platform") -> str:
+def mjcf(
+    design,
+    leg_range=None,
+    dynamics: Dynamics = Dynamics(),
+    name: str = "stewart_platform",
+    physics=None,
+    damping_ratio: float = 0.02,
+) -> str:
     """MJCF text of `design` (5,) [a1, a2, b1, b2, zp]; leg_range (6, 2) [min, max] per leg gives
-    the actuators' ctrlrange. See the module docstring for the model's layout and dynamics."""
+    the actuators' ctrlrange; physics (model.physics.Physics) replaces `dynamics`' masses, gravity
+    and gains, the servos then damping the first mode by `damping_ratio`. See the module docstring
+    for the model's layout and dynamics."""
     design = design_vector(design)
     check_model_inputs(design, dynamics.unit_m)
     base, platform = joints(design)
@@ -144,6 +158,11 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
     omega = math.sqrt(6 * kp / dynamics.platform_mass)
     kv = 2 * math.sqrt(kp * dynamics.platform_mass / 6)
     timestep = min(1e-3, 0.1 / omega)
+    gains = None
+    if physics is not None:
+        gains = physical_gains(design, physics, damping_ratio)
+        gravity, kp, kv, timestep = gains.gravity, gains.kp, gains.kv, gains.timestep
+        dynamics = Dynamics(0.0, gains.leg_mass, gains.leg_mass, dynamics.sag, physics.unit_m, dynamics.ball_damping)
     size = max(platform_radius, base_radius, zp)
     tiny = 1e-13 * size  # below the model's double-precision accuracy: written 0
 
@@ -204,6 +223,11 @@ def mjcf(design, leg_range=None, dynamics: Dynamics = Dynamics(), name: str = "s
 
     platform_body = ET.SubElement(world, "body", name="platform", pos=_vec([0, 0, zp]))
     ET.SubElement(platform_body, "freejoint", name="platform_free")
+    if gains is not None:
+        # the payload (the whole moving mass): the plate's geom is then only drawn
+        ET.SubElement(
+            platform_body, "inertial", pos=_vec(gains.com), mass=_vec([gains.mass]), fullinertia=_vec(gains.fullinertia)
+        )
     ET.SubElement(
         platform_body,
         "geom",
@@ -266,13 +290,13 @@ def check_loads(text: str) -> None:
         raise ValueError(f"MuJoCo refuses the model: {reason}") from None
 
 
-def write_mjcf(design, path: str | Path, leg_range=None, dynamics: Dynamics = Dynamics()) -> Path:
-    """Write `mjcf(design, leg_range, dynamics)` to `path` (a .xml file MuJoCo loads), atomically:
+def write_mjcf(design, path: str | Path, leg_range=None, dynamics: Dynamics = Dynamics(), physics=None) -> Path:
+    """Write `mjcf(design, leg_range, dynamics, physics=physics)` to `path` (a .xml file MuJoCo loads), atomically:
     the model is checked first (MuJoCo loads it, when installed), then written to a temporary
     file renamed to `path`, so a refused model or a full disk leaves any previous file intact."""
     from ..study.records import write_text_atomic
 
-    text = mjcf(design, leg_range, dynamics)
+    text = mjcf(design, leg_range, dynamics, physics=physics)
     check_loads(text)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.design import MAX_LENGTH, parse_number
+from ..model.physics import Physics
 from ..model.pose import POSE_NAMES
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
@@ -91,27 +92,29 @@ def load_architecture(path: str | Path) -> Architecture:
     return Architecture(base, platform, three_points, source)
 
 
-def parse_pose(text: str) -> np.ndarray:
+def parse_pose(text: str, option: str = "--pose") -> np.ndarray:
     """'x=..,y=..,z=..,roll=..,pitch=..,yaw=..' (length, degrees; omitted: 0) -> pose (6,) in radians.
 
-    Each coordinate once; lengths within +-MAX_LENGTH, angles within +-360 degrees."""
+    Each coordinate once; lengths within +-MAX_LENGTH, angles within +-360 degrees. `option` names
+    the argument in errors (--pose for an absolute pose, --offset for one about the neutral pose:
+    the same form)."""
     values = dict.fromkeys(POSE_NAMES, 0.0)
     given: set[str] = set()
     for item in filter(None, (part.strip() for part in text.split(","))):
         name, sep, value = item.partition("=")
         name = name.strip()
         if not sep:
-            raise ConfigError("--pose", "", f"item '{item}' is not of the form name=value")
+            raise ConfigError(option, "", f"item '{item}' is not of the form name=value")
         if name not in POSE_NAMES:
-            raise ConfigError("--pose", "", f"unknown pose coordinate '{name}'; expected {', '.join(POSE_NAMES)}")
+            raise ConfigError(option, "", f"unknown pose coordinate '{name}'; expected {', '.join(POSE_NAMES)}")
         if name in given:
-            raise ConfigError("--pose", "", f"'{name}' is given twice")
+            raise ConfigError(option, "", f"'{name}' is given twice")
         given.add(name)
         limit = MAX_LENGTH if name in ("x", "y", "z") else MAX_ROTATION_DEG
         try:
             values[name] = parse_number(value, f"'{name}'", limit)
         except ValueError as error:
-            raise ConfigError("--pose", "", str(error)) from None
+            raise ConfigError(option, "", str(error)) from None
     pose = np.array([values[name] for name in POSE_NAMES])
     pose[3:] = np.radians(pose[3:])
     return pose
@@ -140,6 +143,7 @@ class WorkspaceFile:
     length: float | None
     jacobian: str = "M"
     constraints: object = None
+    physics: Physics | None = None
 
 
 def load_workspace_file(path: str | Path) -> WorkspaceFile:
@@ -153,8 +157,28 @@ def load_workspace_file(path: str | Path) -> WorkspaceFile:
         raise ConfigError(source, "top level", "expected a mapping with a workspace key")
     if raw.get("workspace") is None:
         raise ConfigError(source, "workspace", "missing; expected {translation, rotation_deg, samples, verify}")
+    config = _as_run_config(raw, path)
+    return WorkspaceFile(
+        config.workspace, config.three_points, config.length, config.jacobian, config.constraints, config.physics
+    )
+
+
+def _as_run_config(raw: dict, path: str | Path):
     document = dict(raw)
     if "initial_guesses" not in document and "random_starts" not in document:
-        document["random_starts"] = {"count": 1}  # a workspace-only file: a start only to satisfy the schema
-    config = parse_config(document, source, default_name=Path(path).stem)
-    return WorkspaceFile(config.workspace, config.three_points, config.length, config.jacobian, config.constraints)
+        document["random_starts"] = {"count": 1}  # a file of some keys only: a start only to satisfy the schema
+    return parse_config(document, str(path), default_name=Path(path).stem)
+
+
+def load_physics_file(path: str | Path) -> Physics:
+    """The physics block of a run config (or of a file with only physics [and other run-config keys]).
+
+    Validated by the run config's own schema; ConfigError if it has no physics key.
+    """
+    source = str(path)
+    raw = read_yaml(path)
+    if not isinstance(raw, dict):
+        raise ConfigError(source, "top level", "expected a mapping with a physics key")
+    if raw.get("physics") is None:
+        raise ConfigError(source, "physics", "missing; expected {unit_m, payload, leg_stiffness_N_per_m, ...}")
+    return _as_run_config(raw, path).physics

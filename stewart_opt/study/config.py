@@ -19,6 +19,9 @@ YAML keys (unknown keys are errors), defaults in brackets:
   length            characteristic length L of J (length, > 0); required with jacobian: J
   certify           {gap [0.01], max_boxes [20000]}: proven bounds over the continuous workspace box
                     for every successful workspace solve (needs workspace and python-flint) [none]
+  physics           {unit_m, gravity_m_s2, payload, wrenches, leg_stiffness_N_per_m}: SI data for leg
+                    forces, stiffness and natural frequencies [none]; with it the constraints may
+                    also hold leg_force_N and natural_frequency_hz (schema: study/physics_config.py)
 Costs may be the neutral-pose ones or worst_condition_number, worst_min_singular_value,
 conditioning_index (these need workspace).
 At least one start (an initial guess or random starts) is required; start names are unique.
@@ -39,13 +42,16 @@ from pathlib import Path
 import numpy as np
 
 from ..model.design import DESIGN_NAMES, hexagon_radius
+from ..model.physics import Physics
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
 from ..nlp.costs import COSTS
 from ..nlp.ipopt_options import rejected_option
+from ..nlp.physics_costs import PHYSICAL_COST_FORMS
 from ..nlp.problem import DEFAULT_UPPER, Gauge, Variable
 from ..nlp.workspace_costs import WORKSPACE_COSTS
 from .errors import ConfigError
+from .physics_config import PhysicsLimits, parse_physics, parse_physics_limits, split_constraints
 from .workspace_config import Constraints, parse_constraints, parse_workspace
 from .yaml_file import MAX_DEPTH, read_yaml  # noqa: F401 (MAX_DEPTH: kept importable here)
 from .yaml_file import HardenedLoader as _Loader  # noqa: F401 (kept importable here)
@@ -64,6 +70,7 @@ TOP_KEYS = (
     "jacobian",
     "length",
     "certify",
+    "physics",
 )
 #: Every cost a config may name: the neutral-pose ones, then those over a workspace.
 ALL_COSTS = tuple(COSTS) + tuple(WORKSPACE_COSTS)
@@ -103,6 +110,8 @@ class RunConfig:
     length: float | None = None
     #: {gap (relative, > 0), max_boxes (>= 1)} or None: certify the workspace optima.
     certify: dict | None = None
+    physics: Physics | None = None
+    physics_limits: PhysicsLimits = PhysicsLimits()
 
     def to_dict(self) -> dict:
         resolved = {
@@ -122,11 +131,17 @@ class RunConfig:
             "constraints": self.constraints.to_config(),
             "jacobian": self.jacobian,
             "length": self.length,
-        }
+        } | self._physics_dict()
         if self.certify is not None:
             # only when set, so that the fingerprints of configs without it do not change
             resolved["certify"] = self.certify
         return resolved
+
+    def _physics_dict(self) -> dict:
+        # only configs with physics carry the key, so the records of the others are unchanged
+        if self.physics is None:
+            return {}
+        return {"physics": self.physics.to_config(), "physics_constraints": self.physics_limits.to_config()}
 
 
 def _json_bound(value: float):
@@ -451,12 +466,15 @@ def _unusable_option(key: str, value) -> str | None:
 def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
     """The RunConfig fields workspace, constraints, jacobian, length, checked against the costs."""
     workspace = None if raw.get("workspace") is None else parse_workspace(raw["workspace"], reader.source)
-    constraints = parse_constraints(raw.get("constraints"), reader.source)
+    kinematic, physical = split_constraints(raw.get("constraints"))
+    constraints = parse_constraints(kinematic, reader.source)
+    physics = parse_physics(raw.get("physics"), reader.source)
+    physics_limits = parse_physics_limits(physical, physics, reader.source)
     if workspace is None:
         needing = next((i for i, cost in enumerate(costs) if cost in WORKSPACE_COSTS), None)
         if needing is not None:
             reader.fail(f"costs[{needing}]", f"{costs[needing]} is a cost over a workspace; add a workspace key")
-        if constraints.active():
+        if constraints.active() or physics_limits.active():
             reader.fail("constraints", "constraints are imposed on the workspace's poses; add a workspace key")
     jacobian = raw.get("jacobian", "M")
     if jacobian not in ("M", "J"):
@@ -464,6 +482,9 @@ def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
     length = None if raw.get("length") is None else reader.number(raw["length"], "length")
     if length is not None and length <= 0:
         reader.fail("length", f"expected a characteristic length > 0, got {length}")
+    physical_cost = next((i for i, cost in enumerate(costs) if cost in PHYSICAL_COST_FORMS), None)
+    if physical_cost is not None and physics is None:
+        reader.fail(f"costs[{physical_cost}]", f"{costs[physical_cost]} is a physical cost; add a physics key")
     if jacobian == "J" and length is None:
         reader.fail("length", "missing; jacobian: J needs the characteristic length L (length > 0)")
     certify = _certify(reader, raw.get("certify"), workspace)
@@ -473,6 +494,8 @@ def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
         "jacobian": jacobian,
         "length": length,
         "certify": certify,
+        "physics": physics,
+        "physics_limits": physics_limits,
     }
 
 
