@@ -28,6 +28,8 @@ name: slow
 costs: [condition_number, min_singular_value]
 random_starts: {count: 40, seed: 3}
 """
+#: A run that lasts long enough for a second process to start and meet it (it is interrupted).
+LONG = SLOW.replace("count: 40", "count: 2000")
 
 
 def _write(tmp_path, text, name="config.yaml"):
@@ -145,7 +147,7 @@ def test_a_second_run_into_a_locked_directory_is_refused_at_once(tmp_path):
 
 
 def test_a_concurrent_second_run_is_refused_and_the_first_completes(tmp_path):
-    path = _write(tmp_path, SLOW)
+    path = _write(tmp_path, LONG)
     out = tmp_path / "out"
     first = subprocess.Popen(
         [sys.executable, "-m", "stewart_opt.cli", "run", str(path), "--out", str(out), "--quiet", "--workers", "1"],
