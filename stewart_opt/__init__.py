@@ -13,6 +13,9 @@ for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ.setdefault(_name, "1")
 
 
+from .interop.mjcf import mjcf, write_mjcf
+from .interop.tables import load_results
+from .interop.view import view, write_view
 from .model import (
     DESIGN_NAMES,
     Indices,
@@ -28,10 +31,7 @@ from .model import (
 )
 from .nlp import COSTS, DesignProblem, Gauge, Solver, SolveResult, Variable, build_problem, get_cost
 from .report import draw_top_view, top_views
-from .report.mjcf import mjcf, write_mjcf
-from .report.view import view, write_view
 from .study import ConfigError, RunConfig, load_config, parse_config, run
-from .study.tables import load_results
 
 __all__ = [
     "COSTS",

@@ -1,4 +1,4 @@
-"""The layers import only downward: model -> certify -> nlp -> study -> report -> cli.
+"""The layers import only downward: model -> certify -> nlp -> study -> report -> bench -> interop -> cli.
 
 Every `import` and `from ... import` in the package (module level or inside functions) is read
 with `ast`; an import of a higher layer from a lower one fails with the offending line named.
@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).parents[1] / "stewart_opt"
-LAYERS = ("model", "certify", "nlp", "study", "report", "cli")
+LAYERS = ("model", "certify", "nlp", "study", "report", "bench", "interop", "cli")
 
 
 def layer_of(module: str) -> str | None:

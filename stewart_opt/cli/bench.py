@@ -22,7 +22,7 @@ def cmd_bench(args) -> int:
         return _cmd_front(args)
     if args.workspace or args.scaling:
         return _cmd_workspace(args)
-    from ..report.bench import benchmark, format_report
+    from ..bench.neutral import benchmark, format_report
 
     starts = 30 if args.starts is None else args.starts
     report = benchmark(starts, args.seed, args.process_starts, args.parallel_starts, args.memory_starts, args.jit)
@@ -34,7 +34,7 @@ def cmd_bench(args) -> int:
 
 def _cmd_workspace(args) -> int:
     # a workspace config: IPOPT (exchange method) against the SLSQP-FD epigraph baseline, and scaling
-    from ..report.workspace_bench import format_workspace, workspace_benchmark
+    from ..bench.workspace import format_workspace, workspace_benchmark
     from ..study.errors import ConfigError
 
     if not args.workspace:
@@ -49,7 +49,7 @@ def _cmd_workspace(args) -> int:
 
 def _cmd_page(args) -> int:
     # no measuring: the page's generated tables rewritten from the reports beside it
-    from ..report.performance_page import update_page
+    from ..bench.performance_page import update_page
 
     count = update_page(Path(args.page))
     print(f"{args.page}: {count} tables rendered from the benchmark reports beside it")
@@ -87,7 +87,7 @@ def _scaling_grids(config_path: str, text: str) -> tuple[int, ...]:
 
 def _cmd_front(args) -> int:
     # the worst-cond(M) / stroke-ratio front: epsilon-constraint with IPOPT against NSGA-II, alone
-    from ..report.front_bench import format_front, front_benchmark
+    from ..bench.front import format_front, front_benchmark
 
     entry = front_benchmark(seed=args.seed)
     print(format_front(entry))
@@ -98,7 +98,7 @@ def _cmd_front(args) -> int:
 
 def _cmd_cluster(args) -> int:
     # the sweep on a local Dask cluster against the same sweep serially, alone (it takes minutes)
-    from ..report.cluster_bench import cluster_speedup, format_cluster
+    from ..bench.cluster import cluster_speedup, format_cluster
 
     entry = cluster_speedup()
     print(format_cluster(entry))
@@ -109,7 +109,7 @@ def _cmd_cluster(args) -> int:
 
 def _cmd_certify(args) -> int:
     # proven bounds for the workspace demo's optima, on its box and a six-axis box, at three gaps
-    from ..report.certify_bench import certify_benchmark, format_certify
+    from ..bench.certify import certify_benchmark, format_certify
 
     report = certify_benchmark(args.workspace or "configs/workspace_demo.yaml", args.certify_seconds, progress=True)
     print(format_certify(report))

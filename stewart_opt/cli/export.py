@@ -9,7 +9,7 @@ from ..model.design import DESIGN_NAMES, design_vector, parse_design
 from ..study.architecture_file import load_physics_file
 from ..study.errors import ConfigError
 from ..study.physics_config import parse_physics
-from ..study.tables import best_record, read_records
+from ..study.results_file import best_record, read_records
 from .common import EXIT_OK
 
 
@@ -40,14 +40,14 @@ def workspace_leg_range(config: dict, record: dict, source: str):
         return recorded
     if not config.get("workspace"):
         return None
-    from ..report.view import workspace_leg_range as over_workspace
+    from ..interop.view import workspace_leg_range as over_workspace
     from ..study.workspace_config import parse_workspace
 
     return over_workspace(record["design"], parse_workspace(config["workspace"], source))
 
 
 def cmd_export(args) -> int:
-    from ..report.mjcf import UNIT_M_RANGE, Dynamics, write_mjcf
+    from ..interop.mjcf import UNIT_M_RANGE, Dynamics, write_mjcf
 
     if (args.design is None) == (args.source is None):
         raise ConfigError("export", "", "give --design or --from DIR (one of them)")

@@ -7,12 +7,12 @@ from pathlib import Path
 
 from ..model.design import parse_design
 from ..study.errors import ConfigError
-from ..study.tables import MissingExtra
+from ..study.results_file import MissingExtra
 from .common import EXIT_INPUT, EXIT_OK
 
 
 def cmd_view(args) -> int:
-    from ..report.view import view, write_view
+    from ..interop.view import view, write_view
 
     if (args.directory is None) == (not args.design):
         raise ConfigError("view", "", "give a results directory DIR or --design (not both)")

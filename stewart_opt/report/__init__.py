@@ -1,4 +1,4 @@
-"""Reports: figures, the reproduction report, the benchmark and its scipy baseline.
+"""Reports: figures, the reproduction report and its workspace section, sweep figures.
 
 Imports from every layer below (`model`, `nlp`, `study`).
 """

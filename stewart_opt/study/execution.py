@@ -242,7 +242,7 @@ def check_scheduler(scheduler: str | None) -> None:
 
 
 def _connect(scheduler: str):
-    from .tables import optional_module
+    from .results_file import optional_module
 
     distributed = optional_module("distributed", "cluster")
     if not _ADDRESS.fullmatch(scheduler):
@@ -299,7 +299,7 @@ def _quiet_distributed():
 
 
 def _dask(function, tasks, scheduler, stop) -> Iterator[tuple[int, object]]:
-    from .tables import optional_module
+    from .results_file import optional_module
 
     optional_module("distributed", "cluster")  # its loggers exist before they are quieted
     yielded = 0

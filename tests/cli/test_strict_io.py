@@ -132,7 +132,7 @@ def test_tampered_results_are_a_one_line_error_not_a_crash(tmp_path):
 
 def test_a_tampered_record_is_skipped_and_the_rest_is_used(tmp_path):
     pytest.importorskip("pandas")
-    from stewart_opt.study.tables import load_results
+    from stewart_opt.interop.tables import load_results
 
     runs = [_record(), _record(start="b", success="yes", objective=9.0), _record(start="c", objective="1.0")]
     directory = _results(tmp_path, {"config": {"costs": ["condition_number"]}, "runs": runs})

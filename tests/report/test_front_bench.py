@@ -4,7 +4,7 @@ import pytest
 
 pytest.importorskip("pymoo")
 
-from stewart_opt.report.front_bench import REFERENCE, _time_to, hypervolume  # noqa: E402
+from stewart_opt.bench.front import REFERENCE, _time_to, hypervolume  # noqa: E402
 
 
 def test_hypervolume_of_a_staircase_is_its_area_below_the_reference():

@@ -9,8 +9,8 @@ import pytest
 import reference
 
 from stewart_opt.cli.main import main
+from stewart_opt.interop.mjcf import Dynamics, mjcf, write_mjcf
 from stewart_opt.model.workspace import Workspace, absolute_pose, sample_offsets
-from stewart_opt.report.mjcf import Dynamics, mjcf, write_mjcf
 
 mujoco = pytest.importorskip("mujoco", reason="mujoco is not installed (pip install -e '.[sim]')")
 

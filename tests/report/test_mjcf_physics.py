@@ -9,8 +9,8 @@ import pytest
 import reference
 import scipy.linalg
 
+from stewart_opt.interop.mjcf import mjcf
 from stewart_opt.model.physics import Physics, evaluate_design_physics
-from stewart_opt.report.mjcf import mjcf
 
 mujoco = pytest.importorskip("mujoco", reason="mujoco is not installed (pip install -e '.[sim]')")
 

@@ -5,8 +5,8 @@ import json
 import shutil
 from pathlib import Path
 
+from stewart_opt.bench.performance_page import generated_blocks, rendered
 from stewart_opt.cli import main
-from stewart_opt.report.performance_page import generated_blocks, rendered
 
 PAGE = Path(__file__).parents[2] / "docs" / "performance.md"
 

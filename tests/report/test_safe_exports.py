@@ -13,7 +13,7 @@ import sys
 import numpy as np
 import pytest
 
-from stewart_opt.report.mjcf import mjcf
+from stewart_opt.interop.mjcf import mjcf
 
 FIG4A = "a1=3.464,a2=0,b1=1.732,b2=0,zp=1.732"
 

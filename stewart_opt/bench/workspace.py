@@ -30,7 +30,7 @@ from ..nlp.workspace_costs import WORKSPACE_COSTS, get_workspace_cost
 from ..study.config import RunConfig, load_config
 from ..study.summary import same_value
 from .baseline import WORKSPACE_BASELINE_COSTS, workspace_baseline_solve
-from .bench import bench_starts
+from .neutral import bench_starts
 
 #: Largest relative constraint violation (over the samples) of a design counted as feasible.
 FEASIBLE_TOL = 1e-6

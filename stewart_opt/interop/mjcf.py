@@ -29,7 +29,7 @@ servo's natural period; the integrator is `implicitfast` (damping treated implic
 Contacts are off (contype = conaffinity = 0): legs meet at shared joints by design.
 
 With a config's `physics` (mjcf(..., physics=...)), masses, gravity and gains are the physics'
-instead (report/mjcf_physics.py): the platform body carries the payload, the legs are nearly
+instead (interop/mjcf_physics.py): the platform body carries the payload, the legs are nearly
 massless, kp is the leg stiffness, so that the simulated leg forces and ringing are the computed ones.
 """
 

@@ -22,7 +22,7 @@ from ..model.indices import evaluate_design
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace, absolute_pose, offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
-from ..study.tables import best_record, optional_module, read_records
+from ..study.results_file import best_record, optional_module, read_records
 
 #: Most poses one slider carries (each is a frame holding every moving trace).
 MAX_SLIDER_POSES = 200

@@ -182,7 +182,7 @@ def whole_process(count: int, seed: int, folder: Path) -> dict:
     ours, _ = _timed_run(folder, count, seed, ["condition_number"])
     script = (
         "import numpy as np; from stewart_opt.study.config import random_designs; "
-        "from stewart_opt.report.baseline import baseline_solve; "
+        "from stewart_opt.bench.baseline import baseline_solve; "
         f"[baseline_solve('condition_number', s, 'SLSQP') for s in random_designs({count}, {seed}, 0.2, 3.0)]"
     )
     slsqp, _ = _timed_child([sys.executable, "-c", script])
