@@ -221,8 +221,11 @@ class WorkspaceIndices:
         return record
 
 
-def _over_poses(outputs: dict, base: np.ndarray, platform: np.ndarray, poses: np.ndarray, length) -> dict:
-    """Per-pose arrays from the outputs (name -> (N, rows, columns)) of a model Function."""
+def _over_poses(
+    outputs: dict, base: np.ndarray, platform: np.ndarray, poses: np.ndarray, length, clearance: bool = True
+) -> dict:
+    """Per-pose arrays from the outputs (name -> (N, rows, columns)) of a model Function
+    (clearance inf at every pose unless `clearance`)."""
     count = len(poses)
     sigma_M = _singular_values(outputs["M"])
     cond_J = None if length is None else _condition(_singular_values(outputs["J"]))
@@ -236,16 +239,22 @@ def _over_poses(outputs: dict, base: np.ndarray, platform: np.ndarray, poses: np
         "leg_lengths": outputs["leg_lengths"][:, :, 0],
         "base_angle_deg": _angles_deg(legs, np.broadcast_to([0.0, 0.0, 1.0], (count, 3))),
         "platform_angle_deg": _angles_deg(legs, normals),
-        "clearance": leg_clearance(np.broadcast_to(base, joints.shape), joints),
+        "clearance": (
+            leg_clearance(np.broadcast_to(base, joints.shape), joints) if clearance else np.full(count, np.inf)
+        ),
     }
 
 
-def evaluate_over_poses(design, offsets, three_points: ThreePoints = ThreePoints(), length: float | None = None):
+def evaluate_over_poses(
+    design, offsets, three_points: ThreePoints = ThreePoints(), length: float | None = None, clearance: bool = True
+):
     """WorkspaceIndices of a semi-regular design over offsets (N, 6) from its neutral pose.
 
     design: mapping or sequence [a1, a2, b1, b2, zp] (length, >= 0); offsets rows
     [dx, dy, dz, roll, pitch, yaw] (length, radians); length: L of the classical J (cond_J is
-    None without it). Raises ValueError on negative design variables or a bad offsets shape.
+    None without it); clearance False skips the leg clearance (inf at every pose: the exchange
+    method's rounds, when no clearance is imposed). Raises ValueError on negative design
+    variables or a bad offsets shape.
     """
     vector = design_vector(design)
     negative = [name for name, v in zip(DESIGN_NAMES, vector) if v < 0]
@@ -255,7 +264,7 @@ def evaluate_over_poses(design, offsets, three_points: ThreePoints = ThreePoints
     poses = absolute_pose(vector[4], offsets)
     arguments = {"design": vector, "pose": poses, "length": 1.0 if length is None else length}
     outputs = _evaluate_mapped(semi_regular_model(three_points), arguments, len(poses))
-    arrays = _over_poses(outputs, outputs["base"][0], outputs["platform"][0], poses, length)
+    arrays = _over_poses(outputs, outputs["base"][0], outputs["platform"][0], poses, length, clearance)
     return WorkspaceIndices(offsets=offsets, base_radius=hexagon_radius(vector[0], vector[1]), length=length, **arrays)
 
 

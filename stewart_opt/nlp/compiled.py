@@ -8,7 +8,8 @@ variables, the three points, the pose count and the constraint set change the ex
 while bounds, fixed design values and the gauge value are solver inputs (lbx, ubx, lbg, ubg,
 p), so one library serves them all, across runs and processes. Without a compiler, or when
 compilation fails, the solver runs on CasADi's interpreted functions after a one-line notice
-on stderr.
+on stderr. `compiled_function` does the same for one Function (numeric kernels that are
+called from Python, such as the per-pose matrix derivatives of extreme_rows.py).
 """
 
 from __future__ import annotations
@@ -154,3 +155,45 @@ def nlpsol(name: str, nlp: dict, options: dict, compiled: bool | None = None) ->
             notice(build.notice)
         return ca.nlpsol(name, "ipopt", nlp, options), build
     return ca.nlpsol(name, "ipopt", str(build.library), options), build
+
+
+_functions: dict[str, ca.Function] = {}
+
+
+def compiled_function(function: ca.Function) -> ca.Function:
+    """`function` compiled to C and loaded as an external, the library cached on disk under a
+    hash of the function (once per process after that); `function` itself, after a one-line
+    notice, without a compiler or when compiling fails. Same inputs and outputs."""
+    digest = hashlib.sha256()
+    for part in (FORMAT, ca.__version__, " ".join(FLAGS), function.serialize()):
+        digest.update(part.encode())
+        digest.update(b"\0")
+    name = function.name()
+    key = f"{name}_{digest.hexdigest()[:32]}"
+    if key in _functions:
+        return _functions[key]
+    folder = cache_dir()
+    library = folder / f"{key}.so"
+    if not library.is_file():
+        compiler = find_compiler()
+        if compiler is None:
+            notice(f"no C compiler found (set CC); {name} stays interpreted")
+            return function
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(dir=folder, prefix=".build_") as work:
+                generator = ca.CodeGenerator(name, {"with_header": False})
+                generator.add(function)
+                source = generator.generate(work + os.sep)
+                partial = Path(work) / f"{name}.so"
+                subprocess.run(
+                    [compiler, *FLAGS, source, "-o", str(partial), "-lm"], check=True, capture_output=True, text=True
+                )
+                os.replace(partial, library)
+        except (OSError, subprocess.CalledProcessError) as error:
+            detail = (getattr(error, "stderr", "") or str(error)).strip()
+            first = detail.splitlines()[0] if detail else type(error).__name__
+            notice(f"compiling {name} failed ({first}); it stays interpreted")
+            return function
+    _functions[key] = ca.external(name, str(library))
+    return _functions[key]

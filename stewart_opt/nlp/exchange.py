@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -25,7 +25,7 @@ from ..model.indices import SINGULAR_RTOL, evaluate_design
 from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import WorkspaceIndices, evaluate_over_poses
-from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
+from .ipopt_options import DEFAULT_IPOPT, LIMITED_MEMORY_IPOPT, QUIET_IPOPT
 from .pose_constraints import PoseLimits, violations
 from .problem import Gauge, Variable
 from .solve import EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number
@@ -46,6 +46,11 @@ INITIAL_POSES = 8
 INITIAL_CONSTRAINT_POSES = 12
 #: Poses added to the cost set and to the constraint set in each round.
 POSES_PER_ROUND = 4
+#: How a worst-case cost is solved, in order, until a result is verified: the rows form with
+#: its exact Hessian (the fewest iterations), the same with a limited-memory Hessian (the exact
+#: one can wander into near-singular designs where the perturbation terms change fast), then
+#: the slack-factor form (workspace_problem.FORMS). A mean cost has the one direct form.
+ATTEMPTS = (("rows", "exact"), ("rows", "limited-memory"), ("slack", "exact"))
 
 
 @dataclass(frozen=True)
@@ -110,19 +115,22 @@ def pose_values(design, offsets, three_points: ThreePoints, jacobian: str, lengt
 
 
 def _unique_rows(*arrays) -> np.ndarray:
-    """Rows of the arrays, in order, each once."""
-    rows, seen = [], set()
-    for array in arrays:
-        for row in np.asarray(array, dtype=float).reshape(-1, 6):
-            key = tuple(np.round(row, 12))
-            if key not in seen:
-                seen.add(key)
-                rows.append(row)
-    return np.array(rows).reshape(-1, 6)
+    """Rows of the arrays, in order, each once (rows equal after rounding to 12 decimals)."""
+    rows = np.vstack([np.asarray(array, dtype=float).reshape(-1, 6) for array in arrays])
+    # + 0.0 turns -0.0 into 0.0, so that both are one key
+    first = np.unique(np.round(rows, 12) + 0.0, axis=0, return_index=True)[1]
+    return rows[np.sort(first)]
 
 
 def _contains(rows: np.ndarray, row: np.ndarray) -> bool:
     return bool(len(rows)) and bool(np.any(np.all(np.abs(rows - row) <= 1e-12, axis=1)))
+
+
+def _members(pool: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Whether each row of `pool` (N, 6) is one of `rows` (M, 6) (N,) bool, to 1e-12."""
+    if not len(rows):
+        return np.zeros(len(pool), dtype=bool)
+    return np.any(np.all(np.abs(pool[:, None, :] - rows[None, :, :]) <= 1e-12, axis=2), axis=1)
 
 
 class WorkspaceSolver:
@@ -159,9 +167,11 @@ class WorkspaceSolver:
         self.variables, self.three_points, self.gauge = variables, three_points, gauge
         self.jacobian, self.length, self.max_rounds = jacobian, length, max_rounds
         self.ipopt_options = DEFAULT_IPOPT | dict(ipopt_options or {})
-        self._solvers: dict[tuple[int, int], tuple[WorkspaceProblem, ca.Function]] = {}
+        self._user_options = dict(ipopt_options or {})
+        self._solvers: dict[tuple, tuple[WorkspaceProblem, ca.Function]] = {}
+        self.attempts = ATTEMPTS if self.cost.worst_case else (("direct", "exact"),)
         # built now, so that bad input fails here and not in the middle of a run
-        self._first = self._problem(*self._initial_sizes())[0]
+        self._first = self._problem(*self._initial_sizes(), self.attempts[0])[0]
 
     @classmethod
     def from_config(cls, config, cost_name: str) -> WorkspaceSolver:
@@ -188,13 +198,14 @@ class WorkspaceSolver:
         the first round holds, else the samples worst at `design` (in sample order)."""
         cost_poses, constraint_poses = self._initial_sizes()
         cost_set = self.samples
+        values, indices = self._evaluate(design, self.samples)
         if cost_poses < len(self.samples):
-            cost_set = self._worst_rows(self.samples, self._badness(design, self.samples), cost_poses)
+            cost_set = self._worst_rows(self.samples, self._badness_of(values), cost_poses)
         constraint_set = np.zeros((0, 6))
         if constraint_poses:
             constraint_set = self.samples
             if constraint_poses < len(self.samples):
-                per_pose = violations(self.limits, self._indices(design, self.samples))[1]
+                per_pose = violations(self.limits, indices)[1]
                 constraint_set = self._worst_rows(self.samples, np.nan_to_num(per_pose, nan=np.inf), constraint_poses)
         return cost_set.copy(), constraint_set.copy()
 
@@ -203,9 +214,16 @@ class WorkspaceSolver:
         """The `count` rows of largest badness, in their order."""
         return rows[np.sort(np.argsort(-badness, kind="stable")[:count])]
 
-    def _problem(self, cost_poses: int, constraint_poses: int) -> tuple[WorkspaceProblem, ca.Function]:
-        """The NLP and its IPOPT instance for these numbers of poses (built once)."""
-        key = (cost_poses, constraint_poses)
+    def _options(self, hessian: str) -> dict:
+        if hessian == "exact":
+            return self.ipopt_options
+        return DEFAULT_IPOPT | LIMITED_MEMORY_IPOPT | self._user_options
+
+    def _problem(self, cost_poses: int, constraint_poses: int, attempt=ATTEMPTS[0]):
+        """The NLP and its IPOPT instance for these numbers of poses and attempt (form, Hessian),
+        built once: (WorkspaceProblem, casadi nlpsol Function)."""
+        form, hessian = attempt
+        key = (form, hessian, cost_poses, constraint_poses)
         if key not in self._solvers:
             # placeholders: the poses are parameters and set per solve (a mean cost's are built in)
             offsets = self.samples[:cost_poses] if not self.cost.worst_case else np.zeros((cost_poses, 6))
@@ -220,27 +238,64 @@ class WorkspaceSolver:
                 self.length,
                 constraint_offsets=np.zeros((constraint_poses, 6)),
                 fixed_poses=0 if self.cost.worst_case else cost_poses,
+                form="slack" if form == "slack" else "rows",
             )
             options = {
-                "ipopt": QUIET_IPOPT | self.ipopt_options,
+                "ipopt": QUIET_IPOPT | self._options(hessian),
                 "print_time": False,
                 "show_eval_warnings": False,
                 "error_on_fail": False,
             }
             solver = ca.nlpsol(
-                f"workspace_{self.cost.name}_{cost_poses}_{constraint_poses}", "ipopt", problem.nlp, options
+                f"workspace_{self.cost.name}_{form}_{cost_poses}_{constraint_poses}", "ipopt", problem.nlp, options
             )
             self._solvers[key] = (problem, solver)
         return self._solvers[key]
 
-    def _indices(self, design, offsets) -> WorkspaceIndices:
-        return evaluate_over_poses(design, offsets, self.three_points, self.length)
+    def _indices(self, design, offsets, full: bool = False) -> WorkspaceIndices:
+        # the rounds need the leg clearance only when it is imposed (it is most of the cost)
+        clearance = full or bool(self.limits.leg_clearance)
+        return evaluate_over_poses(design, offsets, self.three_points, self.length, clearance)
 
     def _cost_values(self, design, offsets) -> tuple[np.ndarray, np.ndarray]:
         return pose_values(design, offsets, self.three_points, self.jacobian, self.length)
 
+    def _evaluate(self, design, offsets) -> tuple[tuple[np.ndarray, np.ndarray], WorkspaceIndices | None]:
+        """(cond, sigma_min) per pose and the constraints' indices (None without pose
+        constraints) at offsets (N, 6), from one SVD of M over them where it serves both."""
+        indices = self._indices(design, offsets) if self.limits.per_pose or self.jacobian == "M" else None
+        if self.jacobian == "M":
+            return (indices.cond_M, indices.min_sigma_M), indices if self.limits.per_pose else None
+        return self._cost_values(design, offsets), indices
+
     def solve(self, start_design, start_name: str = "start") -> WorkspaceSolveResult:
-        """Solve from a full design start (5,) in any scale; never raises on solver failure."""
+        """Solve from a full design start (5,) in any scale; never raises on solver failure.
+
+        The attempts (ATTEMPTS) run in order until one is verified; the result is the last
+        one's, with the iterations, wall time and evaluations of all and `attempts` their count.
+        """
+        result, count = None, 0
+        nit, wall, evaluation_time, evaluations = 0, 0.0, 0.0, {}
+        for attempt in self.attempts:
+            count += 1
+            result = self._solve_attempt(start_design, start_name, attempt)
+            nit, wall = nit + result.nit, wall + result.wall_time_s
+            evaluation_time += result.evaluation_time_s
+            for name, value in result.evaluations.items():
+                evaluations[name] = evaluations.get(name, 0) + value
+            if result.success:
+                break
+        return replace(
+            result,
+            nit=nit,
+            wall_time_s=wall,
+            evaluation_time_s=evaluation_time,
+            evaluations=evaluations,
+            attempts=count,
+        )
+
+    def _solve_attempt(self, start_design, start_name: str, attempt) -> WorkspaceSolveResult:
+        """One attempt (form, Hessian) of the exchange method from a start."""
         cost = self.cost
         start = np.asarray(start_design, dtype=float)
         design = self._first.gauged_start(start)
@@ -255,7 +310,7 @@ class WorkspaceSolver:
         rounds = 0
         restarted = False
         while True:
-            problem, solver = self._problem(len(cost_set), len(constraint_set))
+            problem, solver = self._problem(len(cost_set), len(constraint_set), attempt)
             problem = problem.at_poses(cost_set, constraint_set)
             began = time.perf_counter()
             try:
@@ -342,13 +397,14 @@ class WorkspaceSolver:
         """
         cost, limits = self.cost, self.limits
         cost_excess = constraint_excess = None
+        values, indices = self._evaluate(design, pool)  # one pass over the pool per round
         if cost.worst_case and nlp_value is not None:
-            cost_excess = self._excess(design, pool, nlp_value)
+            cost_excess = self._excess_of(values, nlp_value)
         if limits.per_pose:
             reference = self._indices(design, constraint_set)
-            constraint_excess = violations(limits, self._indices(design, pool), reference)[1]
-        outside_cost = np.array([not _contains(cost_set, row) for row in pool], dtype=bool)
-        outside_constraint = np.array([not _contains(constraint_set, row) for row in pool], dtype=bool)
+            constraint_excess = violations(limits, indices, reference)[1]
+        outside_cost = ~_members(pool, cost_set)
+        outside_constraint = ~_members(pool, constraint_set)
         worse = (cost_excess is not None and np.any(outside_cost & (cost_excess > EXCHANGE_RTOL))) or (
             constraint_excess is not None and np.any(outside_constraint & (constraint_excess > EXCHANGE_RTOL))
         )
@@ -359,22 +415,26 @@ class WorkspaceSolver:
             keep = INITIAL_POSES + POSES_PER_ROUND * finished_rounds
             if len(cost_set) > keep:
                 cost_set = self._worst_rows(cost_set, self._excess(design, cost_set, nlp_value), keep)
-                outside_cost = np.array([not _contains(cost_set, row) for row in pool], dtype=bool)
+                outside_cost = ~_members(pool, cost_set)
             new_cost = self._worst(pool, cost_excess, outside_cost)
         if constraint_excess is not None:
             new_constraint = self._worst(pool, constraint_excess, outside_constraint)
         return cost_set, new_cost, constraint_set, new_constraint
 
-    def _badness(self, design, offsets) -> np.ndarray:
-        """Each pose's cost (N,), signed so that larger is worse; inf where it is undefined."""
-        values = self.cost.pose_value(*self._cost_values(design, offsets))
-        badness = values if self.cost.sense == "minimise" else -values
+    def _badness_of(self, values) -> np.ndarray:
+        """Each pose's cost (N,) from its (cond, sigma_min), signed so that larger is worse; inf
+        where it is undefined."""
+        per_pose = self.cost.pose_value(*values)
+        badness = per_pose if self.cost.sense == "minimise" else -per_pose
         return np.where(np.isnan(badness), np.inf, badness)
 
-    def _excess(self, design, offsets, nlp_value) -> np.ndarray:
+    def _excess_of(self, values, nlp_value) -> np.ndarray:
         """Relative amount (N,) by which each pose's cost is worse than the NLP's worst-case value."""
         signed = nlp_value if self.cost.sense == "minimise" else -nlp_value
-        return (self._badness(design, offsets) - signed) / max(abs(nlp_value), 1e-300)
+        return (self._badness_of(values) - signed) / max(abs(nlp_value), 1e-300)
+
+    def _excess(self, design, offsets, nlp_value) -> np.ndarray:
+        return self._excess_of(self._cost_values(design, offsets), nlp_value)
 
     @staticmethod
     def _worst(pool: np.ndarray, excess: np.ndarray, outside: np.ndarray) -> np.ndarray:
@@ -405,9 +465,12 @@ class WorkspaceSolver:
         objective_set = _unique_rows(self.samples, added) if cost.worst_case else self.samples
         fun = cost.value(*self._cost_values(design, objective_set))
         everything = _unique_rows(self.samples, added, self.verify)
-        verified_values = self._cost_values(design, everything)
+        indices = self._indices(design, everything, full=True)
+        if self.jacobian == "M":
+            verified_values = indices.cond_M, indices.min_sigma_M
+        else:
+            verified_values = self._cost_values(design, everything)
         verified = cost.value(*verified_values)
-        indices = self._indices(design, everything)
         design_violation, pose_violation = violations(limits, indices)
         violation = max(0.0, design_violation, float(np.max(pose_violation)))
         if cost.worst_case:

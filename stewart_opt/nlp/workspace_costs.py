@@ -54,6 +54,11 @@ class WorkspaceCost:
     #: cost, for a cost written directly on the singular values (singular_vectors.py); None for
     #: the slack formulations
     direct: Callable[[ca.SX, ca.SX], ca.SX] | None = None
+    #: (c_max, c_min, logarithmic): a worst-case cost's per-pose row on the extreme eigenvalues
+    #: of X = M^T M (extreme_rows.py), c_max log lambda_max + c_min log lambda_min when
+    #: logarithmic, else c_max lambda_max + c_min lambda_min; the NLP bounds every row by one
+    #: epigraph variable e and optimises e (log e when not logarithmic); None for a mean
+    rows: tuple[float, float, bool] | None = None
 
     def better(self, a: float, b: float) -> bool:
         """Whether cost value a is strictly better than b."""
@@ -213,6 +218,7 @@ WORKSPACE_COST_FORMS: dict[str, WorkspaceCost] = {
             lambda cond, sigma: np.asarray(cond, dtype=float),
             _formulate_worst_condition,
             lambda f: _exp_or_inf(f / 2),  # f = log cond^2
+            rows=(1.0, -1.0, True),  # log cond^2: scale free
         ),
         WorkspaceCost(
             "worst_min_singular_value",
@@ -221,7 +227,10 @@ WORKSPACE_COST_FORMS: dict[str, WorkspaceCost] = {
             lambda cond, sigma: float(np.min(sigma)),
             lambda cond, sigma: np.asarray(sigma, dtype=float),
             _formulate_worst_min_sigma,
-            lambda f: _exp_or_inf(-f / 2),
+            lambda f: _exp_or_inf(-f / 2),  # f = -log sigma_min^2
+            # sigma_min^2 itself, as the eigenvalue bound of the slack form: its log drove IPOPT into
+            # near-singular designs from a start of the tests (sigma_min 0.077 against 0.593)
+            rows=(0.0, 1.0, False),
         ),
         WorkspaceCost(
             "conditioning_index",

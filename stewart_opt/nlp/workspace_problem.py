@@ -22,11 +22,17 @@ from ..model.functions import semi_regular_model
 from ..model.geometry import hexagon_radius_expr
 from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
 from ..model.three_points import ThreePoints
-from .costs import SymbolicBlock
+from .costs import POSITIVE_FLOOR, SymbolicBlock
+from .extreme_rows import ExtremeRows
 from .pose_constraints import PoseLimits, constraint_rows
 from .problem import JACOBIANS, DesignProblem, Gauge, Variable, _design_expression, reference_length, resolve_variables
 from .singular_vectors import mean_over_matrices
 from .workspace_costs import WorkspaceCost, get_workspace_cost
+
+#: NLP forms of a worst-case cost: "rows", the design, one epigraph variable and a row per pose on
+#: the extreme singular values (extreme_rows.py); "slack", eigenvalue bounds per pose written as
+#: slack factors (workspace_costs.py, psd.py).
+FORMS = ("rows", "slack")
 
 #: Offsets below this (length or radian) count as zero when deciding whether a pose keeps the
 #: three-fold symmetry (pure z and yaw offsets do).
@@ -87,6 +93,15 @@ class WorkspaceProblem:
     block_structure: tuple[tuple[bool, ...], ...] = ()
     cost_initial: object = field(default=None, repr=False)
     constraint_initial: object = field(default=None, repr=False)
+    #: "rows" or "slack" for a worst-case cost (FORMS); "direct" for a mean
+    form: str = "slack"
+    #: the rows form's ExtremeRows (numeric rows at a design), else None
+    extreme_rows: ExtremeRows | None = field(default=None, repr=False)
+
+    def cost_offsets(self) -> np.ndarray:
+        """The cost poses' offsets (6 N,) in the NLP's unit, as the NLP sees them (fixed, then slots)."""
+        slots = self.p[6 : 6 + 6 * (len(self.offsets) - self.fixed_poses)]
+        return np.concatenate([_scaled(self.offsets[: self.fixed_poses], self.scale).ravel(), slots])
 
     @property
     def n_design(self) -> int:
@@ -114,10 +129,14 @@ class WorkspaceProblem:
         """NLP start x0 at a full design (5,, user unit): scaled free values, cost slacks, constraint slacks."""
         free_index = [DESIGN_NAMES.index(n) for n in self.free]
         scaled = np.asarray(design, dtype=float) / self.scale
+        if self.extreme_rows is not None:
+            cost_start = self.cost_initial(self.extreme_rows.values(scaled, self.cost_offsets()))
+        else:
+            cost_start = self.cost_initial(self.numeric_blocks(design))
         return np.concatenate(
             [
                 scaled[free_index],
-                self.cost_initial(self.numeric_blocks(design)),
+                cost_start,
                 self.constraint_initial(scaled, _scaled(self.constraint_offsets, self.scale)),
             ]
         )
@@ -159,6 +178,34 @@ def _direct_nlp(cost, matrix: ca.Function, x_design, design, rows, g_rows, p, sc
     return {"x": ca.vertcat(x_mx, slack_mx), "f": objective, "g": g_mx, "p": p_mx}
 
 
+def _rows_nlp(cost, matrix: ca.Function, x_design, design, rows, g_rows, p, fixed_offsets, slot_symbols):
+    """The MX NLP of a worst-case cost in the rows form: x = [free design; epigraph e; constraint
+    slacks], g = [e - r_k >= 0 (minimised) or r_k - e >= 0 (maximised) per cost pose; g_rows],
+    f = e or -e (log e or -log e for rows without logs, e > 0); and the ExtremeRows giving r_k."""
+    count = len(fixed_offsets) + slot_symbols.shape[1]
+    offsets = ca.vertcat(ca.DM(np.asarray(fixed_offsets, dtype=float).ravel()), ca.vec(slot_symbols))
+    inner = ca.Function("design_and_rows", [x_design, rows.slack, p], [design, offsets, g_rows])
+    x_mx, slack_mx = ca.MX.sym("x", x_design.numel()), ca.MX.sym("slack", rows.slack.numel())
+    epigraph, p_mx = ca.MX.sym("epigraph"), ca.MX.sym("p", p.numel())
+    design_mx, offsets_mx, g_mx = inner(x_mx, slack_mx, p_mx)
+    extreme = ExtremeRows(matrix, count, cost.rows, f"{cost.name}_rows_{count}")
+    _alive.append(extreme)
+    values = extreme(design_mx, offsets_mx)
+    minimised = cost.sense == "minimise"
+    cost_rows = epigraph - values if minimised else values - epigraph
+    nlp = {
+        "x": ca.vertcat(x_mx, epigraph, slack_mx),
+        "f": (1 if minimised else -1) * (epigraph if cost.rows[2] else ca.log(epigraph)),
+        "g": ca.vertcat(cost_rows, g_mx),
+        "p": p_mx,
+    }
+    return nlp, extreme
+
+
+#: ExtremeRows of built NLPs, kept alive with the process (CasADi holds only references to Callbacks).
+_alive: list = []
+
+
 def _parameters(head, slot_offsets, constraint_offsets, scale) -> np.ndarray:
     """p = [design values (5); gauge; slot offsets (6 per pose); constraint offsets (6 per pose)], scaled."""
     return np.concatenate([head, _scaled(slot_offsets, scale).ravel(), _scaled(constraint_offsets, scale).ravel()])
@@ -175,6 +222,7 @@ def build_workspace_problem(
     length: float | None = None,
     constraint_offsets=None,
     fixed_poses: int | None = None,
+    form: str = "rows",
 ) -> WorkspaceProblem:
     """The NLP of a workspace cost over the free variables, imposed at `offsets` (N, 6).
 
@@ -183,9 +231,12 @@ def build_workspace_problem(
     characteristic length `length`, default the platform circumradius). The first `fixed_poses`
     offsets (default all) are built into the NLP, poses on the symmetry axis with X's symmetric
     blocks; the others and the constraint offsets are parameters (`at_poses` moves them without
-    a rebuild). ValueError on bad input.
+    a rebuild). form (FORMS): how a worst-case cost is written, ignored for a mean. ValueError on
+    bad input.
     """
     cost = get_workspace_cost(cost_name)
+    if form not in FORMS:
+        raise ValueError(f"unknown form '{form}'; valid: {', '.join(FORMS)}")
     if jacobian not in JACOBIANS:
         raise ValueError(f"unknown jacobian '{jacobian}'; valid: {', '.join(JACOBIANS)}")
     offsets = np.array(offsets, dtype=float).reshape(-1, 6)
@@ -215,7 +266,25 @@ def build_workspace_problem(
     p = ca.vertcat(p_design, p_gauge, p_offsets)
     scaled_fixed = _scaled(offsets[:fixed_poses], scale)
     matrix = _pose_matrix(three_points, jacobian, scaled_length)
-    if cost.direct is None:
+    extreme = None
+    if cost.direct is None and form == "rows":
+        g_rows = ca.vertcat(rows.g, *gauge_rows)
+        nlp, extreme = _rows_nlp(cost, matrix, x_design, design, rows, g_rows, p, scaled_fixed, slot_symbols)
+        minimised = cost.sense == "minimise"
+        cost_slack = ca.SX(1, 1)
+        # log cond^2 >= 0; an eigenvalue bound stays positive, as in the slack form
+        cost_lower = np.array([0.0 if minimised and cost.rows[2] else -np.inf if cost.rows[2] else POSITIVE_FLOOR])
+        cost_upper = np.array([np.inf])
+        cost_lbg, cost_ubg = np.zeros(len(offsets)), np.full(len(offsets), np.inf)
+
+        def cost_initial(values):
+            # the epigraph at the worst row (nan where a pose is singular: no start there)
+            if not np.all(np.isfinite(values)) or (not cost.rows[2] and np.min(values) <= POSITIVE_FLOOR):
+                return np.array([np.nan])
+            return np.array([np.max(values) if minimised else np.min(values)])
+
+        block_outputs, structure = [], []
+    elif cost.direct is None:
         pose_blocks = [
             _pose_blocks(matrix, design, ca.DM(o), three_points, jacobian, symmetric_offset(o)) for o in scaled_fixed
         ] + [
@@ -281,4 +350,6 @@ def build_workspace_problem(
         block_structure=tuple(structure),
         cost_initial=cost_initial,
         constraint_initial=rows.initial,
+        form="direct" if cost.direct is not None else form,
+        extreme_rows=extreme,
     )

@@ -1,0 +1,197 @@
+"""Per-pose rows on the extreme singular values, with exact value, Jacobian and Hessian.
+
+For poses k (offsets given per solve) and A_k = matrix(design, offset_k), the rows are
+
+    r_k = c_max log lambda_max(X_k) + c_min log lambda_min(X_k),   X_k = A_k^T A_k,
+
+or the same without the logs (log cond(A_k)^2: (1, -1) with logs; sigma_min(A_k)^2: (0, 1)
+without). For a simple eigenvalue lambda_i with
+eigenvectors v_m of X and X_j = dX/dx_j (perturbation theory, as in singular_vectors.py):
+
+    d lambda_i / dx_j = v_i^T X_j v_i,
+    d2 lambda_i / dx_j dx_l = v_i^T X_jl v_i + 2 sum_{m not in i's cluster} c_mj c_ml / (lambda_i - lambda_m),
+
+with c_mj = v_m^T X_j v_i; pairs within a cluster of equal eigenvalues are left out (there the
+three-fold symmetry of a pose makes c_mj vanish). A, dA/dx and d2A/dx2 at the poses come from
+one compiled, disk-cached CasADi Function mapped over them (compiled.compiled_function), the
+eigen-decomposition and the sums above from batched numpy, once per point the solver asks for.
+So the NLP holds the design and one epigraph variable per cost whatever the pose count, and no
+slack factors.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import casadi as ca
+import numpy as np
+
+from .compiled import compiled_function
+from .singular_vectors import second_order_weights
+
+
+@cache
+def _matrix_derivatives(matrix: ca.Function) -> ca.Function:
+    """Function(design (5), offset (6)) -> A (n, n), d vec(A) / d design (n^2, 5),
+    d vec(d vec(A) / d design) / d design (5 n^2, 5), all dense (numpy reads the buffers),
+    compiled and cached when possible."""
+    design, offset = ca.SX.sym("design", matrix.sparsity_in(0)), ca.SX.sym("offset", matrix.sparsity_in(1))
+    a = matrix(design, offset)
+    first = ca.jacobian(ca.vec(a), design)
+    second = ca.jacobian(ca.vec(first), design)
+    outputs = [ca.densify(ca.cse(m)) for m in (a, first, second)]
+    function = ca.Function(f"{matrix.name()}_derivatives", [design, offset], outputs)
+    return compiled_function(function)
+
+
+def eigen_derivatives(a, da, d2a, indices=(0, -1)):
+    """Per index i of `indices`: eigenvalue lambda_i (K,) of X_k = A_k^T A_k (ascending order)
+    and its exact gradient (K, p) and Hessian (K, p, p), from A (K, n, n), dA/dx (K, p, n, n)
+    and d2A/dx2 (K, p, p, n, n); nan for a pose with non-finite entries."""
+    count, n = a.shape[0], a.shape[2]
+    gram = np.einsum("kri,krj->kij", a, a)
+    finite = np.all(np.isfinite(gram), axis=(1, 2))
+    values = np.full((count, n), np.nan)
+    vectors = np.full((count, n, n), np.nan)
+    values[finite], vectors[finite] = np.linalg.eigh(gram[finite])
+    av = a @ vectors  # columns A v_m
+    dav = da @ vectors[:, None]  # columns A_j v_m
+    out = []
+    for index in indices:
+        weights = second_order_weights(values, index)  # (K, n), 0 within the cluster of lambda_i
+        u = av[:, :, index]  # A v_i
+        du = dav[:, :, :, index]  # A_j v_i
+        gradient = 2.0 * np.einsum("kr,kjr->kj", u, du)
+        coupling = np.einsum("kjrm,kr->kjm", dav, u) + np.einsum("krm,kjr->kjm", av, du)  # c_mj
+        d2u = d2a @ vectors[:, None, None, :, index, None]  # A_jl v_i (K, p, p, n, 1)
+        hessian = 2.0 * (
+            np.einsum("kr,kjlr->kjl", u, d2u[..., 0])
+            + np.einsum("kjr,klr->kjl", du, du)
+            + np.einsum("kjm,klm->kjl", coupling * weights[:, None, :], coupling)
+        )
+        out.append((values[:, index], gradient, hessian))
+    return out
+
+
+def _log_parts(value, gradient, hessian):
+    """log lambda with its gradient and Hessian, from lambda's."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = gradient / value[:, None]
+        return np.log(value), g, hessian / value[:, None, None] - np.einsum("kj,kl->kjl", g, g)
+
+
+class _Rows(ca.Callback):
+    """(design (5, 1), offsets (6K, 1)) -> rows (K, 1) (order 0), their Jacobian in the design
+    (K, 5) (order 1) or that Jacobian's Jacobian (5K, 5) (order 2), evaluated numerically; the
+    offsets are parameters (no derivatives)."""
+
+    def __init__(self, evaluate, count: int, order: int, name: str):
+        ca.Callback.__init__(self)
+        self.evaluate, self.count, self.order, self.base_name = evaluate, count, order, name
+        self.derivative = None  # kept here: CasADi holds only a reference to a Callback
+        self.construct(f"{name}_{order}", {})
+
+    def get_n_in(self):
+        return 2
+
+    def get_n_out(self):
+        return 1
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(5 if i == 0 else 6 * self.count, 1)
+
+    def get_sparsity_out(self, i):
+        return ca.Sparsity.dense(*[(self.count, 1), (self.count, 5), (5 * self.count, 5)][self.order])
+
+    def eval(self, args):
+        return [self.evaluate(args[0].full().ravel(), args[1].full().ravel())[self.order]]
+
+    def has_jacobian(self):
+        return self.order < 2
+
+    def get_jacobian(self, name, inames, onames, opts):
+        if self.derivative is None:
+            self.derivative = _Rows(self.evaluate, self.count, self.order + 1, self.base_name)
+        design = ca.MX.sym(inames[0], 5, 1)
+        offsets = ca.MX.sym(inames[1], 6 * self.count, 1)
+        output = ca.MX.sym(inames[2], self.sparsity_out(0))
+        rows = self.sparsity_out(0).numel()
+        return ca.Function(
+            name,
+            [design, offsets, output],
+            [self.derivative(design, offsets), ca.MX(rows, 6 * self.count)],
+            inames,
+            onames,
+        )
+
+
+class ExtremeRows:
+    """The rows r_k of `matrix` (Function(design (5), offset (6)) -> A) at K poses as an MX
+    expression of the design with exact derivatives; `values` gives the numbers alone."""
+
+    def __init__(self, matrix: ca.Function, count: int, coefficients: tuple[float, float, bool], name: str):
+        self.count, self.coefficients, self.logarithmic = count, coefficients[:2], bool(coefficients[2])
+        self.n = matrix.size2_out(0)
+        self.derivatives = _matrix_derivatives(matrix).map("pose_derivatives", "serial", count, [0], [])  # one design
+        self.matrices = matrix.map(count)
+        self._last: dict = {}
+        self.callback = _Rows(self._evaluate, count, 0, name)
+
+    def __call__(self, design: ca.MX, offsets: ca.MX) -> ca.MX:
+        return self.callback(design, offsets)
+
+    def values(self, design: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        """The rows (K,) at a numeric design (5,) and offsets (6K,) in the NLP's unit; nan where
+        a pose is singular."""
+        n, count = self.n, self.count
+        stacked = self.matrices(np.asarray(design, float), np.asarray(offsets, float).reshape(count, 6).T).full()
+        a = stacked.reshape(n, count, n).transpose(1, 0, 2)
+        finite = np.all(np.isfinite(a), axis=(1, 2))
+        sigma = np.full((count, n), np.nan)
+        sigma[finite] = np.linalg.svd(a[finite], compute_uv=False)
+        c_max, c_min = self.coefficients
+        if not self.logarithmic:
+            return c_max * sigma[:, 0] ** 2 + c_min * sigma[:, -1] ** 2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            logs = 2.0 * np.log(np.where(sigma > 0, sigma, np.nan))
+        return c_max * logs[:, 0] + c_min * logs[:, -1]
+
+    def derivative_parts(self, design: np.ndarray, offsets: np.ndarray):
+        """A (K, n, n), dA/dx (K, 5, n, n), d2A/dx2 (K, 5, 5, n, n) at a numeric design and offsets (6K,)."""
+        n, count = self.n, self.count
+        # numpy buffers in and out (a DM conversion of the outputs took 8x the evaluation)
+        inputs = [np.ascontiguousarray(design, dtype=float), np.ascontiguousarray(offsets, dtype=float)]
+        outputs = [np.empty(count * n * n), np.empty(count * 5 * n * n), np.empty(count * 25 * n * n)]
+        buffer, evaluate = self.derivatives.buffer()
+        for index, value in enumerate(inputs):
+            buffer.set_arg(index, memoryview(value))
+        for index, value in enumerate(outputs):
+            buffer.set_res(index, memoryview(value))
+        evaluate()
+        # column-major outputs: A (n, n K) is [k, c, r]; d vec(A)/dx (n^2, 5 K) is [k, j, c, r];
+        # its Jacobian (5 n^2, 5 K), row r + n c + n^2 j, column 5 k + l, is [k, l, j, c, r]
+        a = outputs[0].reshape(count, n, n).transpose(0, 2, 1)
+        da = outputs[1].reshape(count, 5, n, n).transpose(0, 1, 3, 2)
+        d2a = outputs[2].reshape(count, 5, 5, n, n).transpose(0, 2, 1, 4, 3)
+        return a, da, d2a
+
+    def _evaluate(self, design: np.ndarray, offsets: np.ndarray):
+        # value, Jacobian and Hessian come from one pass; the solver asks for them at the same point
+        key = design.tobytes() + offsets.tobytes()
+        if self._last.get("key") != key:
+            parts = self.derivative_parts(design, offsets)
+            value = np.zeros(self.count)
+            gradient = np.zeros((self.count, 5))
+            hessian = np.zeros((self.count, 5, 5))
+            used = [(c, i) for c, i in zip(self.coefficients, (-1, 0)) if c]
+            for (coefficient, _), eigen in zip(used, eigen_derivatives(*parts, [i for _, i in used])):
+                v, g, h = _log_parts(*eigen) if self.logarithmic else eigen
+                value = value + coefficient * v
+                gradient = gradient + coefficient * g
+                hessian = hessian + coefficient * h
+            # d vec(J) / d design, vec(J)[k + K j] = dr_k / dx_j: row j K + k, column l
+            self._last.update(
+                key=key,
+                value=[value.reshape(-1, 1), gradient, hessian.transpose(1, 0, 2).reshape(5 * self.count, 5)],
+            )
+        return self._last["value"]
