@@ -80,14 +80,15 @@ def _log_parts(value, gradient, hessian):
         return np.log(value), g, hessian / value[:, None, None] - np.einsum("kj,kl->kjl", g, g)
 
 
-class _Rows(ca.Callback):
-    """(design (5, 1), offsets (6K, 1)) -> rows (K, 1) (order 0), their Jacobian in the design
-    (K, 5) (order 1) or that Jacobian's Jacobian (5K, 5) (order 2), evaluated numerically; the
-    offsets are parameters (no derivatives)."""
+class RowsCallback(ca.Callback):
+    """(design (5, 1), offsets (6P, 1)) -> R rows (R, 1) (order 0), their Jacobian in the design
+    (R, 5) (order 1) or that Jacobian's Jacobian (5R, 5) (order 2), all three from
+    `evaluate(design, offsets)` -> [value, jacobian, d vec(jacobian) / d design]; the offsets of
+    the P poses are parameters (no derivatives)."""
 
-    def __init__(self, evaluate, count: int, order: int, name: str):
+    def __init__(self, evaluate, rows: int, poses: int, order: int, name: str):
         ca.Callback.__init__(self)
-        self.evaluate, self.count, self.order, self.base_name = evaluate, count, order, name
+        self.evaluate, self.rows, self.poses, self.order, self.base_name = evaluate, rows, poses, order, name
         self.derivative = None  # kept here: CasADi holds only a reference to a Callback
         self.construct(f"{name}_{order}", {})
 
@@ -98,10 +99,10 @@ class _Rows(ca.Callback):
         return 1
 
     def get_sparsity_in(self, i):
-        return ca.Sparsity.dense(5 if i == 0 else 6 * self.count, 1)
+        return ca.Sparsity.dense(5 if i == 0 else 6 * self.poses, 1)
 
     def get_sparsity_out(self, i):
-        return ca.Sparsity.dense(*[(self.count, 1), (self.count, 5), (5 * self.count, 5)][self.order])
+        return ca.Sparsity.dense(*[(self.rows, 1), (self.rows, 5), (5 * self.rows, 5)][self.order])
 
     def eval(self, args):
         return [self.evaluate(args[0].full().ravel(), args[1].full().ravel())[self.order]]
@@ -111,18 +112,33 @@ class _Rows(ca.Callback):
 
     def get_jacobian(self, name, inames, onames, opts):
         if self.derivative is None:
-            self.derivative = _Rows(self.evaluate, self.count, self.order + 1, self.base_name)
+            self.derivative = RowsCallback(self.evaluate, self.rows, self.poses, self.order + 1, self.base_name)
         design = ca.MX.sym(inames[0], 5, 1)
-        offsets = ca.MX.sym(inames[1], 6 * self.count, 1)
+        offsets = ca.MX.sym(inames[1], 6 * self.poses, 1)
         output = ca.MX.sym(inames[2], self.sparsity_out(0))
-        rows = self.sparsity_out(0).numel()
+        size = self.sparsity_out(0).numel()
         return ca.Function(
             name,
             [design, offsets, output],
-            [self.derivative(design, offsets), ca.MX(rows, 6 * self.count)],
+            [self.derivative(design, offsets), ca.MX(size, 6 * self.poses)],
             inames,
             onames,
         )
+
+
+def read_buffers(function: ca.Function, inputs, sizes) -> list[np.ndarray]:
+    """Evaluate `function` on numpy inputs through its buffers: flat outputs of `sizes` doubles
+    (column-major, as CasADi stores them); a DM conversion of large outputs takes several times
+    the evaluation itself."""
+    inputs = [np.ascontiguousarray(value, dtype=float) for value in inputs]
+    outputs = [np.empty(size) for size in sizes]
+    buffer, evaluate = function.buffer()
+    for index, value in enumerate(inputs):
+        buffer.set_arg(index, memoryview(value))
+    for index, value in enumerate(outputs):
+        buffer.set_res(index, memoryview(value))
+    evaluate()
+    return outputs
 
 
 class ExtremeRows:
@@ -135,7 +151,7 @@ class ExtremeRows:
         self.derivatives = _matrix_derivatives(matrix).map("pose_derivatives", "serial", count, [0], [])  # one design
         self.matrices = matrix.map(count)
         self._last: dict = {}
-        self.callback = _Rows(self._evaluate, count, 0, name)
+        self.callback = RowsCallback(self._evaluate, count, count, 0, name)
 
     def __call__(self, design: ca.MX, offsets: ca.MX) -> ca.MX:
         return self.callback(design, offsets)
@@ -159,15 +175,8 @@ class ExtremeRows:
     def derivative_parts(self, design: np.ndarray, offsets: np.ndarray):
         """A (K, n, n), dA/dx (K, 5, n, n), d2A/dx2 (K, 5, 5, n, n) at a numeric design and offsets (6K,)."""
         n, count = self.n, self.count
-        # numpy buffers in and out (a DM conversion of the outputs took 8x the evaluation)
-        inputs = [np.ascontiguousarray(design, dtype=float), np.ascontiguousarray(offsets, dtype=float)]
-        outputs = [np.empty(count * n * n), np.empty(count * 5 * n * n), np.empty(count * 25 * n * n)]
-        buffer, evaluate = self.derivatives.buffer()
-        for index, value in enumerate(inputs):
-            buffer.set_arg(index, memoryview(value))
-        for index, value in enumerate(outputs):
-            buffer.set_res(index, memoryview(value))
-        evaluate()
+        sizes = (count * n * n, count * 5 * n * n, count * 25 * n * n)
+        outputs = read_buffers(self.derivatives, [design, offsets], sizes)
         # column-major outputs: A (n, n K) is [k, c, r]; d vec(A)/dx (n^2, 5 K) is [k, j, c, r];
         # its Jacobian (5 n^2, 5 K), row r + n c + n^2 j, column 5 k + l, is [k, l, j, c, r]
         a = outputs[0].reshape(count, n, n).transpose(0, 2, 1)

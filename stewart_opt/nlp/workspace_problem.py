@@ -25,6 +25,7 @@ from ..model.three_points import ThreePoints
 from .costs import POSITIVE_FLOOR, SymbolicBlock
 from .extreme_rows import ExtremeRows
 from .pose_constraints import PoseLimits, constraint_rows
+from .pose_rows import mx_constraint_rows
 from .problem import JACOBIANS, DesignProblem, Gauge, Variable, _design_expression, reference_length, resolve_variables
 from .singular_vectors import mean_over_matrices
 from .workspace_costs import WorkspaceCost, get_workspace_cost
@@ -178,16 +179,35 @@ def _direct_nlp(cost, matrix: ca.Function, x_design, design, rows, g_rows, p, sc
     return {"x": ca.vertcat(x_mx, slack_mx), "f": objective, "g": g_mx, "p": p_mx}
 
 
-def _rows_nlp(cost, matrix: ca.Function, x_design, design, rows, g_rows, p, fixed_offsets, slot_symbols):
+def _rows_nlp(cost, matrix: ca.Function, x_design, design, rows, gauge_rows, p, fixed_offsets, slots, pose_rows):
     """The MX NLP of a worst-case cost in the rows form: x = [free design; epigraph e; constraint
-    slacks], g = [e - r_k >= 0 (minimised) or r_k - e >= 0 (maximised) per cost pose; g_rows],
-    f = e or -e (log e or -log e for rows without logs, e > 0); and the ExtremeRows giving r_k."""
-    count = len(fixed_offsets) + slot_symbols.shape[1]
-    offsets = ca.vertcat(ca.DM(np.asarray(fixed_offsets, dtype=float).ravel()), ca.vec(slot_symbols))
-    inner = ca.Function("design_and_rows", [x_design, rows.slack, p], [design, offsets, g_rows])
-    x_mx, slack_mx = ca.MX.sym("x", x_design.numel()), ca.MX.sym("slack", rows.slack.numel())
+    slacks], g = [e - r_k >= 0 (minimised) or r_k - e >= 0 (maximised) per cost pose; constraint
+    rows; gauge rows], f = e or -e (log e or -log e for rows without logs, e > 0); and the
+    ExtremeRows giving r_k. pose_rows: (limits, constraint offsets (SX 6 x C), scale) to write
+    the constraints on compiled per-pose geometry (pose_rows.py), or None to keep the SX `rows`."""
+    count = len(fixed_offsets) + slots.shape[1]
+    offsets = ca.vertcat(ca.DM(np.asarray(fixed_offsets, dtype=float).ravel()), ca.vec(slots))
+    x_mx = ca.MX.sym("x", x_design.numel())
     epigraph, p_mx = ca.MX.sym("epigraph"), ca.MX.sym("p", p.numel())
-    design_mx, offsets_mx, g_mx = inner(x_mx, slack_mx, p_mx)
+    if pose_rows is None:
+        inner = ca.Function(
+            "design_and_rows", [x_design, rows.slack, p], [design, offsets, ca.vertcat(rows.g, *gauge_rows)]
+        )
+        slack_mx = ca.MX.sym("slack", rows.slack.numel())
+        design_mx, offsets_mx, g_mx = inner(x_mx, slack_mx, p_mx)
+    else:
+        limits, constraint_symbols, scale = pose_rows
+        inner = ca.Function(
+            "design_and_offsets", [x_design, p], [design, offsets, ca.vec(constraint_symbols), ca.vertcat(*gauge_rows)]
+        )
+        design_mx, offsets_mx, constraint_mx, gauge_mx = inner(x_mx, p_mx)
+        geometry = mx_constraint_rows(
+            limits, design_mx, constraint_mx, constraint_symbols.shape[1], scale, f"{cost.name}_geometry_{count}"
+        )
+        # the same rows, bounds and slacks as the SX ones (their bounds and start values serve both)
+        assert np.array_equal(geometry.lbg, rows.lbg) and np.array_equal(geometry.ubg, rows.ubg)
+        assert geometry.slack.numel() == rows.slack.numel()
+        slack_mx, g_mx = geometry.slack, ca.vertcat(geometry.g, gauge_mx)
     extreme = ExtremeRows(matrix, count, cost.rows, f"{cost.name}_rows_{count}")
     _alive.append(extreme)
     values = extreme(design_mx, offsets_mx)
@@ -268,8 +288,10 @@ def build_workspace_problem(
     matrix = _pose_matrix(three_points, jacobian, scaled_length)
     extreme = None
     if cost.direct is None and form == "rows":
-        g_rows = ca.vertcat(rows.g, *gauge_rows)
-        nlp, extreme = _rows_nlp(cost, matrix, x_design, design, rows, g_rows, p, scaled_fixed, slot_symbols)
+        pose_rows = None if limits.leg_clearance else (limits, constraint_symbols, scale)
+        nlp, extreme = _rows_nlp(
+            cost, matrix, x_design, design, rows, gauge_rows, p, scaled_fixed, slot_symbols, pose_rows
+        )
         minimised = cost.sense == "minimise"
         cost_slack = ca.SX(1, 1)
         # log cond^2 >= 0; an eigenvalue bound stays positive, as in the slack form
