@@ -31,16 +31,17 @@ from .singular_vectors import second_order_weights
 
 
 @cache
-def _matrix_derivatives(matrix: ca.Function) -> ca.Function:
-    """Function(design (5), offset (6)) -> A (n, n), d vec(A) / d design (n^2, 5),
+def matrix_derivatives(matrix: ca.Function, order: int = 2) -> ca.Function:
+    """Function(design (5), offset (6)) -> A (n, n), d vec(A) / d design (n^2, 5) and (order 2)
     d vec(d vec(A) / d design) / d design (5 n^2, 5), all dense (numpy reads the buffers),
     compiled and cached when possible."""
     design, offset = ca.SX.sym("design", matrix.sparsity_in(0)), ca.SX.sym("offset", matrix.sparsity_in(1))
     a = matrix(design, offset)
-    first = ca.jacobian(ca.vec(a), design)
-    second = ca.jacobian(ca.vec(first), design)
-    outputs = [ca.densify(ca.cse(m)) for m in (a, first, second)]
-    function = ca.Function(f"{matrix.name()}_derivatives", [design, offset], outputs)
+    outputs = [a, ca.jacobian(ca.vec(a), design)]
+    if order == 2:
+        outputs.append(ca.jacobian(ca.vec(outputs[1]), design))
+    outputs = [ca.densify(ca.cse(m)) for m in outputs]
+    function = ca.Function(f"{matrix.name()}_derivatives{order}", [design, offset], outputs)
     return compiled_function(function)
 
 
@@ -148,7 +149,7 @@ class ExtremeRows:
     def __init__(self, matrix: ca.Function, count: int, coefficients: tuple[float, float, bool], name: str):
         self.count, self.coefficients, self.logarithmic = count, coefficients[:2], bool(coefficients[2])
         self.n = matrix.size2_out(0)
-        self.derivatives = _matrix_derivatives(matrix).map("pose_derivatives", "serial", count, [0], [])  # one design
+        self.derivatives = matrix_derivatives(matrix).map("pose_derivatives", "serial", count, [0], [])  # one design
         self.matrices = matrix.map(count)
         self._last: dict = {}
         self.callback = RowsCallback(self._evaluate, count, count, 0, name)

@@ -24,19 +24,20 @@ PER_POSE = 18
 
 
 @cache
-def _geometry_derivatives() -> ca.Function:
-    """Function(design (5), offset (6)) -> q (18), dq/d design (18, 5), d vec(dq/d design) / d design
-    (90, 5), dense; compiled and cached when possible."""
+def geometry_derivatives(order: int = 2) -> ca.Function:
+    """Function(design (5), offset (6)) -> q (18), dq/d design (18, 5) and (order 2)
+    d vec(dq/d design) / d design (90, 5), dense; compiled and cached when possible."""
     design, offset = ca.SX.sym("design", 5), ca.SX.sym("offset", 6)
     base, joints, normal = pose_geometry()(design, offset)
     legs = joints - base
     square = ca.sum2(legs**2)
     length = ca.sqrt(square)
     q = ca.vertcat(square, legs[:, 2] / length, (legs @ normal) / length)
-    first = ca.jacobian(q, design)
-    second = ca.jacobian(ca.vec(first), design)
-    outputs = [ca.densify(ca.cse(m)) for m in (q, first, second)]
-    return compiled_function(ca.Function("pose_geometry_derivatives", [design, offset], outputs))
+    outputs = [q, ca.jacobian(q, design)]
+    if order == 2:
+        outputs.append(ca.jacobian(ca.vec(outputs[1]), design))
+    outputs = [ca.densify(ca.cse(m)) for m in outputs]
+    return compiled_function(ca.Function(f"pose_geometry_derivatives{order}", [design, offset], outputs))
 
 
 class GeometryRows:
@@ -44,7 +45,7 @@ class GeometryRows:
 
     def __init__(self, poses: int, name: str):
         self.poses = poses
-        self.function = _geometry_derivatives().map("geometry_over_poses", "serial", poses, [0], [])
+        self.function = geometry_derivatives().map("geometry_over_poses", "serial", poses, [0], [])
         self._last: dict = {}
         self.callback = RowsCallback(self._evaluate, PER_POSE * poses, poses, 0, name)
 
