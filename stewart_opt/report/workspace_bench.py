@@ -30,6 +30,8 @@ from ..nlp.workspace_costs import WORKSPACE_COSTS, get_workspace_cost
 from ..study.config import RunConfig, load_config
 from ..study.summary import same_value
 from .baseline import WORKSPACE_BASELINE_COSTS, workspace_baseline_solve
+from .baseline_exact import METHOD as EXACT_METHOD
+from .baseline_exact import workspace_exact_baseline_solve
 from .bench import bench_starts
 
 #: Largest relative constraint violation (over the samples) of a design counted as feasible.
@@ -64,13 +66,18 @@ def _baseline_unsupported(config: RunConfig, cost_name: str) -> str:
     return ""
 
 
-def _baseline(config: RunConfig, cost_name: str, start: np.ndarray, offsets: np.ndarray):
+FD_METHOD = "SLSQP-FD epigraph (scipy, numpy SVD)"
+OURS = "stewart_opt (IPOPT, exchange)"
+
+
+def _baseline(config: RunConfig, cost_name: str, start: np.ndarray, offsets: np.ndarray, exact: bool = False):
     variables = config.variables
     lower = np.array([variables[n].lower if n in variables else 0.0 for n in DESIGN_NAMES])
     upper = np.array([variables[n].upper if n in variables else 10.0 for n in DESIGN_NAMES])
     gauge = None if config.gauge.kind == "none" else (config.gauge.kind, config.gauge.value)
     constraints = config.constraints
-    return workspace_baseline_solve(
+    solve = workspace_exact_baseline_solve if exact else workspace_baseline_solve
+    return solve(
         cost_name,
         start,
         offsets,
@@ -124,11 +131,14 @@ def workspace_comparison(config: RunConfig, starts: list[np.ndarray], names: lis
             },
         }
         unsupported = _baseline_unsupported(config, cost_name)
-        theirs, theirs_judged = [], []
+        theirs, theirs_judged, exact, exact_judged = [], [], [], []
         if not unsupported:
             theirs = [_baseline(config, cost_name, s, offsets) for s in starts]
             theirs_judged = [_judge(config, cost_name, r.x, offsets) for r in theirs]
-        feasible_values = [v for v, g in ours_judged + theirs_judged if math.isfinite(v) and g <= FEASIBLE_TOL]
+            exact = [_baseline(config, cost_name, s, offsets, exact=True) for s in starts]
+            exact_judged = [_judge(config, cost_name, r.x, offsets) for r in exact]
+        judged = ours_judged + theirs_judged + exact_judged
+        feasible_values = [v for v, g in judged if math.isfinite(v) and g <= FEASIBLE_TOL]
         best = (min(feasible_values) if cost.sense == "minimise" else max(feasible_values)) if feasible_values else None
         entry["best_value"] = best
         entry["stewart_opt (IPOPT, exchange)"] |= _method_stats(
@@ -144,10 +154,16 @@ def workspace_comparison(config: RunConfig, starts: list[np.ndarray], names: lis
                 best,
                 cost.sense,
             ) | {"median_evaluations": float(np.median([r.nfev for r in theirs]))}
-            entry["median_time_ratio_baseline_over_ours"] = (
-                entry["SLSQP-FD epigraph (scipy, numpy SVD)"]["median_time_s"]
-                / entry["stewart_opt (IPOPT, exchange)"]["median_time_s"]
-            )
+            entry[EXACT_METHOD] = _method_stats(
+                [r.wall_time_s for r in exact],
+                [v for v, _ in exact_judged],
+                [g for _, g in exact_judged],
+                best,
+                cost.sense,
+            ) | {"median_evaluations": float(np.median([r.nfev for r in exact]))}
+            ours_time = entry[OURS]["median_time_s"]
+            entry["median_time_ratio_baseline_over_ours"] = entry[FD_METHOD]["median_time_s"] / ours_time
+            entry["median_time_ratio_exact_baseline_over_ours"] = entry[EXACT_METHOD]["median_time_s"] / ours_time
         report[cost_name] = entry
     return report
 
@@ -267,7 +283,10 @@ def format_workspace(report: dict) -> str:
             f"median {ours['median_exchange_rounds']:.0f} exchange rounds, {ours['median_iterations']:.0f} iterations"
         )
         if "median_time_ratio_baseline_over_ours" in entry:
-            lines.append(f"  median-time ratio baseline / ours: {entry['median_time_ratio_baseline_over_ours']:.1f}x")
+            lines.append(
+                f"  median-time ratio SLSQP-FD / ours: {entry['median_time_ratio_baseline_over_ours']:.2f}x, "
+                f"SLSQP exact / ours: {entry['median_time_ratio_exact_baseline_over_ours']:.2f}x"
+            )
         else:
             lines.append(f"  baseline: {entry['baseline']}")
         lines.append("")
