@@ -126,11 +126,19 @@ def _contains(rows: np.ndarray, row: np.ndarray) -> bool:
     return bool(len(rows)) and bool(np.any(np.all(np.abs(rows - row) <= 1e-12, axis=1)))
 
 
+def _row_keys(rows: np.ndarray) -> np.ndarray:
+    """One bytes key per row (N, 6), equal for rows equal after rounding to 12 decimals."""
+    rounded = np.ascontiguousarray(np.round(np.asarray(rows, dtype=float).reshape(-1, 6), 12) + 0.0)
+    return rounded.view(np.dtype((np.void, rounded.dtype.itemsize * 6))).ravel()
+
+
 def _members(pool: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """Whether each row of `pool` (N, 6) is one of `rows` (M, 6) (N,) bool, to 1e-12."""
+    """Whether each row of `pool` (N, 6) is one of `rows` (M, 6) (N,) bool, as _unique_rows
+    compares them; sorted keys, so memory stays O(N + M) (a broadcast comparison of the 16354
+    poses of a 5-level grid against its 15625 samples took 12 GB)."""
     if not len(rows):
         return np.zeros(len(pool), dtype=bool)
-    return np.any(np.all(np.abs(pool[:, None, :] - rows[None, :, :]) <= 1e-12, axis=2), axis=1)
+    return np.isin(_row_keys(pool), _row_keys(rows))
 
 
 class WorkspaceSolver:

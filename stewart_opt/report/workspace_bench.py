@@ -128,6 +128,8 @@ def workspace_comparison(config: RunConfig, starts: list[np.ndarray], names: lis
                 "median_iterations": float(np.median([r.nit for r in ours])),
                 "median_exchange_rounds": float(np.median([r.exchange_rounds for r in ours])),
                 "median_verify_time_s": float(np.median([r.verify_time_s for r in ours])),
+                # how many solves each attempt (exchange.ATTEMPTS) ended in: 1 = the rows form alone
+                "attempts": {str(n): sum(r.attempts == n for r in ours) for n in sorted({r.attempts for r in ours})},
             },
         }
         unsupported = _baseline_unsupported(config, cost_name)
@@ -280,7 +282,8 @@ def format_workspace(report: dict) -> str:
         lines.append(
             f"  IPOPT Solve_Succeeded {ours['solve_succeeded_share']:.0%}, "
             f"verified {ours['verified_success_share']:.0%}, "
-            f"median {ours['median_exchange_rounds']:.0f} exchange rounds, {ours['median_iterations']:.0f} iterations"
+            f"median {ours['median_exchange_rounds']:.0f} exchange rounds, {ours['median_iterations']:.0f} iterations, "
+            f"solves per attempt count {ours.get('attempts', {})}"
         )
         if "median_time_ratio_baseline_over_ours" in entry:
             lines.append(

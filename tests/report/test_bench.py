@@ -68,7 +68,7 @@ initial_guesses:
 
 @pytest.mark.slow
 def test_workspace_bench_smoke(tmp_path):
-    """bench --workspace --scaling on a two-axis box (5 corners, then a 3 x 3 grid): both methods
+    """bench --workspace --scaling on a two-axis box (5 corners, then a 3 x 3 grid): all three methods
     from the same starts, judged alike; the scaling rows carry poses, times and peak memory."""
     config = tmp_path / "ws.yaml"
     config.write_text(WORKSPACE_CONFIG)
@@ -78,18 +78,20 @@ def test_workspace_bench_smoke(tmp_path):
         [sys.executable, "-m", "stewart_opt.cli", "bench", *arguments], capture_output=True, text=True, timeout=600
     )
     assert result.returncode == 0, result.stderr
-    assert "median-time ratio baseline / ours" in result.stdout
+    assert "median-time ratio SLSQP-FD / ours" in result.stdout and "SLSQP exact / ours" in result.stdout
     report = json.loads(out.read_text())
     assert report["starts"] == 2
     entry = report["comparison"]["worst_condition_number"]
     assert entry["poses"] == 5  # 2^2 box corners and the neutral pose
     ours, theirs = entry["stewart_opt (IPOPT, exchange)"], entry["SLSQP-FD epigraph (scipy, numpy SVD)"]
-    for stats in (ours, theirs):
+    exact = entry["SLSQP exact gradients (scipy, numpy SVD)"]
+    for stats in (ours, theirs, exact):
         assert 0.0 <= stats["reached_best_share"] <= stats["feasible_share"] <= 1.0
         assert stats["median_time_s"] > 0
     best = entry["best_value"]
     assert math.isfinite(best) and best >= 1.0
-    assert min(v for v in (ours["best_value"], theirs["best_value"]) if v is not None) == best
+    assert min(v for v in (ours["best_value"], theirs["best_value"], exact["best_value"]) if v is not None) == best
+    assert entry["median_time_ratio_exact_baseline_over_ours"] > 0
     assert [row["poses"] for row in report["scaling"]] == [5, 9]
     for row in report["scaling"]:
         assert row["peak_rss_mb"] > 0 and row["costs"]["worst_condition_number"]["median_time_s"] > 0
