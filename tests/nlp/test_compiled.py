@@ -152,3 +152,30 @@ def test_a_failing_compiler_falls_back_too(tmp_path, monkeypatch, capsys):
     assert len(notice) == 1 and "compiling the NLP failed" in notice[0]
     assert not solver.build.compiled and list((tmp_path / "cache").iterdir()) == []
     assert solver.solve(STARTS[0]).success
+
+
+def _kernel(name):
+    import casadi as ca
+
+    x = ca.SX.sym("x", 3)
+    return ca.Function(name, [x], [ca.sin(x) * x[0], ca.jacobian(ca.sin(x) * x[0], x)])
+
+
+@pytest.mark.skipif(compiled.find_compiler() is None, reason="no C compiler")
+def test_a_compiled_function_is_cached_on_disk_and_agrees(tmp_path, monkeypatch):
+    monkeypatch.setenv(compiled.CACHE_ENV, str(tmp_path))
+    function = _kernel("kernel_cached")
+    loaded = compiled.compiled_function(function)
+    assert loaded is not function and len(list(tmp_path.glob("kernel_cached_*.so"))) == 1
+    point = np.array([0.3, -1.2, 2.0])
+    for ours, theirs in zip(loaded(point), function(point)):
+        np.testing.assert_array_equal(np.array(ours), np.array(theirs))
+    assert compiled.compiled_function(_kernel("kernel_cached")) is loaded  # once per process
+
+
+def test_without_a_compiler_the_function_stays_interpreted(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv(compiled.CACHE_ENV, str(tmp_path))
+    monkeypatch.setenv(compiled.COMPILER_ENV, str(tmp_path / "no_such_cc"))
+    function = _kernel("kernel_interpreted")
+    assert compiled.compiled_function(function) is function
+    assert "stays interpreted" in capsys.readouterr().err and not list(tmp_path.glob("*.so"))
