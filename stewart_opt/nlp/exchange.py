@@ -51,6 +51,13 @@ POSES_PER_ROUND = 4
 #: one can wander into near-singular designs where the perturbation terms change fast), then
 #: the slack-factor form (workspace_problem.FORMS). A mean cost has the one direct form.
 ATTEMPTS = (("rows", "exact"), ("rows", "limited-memory"), ("slack", "exact"))
+#: Iterations per round of every attempt but the last, at most: a start that needs more goes to
+#: the next attempt sooner (on the front benchmark's stroke bound 1.1 the rows form with the
+#: exact Hessian ran 2 x 1000 iterations, 27 s, before failing)
+EARLY_MAX_ITER = 300
+#: IPOPT statuses that end the attempts: the constraints have no feasible point near the start,
+#: which the other forms do not change (all three forms ended so at that bound)
+FINAL_STATUSES = ("Infeasible_Problem_Detected",)
 
 
 @dataclass(frozen=True)
@@ -248,8 +255,11 @@ class WorkspaceSolver:
                 fixed_poses=0 if self.cost.worst_case else cost_poses,
                 form="slack" if form == "slack" else "rows",
             )
+            ipopt = self._options(hessian)
+            if attempt != self.attempts[-1]:
+                ipopt = ipopt | {"max_iter": min(int(ipopt.get("max_iter", EARLY_MAX_ITER)), EARLY_MAX_ITER)}
             options = {
-                "ipopt": QUIET_IPOPT | self._options(hessian),
+                "ipopt": QUIET_IPOPT | ipopt,
                 "print_time": False,
                 "show_eval_warnings": False,
                 "error_on_fail": False,
@@ -279,8 +289,9 @@ class WorkspaceSolver:
     def solve(self, start_design, start_name: str = "start") -> WorkspaceSolveResult:
         """Solve from a full design start (5,) in any scale; never raises on solver failure.
 
-        The attempts (ATTEMPTS) run in order until one is verified; the result is the last
-        one's, with the iterations, wall time and evaluations of all and `attempts` their count.
+        The attempts (ATTEMPTS) run in order until one is verified or ends in a FINAL_STATUSES
+        status (every attempt but the last with at most EARLY_MAX_ITER iterations per round);
+        the result is the last one's, with the iterations, wall time and evaluations of all and `attempts` their count.
         """
         result, count = None, 0
         nit, wall, evaluation_time, evaluations = 0, 0.0, 0.0, {}
@@ -291,7 +302,7 @@ class WorkspaceSolver:
             evaluation_time += result.evaluation_time_s
             for name, value in result.evaluations.items():
                 evaluations[name] = evaluations.get(name, 0) + value
-            if result.success:
+            if result.success or result.status in FINAL_STATUSES:
                 break
         return replace(
             result,

@@ -89,3 +89,23 @@ def test_a_dropped_active_pose_fails_the_check(solvers, monkeypatch):
     result = solver.solve(start.design, start.name)
     with pytest.raises(AssertionError):
         _check(config, solver, result, PREVIOUS[key])
+
+
+def test_the_limited_memory_fallback_is_still_needed():
+    # an unconstrained box (x, y, z +-0.15, roll +-8 deg): from this start the exact Hessian of
+    # the rows form wanders to a near-singular design (sigma_min 0.068, unverified after the
+    # last round); the limited-memory attempt reaches the slack form's optimum
+    from stewart_opt.model.workspace import Workspace
+
+    box = Workspace(
+        translation={"x": (-0.15, 0.15), "y": (-0.15, 0.15), "z": (-0.15, 0.15)},
+        rotation_deg={"roll": (-8, 8)},
+        verify_grid=3,
+    )
+    solver = WorkspaceSolver("worst_min_singular_value", box)
+    start = [2.0, 0.5, 1.5, 0.5, 1.2]
+    assert not solver._solve_attempt(start, "s0", solver.attempts[0]).success
+    result = solver.solve(start, "s0")
+    assert result.success and result.attempts == 2
+    # the slack form's value from this start (df0f701): 0.5934108125616252
+    assert abs(result.fun - 0.5934108125616252) <= 1e-7 * 0.5934108125616252
