@@ -1,13 +1,14 @@
 """Costs over a prescribed workspace: the worst case and the global conditioning of M (or J).
 
 Each cost has a numeric value from the per-pose singular values (the SVD check) and an exact
-NLP form. The worst-case costs are smooth forms on the per-pose blocks of X = M^T M (or J^T J):
-epigraph variables and eigenvalue bounds written as slack factorisations or principal minors
-(psd.py). Away from the neutral pose there is no three-fold symmetry, so X is a full 9x9 (6x6
-for J) block there; poses on the symmetry axis (only z and yaw offsets) keep the symmetric
-blocks. The conditioning index, a mean over every sample, is written on the extreme singular
-values themselves (singular_vectors.py), without slacks. Derivations: docs/formulation.md,
-section "Workspace NLPs".
+NLP form. The worst-case costs are written as one row per pose on the extreme eigenvalues of
+X = M^T M (`rows`, extreme_rows.py, the default) or, as a fallback, as smooth forms on the
+per-pose blocks of X (or J^T J): epigraph variables and eigenvalue bounds written as slack
+factorisations or principal minors (psd.py). Away from the neutral pose there is no
+three-fold symmetry, so X is a full 9x9 (6x6 for J) block there; poses on the symmetry axis
+(only z and yaw offsets) keep the symmetric blocks. The conditioning index, a mean over every
+sample, is written on the extreme singular values themselves (singular_vectors.py), without
+slacks. Derivations: docs/formulation.md, section "Workspace NLPs".
 """
 
 from __future__ import annotations
