@@ -98,6 +98,27 @@ def workspace_table(report: dict) -> str:
     return "\n".join(lines)
 
 
+def scaling_table(report: dict) -> str:
+    """A scaling study's rows (samples, poses, median time per solve of each cost, peak memory),
+    each size's time as a multiple of the first size's."""
+    rows = report["rows"]
+    costs = list(rows[0]["costs"])
+    first = rows[0]
+    lines = [f"`{report['config']}`: {report.get('note', '')}", ""]
+    lines += ["| samples | poses | " + " | ".join(costs) + " | peak memory |", "|" + "---|" * (len(costs) + 3)]
+    for row in rows:
+        cells = []
+        for cost in costs:
+            time_s, base = row["costs"][cost]["median_time_s"], first["costs"][cost]["median_time_s"]
+            cells.append(f"{_ms(time_s)} ({time_s / base:.1f}x)")
+        lines.append(
+            f"| {row['samples']} | {row['poses']} ({row['poses'] / first['poses']:.0f}x) | "
+            + " | ".join(cells)
+            + f" | {row['peak_rss_mb']:.0f} MB |"
+        )
+    return "\n".join(lines)
+
+
 def cluster_line(report: dict) -> str:
     c = report["cluster"]
     return (
@@ -128,6 +149,8 @@ def render(file: str, report: dict) -> str:
         return neutral_table(report)
     if "comparison" in report:
         return workspace_table(report)
+    if "rows" in report and "time_ratio" in report:
+        return scaling_table(report)
     if "cluster" in report:
         return cluster_line(report)
     if "front" in report:

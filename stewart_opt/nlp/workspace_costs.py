@@ -1,13 +1,14 @@
 """Costs over a prescribed workspace: the worst case and the global conditioning of M (or J).
 
 Each cost has a numeric value from the per-pose singular values (the SVD check) and an exact
-NLP form. The worst-case costs are smooth forms on the per-pose blocks of X = M^T M (or J^T J):
-epigraph variables and eigenvalue bounds written as slack factorisations or principal minors
-(psd.py). Away from the neutral pose there is no three-fold symmetry, so X is a full 9x9 (6x6
-for J) block there; poses on the symmetry axis (only z and yaw offsets) keep the symmetric
-blocks. The conditioning index, a mean over every sample, is written on the extreme singular
-values themselves (singular_vectors.py), without slacks. Derivations: docs/formulation.md,
-section "Workspace NLPs".
+NLP form. The worst-case costs are written as one row per pose on the extreme eigenvalues of
+X = M^T M (`rows`, extreme_rows.py, the default) or, as a fallback, as smooth forms on the
+per-pose blocks of X (or J^T J): epigraph variables and eigenvalue bounds written as slack
+factorisations or principal minors (psd.py). Away from the neutral pose there is no
+three-fold symmetry, so X is a full 9x9 (6x6 for J) block there; poses on the symmetry axis
+(only z and yaw offsets) keep the symmetric blocks. The conditioning index, a mean over every
+sample, is written on the extreme singular values themselves (singular_vectors.py), without
+slacks. Derivations: docs/formulation.md, section "Workspace NLPs".
 """
 
 from __future__ import annotations
@@ -60,6 +61,11 @@ class WorkspaceCost:
     #: (design, offsets, physics) -> the two per-pose arrays that `value` and `pose_value` take,
     #: for a cost on the physical indices; None: (cond, sigma_min) by SVD
     pose_values: Callable | None = None
+    #: (c_max, c_min, logarithmic): a worst-case cost's per-pose row on the extreme eigenvalues
+    #: of X = M^T M (extreme_rows.py), c_max log lambda_max + c_min log lambda_min when
+    #: logarithmic, else c_max lambda_max + c_min lambda_min; the NLP bounds every row by one
+    #: epigraph variable e and optimises e (log e when not logarithmic); None for a mean
+    rows: tuple[float, float, bool] | None = None
 
     def better(self, a: float, b: float) -> bool:
         """Whether cost value a is strictly better than b."""
@@ -219,6 +225,7 @@ WORKSPACE_COST_FORMS: dict[str, WorkspaceCost] = {
             lambda cond, sigma: np.asarray(cond, dtype=float),
             _formulate_worst_condition,
             lambda f: _exp_or_inf(f / 2),  # f = log cond^2
+            rows=(1.0, -1.0, True),  # log cond^2: scale free
         ),
         WorkspaceCost(
             "worst_min_singular_value",
@@ -227,7 +234,10 @@ WORKSPACE_COST_FORMS: dict[str, WorkspaceCost] = {
             lambda cond, sigma: float(np.min(sigma)),
             lambda cond, sigma: np.asarray(sigma, dtype=float),
             _formulate_worst_min_sigma,
-            lambda f: _exp_or_inf(-f / 2),
+            lambda f: _exp_or_inf(-f / 2),  # f = -log sigma_min^2
+            # sigma_min^2 itself, as the eigenvalue bound of the slack form: its log drove IPOPT into
+            # near-singular designs from a start of the tests (sigma_min 0.077 against 0.593)
+            rows=(0.0, 1.0, False),
         ),
         WorkspaceCost(
             "conditioning_index",
