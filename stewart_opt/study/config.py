@@ -34,7 +34,9 @@ the bounds; joints as T that coincide for a design within the bounds are refused
 from __future__ import annotations
 
 import difflib
+import functools
 import math
+import pickle
 import reprlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -214,31 +216,59 @@ def _kind(value) -> str:
     return {dict: "a mapping", list: "a list", str: "a string", type(None): "nothing"}.get(type(value), _show(value))
 
 
-def _variables(reader: _Reader, raw) -> dict[str, Variable]:
+def _variables(reader: _Reader, raw, memo: dict | None = None) -> dict[str, Variable]:
     raw = {} if raw is None else reader.mapping(raw, "variables", DESIGN_NAMES)
     variables = {}
     for name in DESIGN_NAMES:
-        key = f"variables.{name}"
-        spec = raw.get(name, {})
-        spec = reader.mapping({} if spec is None else spec, key, ("lower", "upper", "value"))
-        if "value" in spec:
-            if "lower" in spec or "upper" in spec:
-                reader.fail(key, "give either value (fixed) or lower/upper bounds, not both")
-            value = reader.number(spec["value"], f"{key}.value")
-            if value < 0:
-                reader.fail(f"{key}.value", f"expected a number >= 0 (Eq. 16), got {value}")
-            variables[name] = Variable(value, value)
-            continue
-        lower = reader.number(spec.get("lower", 0.0), f"{key}.lower")
-        upper = reader.number(spec.get("upper", DEFAULT_UPPER), f"{key}.upper")
-        if lower < 0:
-            reader.fail(f"{key}.lower", f"expected a bound >= 0 (Eq. 16), got {lower}")
-        if lower > upper:
-            reader.fail(key, f"expected lower <= upper, got lower {lower} > upper {upper}")
-        variables[name] = Variable(lower, upper)
+        spec = raw.get(name)
+        variables[name] = _memoised(
+            memo, f"variables.{name}", (spec,), functools.partial(_variable, reader, name, spec)
+        )
     if all(v.fixed for v in variables.values()):
         reader.fail("variables", "all five design variables are fixed: leave at least one free to optimise")
     return variables
+
+
+def _variable(reader: _Reader, name: str, spec) -> Variable:
+    key = f"variables.{name}"
+    spec = reader.mapping({} if spec is None else spec, key, ("lower", "upper", "value"))
+    if "value" in spec:
+        if "lower" in spec or "upper" in spec:
+            reader.fail(key, "give either value (fixed) or lower/upper bounds, not both")
+        value = reader.number(spec["value"], f"{key}.value")
+        if value < 0:
+            reader.fail(f"{key}.value", f"expected a number >= 0 (Eq. 16), got {value}")
+        return Variable(value, value)
+    lower = reader.number(spec.get("lower", 0.0), f"{key}.lower")
+    upper = reader.number(spec.get("upper", DEFAULT_UPPER), f"{key}.upper")
+    if lower < 0:
+        reader.fail(f"{key}.lower", f"expected a bound >= 0 (Eq. 16), got {lower}")
+    if lower > upper:
+        reader.fail(key, f"expected lower <= upper, got lower {lower} > upper {upper}")
+    return Variable(lower, upper)
+
+
+def _memoised(memo: dict | None, kind: str, parts: tuple, compute):
+    """compute(), or its result for the same raw parts seen before (memo: one per sweep).
+
+    Only successes are kept (an error is raised again, naming its own grid point), and only
+    for parts whose result depends on them alone. Parts are the same when they are the same
+    objects (the base's parts no grid key touches: never written during a sweep) or pickle to
+    the same bytes, which tell 1, 1.0, True, -0.0 and a key 1 from "1" apart (== and JSON do not)."""
+    if memo is None:
+        return compute()
+    same = (kind, *map(id, parts))
+    held = memo.get(same)
+    if held is not None and all(a is b for a, b in zip(held[0], parts)):  # held[0] keeps the ids in use
+        return held[1]
+    try:
+        key = (kind, pickle.dumps(parts, protocol=5))
+    except (pickle.PicklingError, TypeError, ValueError, RecursionError):
+        return compute()
+    if key not in memo:
+        memo[key] = compute()
+        memo[same] = (parts, memo[key])  # once per distinct part: the memo grows with those, not with calls
+    return memo[key]
 
 
 def _three_points(reader: _Reader, raw) -> ThreePoints:
@@ -363,7 +393,7 @@ def random_designs(count: int, seed: int, low: float, high: float) -> np.ndarray
 
 
 def _random_starts(
-    reader: _Reader, raw, variables: dict[str, Variable] | None = None
+    reader: _Reader, raw, variables: dict[str, Variable] | None = None, memo: dict | None = None
 ) -> tuple[dict | None, list[Start]]:
     if raw is None:
         return None, []
@@ -376,13 +406,15 @@ def _random_starts(
     high = reader.number(raw.get("high", 3.0), "random_starts.high", 0.0)
     if low > high:
         reader.fail("random_starts", f"expected low <= high, got low {low} > high {high}")
-    designs = random_designs(count, seed, low, high)
+    designs = _memoised(
+        memo, "random_designs", (count, seed, low, high), lambda: random_designs(count, seed, low, high)
+    )
     if variables is not None:
         # starts lie within the bounds (fixed values exact), whatever [low, high] is
         lower = np.array([variables[n].lower for n in DESIGN_NAMES])
         upper = np.array([variables[n].upper for n in DESIGN_NAMES])
         designs = np.clip(designs, lower, upper)
-    starts = [Start(f"random{i:03d}", tuple(map(float, d))) for i, d in enumerate(designs)]
+    starts = [Start(f"random{i:03d}", tuple(d)) for i, d in enumerate(designs.tolist())]  # Python floats
     return {"count": count, "seed": seed, "low": low, "high": high}, starts
 
 
@@ -513,8 +545,12 @@ def _certify(reader: _Reader, raw, workspace) -> dict | None:
     return {"gap": gap, "max_boxes": max_boxes}
 
 
-def parse_config(raw, source: str = "<config>", default_name: str = "run") -> RunConfig:
-    """Validate a YAML document (already parsed) into a RunConfig; ConfigError on any problem."""
+def parse_config(raw, source: str = "<config>", default_name: str = "run", memo: dict | None = None) -> RunConfig:
+    """Validate a YAML document (already parsed) into a RunConfig; ConfigError on any problem.
+
+    memo: a dict shared by the calls for one sweep's grid points; the parts each depends on
+    alone (a variable's bounds, three_points, ipopt, the workspace keys, the random designs)
+    are checked once per distinct text, the rest (how they combine) at every call."""
     reader = _Reader(source)
     raw = reader.mapping(raw, "", TOP_KEYS)
     name = reader.text(raw.get("name", default_name), "name")
@@ -522,7 +558,7 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run") -> Ru
         reader.fail("name", f"expected a plain name usable as a folder (no / \\ or control codes), got {_show(name)}")
     if len(name.encode("utf-8")) > MAX_NAME_BYTES:
         reader.fail("name", f"expected a name of at most {MAX_NAME_BYTES} bytes, got {len(name.encode('utf-8'))}")
-    variables = _variables(reader, raw.get("variables"))
+    variables = _variables(reader, raw.get("variables"), memo)
     costs = raw.get("costs", list(COSTS))
     if not isinstance(costs, list) or not costs:
         reader.fail("costs", f"expected a non-empty list of cost names from {', '.join(COSTS)}")
@@ -543,7 +579,7 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run") -> Ru
         reader.fail("initial_guesses", f"expected distinct names, '{duplicate}' appears twice")
     if len(guesses) > MAX_STARTS:
         reader.fail("initial_guesses", f"expected at most {MAX_STARTS} starts, got {len(guesses)}")
-    random_spec, random = _random_starts(reader, raw.get("random_starts"), variables)
+    random_spec, random = _random_starts(reader, raw.get("random_starts"), variables, memo)
     generated = {start.name for start in random}
     clash = next((i for i, g in enumerate(guesses) if g.name in generated), None)
     if clash is not None:
@@ -553,24 +589,28 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run") -> Ru
         )
     if not guesses and not random:
         reader.fail("initial_guesses", "no starts: give initial_guesses or random_starts (count >= 1)")
+    # the order of the checks is that of the fields (the first error of a document is reported)
+    three_points_raw = raw.get("three_points")
+    three_points = _memoised(memo, "three_points", (three_points_raw,), lambda: _three_points(reader, three_points_raw))
+    gauge = _gauge(reader, raw.get("gauge"), variables)
+    workspace_part = (costs, *(raw.get(key) for key in _WORKSPACE_PART))
     return RunConfig(
         name=name,
         variables=variables,
-        three_points=_admissible_points(
-            reader,
-            _three_points(reader, raw.get("three_points")),
-            variables,
-            _gauge(reader, raw.get("gauge"), variables),
-        ),
-        gauge=_gauge(reader, raw.get("gauge"), variables),
+        three_points=_admissible_points(reader, three_points, variables, gauge),
+        gauge=gauge,
         costs=tuple(dict.fromkeys(costs)),
         starts=tuple(guesses + random),
-        ipopt=_ipopt(reader, raw.get("ipopt")),
+        ipopt=dict(_memoised(memo, "ipopt", (raw.get("ipopt"),), lambda: _ipopt(reader, raw.get("ipopt")))),
         random_starts=random_spec,
         source=source,
         initial_guesses=tuple(guesses),
-        **_workspace_keys(reader, raw, costs),
+        **_memoised(memo, "workspace", workspace_part, lambda: _workspace_keys(reader, raw, costs)),
     )
+
+
+#: The top-level keys _workspace_keys reads (with the costs): its memo key.
+_WORKSPACE_PART = ("workspace", "constraints", "physics", "jacobian", "length", "certify")
 
 
 def load_config(path: str | Path) -> RunConfig:

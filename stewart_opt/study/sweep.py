@@ -120,18 +120,28 @@ class Sweep:
         return digest.hexdigest()
 
 
-def _set_dotted(raw: dict, key: str, value, source: str) -> None:
-    node = raw
-    parts = key.split(".")
-    for depth, part in enumerate(parts[:-1]):
-        child = node.get(part)
-        if child is None:
-            child = node[part] = {}
-        if not isinstance(child, dict):
-            where = ".".join(parts[: depth + 1])
-            raise ConfigError(source, f"grid.{key}", f"{where} is not a mapping in the base config")
-        node = child
-    node[parts[-1]] = copy.deepcopy(value)
+def _point_document(base: dict, values: dict, source: str) -> dict:
+    """The base document with the grid values set; the parts no key touches are the base's own
+    (not copied: parse_config reads and never writes them), those on a key's path are copies."""
+    root = dict(base)
+    copied = {id(root)}  # nodes of this point's document, written freely
+    for key, value in values.items():
+        node = root
+        parts = key.split(".")
+        for depth, part in enumerate(parts[:-1]):
+            child = node.get(part)
+            if child is None:
+                child = {}
+            elif not isinstance(child, dict):
+                where = ".".join(parts[: depth + 1])
+                raise ConfigError(source, f"grid.{key}", f"{where} is not a mapping in the base config")
+            elif id(child) not in copied:
+                child = dict(child)
+            copied.add(id(child))
+            node[part] = child
+            node = child
+        node[parts[-1]] = copy.deepcopy(value)
+    return root
 
 
 def _label(values: dict) -> str:
@@ -250,13 +260,14 @@ def parse_sweep(raw, source: str = "<sweep>", base_dir: Path | None = None, defa
         raise ConfigError(source, "grid", f"expected at most {MAX_POINTS} grid points, got {size}")
     keys = list(grid)
     points = []
-    for index, combination in enumerate(itertools.product(*grid.values())):
-        values = dict(zip(keys, combination))
-        point_raw = copy.deepcopy(base_raw)
-        for key, value in values.items():
-            _set_dotted(point_raw, key, value, source)
-        config = parse_config(point_raw, f"{base_source} at grid point {index} ({_label(values)})", default_base_name)
-        points.append(GridPoint(index, values, config))
+    memo: dict = {}  # the parts of the points' documents that repeat are checked once (parse_config)
+    # each value with its `key=value` text, made once per value rather than once per point
+    labelled = [[(value, _label({key: value})) for value in values] for key, values in grid.items()]
+    for index, combination in enumerate(itertools.product(*labelled)):
+        values = dict(zip(keys, (value for value, _ in combination)))
+        point_raw = _point_document(base_raw, values, source)
+        where = f"{base_source} at grid point {index} ({', '.join(text for _, text in combination)})"
+        points.append(GridPoint(index, values, parse_config(point_raw, where, default_base_name, memo)))
     return Sweep(
         name.strip(),
         source,
