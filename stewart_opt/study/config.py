@@ -36,6 +36,7 @@ from __future__ import annotations
 import difflib
 import functools
 import math
+import operator
 import pickle
 import reprlib
 from dataclasses import dataclass, field
@@ -259,7 +260,7 @@ def _memoised(memo: dict | None, kind: str, parts: tuple, compute):
         return compute()
     same = (kind, *map(id, parts))
     held = memo.get(same)
-    if held is not None and all(a is b for a, b in zip(held[0], parts)):  # held[0] keeps the ids in use
+    if held is not None and all(map(operator.is_, held[0], parts)):  # held[0] keeps the ids in use
         return held[1]
     try:
         key = (kind, pickle.dumps(parts, protocol=5))
