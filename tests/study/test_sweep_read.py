@@ -4,10 +4,13 @@ and an invalid value at the far end of a large grid is still a one-line error na
 
 import copy
 import hashlib
+import itertools
 import json
 import time
+from pathlib import Path
 
 import pytest
+import yaml
 
 from stewart_opt.study import config as config_module
 from stewart_opt.study.config import parse_config
@@ -20,8 +23,6 @@ BASE = {"costs": ["condition_number", "determinant"], "random_starts": {"count":
 def _independent(base: dict, grid: dict) -> list:
     """Every point's (values, resolved config) by the definition: a deep copy of the base with
     the values set, parsed on its own (no memo)."""
-    import itertools
-
     out = []
     for combination in itertools.product(*grid.values()):
         values = dict(zip(grid, combination))
@@ -134,6 +135,20 @@ def test_a_large_read_costs_per_point_what_a_small_one_does(reads):
     # linear in the points (a memo that grew with them, or a scan per point, would show here);
     # generous: the machine is shared and the small read carries the fixed costs
     assert per_point_ratio < 3, f"{large_s:.2f} s for {large} points against {small_s:.3f} s for {small}"
+
+
+def test_memoised_read_of_a_workspace_grid_equals_a_parse_of_every_point_on_its_own():
+    base = yaml.safe_load((Path(__file__).parents[2] / "configs" / "workspace_box.yaml").read_text())
+    grid = {
+        "costs": [["worst_condition_number"], ["conditioning_index", "worst_min_singular_value"]],
+        "constraints.stroke_ratio": [2.0, 3.0],
+        "variables.zp.upper": [4.0, 3.0],
+    }
+    sweep = parse_sweep({"base": base, "grid": grid}, "s.yaml")
+    expected = _independent(base, grid)
+    assert len(sweep.points) == len(expected) == 8
+    for point, (_, resolved) in zip(sweep.points, expected):
+        assert json.dumps(point.config.to_dict(), sort_keys=True) == json.dumps(resolved, sort_keys=True)
 
 
 def test_an_invalid_value_at_the_end_of_a_large_grid_is_a_one_line_error_naming_it(tmp_path):
