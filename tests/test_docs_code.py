@@ -112,6 +112,7 @@ def worked_folder(tmp_path_factory):
 PYTHON_PAGES = sorted({param.values[0] for param in _blocks("python")})
 
 
+@pytest.mark.slow  # real runs of the configs the blocks read
 @pytest.mark.parametrize("page", PYTHON_PAGES, ids=[page.name for page in PYTHON_PAGES])
 def test_every_python_block_runs(page, worked_folder, monkeypatch):
     """A page's Python blocks run in order in one namespace, as a reader would paste them."""

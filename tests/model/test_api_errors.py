@@ -14,7 +14,7 @@ FIG4A = [3.464, 0.0, 1.732, 0.0, 1.732]
 @pytest.mark.parametrize(
     "design",
     ["a1=1", None, object(), 5.0, [1, 2, 3, 4, "x"], [1, 2, 3, 4], [[1, 2, 3, 4, 5]], np.ones((5, 1)), {"a1": 1}],
-    ids=repr,
+    ids=lambda design: "object" if type(design) is object else repr(design),  # an address differs per process
 )
 def test_bad_designs_are_value_errors(design):
     with pytest.raises(ValueError, match="design"):

@@ -7,10 +7,14 @@ import sys
 import textwrap
 
 import numpy as np
+import pytest
 import reference
 
 from stewart_opt.model.workspace import Workspace, grid_offsets
 from stewart_opt.model.workspace_indices import evaluate_over_poses
+
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
 
 DESIGN = [2.0, 0.5, 1.0, 0.2, 1.5]
 FIVE_AXES = (

@@ -14,6 +14,9 @@ from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.nlp.problem import DesignProblem
 from stewart_opt.nlp.solve import Solver
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 CONFIG = Path(__file__).parents[2] / "configs" / "paper_fig4.yaml"
 UPPER = 10.0
 

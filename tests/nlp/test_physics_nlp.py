@@ -16,6 +16,9 @@ from stewart_opt.nlp.physics_constraints import PhysicalLimits
 from stewart_opt.nlp.pose_constraints import PoseLimits
 from stewart_opt.nlp.problem import Variable
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 PHYSICS = Physics(
     unit_m=0.1,
     mass_kg=10.0,

@@ -113,6 +113,7 @@ def test_the_conditioning_index_nlp_has_the_same_size_for_any_sample_count():
     assert many > 4 * few and (x_few, g_few) == (x_many, g_many)
 
 
+@pytest.mark.slow  # compiles C
 def test_the_compiled_mean_equals_the_interpreted_one(monkeypatch):
     import stewart_opt.nlp.singular_vectors as module
 

@@ -9,6 +9,9 @@ import pytest
 
 from stewart_opt import COSTS
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 
 def test_bench_smoke(tmp_path):
     out = tmp_path / "bench.json"

@@ -6,6 +6,9 @@ pytest.importorskip("pymoo")
 
 from stewart_opt.bench.front import REFERENCE, _time_to, hypervolume  # noqa: E402
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 
 def test_hypervolume_of_a_staircase_is_its_area_below_the_reference():
     rx, ry = REFERENCE

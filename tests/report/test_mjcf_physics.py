@@ -12,6 +12,9 @@ import scipy.linalg
 from stewart_opt.interop.mjcf import mjcf
 from stewart_opt.model.physics import Physics, evaluate_design_physics
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 mujoco = pytest.importorskip("mujoco", reason="mujoco is not installed (pip install -e '.[sim]')")
 
 PHYSICS = Physics(

@@ -11,6 +11,9 @@ import reference
 
 from stewart_opt.report import reproduce as rp
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).parents[2]
 FIG4 = {case: np.array(design) for case, design in rp.FIG4.items()}
 

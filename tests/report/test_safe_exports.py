@@ -15,6 +15,9 @@ import pytest
 
 from stewart_opt.interop.mjcf import mjcf
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 FIG4A = "a1=3.464,a2=0,b1=1.732,b2=0,zp=1.732"
 
 

@@ -13,6 +13,9 @@ from stewart_opt.nlp.solve import Solver
 from stewart_opt.report import reproduce as rp
 from stewart_opt.report import workspace_report as wr
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).parents[2]
 FIGURES = ("workspace_cond_maps.png", "workspace_worst_poses.png")
 #: Relative agreement of cond(M) from the toolbox and from the reference model (both SVDs of M).

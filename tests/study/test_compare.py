@@ -10,6 +10,9 @@ import reference
 from stewart_opt import COSTS
 from stewart_opt.cli import main
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 SMALL = """
 name: small_compare
 initial_guesses:

@@ -17,6 +17,9 @@ distributed = pytest.importorskip("distributed")
 from stewart_opt import parse_config, run  # noqa: E402
 from stewart_opt.cli import main  # noqa: E402
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 CONFIG = """
 name: on_dask
 costs: [condition_number, determinant]

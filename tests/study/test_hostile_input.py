@@ -14,6 +14,9 @@ from stewart_opt import ConfigError, load_config, parse_config
 from stewart_opt.cli import main
 from stewart_opt.study.config import MAX_DEPTH
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 GOOD = "name: tiny\ncosts: [determinant]\nrandom_starts: {count: 2}\n"
 
 

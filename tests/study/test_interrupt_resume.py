@@ -11,6 +11,9 @@ import pytest
 from stewart_opt import parse_config, run
 from stewart_opt.cli import main
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 CONFIG = """
 name: interruptible
 costs: [condition_number, min_singular_value]

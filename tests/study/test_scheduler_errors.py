@@ -21,6 +21,9 @@ from stewart_opt.cli import main  # noqa: E402
 from stewart_opt.study import scheduler_probe  # noqa: E402
 from stewart_opt.study.errors import ConfigError  # noqa: E402
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 SWEEP = "name: on_a_cluster\nbase: {costs: [condition_number], random_starts: {count: 60, seed: 1}}\n"
 SWEEP += "grid: {variables.zp.upper: [2.0, 3.0]}\n"
 

@@ -15,6 +15,9 @@ import yaml
 from stewart_opt import parse_config, run
 from stewart_opt.study.records import RUNS_FILE
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 # Enough work that an unstopped run takes many seconds on two cores.
 LONG = """
 name: long

@@ -16,6 +16,9 @@ from stewart_opt.cli import main
 from stewart_opt.study.errors import ConfigError
 from stewart_opt.study.sweep import SOLVES_LOG, load_sweep, non_dominated, parse_sweep, run_sweep
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 BASE = """
 name: base_run
 costs: [condition_number, determinant]

@@ -17,6 +17,9 @@ import yaml
 
 from stewart_opt.study.sweep import parse_sweep, points_frame, solves_frame
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 DESIGN = ("a1", "a2", "b1", "b2", "zp")
 
 

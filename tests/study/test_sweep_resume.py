@@ -15,6 +15,9 @@ import reference
 
 from stewart_opt.study.sweep import load_sweep, run_sweep
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 BASE = "costs: [determinant, condition_number]\nrandom_starts: {count: 2, seed: 3}\n"
 SWEEP = "name: resumed\nbase: base.yaml\ngrid: {variables.zp.upper: [1.0, 3.0]}\n"
 DESIGN = ("a1", "a2", "b1", "b2", "zp")

@@ -13,6 +13,9 @@ import yaml
 from stewart_opt.study.errors import ConfigError
 from stewart_opt.study.sweep import front_columns, load_sweep, parse_sweep, run_sweep
 
+#: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
+pytestmark = pytest.mark.slow
+
 BASE = "costs: [determinant]\nrandom_starts: {count: 2, seed: 3}\n"
 SWEEP = "name: writes\nbase: base.yaml\ngrid: {variables.zp.upper: [1.0, 3.0]}\n"
 
