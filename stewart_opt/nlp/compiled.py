@@ -118,14 +118,23 @@ def compiled_library(name: str, nlp: dict, options: dict, compile_missing: bool 
         return Build(key, None, False, 0.0, "no C compiler found (set CC); solving with interpreted functions")
     began = time.perf_counter()
     interpreted = ca.nlpsol(name, "ipopt", nlp, options)  # raises on options IPOPT rejects
+    # the oracle nlp: (x, p) -> (f, g), then nlp_f, nlp_g and the derivatives IPOPT calls
+    functions = [interpreted.oracle()] + [interpreted.get_function(f) for f in interpreted.get_function()]
+    failed = _build_library(name, functions, library, compiler)
+    if failed:
+        return Build(key, None, False, 0.0, f"compiling the NLP failed ({failed}); solving with interpreted functions")
+    return Build(key, library, False, time.perf_counter() - began)
+
+
+def _build_library(name: str, functions: list[ca.Function], library: Path, compiler: str) -> str | None:
+    """Generate C for `functions`, compile it and move the library to `library` atomically
+    (built under a temporary name in its folder); None, or the first line of why it failed."""
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=folder, prefix=".build_") as work:
+        library.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build_") as work:
             generator = ca.CodeGenerator(name, {"with_header": False})
-            # the oracle nlp: (x, p) -> (f, g), then nlp_f, nlp_g and the derivatives IPOPT calls
-            generator.add(interpreted.oracle())
-            for function in interpreted.get_function():
-                generator.add(interpreted.get_function(function))
+            for function in functions:
+                generator.add(function)
             source = generator.generate(work + os.sep)
             partial = Path(work) / f"{name}.so"
             subprocess.run(
@@ -134,9 +143,8 @@ def compiled_library(name: str, nlp: dict, options: dict, compile_missing: bool 
             os.replace(partial, library)
     except (OSError, subprocess.CalledProcessError) as error:
         detail = (getattr(error, "stderr", "") or str(error)).strip()
-        first = detail.splitlines()[0] if detail else type(error).__name__
-        return Build(key, None, False, 0.0, f"compiling the NLP failed ({first}); solving with interpreted functions")
-    return Build(key, library, False, time.perf_counter() - began)
+        return detail.splitlines()[0] if detail else type(error).__name__
+    return None
 
 
 def nlpsol(name: str, nlp: dict, options: dict, compiled: bool | None = None) -> tuple[ca.Function, Build]:
@@ -179,21 +187,9 @@ def compiled_function(function: ca.Function) -> ca.Function:
         if compiler is None:
             notice(f"no C compiler found (set CC); {name} stays interpreted")
             return function
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            with tempfile.TemporaryDirectory(dir=folder, prefix=".build_") as work:
-                generator = ca.CodeGenerator(name, {"with_header": False})
-                generator.add(function)
-                source = generator.generate(work + os.sep)
-                partial = Path(work) / f"{name}.so"
-                subprocess.run(
-                    [compiler, *FLAGS, source, "-o", str(partial), "-lm"], check=True, capture_output=True, text=True
-                )
-                os.replace(partial, library)
-        except (OSError, subprocess.CalledProcessError) as error:
-            detail = (getattr(error, "stderr", "") or str(error)).strip()
-            first = detail.splitlines()[0] if detail else type(error).__name__
-            notice(f"compiling {name} failed ({first}); it stays interpreted")
+        failed = _build_library(name, [function], library, compiler)
+        if failed:
+            notice(f"compiling {name} failed ({failed}); it stays interpreted")
             return function
     _functions[key] = ca.external(name, str(library))
     return _functions[key]
