@@ -31,7 +31,7 @@ from .ipopt_options import DEFAULT_IPOPT, LIMITED_MEMORY_IPOPT, QUIET_IPOPT
 from .physics_constraints import PhysicalLimits
 from .pose_constraints import PoseLimits, violations
 from .problem import Gauge, Variable
-from .solve import EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number
+from .solve import EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number, failure_reason
 from .workspace_costs import get_workspace_cost
 from .workspace_problem import WorkspaceProblem, build_workspace_problem
 
@@ -63,23 +63,16 @@ EARLY_MAX_ITER = 300
 FINAL_STATUSES = ("Infeasible_Problem_Detected",)
 
 
-def workspace_failure(
-    status: str, message: str, converged: bool, fun, nlp_value, mismatch: bool, violation: float
-) -> str | None:
-    """Why an exchange-method solve is not a verified success, or None when it is one."""
+def workspace_failure(status: str, message: str, fun, nlp_value, mismatch: bool, violation: float) -> str | None:
+    """Why an exchange-method solve is not a verified success, or None when it is one: the
+    neutral solve's reasons (solve.failure_reason; a singular pose makes the cost infinite), then
+    a constraint violated on the samples or the verify grid."""
     if status == "Invalid_Start":
         return f"the NLP cannot start here: {message or 'no reason given'}"
-    if not converged:
-        return f"IPOPT did not converge ({status})"
-    if fun is None or not math.isfinite(fun):
-        return "the cost has no finite value over the workspace at the returned design"
-    if nlp_value is None or not math.isfinite(nlp_value):
-        return "the NLP's objective is not finite"
-    if mismatch:
-        return f"the SVD value {fun:.10g} disagrees with the NLP's {nlp_value:.10g} (not an optimum of the cost)"
-    if not violation <= VIOLATION_TOL:
+    reason = failure_reason(status, fun, nlp_value, mismatch)
+    if reason is None and not violation <= VIOLATION_TOL:
         return f"a constraint is violated by {violation:.3g} (relative) on the samples or the verify grid"
-    return None
+    return reason
 
 
 @dataclass(frozen=True)
@@ -363,7 +356,7 @@ class WorkspaceSolver:
         pool = _unique_rows(self.samples, self.verify)
         added: list[np.ndarray] = []
         statuses: list[str] = []
-        status, success, nit, nlp_value, message = "Invalid_Start", False, 0, None, ""
+        status, nit, nlp_value, message = "Invalid_Start", 0, None, ""
         evaluations, evaluation_time = {}, 0.0
         wall = time.perf_counter() - began
         rounds = 0
@@ -378,14 +371,13 @@ class WorkspaceSolver:
                     raise ValueError("the start is singular at a pose: the eigenvalue bounds have no interior there")
                 out = solver(x0=x0, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg, p=problem.p)
             except (RuntimeError, np.linalg.LinAlgError, ValueError) as error:
-                status, success = "Invalid_Start", False
+                status = "Invalid_Start"
                 message = str(error).splitlines()[0] if str(error) else type(error).__name__
                 statuses.append(status)
                 wall += time.perf_counter() - began
                 break
             stats = solver.stats()
             status = str(stats.get("return_status", "unknown"))
-            success = status == "Solve_Succeeded"
             statuses.append(status)
             nit += int(stats.get("iter_count", 0))
             for name in EVALUATIONS:
@@ -425,7 +417,6 @@ class WorkspaceSolver:
             start_name,
             design,
             status,
-            success,
             message,
             nit,
             wall,
@@ -514,7 +505,6 @@ class WorkspaceSolver:
         start_name,
         design,
         status,
-        success,
         message,
         nit,
         wall,
@@ -552,7 +542,7 @@ class WorkspaceSolver:
         )
         if not message:
             message = neutral.reason or ""
-        failure = workspace_failure(status, message, success, fun, nlp_value, bool(mismatch), violation)
+        failure = workspace_failure(status, message, fun, nlp_value, bool(mismatch), violation)
         gauge = self._first.gauge
         start_radius = gauge.radius(start)
         scale = start_radius / gauge.value if gauge.kind != "none" and start_radius > 0 else 1.0

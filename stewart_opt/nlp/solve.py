@@ -125,11 +125,12 @@ def _json_safe(value):
     return value
 
 
-def failure_reason(status: str, fun, nlp_value, mismatch: bool, indices: Indices) -> str | None:
-    """Why a solve is not a verified success, or None when it is one."""
+def failure_reason(status: str, fun, nlp_value, mismatch: bool, indices: Indices | None = None) -> str | None:
+    """Why a solve is not a verified success, or None when it is one; indices: the design's at
+    the neutral pose, whose singularity fails it (None: not judged here)."""
     if status != CONVERGED:
         return f"IPOPT did not converge ({status})"
-    if indices.singular:
+    if indices is not None and indices.singular:
         return f"singular design: {indices.reason}"
     if fun is None or not math.isfinite(fun):
         return "the cost has no finite value at the returned design"
