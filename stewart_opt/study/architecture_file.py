@@ -151,19 +151,21 @@ def load_workspace_file(path: str | Path) -> WorkspaceFile:
 
     Validated by the run config's own schema; ConfigError if it has no workspace key.
     """
-    source = str(path)
-    raw = read_yaml(path)
-    if not isinstance(raw, dict):
-        raise ConfigError(source, "top level", "expected a mapping with a workspace key")
-    if raw.get("workspace") is None:
-        raise ConfigError(source, "workspace", "missing; expected {translation, rotation_deg, samples, verify}")
-    config = _as_run_config(raw, path)
+    config = _run_config_with(path, "workspace", "{translation, rotation_deg, samples, verify}")
     return WorkspaceFile(
         config.workspace, config.three_points, config.length, config.jacobian, config.constraints, config.physics
     )
 
 
-def _as_run_config(raw: dict, path: str | Path):
+def _run_config_with(path: str | Path, key: str, expected: str):
+    """The run config of a file that must hold `key`, validated by the run config's own schema
+    (a file of some keys only gets a start to satisfy it); ConfigError naming the file and key."""
+    source = str(path)
+    raw = read_yaml(path)
+    if not isinstance(raw, dict):
+        raise ConfigError(source, "top level", f"expected a mapping with a {key} key")
+    if raw.get(key) is None:
+        raise ConfigError(source, key, f"missing; expected {expected}")
     document = dict(raw)
     if "initial_guesses" not in document and "random_starts" not in document:
         document["random_starts"] = {"count": 1}  # a file of some keys only: a start only to satisfy the schema
@@ -175,10 +177,4 @@ def load_physics_file(path: str | Path) -> Physics:
 
     Validated by the run config's own schema; ConfigError if it has no physics key.
     """
-    source = str(path)
-    raw = read_yaml(path)
-    if not isinstance(raw, dict):
-        raise ConfigError(source, "top level", "expected a mapping with a physics key")
-    if raw.get("physics") is None:
-        raise ConfigError(source, "physics", "missing; expected {unit_m, payload, leg_stiffness_N_per_m, ...}")
-    return _as_run_config(raw, path).physics
+    return _run_config_with(path, "physics", "{unit_m, payload, leg_stiffness_N_per_m, ...}").physics
