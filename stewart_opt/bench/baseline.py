@@ -160,6 +160,16 @@ _WORKSPACE_VALUES = {
 WORKSPACE_BASELINE_COSTS = tuple(_WORKSPACE_VALUES)
 
 
+def workspace_value(cost_name: str, sigma: np.ndarray) -> float:
+    """The workspace cost from the singular values (N, 9) of M at its poses: the worst pose's
+    value for a worst-case cost, the mean for the conditioning index."""
+    value, sense = _WORKSPACE_VALUES[cost_name]
+    per_pose = value(sigma)
+    if cost_name == "conditioning_index":
+        return float(np.mean(per_pose))
+    return float(per_pose.max() if sense == "minimise" else per_pose.min())
+
+
 def workspace_baseline_solve(
     cost_name: str,
     start,
@@ -240,9 +250,5 @@ def workspace_baseline_solve(
     )
     wall = time.perf_counter() - began
     design = np.clip(result.x[:5], lower, upper)
-    sigma = np.linalg.svd(numpy_poses(design, offsets)[0], compute_uv=False)
-    pose_values = value(sigma)
-    fun = float(
-        np.mean(pose_values) if not worst else (pose_values.max() if sense == "minimise" else pose_values.min())
-    )
+    fun = workspace_value(cost_name, np.linalg.svd(numpy_poses(design, offsets)[0], compute_uv=False))
     return BaselineResult("SLSQP", fun, design, bool(result.success), int(result.nfev), wall)
