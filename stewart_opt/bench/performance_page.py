@@ -80,43 +80,38 @@ def workspace_table(report: dict) -> str:
         lines.append("| " + " | ".join([f"{cost} ({entry.get('poses', '?')})", *cells]) + " |")
     scaling = report.get("scaling") or []
     if scaling:
-        costs = list(scaling[0].get("costs", {}))
-        lines += ["", "| samples | poses | " + " | ".join(costs) + " | peak memory |", "|" + "---|" * (len(costs) + 3)]
-        for row in scaling:
-            if not row.get("finished", True):
-                lines.append(f"| {row['samples']} | {row.get('poses', '?')} | not finished: {row.get('reason', '')} |")
-                continue
-            cells = []
-            for cost in costs:
-                entry, ratio = row["costs"].get(cost), row.get("time_ratio", {}).get(cost)
-                cells.append("n/a" if entry is None else f"{_ms(entry['median_time_s'])} ({ratio:.1f}x)")
-            lines.append(
-                f"| {row['samples']} | {row['poses']} ({row['pose_ratio']:.0f}x) | "
-                + " | ".join(cells)
-                + f" | {row['peak_rss_mb']:.0f} MB |"
-            )
+        lines += ["", *_scaling_lines(scaling)]
     return "\n".join(lines)
 
 
-def scaling_table(report: dict) -> str:
-    """A scaling study's rows (samples, poses, median time per solve of each cost, peak memory),
-    each size's time as a multiple of the first size's."""
-    rows = report["rows"]
-    costs = list(rows[0]["costs"])
+def _scaling_lines(rows: list[dict]) -> list[str]:
+    """The table of a scaling study's rows (samples, poses, median time per solve of each cost,
+    peak memory), each size's poses and times as multiples of the first row's; a row that did not
+    finish says why."""
     first = rows[0]
-    lines = [f"`{report['config']}`: {report.get('note', '')}", ""]
-    lines += ["| samples | poses | " + " | ".join(costs) + " | peak memory |", "|" + "---|" * (len(costs) + 3)]
+    costs = list(first["costs"])
+    lines = ["| samples | poses | " + " | ".join(costs) + " | peak memory |", "|" + "---|" * (len(costs) + 3)]
     for row in rows:
+        if not row.get("finished", True):
+            lines.append(f"| {row['samples']} | {row.get('poses', '?')} | not finished: {row.get('reason', '')} |")
+            continue
         cells = []
         for cost in costs:
-            time_s, base = row["costs"][cost]["median_time_s"], first["costs"][cost]["median_time_s"]
-            cells.append(f"{_ms(time_s)} ({time_s / base:.1f}x)")
+            entry, base = row["costs"].get(cost), first["costs"][cost]["median_time_s"]
+            cells.append(
+                "n/a" if entry is None else f"{_ms(entry['median_time_s'])} ({entry['median_time_s'] / base:.1f}x)"
+            )
         lines.append(
             f"| {row['samples']} | {row['poses']} ({row['poses'] / first['poses']:.0f}x) | "
             + " | ".join(cells)
             + f" | {row['peak_rss_mb']:.0f} MB |"
         )
-    return "\n".join(lines)
+    return lines
+
+
+def scaling_table(report: dict) -> str:
+    """A scaling study rerun on its own (its rows, with the note on how it was run)."""
+    return "\n".join([f"`{report['config']}`: {report.get('note', '')}", "", *_scaling_lines(report["rows"])])
 
 
 def cluster_line(report: dict) -> str:
