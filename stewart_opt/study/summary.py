@@ -81,6 +81,7 @@ def summarise(records: list[dict], costs: list[str]) -> list[CostSummary]:
             0 if top is None else sum(1 for r in mine if r["success"] and same_value(r["objective"], top["objective"]))
         )
         failures = Counter(reason for reason in map(_failure, mine) if reason is not None)
+        record = None if top is None else _record_of(mine, top)
         summaries.append(
             CostSummary(
                 name,
@@ -90,8 +91,8 @@ def summarise(records: list[dict], costs: list[str]) -> list[CostSummary]:
                 dict(Counter(r["status"] for r in mine)),
                 dict(failures.most_common()),
                 "minimise" if minimised(name) else "maximise",
-                _verified(mine, top),
-                tuple(design_warnings(_record_of(mine, top))) if top is not None else (),
+                None if record is None or "workspace" not in record else record.get("verified_objective"),
+                () if record is None else tuple(design_warnings(record)),
             )
         )
     return summaries
@@ -107,13 +108,6 @@ def _record_of(records: list[dict], top: dict) -> dict:
         ):
             return record
     return top
-
-
-def _verified(records: list[dict], top: dict | None) -> float | None:
-    if top is None:
-        return None
-    record = _record_of(records, top)
-    return record.get("verified_objective") if "workspace" in record else None
 
 
 def certified_line(best: dict) -> str:
