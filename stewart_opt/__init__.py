@@ -1,7 +1,8 @@
 """stewart_opt: optimal design of 6-DOF parallel manipulators with the three-point Jacobian M.
 
 Layers, each a subpackage importing only the ones before it:
-`model` -> `nlp` -> `study` -> `report` -> `cli` (see docs/architecture.md).
+`model` -> `certify` -> `nlp` -> `study` -> `report` -> `bench` -> `interop` -> `cli`
+(see docs/architecture.md).
 """
 
 import os as _os
@@ -11,6 +12,23 @@ import os as _os
 # not converge, so a result would depend on where it ran (Dask workers always use one thread).
 for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ.setdefault(_name, "1")
+
+
+def _cpu_has_avx2() -> bool:
+    try:
+        with open("/proc/cpuinfo") as cpuinfo:
+            return any(line.startswith("flags") and " avx2" in line for line in cpuinfo)
+    except OSError:
+        return False
+
+
+# One OpenBLAS kernel on every x86-64 machine with AVX2: OpenBLAS picks its kernels by CPU
+# (Haswell, SkylakeX, Zen, ...), they round differently, and on the paper's flat families of
+# optima that moves IPOPT to other points, so the same config would give other designs on
+# another machine. Only set where the CPU runs those kernels (forcing them elsewhere would
+# crash); a value set by the user wins.
+if _cpu_has_avx2():
+    _os.environ.setdefault("OPENBLAS_CORETYPE", "Haswell")
 
 
 from .interop.mjcf import mjcf, write_mjcf

@@ -33,8 +33,18 @@ def test_every_step_is_named_as_it_starts(generated):
     assert {"local solves from the Fig. 4 designs", "constrained workspace optima"} <= set(steps)
 
 
+def _openblas_kernels() -> set:
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    return {i.get("architecture") for i in threadpoolctl.threadpool_info() if i.get("internal_api") == "openblas"}
+
+
 def test_report_regenerates_byte_for_byte(generated):
     path, _ = generated
+    # The committed report comes from OpenBLAS's Haswell kernels (stewart_opt pins them on
+    # x86-64 with AVX2); other kernels round differently and move IPOPT along flat optima.
+    kernels = _openblas_kernels()
+    if kernels != {"Haswell"}:
+        pytest.skip(f"the report is regenerated with OpenBLAS's Haswell kernels; this machine runs {sorted(map(str, kernels))}")
     committed = ROOT / "docs" / "reproduction.md"
     assert path.read_bytes() == committed.read_bytes(), "run `stewart-opt reproduce --out docs` and commit"
     for figure in ("fig4_top_views.png", "optima_top_views.png", "cond_vs_zp.png"):
