@@ -227,6 +227,13 @@ def _evaluate_workspace(args) -> int:
         raise ConfigError("--design", "", str(error)) from None
     certified = _certify(args, vector, spec, length) if args.certify else None
     physical = None if physics is None else physics_over_poses(vector, everything, physics)
+    physical_certified = None
+    if certified is not None and physics is not None:
+        from ..certify.physics_bound import certify_physics
+
+        physical_certified = certify_physics(
+            vector, physics, spec.workspace, spec.three_points, args.gap, args.max_boxes
+        )
     if args.json:
         record = {
             "design": design,
@@ -241,6 +248,10 @@ def _evaluate_workspace(args) -> int:
             record["physics"] = workspace_physics_record(physical, vector[4])
         if certified is not None:
             record["certified"] = certified.to_json()
+        if physical_certified is not None:
+            from ..study.certification import physics_record
+
+            record["certified"] |= physics_record(physical_certified)
         print(strict_json(record))
     else:
         lines = [_workspace_table(design, over_samples, together, length)]
@@ -248,6 +259,8 @@ def _evaluate_workspace(args) -> int:
             lines += workspace_physics_lines(physical, vector[4])
         if certified is not None:
             lines.append(_certified_table(certified))
+        if physical_certified is not None:
+            lines.append(_certified_physics_lines(physical_certified))
         print("\n".join(lines))
     return EXIT_OK
 
@@ -281,6 +294,19 @@ def _certified_table(result) -> str:
     if result.clearance_lower is not None:
         lines.append(f"  leg clearance lower bound {result.clearance_lower:.6g}")
     return "\n".join(lines)
+
+
+def _certified_physics_lines(bounds) -> str:
+    """The proven bounds of the physical indices as text (certify/physics_bound.py)."""
+    force = "null (not proven finite)" if bounds.leg_force_upper_N is None else f"{bounds.leg_force_upper_N:.6g}"
+    return "\n".join(
+        [
+            f"certified physics over the whole box ({bounds.boxes} boxes, {bounds.seconds:.2f} s, {bounds.status})",
+            f"  max |leg force| upper bound   {force} N   (largest found {bounds.leg_force_found_N:.6g} N)",
+            f"  first natural frequency lower bound  {bounds.frequency_lower_hz:.6g} Hz   "
+            f"(least found {bounds.frequency_found_hz:.6g} Hz)",
+        ]
+    )
 
 
 def cmd_evaluate(args) -> int:

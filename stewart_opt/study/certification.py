@@ -35,10 +35,37 @@ def constraint_excess(bounds: CertifiedBounds, constraints: Constraints, design)
     return excess
 
 
+def physics_excess(bounds, limits) -> dict[str, float]:
+    """Per physical limit (PhysicsLimits), how far its proven bound lies beyond it, relative (<= 0: proven)."""
+    excess: dict[str, float] = {}
+    if limits is None:
+        return excess
+    if limits.leg_force_max_N is not None:
+        upper = math.inf if bounds.leg_force_upper_N is None else bounds.leg_force_upper_N
+        excess["leg_force_N"] = upper / limits.leg_force_max_N - 1.0
+    if limits.natural_frequency_min_hz is not None:
+        low = limits.natural_frequency_min_hz
+        excess["natural_frequency_hz"] = (low - bounds.frequency_lower_hz) / low
+    return excess
+
+
+def physics_record(bounds) -> dict:
+    """The keys certify/physics_bound.PhysicsBounds adds to a `certified` record: leg_force_N
+    {upper, found, found_offset}, natural_frequency_hz {lower, found, found_offset} and
+    physics_certification {gap, achieved_gap, boxes, seconds, status, message}."""
+    record = bounds.to_json()
+    return {
+        "leg_force_N": record.pop("leg_force_N"),
+        "natural_frequency_hz": record.pop("natural_frequency_hz"),
+        "physics_certification": record,
+    }
+
+
 def certify_record(config, design: dict) -> dict:
-    """The keys a successful workspace record gets under `certify`: certified (the bounds' record),
-    certified_feasible (every constraint proven on the whole box, None without constraints; False
-    when a singular pose cannot be excluded) and certified_constraint_excess."""
+    """The keys a successful workspace record gets under `certify`: certified (the bounds' record,
+    with the physical indices' bounds when the config has `physics`), certified_feasible (every
+    constraint proven on the whole box, None without constraints; False when a singular pose
+    cannot be excluded) and certified_constraint_excess."""
     vector = [float(design[name]) for name in DESIGN_NAMES]
     bounds = certify_workspace(
         vector,
@@ -51,13 +78,24 @@ def certify_record(config, design: dict) -> dict:
         clearance=bool(config.constraints.leg_clearance),
     )
     excess = constraint_excess(bounds, config.constraints, vector)
+    certified = bounds.to_json()
+    physics = getattr(config, "physics", None)
+    limits = getattr(config, "physics_limits", None)
+    if physics is not None:
+        from ..certify.physics_bound import certify_physics
+
+        physical = certify_physics(
+            vector, physics, config.workspace, config.three_points, config.certify["gap"], config.certify["max_boxes"]
+        )
+        certified |= physics_record(physical)
+        excess |= physics_excess(physical, limits)
     finite = all(math.isfinite(v) for v in excess.values())
-    if not config.constraints.active():
+    if not config.constraints.active() and not (limits is not None and limits.active()):
         feasible = None
     else:
         feasible = bool(bounds.cond_upper is not None and finite and all(v <= 0.0 for v in excess.values()))
     return {
-        "certified": bounds.to_json(),
+        "certified": certified,
         "certified_feasible": feasible,
         "certified_constraint_excess": {k: (v if math.isfinite(v) else None) for k, v in excess.items()},
     }
