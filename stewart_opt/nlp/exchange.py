@@ -28,7 +28,7 @@ from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
 from .ipopt_options import DEFAULT_IPOPT, LIMITED_MEMORY_IPOPT, QUIET_IPOPT
-from .physics_constraints import PhysicalLimits
+from .physics_constraints import PhysicalLimits, physical_violations
 from .pose_constraints import PoseLimits, violations
 from .problem import Gauge, Variable
 from .solve import EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number, failure_reason
@@ -61,6 +61,16 @@ EARLY_MAX_ITER = 300
 #: IPOPT statuses that end the attempts: the constraints have no feasible point near the start,
 #: which the other forms do not change (all three forms ended so at that bound)
 FINAL_STATUSES = ("Infeasible_Problem_Detected",)
+#: With leg-force or frequency limits, each start is first solved without them (every other
+#: limit kept, a cheap NLP), then with them from that optimum when it violates them by at most
+#: RELAXED_VIOLATION (relative) on the samples, else from the start; from the start too if the
+#: warm solve fails. Far from the optimum the limits' rows (bilinear force rows, slack Cholesky
+#: factors) make IPOPT regularise heavily (docs/datasheet-design.md has the measured times).
+RELAXED_FIRST = True
+#: A relaxed optimum further from the limits than this is a worse start than the start itself
+#: (worst_leg_force without the frequency limit ends 15 % below it: 2.0-7.5 s from there, 0.8-2.6 s
+#: from the starts, on configs/datasheet_demo.yaml); cond(M) and the lowest frequency end within 3.3 %.
+RELAXED_VIOLATION = 0.05
 
 
 def workspace_failure(status: str, message: str, fun, nlp_value, mismatch: bool, violation: float) -> str | None:
@@ -212,6 +222,24 @@ class WorkspaceSolver:
             self.attempts = ATTEMPTS
         # built now, so that bad input fails here and not in the middle of a run
         self._first = self._problem(*self._initial_sizes(), self.attempts[0])[0]
+        self._relaxed = None
+        physical = self.limits.physical
+        if RELAXED_FIRST and physical is not None and physical.per_pose:
+            unlimited = replace(physical, leg_force_max_N=None, natural_frequency_min_hz=None)
+            self._relaxed = WorkspaceSolver(
+                cost_name,
+                None,
+                variables,
+                three_points,
+                gauge,
+                replace(self.limits, physical=unlimited),
+                jacobian,
+                length,
+                ipopt_options,
+                samples=self.samples,
+                verify=self.verify,
+                max_rounds=max_rounds,
+            )
 
     @classmethod
     def from_config(cls, config, cost_name: str) -> WorkspaceSolver:
@@ -326,6 +354,48 @@ class WorkspaceSolver:
             return self._solve(start_design, start_name)
 
     def _solve(self, start_design, start_name: str) -> WorkspaceSolveResult:
+        """RELAXED_FIRST's two phases where the run has physical limits, else `_solve_attempts`;
+        the result counts the iterations, time and evaluations of every solve made."""
+        if self._relaxed is None:
+            return self._solve_attempts(start_design, start_name)
+        start = np.asarray(start_design, dtype=float)
+        relaxed = self._relaxed._solve_attempts(start, start_name)
+        design = np.array([relaxed.x[name] for name in DESIGN_NAMES], dtype=float)
+        runs = [relaxed]
+        near = False
+        if np.all(np.isfinite(design)):
+            violation = physical_violations(self.limits.physical, design, self.samples)
+            near = bool(len(violation)) and float(np.max(violation)) <= RELAXED_VIOLATION
+        if near:
+            # the relaxed optimum at the start's scale, so the record's scale is the start's
+            gauge = self._first.gauge
+            radius = gauge.radius(start)
+            scale = radius / gauge.value if gauge.kind != "none" and radius > 0 else 1.0
+            result = replace(self._solve_attempts(design * scale, start_name), warm_start=True)
+            runs.append(result)
+            if result.success:
+                return self._counted(result, runs, start)
+        result = self._solve_attempts(start, start_name)
+        return self._counted(result, runs + [result], start)
+
+    @staticmethod
+    def _counted(result: WorkspaceSolveResult, runs, start) -> WorkspaceSolveResult:
+        """`result` with the iterations, wall time, evaluations and attempts of all `runs`, and the start's design."""
+        evaluations: dict[str, int] = {}
+        for run in runs:
+            for name, value in run.evaluations.items():
+                evaluations[name] = evaluations.get(name, 0) + value
+        return replace(
+            result,
+            nit=sum(run.nit for run in runs),
+            wall_time_s=sum(run.wall_time_s for run in runs),
+            evaluation_time_s=sum(run.evaluation_time_s for run in runs),
+            evaluations=evaluations,
+            attempts=sum(run.attempts for run in runs),
+            start_design=design_dict(start),
+        )
+
+    def _solve_attempts(self, start_design, start_name: str) -> WorkspaceSolveResult:
         result, count = None, 0
         nit, wall, evaluation_time, evaluations = 0, 0.0, 0.0, {}
         for attempt in self.attempts:

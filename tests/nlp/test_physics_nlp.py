@@ -189,3 +189,23 @@ def test_a_start_singular_at_a_pose_is_a_result_not_a_crash():
     result = _solver("worst_leg_force", leg_force_max_N=40.0).solve([0.2, 0.2, 0.2, 0.2, 0.5], "flat")
     assert not result.success and result.status == "Invalid_Start"
     assert "singular" in result.message.lower()
+
+
+def test_relaxed_first_reaches_the_direct_optimum_and_keeps_the_start(monkeypatch):
+    """With physical limits each start is solved without them first, then with them from there
+    (exchange.RELAXED_FIRST): the optimum is the one the direct solve reaches, the record names
+    the user's start and counts both phases' iterations."""
+    from stewart_opt.nlp import exchange
+
+    limits = {"leg_force_max_N": 30.0, "natural_frequency_min_hz": 200.0}
+    # the relaxed optimum violates these limits by more than RELAXED_VIOLATION: take it anyway
+    monkeypatch.setattr(exchange, "RELAXED_VIOLATION", math.inf)
+    two_phase = _solver("worst_condition_number", **limits).solve(STARTS[0], "limited")
+    monkeypatch.setattr(exchange, "RELAXED_FIRST", False)
+    direct = _solver("worst_condition_number", **limits).solve(STARTS[0], "limited")
+    assert two_phase.success and direct.success
+    assert two_phase.fun == pytest.approx(direct.fun, rel=1e-6)
+    assert two_phase.warm_start and not direct.warm_start
+    assert [two_phase.start_design[n] for n in DESIGN_NAMES] == STARTS[0]
+    relaxed = _solver("worst_condition_number").solve(STARTS[0], "free")
+    assert two_phase.nit > relaxed.nit
