@@ -39,4 +39,5 @@ nav:
       - Architecture: architecture.md
   - Findings:
       - The paper's claims, checked: reproduction.md
+      - The data sheet's limits, tightened: datasheet.md
       - Performance: performance.md

@@ -82,7 +82,8 @@ class PhysicsBounds:
         )
 
     def to_json(self) -> dict:
-        """JSON-safe record: leg_force_N {upper, found, found_offset}, natural_frequency_hz {lower, found, found_offset}."""
+        """JSON-safe record: leg_force_N {upper, found, found_offset}, natural_frequency_hz {lower, found,
+        found_offset}, then gap, achieved_gap, boxes, seconds, status, message."""
         upper = self.leg_force_upper_N
         return {
             "leg_force_N": {

@@ -18,12 +18,14 @@ YAML keys (unknown keys are errors), defaults in brackets:
   jacobian          M [default] or J: the matrix of the workspace costs
   length            characteristic length L of J (length, > 0); required with jacobian: J
   certify           {gap [0.01], max_boxes [20000]}: proven bounds over the continuous workspace box
-                    for every successful workspace solve (needs workspace and python-flint) [none]
+                    for every successful workspace solve (needs workspace and python-flint) [none];
+                    with physics also of the largest |leg force| and the lowest first frequency
   physics           {unit_m, gravity_m_s2, payload, wrenches, leg_stiffness_N_per_m}: SI data for leg
                     forces, stiffness and natural frequencies [none]; with it the constraints may
                     also hold leg_force_N and natural_frequency_hz (schema: study/physics_config.py)
 Costs may be the neutral-pose ones or worst_condition_number, worst_min_singular_value,
-conditioning_index (these need workspace).
+conditioning_index, worst_leg_force, lowest_natural_frequency (these need workspace; the last
+two need physics).
 At least one start (an initial guess or random starts) is required; start names are unique.
 The file is UTF-8 YAML with YAML 1.2 numbers (1e3 is a number); duplicate keys are errors and
 its size, nesting and expanded aliases are bounded (study/yaml_file.py, the reader of every

@@ -81,7 +81,7 @@ def dense():
 
 @pytest.fixture(scope="module")
 def certified():
-    return [certify_physics_box(design, physics, low, high, gap=GAP, max_boxes=800) for design, physics, low, high in CASES]
+    return [certify_physics_box(d, physics, low, high, gap=GAP, max_boxes=800) for d, physics, low, high in CASES]
 
 
 @pytest.mark.parametrize("case", range(len(CASES)))

@@ -106,7 +106,8 @@ def section(tmp_path_factory):
 
 def test_section_and_figure_are_written(section):
     _, _, text, out = section
-    assert text.startswith("## How the optimum moves when the force and frequency limits tighten")
+    assert text.startswith("# ") and "do not edit by hand" in text.splitlines()[2]
+    assert "\n## How the optimum moves when the force and frequency limits tighten\n" in text
     assert (out / "datasheet_limits.png").stat().st_size > 1000
     assert "datasheet_limits.png" in text
     assert len(_rows(text)) == 2
