@@ -263,7 +263,8 @@ class PhysicsBoxModel:
         derivatives = [d * Yt for d in box.d_jacobian]
         _, sigma, _, _ = extreme_bounds(scaled, box.centre_jacobian * Yt, derivatives, box.deviations)
         relative, box.frequency_weight[:] = _sigma_min_lower(box.centre_jacobian, box.d_jacobian, box.deviations, Yt)
-        sigma = max(sigma, relative)
+        cluster = _cluster_sigma_min_lower(scaled, box.centre_jacobian * Yt, derivatives, box.deviations)
+        sigma = max(sigma, relative, cluster)
         # lambda_max(Y M_rb Y^T) over the box (~ 1): natural and centred forms, Weyl about the centre
         reduced = Ya * self._mass_matrix(box.rotation) * Yt
         centred = Ya * centre_mass_ball * Yt
@@ -302,6 +303,52 @@ def _sigma_min_lower(centre_jacobian, d_jacobian, deviations, Yt) -> tuple[float
     centre_mid, centre_radius = midpoint_and_radius(centre_jacobian * Yt)
     centre_sigma = arb(float(point_singular_values(centre_mid)[0][-1])) - spectral_norm_upper(centre_radius)
     return max(0.0, float(((1 - spread) * centre_sigma).lower())), shares
+
+
+def _cluster_sigma_min_lower(box_matrix, centre_matrix, derivatives, deviations) -> float:
+    """sigma_min lower bound over a box where the least singular values form a cluster (the pair
+    of modes of a symmetric design), of second order in the box width.
+
+    In the float SVD basis of the centre, A = U^T G(p) V (centred form over the box, intersected
+    with the natural one) is split into the top block (the larger singular values) and the
+    cluster; with H = A^T A, a <= lambda_min(H_cc) (sigma_min of the cluster's square block, Weyl
+    on its projected enclosure), b <= lambda_min(H_tt) (likewise) and e >= ||H_ct||_2 (first
+    order in the box), the Schur complement gives H >= lambda* I for the smaller root lambda* of
+    (a - lambda)(b - lambda) = e^2; sigma_min(G) >= sqrt(lambda*) / (||U|| ||V||).
+    """
+    M0, _ = midpoint_and_radius(centre_matrix)
+    U, S, Vt = np.linalg.svd(M0)
+    n = len(S)
+    gaps = [S[m - 1] - S[m] for m in range(1, n)]
+    split = int(np.argmax(gaps[n // 2 - 1 :])) + n // 2  # the cluster: the singular values from `split` on
+    Ua, Va = _float_matrix(U), _float_matrix(Vt.T)
+    rotated = Ua.transpose() * centre_matrix * Va
+    for derivative, step in zip(derivatives, deviations):
+        rotated += (Ua.transpose() * derivative * Va) * step
+    rotated = _intersect(rotated, Ua.transpose() * box_matrix * Va)
+    top, rest = range(split), range(split, n)
+
+    def block(rows, cols):
+        return arb_mat([[rotated[r, c] for c in cols] for r in rows])
+
+    def least(ball) -> float:
+        return float(weyl_bounds(ball, midpoint_and_radius(ball)[0])[0][-1])
+
+    a = arb(least(block(rest, rest))) ** 2
+    b = arb(least(block(top, top))) ** 2
+    coupling = block(range(n), rest).transpose() * block(range(n), top)  # H_ct (cluster x top)
+    e = arb(spectral_norm_upper(np.array([[float(coupling[r, c].abs_upper()) for c in top] for r in range(len(rest))])))
+    root = ((a + b) - ((b - a) ** 2 + 4 * e * e).sqrt()) / 2
+    if not float(root.lower()) > 0:
+        return 0.0
+    # ||U||, ||V|| <= sqrt(1 + ||U^T U - I||_F): the float factors are not exactly orthogonal
+    identity = _identity(n)
+    growth = arb(1)
+    for factor in (Ua, Va):
+        defect = factor.transpose() * factor - identity
+        squares = sum((arb(float(defect[r, c].abs_upper())) ** 2 for r in range(n) for c in range(n)), arb(0))
+        growth *= (1 + arb(float(squares.sqrt().upper()))).sqrt()
+    return max(0.0, float((root.sqrt() / growth).lower()))
 
 
 @dataclass
