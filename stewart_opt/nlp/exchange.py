@@ -149,6 +149,21 @@ def pose_values(design, offsets, three_points: ThreePoints, jacobian: str, lengt
     return cond, sigma[:, -1]
 
 
+#: A limit on a physical cost's own index, by cost: the limit is a level set of the cost
+#: (worst_leg_force <= F at every pose is max |f_i| <= F), so the NLP leaves its rows out (the
+#: optimum without them meets it, or no design near the start does) and only the verification
+#: checks it; the cost's exchange adds any pose that breaks it (its force is above the NLP's value).
+OWN_LIMITS = {"worst_leg_force": "leg_force_max_N", "lowest_natural_frequency": "natural_frequency_min_hz"}
+
+
+def _without_own_limit(limits: PoseLimits, cost_name: str) -> PoseLimits:
+    """The limits the NLP imposes as rows: `limits` less the cost's own limit (OWN_LIMITS)."""
+    physical, own = limits.physical, OWN_LIMITS.get(cost_name)
+    if physical is None or own is None or getattr(physical, own) is None:
+        return limits
+    return replace(limits, physical=replace(physical, **{own: None}))
+
+
 def _unique_rows(*arrays) -> np.ndarray:
     """Rows of the arrays, in order, each once (rows equal to 12 decimals are one row)."""
     rows = np.vstack([np.asarray(array, dtype=float).reshape(-1, 6) for array in arrays])
@@ -208,6 +223,7 @@ class WorkspaceSolver:
             verify = verify_offsets(workspace) if workspace is not None else np.zeros((0, 6))
         self.verify = np.asarray(verify, dtype=float).reshape(-1, 6)
         self.limits = constraints if isinstance(constraints, PoseLimits) else PoseLimits.of(constraints)
+        self._nlp_limits = _without_own_limit(self.limits, self.cost.name)
         self.variables, self.three_points, self.gauge = variables, three_points, gauge
         self.jacobian, self.length, self.max_rounds = jacobian, length, max_rounds
         self.ipopt_options = DEFAULT_IPOPT | dict(ipopt_options or {})
@@ -223,7 +239,7 @@ class WorkspaceSolver:
         # built now, so that bad input fails here and not in the middle of a run
         self._first = self._problem(*self._initial_sizes(), self.attempts[0])[0]
         self._relaxed = None
-        physical = self.limits.physical
+        physical = self._nlp_limits.physical
         if RELAXED_FIRST and physical is not None and physical.per_pose:
             unlimited = replace(physical, leg_force_max_N=None, natural_frequency_min_hz=None)
             self._relaxed = WorkspaceSolver(
@@ -259,7 +275,7 @@ class WorkspaceSolver:
     def _initial_sizes(self) -> tuple[int, int]:
         count = len(self.samples)
         cost_poses = min(INITIAL_POSES, count) if self.cost.worst_case else count
-        return cost_poses, min(INITIAL_CONSTRAINT_POSES, count) if self.limits.per_pose else 0
+        return cost_poses, min(INITIAL_CONSTRAINT_POSES, count) if self._nlp_limits.per_pose else 0
 
     def _initial_sets(self, design) -> tuple[np.ndarray, np.ndarray]:
         """The first round's cost and constraint poses: all samples where there are no more than
@@ -273,7 +289,7 @@ class WorkspaceSolver:
         if constraint_poses:
             constraint_set = self.samples
             if constraint_poses < len(self.samples):
-                per_pose = violations(self.limits, indices, design=design)[1]
+                per_pose = violations(self._nlp_limits, indices, design=design)[1]
                 constraint_set = self._worst_rows(self.samples, np.nan_to_num(per_pose, nan=np.inf), constraint_poses)
         return cost_set.copy(), constraint_set.copy()
 
@@ -301,7 +317,7 @@ class WorkspaceSolver:
                 self.variables,
                 self.three_points,
                 self.gauge,
-                self.limits,
+                self._nlp_limits,
                 self.jacobian,
                 self.length,
                 constraint_offsets=np.zeros((constraint_poses, 6)),
@@ -337,9 +353,9 @@ class WorkspaceSolver:
         """(cond, sigma_min) per pose and the constraints' indices (None without pose
         constraints) at offsets (N, 6), from one SVD of M over them where it serves both."""
         from_svd = self.jacobian == "M" and self.cost.pose_values is None  # not a cost on the physical indices
-        indices = self._indices(design, offsets) if self.limits.per_pose or from_svd else None
+        indices = self._indices(design, offsets) if self._nlp_limits.per_pose or from_svd else None
         if from_svd:
-            return (indices.cond_M, indices.min_sigma_M), indices if self.limits.per_pose else None
+            return (indices.cond_M, indices.min_sigma_M), indices if self._nlp_limits.per_pose else None
         return self._cost_values(design, offsets), indices
 
     def solve(self, start_design, start_name: str = "start") -> WorkspaceSolveResult:
@@ -364,7 +380,7 @@ class WorkspaceSolver:
         runs = [relaxed]
         near = False
         if np.all(np.isfinite(design)):
-            violation = physical_violations(self.limits.physical, design, self.samples)
+            violation = physical_violations(self._nlp_limits.physical, design, self.samples)
             near = bool(len(violation)) and float(np.max(violation)) <= RELAXED_VIOLATION
         if near:
             # the relaxed optimum at the start's scale, so the record's scale is the start's
@@ -521,7 +537,7 @@ class WorkspaceSolver:
         (the others are inactive; should one become worse again, it comes back); each set gains
         its POSES_PER_ROUND worst poses of the pool, so the NLP sizes do not depend on the start.
         """
-        cost, limits = self.cost, self.limits
+        cost, limits = self.cost, self._nlp_limits
         cost_excess = constraint_excess = None
         values, indices = self._evaluate(design, pool)  # one pass over the pool per round
         if cost.worst_case and nlp_value is not None:

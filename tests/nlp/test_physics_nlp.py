@@ -209,3 +209,25 @@ def test_relaxed_first_reaches_the_direct_optimum_and_keeps_the_start(monkeypatc
     assert [two_phase.start_design[n] for n in DESIGN_NAMES] == STARTS[0]
     relaxed = _solver("worst_condition_number").solve(STARTS[0], "free")
     assert two_phase.nit > relaxed.nit
+
+
+def test_a_limit_on_the_costs_own_index_is_verified_not_imposed():
+    """worst_leg_force with leg_force_N.max (lowest_natural_frequency with natural_frequency_hz.min)
+    is a level set of the cost (exchange.OWN_LIMITS): a loose one leaves the start's optimum as it
+    is, one past it is reported violated (by the reference) instead of solved."""
+    for cost, limit, loose, tight in (
+        ("worst_leg_force", "leg_force_max_N", 1.1, 0.95),
+        ("lowest_natural_frequency", "natural_frequency_min_hz", 0.9, 1.05),
+    ):
+        free = _solver(cost).solve(STARTS[1], "free")
+        assert free.success
+        value = free.fun
+        relaxed = _solver(cost, **{limit: loose * value}).solve(STARTS[1], "loose")
+        assert relaxed.success and relaxed.fun == pytest.approx(value, rel=1e-6)
+        past = _solver(cost, **{limit: tight * value}).solve(STARTS[1], "tight")
+        assert not past.success and "violated" in past.failure
+        forces, frequencies = reference_values(_design(past), np.vstack([SAMPLES, VERIFY]))
+        if cost == "worst_leg_force":
+            assert forces.max() > tight * value
+        else:
+            assert frequencies.min() < tight * value
