@@ -28,7 +28,7 @@ from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
 from .ipopt_options import DEFAULT_IPOPT, LIMITED_MEMORY_IPOPT, QUIET_IPOPT
-from .physics_constraints import PhysicalLimits
+from .physics_constraints import PhysicalLimits, physical_violations
 from .pose_constraints import PoseLimits, violations
 from .problem import Gauge, Variable
 from .solve import EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number, failure_reason
@@ -61,6 +61,16 @@ EARLY_MAX_ITER = 300
 #: IPOPT statuses that end the attempts: the constraints have no feasible point near the start,
 #: which the other forms do not change (all three forms ended so at that bound)
 FINAL_STATUSES = ("Infeasible_Problem_Detected",)
+#: With leg-force or frequency limits, each start is first solved without them (every other
+#: limit kept, a cheap NLP), then with them from that optimum when it violates them by at most
+#: RELAXED_VIOLATION (relative) on the samples, else from the start; from the start too if the
+#: warm solve fails. Far from the optimum the limits' rows (bilinear force rows, slack Cholesky
+#: factors) make IPOPT regularise heavily (docs/datasheet-design.md has the measured times).
+RELAXED_FIRST = True
+#: A relaxed optimum further from the limits than this is a worse start than the start itself
+#: (worst_leg_force without the frequency limit ends 15 % below it: 2.0-7.5 s from there, 0.8-2.6 s
+#: from the starts, on configs/datasheet_demo.yaml); cond(M) and the lowest frequency end within 3.3 %.
+RELAXED_VIOLATION = 0.05
 
 
 def workspace_failure(status: str, message: str, fun, nlp_value, mismatch: bool, violation: float) -> str | None:
@@ -139,6 +149,21 @@ def pose_values(design, offsets, three_points: ThreePoints, jacobian: str, lengt
     return cond, sigma[:, -1]
 
 
+#: A limit on a physical cost's own index, by cost: the limit is a level set of the cost
+#: (worst_leg_force <= F at every pose is max |f_i| <= F), so the NLP leaves its rows out (the
+#: optimum without them meets it, or no design near the start does) and only the verification
+#: checks it; the cost's exchange adds any pose that breaks it (its force is above the NLP's value).
+OWN_LIMITS = {"worst_leg_force": "leg_force_max_N", "lowest_natural_frequency": "natural_frequency_min_hz"}
+
+
+def _without_own_limit(limits: PoseLimits, cost_name: str) -> PoseLimits:
+    """The limits the NLP imposes as rows: `limits` less the cost's own limit (OWN_LIMITS)."""
+    physical, own = limits.physical, OWN_LIMITS.get(cost_name)
+    if physical is None or own is None or getattr(physical, own) is None:
+        return limits
+    return replace(limits, physical=replace(physical, **{own: None}))
+
+
 def _unique_rows(*arrays) -> np.ndarray:
     """Rows of the arrays, in order, each once (rows equal to 12 decimals are one row)."""
     rows = np.vstack([np.asarray(array, dtype=float).reshape(-1, 6) for array in arrays])
@@ -198,6 +223,7 @@ class WorkspaceSolver:
             verify = verify_offsets(workspace) if workspace is not None else np.zeros((0, 6))
         self.verify = np.asarray(verify, dtype=float).reshape(-1, 6)
         self.limits = constraints if isinstance(constraints, PoseLimits) else PoseLimits.of(constraints)
+        self._nlp_limits = _without_own_limit(self.limits, self.cost.name)
         self.variables, self.three_points, self.gauge = variables, three_points, gauge
         self.jacobian, self.length, self.max_rounds = jacobian, length, max_rounds
         self.ipopt_options = DEFAULT_IPOPT | dict(ipopt_options or {})
@@ -212,6 +238,24 @@ class WorkspaceSolver:
             self.attempts = ATTEMPTS
         # built now, so that bad input fails here and not in the middle of a run
         self._first = self._problem(*self._initial_sizes(), self.attempts[0])[0]
+        self._relaxed = None
+        physical = self._nlp_limits.physical
+        if RELAXED_FIRST and physical is not None and physical.per_pose:
+            unlimited = replace(physical, leg_force_max_N=None, natural_frequency_min_hz=None)
+            self._relaxed = WorkspaceSolver(
+                cost_name,
+                None,
+                variables,
+                three_points,
+                gauge,
+                replace(self.limits, physical=unlimited),
+                jacobian,
+                length,
+                ipopt_options,
+                samples=self.samples,
+                verify=self.verify,
+                max_rounds=max_rounds,
+            )
 
     @classmethod
     def from_config(cls, config, cost_name: str) -> WorkspaceSolver:
@@ -231,7 +275,7 @@ class WorkspaceSolver:
     def _initial_sizes(self) -> tuple[int, int]:
         count = len(self.samples)
         cost_poses = min(INITIAL_POSES, count) if self.cost.worst_case else count
-        return cost_poses, min(INITIAL_CONSTRAINT_POSES, count) if self.limits.per_pose else 0
+        return cost_poses, min(INITIAL_CONSTRAINT_POSES, count) if self._nlp_limits.per_pose else 0
 
     def _initial_sets(self, design) -> tuple[np.ndarray, np.ndarray]:
         """The first round's cost and constraint poses: all samples where there are no more than
@@ -245,7 +289,7 @@ class WorkspaceSolver:
         if constraint_poses:
             constraint_set = self.samples
             if constraint_poses < len(self.samples):
-                per_pose = violations(self.limits, indices, design=design)[1]
+                per_pose = violations(self._nlp_limits, indices, design=design)[1]
                 constraint_set = self._worst_rows(self.samples, np.nan_to_num(per_pose, nan=np.inf), constraint_poses)
         return cost_set.copy(), constraint_set.copy()
 
@@ -273,7 +317,7 @@ class WorkspaceSolver:
                 self.variables,
                 self.three_points,
                 self.gauge,
-                self.limits,
+                self._nlp_limits,
                 self.jacobian,
                 self.length,
                 constraint_offsets=np.zeros((constraint_poses, 6)),
@@ -309,9 +353,9 @@ class WorkspaceSolver:
         """(cond, sigma_min) per pose and the constraints' indices (None without pose
         constraints) at offsets (N, 6), from one SVD of M over them where it serves both."""
         from_svd = self.jacobian == "M" and self.cost.pose_values is None  # not a cost on the physical indices
-        indices = self._indices(design, offsets) if self.limits.per_pose or from_svd else None
+        indices = self._indices(design, offsets) if self._nlp_limits.per_pose or from_svd else None
         if from_svd:
-            return (indices.cond_M, indices.min_sigma_M), indices if self.limits.per_pose else None
+            return (indices.cond_M, indices.min_sigma_M), indices if self._nlp_limits.per_pose else None
         return self._cost_values(design, offsets), indices
 
     def solve(self, start_design, start_name: str = "start") -> WorkspaceSolveResult:
@@ -326,6 +370,48 @@ class WorkspaceSolver:
             return self._solve(start_design, start_name)
 
     def _solve(self, start_design, start_name: str) -> WorkspaceSolveResult:
+        """RELAXED_FIRST's two phases where the run has physical limits, else `_solve_attempts`;
+        the result counts the iterations, time and evaluations of every solve made."""
+        if self._relaxed is None:
+            return self._solve_attempts(start_design, start_name)
+        start = np.asarray(start_design, dtype=float)
+        relaxed = self._relaxed._solve_attempts(start, start_name)
+        design = np.array([relaxed.x[name] for name in DESIGN_NAMES], dtype=float)
+        runs = [relaxed]
+        near = False
+        if np.all(np.isfinite(design)):
+            violation = physical_violations(self._nlp_limits.physical, design, self.samples)
+            near = bool(len(violation)) and float(np.max(violation)) <= RELAXED_VIOLATION
+        if near:
+            # the relaxed optimum at the start's scale, so the record's scale is the start's
+            gauge = self._first.gauge
+            radius = gauge.radius(start)
+            scale = radius / gauge.value if gauge.kind != "none" and radius > 0 else 1.0
+            result = replace(self._solve_attempts(design * scale, start_name), warm_start=True)
+            runs.append(result)
+            if result.success:
+                return self._counted(result, runs, start)
+        result = self._solve_attempts(start, start_name)
+        return self._counted(result, runs + [result], start)
+
+    @staticmethod
+    def _counted(result: WorkspaceSolveResult, runs, start) -> WorkspaceSolveResult:
+        """`result` with the iterations, wall time, evaluations and attempts of all `runs`, and the start's design."""
+        evaluations: dict[str, int] = {}
+        for run in runs:
+            for name, value in run.evaluations.items():
+                evaluations[name] = evaluations.get(name, 0) + value
+        return replace(
+            result,
+            nit=sum(run.nit for run in runs),
+            wall_time_s=sum(run.wall_time_s for run in runs),
+            evaluation_time_s=sum(run.evaluation_time_s for run in runs),
+            evaluations=evaluations,
+            attempts=sum(run.attempts for run in runs),
+            start_design=design_dict(start),
+        )
+
+    def _solve_attempts(self, start_design, start_name: str) -> WorkspaceSolveResult:
         result, count = None, 0
         nit, wall, evaluation_time, evaluations = 0, 0.0, 0.0, {}
         for attempt in self.attempts:
@@ -451,7 +537,7 @@ class WorkspaceSolver:
         (the others are inactive; should one become worse again, it comes back); each set gains
         its POSES_PER_ROUND worst poses of the pool, so the NLP sizes do not depend on the start.
         """
-        cost, limits = self.cost, self.limits
+        cost, limits = self.cost, self._nlp_limits
         cost_excess = constraint_excess = None
         values, indices = self._evaluate(design, pool)  # one pass over the pool per round
         if cost.worst_case and nlp_value is not None:

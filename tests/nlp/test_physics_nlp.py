@@ -189,3 +189,45 @@ def test_a_start_singular_at_a_pose_is_a_result_not_a_crash():
     result = _solver("worst_leg_force", leg_force_max_N=40.0).solve([0.2, 0.2, 0.2, 0.2, 0.5], "flat")
     assert not result.success and result.status == "Invalid_Start"
     assert "singular" in result.message.lower()
+
+
+def test_relaxed_first_reaches_the_direct_optimum_and_keeps_the_start(monkeypatch):
+    """With physical limits each start is solved without them first, then with them from there
+    (exchange.RELAXED_FIRST): the optimum is the one the direct solve reaches, the record names
+    the user's start and counts both phases' iterations."""
+    from stewart_opt.nlp import exchange
+
+    limits = {"leg_force_max_N": 30.0, "natural_frequency_min_hz": 200.0}
+    # the relaxed optimum violates these limits by more than RELAXED_VIOLATION: take it anyway
+    monkeypatch.setattr(exchange, "RELAXED_VIOLATION", math.inf)
+    two_phase = _solver("worst_condition_number", **limits).solve(STARTS[0], "limited")
+    monkeypatch.setattr(exchange, "RELAXED_FIRST", False)
+    direct = _solver("worst_condition_number", **limits).solve(STARTS[0], "limited")
+    assert two_phase.success and direct.success
+    assert two_phase.fun == pytest.approx(direct.fun, rel=1e-6)
+    assert two_phase.warm_start and not direct.warm_start
+    assert [two_phase.start_design[n] for n in DESIGN_NAMES] == STARTS[0]
+    relaxed = _solver("worst_condition_number").solve(STARTS[0], "free")
+    assert two_phase.nit > relaxed.nit
+
+
+def test_a_limit_on_the_costs_own_index_is_verified_not_imposed():
+    """worst_leg_force with leg_force_N.max (lowest_natural_frequency with natural_frequency_hz.min)
+    is a level set of the cost (exchange.OWN_LIMITS): a loose one leaves the start's optimum as it
+    is, one past it is reported violated (by the reference) instead of solved."""
+    for cost, limit, loose, tight in (
+        ("worst_leg_force", "leg_force_max_N", 1.1, 0.95),
+        ("lowest_natural_frequency", "natural_frequency_min_hz", 0.9, 1.05),
+    ):
+        free = _solver(cost).solve(STARTS[1], "free")
+        assert free.success
+        value = free.fun
+        relaxed = _solver(cost, **{limit: loose * value}).solve(STARTS[1], "loose")
+        assert relaxed.success and relaxed.fun == pytest.approx(value, rel=1e-6)
+        past = _solver(cost, **{limit: tight * value}).solve(STARTS[1], "tight")
+        assert not past.success and "violated" in past.failure
+        forces, frequencies = reference_values(_design(past), np.vstack([SAMPLES, VERIFY]))
+        if cost == "worst_leg_force":
+            assert forces.max() > tight * value
+        else:
+            assert frequencies.min() < tight * value
