@@ -19,6 +19,10 @@ import math
 import numpy as np
 
 from .arb import arb, arb_mat
+from .cluster_bound import ClusterBounds, cluster_bounds
+
+#: Switch for the second-order cluster bounds (tests compare with Weyl's and the first-order forms alone).
+USE_CLUSTER_BOUNDS = True
 
 
 def _as_arb(matrix: np.ndarray):
@@ -202,8 +206,16 @@ def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[
     if bottom is not None:
         centred = sigma_min_centre + sum((d * x for d, x in zip(bottom, deviations)), arb(0))
         sigma_min = sigma_min.intersection(centred)
+    cluster_max = cluster_min = cluster_cond = None
+    if deviations and USE_CLUSTER_BOUNDS:
+        inputs = ClusterBounds(M0, U, S, V, centre_low, centre_high, margin, centre_matrix, box_matrix, derivatives, deviations)
+        cluster_max, cluster_min, cluster_cond = cluster_bounds(inputs)
+    if cluster_max is not None:
+        sigma_max = sigma_max.intersection(arb(float(sigma_max.lower())).union(arb(cluster_max)))
+    if cluster_min is not None and cluster_min > float(sigma_min.lower()):
+        sigma_min = sigma_min.intersection(arb(cluster_min).union(arb(float(sigma_min.upper()))))
     sigma_min_lower = max(0.0, float(sigma_min.lower()))
-    cond = weyl_cond
+    cond = weyl_cond if cluster_cond is None else min(weyl_cond, cluster_cond)
     if sigma_min_lower > 0:
         cond = min(cond, float((sigma_max.upper() / sigma_min_lower).upper()))
         if top is not None and bottom is not None and float(sigma_min_centre.lower()) > 0:

@@ -11,10 +11,12 @@ from pathlib import Path
 #: Exit statuses (README "Exit status"): 0 all solves succeeded; 1 some did not; 2 bad input
 #: (config, arguments, a missing optional dependency); 3 no solve succeeded; 4 a file could not
 #: be read or written (missing folder, permissions, disk full); 5 another run holds the out
-#: directory; 6 the Dask scheduler was lost mid-run (finished solves kept); 70 an internal error
-#: (a bug: rerun with --debug); 130 interrupted.
+#: directory; 6 the Dask scheduler was lost mid-run (finished solves kept); 7 `evaluate --certify`
+#: could not exclude a singular pose (no cond bound); 8 its budget ended short of the gap (the
+#: bounds printed hold but are looser); 70 an internal error (a bug: rerun with --debug); 130 interrupted.
 EXIT_OK, EXIT_PARTIAL, EXIT_INPUT, EXIT_NONE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 EXIT_IO, EXIT_BUSY, EXIT_CLUSTER, EXIT_INTERNAL = 4, 5, 6, 70
+EXIT_NOT_CERTIFIED, EXIT_CERTIFY_BUDGET = 7, 8
 
 
 def say(text: str = "") -> None:

@@ -27,7 +27,7 @@ from ..study.architecture_file import (
     parse_pose,
 )
 from ..study.errors import ConfigError
-from .common import EXIT_OK, positive_int
+from .common import EXIT_CERTIFY_BUDGET, EXIT_NOT_CERTIFIED, EXIT_OK, positive_int
 from .physics_output import offset_lines, physics_lines, pose_lines, workspace_physics_lines, workspace_physics_record
 
 
@@ -249,7 +249,15 @@ def _evaluate_workspace(args) -> int:
         if certified is not None:
             lines.append(_certified_table(certified))
         print("\n".join(lines))
-    return EXIT_OK
+    return EXIT_OK if certified is None else _certified_status(certified)
+
+
+def _certified_status(result) -> int:
+    """Exit status of a certification: 0 the gap reached, 7 no cond bound (a singular pose not
+    excluded), 8 the budget ended short of the gap (the bounds printed hold, looser)."""
+    if result.cond_upper is None:
+        return EXIT_NOT_CERTIFIED
+    return EXIT_OK if result.status == "certified" else EXIT_CERTIFY_BUDGET
 
 
 def _certify(args, vector, spec, length):

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import reference
 import yaml
+from cli_driver import cli_many
 
 from stewart_opt.certify import arb as arb_support
 from stewart_opt.cli import main
@@ -42,7 +43,7 @@ def test_singular_yaw_range_gives_a_null_bound(tmp_path, capsys):
     path = _workspace(tmp_path, {"yaw": [80, 95]})
     code = main(["evaluate", "--design", FIG4B, "--workspace", str(path), "--certify"])
     out, _ = capsys.readouterr()
-    assert code == 0
+    assert code == 7
     assert "null (not certified)" in out and "singular pose cannot be excluded" in out
 
 
@@ -60,3 +61,23 @@ def test_missing_python_flint_names_the_extra(tmp_path, capsys, monkeypatch):
     assert main(["evaluate", "--design", FIG4B, "--workspace", str(path), "--certify"]) == 2
     err = capsys.readouterr().err
     assert "[certify]" in err and "flint" in err and len(err.strip().splitlines()) == 1
+
+
+def test_exit_status_tells_certified_singular_and_budget_apart(tmp_path):
+    """Through a subprocess: 0 the gap reached, 7 a singular pose not excluded, 8 the budget short of the gap."""
+    certified, singular = _workspace(tmp_path, {"yaw": [0, 10]}), tmp_path / "singular.yaml"
+    singular.write_text(yaml.safe_dump({"workspace": {"rotation_deg": {"yaw": [80, 95]}, "samples": "corners"}}))
+    base = ["evaluate", "--design", FIG4B, "--certify", "--json", "--workspace"]
+    runs = cli_many(
+        [
+            base + [str(certified), "--gap", "0.05"],
+            base + [str(singular)],
+            base + [str(certified), "--gap", "1e-6", "--max-boxes", "3"],
+        ]
+    )
+    statuses = [status for status, _, _ in runs]
+    assert statuses == [0, 7, 8], [err for _, _, err in runs]
+    records = [json.loads(out)["certified"] for _, out, _ in runs]
+    assert records[0]["status"] == "certified"
+    assert records[1]["cond_M"]["upper"] is None and records[1]["status"] == "singular"
+    assert records[2]["status"] == "budget" and records[2]["cond_M"]["upper"] is not None
