@@ -21,34 +21,39 @@ import math
 
 import numpy as np
 
-from .arb import arb, arb_mat
 
 #: Unit roundoff of doubles.
 UNIT = np.finfo(float).eps / 2
 
 
-def _columns(matrix: np.ndarray, indices) -> object:
-    return arb_mat([[float(matrix[r, j]) for j in indices] for r in range(matrix.shape[0])])
+def ball_arrays(matrix) -> tuple[np.ndarray, np.ndarray]:
+    """arb_mat (r, c) -> float (mid, rad) with every entry's ball inside mid +- rad.
+
+    The midpoint is rounded to a double (its error added to the radius); the radius, a 30-bit
+    magnitude, converts exactly and is inflated by two units of roundoff anyway."""
+    entries = matrix.entries()
+    mid = np.array([float(x.mid()) for x in entries])
+    rad = np.array([float(x.rad()) for x in entries])
+    shape = (matrix.nrows(), matrix.ncols())
+    return mid.reshape(shape), (rad * (1 + 4 * UNIT) + 2 * UNIT * np.abs(mid)).reshape(shape)
 
 
-def _column_norms_upper(matrix) -> float:
-    """A float >= the Frobenius norm of every matrix in the ball matrix `matrix`."""
-    total = arb(0)
-    for r in range(matrix.nrows()):
-        for c in range(matrix.ncols()):
-            magnitude = arb(float(matrix[r, c].abs_upper()))
-            total += magnitude * magnitude
-    return float(total.sqrt().upper())
+def _gamma(terms: int) -> float:
+    """A float >= gamma_m = m u / (1 - m u) (Higham, Lemma 3.1), for an inner product of `terms` terms."""
+    return (terms + 2) * UNIT * 1.01
 
 
-def _mid_radius(ball) -> tuple[float, float]:
-    mid = float(ball.mid())
-    return mid, float((ball - mid).abs_upper())
+def _frobenius(*parts: np.ndarray) -> float:
+    """A float >= the Frobenius norm of the stacked non-negative arrays (rounding inflated)."""
+    total = sum(float(np.sum(part * part)) for part in parts)
+    count = sum(part.size for part in parts)
+    return math.sqrt(total * (1 + _gamma(count))) * (1 + 2 * UNIT)
 
 
-def _symmetric_part(left, right, k: int):
-    """Balls of (X_ij + X_ji) / 2 for X = left (k x k arb_mat), as a k x k list."""
-    return [[(left[i, j] + right[j, i]) / 2 for j in range(k)] for i in range(k)]
+def _product(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(fl(A B), error bound >= |fl(A B) - A B| entrywise) for float matrices (last axes)."""
+    inner = A.shape[-1]
+    return A @ B, _gamma(inner) * (np.abs(A) @ np.abs(B)) * (1 + 2 * UNIT)
 
 
 def _eigen_extremes(a: np.ndarray, b: np.ndarray, c: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -78,121 +83,119 @@ def choose_cluster(low: np.ndarray, high: np.ndarray, side: str) -> tuple[int, f
 
 
 class ClusterBounds:
-    """Inputs common to the bottom and top clusters of one box."""
+    """Float inputs common to the bottom and top clusters of one box.
 
-    def __init__(self, M0, U, S, V, low, high, margin, centre_matrix, box_matrix, derivatives, deviations):
+    M0 (n, n): the centre's float matrix, taken as exact; U, S, V: its float SVD; low, high:
+    proven bounds on its singular values (descending); margin >= ||M(p) - M0||_2 over the box;
+    centre_radius (n, n) >= |M(c) - M0|; box_radius (n, n) >= |M(p) - M0| over the box;
+    d_mid, d_rad (axes, n, n): dM/dp_k(p) in d_mid +- d_rad over the box; deviations: balls of
+    p_k - c_k, one per axis.
+    """
+
+    def __init__(self, M0, U, S, V, low, high, margin, centre_radius, box_radius, d_mid, d_rad, deviations):
         self.M0, self.U, self.S, self.V = M0, U, S, V
         self.low, self.high, self.margin = low, high, margin
-        self.centre_matrix, self.box_matrix = centre_matrix, box_matrix
-        self.derivatives = derivatives
+        self.centre_radius, self.box_radius = centre_radius, box_radius
+        self.d_mid, self.d_rad = d_mid, d_rad
         ends = [(float(d.lower()), float(d.upper())) for d in deviations]
         # Vertices of a box containing every deviation p - c (outward-rounded ends).
         self.vertices = np.array(list(itertools.product(*ends))) if ends else np.zeros((1, 0))
         self.reach = np.array([max(abs(lo), abs(hi)) for lo, hi in ends])
         self.n = len(S)
-        # ||M(c) - M0||_F: the centre's ball around its float midpoint (rounding only).
-        self.centre_shift = _column_norms_upper(centre_matrix - arb_mat([[float(v) for v in row] for row in M0]))
+        self.centre_shift = _frobenius(centre_radius)  # >= ||M(c) - M0||_F
 
-    def _projected_residual(self, B_mid, B_rad, indices, alpha: float, spread: float) -> float:
-        """A float >= ||P (H(p) - H(c)) Q|| over the box, P the projector off Q's span.
+    def _projected_residual(self, Uk, Vk, B_mid, B_err, alpha: float, spread: float) -> float:
+        """A float >= ||P (H(p) - H(c)) Q|| over the box, P the exact projector off span(Q').
 
-        Mean value: (H(p) - H(c)) Q lies in sum_k B_k d_k with B_k the balls of dH/dp_k Q over the
-        box; (I - Q Q^T) mid(B_k) = W_k in floats, the norm of sum_k W_k d_k is convex in d, so at
-        most its largest value at a vertex; the radii add sum_k ||rad B_k|| |d_k|.
+        Mean value: sqrt 2 (H(p) - H(c)) Q lies in sum_k B_k d_k with B_k = [dM_k V; dM_k^T U]
+        over the box (mid B_mid, radius B_err); (I - Q Q^T) B_mid = W_k in floats; the norm of
+        sum_k W_k d_k is convex in d, so at most its largest value at a vertex; the radii add
+        sum_k ||B_err_k|| |d_k|.
         """
         n = self.n
-        Q = np.vstack([self.U[:, indices], self.V[:, indices]]) / math.sqrt(2)
-        B_mid, B_rad = B_mid / math.sqrt(2), B_rad / math.sqrt(2) * (1 + 2 * UNIT)
-        projection = np.einsum("rj,ajc->arc", Q, np.einsum("rj,arc->ajc", Q, B_mid))
-        W = B_mid - projection
-        W_error = (4 * n + 8) * UNIT * (
-            np.abs(B_mid) + np.einsum("rj,ajc->arc", np.abs(Q), np.einsum("rj,arc->ajc", np.abs(Q), np.abs(B_mid)))
-        ) + 2 * UNIT * np.abs(B_mid)
+        stacked = np.vstack([Uk, Vk])  # sqrt 2 Q
+        inner, inner_err = _product(stacked.T, B_mid)
+        outer, outer_err = _product(stacked, inner)
+        W = B_mid - 0.5 * outer
+        W_err = 0.5 * (outer_err + np.abs(stacked) @ inner_err) * (1 + _gamma(2 * n)) + UNIT * np.abs(W)
         sums = np.einsum("va,arc->vrc", self.vertices, W)
-        sums_error = np.einsum("va,arc->vrc", np.abs(self.vertices), (len(W) + 2) * 2 * UNIT * np.abs(W) + W_error)
-        first = float(np.max(np.sqrt(np.sum(sums * sums, axis=(1, 2))) + np.sqrt(np.sum(sums_error**2, axis=(1, 2)))))
-        radii = float(np.sum(np.sqrt(np.sum(B_rad * B_rad, axis=(1, 2))) * self.reach))
+        sums_err = np.einsum("va,arc->vrc", np.abs(self.vertices), _gamma(len(W)) * np.abs(W) + W_err)
+        norms = np.sqrt(np.sum(sums * sums, axis=(1, 2)) * (1 + _gamma(sums[0].size)))
+        norms += np.sqrt(np.sum(sums_err * sums_err, axis=(1, 2)))
+        first = float(np.max(norms)) * (1 + 4 * UNIT)
+        radii = float(np.sqrt(np.sum(B_err * B_err, axis=(1, 2)) * (1 + _gamma(B_err[0].size))) @ self.reach)
+        radii *= 1 + _gamma(len(B_err))
         # The float I - Q Q^T differs from the exact projector by <= (1 + alpha) alpha / (1 - alpha).
         skew = (1 + alpha) * alpha / (1 - alpha) * spread
-        return (first * (1 + 8 * n * UNIT) + radii * (1 + 8 * UNIT) + skew) * (1 + 8 * UNIT)
+        return ((first + radii) / math.sqrt(2) * (1 + 4 * UNIT) + skew) * (1 + 8 * UNIT)
 
     def cluster(self, side: str):
-        """Per vertex (float arrays) lambda bounds of the cluster's extreme singular value, or None.
-
-        Returns (values, slack): the bottom cluster's sigma_min(p) >= values - slack
-        (side 'bottom') or the top cluster's sigma_max(p) <= values + slack (side 'top') for every
-        p whose deviation lies in the convex hull of the vertices, with values the extreme
-        eigenvalue of the linear part at each vertex and slack >= 0 covering every other term.
-        """
+        """Per vertex v (float array): sigma_min(p) >= value_v (side 'bottom') or sigma_max(p) <= value_v
+        (side 'top') in the sense that the bound over the box is the least (greatest) over vertices,
+        or None where the cluster is not separated from the rest of the spectrum over the box."""
         n = self.n
         k, centre_gap = choose_cluster(self.low, self.high, side)
         if k == 0 or not centre_gap > 0:
             return None
         indices = list(range(n - k, n)) if side == "bottom" else list(range(k))
-        Uk, Vk = _columns(self.U, indices), _columns(self.V, indices)
-        sqrt2 = arb(2).sqrt()
+        Uk, Vk = self.U[:, indices], self.V[:, indices]
+        S = self.S[indices]
         # Orthonormality of Q: Q^T Q = (Uk^T Uk + Vk^T Vk) / 2, alpha >= ||Q^T Q - I||_F.
-        gram = (Uk.transpose() * Uk + Vk.transpose() * Vk) / 2
-        for j in range(k):
-            gram[j, j] -= 1
-        alpha = _column_norms_upper(gram)
+        gu, gu_err = _product(Uk.T, Uk)
+        gv, gv_err = _product(Vk.T, Vk)
+        gram = 0.5 * (gu + gv) - np.eye(k)
+        alpha = _frobenius(np.abs(gram) + 0.5 * (gu_err + gv_err) + 2 * UNIT * (np.abs(gram) + 1))
         if not alpha < 0.5:
             return None
         # Centre residual r0 >= ||H0 Q - Q Lambda||_F about the exact float matrix M0.
-        M0 = arb_mat([[float(v) for v in row] for row in self.M0])
-        lam = arb_mat(k, k)
-        for j, index in enumerate(indices):
-            lam[j, j] = arb(float(self.S[index]))
-        r0 = math.sqrt(
-            _column_norms_upper(M0 * Vk - Uk * lam) ** 2 + _column_norms_upper(M0.transpose() * Uk - Vk * lam) ** 2
-        ) / float(sqrt2.lower())
-        r0 *= 1 + 8 * UNIT
-        # ||(H(p) - H0) Q|| over the box, from the box's ball matrix minus M0.
-        delta = self.box_matrix - M0
-        spread = math.sqrt(
-            _column_norms_upper(delta * Vk) ** 2 + _column_norms_upper(delta.transpose() * Uk) ** 2
-        ) / float(sqrt2.lower())
-        spread *= 1 + 8 * UNIT
+        mv, mv_err = _product(self.M0, Vk)
+        mu, mu_err = _product(self.M0.T, Uk)
+        left, right = mv - Uk * S, mu - Vk * S
+        left_err = mv_err + UNIT * np.abs(Uk * S) + UNIT * np.abs(left)
+        right_err = mu_err + UNIT * np.abs(Vk * S) + UNIT * np.abs(right)
+        r0 = _frobenius(np.abs(left) + left_err, np.abs(right) + right_err) / math.sqrt(2) * (1 + 4 * UNIT)
+        # ||(H(p) - H0) Q|| over the box: |M(p) - M0| <= box_radius entrywise.
+        spread = _frobenius(
+            *(part + _gamma(n) * part for part in (self.box_radius @ np.abs(Vk), self.box_radius.T @ np.abs(Uk)))
+        ) / math.sqrt(2) * (1 + 4 * UNIT)
         shrink = 1.0 / math.sqrt(1.0 - alpha) * (1 + 8 * UNIT)
         residual = (r0 + spread) * shrink * (1 + 4 * UNIT)  # e >= ||E'(p)||, Q' = Q (Q^T Q)^(-1/2)
         centre_residual = r0 * shrink * (1 + 4 * UNIT)
-        lam_norm = max(abs(float(self.S[i])) for i in indices)
+        lam_norm = float(np.max(np.abs(S)))
         # eig(Q'^T H0 Q') within delta0 of the float cluster values.
         base = math.sqrt(1 + alpha) * r0 + alpha * lam_norm
         delta0 = (base + (lam_norm + base) * alpha / (1 - alpha)) * (1 + 16 * UNIT)
         tau = max(delta0, centre_residual)
 
-        # A(c) and the derivative enclosures Q^T dH_k(P) Q, symmetrised.
-        centre_left = Uk.transpose() * self.centre_matrix * Vk
-        A_centre = _symmetric_part(centre_left, centre_left, k)
-        mid = np.zeros((k, k))
-        rho = np.zeros((k, k))
-        for i in range(k):
-            for j in range(k):
-                mid[i, j], rho[i, j] = _mid_radius(A_centre[i][j])
-        slopes = np.zeros((len(self.derivatives), k, k))
-        axes = len(self.derivatives)
-        # B_k = [dM_k V; dM_k^T U] / sqrt 2 (2n, k) over the box: floats of its midpoint and radius.
-        B_mid, B_rad = np.zeros((axes, 2 * n, k)), np.zeros((axes, 2 * n, k))
-        for axis, derivative in enumerate(self.derivatives):
-            Y, Z = derivative * Vk, derivative.transpose() * Uk
-            left = Uk.transpose() * Y
-            ball = _symmetric_part(left, left, k)
-            for i in range(k):
-                for j in range(k):
-                    slopes[axis, i, j], radius = _mid_radius(ball[i][j])
-                    rho[i, j] += radius * self.reach[axis]
-            for half, part in ((0, Y), (n, Z)):
-                for r in range(n):
-                    for j in range(k):
-                        B_mid[axis, half + r, j], B_rad[axis, half + r, j] = _mid_radius(part[r, j])
-        projected = self._projected_residual(B_mid, B_rad, indices, alpha, spread)
+        # A(c) = sym(Uk^T M(c) Vk): M(c) in M0 +- centre_radius.
+        uc, uc_err = _product(Uk.T, self.M0)
+        X, X_err = _product(uc, Vk)
+        X_rad = X_err + uc_err @ np.abs(Vk) * (1 + _gamma(n)) + np.abs(Uk).T @ self.centre_radius @ np.abs(Vk) * (
+            1 + _gamma(2 * n)
+        )
+        mid = 0.5 * (X + X.T)
+        rho = 0.5 * (X_rad + X_rad.T) + 2 * UNIT * np.abs(mid)
+        # Slopes G_k = mid sym(Uk^T dM_k Vk) and the remainder's radii; B_k = [dM_k Vk; dM_k^T Uk].
+        axes = len(self.d_mid)
+        D, D_rad = self.d_mid, self.d_rad
+        Y, Y_err = _product(D, Vk)
+        Z, Z_err = _product(np.swapaxes(D, 1, 2), Uk)
+        Y_rad = Y_err + D_rad @ np.abs(Vk) * (1 + _gamma(n))
+        Z_rad = Z_err + np.swapaxes(D_rad, 1, 2) @ np.abs(Uk) * (1 + _gamma(n))
+        B_mid, B_err = np.concatenate([Y, Z], axis=1), np.concatenate([Y_rad, Z_rad], axis=1)
+        T, T_err = _product(Uk.T, Y)
+        T_rad = T_err + np.abs(Uk).T @ Y_rad * (1 + _gamma(n))
+        slopes = 0.5 * (T + np.swapaxes(T, 1, 2))
+        radius = 0.5 * (T_rad + np.swapaxes(T_rad, 1, 2)) + 2 * UNIT * np.abs(slopes)
+        rho += np.einsum("aij,a->ij", radius, self.reach) * (1 + _gamma(axes))
+        rho *= 1 + _gamma(axes + 1)
+        projected = self._projected_residual(Uk, Vk, B_mid, B_err, alpha, spread)
         if projected < spread:
             residual = (r0 + self.centre_shift * math.sqrt(1 + alpha) + projected) * shrink * (1 + 4 * UNIT)
         # Entries of the linear part at every vertex, in floats: a_ij(v) = mid_ij + sum_k G_k,ij v_k.
         entries = mid[None] + np.einsum("va,aij->vij", self.vertices, slopes)
         size = np.abs(mid)[None] + np.einsum("va,aij->vij", np.abs(self.vertices), np.abs(slopes))
-        entry_error = (len(self.derivatives) + 2) * 2 * UNIT * size  # floating-point sums (Higham 3.5)
+        entry_error = _gamma(axes + 1) * size  # floating-point sums (Higham 3.5)
         if k == 1:
             a = entries[:, 0, 0]
             lo_eig, hi_eig = a, a
@@ -205,7 +208,7 @@ class ClusterBounds:
             # Weyl for the entries' rounding (Frobenius of a symmetric 2 x 2), plus the closed form's own.
             error = np.sqrt(entry_error[:, 0, 0] ** 2 + 2 * entry_error[:, 0, 1] ** 2 + entry_error[:, 1, 1] ** 2)
         error = (error + 32 * UNIT * magnitude) * (1 + 16 * UNIT)
-        remainder = float(np.sqrt(np.sum(rho * rho))) * (1 + 8 * UNIT)  # ||r|| <= ||rho||_F
+        remainder = _frobenius(rho)  # ||r|| <= ||rho||_F
         lower_A = float(np.min(lo_eig - error)) - remainder
         upper_A = float(np.max(hi_eig + error)) + remainder
         # Ostrowski: eig(S A S) = theta eig(A), theta in [1 / (1 + alpha), 1 / (1 - alpha)].
@@ -231,7 +234,7 @@ class ClusterBounds:
         # Li & Li: |lambda_j(H) - lambda_j(diag(A', C'))| <= 2 e^2 / (eta + sqrt(eta^2 + 4 e^2)) <= e.
         quadratic = min(residual, 2 * residual**2 / (eta + math.sqrt(eta * eta + 4 * residual**2)))
         quadratic *= 1 + 16 * UNIT
-        self.last = dict(side=side, k=k, eta=eta, residual=residual, r0=r0, spread=spread, quadratic=quadratic, remainder=remainder, lin=(float(lo_eig.min()), float(hi_eig.max())), margin=margin)
+        self.last = dict(side=side, k=k, eta=eta, residual=residual, quadratic=quadratic, remainder=remainder)
         if side == "bottom":
             # sigma_min(p) >= lambda_min(A'(p)) - quadratic, lambda_min(A'(p)) >= scaled lambda_min(A(p)).
             return _scale_down(lo_eig - error - remainder, alpha) - quadratic

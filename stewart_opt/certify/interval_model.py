@@ -252,6 +252,14 @@ class IntervalModel:
             rows = [shift_units[i] + [v / self._length for v in shift_cross[i]] for i in range(6)]
             J = _intersect(J_box, centre_J + arb_mat(rows))
         leg_box = [a.intersection(c + s) for a, c, s in zip(legs, centre.legs, shift_legs)]
+        # dM/dp_k again from the tighter unit vectors and lengths (both enclosures hold; keep their meet).
+        for i in range(6):
+            n, length = units_box[i], leg_box[i]
+            for k in active:
+                dv = unit_axes[k] if k < 3 else d_joints[k][i]
+                along = _dot(n, dv)
+                tight = [(dv[r] - n[r] * along) / length for r in range(3)]
+                d_units[k][i] = [a.intersection(b) for a, b in zip(d_units[k][i], tight)]
         cos_base = [u[2] for u in units_box]
         cos_platform = [
             _dot(u, normal).intersection(c + s) for u, c, s in zip(units_box, centre.cos_platform, shift_platform)

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from .arb import arb, arb_mat
-from .cluster_bound import ClusterBounds, cluster_bounds
+from .cluster_bound import ClusterBounds, ball_arrays, cluster_bounds
 
 #: Switch for the second-order cluster bounds (tests compare with Weyl's and the first-order forms alone).
 USE_CLUSTER_BOUNDS = True
@@ -111,14 +111,20 @@ def _norm(vector) -> object:
     return total.sqrt()
 
 
-def weyl_bounds(box_matrix, M0: np.ndarray, point=None) -> tuple[np.ndarray, np.ndarray, float]:
-    """(lower, upper, margin): every matrix in `box_matrix` has sigma_i in [lower_i, upper_i],
-    by Weyl's inequality about the float matrix M0; margin >= ||A - M0||_2 over the box.
-    point: `point_singular_values(M0)` if already computed."""
+def box_radius(box_matrix, M0: np.ndarray) -> np.ndarray:
+    """A float matrix R >= |A - M0| entrywise for every A in the ball matrix `box_matrix`."""
     rows, cols = box_matrix.nrows(), box_matrix.ncols()
-    radius = np.array(
+    return np.array(
         [[float((box_matrix[r, c] - float(M0[r, c])).abs_upper()) for c in range(cols)] for r in range(rows)]
     )
+
+
+def weyl_bounds(box_matrix, M0: np.ndarray, point=None, radius=None) -> tuple[np.ndarray, np.ndarray, float]:
+    """(lower, upper, margin): every matrix in `box_matrix` has sigma_i in [lower_i, upper_i],
+    by Weyl's inequality about the float matrix M0; margin >= ||A - M0||_2 over the box.
+    point: `point_singular_values(M0)` if already computed; radius: `box_radius(box_matrix, M0)` likewise."""
+    if radius is None:
+        radius = box_radius(box_matrix, M0)
     margin = spectral_norm_upper(radius)
     lower, upper, _ = point_singular_values(M0) if point is None else point
     # lower - margin and upper + margin rounded outward in ball arithmetic.
@@ -182,7 +188,8 @@ def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[
     M0, centre_radius = midpoint_and_radius(centre_matrix)
     point = point_singular_values(M0)
     centre_low, centre_high, _ = point
-    low, high, margin = weyl_bounds(box_matrix, M0, point)
+    radius = box_radius(box_matrix, M0)
+    low, high, margin = weyl_bounds(box_matrix, M0, point, radius)
     U, S, Vt = np.linalg.svd(M0)
     V = Vt.T
     n = len(S)
@@ -191,8 +198,21 @@ def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[
     centre_margin = float(_frobenius_upper(_as_arb(centre_radius)).upper())
     sigma_max = arb(float(low[0])).union(arb(float(high[0])))
     sigma_min = arb(float(low[-1])).union(arb(float(high[-1])))
+    cluster_max = cluster_min = cluster_cond = None
+    if deviations and USE_CLUSTER_BOUNDS:
+        balls = [ball_arrays(derivative) for derivative in derivatives]
+        d_mid, d_rad = np.array([b[0] for b in balls]), np.array([b[1] for b in balls])
+        inputs = ClusterBounds(
+            M0, U, S, V, centre_low, centre_high, margin, centre_radius, radius, d_mid, d_rad, deviations
+        )
+        cluster_max, cluster_min, cluster_cond = cluster_bounds(inputs)
+    if cluster_max is not None:
+        sigma_max = sigma_max.intersection(arb(float(sigma_max.lower())).union(arb(cluster_max)))
+    if cluster_min is not None and cluster_min > float(sigma_min.lower()):
+        sigma_min = sigma_min.intersection(arb(cluster_min).union(arb(float(sigma_min.upper()))))
     top = bottom = None
-    if deviations and n > 1:
+    # The first-order forms only where the second-order cluster bounds do not hold (they are sharper).
+    if deviations and n > 1 and cluster_cond is None:
         top = _derivative_enclosures(M0, U, S, V, 0, float(S[0]) - high[1], margin, derivatives)
         # Other eigenvalues of the Jordan-Wielandt matrix: sigma_j >= low[-2] and -sigma_j <= 0.
         bottom = _derivative_enclosures(
@@ -206,14 +226,6 @@ def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[
     if bottom is not None:
         centred = sigma_min_centre + sum((d * x for d, x in zip(bottom, deviations)), arb(0))
         sigma_min = sigma_min.intersection(centred)
-    cluster_max = cluster_min = cluster_cond = None
-    if deviations and USE_CLUSTER_BOUNDS:
-        inputs = ClusterBounds(M0, U, S, V, centre_low, centre_high, margin, centre_matrix, box_matrix, derivatives, deviations)
-        cluster_max, cluster_min, cluster_cond = cluster_bounds(inputs)
-    if cluster_max is not None:
-        sigma_max = sigma_max.intersection(arb(float(sigma_max.lower())).union(arb(cluster_max)))
-    if cluster_min is not None and cluster_min > float(sigma_min.lower()):
-        sigma_min = sigma_min.intersection(arb(cluster_min).union(arb(float(sigma_min.upper()))))
     sigma_min_lower = max(0.0, float(sigma_min.lower()))
     cond = weyl_cond if cluster_cond is None else min(weyl_cond, cluster_cond)
     if sigma_min_lower > 0:

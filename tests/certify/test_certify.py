@@ -154,7 +154,8 @@ def test_mutation_a_sub_box_skipped_is_caught(dense):
     def left_only(box, widths):
         return branch_and_bound._bisect(box, widths)[:1]
 
-    result = certify_box(design_geometry(design), low, high, gap=GAP, max_boxes=2000, split=left_only)
+    # a gap tight enough that the first box is split (its bound alone is within 5 %)
+    result = certify_box(design_geometry(design), low, high, gap=1e-3, max_boxes=2000, split=left_only)
     assert result.cond_upper is not None and result.cond_upper < dense[0]["cond"]
 
 
