@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -82,6 +83,22 @@ def choose_cluster(low: np.ndarray, high: np.ndarray, side: str) -> tuple[int, f
     return best
 
 
+@dataclass(frozen=True)
+class ClusterModel:
+    """One cluster's model over a box: the indices (k,) of its singular values (descending
+    order); A(c + d) = mid + sum_a slopes[a] d_a + r(d) with ||r|| <= remainder (mid (k, k),
+    slopes (axes, k, k)); the cluster's singular values within `quadratic` of eig(A'(p)),
+    A' = S A S with ||S^2 - I|| <= alpha / (1 - alpha); values: the per-vertex bounds."""
+
+    indices: list
+    mid: np.ndarray
+    slopes: np.ndarray
+    remainder: float
+    quadratic: float
+    alpha: float
+    values: np.ndarray
+
+
 class ClusterBounds:
     """Float inputs common to the bottom and top clusters of one box.
 
@@ -130,9 +147,14 @@ class ClusterBounds:
         return ((first + radii) / math.sqrt(2) * (1 + 4 * UNIT) + skew) * (1 + 8 * UNIT)
 
     def cluster(self, side: str):
-        """Per vertex v (float array): sigma_min(p) >= value_v (side 'bottom') or sigma_max(p) <= value_v
-        (side 'top') in the sense that the bound over the box is the least (greatest) over vertices,
-        or None where the cluster is not separated from the rest of the spectrum over the box."""
+        """Per vertex v (float array): sigma_min over the box >= the least value (side 'bottom'),
+        sigma_max <= the greatest (side 'top'); None where the cluster is not separated from the
+        rest of the spectrum over the box."""
+        model = self.model(side)
+        return None if model is None else model.values
+
+    def model(self, side: str) -> ClusterModel | None:
+        """The second-order model of the bottom or top cluster over the box (ClusterModel), or None."""
         n = self.n
         k, centre_gap = choose_cluster(self.low, self.high, side)
         if k == 0 or not centre_gap > 0:
@@ -208,7 +230,7 @@ class ClusterBounds:
             # Weyl for the entries' rounding (Frobenius of a symmetric 2 x 2), plus the closed form's own.
             error = np.sqrt(entry_error[:, 0, 0] ** 2 + 2 * entry_error[:, 0, 1] ** 2 + entry_error[:, 1, 1] ** 2)
         error = (error + 32 * UNIT * magnitude) * (1 + 16 * UNIT)
-        remainder = _frobenius(rho)  # ||r|| <= ||rho||_F
+        remainder = remainder_norm(rho)
         lower_A = float(np.min(lo_eig - error)) - remainder
         upper_A = float(np.max(hi_eig + error)) + remainder
         # Ostrowski: eig(S A S) = theta eig(A), theta in [1 / (1 + alpha), 1 / (1 - alpha)].
@@ -231,14 +253,25 @@ class ClusterBounds:
         eta *= 1 - 8 * UNIT
         if not eta > 0:
             return None
-        # Li & Li: |lambda_j(H) - lambda_j(diag(A', C'))| <= 2 e^2 / (eta + sqrt(eta^2 + 4 e^2)) <= e.
-        quadratic = min(residual, 2 * residual**2 / (eta + math.sqrt(eta * eta + 4 * residual**2)))
-        quadratic *= 1 + 16 * UNIT
-        self.last = dict(side=side, k=k, eta=eta, residual=residual, quadratic=quadratic, remainder=remainder)
+        quadratic = quadratic_residual(residual, eta)
         if side == "bottom":
             # sigma_min(p) >= lambda_min(A'(p)) - quadratic, lambda_min(A'(p)) >= scaled lambda_min(A(p)).
-            return _scale_down(lo_eig - error - remainder, alpha) - quadratic
-        return _scale_up(hi_eig + error + remainder, alpha) + quadratic
+            values = _scale_down(lo_eig - error - remainder, alpha) - quadratic
+        else:
+            values = _scale_up(hi_eig + error + remainder, alpha) + quadratic
+        return ClusterModel(indices, mid, slopes, remainder, quadratic, alpha, values)
+
+
+def remainder_norm(rho: np.ndarray) -> float:
+    """A float >= ||r||_2 for every k x k matrix r with |r| <= rho entrywise (its Frobenius norm)."""
+    return _frobenius(rho)
+
+
+def quadratic_residual(residual: float, eta: float) -> float:
+    """Li & Li (2005): |lambda_j(H) - lambda_j(diag(A', C'))| <= 2 e^2 / (eta + sqrt(eta^2 + 4 e^2)) <= e,
+    for the off-diagonal block's norm e <= residual and the gap eta > 0 between eig(A') and eig(C')."""
+    bound = min(residual, 2 * residual**2 / (eta + math.sqrt(eta * eta + 4 * residual**2)))
+    return bound * (1 + 16 * UNIT)
 
 
 def _scale_down(values: np.ndarray, alpha: float) -> np.ndarray:

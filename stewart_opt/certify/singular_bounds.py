@@ -175,6 +175,23 @@ def _derivative_enclosures(M0, U, S, V, index, delta, margin, derivatives):
     return enclosures
 
 
+def _cluster_inputs(M0, svd, point, margin, centre_radius, radius, derivatives, deviations) -> ClusterBounds:
+    balls = [ball_arrays(derivative) for derivative in derivatives]
+    d_mid, d_rad = np.array([b[0] for b in balls]), np.array([b[1] for b in balls])
+    U, S, V = svd
+    return ClusterBounds(M0, U, S, V, point[0], point[1], margin, centre_radius, radius, d_mid, d_rad, deviations)
+
+
+def cluster_inputs(box_matrix, centre_matrix, derivatives, deviations) -> ClusterBounds:
+    """The second-order cluster bounds' inputs of one box (arguments as extreme_bounds)."""
+    M0, centre_radius = midpoint_and_radius(centre_matrix)
+    point = point_singular_values(M0)
+    radius = box_radius(box_matrix, M0)
+    _, _, margin = weyl_bounds(box_matrix, M0, point, radius)
+    U, S, Vt = np.linalg.svd(M0)
+    return _cluster_inputs(M0, (U, S, Vt.T), point, margin, centre_radius, radius, derivatives, deviations)
+
+
 def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[float, float, float, np.ndarray]:
     """(sigma_max upper, sigma_min lower, cond upper, S) over a box for a square matrix function.
 
@@ -200,11 +217,7 @@ def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[
     sigma_min = arb(float(low[-1])).union(arb(float(high[-1])))
     cluster_max = cluster_min = cluster_cond = None
     if deviations and USE_CLUSTER_BOUNDS:
-        balls = [ball_arrays(derivative) for derivative in derivatives]
-        d_mid, d_rad = np.array([b[0] for b in balls]), np.array([b[1] for b in balls])
-        inputs = ClusterBounds(
-            M0, U, S, V, centre_low, centre_high, margin, centre_radius, radius, d_mid, d_rad, deviations
-        )
+        inputs = _cluster_inputs(M0, (U, S, V), point, margin, centre_radius, radius, derivatives, deviations)
         cluster_max, cluster_min, cluster_cond = cluster_bounds(inputs)
     if cluster_max is not None:
         sigma_max = sigma_max.intersection(arb(float(sigma_max.lower())).union(arb(cluster_max)))
