@@ -145,6 +145,17 @@ def certify_box(
     for vertex in itertools.product(*ranges):
         record(_found(model.at(vertex), jacobian, clearance, base)[0], np.array(vertex))
 
+    def climb():
+        # A bounded compass search from the worst pose found: the found value is a pose's value,
+        # so climbing only makes it a sharper lower bound of the worst case (never unsafe).
+        if not math.isfinite(found[COND]):
+            return
+        start, value = found_pose[COND].copy(), found[COND]
+        best, best_value = local_max_cond(lambda x: _found(model.at(x), jacobian, clearance, base)[0], start, value, low, high)
+        if best_value > value:
+            record(_found(model.at(best), jacobian, clearance, base)[0], best)
+
+    climb()
     counter = itertools.count()
     heap: list = []
     kept: list[np.ndarray] = []
@@ -212,10 +223,40 @@ def certify_box(
             push(evaluate(lo, hi))
         bar.update(len(children))
     bar.close()
+    if status != "singular":
+        climb()
 
     leaves = kept + [entry[2].bounds for entry in heap]
     bound = np.max(np.vstack(leaves), axis=0)
     return _result(bound, found, found_pose, geometry, jacobian, clearance, gap, boxes, started, status, singular_pose)
+
+
+def local_max_cond(values_at, start: np.ndarray, value: float, low: np.ndarray, high: np.ndarray, rounds: int = 40):
+    """(pose, cond) after a compass search for a larger cond inside [low, high] from `start` (6,).
+
+    values_at: offset -> the quantity rows at it (COND used). Steps start at an eighth of each
+    active width and halve when no axis improves, down to 1e-6 of it."""
+    active = np.flatnonzero(high > low)
+    if active.size == 0:
+        return start, value
+    step = (high - low) / 8
+    best, best_value = start.copy(), value
+    for _ in range(rounds):
+        improved = False
+        for axis in active:
+            for sign in (1.0, -1.0):
+                trial = best.copy()
+                trial[axis] = min(high[axis], max(low[axis], trial[axis] + sign * step[axis]))
+                if trial[axis] == best[axis]:
+                    continue
+                candidate = values_at(trial)[COND]
+                if candidate > best_value:
+                    best, best_value, improved = trial, candidate, True
+        if not improved:
+            step = step / 2
+            if np.all(step[active] < 1e-6 * (high - low)[active]):
+                break
+    return best, best_value
 
 
 def _bisect(box: _Box, widths: np.ndarray):

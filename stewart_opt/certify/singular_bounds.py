@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from .arb import arb, arb_mat
-from .cluster_bound import ClusterBounds, ball_arrays, cluster_bounds
+from .cluster_bound import UNIT, ClusterBounds, _frobenius, _gamma, _product, ball_arrays, cluster_bounds
 
 #: Switch for the second-order cluster bounds (tests compare with Weyl's and the first-order forms alone).
 USE_CLUSTER_BOUNDS = True
@@ -58,34 +58,41 @@ def spectral_norm_upper(radius: np.ndarray) -> float:
         x = radius.T @ (radius @ x)
         x = x / np.max(x)
     x = np.maximum(x, 1e-3)  # positive, so every ratio is defined
-    R = _as_arb(radius)
-    y = R.transpose() * (R * arb_mat([[float(v)] for v in x]))
-    ratio = max(float((y[i, 0] / float(x[i])).upper()) for i in range(len(x)))
-    collatz = float(arb(ratio).sqrt().upper())
-    frobenius = float(_frobenius_upper(R).upper())
-    return min(collatz, frobenius)
+    # Non-negative products in floats: each entry within a factor (1 + gamma) of the exact one.
+    rows, cols = radius.shape
+    y = radius.T @ (radius @ x)
+    ratio = float(np.max(y / x)) * (1 + 2 * _gamma(rows + cols)) * (1 + 2 * UNIT)
+    collatz = math.sqrt(ratio) * (1 + 2 * UNIT)
+    return min(collatz, _frobenius(radius))
 
 
 def point_singular_values(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Float matrix M0 (n, n) -> (lower (n,), upper (n,), S (n,)): proven bounds on the exact
-    singular values of M0 (descending) and numpy's values S."""
+    singular values of M0 (descending) and numpy's values S.
+
+    The products are floats with Higham's bound on their rounding (|fl(A B) - A B| <= gamma_n
+    |A| |B|), added to the norms they enter."""
     matrix = np.asarray(matrix, dtype=float)
     n = matrix.shape[0]
     U, S, Vt = np.linalg.svd(matrix)
-    Ua, Va = _as_arb(U), _as_arb(Vt.T)
-    identity = arb_mat(n, n)
-    for i in range(n):
-        identity[i, i] = arb(1)
-    G = Ua.transpose() * _as_arb(matrix) * Va
-    for i in range(n):
-        G[i, i] -= float(S[i])
-    beta = _frobenius_upper(G)
-    alpha_u = _frobenius_upper(Ua.transpose() * Ua - identity)
-    alpha_v = _frobenius_upper(Va.transpose() * Va - identity)
-    shrink = ((1 + alpha_u) * (1 + alpha_v)).sqrt()
-    grow = ((1 - alpha_u) * (1 - alpha_v)).sqrt()
-    lower = np.array([float(((float(s) - beta) / shrink).lower()) for s in S])
-    upper = np.array([float(((float(s) + beta) / grow).upper()) for s in S])
+    V = Vt.T
+    UM, UM_err = _product(U.T, matrix)
+    G, G_err = _product(UM, V)
+    G_err = G_err + UM_err @ np.abs(V) * (1 + _gamma(n))
+    F = G - np.diag(S)
+    beta = _frobenius(np.abs(F) * (1 + 2 * UNIT) + G_err)
+    alphas = []
+    for Q in (U, V):
+        gram, gram_err = _product(Q.T, Q)
+        off = gram - np.eye(n)
+        alphas.append(_frobenius(np.abs(off) * (1 + 2 * UNIT) + gram_err))
+    alpha_u, alpha_v = alphas
+    if not max(alphas) < 1:
+        return np.zeros(n), np.full(n, math.inf), S
+    shrink = math.sqrt((1 + alpha_u) * (1 + alpha_v)) * (1 + 4 * UNIT)
+    grow = math.sqrt((1 - alpha_u) * (1 - alpha_v)) * (1 - 4 * UNIT)
+    lower = (S - beta) * (1 - 2 * UNIT) / shrink * (1 - 2 * UNIT)
+    upper = (S + beta) * (1 + 2 * UNIT) / grow * (1 + 2 * UNIT)
     return np.maximum(lower, 0.0), upper, S
 
 
