@@ -390,6 +390,10 @@ EXCHANGE_VERIFY = 3
 FIRST_START = (3.464, SHORT_SIDE_MIN, 1.732, SHORT_SIDE_MIN, 1.732)
 #: A limit counts as active when the optimum is within this (relative) of it.
 ACTIVE_RTOL = 1e-4
+#: Certification of each constrained optimum over its continuous box: target gap and box budget
+#: (a box budget, not a time budget, so that the report regenerates byte for byte).
+CERTIFY_GAP = 0.05
+CERTIFY_BOXES = 3000
 
 
 def constrained_limits():
@@ -411,7 +415,9 @@ class ConstrainedOptimum:
 
     size: factor on the report's workspace; bounded: a2, b2 >= SHORT_SIDE_MIN (else >= 0);
     start: its label; result: the WorkspaceSolveResult; check: indices of its design on the
-    GRID_LEVELS grid of the workspace; grid_violation: the largest violation of the limits there.
+    GRID_LEVELS grid of the workspace; grid_violation: the largest violation of the limits there;
+    certified: proven bounds over the continuous box (certify.CertifiedBounds), None without
+    python-flint or a successful solve.
     """
 
     size: float
@@ -420,6 +426,7 @@ class ConstrainedOptimum:
     result: object
     check: WorkspaceIndices
     grid_violation: float
+    certified: object = None
 
     @property
     def design(self) -> np.ndarray:
@@ -439,7 +446,19 @@ def constrained_optimum(size: float, start, start_label: str, bounded: bool = Tr
     solver = WorkspaceSolver("worst_condition_number", workspace, variables=variables, constraints=constrained_limits())
     result = solver.solve(design_vector(start), start_label)
     check = evaluate_over_poses(design_vector(result.x), grid_offsets(workspace, GRID_LEVELS))
-    return ConstrainedOptimum(size, bounded, start_label, result, check, total_violation(constrained_limits(), check))
+    certified = certify_optimum(design_vector(result.x), workspace) if result.success else None
+    violation = total_violation(constrained_limits(), check)
+    return ConstrainedOptimum(size, bounded, start_label, result, check, violation, certified)
+
+
+def certify_optimum(design, workspace: Workspace):
+    """Proven bounds over the continuous box of `workspace` (CERTIFY_GAP, CERTIFY_BOXES), None without python-flint."""
+    from ..certify import arb as arb_support
+    from ..certify import certify_workspace
+
+    if not arb_support.available():
+        return None
+    return certify_workspace(design, workspace, gap=CERTIFY_GAP, max_boxes=CERTIFY_BOXES)
 
 
 def constrained_optima() -> list[ConstrainedOptimum]:
@@ -486,6 +505,36 @@ def full_design_text(design) -> str:
     return ",".join(f"{n}={v:.10g}" for n, v in zip(DESIGN_NAMES, design_vector(design)))
 
 
+def render_certified(rows: Sequence[ConstrainedOptimum]) -> list[str]:
+    """Markdown lines: each optimum's certified worst cond(M) over its continuous box beside the sampled one."""
+    certified = [row for row in rows if row.certified is not None]
+    if not certified:
+        return []
+    lines = [
+        "",
+        "Certified over the whole continuous box (`stewart_opt.certify`: branch and bound over pose sub-boxes in "
+        f"outward-rounded interval arithmetic, target gap {CERTIFY_GAP:.0%}, budget {CERTIFY_BOXES} boxes): the proven "
+        "upper bound of cond(M) on every pose of the box, the worst value found at a pose, their gap, the boxes "
+        "evaluated and whether the target gap was reached.",
+        "",
+        "| size | a2, b2 >= | worst cond(M), grid | certified cond(M) <= | worst found | gap | min sigma(M) >= "
+        "| boxes | status |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in certified:
+        c = row.certified
+        upper = _g(c.cond_upper, 6) if c.cond_upper is not None else (
+            "null (a singular pose is not excluded)" if c.status == "singular" else "null (sigma_min > 0 not proven yet)"
+        )
+        gap = "n/a" if c.cond_gap is None else f"{100 * c.cond_gap:.2f} %"
+        status = {"certified": "gap reached", "budget": "budget reached", "singular": "not certified"}[c.status]
+        lines.append(
+            f"| {row.size:g} | {SHORT_SIDE_MIN if row.bounded else 0:g} | {_g(row.check.worst_cond_M, 6)} | {upper} | "
+            f"{_g(c.cond_lower, 6)} | {gap} | {_g(c.sigma_min_lower, 6)} | {c.boxes} | {status} |"
+        )
+    return lines
+
+
 def render_constrained(rows: Sequence[ConstrainedOptimum]) -> list[str]:
     """Markdown lines of the constrained workspace optimum and its change with the workspace size."""
     unit = report_workspace(np.array([0.0, 0.0, math.sqrt(3.0), 0.0, 0.0]))
@@ -516,6 +565,7 @@ def render_constrained(rows: Sequence[ConstrainedOptimum]) -> list[str]:
             f"{_g(c.max_platform_angle_deg, 6)} | {_g(c.base_radius, 6)} | {_g(c.min_clearance, 4)} | "
             f"{_g(row.grid_violation, 2)} | {full_design_text(row.design)} |"
         )
+    lines += render_certified(rows)
     bounded = [row for row in rows if row.bounded and row.result.success]
     lines.append("")
     for row in rows:
