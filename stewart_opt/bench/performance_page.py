@@ -123,6 +123,45 @@ def cluster_line(report: dict) -> str:
     )
 
 
+def certify_table(report: dict) -> str:
+    """Per design, box and target gap: the proven cond(M) bound, the worst found, gap, boxes and seconds;
+    then the smaller boxes' runs with their time relative to the 5 % run."""
+    lines = [
+        "| cost | box | sampled worst | target | proven cond(M) <= | worst found | gap | boxes | s | status |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for entry in report["designs"]:
+        if not entry["success"]:
+            lines.append(f"| {entry['cost']} | solve failed | | | | | | | | |")
+            continue
+        for label, box in entry["boxes"].items():
+            for run in box["runs"]:
+                bound = "null" if run["cond_upper"] is None else f"{run['cond_upper']:.5g}"
+                gap = "n/a" if run["cond_gap"] is None else f"{100 * run['cond_gap']:.2f} %"
+                lines.append(
+                    f"| {entry['cost']} | {label} | {box['sampled_worst_cond_M']:.5g} | {100 * run['target_gap']:g} % "
+                    f"| {bound} | {run['cond_found']:.5g} | {gap} | {run['boxes']} | {run['seconds']:.1f} "
+                    f"| {run['status']} |"
+                )
+    scaling = report.get("gap_scaling")
+    if scaling:
+        lines += [
+            "",
+            f"Smaller boxes, optimum of {scaling['cost']}:",
+            "",
+            "| box | target | proven cond(M) <= | worst found | boxes | s | time / 5 % run | status |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for label, box in scaling["boxes"].items():
+            for run in box["runs"]:
+                bound = "null" if run["cond_upper"] is None else f"{run['cond_upper']:.6g}"
+                lines.append(
+                    f"| {label} | {100 * run['target_gap']:g} % | {bound} | {run['cond_found']:.6g} | {run['boxes']} "
+                    f"| {run['seconds']:.2f} | {run['time_ratio_to_first_gap']:g}x | {run['status']} |"
+                )
+    return "\n".join(lines)
+
+
 def front_line(report: dict) -> str:
     f = report["front"]
     eps, nsga = f["epsilon_constraint"], f["nsga2"]
@@ -150,6 +189,8 @@ def render(file: str, report: dict) -> str:
         return cluster_line(report)
     if "front" in report:
         return front_line(report)
+    if "gap_scaling" in report:
+        return certify_table(report)
     raise ValueError(f"{file}: not a benchmark report this page knows (keys {sorted(report)[:6]})")
 
 
