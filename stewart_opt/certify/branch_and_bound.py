@@ -151,7 +151,11 @@ def certify_box(
         if not math.isfinite(found[COND]):
             return
         start, value = found_pose[COND].copy(), found[COND]
-        best, best_value = local_max_cond(lambda x: _found(model.at(x), jacobian, clearance, base)[0], start, value, low, high)
+
+        def values_at(offset):
+            return _found(model.at(offset), jacobian, clearance, base)[0]
+
+        best, best_value = local_max_cond(values_at, start, value, low, high)
         if best_value > value:
             record(_found(model.at(best), jacobian, clearance, base)[0], best)
 

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
 #: Unit roundoff of doubles.
 UNIT = np.finfo(float).eps / 2
 
@@ -177,9 +176,13 @@ class ClusterBounds:
         right_err = mu_err + UNIT * np.abs(Vk * S) + UNIT * np.abs(right)
         r0 = _frobenius(np.abs(left) + left_err, np.abs(right) + right_err) / math.sqrt(2) * (1 + 4 * UNIT)
         # ||(H(p) - H0) Q|| over the box: |M(p) - M0| <= box_radius entrywise.
-        spread = _frobenius(
-            *(part + _gamma(n) * part for part in (self.box_radius @ np.abs(Vk), self.box_radius.T @ np.abs(Uk)))
-        ) / math.sqrt(2) * (1 + 4 * UNIT)
+        spread = (
+            _frobenius(
+                *(part + _gamma(n) * part for part in (self.box_radius @ np.abs(Vk), self.box_radius.T @ np.abs(Uk)))
+            )
+            / math.sqrt(2)
+            * (1 + 4 * UNIT)
+        )
         shrink = 1.0 / math.sqrt(1.0 - alpha) * (1 + 8 * UNIT)
         residual = (r0 + spread) * shrink * (1 + 4 * UNIT)  # e >= ||E'(p)||, Q' = Q (Q^T Q)^(-1/2)
         centre_residual = r0 * shrink * (1 + 4 * UNIT)
@@ -192,8 +195,10 @@ class ClusterBounds:
         # A(c) = sym(Uk^T M(c) Vk): M(c) in M0 +- centre_radius.
         uc, uc_err = _product(Uk.T, self.M0)
         X, X_err = _product(uc, Vk)
-        X_rad = X_err + uc_err @ np.abs(Vk) * (1 + _gamma(n)) + np.abs(Uk).T @ self.centre_radius @ np.abs(Vk) * (
-            1 + _gamma(2 * n)
+        X_rad = (
+            X_err
+            + uc_err @ np.abs(Vk) * (1 + _gamma(n))
+            + np.abs(Uk).T @ self.centre_radius @ np.abs(Vk) * (1 + _gamma(2 * n))
         )
         mid = 0.5 * (X + X.T)
         rho = 0.5 * (X_rad + X_rad.T) + 2 * UNIT * np.abs(mid)

@@ -523,9 +523,12 @@ def render_certified(rows: Sequence[ConstrainedOptimum]) -> list[str]:
     ]
     for row in certified:
         c = row.certified
-        upper = _g(c.cond_upper, 6) if c.cond_upper is not None else (
-            "null (a singular pose is not excluded)" if c.status == "singular" else "null (sigma_min > 0 not proven yet)"
-        )
+        if c.cond_upper is not None:
+            upper = _g(c.cond_upper, 6)
+        elif c.status == "singular":
+            upper = "null (a singular pose is not excluded)"
+        else:
+            upper = "null (sigma_min > 0 not proven yet)"
         gap = "n/a" if c.cond_gap is None else f"{100 * c.cond_gap:.2f} %"
         status = {"certified": "gap reached", "budget": "budget reached", "singular": "not certified"}[c.status]
         lines.append(

@@ -2,6 +2,7 @@
 numpy model (tests/reference.py) on the same grid, its lines in the committed report, its figures."""
 
 import itertools
+import math
 from pathlib import Path
 
 import numpy as np
@@ -296,3 +297,44 @@ def test_bounded_optimum_is_a_local_minimum_on_its_samples():
             best = min(best, ref["cond"].max())
     assert feasible >= 10
     assert best >= value * (1 - 1e-6)
+
+
+def certified_rows() -> list[dict]:
+    """The rows of the certified table below the constrained optima, as numbers (None for null)."""
+    text = (ROOT / "docs" / "reproduction.md").read_text()
+    section = text.split("Certified over the whole continuous box")[1].split("\n- size")[0]
+    rows = []
+    for line in section.splitlines():
+        if not line.startswith("| ") or line.startswith("| size"):
+            continue
+        cells = [cell.strip() for cell in line.strip("|").split("|")]
+        upper = None if cells[3].startswith("null") else float(cells[3])
+        rows.append(
+            {
+                "size": float(cells[0]),
+                "short_min": float(cells[1]),
+                "upper": upper,
+                "found": float(cells[4]),
+                "sigma_lower": float(cells[6]),
+                "boxes": int(cells[7]),
+            }
+        )
+    return rows
+
+
+def test_certified_bounds_of_the_constrained_optima_hold_against_reference():
+    """Each proven bound is above every cond(M) of the reference model on a dense random set of the
+    continuous box and on its grid, and the worst found is a value the reference reaches there."""
+    certified = certified_rows()
+    designs = {(row["size"], row["short_min"]): row["design"] for row in constrained_rows()}
+    assert {(row["size"], row["short_min"]) for row in certified} == set(designs)
+    rng = np.random.default_rng(4)
+    for row in certified:
+        design, size = designs[(row["size"], row["short_min"])], row["size"]
+        half = np.array([wr.TRANSLATION_RB] * 3 + [math.radians(wr.ROTATION_DEG)] * 3) * size
+        offsets = np.vstack([sized_offsets(size, 3), rng.uniform(-half, half, size=(4000, 6))])
+        ref = reference_over(design, offsets)
+        assert row["boxes"] <= wr.CERTIFY_BOXES + 1
+        assert row["found"] <= ref["cond"].max() * (1 + 1e-5)  # printed to 6 digits
+        if row["upper"] is not None:
+            assert row["upper"] >= ref["cond"].max() and row["sigma_lower"] > 0
