@@ -6,8 +6,8 @@ R >= |A - M0|, every matrix A' in A satisfies, by Weyl's inequality,
     |sigma_i(A') - sigma_i(M0)| <= ||A' - M0||_2 <= || R ||_2,
 
 and || R ||_2 is bounded from above by the Collatz-Wielandt bound on the Perron root of R^T R.
-sigma_i(M0) itself comes from numpy's SVD M0 ~ U S V^T with its rounding error bounded in
-ball arithmetic: G = U^T M0 V = diag(S) + F, |sigma_i(G) - S_i| <= ||F||_F, and
+sigma_i(M0) itself comes from numpy's SVD M0 ~ U S V^T with its rounding error bounded (float
+products with Higham's a-priori bounds): G = U^T M0 V = diag(S) + F, |sigma_i(G) - S_i| <= ||F||_F, and
 sigma_i(M0) lies between sigma_i(G) / (||U|| ||V||) and sigma_i(G) / (sigma_min(U) sigma_min(V)),
 with ||U^T U - I||_2 <= ||U^T U - I||_F = alpha giving sigma(U) in [sqrt(1 - alpha), sqrt(1 + alpha)].
 """
@@ -204,10 +204,11 @@ def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[
 
     box_matrix: ball matrix of M over the box; centre_matrix: ball of M at the centre c;
     derivatives: balls of dM/dp_k over the box; deviations: balls of p_k - c_k. Weyl's bounds
-    always; where sigma_max and sigma_min are simple over the box, also their centred forms
-    sigma(c) + sum_k [d sigma / dp_k](P) (p_k - c_k) and that of cond = sigma_max / sigma_min,
-    whose excess shrinks quadratically with the box. cond upper is inf when sigma_min cannot
-    be bounded away from 0. S: numpy's singular values of the centre's midpoint.
+    always; the second-order cluster bounds (cluster_bound.py, also at doubled singular values)
+    where their cluster is separated over the box; where those do not hold and sigma_max,
+    sigma_min are simple, the first-order centred forms sigma(c) + sum_k [d sigma / dp_k](P)
+    (p_k - c_k) and that of cond. The sharpest valid bound is kept. cond upper is inf when
+    sigma_min cannot be bounded away from 0. S: numpy's singular values of the centre's midpoint.
     """
     M0, centre_radius = midpoint_and_radius(centre_matrix)
     point = point_singular_values(M0)
