@@ -45,10 +45,14 @@ def _angle_upper(cosines) -> float:
     return float((arb(least).acos() * 180 / arb.pi()).upper()) if least < 1.0 else 0.0
 
 
-def _found(point: PointValues, jacobian: str, clearance: bool, base) -> tuple[np.ndarray, np.ndarray]:
-    """Values at one pose (floats), in the quantity rows; and the float SVD's values of M."""
-    M0, _ = midpoint_and_radius(point.M)
-    sigma = np.linalg.svd(M0, compute_uv=False)
+def _found(point: PointValues, jacobian: str, clearance: bool, base, centre=None) -> tuple[np.ndarray, np.ndarray]:
+    """Values at one pose (floats), in the quantity rows; and the float SVD's values of M.
+    centre: (midpoint_and_radius(point.M), numpy's SVD of that midpoint) if already computed."""
+    if centre is None:
+        M0, _ = midpoint_and_radius(point.M)
+        sigma = np.linalg.svd(M0, compute_uv=False)
+    else:
+        sigma = centre[1][1]
     values = np.full(QUANTITIES, -np.inf)
     if jacobian == "J":
         sigma_J = np.linalg.svd(midpoint_and_radius(point.J)[0], compute_uv=False)
@@ -66,10 +70,10 @@ def _found(point: PointValues, jacobian: str, clearance: bool, base) -> tuple[np
     return values, sigma
 
 
-def _bounds(box, jacobian: str, clearance: bool, base) -> np.ndarray:
-    """Upper bounds over a box (BoxValues), in the quantity rows."""
+def _bounds(box, jacobian: str, clearance: bool, base, centre=None) -> np.ndarray:
+    """Upper bounds over a box (BoxValues), in the quantity rows; centre as in extreme_bounds (of M)."""
     bounds = np.full(QUANTITIES, -np.inf)
-    _, sigma_min, cond, _ = extreme_bounds(box.M, box.centre.M, box.dM, box.deviations)
+    _, sigma_min, cond, _ = extreme_bounds(box.M, box.centre.M, box.dM, box.deviations, centre)
     bounds[SIGMA] = -sigma_min
     if jacobian == "J":
         _, _, cond, _ = extreme_bounds(box.J, box.centre.J, box.dJ, box.deviations)
@@ -169,8 +173,10 @@ def certify_box(
         nonlocal boxes
         boxes += 1
         values = model.over(lo, hi)
-        record(_found(values.centre, jacobian, clearance, base)[0], values.centre_offset)
-        bounds = _bounds(values, jacobian, clearance, base)
+        mid_radius = midpoint_and_radius(values.centre.M)
+        centre = (mid_radius, np.linalg.svd(mid_radius[0]))  # shared by the value found and the bounds
+        record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
+        bounds = _bounds(values, jacobian, clearance, base, centre)
         return _Box(lo, hi, bounds, values.split_weight, values.centre_offset)
 
     def excess(box: _Box) -> float:

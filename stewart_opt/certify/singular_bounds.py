@@ -73,8 +73,13 @@ def point_singular_values(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     The products are floats with Higham's bound on their rounding (|fl(A B) - A B| <= gamma_n
     |A| |B|), added to the norms they enter."""
     matrix = np.asarray(matrix, dtype=float)
+    return _point_bounds(matrix, np.linalg.svd(matrix))
+
+
+def _point_bounds(matrix: np.ndarray, svd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """point_singular_values from numpy's SVD (U, S, Vt) of `matrix`, already taken."""
     n = matrix.shape[0]
-    U, S, Vt = np.linalg.svd(matrix)
+    U, S, Vt = svd
     V = Vt.T
     UM, UM_err = _product(U.T, matrix)
     G, G_err = _product(UM, V)
@@ -98,12 +103,7 @@ def point_singular_values(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
 
 def midpoint_and_radius(matrix) -> tuple[np.ndarray, np.ndarray]:
     """Ball matrix (arb_mat) -> (M0 float midpoint, R float radius with R >= |A - M0| entrywise)."""
-    rows, cols = matrix.nrows(), matrix.ncols()
-    mid = np.array([[float(matrix[r, c].mid()) for c in range(cols)] for r in range(rows)])
-    radius = np.array(
-        [[float((matrix[r, c] - float(mid[r, c])).abs_upper()) for c in range(cols)] for r in range(rows)]
-    )
-    return mid, radius
+    return ball_arrays(matrix)
 
 
 def _vector(values: np.ndarray):
@@ -119,11 +119,10 @@ def _norm(vector) -> object:
 
 
 def box_radius(box_matrix, M0: np.ndarray) -> np.ndarray:
-    """A float matrix R >= |A - M0| entrywise for every A in the ball matrix `box_matrix`."""
-    rows, cols = box_matrix.nrows(), box_matrix.ncols()
-    return np.array(
-        [[float((box_matrix[r, c] - float(M0[r, c])).abs_upper()) for c in range(cols)] for r in range(rows)]
-    )
+    """A float matrix R >= |A - M0| entrywise for every A in the ball matrix `box_matrix`:
+    |mid - M0| rounded up (one subtraction: a factor 1 + u) plus the ball's radius."""
+    mid, rad = ball_arrays(box_matrix)
+    return (np.abs(mid - M0) * (1 + 2 * UNIT) + rad) * (1 + 2 * UNIT)
 
 
 def weyl_bounds(box_matrix, M0: np.ndarray, point=None, radius=None) -> tuple[np.ndarray, np.ndarray, float]:
@@ -199,7 +198,9 @@ def cluster_inputs(box_matrix, centre_matrix, derivatives, deviations) -> Cluste
     return _cluster_inputs(M0, (U, S, Vt.T), point, margin, centre_radius, radius, derivatives, deviations)
 
 
-def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[float, float, float, np.ndarray]:
+def extreme_bounds(
+    box_matrix, centre_matrix, derivatives, deviations, centre=None
+) -> tuple[float, float, float, np.ndarray]:
     """(sigma_max upper, sigma_min lower, cond upper, S) over a box for a square matrix function.
 
     box_matrix: ball matrix of M over the box; centre_matrix: ball of M at the centre c;
@@ -209,13 +210,18 @@ def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[
     sigma_min are simple, the first-order centred forms sigma(c) + sum_k [d sigma / dp_k](P)
     (p_k - c_k) and that of cond. The sharpest valid bound is kept. cond upper is inf when
     sigma_min cannot be bounded away from 0. S: numpy's singular values of the centre's midpoint.
+    centre: (midpoint_and_radius(centre_matrix), numpy's SVD of that midpoint) if already computed.
     """
-    M0, centre_radius = midpoint_and_radius(centre_matrix)
-    point = point_singular_values(M0)
+    if centre is None:
+        M0, centre_radius = midpoint_and_radius(centre_matrix)
+        svd = np.linalg.svd(M0)
+    else:
+        (M0, centre_radius), svd = centre
+    point = _point_bounds(M0, svd)
     centre_low, centre_high, _ = point
     radius = box_radius(box_matrix, M0)
     low, high, margin = weyl_bounds(box_matrix, M0, point, radius)
-    U, S, Vt = np.linalg.svd(M0)
+    U, S, Vt = svd
     V = Vt.T
     n = len(S)
     weyl_cond = math.inf if low[-1] <= 0 else float((arb(float(high[0])) / float(low[-1])).upper())
