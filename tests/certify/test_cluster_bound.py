@@ -154,3 +154,11 @@ def test_one_percent_gap_converges_within_a_box_budget():
     worst = max(conds.max(), _local_max_cond(low, high, poses[np.argsort(conds)[-2:]]))
     assert worst * (1 - 1e-12) <= result.cond_upper <= worst * 1.01
     assert result.sigma_min_lower <= sigma[:, -1].min()
+
+
+def test_without_the_cluster_bounds_the_same_budget_falls_short(monkeypatch):
+    """Weyl's bounds and the first-order forms alone, same box and budget: the gap stays well above 1 %."""
+    monkeypatch.setattr(singular_bounds, "USE_CLUSTER_BOUNDS", False)
+    low, high = np.array([-0.1, 0, 0, -5 * DEG, -5 * DEG, 0]), np.array([0.1, 0, 0, 5 * DEG, 5 * DEG, 0])
+    result = certify_box(design_geometry(SYMMETRIC), low, high, gap=0.01, max_boxes=1000)
+    assert result.status == "budget" and result.cond_gap > 0.05
