@@ -45,10 +45,14 @@ def _angle_upper(cosines) -> float:
     return float((arb(least).acos() * 180 / arb.pi()).upper()) if least < 1.0 else 0.0
 
 
-def _found(point: PointValues, jacobian: str, clearance: bool, base) -> tuple[np.ndarray, np.ndarray]:
-    """Values at one pose (floats), in the quantity rows; and the float SVD's values of M."""
-    M0, _ = midpoint_and_radius(point.M)
-    sigma = np.linalg.svd(M0, compute_uv=False)
+def _found(point: PointValues, jacobian: str, clearance: bool, base, centre=None) -> tuple[np.ndarray, np.ndarray]:
+    """Values at one pose (floats), in the quantity rows; and the float SVD's values of M.
+    centre: (midpoint_and_radius(point.M), numpy's SVD of that midpoint) if already computed."""
+    if centre is None:
+        M0, _ = midpoint_and_radius(point.M)
+        sigma = np.linalg.svd(M0, compute_uv=False)
+    else:
+        sigma = centre[1][1]
     values = np.full(QUANTITIES, -np.inf)
     if jacobian == "J":
         sigma_J = np.linalg.svd(midpoint_and_radius(point.J)[0], compute_uv=False)
@@ -66,10 +70,10 @@ def _found(point: PointValues, jacobian: str, clearance: bool, base) -> tuple[np
     return values, sigma
 
 
-def _bounds(box, jacobian: str, clearance: bool, base) -> np.ndarray:
-    """Upper bounds over a box (BoxValues), in the quantity rows."""
+def _bounds(box, jacobian: str, clearance: bool, base, centre=None) -> np.ndarray:
+    """Upper bounds over a box (BoxValues), in the quantity rows; centre as in extreme_bounds (of M)."""
     bounds = np.full(QUANTITIES, -np.inf)
-    _, sigma_min, cond, _ = extreme_bounds(box.M, box.centre.M, box.dM, box.deviations)
+    _, sigma_min, cond, _ = extreme_bounds(box.M, box.centre.M, box.dM, box.deviations, centre)
     bounds[SIGMA] = -sigma_min
     if jacobian == "J":
         _, _, cond, _ = extreme_bounds(box.J, box.centre.J, box.dJ, box.deviations)
@@ -145,6 +149,21 @@ def certify_box(
     for vertex in itertools.product(*ranges):
         record(_found(model.at(vertex), jacobian, clearance, base)[0], np.array(vertex))
 
+    def climb():
+        # A bounded compass search from the worst pose found: the found value is a pose's value,
+        # so climbing only makes it a sharper lower bound of the worst case (never unsafe).
+        if not math.isfinite(found[COND]):
+            return
+        start, value = found_pose[COND].copy(), found[COND]
+
+        def values_at(offset):
+            return _found(model.at(offset), jacobian, clearance, base)[0]
+
+        best, best_value = local_max_cond(values_at, start, value, low, high)
+        if best_value > value:
+            record(_found(model.at(best), jacobian, clearance, base)[0], best)
+
+    climb()
     counter = itertools.count()
     heap: list = []
     kept: list[np.ndarray] = []
@@ -154,8 +173,10 @@ def certify_box(
         nonlocal boxes
         boxes += 1
         values = model.over(lo, hi)
-        record(_found(values.centre, jacobian, clearance, base)[0], values.centre_offset)
-        bounds = _bounds(values, jacobian, clearance, base)
+        mid_radius = midpoint_and_radius(values.centre.M)
+        centre = (mid_radius, np.linalg.svd(mid_radius[0]))  # shared by the value found and the bounds
+        record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
+        bounds = _bounds(values, jacobian, clearance, base, centre)
         return _Box(lo, hi, bounds, values.split_weight, values.centre_offset)
 
     def excess(box: _Box) -> float:
@@ -212,10 +233,40 @@ def certify_box(
             push(evaluate(lo, hi))
         bar.update(len(children))
     bar.close()
+    if status != "singular":
+        climb()
 
     leaves = kept + [entry[2].bounds for entry in heap]
     bound = np.max(np.vstack(leaves), axis=0)
     return _result(bound, found, found_pose, geometry, jacobian, clearance, gap, boxes, started, status, singular_pose)
+
+
+def local_max_cond(values_at, start: np.ndarray, value: float, low: np.ndarray, high: np.ndarray, rounds: int = 40):
+    """(pose, cond) after a compass search for a larger cond inside [low, high] from `start` (6,).
+
+    values_at: offset -> the quantity rows at it (COND used). Steps start at an eighth of each
+    active width and halve when no axis improves, down to 1e-6 of it."""
+    active = np.flatnonzero(high > low)
+    if active.size == 0:
+        return start, value
+    step = (high - low) / 8
+    best, best_value = start.copy(), value
+    for _ in range(rounds):
+        improved = False
+        for axis in active:
+            for sign in (1.0, -1.0):
+                trial = best.copy()
+                trial[axis] = min(high[axis], max(low[axis], trial[axis] + sign * step[axis]))
+                if trial[axis] == best[axis]:
+                    continue
+                candidate = values_at(trial)[COND]
+                if candidate > best_value:
+                    best, best_value, improved = trial, candidate, True
+        if not improved:
+            step = step / 2
+            if np.all(step[active] < 1e-6 * (high - low)[active]):
+                break
+    return best, best_value
 
 
 def _bisect(box: _Box, widths: np.ndarray):

@@ -6,8 +6,8 @@ R >= |A - M0|, every matrix A' in A satisfies, by Weyl's inequality,
     |sigma_i(A') - sigma_i(M0)| <= ||A' - M0||_2 <= || R ||_2,
 
 and || R ||_2 is bounded from above by the Collatz-Wielandt bound on the Perron root of R^T R.
-sigma_i(M0) itself comes from numpy's SVD M0 ~ U S V^T with its rounding error bounded in
-ball arithmetic: G = U^T M0 V = diag(S) + F, |sigma_i(G) - S_i| <= ||F||_F, and
+sigma_i(M0) itself comes from numpy's SVD M0 ~ U S V^T with its rounding error bounded (float
+products with Higham's a-priori bounds): G = U^T M0 V = diag(S) + F, |sigma_i(G) - S_i| <= ||F||_F, and
 sigma_i(M0) lies between sigma_i(G) / (||U|| ||V||) and sigma_i(G) / (sigma_min(U) sigma_min(V)),
 with ||U^T U - I||_2 <= ||U^T U - I||_F = alpha giving sigma(U) in [sqrt(1 - alpha), sqrt(1 + alpha)].
 """
@@ -19,6 +19,10 @@ import math
 import numpy as np
 
 from .arb import arb, arb_mat
+from .cluster_bound import UNIT, ClusterBounds, _frobenius, _gamma, _product, ball_arrays, cluster_bounds
+
+#: Switch for the second-order cluster bounds (tests compare with Weyl's and the first-order forms alone).
+USE_CLUSTER_BOUNDS = True
 
 
 def _as_arb(matrix: np.ndarray):
@@ -54,45 +58,52 @@ def spectral_norm_upper(radius: np.ndarray) -> float:
         x = radius.T @ (radius @ x)
         x = x / np.max(x)
     x = np.maximum(x, 1e-3)  # positive, so every ratio is defined
-    R = _as_arb(radius)
-    y = R.transpose() * (R * arb_mat([[float(v)] for v in x]))
-    ratio = max(float((y[i, 0] / float(x[i])).upper()) for i in range(len(x)))
-    collatz = float(arb(ratio).sqrt().upper())
-    frobenius = float(_frobenius_upper(R).upper())
-    return min(collatz, frobenius)
+    # Non-negative products in floats: each entry within a factor (1 + gamma) of the exact one.
+    rows, cols = radius.shape
+    y = radius.T @ (radius @ x)
+    ratio = float(np.max(y / x)) * (1 + 2 * _gamma(rows + cols)) * (1 + 2 * UNIT)
+    collatz = math.sqrt(ratio) * (1 + 2 * UNIT)
+    return min(collatz, _frobenius(radius))
 
 
 def point_singular_values(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Float matrix M0 (n, n) -> (lower (n,), upper (n,), S (n,)): proven bounds on the exact
-    singular values of M0 (descending) and numpy's values S."""
+    singular values of M0 (descending) and numpy's values S.
+
+    The products are floats with Higham's bound on their rounding (|fl(A B) - A B| <= gamma_n
+    |A| |B|), added to the norms they enter."""
     matrix = np.asarray(matrix, dtype=float)
+    return _point_bounds(matrix, np.linalg.svd(matrix))
+
+
+def _point_bounds(matrix: np.ndarray, svd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """point_singular_values from numpy's SVD (U, S, Vt) of `matrix`, already taken."""
     n = matrix.shape[0]
-    U, S, Vt = np.linalg.svd(matrix)
-    Ua, Va = _as_arb(U), _as_arb(Vt.T)
-    identity = arb_mat(n, n)
-    for i in range(n):
-        identity[i, i] = arb(1)
-    G = Ua.transpose() * _as_arb(matrix) * Va
-    for i in range(n):
-        G[i, i] -= float(S[i])
-    beta = _frobenius_upper(G)
-    alpha_u = _frobenius_upper(Ua.transpose() * Ua - identity)
-    alpha_v = _frobenius_upper(Va.transpose() * Va - identity)
-    shrink = ((1 + alpha_u) * (1 + alpha_v)).sqrt()
-    grow = ((1 - alpha_u) * (1 - alpha_v)).sqrt()
-    lower = np.array([float(((float(s) - beta) / shrink).lower()) for s in S])
-    upper = np.array([float(((float(s) + beta) / grow).upper()) for s in S])
+    U, S, Vt = svd
+    V = Vt.T
+    UM, UM_err = _product(U.T, matrix)
+    G, G_err = _product(UM, V)
+    G_err = G_err + UM_err @ np.abs(V) * (1 + _gamma(n))
+    F = G - np.diag(S)
+    beta = _frobenius(np.abs(F) * (1 + 2 * UNIT) + G_err)
+    alphas = []
+    for Q in (U, V):
+        gram, gram_err = _product(Q.T, Q)
+        off = gram - np.eye(n)
+        alphas.append(_frobenius(np.abs(off) * (1 + 2 * UNIT) + gram_err))
+    alpha_u, alpha_v = alphas
+    if not max(alphas) < 1:
+        return np.zeros(n), np.full(n, math.inf), S
+    shrink = math.sqrt((1 + alpha_u) * (1 + alpha_v)) * (1 + 4 * UNIT)
+    grow = math.sqrt((1 - alpha_u) * (1 - alpha_v)) * (1 - 4 * UNIT)
+    lower = (S - beta) * (1 - 2 * UNIT) / shrink * (1 - 2 * UNIT)
+    upper = (S + beta) * (1 + 2 * UNIT) / grow * (1 + 2 * UNIT)
     return np.maximum(lower, 0.0), upper, S
 
 
 def midpoint_and_radius(matrix) -> tuple[np.ndarray, np.ndarray]:
     """Ball matrix (arb_mat) -> (M0 float midpoint, R float radius with R >= |A - M0| entrywise)."""
-    rows, cols = matrix.nrows(), matrix.ncols()
-    mid = np.array([[float(matrix[r, c].mid()) for c in range(cols)] for r in range(rows)])
-    radius = np.array(
-        [[float((matrix[r, c] - float(mid[r, c])).abs_upper()) for c in range(cols)] for r in range(rows)]
-    )
-    return mid, radius
+    return ball_arrays(matrix)
 
 
 def _vector(values: np.ndarray):
@@ -107,14 +118,19 @@ def _norm(vector) -> object:
     return total.sqrt()
 
 
-def weyl_bounds(box_matrix, M0: np.ndarray, point=None) -> tuple[np.ndarray, np.ndarray, float]:
+def box_radius(box_matrix, M0: np.ndarray) -> np.ndarray:
+    """A float matrix R >= |A - M0| entrywise for every A in the ball matrix `box_matrix`:
+    |mid - M0| rounded up (one subtraction: a factor 1 + u) plus the ball's radius."""
+    mid, rad = ball_arrays(box_matrix)
+    return (np.abs(mid - M0) * (1 + 2 * UNIT) + rad) * (1 + 2 * UNIT)
+
+
+def weyl_bounds(box_matrix, M0: np.ndarray, point=None, radius=None) -> tuple[np.ndarray, np.ndarray, float]:
     """(lower, upper, margin): every matrix in `box_matrix` has sigma_i in [lower_i, upper_i],
     by Weyl's inequality about the float matrix M0; margin >= ||A - M0||_2 over the box.
-    point: `point_singular_values(M0)` if already computed."""
-    rows, cols = box_matrix.nrows(), box_matrix.ncols()
-    radius = np.array(
-        [[float((box_matrix[r, c] - float(M0[r, c])).abs_upper()) for c in range(cols)] for r in range(rows)]
-    )
+    point: `point_singular_values(M0)` if already computed; radius: `box_radius(box_matrix, M0)` likewise."""
+    if radius is None:
+        radius = box_radius(box_matrix, M0)
     margin = spectral_norm_upper(radius)
     lower, upper, _ = point_singular_values(M0) if point is None else point
     # lower - margin and upper + margin rounded outward in ball arithmetic.
@@ -165,21 +181,47 @@ def _derivative_enclosures(M0, U, S, V, index, delta, margin, derivatives):
     return enclosures
 
 
-def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[float, float, float, np.ndarray]:
+def _cluster_inputs(M0, svd, point, margin, centre_radius, radius, derivatives, deviations) -> ClusterBounds:
+    balls = [ball_arrays(derivative) for derivative in derivatives]
+    d_mid, d_rad = np.array([b[0] for b in balls]), np.array([b[1] for b in balls])
+    U, S, V = svd
+    return ClusterBounds(M0, U, S, V, point[0], point[1], margin, centre_radius, radius, d_mid, d_rad, deviations)
+
+
+def cluster_inputs(box_matrix, centre_matrix, derivatives, deviations) -> ClusterBounds:
+    """The second-order cluster bounds' inputs of one box (arguments as extreme_bounds)."""
+    M0, centre_radius = midpoint_and_radius(centre_matrix)
+    point = point_singular_values(M0)
+    radius = box_radius(box_matrix, M0)
+    _, _, margin = weyl_bounds(box_matrix, M0, point, radius)
+    U, S, Vt = np.linalg.svd(M0)
+    return _cluster_inputs(M0, (U, S, Vt.T), point, margin, centre_radius, radius, derivatives, deviations)
+
+
+def extreme_bounds(
+    box_matrix, centre_matrix, derivatives, deviations, centre=None
+) -> tuple[float, float, float, np.ndarray]:
     """(sigma_max upper, sigma_min lower, cond upper, S) over a box for a square matrix function.
 
     box_matrix: ball matrix of M over the box; centre_matrix: ball of M at the centre c;
     derivatives: balls of dM/dp_k over the box; deviations: balls of p_k - c_k. Weyl's bounds
-    always; where sigma_max and sigma_min are simple over the box, also their centred forms
-    sigma(c) + sum_k [d sigma / dp_k](P) (p_k - c_k) and that of cond = sigma_max / sigma_min,
-    whose excess shrinks quadratically with the box. cond upper is inf when sigma_min cannot
-    be bounded away from 0. S: numpy's singular values of the centre's midpoint.
+    always; the second-order cluster bounds (cluster_bound.py, also at doubled singular values)
+    where their cluster is separated over the box; where those do not hold and sigma_max,
+    sigma_min are simple, the first-order centred forms sigma(c) + sum_k [d sigma / dp_k](P)
+    (p_k - c_k) and that of cond. The sharpest valid bound is kept. cond upper is inf when
+    sigma_min cannot be bounded away from 0. S: numpy's singular values of the centre's midpoint.
+    centre: (midpoint_and_radius(centre_matrix), numpy's SVD of that midpoint) if already computed.
     """
-    M0, centre_radius = midpoint_and_radius(centre_matrix)
-    point = point_singular_values(M0)
+    if centre is None:
+        M0, centre_radius = midpoint_and_radius(centre_matrix)
+        svd = np.linalg.svd(M0)
+    else:
+        (M0, centre_radius), svd = centre
+    point = _point_bounds(M0, svd)
     centre_low, centre_high, _ = point
-    low, high, margin = weyl_bounds(box_matrix, M0, point)
-    U, S, Vt = np.linalg.svd(M0)
+    radius = box_radius(box_matrix, M0)
+    low, high, margin = weyl_bounds(box_matrix, M0, point, radius)
+    U, S, Vt = svd
     V = Vt.T
     n = len(S)
     weyl_cond = math.inf if low[-1] <= 0 else float((arb(float(high[0])) / float(low[-1])).upper())
@@ -187,8 +229,17 @@ def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[
     centre_margin = float(_frobenius_upper(_as_arb(centre_radius)).upper())
     sigma_max = arb(float(low[0])).union(arb(float(high[0])))
     sigma_min = arb(float(low[-1])).union(arb(float(high[-1])))
+    cluster_max = cluster_min = cluster_cond = None
+    if deviations and USE_CLUSTER_BOUNDS:
+        inputs = _cluster_inputs(M0, (U, S, V), point, margin, centre_radius, radius, derivatives, deviations)
+        cluster_max, cluster_min, cluster_cond = cluster_bounds(inputs)
+    if cluster_max is not None:
+        sigma_max = sigma_max.intersection(arb(float(sigma_max.lower())).union(arb(cluster_max)))
+    if cluster_min is not None and cluster_min > float(sigma_min.lower()):
+        sigma_min = sigma_min.intersection(arb(cluster_min).union(arb(float(sigma_min.upper()))))
     top = bottom = None
-    if deviations and n > 1:
+    # The first-order forms only where the second-order cluster bounds do not hold (they are sharper).
+    if deviations and n > 1 and cluster_cond is None:
         top = _derivative_enclosures(M0, U, S, V, 0, float(S[0]) - high[1], margin, derivatives)
         # Other eigenvalues of the Jordan-Wielandt matrix: sigma_j >= low[-2] and -sigma_j <= 0.
         bottom = _derivative_enclosures(
@@ -203,7 +254,7 @@ def extreme_bounds(box_matrix, centre_matrix, derivatives, deviations) -> tuple[
         centred = sigma_min_centre + sum((d * x for d, x in zip(bottom, deviations)), arb(0))
         sigma_min = sigma_min.intersection(centred)
     sigma_min_lower = max(0.0, float(sigma_min.lower()))
-    cond = weyl_cond
+    cond = weyl_cond if cluster_cond is None else min(weyl_cond, cluster_cond)
     if sigma_min_lower > 0:
         cond = min(cond, float((sigma_max.upper() / sigma_min_lower).upper()))
         if top is not None and bottom is not None and float(sigma_min_centre.lower()) > 0:
