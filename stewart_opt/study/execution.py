@@ -3,8 +3,9 @@
 `map_tasks(function, tasks, workers=..., scheduler=...)` runs `function(*task)` for every task
 serially, over a local process pool (`workers` > 1) or as tasks on a Dask cluster (`scheduler`
 = "tcp://host:port"), and yields `(index, result)` in completion order, one at a time, so the
-caller can write each result down before the next arrives. Tasks carry plain data (a config and
-a start); each worker process builds and caches its own NLP (see `multistart.solve_task`).
+caller can write each result down before the next arrives (on Dask, as each batch of tasks
+arrives: a Dask task carries about `TASK_S` seconds of solves). Tasks carry plain data (a config
+and a start); each worker process builds and caches its own NLP (see `multistart.solve_task`).
 
 Stopping: `stop_on_signals()` turns the first SIGINT/SIGTERM into a request that `map_tasks`
 honours within a fraction of a second: nothing new is started, the solves in flight finish and
@@ -34,6 +35,9 @@ from .scheduler_probe import probe_scheduler
 
 #: How often (s) a waiting loop looks at the stop request.
 POLL_S = 0.1
+#: Seconds of work one Dask task carries. A task costs the cluster a few milliseconds of its own
+#: (scheduling, transfer, the result's round trip); solves of milliseconds go in batches this long.
+TASK_S = 0.5
 
 #: Linux prctl option: signal the child when its parent dies.
 _PR_SET_PDEATHSIG = 1
@@ -123,15 +127,17 @@ def map_tasks(
     workers: int = 1,
     scheduler: str | None = None,
     stop: StopRequest = NEVER,
+    task_s: float = TASK_S,
 ) -> Iterator[tuple[int, object]]:
     """Yield (index into tasks, function(*task)) for every task, as each one completes.
 
     workers: local processes (1: serial, in this process); scheduler: a Dask scheduler address
-    (then workers is ignored: the cluster's workers run the tasks). `function` must be importable
-    by name (a module-level function) for the pool and Dask backends.
+    (then workers is ignored: the cluster's workers run the tasks, in batches of about task_s
+    seconds each, 0: one task each). `function` must be importable by name (a module-level
+    function) for the pool and Dask backends.
     """
     if scheduler:
-        yield from _dask(function, tasks, scheduler, stop)
+        yield from _dask(function, tasks, scheduler, stop, task_s)
     elif workers <= 1 or len(tasks) <= 1:
         yield from _serial(function, tasks, stop)
     else:
@@ -218,10 +224,41 @@ def tune_allocator() -> bool:
     return _allocator_tuned
 
 
-def _dask_task(function, *task):
+def _dask_batch(function, tasks):
+    """Run `function(*task)` for each task of a batch in this worker: [(result, seconds), ...]."""
+    out = []
     with _SOLVE_LOCK:
         tune_allocator()
-        return function(*task)
+        for task in tasks:
+            began = time.perf_counter()
+            result = function(*task)
+            out.append((result, time.perf_counter() - began))
+    return out
+
+
+#: Most tasks in one batch, and how many recent task times the estimate of a task's time uses.
+MAX_BATCH, _RECENT = 256, 64
+
+
+class BatchSizer:
+    """How many tasks the next Dask task carries: about `task_s` seconds of them, by the median
+    of the recent measured task times (one task until a time is known, and with task_s 0); near
+    the end no more than what is left over twice the slots, so the last batches share out evenly."""
+
+    def __init__(self, task_s: float = TASK_S):
+        self.task_s = task_s
+        self.recent: list[float] = []
+
+    def record(self, seconds: float) -> None:
+        self.recent.append(seconds)
+        del self.recent[:-_RECENT]
+
+    def size(self, remaining: int, slots: int) -> int:
+        if not self.recent or self.task_s <= 0:
+            return 1
+        typical = max(sorted(self.recent)[len(self.recent) // 2], 1e-6)
+        wanted = min(MAX_BATCH, math.ceil(self.task_s / typical))
+        return max(1, min(wanted, math.ceil(remaining / (2 * max(1, slots)))))
 
 
 #: A Dask scheduler address: [tcp|tls|ws|wss]://HOST:PORT or HOST:PORT.
@@ -298,7 +335,7 @@ def _quiet_distributed():
             logger.setLevel(level)
 
 
-def _dask(function, tasks, scheduler, stop) -> Iterator[tuple[int, object]]:
+def _dask(function, tasks, scheduler, stop, task_s=TASK_S) -> Iterator[tuple[int, object]]:
     from .results_file import optional_module
 
     optional_module("distributed", "cluster")  # its loggers exist before they are quieted
@@ -306,7 +343,7 @@ def _dask(function, tasks, scheduler, stop) -> Iterator[tuple[int, object]]:
     with _quiet_distributed():
         try:
             with _connect(scheduler) as client:
-                for item in _dask_stream(client, function, tasks, stop):
+                for item in _dask_stream(client, function, tasks, stop, task_s):
                     yielded += 1
                     yield item
         except (Exception, asyncio.CancelledError) as error:
@@ -319,12 +356,15 @@ def _dask(function, tasks, scheduler, stop) -> Iterator[tuple[int, object]]:
             ) from error
 
 
-def _dask_stream(client, function, tasks, stop) -> Iterator[tuple[int, object]]:
-    """Submit a rolling window of tasks (pure=False: every solve runs) and yield them as completed."""
+def _dask_stream(client, function, tasks, stop, task_s=TASK_S) -> Iterator[tuple[int, object]]:
+    """Submit a rolling window of batches (pure=False: every solve runs) and yield each batch's
+    results as it completes; a batch carries about `task_s` seconds of tasks (`BatchSizer`)."""
     from distributed import as_completed, wait
 
-    pending = iter(enumerate(tasks))
+    pending = list(enumerate(tasks))
+    pending.reverse()  # popped from the end: task order
     running: dict = {}
+    sizer = BatchSizer(task_s)
     # this client's loop, not the process's default client (a notebook may have another one)
     completed = as_completed(loop=client.loop)
     slots_checked, slots = -math.inf, 1
@@ -333,13 +373,10 @@ def _dask_stream(client, function, tasks, stop) -> Iterator[tuple[int, object]]:
             if time.monotonic() - slots_checked > 1.0:
                 slots = max(1, sum(client.nthreads().values()))
                 slots_checked = time.monotonic()
-            while not stop and len(running) < 2 * slots:
-                item = next(pending, None)
-                if item is None:
-                    break
-                index, task = item
-                future = client.submit(_dask_task, function, *task, pure=False)
-                running[future] = index
+            while not stop and pending and len(running) < 2 * slots:
+                batch = [pending.pop() for _ in range(min(len(pending), sizer.size(len(pending), slots)))]
+                future = client.submit(_dask_batch, function, [task for _, task in batch], pure=False)
+                running[future] = [index for index, _ in batch]
                 completed.add(future)
             if not running:
                 break
@@ -354,10 +391,12 @@ def _dask_stream(client, function, tasks, stop) -> Iterator[tuple[int, object]]:
                     pass
                 continue
             for future in done:
-                index = running.pop(future)
-                # a worker lost mid-task makes the scheduler run the task elsewhere; an error in
-                # the task itself is raised here
-                yield index, future.result()
+                indices = running.pop(future)
+                # a worker lost mid-task makes the scheduler run the batch elsewhere; an error in
+                # a task itself is raised here
+                for index, (result, seconds) in zip(indices, future.result()):
+                    sizer.record(seconds)
+                    yield index, result
     finally:
         if running:
             client.cancel(list(running))

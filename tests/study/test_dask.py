@@ -151,6 +151,31 @@ def test_sweep_on_the_cluster_equals_the_local_sweep(cluster, tmp_path):
     pd.testing.assert_frame_equal(tables["local"][1], tables["dask"][1])
 
 
+def test_quick_tasks_travel_in_batches_and_each_lands_once(cluster):
+    from stewart_opt.study.execution import map_tasks
+
+    address, client = cluster
+    tasks = [(0.005, i * i) for i in range(300)]  # 1.5 s of work, 300 tasks
+
+    def quick(seconds, value):  # a local function: the workers get it by value (cloudpickle)
+        import os
+        import time
+
+        time.sleep(seconds)
+        return value, os.getpid()
+
+    with distributed.get_task_stream(client=client) as stream:
+        results = dict(map_tasks(quick, tasks, scheduler=address))
+    with distributed.get_task_stream(client=client) as single:
+        assert len(dict(map_tasks(quick, tasks[:30], scheduler=address, task_s=0))) == 30
+    assert sorted(results) == list(range(300))
+    assert all(results[i][0] == i * i for i in range(300))
+    assert len({pid for _, pid in results.values()}) == 2  # both workers took batches
+    # one Dask task per solve would be 300; batches of about 0.5 s of 5 ms tasks are far fewer
+    assert len(stream.data) < 40, len(stream.data)
+    assert len(single.data) == 30  # task_s 0: one task each
+
+
 @pytest.mark.parametrize("address", ["nonsense://", "tcp://127.0.0.1:1"])
 def test_a_bad_or_unreachable_scheduler_is_a_one_line_error(tmp_path, capsys, monkeypatch, address):
     from stewart_opt.study import execution

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from stewart_opt import parse_config
-from stewart_opt.study.execution import Progress, StopRequest, map_tasks
+from stewart_opt.study.execution import MAX_BATCH, BatchSizer, Progress, StopRequest, _dask_batch, map_tasks
 from stewart_opt.study.multistart import _solver, solve_task
 
 CONFIG = """
@@ -78,6 +78,28 @@ def test_solver_cache_keyed_by_the_nlp_not_the_object():
     assert _solver(first, "determinant") is _solver(same, "determinant")
     assert _solver(first, "determinant") is not _solver(other, "determinant")
     assert _solver(first, "determinant") is not _solver(first, "condition_number")
+
+
+def test_a_dask_batch_carries_about_its_seconds_of_tasks():
+    sizer = BatchSizer(0.5)
+    assert sizer.size(1000, 2) == 1  # no time measured yet: one task
+    for seconds in [3.0, 0.02, 0.02, 0.01, 0.02]:  # the first one built the NLP
+        sizer.record(seconds)
+    assert sizer.size(1000, 2) == 25  # 0.5 s over the median 20 ms
+    assert sizer.size(40, 2) == 10  # the last 40 tasks over twice the 2 slots
+    assert sizer.size(3, 2) == 1
+    for _ in range(100):
+        sizer.record(1e-5)
+    assert sizer.size(10**6, 2) == MAX_BATCH
+    unbatched = BatchSizer(0)
+    unbatched.record(0.001)
+    assert unbatched.size(1000, 2) == 1
+
+
+def test_a_dask_batch_runs_its_tasks_in_order_and_times_each():
+    out = _dask_batch(_sleep_then, [(0.02, "a"), (0.0, "b")])
+    assert [result[0] for result, _ in out] == ["a", "b"]
+    assert out[0][1] >= 0.02 > out[1][1]
 
 
 def test_progress_off_a_terminal_prints_one_summary_line(capsys):
