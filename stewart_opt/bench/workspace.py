@@ -104,9 +104,11 @@ def _method_stats(times, values, violations_, best, sense) -> dict:
     }
 
 
-def workspace_comparison(config: RunConfig, starts: list[np.ndarray], names: list[str] | None = None) -> dict:
-    """Per workspace cost of the config: IPOPT (exchange method) and the SLSQP-FD baseline from
-    the same starts (5,) over the config's samples, judged alike."""
+def workspace_comparison(
+    config: RunConfig, starts: list[np.ndarray], names: list[str] | None = None, form: str = "rows"
+) -> dict:
+    """Per workspace cost of the config: IPOPT (exchange method, worst-case costs first in `form`)
+    and the SLSQP-FD baseline from the same starts (5,) over the config's samples, judged alike."""
     offsets = sample_offsets(config.workspace)
     names = names or [f"start {i}" for i in range(len(starts))]
     report = {}
@@ -115,7 +117,7 @@ def workspace_comparison(config: RunConfig, starts: list[np.ndarray], names: lis
             continue
         cost = get_workspace_cost(cost_name)
         began = time.perf_counter()
-        solver = WorkspaceSolver.from_config(config, cost_name)
+        solver = WorkspaceSolver.from_config(config, cost_name, form)
         build = time.perf_counter() - began
         ours = [solver.solve(s, n) for s, n in zip(starts, names)]
         ours_judged = [_judge(config, cost_name, np.array([r.x[k] for k in DESIGN_NAMES]), offsets) for r in ours]
@@ -188,7 +190,7 @@ def scaling_child(config_path: str, samples: str, count: int | None, seed: int) 
         if cost_name not in WORKSPACE_COSTS:
             continue
         began = time.perf_counter()
-        solver = WorkspaceSolver.from_config(config, cost_name)
+        solver = WorkspaceSolver.from_config(config, cost_name, form)
         build = time.perf_counter() - began
         results = [solver.solve(s, n) for s, n in zip(starts, names)]
         entry["costs"][cost_name] = {
@@ -247,8 +249,10 @@ def workspace_benchmark(
     scaling: bool = False,
     grids=SCALING_GRIDS,
     time_limit_s: float | None = None,
+    form: str = "rows",
 ) -> dict:
-    """The comparison (and with `scaling` the scaling study over `grids`) of the config at `config_path`."""
+    """The comparison (and with `scaling` the scaling study over `grids`) of the config at
+    `config_path`; form: the worst-case costs' first NLP form (workspace_problem.FORMS)."""
     config = load_config(config_path)
     if config.workspace is None:
         from ..study.errors import ConfigError
@@ -259,7 +263,8 @@ def workspace_benchmark(
         "config": str(config_path),
         "starts": len(start_designs),
         "constraints": config.constraints.to_config(),
-        "comparison": workspace_comparison(config, start_designs, names),
+        "form": form,
+        "comparison": workspace_comparison(config, start_designs, names, form),
     }
     if scaling:
         report["scaling"] = scaling_study(str(config_path), starts, seed, grids, time_limit_s)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ..nlp.workspace_problem import FORMS
 from .common import EXIT_OK, bounded_float, bounded_int
 
 #: Most starts of any benchmark part: 10^4 solves already take minutes.
@@ -40,7 +41,9 @@ def _cmd_workspace(args) -> int:
     if not args.workspace:
         raise ConfigError("bench", "--scaling", "a workspace config: --workspace CONFIG --scaling")
     grids = _scaling_grids(args.workspace, args.scaling_grids) if args.scaling else ()
-    report = workspace_benchmark(args.workspace, args.starts, args.seed, args.scaling, grids, args.scaling_time_limit)
+    report = workspace_benchmark(
+        args.workspace, args.starts, args.seed, args.scaling, grids, args.scaling_time_limit, args.form
+    )
     print(format_workspace(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=1))
@@ -153,6 +156,12 @@ def add_parser(commands) -> None:
         "--workspace",
         metavar="CONFIG",
         help="only: IPOPT against the SLSQP-FD epigraph baseline on this workspace config",
+    )
+    bench_cmd.add_argument(
+        "--form",
+        choices=FORMS,
+        default="rows",
+        help="with --workspace: the worst-case costs' NLP form tried first (docs/formulation.md) [rows]",
     )
     bench_cmd.add_argument(
         "--scaling", action="store_true", help="with --workspace: time and peak memory for 65 to 15625 sample poses"

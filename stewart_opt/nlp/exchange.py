@@ -27,13 +27,14 @@ from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
+from .compiled import nlpsol as compiled_nlpsol
 from .ipopt_options import DEFAULT_IPOPT, LIMITED_MEMORY_IPOPT, QUIET_IPOPT
 from .physics_constraints import PhysicalLimits
 from .pose_constraints import PoseLimits, violations
 from .problem import Gauge, Variable
 from .solve import EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number, failure_reason
 from .workspace_costs import get_workspace_cost
-from .workspace_problem import WorkspaceProblem, build_workspace_problem
+from .workspace_problem import FORMS, WorkspaceProblem, build_workspace_problem
 
 #: A pose is worse than the NLP's poses when its cost or violation exceeds them by this (relative).
 EXCHANGE_RTOL = 1e-6
@@ -189,8 +190,11 @@ class WorkspaceSolver:
         samples=None,
         verify=None,
         max_rounds: int = MAX_ROUNDS,
+        form: str = "rows",
     ):
         self.cost = get_workspace_cost(cost_name)
+        if form not in FORMS:
+            raise ValueError(f"unknown form '{form}'; valid: {', '.join(FORMS)}")
         if samples is None and workspace is None:
             raise ValueError("a workspace solve needs a workspace or explicit sample offsets")
         self.samples = np.asarray(sample_offsets(workspace) if samples is None else samples, dtype=float).reshape(-1, 6)
@@ -209,13 +213,15 @@ class WorkspaceSolver:
         elif self.cost.rows is None:
             self.attempts = (("slack", "exact"),)  # a cost on the physical indices has the slack form only
         else:
-            self.attempts = ATTEMPTS
+            # the chosen form first, then the fallbacks of ATTEMPTS
+            self.attempts = ((form, "exact"),) + tuple(a for a in ATTEMPTS if a != (form, "exact"))
         # built now, so that bad input fails here and not in the middle of a run
         self._first = self._problem(*self._initial_sizes(), self.attempts[0])[0]
 
     @classmethod
-    def from_config(cls, config, cost_name: str) -> WorkspaceSolver:
-        """From a run configuration (fields workspace, constraints, jacobian, length, variables, ...)."""
+    def from_config(cls, config, cost_name: str, form: str = "rows") -> WorkspaceSolver:
+        """From a run configuration (fields workspace, constraints, jacobian, length, variables, ...);
+        form: the first attempt's form of a worst-case cost (workspace_problem.FORMS)."""
         return cls(
             cost_name,
             workspace=config.workspace,
@@ -226,6 +232,7 @@ class WorkspaceSolver:
             jacobian=getattr(config, "jacobian", "M"),
             length=getattr(config, "length", None),
             ipopt_options=config.ipopt,
+            form=form,
         )
 
     def _initial_sizes(self) -> tuple[int, int]:
@@ -278,7 +285,7 @@ class WorkspaceSolver:
                 self.length,
                 constraint_offsets=np.zeros((constraint_poses, 6)),
                 fixed_poses=0 if self.cost.worst_case else cost_poses,
-                form="slack" if form == "slack" else "rows",
+                form=form if form in ("slack", "eigen") else "rows",
             )
             ipopt = self._options(hessian)
             if attempt != self.attempts[-1]:
@@ -289,9 +296,12 @@ class WorkspaceSolver:
                 "show_eval_warnings": False,
                 "error_on_fail": False,
             }
-            solver = ca.nlpsol(
-                f"workspace_{self.cost.name}_{form}_{cost_poses}_{constraint_poses}", "ipopt", problem.nlp, options
-            )
+            name = f"workspace_{self.cost.name}_{form}_{cost_poses}_{constraint_poses}"
+            if form == "eigen":
+                # all SX: its functions compiled to C once per structure and cached on disk
+                solver = compiled_nlpsol(name, problem.nlp, options, compiled=True)[0]
+            else:
+                solver = ca.nlpsol(name, "ipopt", problem.nlp, options)
             self._solvers[key] = (problem, solver)
         return self._solvers[key]
 
@@ -401,7 +411,9 @@ class WorkspaceSolver:
             if failed or rounds >= self.max_rounds:
                 wall += time.perf_counter() - began
                 break
-            exchange = self._exchange(design, nlp_value, pool, cost_set, constraint_set, rounds)
+            # eigenpair variables may have followed an eigenvalue that is no longer extreme: then
+            # a cost pose itself is worse than the NLP's value, and the next round starts afresh
+            exchange = self._exchange(design, nlp_value, pool, cost_set, constraint_set, rounds, attempt[0] == "eigen")
             wall += time.perf_counter() - began
             if exchange is None:
                 break
@@ -442,9 +454,10 @@ class WorkspaceSolver:
             design[i] = min(max(design[i], variable.lower), variable.upper)
         return design
 
-    def _exchange(self, design, nlp_value, pool, cost_set, constraint_set, finished_rounds):
+    def _exchange(self, design, nlp_value, pool, cost_set, constraint_set, finished_rounds, check_set=False):
         """The next round's poses, or None when no pose of `pool` is worse than the NLP's poses
-        by more than EXCHANGE_RTOL (cost or constraint violation).
+        by more than EXCHANGE_RTOL (cost or constraint violation; with check_set the cost poses
+        of the NLP count too, for an NLP whose value may miss one of them).
 
         Returns (kept cost poses, new cost poses, constraint poses, new constraint poses). A
         worst-case cost keeps its INITIAL_POSES + POSES_PER_ROUND * finished_rounds worst poses
@@ -461,7 +474,8 @@ class WorkspaceSolver:
             constraint_excess = violations(limits, indices, reference, design=design)[1]
         outside_cost = ~_members(pool, cost_set)
         outside_constraint = ~_members(pool, constraint_set)
-        worse = (cost_excess is not None and np.any(outside_cost & (cost_excess > EXCHANGE_RTOL))) or (
+        candidates = np.ones(len(pool), dtype=bool) if check_set else outside_cost
+        worse = (cost_excess is not None and np.any(candidates & (cost_excess > EXCHANGE_RTOL))) or (
             constraint_excess is not None and np.any(outside_constraint & (constraint_excess > EXCHANGE_RTOL))
         )
         if not worse:
