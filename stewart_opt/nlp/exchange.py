@@ -172,8 +172,10 @@ class WorkspaceSolver:
 
     samples (N, 6) and verify (n, 6) are offsets; by default those of `workspace`
     (model.workspace.sample_offsets / verify_offsets). constraints: PoseLimits or any object
-    with its attribute names. One WorkspaceSolver may be shared by threads: its solves then run
-    one at a time (a lock, as `Solver`); give each thread its own for solves in parallel.
+    with its attribute names. form: the NLP form a worst-case cost tries first (FORMS; the
+    others of ATTEMPTS follow); compiled: the "eigen" form's NLPs on C code (else interpreted).
+    One WorkspaceSolver may be shared by threads: its solves then run one at a time (a lock, as
+    `Solver`); give each thread its own for solves in parallel.
     """
 
     def __init__(
@@ -191,8 +193,10 @@ class WorkspaceSolver:
         verify=None,
         max_rounds: int = MAX_ROUNDS,
         form: str = "rows",
+        compiled: bool = True,
     ):
         self.cost = get_workspace_cost(cost_name)
+        self.compiled = compiled
         if form not in FORMS:
             raise ValueError(f"unknown form '{form}'; valid: {', '.join(FORMS)}")
         if samples is None and workspace is None:
@@ -219,9 +223,10 @@ class WorkspaceSolver:
         self._first = self._problem(*self._initial_sizes(), self.attempts[0])[0]
 
     @classmethod
-    def from_config(cls, config, cost_name: str, form: str = "rows") -> WorkspaceSolver:
+    def from_config(cls, config, cost_name: str, form: str = "rows", compiled: bool = True) -> WorkspaceSolver:
         """From a run configuration (fields workspace, constraints, jacobian, length, variables, ...);
-        form: the first attempt's form of a worst-case cost (workspace_problem.FORMS)."""
+        form: the first attempt's form of a worst-case cost (workspace_problem.FORMS); compiled:
+        the all-SX "eigen" NLPs on C code (compiled once per structure, cached on disk)."""
         return cls(
             cost_name,
             workspace=config.workspace,
@@ -233,6 +238,7 @@ class WorkspaceSolver:
             length=getattr(config, "length", None),
             ipopt_options=config.ipopt,
             form=form,
+            compiled=compiled,
         )
 
     def _initial_sizes(self) -> tuple[int, int]:
@@ -299,7 +305,7 @@ class WorkspaceSolver:
             name = f"workspace_{self.cost.name}_{form}_{cost_poses}_{constraint_poses}"
             if form == "eigen":
                 # all SX: its functions compiled to C once per structure and cached on disk
-                solver = compiled_nlpsol(name, problem.nlp, options, compiled=True)[0]
+                solver = compiled_nlpsol(name, problem.nlp, options, compiled=self.compiled)[0]
             else:
                 solver = ca.nlpsol(name, "ipopt", problem.nlp, options)
             self._solvers[key] = (problem, solver)
