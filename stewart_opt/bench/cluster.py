@@ -16,7 +16,8 @@ import numpy as np
 from ..study.sweep import Sweep, parse_sweep, run_sweep
 
 #: The benchmark sweep: the worst cond(M) over a small workspace (its 9 corners, verified on a
-#: 27-pose grid) at 4 scales x 60 starts = 240 solves of 50 ms or more each (64 ms the least here).
+#: 27-pose grid) at 4 scales x 60 starts = 240 solves of tens of milliseconds each (rows form),
+#: which reach the cluster as batches of about half a second (execution.TASK_S).
 SWEEP = {
     "name": "cluster_bench",
     "base": {
