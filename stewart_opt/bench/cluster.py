@@ -45,6 +45,30 @@ SWEEP = {
 CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False}
 
 
+#: The engine's own cost per task: this many sleeps of SHORT_TASK_S each (no CPU, so colleagues'
+#: load on the machine does not change what is measured), one per Dask task and in batches.
+SHORT_TASKS, SHORT_TASK_S = 1000, 0.002
+
+
+def _sleep(seconds: float) -> float:
+    time.sleep(seconds)
+    return seconds
+
+
+def short_tasks(scheduler: str, count: int = SHORT_TASKS, seconds: float = SHORT_TASK_S) -> dict:
+    """Wall time (s) of `count` sleeps of `seconds` on the cluster at `scheduler`, one per Dask
+    task (execution task_s 0) and in batches (the default TASK_S)."""
+    from ..study.execution import TASK_S, map_tasks
+
+    tasks = [(seconds,)] * count
+    out = {"tasks": count, "task_s": seconds, "batch_s": TASK_S}
+    for key, task_s in (("one_per_dask_task_s", 0.0), ("batched_s", TASK_S)):
+        began = time.perf_counter()
+        assert len(dict(map_tasks(_sleep, tasks, scheduler=scheduler, task_s=task_s))) == count
+        out[key] = time.perf_counter() - began
+    return out
+
+
 def _without_times(frame):
     return frame.drop(columns=[c for c in frame.columns if c.endswith("time_s")])
 
@@ -53,7 +77,8 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
     """Wall time of the sweep serially and on a local cluster of `workers` one-thread workers.
 
     Returns the JSON-ready entry: solves, median and min solve time (s, serial run), serial_s,
-    cluster_s, speedup, identical_results (tables equal but for timings).
+    cluster_s, speedup, identical_results (tables equal but for timings), short_tasks (the
+    engine's cost per task, `short_tasks`).
     """
     import dask
     import pandas as pd
@@ -75,6 +100,7 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
             began = time.perf_counter()
             on_cluster = run_sweep(sweep, folder / "cluster", scheduler=cluster.scheduler_address, progress=progress)
             cluster_s = time.perf_counter() - began
+            engine = short_tasks(cluster.scheduler_address)
         tables = {}
         for name, outcome in (("serial", serial), ("cluster", on_cluster)):
             tables[name] = (
@@ -94,6 +120,7 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
         "cluster_s": cluster_s,
         "speedup": serial_s / cluster_s,
         "identical_results": identical,
+        "short_tasks": engine,
     }
 
 
@@ -103,5 +130,16 @@ def format_cluster(entry: dict) -> str:
         f" {1e3 * entry['median_solve_s']:.0f} ms, min {1e3 * entry['min_solve_s']:.0f} ms):"
         f" serial {entry['serial_s']:.1f} s, local Dask cluster of {entry['workers']} one-thread workers"
         f" {entry['cluster_s']:.1f} s on {entry['cores']} cores: {entry['speedup']:.2f}x;"
-        f" identical results: {entry['identical_results']}"
+        f" identical results: {entry['identical_results']}" + _short_tasks_text(entry)
+    )
+
+
+def _short_tasks_text(entry: dict) -> str:
+    short = entry.get("short_tasks")
+    if not short:
+        return ""
+    return (
+        f"; {short['tasks']} sleeps of {1e3 * short['task_s']:.0f} ms: one per Dask task"
+        f" {short['one_per_dask_task_s']:.2f} s, in batches of about {short['batch_s']} s {short['batched_s']:.2f} s"
+        f" (all cores busy: {short['tasks'] * short['task_s'] / entry['workers']:.2f} s)"
     )

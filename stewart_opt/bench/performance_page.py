@@ -120,6 +120,19 @@ def cluster_line(report: dict) -> str:
         f"{c['solves']} solves over {c['grid_points']} grid points (median solve {_ms(c['median_solve_s'])}, "
         f"least {_ms(c['min_solve_s'])}): serial {c['serial_s']:.1f} s, {c['workers']} one-thread Dask workers "
         f"{c['cluster_s']:.1f} s: **{c['speedup']:.2f}x**; identical tables: {c['identical_results']}."
+    ) + _short_tasks_line(c)
+
+
+def _short_tasks_line(c: dict) -> str:
+    """The engine's cost per task, when the report measured it (bench.cluster.short_tasks)."""
+    short = c.get("short_tasks")
+    if not short:
+        return ""
+    ideal = short["tasks"] * short["task_s"] / c["workers"]
+    return (
+        f" {short['tasks']} sleeps of {_ms(short['task_s'])} on the same cluster: one per Dask task"
+        f" {short['one_per_dask_task_s']:.2f} s, in batches of about {short['batch_s']} s of work"
+        f" {short['batched_s']:.2f} s (both workers busy throughout: {ideal:.2f} s)."
     )
 
 

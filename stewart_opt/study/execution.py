@@ -127,17 +127,17 @@ def map_tasks(
     workers: int = 1,
     scheduler: str | None = None,
     stop: StopRequest = NEVER,
-    task_s: float = TASK_S,
+    task_s: float | None = None,
 ) -> Iterator[tuple[int, object]]:
     """Yield (index into tasks, function(*task)) for every task, as each one completes.
 
     workers: local processes (1: serial, in this process); scheduler: a Dask scheduler address
     (then workers is ignored: the cluster's workers run the tasks, in batches of about task_s
-    seconds each, 0: one task each). `function` must be importable by name (a module-level
+    seconds each [TASK_S], 0: one task each). `function` must be importable by name (a module-level
     function) for the pool and Dask backends.
     """
     if scheduler:
-        yield from _dask(function, tasks, scheduler, stop, task_s)
+        yield from _dask(function, tasks, scheduler, stop, TASK_S if task_s is None else task_s)
     elif workers <= 1 or len(tasks) <= 1:
         yield from _serial(function, tasks, stop)
     else:
