@@ -78,13 +78,14 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
 
     Returns the JSON-ready entry: solves, median and min solve time (s, serial run), serial_s,
     cluster_s, speedup, identical_results (tables equal but for timings), short_tasks (the
-    engine's cost per task, `short_tasks`).
+    engine's cost per task, `short_tasks`), load_average (1-minute, before and after).
     """
     import dask
     import pandas as pd
     from distributed import LocalCluster
 
     sweep = sweep or parse_sweep(SWEEP, "cluster benchmark")
+    load_before = os.getloadavg()[0]  # other jobs on the machine: read the ratio against them
     with tempfile.TemporaryDirectory() as work:
         folder = Path(work)
         began = time.perf_counter()
@@ -121,6 +122,7 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
         "speedup": serial_s / cluster_s,
         "identical_results": identical,
         "short_tasks": engine,
+        "load_average": [load_before, os.getloadavg()[0]],
     }
 
 

@@ -116,11 +116,14 @@ def scaling_table(report: dict) -> str:
 
 def cluster_line(report: dict) -> str:
     c = report["cluster"]
+    load = c.get("load_average")
+    under = f" (load average {load[0]:.1f} before, {load[1]:.1f} after)" if load else ""
     return (
         f"{c['solves']} solves over {c['grid_points']} grid points (median solve {_ms(c['median_solve_s'])}, "
         f"least {_ms(c['min_solve_s'])}): serial {c['serial_s']:.1f} s, {c['workers']} one-thread Dask workers "
-        f"{c['cluster_s']:.1f} s: **{c['speedup']:.2f}x**; identical tables: {c['identical_results']}."
-    ) + _short_tasks_line(c)
+        f"{c['cluster_s']:.1f} s: **{c['speedup']:.2f}x**; identical tables: {c['identical_results']}{under}."
+        + _short_tasks_line(c)
+    )
 
 
 def _short_tasks_line(c: dict) -> str:
