@@ -69,6 +69,14 @@ def short_tasks(scheduler: str, count: int = SHORT_TASKS, seconds: float = SHORT
     return out
 
 
+def _cpu_s() -> float:
+    """CPU time (user + system, s) of this process so far."""
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
 def _without_times(frame):
     return frame.drop(columns=[c for c in frame.columns if c.endswith("time_s")])
 
@@ -78,7 +86,9 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
 
     Returns the JSON-ready entry: solves, median and min solve time (s, serial run), serial_s,
     cluster_s, speedup, identical_results (tables equal but for timings), short_tasks (the
-    engine's cost per task, `short_tasks`), load_average (1-minute, before and after).
+    engine's cost per task, `short_tasks`), load_average (1-minute, before and after),
+    serial_cpu_s, client_cpu_s and workers_cpu_s (CPU time of the serial run, and of the
+    cluster run's client and of each worker).
     """
     import dask
     import pandas as pd
@@ -88,9 +98,9 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
     load_before = os.getloadavg()[0]  # other jobs on the machine: read the ratio against them
     with tempfile.TemporaryDirectory() as work:
         folder = Path(work)
-        began = time.perf_counter()
+        began, cpu = time.perf_counter(), _cpu_s()
         serial = run_sweep(sweep, folder / "serial", workers=1, progress=progress)
-        serial_s = time.perf_counter() - began
+        serial_s, serial_cpu = time.perf_counter() - began, _cpu_s() - cpu
         # the workers are spawned with this configuration
         with (
             dask.config.set(CLUSTER_CONFIG),
@@ -98,9 +108,17 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
                 n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, host="127.0.0.1"
             ) as cluster,
         ):
-            began = time.perf_counter()
-            on_cluster = run_sweep(sweep, folder / "cluster", scheduler=cluster.scheduler_address, progress=progress)
-            cluster_s = time.perf_counter() - began
+            # CPU time of the workers and of this process: what the run needs of the cores,
+            # whatever other jobs on the machine take from them
+            from distributed import Client
+
+            with Client(cluster.scheduler_address, set_as_default=False) as client:
+                workers_before = client.run(_cpu_s)
+                began, cpu = time.perf_counter(), _cpu_s()
+                on_cluster = run_sweep(sweep, folder / "cluster", scheduler=cluster.scheduler_address, progress=progress)
+                cluster_s, client_cpu = time.perf_counter() - began, _cpu_s() - cpu
+                workers_after = client.run(_cpu_s)
+            workers_cpu = sorted(workers_after[w] - workers_before[w] for w in workers_after)
             engine = short_tasks(cluster.scheduler_address)
         tables = {}
         for name, outcome in (("serial", serial), ("cluster", on_cluster)):
@@ -121,6 +139,9 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
         "cluster_s": cluster_s,
         "speedup": serial_s / cluster_s,
         "identical_results": identical,
+        "serial_cpu_s": serial_cpu,
+        "client_cpu_s": client_cpu,
+        "workers_cpu_s": workers_cpu,
         "short_tasks": engine,
         "load_average": [load_before, os.getloadavg()[0]],
     }
@@ -132,7 +153,18 @@ def format_cluster(entry: dict) -> str:
         f" {1e3 * entry['median_solve_s']:.0f} ms, min {1e3 * entry['min_solve_s']:.0f} ms):"
         f" serial {entry['serial_s']:.1f} s, local Dask cluster of {entry['workers']} one-thread workers"
         f" {entry['cluster_s']:.1f} s on {entry['cores']} cores: {entry['speedup']:.2f}x;"
-        f" identical results: {entry['identical_results']}" + _short_tasks_text(entry)
+        f" identical results: {entry['identical_results']}" + _cpu_text(entry) + _short_tasks_text(entry)
+    )
+
+
+def _cpu_text(entry: dict) -> str:
+    if "workers_cpu_s" not in entry:
+        return ""
+    workers = ", ".join(f"{s:.1f}" for s in entry["workers_cpu_s"])
+    return (
+        f"; CPU time: serial {entry['serial_cpu_s']:.1f} s, cluster workers {workers} s, client"
+        f" {entry['client_cpu_s']:.1f} s; load average {entry['load_average'][0]:.1f} before,"
+        f" {entry['load_average'][1]:.1f} after"
     )
 
 

@@ -118,6 +118,13 @@ def cluster_line(report: dict) -> str:
     c = report["cluster"]
     load = c.get("load_average")
     under = f" (load average {load[0]:.1f} before, {load[1]:.1f} after)" if load else ""
+    if "workers_cpu_s" in c:
+        # the cores the run needs, apart from what other jobs took: the busiest worker's CPU time
+        workers = ", ".join(f"{s:.1f}" for s in c["workers_cpu_s"])
+        under += (
+            f"; CPU time serial {c['serial_cpu_s']:.1f} s, per worker {workers} s, client {c['client_cpu_s']:.1f} s"
+            f" (serial CPU over the busiest worker's: {c['serial_cpu_s'] / max(c['workers_cpu_s']):.2f}x)"
+        )
     return (
         f"{c['solves']} solves over {c['grid_points']} grid points (median solve {_ms(c['median_solve_s'])}, "
         f"least {_ms(c['min_solve_s'])}): serial {c['serial_s']:.1f} s, {c['workers']} one-thread Dask workers "

@@ -13,6 +13,7 @@ the design is against it, and the translations are divided by the same reference
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -158,8 +159,13 @@ class WorkspaceProblem:
         return replace(self, offsets=offsets, constraint_offsets=constraint_offsets, p=p)
 
 
+@lru_cache(maxsize=32)
 def _pose_matrix(three_points, jacobian, length) -> ca.Function:
-    """Function(design (5), offset (6)) -> M (9, 9) or J (6, 6), scaled design and offset."""
+    """Function(design (5), offset (6)) -> M (9, 9) or J (6, 6), scaled design and offset.
+
+    One Function per (three points, jacobian, length) and process, so that what is cached by the
+    Function (extreme_rows.matrix_derivatives: 0.09 s to build each time) is built once for all
+    the NLP sizes and sweep points that share it."""
     design, offset = ca.SX.sym("design", 5), ca.SX.sym("offset", 6)
     model = semi_regular_model(three_points)
     pose = offset + ca.vertcat(0, 0, design[4], 0, 0, 0)
