@@ -45,8 +45,8 @@ SWEEP = {
 CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False}
 
 
-#: The engine's own cost per task: this many sleeps of SHORT_TASK_S each (no CPU, so colleagues'
-#: load on the machine does not change what is measured), one per Dask task and in batches.
+#: The engine's own cost per task: this many sleeps of SHORT_TASK_S each (no CPU, so other jobs
+#: on the machine barely change what is measured), one per Dask task and in batches.
 SHORT_TASKS, SHORT_TASK_S = 1000, 0.002
 
 
@@ -64,7 +64,8 @@ def short_tasks(scheduler: str, count: int = SHORT_TASKS, seconds: float = SHORT
     out = {"tasks": count, "task_s": seconds, "batch_s": TASK_S}
     for key, task_s in (("one_per_dask_task_s", 0.0), ("batched_s", TASK_S)):
         began = time.perf_counter()
-        assert len(dict(map_tasks(_sleep, tasks, scheduler=scheduler, task_s=task_s))) == count
+        if len(dict(map_tasks(_sleep, tasks, scheduler=scheduler, task_s=task_s))) != count:
+            raise RuntimeError("the cluster returned fewer results than tasks")
         out[key] = time.perf_counter() - began
     return out
 
@@ -115,7 +116,9 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
             with Client(cluster.scheduler_address, set_as_default=False) as client:
                 workers_before = client.run(_cpu_s)
                 began, cpu = time.perf_counter(), _cpu_s()
-                on_cluster = run_sweep(sweep, folder / "cluster", scheduler=cluster.scheduler_address, progress=progress)
+                on_cluster = run_sweep(
+                    sweep, folder / "cluster", scheduler=cluster.scheduler_address, progress=progress
+                )
                 cluster_s, client_cpu = time.perf_counter() - began, _cpu_s() - cpu
                 workers_after = client.run(_cpu_s)
             workers_cpu = sorted(workers_after[w] - workers_before[w] for w in workers_after)

@@ -190,7 +190,7 @@ def scaling_child(config_path: str, samples: str, count: int | None, seed: int) 
         if cost_name not in WORKSPACE_COSTS:
             continue
         began = time.perf_counter()
-        solver = WorkspaceSolver.from_config(config, cost_name, form)
+        solver = WorkspaceSolver.from_config(config, cost_name)
         build = time.perf_counter() - began
         results = [solver.solve(s, n) for s, n in zip(starts, names)]
         entry["costs"][cost_name] = {
