@@ -16,7 +16,8 @@ import numpy as np
 from ..study.sweep import Sweep, parse_sweep, run_sweep
 
 #: The benchmark sweep: the worst cond(M) over a small workspace (its 9 corners, verified on a
-#: 27-pose grid) at 4 scales x 60 starts = 240 solves of 50 ms or more each (64 ms the least here).
+#: 27-pose grid) at 4 scales x 60 starts = 240 solves of tens of milliseconds each (rows form),
+#: which reach the cluster as batches of about half a second (execution.TASK_S).
 SWEEP = {
     "name": "cluster_bench",
     "base": {
@@ -44,6 +45,39 @@ SWEEP = {
 CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False}
 
 
+#: The engine's own cost per task: this many sleeps of SHORT_TASK_S each (no CPU, so other jobs
+#: on the machine barely change what is measured), one per Dask task and in batches.
+SHORT_TASKS, SHORT_TASK_S = 1000, 0.002
+
+
+def _sleep(seconds: float) -> float:
+    time.sleep(seconds)
+    return seconds
+
+
+def short_tasks(scheduler: str, count: int = SHORT_TASKS, seconds: float = SHORT_TASK_S) -> dict:
+    """Wall time (s) of `count` sleeps of `seconds` on the cluster at `scheduler`, one per Dask
+    task (execution task_s 0) and in batches (the default TASK_S)."""
+    from ..study.execution import TASK_S, map_tasks
+
+    tasks = [(seconds,)] * count
+    out = {"tasks": count, "task_s": seconds, "batch_s": TASK_S}
+    for key, task_s in (("one_per_dask_task_s", 0.0), ("batched_s", TASK_S)):
+        began = time.perf_counter()
+        if len(dict(map_tasks(_sleep, tasks, scheduler=scheduler, task_s=task_s))) != count:
+            raise RuntimeError("the cluster returned fewer results than tasks")
+        out[key] = time.perf_counter() - began
+    return out
+
+
+def _cpu_s() -> float:
+    """CPU time (user + system, s) of this process so far."""
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
 def _without_times(frame):
     return frame.drop(columns=[c for c in frame.columns if c.endswith("time_s")])
 
@@ -52,18 +86,22 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
     """Wall time of the sweep serially and on a local cluster of `workers` one-thread workers.
 
     Returns the JSON-ready entry: solves, median and min solve time (s, serial run), serial_s,
-    cluster_s, speedup, identical_results (tables equal but for timings).
+    cluster_s, speedup, identical_results (tables equal but for timings), short_tasks (the
+    engine's cost per task, `short_tasks`), load_average (1-minute, before and after),
+    serial_cpu_s, client_cpu_s and workers_cpu_s (CPU time of the serial run, and of the
+    cluster run's client and of each worker).
     """
     import dask
     import pandas as pd
     from distributed import LocalCluster
 
     sweep = sweep or parse_sweep(SWEEP, "cluster benchmark")
+    load_before = os.getloadavg()[0]  # other jobs on the machine: read the ratio against them
     with tempfile.TemporaryDirectory() as work:
         folder = Path(work)
-        began = time.perf_counter()
+        began, cpu = time.perf_counter(), _cpu_s()
         serial = run_sweep(sweep, folder / "serial", workers=1, progress=progress)
-        serial_s = time.perf_counter() - began
+        serial_s, serial_cpu = time.perf_counter() - began, _cpu_s() - cpu
         # the workers are spawned with this configuration
         with (
             dask.config.set(CLUSTER_CONFIG),
@@ -71,9 +109,20 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
                 n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, host="127.0.0.1"
             ) as cluster,
         ):
-            began = time.perf_counter()
-            on_cluster = run_sweep(sweep, folder / "cluster", scheduler=cluster.scheduler_address, progress=progress)
-            cluster_s = time.perf_counter() - began
+            # CPU time of the workers and of this process: what the run needs of the cores,
+            # whatever other jobs on the machine take from them
+            from distributed import Client
+
+            with Client(cluster.scheduler_address, set_as_default=False) as client:
+                workers_before = client.run(_cpu_s)
+                began, cpu = time.perf_counter(), _cpu_s()
+                on_cluster = run_sweep(
+                    sweep, folder / "cluster", scheduler=cluster.scheduler_address, progress=progress
+                )
+                cluster_s, client_cpu = time.perf_counter() - began, _cpu_s() - cpu
+                workers_after = client.run(_cpu_s)
+            workers_cpu = sorted(workers_after[w] - workers_before[w] for w in workers_after)
+            engine = short_tasks(cluster.scheduler_address)
         tables = {}
         for name, outcome in (("serial", serial), ("cluster", on_cluster)):
             tables[name] = (
@@ -93,6 +142,11 @@ def cluster_speedup(workers: int = 2, sweep: Sweep | None = None, progress: bool
         "cluster_s": cluster_s,
         "speedup": serial_s / cluster_s,
         "identical_results": identical,
+        "serial_cpu_s": serial_cpu,
+        "client_cpu_s": client_cpu,
+        "workers_cpu_s": workers_cpu,
+        "short_tasks": engine,
+        "load_average": [load_before, os.getloadavg()[0]],
     }
 
 
@@ -102,5 +156,27 @@ def format_cluster(entry: dict) -> str:
         f" {1e3 * entry['median_solve_s']:.0f} ms, min {1e3 * entry['min_solve_s']:.0f} ms):"
         f" serial {entry['serial_s']:.1f} s, local Dask cluster of {entry['workers']} one-thread workers"
         f" {entry['cluster_s']:.1f} s on {entry['cores']} cores: {entry['speedup']:.2f}x;"
-        f" identical results: {entry['identical_results']}"
+        f" identical results: {entry['identical_results']}" + _cpu_text(entry) + _short_tasks_text(entry)
+    )
+
+
+def _cpu_text(entry: dict) -> str:
+    if "workers_cpu_s" not in entry:
+        return ""
+    workers = ", ".join(f"{s:.1f}" for s in entry["workers_cpu_s"])
+    return (
+        f"; CPU time: serial {entry['serial_cpu_s']:.1f} s, cluster workers {workers} s, client"
+        f" {entry['client_cpu_s']:.1f} s; load average {entry['load_average'][0]:.1f} before,"
+        f" {entry['load_average'][1]:.1f} after"
+    )
+
+
+def _short_tasks_text(entry: dict) -> str:
+    short = entry.get("short_tasks")
+    if not short:
+        return ""
+    return (
+        f"; {short['tasks']} sleeps of {1e3 * short['task_s']:.0f} ms: one per Dask task"
+        f" {short['one_per_dask_task_s']:.2f} s, in batches of about {short['batch_s']} s {short['batched_s']:.2f} s"
+        f" (all cores busy: {short['tasks'] * short['task_s'] / entry['workers']:.2f} s)"
     )

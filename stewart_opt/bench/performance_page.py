@@ -116,10 +116,33 @@ def scaling_table(report: dict) -> str:
 
 def cluster_line(report: dict) -> str:
     c = report["cluster"]
+    load = c.get("load_average")
+    under = f" (load average {load[0]:.1f} before, {load[1]:.1f} after)" if load else ""
+    if "workers_cpu_s" in c:
+        # the cores the run needs, apart from what other jobs took: the busiest worker's CPU time
+        workers = ", ".join(f"{s:.1f}" for s in c["workers_cpu_s"])
+        under += (
+            f"; CPU time serial {c['serial_cpu_s']:.1f} s, per worker {workers} s, client {c['client_cpu_s']:.1f} s"
+            f" (serial CPU over the busiest worker's: {c['serial_cpu_s'] / max(c['workers_cpu_s']):.2f}x)"
+        )
     return (
         f"{c['solves']} solves over {c['grid_points']} grid points (median solve {_ms(c['median_solve_s'])}, "
         f"least {_ms(c['min_solve_s'])}): serial {c['serial_s']:.1f} s, {c['workers']} one-thread Dask workers "
-        f"{c['cluster_s']:.1f} s: **{c['speedup']:.2f}x**; identical tables: {c['identical_results']}."
+        f"{c['cluster_s']:.1f} s: **{c['speedup']:.2f}x**; identical tables: {c['identical_results']}{under}."
+        + _short_tasks_line(c)
+    )
+
+
+def _short_tasks_line(c: dict) -> str:
+    """The engine's cost per task, when the report measured it (bench.cluster.short_tasks)."""
+    short = c.get("short_tasks")
+    if not short:
+        return ""
+    ideal = short["tasks"] * short["task_s"] / c["workers"]
+    return (
+        f" {short['tasks']} sleeps of {_ms(short['task_s'])} on the same cluster: one per Dask task"
+        f" {short['one_per_dask_task_s']:.2f} s, in batches of about {short['batch_s']} s of work"
+        f" {short['batched_s']:.2f} s (both workers busy throughout: {ideal:.2f} s)."
     )
 
 
