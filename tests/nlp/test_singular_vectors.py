@@ -2,9 +2,11 @@
 against the reference model's SVD and finite differences, at generic poses and at the neutral
 pose (double eigenvalues); the conditioning-index NLP does not grow with the sample count."""
 
+import itertools
 import math
 
 import casadi as ca
+
 import numpy as np
 import pytest
 import reference
@@ -56,13 +58,24 @@ def _gradient_fd(function, x, step=1e-6):
     return np.array([(function(x + step * e) - function(x - step * e)) / (2 * step) for e in np.eye(len(x))])
 
 
-def _hessian_fd(function, x, step=1e-4):
-    """Central differences of the finite-difference gradient, column by column."""
-    columns = [
-        (_gradient_fd(function, x + step * e) - _gradient_fd(function, x - step * e)) / (2 * step)
-        for e in np.eye(len(x))
-    ]
-    return np.array(columns)
+def _hessian_fd(function, x, step=2e-3):
+    """Central second differences of the function, Richardson-extrapolated from steps h and h/2.
+
+    Error O(h^4) in truncation and about eps |f| / h^2 in rounding (1e-10 here); differencing a
+    finite-difference gradient instead rounds to about 1e-6, the size of what is checked.
+    """
+    n = len(x)
+
+    def second_differences(h):
+        table = np.empty((n, n))
+        for i, j in itertools.product(range(n), repeat=2):
+            ei, ej = h * np.eye(n)[i], h * np.eye(n)[j]
+            table[i, j] = (
+                function(x + ei + ej) - function(x + ei - ej) - function(x - ei + ej) + function(x - ei - ej)
+            ) / (4 * h * h)
+        return table
+
+    return (4 * second_differences(step / 2) - second_differences(step)) / 3
 
 
 @pytest.mark.parametrize("design", DESIGNS)
