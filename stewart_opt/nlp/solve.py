@@ -206,7 +206,7 @@ class Solver:
         options = DEFAULT_IPOPT | tuned | user
         self.ipopt_options = options
         self._jit = jit
-        self._solver = self._build(options)
+        self._solver, self.build = self._build(options)
         # the retries, in order, each built when first needed
         self._fallback_options: list[dict] = []
         exact = options
@@ -236,10 +236,8 @@ class Solver:
         try:
             # jit: True compiles the NLP's functions to C (cached on disk, nlp/compiled.py), None
             # reuses a cached library if there is one, False stays interpreted
-            solver, self.build = compiled_nlpsol(
-                f"design_{self.problem.cost.name}", self.problem.nlp, solver_options, self._jit
-            )
-            return solver
+            # (solver, Build); `self.build` stays the first attempt's, whatever retries build later
+            return compiled_nlpsol(f"design_{self.problem.cost.name}", self.problem.nlp, solver_options, self._jit)
         except RuntimeError as error:
             raise ValueError(f"IPOPT rejects the options: {str(error).splitlines()[-1][:200]}") from None
 
@@ -315,7 +313,7 @@ class Solver:
             if result.success or result.status == "Invalid_Start":
                 break
             if self._fallbacks[index] is None:
-                self._fallbacks[index] = self._build(options)
+                self._fallbacks[index] = self._build(options)[0]
             result = self._solve_with(self._fallbacks[index], initial, start_name, start)
             attempts, wall, evaluation = attempts + 1, wall + result.wall_time_s, evaluation + result.evaluation_time_s
         # a start that fails every time is reported as the first attempt left it

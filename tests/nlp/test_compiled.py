@@ -52,8 +52,11 @@ def test_compiled_and_interpreted_give_the_same_results(compiled_solver, cache):
         ours, theirs = compiled_solver.solve(start), interpreted.solve(start)
         _same(ours, theirs)
         assert ours.success
-    # only the finished library is left: the build folder and partial files are gone
-    assert [p.name for p in cache.iterdir()] == [compiled_solver.build.library.name]
+    # only finished libraries are left (the first attempt's, and a retry's if a start needed
+    # one): the build folders and partial files are gone
+    names = sorted(p.name for p in cache.iterdir())
+    assert compiled_solver.build.library.name in names
+    assert all(name.startswith("design_condition_number_") and name.endswith(".so") for name in names)
 
 
 @needs_compiler
