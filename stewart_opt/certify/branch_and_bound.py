@@ -228,7 +228,7 @@ def certify_box(
             status = "singular" if math.isinf(box.bounds[COND]) else "budget"
             singular_pose = box.centre if status == "singular" else None
             break
-        children = (split or _bisect)(box, widths)
+        children = (split or bisect_box)(box, widths)
         for lo, hi in children:
             push(evaluate(lo, hi))
         bar.update(len(children))
@@ -269,8 +269,10 @@ def local_max_cond(values_at, start: np.ndarray, value: float, low: np.ndarray, 
     return best, best_value
 
 
-def _bisect(box: _Box, widths: np.ndarray):
-    """Two halves of the box across the axis with the largest split weight (M's widening)."""
+def bisect_box(box, widths: np.ndarray):
+    """Two (low, high) halves of a box (any object with low, high, centre and weight (6,)) across
+    the axis with the largest split weight, else the widest relative to `widths`; the split is
+    at the box's centre pose when it lies inside."""
     active = np.flatnonzero(box.high > box.low)
     weight = box.weight[active]
     axis = (

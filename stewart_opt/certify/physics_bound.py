@@ -35,6 +35,7 @@ from ..model.workspace import Workspace, offset_record
 from ..model.workspace_physics import physics_over_poses
 from . import arb as arb_support
 from .arb import arb, arb_mat, interval
+from .branch_and_bound import bisect_box
 from .interval_model import IntervalModel, _rotations, design_geometry
 from .singular_bounds import (
     extreme_bounds,
@@ -473,12 +474,11 @@ def certify_physics_box(
             push(box)  # stale priority: better values were found since it was pushed
             continue
         out_of_time = max_seconds is not None and time.perf_counter() - started > max_seconds
-        active = np.flatnonzero(box.high > box.low)
-        if boxes >= max_boxes or out_of_time or active.size == 0:
+        if boxes >= max_boxes or out_of_time or not np.any(box.high > box.low):
             heapq.heappush(heap, (-current, next(counter), box))
             status = "budget"
             break
-        for lo, hi in _bisect(box, widths, active):
+        for lo, hi in bisect_box(box, widths):
             push(evaluate(lo, hi))
 
     leaves = kept + [entry[2] for entry in heap]
@@ -503,22 +503,6 @@ def certify_physics_box(
         seconds=time.perf_counter() - started,
         status=status,
     )
-
-
-def _bisect(box: _Box, widths: np.ndarray, active: np.ndarray):
-    """Two halves of the box across the axis with the largest split weight (else the widest, relative)."""
-    weight = box.weight[active]
-    axis = (
-        active[np.argmax(weight)]
-        if np.any(weight > 0)
-        else active[np.argmax((box.high - box.low)[active] / widths[active])]
-    )
-    middle = box.centre[axis]
-    if not box.low[axis] < middle < box.high[axis]:
-        middle = 0.5 * (box.low[axis] + box.high[axis])
-    left_high, right_low = box.high.copy(), box.low.copy()
-    left_high[axis], right_low[axis] = middle, middle
-    return [(box.low, left_high), (right_low, box.high)]
 
 
 def certify_physics(

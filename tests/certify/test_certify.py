@@ -152,7 +152,7 @@ def test_mutation_a_sub_box_skipped_is_caught(dense):
     design, low, high = CASES[0]
 
     def left_only(box, widths):
-        return branch_and_bound._bisect(box, widths)[:1]
+        return branch_and_bound.bisect_box(box, widths)[:1]
 
     # a gap tight enough that the first box is split (its bound alone is within 5 %)
     result = certify_box(design_geometry(design), low, high, gap=1e-3, max_boxes=2000, split=left_only)
