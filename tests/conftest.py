@@ -1,9 +1,6 @@
-import os
-
-# as stewart_opt/__init__.py does, before numpy loads: results must not depend on the BLAS thread count
-for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(name, "1")
-import stewart_opt  # noqa: E402,F401  (pins the OpenBLAS kernel before numpy loads, see its __init__)
+# stewart_opt first: before numpy loads it sets one BLAS thread and pins OpenBLAS's kernels (see its
+# __init__), so results depend neither on the thread count nor on the CPU
+import stewart_opt  # noqa: F401, I001
 
 import numpy as np
 import pytest

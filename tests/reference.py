@@ -279,3 +279,20 @@ def physics_reference(base, platform, pose, unit, gravity, mass, com, inertia, w
     eigenvalues = np.linalg.eigvals(np.linalg.solve(mass_matrix, stiffness_matrix))
     frequencies = np.sort(np.sqrt(np.abs(eigenvalues.real))) / (2 * np.pi)
     return np.array(forces), stiffness_matrix, mass_matrix, frequencies
+
+
+def physics_of(base, platform, pose, physics):
+    """`physics_reference` with its SI inputs read off a physics block (any object with unit_m,
+    gravity_m_s2, mass_kg, com, inertia_kgm2, wrenches and leg_stiffness_N_per_m)."""
+    return physics_reference(
+        base,
+        platform,
+        pose,
+        physics.unit_m,
+        physics.gravity_m_s2,
+        physics.mass_kg,
+        physics.com,
+        physics.inertia_kgm2,
+        physics.wrenches,
+        physics.leg_stiffness_N_per_m,
+    )

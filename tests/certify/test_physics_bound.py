@@ -45,24 +45,26 @@ CASES = [
     ([2.2, 0.4, 1.5, 0.3, 1.3], TILTED, [0, -0.05, 0, 0, 0, -4 * DEG], [0, 0.05, 0, 0, 4 * DEG, 4 * DEG]),
 ]
 GAP = 0.04
+#: the physics block and the small box of the run-record and CLI tests
+PHYSICS = {
+    "unit_m": 0.1,
+    "payload": {"mass_kg": 40, "com": [0, 0, 0.3], "inertia_kgm2": [0.4, 0.4, 0.6]},
+    "wrenches": [[0, 60, -100, 2, 0, 0]],
+    "leg_stiffness_N_per_m": 2.0e7,
+}
+WORKSPACE = {
+    "translation": {"x": [-0.02, 0.02], "z": [-0.02, 0.02]},
+    "rotation_deg": {"roll": [-2, 2]},
+    "samples": "corners",
+    "verify": {"grid": 3},
+}
 
 
 def _reference(design, physics, offset):
     """(largest |f_i| over the load cases, first natural frequency) at an offset by the reference model."""
     base, platform = reference.joints(design)
     pose = np.asarray(offset) + [0, 0, design[4], 0, 0, 0]
-    forces, _, _, frequencies = reference.physics_reference(
-        base,
-        platform,
-        pose,
-        physics.unit_m,
-        physics.gravity_m_s2,
-        physics.mass_kg,
-        physics.com,
-        physics.inertia_kgm2,
-        physics.wrenches,
-        physics.leg_stiffness_N_per_m,
-    )
+    forces, _, _, frequencies = reference.physics_of(base, platform, pose, physics)
     return float(np.max(np.abs(forces))), float(frequencies[0])
 
 
@@ -126,18 +128,8 @@ def _config(force_max, frequency_min):
         {
             "name": "physics_certify",
             "variables": design_box,
-            "physics": {
-                "unit_m": 0.1,
-                "payload": {"mass_kg": 40, "com": [0, 0, 0.3], "inertia_kgm2": [0.4, 0.4, 0.6]},
-                "wrenches": [[0, 60, -100, 2, 0, 0]],
-                "leg_stiffness_N_per_m": 2.0e7,
-            },
-            "workspace": {
-                "translation": {"x": [-0.02, 0.02], "z": [-0.02, 0.02]},
-                "rotation_deg": {"roll": [-2, 2]},
-                "samples": "corners",
-                "verify": {"grid": 3},
-            },
+            "physics": PHYSICS,
+            "workspace": WORKSPACE,
             "constraints": {"leg_force_N": {"max": force_max}, "natural_frequency_hz": {"min": frequency_min}},
             "costs": ["worst_condition_number"],
             "initial_guesses": [{"name": "s", "a1": 2.0, "a2": 0.5, "b1": 1.5, "b2": 0.5, "zp": 1.2}],
@@ -164,18 +156,8 @@ def test_run_record_proves_loose_limits_and_refuses_violated_ones(dense):
 def test_evaluate_certify_json_has_the_physical_bounds(tmp_path, capsys, dense):
     path = tmp_path / "workspace.yaml"
     document = {
-        "physics": {
-            "unit_m": 0.1,
-            "payload": {"mass_kg": 40, "com": [0, 0, 0.3], "inertia_kgm2": [0.4, 0.4, 0.6]},
-            "wrenches": [[0, 60, -100, 2, 0, 0]],
-            "leg_stiffness_N_per_m": 2.0e7,
-        },
-        "workspace": {
-            "translation": {"x": [-0.02, 0.02], "z": [-0.02, 0.02]},
-            "rotation_deg": {"roll": [-2, 2]},
-            "samples": "corners",
-            "verify": {"grid": 3},
-        },
+        "physics": PHYSICS,
+        "workspace": WORKSPACE,
     }
     path.write_text(yaml.safe_dump(document))
     design = ",".join(f"{n}={v}" for n, v in zip(("a1", "a2", "b1", "b2", "zp"), CASES[0][0]))

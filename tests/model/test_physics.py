@@ -36,21 +36,6 @@ def _random_case(rng):
     return base, platform, pose, physics
 
 
-def _reference(base, platform, pose, physics):
-    return reference.physics_reference(
-        base,
-        platform,
-        pose,
-        physics.unit_m,
-        physics.gravity_m_s2,
-        physics.mass_kg,
-        physics.com,
-        physics.inertia_kgm2,
-        physics.wrenches,
-        physics.leg_stiffness_N_per_m,
-    )
-
-
 def _close(actual, expected, rtol=1e-9):
     scale = np.max(np.abs(expected))
     assert np.max(np.abs(np.asarray(actual) - expected)) <= rtol * scale, (actual, expected)
@@ -60,7 +45,7 @@ def test_random_poses_designs_payloads_and_load_cases_match_the_reference(rng):
     for _ in range(12):
         base, platform, pose, physics = _random_case(rng)
         result = evaluate_physics(base, platform, pose, physics)
-        forces, stiffness, mass_matrix, frequencies = _reference(base, platform, pose, physics)
+        forces, stiffness, mass_matrix, frequencies = reference.physics_of(base, platform, pose, physics)
         assert result.leg_forces_N.shape == (1 + len(physics.wrenches), 6)
         _close(result.leg_forces_N, forces)
         _close(result.stiffness_SI, stiffness)
@@ -141,7 +126,8 @@ def test_over_poses_matches_the_reference_and_names_the_worst(rng):
     base, platform = reference.joints(design)
     largest, first = [], []
     for row, offset in enumerate(offsets):
-        forces, stiffness, _, frequencies = _reference(base, platform, offset + [0, 0, design[4], 0, 0, 0], physics)
+        pose = offset + [0, 0, design[4], 0, 0, 0]
+        forces, stiffness, _, frequencies = reference.physics_of(base, platform, pose, physics)
         _close(result.leg_forces_N[row], forces)
         _close(result.frequencies_hz[row], frequencies)
         _close(result.translational_stiffness_N_per_m[row], 1.0 / np.diag(np.linalg.inv(stiffness))[:3])

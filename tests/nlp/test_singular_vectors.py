@@ -6,7 +6,6 @@ import itertools
 import math
 
 import casadi as ca
-
 import numpy as np
 import pytest
 import reference

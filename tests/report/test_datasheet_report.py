@@ -51,18 +51,7 @@ def _reference_over(design, config):
         pose = offset + np.array([0, 0, design[4], 0, 0, 0])
         sigma = np.linalg.svd(reference.pose_M(base, platform, platform[[0, 2, 4], :2], pose), compute_uv=False)
         conds.append(sigma[0] / sigma[-1])
-        f, _, _, freq = reference.physics_reference(
-            base,
-            platform,
-            pose,
-            physics.unit_m,
-            physics.gravity_m_s2,
-            physics.mass_kg,
-            physics.com,
-            physics.inertia_kgm2,
-            physics.wrenches,
-            physics.leg_stiffness_N_per_m,
-        )
+        f, _, _, freq = reference.physics_of(base, platform, pose, physics)
         forces.append(np.max(np.abs(f)))
         frequencies.append(freq[0])
     return max(conds), max(forces), min(frequencies)

@@ -44,7 +44,8 @@ def test_report_regenerates_byte_for_byte(generated):
     # x86-64 with AVX2); other kernels round differently and move IPOPT along flat optima.
     kernels = _openblas_kernels()
     if kernels != {"Haswell"}:
-        pytest.skip(f"the report is regenerated with OpenBLAS's Haswell kernels; this machine runs {sorted(map(str, kernels))}")
+        running = sorted(map(str, kernels))
+        pytest.skip(f"the report is regenerated with OpenBLAS's Haswell kernels; this machine runs {running}")
     committed = ROOT / "docs" / "reproduction.md"
     assert path.read_bytes() == committed.read_bytes(), "run `stewart-opt reproduce --out docs` and commit"
     for figure in ("fig4_top_views.png", "optima_top_views.png", "cond_vs_zp.png"):
