@@ -1,6 +1,7 @@
-"""Workspace benchmark: a config's discretised workspace problem solved by IPOPT (the exchange
-method) and by the numpy + scipy SLSQP-FD epigraph baseline from the same starts, and how the
-IPOPT time and memory grow with the number of sample poses.
+"""Workspace benchmark: a config's discretised workspace problem solved by the toolbox (the
+exchange method, with SLSQP first and with IPOPT alone) and by the numpy + scipy SLSQP
+baselines (finite differences, exact gradients) from the same starts, and how the toolbox's
+time and memory grow with the number of sample poses.
 
 Both methods are judged alike, at the design each returns: its cost over the config's samples
 by numpy's SVD, and feasible when the largest relative constraint violation over the samples is
@@ -24,8 +25,9 @@ from ..model.design import DESIGN_NAMES
 from ..model.three_points import ThreePoints
 from ..model.workspace import sample_offsets
 from ..model.workspace_indices import evaluate_over_poses
-from ..nlp.exchange import WorkspaceSolver
+from ..nlp.exchange import DEFAULT_SOLVER, WorkspaceSolver
 from ..nlp.pose_constraints import PoseLimits, violations
+from ..nlp.solve import CONVERGED_STATUSES
 from ..nlp.workspace_costs import WORKSPACE_COSTS, get_workspace_cost
 from ..study.config import RunConfig, load_config
 from ..study.summary import same_value
@@ -67,7 +69,9 @@ def _baseline_unsupported(config: RunConfig, cost_name: str) -> str:
 
 
 FD_METHOD = "SLSQP-FD epigraph (scipy, numpy SVD)"
-OURS = "stewart_opt (IPOPT, exchange)"
+#: The toolbox's rows, by workspace solver (nlp.exchange.SOLVERS); OURS, the default's, is what the ratios divide by.
+SOLVER_METHODS = {"slsqp": "stewart_opt (SLSQP, exchange)", "ipopt": "stewart_opt (IPOPT, exchange)"}
+OURS = SOLVER_METHODS[DEFAULT_SOLVER]
 
 
 def _baseline(config: RunConfig, cost_name: str, start: np.ndarray, offsets: np.ndarray, exact: bool = False):
@@ -107,8 +111,9 @@ def _method_stats(times, values, violations_, best, sense) -> dict:
 def workspace_comparison(
     config: RunConfig, starts: list[np.ndarray], names: list[str] | None = None, form: str = "rows"
 ) -> dict:
-    """Per workspace cost of the config: IPOPT (exchange method, worst-case costs first in `form`)
-    and the SLSQP-FD baseline from the same starts (5,) over the config's samples, judged alike."""
+    """Per workspace cost of the config: the toolbox with each workspace solver (exchange method,
+    worst-case costs first in `form`) and the two SLSQP baselines from the same starts (5,) over
+    the config's samples, judged alike; the ratios are of the default solver's median time."""
     offsets = sample_offsets(config.workspace)
     names = names or [f"start {i}" for i in range(len(starts))]
     report = {}
@@ -116,24 +121,30 @@ def workspace_comparison(
         if cost_name not in WORKSPACE_COSTS:
             continue
         cost = get_workspace_cost(cost_name)
-        began = time.perf_counter()
-        solver = WorkspaceSolver.from_config(config, cost_name, form)
-        build = time.perf_counter() - began
-        ours = [solver.solve(s, n) for s, n in zip(starts, names)]
-        ours_judged = [_judge(config, cost_name, np.array([r.x[k] for k in DESIGN_NAMES]), offsets) for r in ours]
-        entry = {
-            "poses": len(offsets),
-            "ipopt_build_s": build,
-            "stewart_opt (IPOPT, exchange)": {
-                "solve_succeeded_share": float(np.mean([r.status == "Solve_Succeeded" for r in ours])),
-                "verified_success_share": float(np.mean([r.success for r in ours])),
-                "median_iterations": float(np.median([r.nit for r in ours])),
-                "median_exchange_rounds": float(np.median([r.exchange_rounds for r in ours])),
-                "median_verify_time_s": float(np.median([r.verify_time_s for r in ours])),
-                # how many solves each attempt (exchange.ATTEMPTS) ended in: 1 = the rows form alone
-                "attempts": {str(n): sum(r.attempts == n for r in ours) for n in sorted({r.attempts for r in ours})},
-            },
-        }
+        entry = {"poses": len(offsets)}
+        runs = {}
+        for solver_name, method in SOLVER_METHODS.items():
+            began = time.perf_counter()
+            solver = WorkspaceSolver.from_config(replace(config, workspace_solver=solver_name), cost_name, form)
+            build = time.perf_counter() - began
+            if solver_name != "ipopt" and all(attempt[1] != solver_name for attempt in solver.attempts):
+                continue  # this form or cost is IPOPT's alone: the IPOPT row says it all
+            results = [solver.solve(s, n) for s, n in zip(starts, names)]
+            judged = [_judge(config, cost_name, np.array([r.x[k] for k in DESIGN_NAMES]), offsets) for r in results]
+            runs[method] = (results, judged)
+            entry[method] = {
+                "build_s": build,
+                "converged_share": float(np.mean([r.status in CONVERGED_STATUSES for r in results])),
+                "verified_success_share": float(np.mean([r.success for r in results])),
+                "median_iterations": float(np.median([r.nit for r in results])),
+                "median_exchange_rounds": float(np.median([r.exchange_rounds for r in results])),
+                "median_verify_time_s": float(np.median([r.verify_time_s for r in results])),
+                # how many solves each attempt count ended in: 1 = the first solver and form alone
+                "attempts": {
+                    str(n): sum(r.attempts == n for r in results) for n in sorted({r.attempts for r in results})
+                },
+            }
+        ours_method = OURS if OURS in runs else SOLVER_METHODS["ipopt"]
         unsupported = _baseline_unsupported(config, cost_name)
         theirs, theirs_judged, exact, exact_judged = [], [], [], []
         if not unsupported:
@@ -141,13 +152,17 @@ def workspace_comparison(
             theirs_judged = [_judge(config, cost_name, r.x, offsets) for r in theirs]
             exact = [_baseline(config, cost_name, s, offsets, exact=True) for s in starts]
             exact_judged = [_judge(config, cost_name, r.x, offsets) for r in exact]
-        judged = ours_judged + theirs_judged + exact_judged
+        judged = [j for _, run in runs.values() for j in run] + theirs_judged + exact_judged
         feasible_values = [v for v, g in judged if math.isfinite(v) and g <= FEASIBLE_TOL]
         best = (min(feasible_values) if cost.sense == "minimise" else max(feasible_values)) if feasible_values else None
         entry["best_value"] = best
-        entry["stewart_opt (IPOPT, exchange)"] |= _method_stats(
-            [r.wall_time_s for r in ours], [v for v, _ in ours_judged], [g for _, g in ours_judged], best, cost.sense
-        )
+        for method, (results, run_judged) in runs.items():
+            times = [r.wall_time_s for r in results]
+            values, violations_ = [v for v, _ in run_judged], [g for _, g in run_judged]
+            entry[method] |= _method_stats(times, values, violations_, best, cost.sense)
+        ours_time = entry[ours_method]["median_time_s"]
+        if ours_method != SOLVER_METHODS["ipopt"]:
+            entry["median_time_ratio_ipopt_over_ours"] = entry[SOLVER_METHODS["ipopt"]]["median_time_s"] / ours_time
         if unsupported:
             entry["baseline"] = unsupported
         else:
@@ -165,7 +180,6 @@ def workspace_comparison(
                 best,
                 cost.sense,
             ) | {"median_evaluations": float(np.median([r.nfev for r in exact]))}
-            ours_time = entry[OURS]["median_time_s"]
             entry["median_time_ratio_baseline_over_ours"] = entry[FD_METHOD]["median_time_s"] / ours_time
             entry["median_time_ratio_exact_baseline_over_ours"] = entry[EXACT_METHOD]["median_time_s"] / ours_time
         report[cost_name] = entry
@@ -180,8 +194,9 @@ def _starts(config: RunConfig, count: int | None, seed: int) -> tuple[list[np.nd
 
 
 def scaling_child(config_path: str, samples: str, count: int | None, seed: int) -> dict:
-    """In this process: the config with `samples` (JSON) solved by IPOPT from the starts, per
-    workspace cost: median time per solve, success share (the parent reads the peak memory)."""
+    """In this process: the config with `samples` (JSON) solved by the toolbox (its default
+    workspace solver) from the starts, per workspace cost: median time per solve, success share
+    (the parent reads the peak memory)."""
     config = load_config(config_path)
     config = replace(config, workspace=replace(config.workspace, samples=json.loads(samples)))
     starts, names = _starts(config, count, seed)
@@ -206,7 +221,7 @@ def scaling_child(config_path: str, samples: str, count: int | None, seed: int) 
 def scaling_study(
     config_path: str, count: int | None, seed: int, grids=SCALING_GRIDS, time_limit_s: float | None = None
 ) -> list[dict]:
-    """The corners, then grids of `grids` levels, each in a fresh child process: median IPOPT
+    """The corners, then grids of `grids` levels, each in a fresh child process: median
     time per solve, peak memory, and both as ratios to the corners. A child that fails or runs
     past `time_limit_s` ends the study with a row saying so (its peak memory is kept)."""
     config = load_config(config_path)
@@ -283,17 +298,22 @@ def format_workspace(report: dict) -> str:
                     f"  {method:<38} {s['median_time_s']:9.4f} {s['max_time_s']:8.4f} {s['feasible_share']:9.0%} "
                     f"{s['reached_best_share']:10.0%} {best:>13}"
                 )
-        ours = entry["stewart_opt (IPOPT, exchange)"]
-        lines.append(
-            f"  IPOPT Solve_Succeeded {ours['solve_succeeded_share']:.0%}, "
-            f"verified {ours['verified_success_share']:.0%}, "
-            f"median {ours['median_exchange_rounds']:.0f} exchange rounds, {ours['median_iterations']:.0f} iterations, "
-            f"solves per attempt count {ours.get('attempts', {})}"
-        )
+        for method in SOLVER_METHODS.values():
+            if method not in entry:
+                continue
+            ours = entry[method]
+            converged = ours.get("converged_share", ours.get("solve_succeeded_share"))
+            lines.append(
+                f"  {method}: converged {converged:.0%}, verified {ours['verified_success_share']:.0%}, "
+                f"median {ours['median_exchange_rounds']:.0f} exchange rounds, {ours['median_iterations']:.0f} "
+                f"iterations, solves per attempt count {ours.get('attempts', {})}"
+            )
         if "median_time_ratio_baseline_over_ours" in entry:
+            ipopt = entry.get("median_time_ratio_ipopt_over_ours")
             lines.append(
                 f"  median-time ratio SLSQP-FD / ours: {entry['median_time_ratio_baseline_over_ours']:.2f}x, "
                 f"SLSQP exact / ours: {entry['median_time_ratio_exact_baseline_over_ours']:.2f}x"
+                + ("" if ipopt is None else f", IPOPT alone / ours: {ipopt:.2f}x")
             )
         else:
             lines.append(f"  baseline: {entry['baseline']}")

@@ -32,7 +32,8 @@ from .ipopt_options import DEFAULT_IPOPT, LIMITED_MEMORY_IPOPT, QUIET_IPOPT
 from .physics_constraints import PhysicalLimits, physical_violations
 from .pose_constraints import PoseLimits, violations
 from .problem import Gauge, Variable
-from .solve import EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number, failure_reason
+from .slsqp import SlsqpSolver
+from .solve import CONVERGED_STATUSES, EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number, failure_reason
 from .workspace_costs import get_workspace_cost
 from .workspace_problem import FORMS, WorkspaceProblem, build_workspace_problem
 
@@ -55,6 +56,11 @@ POSES_PER_ROUND = 4
 #: one can wander into near-singular designs where the perturbation terms change fast), then
 #: the slack-factor form (workspace_problem.FORMS). A mean cost has the one direct form.
 ATTEMPTS = (("rows", "exact"), ("rows", "limited-memory"), ("slack", "exact"))
+#: The solvers of a workspace NLP: "slsqp" tries SLSQP first (nlp/slsqp.py) on the chosen form,
+#: then IPOPT's ATTEMPTS; "ipopt" only the latter. Costs on the physical indices (slack form
+#: only: hundreds of factor variables, where SLSQP's dense steps do not pay) always use IPOPT.
+SOLVERS = ("ipopt", "slsqp")
+DEFAULT_SOLVER = "slsqp"
 #: Iterations per round of every attempt but the last, at most: a start that needs more goes to
 #: the next attempt sooner (on the front benchmark's stroke bound 1.1 the rows form with the
 #: exact Hessian ran 2 x 1000 iterations, 27 s, before failing)
@@ -219,11 +225,15 @@ class WorkspaceSolver:
         max_rounds: int = MAX_ROUNDS,
         form: str = "rows",
         compiled: bool = True,
+        solver: str = DEFAULT_SOLVER,
     ):
         self.cost = get_workspace_cost(cost_name)
         self.compiled = compiled
         if form not in FORMS:
             raise ValueError(f"unknown form '{form}'; valid: {', '.join(FORMS)}")
+        if solver not in SOLVERS:
+            raise ValueError(f"unknown workspace solver '{solver}'; valid: {', '.join(SOLVERS)}")
+        self.solver = solver
         if samples is None and workspace is None:
             raise ValueError("a workspace solve needs a workspace or explicit sample offsets")
         self.samples = np.asarray(sample_offsets(workspace) if samples is None else samples, dtype=float).reshape(-1, 6)
@@ -245,6 +255,10 @@ class WorkspaceSolver:
         else:
             # the chosen form first, then the fallbacks of ATTEMPTS
             self.attempts = ((form, "exact"),) + tuple(a for a in ATTEMPTS if a != (form, "exact"))
+        if solver == "slsqp" and self.attempts[0][0] in ("rows", "direct"):
+            # SLSQP on the first form; IPOPT's attempts stay as the fallbacks (the eigen form's
+            # hundreds of eigenpair variables are IPOPT's: SLSQP's dense steps do not pay there)
+            self.attempts = ((self.attempts[0][0], "slsqp"),) + self.attempts
         # built now, so that bad input fails here and not in the middle of a run
         self._first = self._problem(*self._initial_sizes(), self.attempts[0])[0]
         self._relaxed = None
@@ -264,6 +278,7 @@ class WorkspaceSolver:
                 samples=self.samples,
                 verify=self.verify,
                 max_rounds=max_rounds,
+                solver=solver,
             )
 
     @classmethod
@@ -283,6 +298,7 @@ class WorkspaceSolver:
             ipopt_options=config.ipopt,
             form=form,
             compiled=compiled,
+            solver=getattr(config, "workspace_solver", DEFAULT_SOLVER),
         )
 
     def _initial_sizes(self) -> tuple[int, int]:
@@ -336,6 +352,7 @@ class WorkspaceSolver:
                 constraint_offsets=np.zeros((constraint_poses, 6)),
                 fixed_poses=0 if self.cost.worst_case else cost_poses,
                 form=form if form in ("slack", "eigen") else "rows",
+                derivative_order=1 if hessian == "slsqp" else 2,
             )
             ipopt = self._options(hessian)
             if attempt != self.attempts[-1]:
@@ -347,7 +364,9 @@ class WorkspaceSolver:
                 "error_on_fail": False,
             }
             name = f"workspace_{self.cost.name}_{form}_{cost_poses}_{constraint_poses}"
-            if form == "eigen":
+            if hessian == "slsqp":
+                solver = SlsqpSolver(problem.nlp, name=name)
+            elif form == "eigen":
                 # all SX: its functions compiled to C once per structure and cached on disk
                 solver = compiled_nlpsol(name, problem.nlp, options, compiled=self.compiled)[0]
             else:
@@ -489,7 +508,7 @@ class WorkspaceSolver:
             design = self._clip(problem.full_design(x))
             f = float(out["f"])
             nlp_value = cost.from_objective(f) if math.isfinite(f) else None
-            failed = status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+            failed = status not in (*CONVERGED_STATUSES, "Solved_To_Acceptable_Level")
             if failed and not restarted and np.all(np.isfinite(design)):
                 # once per solve, a failed round is solved again with fresh slacks and multipliers:
                 # the first round from the design it stopped at (IPOPT had stalled in heavy

@@ -48,7 +48,8 @@ def matrix_derivatives(matrix: ca.Function, order: int = 2) -> ca.Function:
 def eigen_derivatives(a, da, d2a, indices=(0, -1)):
     """Per index i of `indices`: eigenvalue lambda_i (K,) of X_k = A_k^T A_k (ascending order)
     and its exact gradient (K, p) and Hessian (K, p, p), from A (K, n, n), dA/dx (K, p, n, n)
-    and d2A/dx2 (K, p, p, n, n); nan for a pose with non-finite entries."""
+    and d2A/dx2 (K, p, p, n, n) (None: no Hessian, returned as None); nan for a pose with
+    non-finite entries."""
     count, n = a.shape[0], a.shape[2]
     gram = np.einsum("kri,krj->kij", a, a)
     finite = np.all(np.isfinite(gram), axis=(1, 2))
@@ -56,8 +57,14 @@ def eigen_derivatives(a, da, d2a, indices=(0, -1)):
     vectors = np.full((count, n, n), np.nan)
     values[finite], vectors[finite] = np.linalg.eigh(gram[finite])
     av = a @ vectors  # columns A v_m
-    dav = da @ vectors[:, None]  # columns A_j v_m
     out = []
+    if d2a is None:
+        for index in indices:
+            du = da @ vectors[:, None, :, index, None]  # A_j v_i (K, p, n, 1)
+            gradient = 2.0 * np.einsum("kr,kjr->kj", av[:, :, index], du[..., 0])
+            out.append((values[:, index], gradient, None))
+        return out
+    dav = da @ vectors[:, None]  # columns A_j v_m
     for index in indices:
         weights = second_order_weights(values, index)  # (K, n), 0 within the cluster of lambda_i
         u = av[:, :, index]  # A v_i
@@ -75,17 +82,20 @@ def eigen_derivatives(a, da, d2a, indices=(0, -1)):
 
 
 def _log_parts(value, gradient, hessian):
-    """log lambda with its gradient and Hessian, from lambda's."""
+    """log lambda with its gradient and Hessian (None: none), from lambda's."""
     with np.errstate(divide="ignore", invalid="ignore"):
         g = gradient / value[:, None]
+        if hessian is None:
+            return np.log(value), g, None
         return np.log(value), g, hessian / value[:, None, None] - np.einsum("kj,kl->kjl", g, g)
 
 
 class RowsCallback(ca.Callback):
     """(design (5, 1), offsets (6P, 1)) -> R rows (R, 1) (order 0), their Jacobian in the design
-    (R, 5) (order 1) or that Jacobian's Jacobian (5R, 5) (order 2), all three from
-    `evaluate(design, offsets)` -> [value, jacobian, d vec(jacobian) / d design]; the offsets of
-    the P poses are parameters (no derivatives)."""
+    (R, 5) (order 1) or that Jacobian's Jacobian (5R, 5) (order 2), from
+    `evaluate(design, offsets, order)` -> [value, jacobian, d vec(jacobian) / d design][: order + 1]
+    (a solver without Hessians never pays for them); the offsets of the P poses are parameters
+    (no derivatives)."""
 
     def __init__(self, evaluate, rows: int, poses: int, order: int, name: str):
         ca.Callback.__init__(self)
@@ -106,7 +116,7 @@ class RowsCallback(ca.Callback):
         return ca.Sparsity.dense(*[(self.rows, 1), (self.rows, 5), (5 * self.rows, 5)][self.order])
 
     def eval(self, args):
-        return [self.evaluate(args[0].full().ravel(), args[1].full().ravel())[self.order]]
+        return [self.evaluate(args[0].full().ravel(), args[1].full().ravel(), self.order)[self.order]]
 
     def has_jacobian(self):
         return self.order < 2
@@ -146,10 +156,16 @@ class ExtremeRows:
     """The rows r_k of `matrix` (Function(design (5), offset (6)) -> A) at K poses as an MX
     expression of the design with exact derivatives; `values` gives the numbers alone."""
 
-    def __init__(self, matrix: ca.Function, count: int, coefficients: tuple[float, float, bool], name: str):
+    def __init__(
+        self, matrix: ca.Function, count: int, coefficients: tuple[float, float, bool], name: str, order: int = 2
+    ):
+        # order: what one pass at a new point computes (2: value, Jacobian and Hessian, for
+        # IPOPT's exact Hessian; 1: no Hessian until one is asked for, for SLSQP)
         self.count, self.coefficients, self.logarithmic = count, coefficients[:2], bool(coefficients[2])
+        self.order = order
         self.n = matrix.size2_out(0)
-        self.derivatives = matrix_derivatives(matrix).map("pose_derivatives", "serial", count, [0], [])  # one design
+        self._matrix = matrix
+        self._derivatives: dict[int, ca.Function] = {}  # by order, mapped over the poses, built when first asked
         self.matrices = matrix.map(count)
         self._last: dict = {}
         self.callback = RowsCallback(self._evaluate, count, count, 0, name)
@@ -173,35 +189,41 @@ class ExtremeRows:
             logs = 2.0 * np.log(np.where(sigma > 0, sigma, np.nan))
         return c_max * logs[:, 0] + c_min * logs[:, -1]
 
-    def derivative_parts(self, design: np.ndarray, offsets: np.ndarray):
-        """A (K, n, n), dA/dx (K, 5, n, n), d2A/dx2 (K, 5, 5, n, n) at a numeric design and offsets (6K,)."""
+    def derivative_parts(self, design: np.ndarray, offsets: np.ndarray, order: int = 2):
+        """A (K, n, n), dA/dx (K, 5, n, n), d2A/dx2 (K, 5, 5, n, n) (None below order 2) at a
+        numeric design and offsets (6K,)."""
         n, count = self.n, self.count
-        sizes = (count * n * n, count * 5 * n * n, count * 25 * n * n)
-        outputs = read_buffers(self.derivatives, [design, offsets], sizes)
+        order = 1 if order < 2 else 2
+        if order not in self._derivatives:
+            mapped = matrix_derivatives(self._matrix, order).map(f"pose_derivatives{order}", "serial", count, [0], [])
+            self._derivatives[order] = mapped  # one design, K poses
+        sizes = (count * n * n, count * 5 * n * n, count * 25 * n * n)[: order + 1]
+        outputs = read_buffers(self._derivatives[order], [design, offsets], sizes)
         # column-major outputs: A (n, n K) is [k, c, r]; d vec(A)/dx (n^2, 5 K) is [k, j, c, r];
         # its Jacobian (5 n^2, 5 K), row r + n c + n^2 j, column 5 k + l, is [k, l, j, c, r]
         a = outputs[0].reshape(count, n, n).transpose(0, 2, 1)
         da = outputs[1].reshape(count, 5, n, n).transpose(0, 1, 3, 2)
-        d2a = outputs[2].reshape(count, 5, 5, n, n).transpose(0, 2, 1, 4, 3)
+        d2a = outputs[2].reshape(count, 5, 5, n, n).transpose(0, 2, 1, 4, 3) if order == 2 else None
         return a, da, d2a
 
-    def _evaluate(self, design: np.ndarray, offsets: np.ndarray):
-        # value, Jacobian and Hessian come from one pass; the solver asks for them at the same point
+    def _evaluate(self, design: np.ndarray, offsets: np.ndarray, order: int = 2):
+        """[rows (K, 1), Jacobian (K, 5), d vec(Jacobian) / d design (5K, 5)], the last None below
+        order 2; one pass serves every order up to the one computed, at one point."""
         key = design.tobytes() + offsets.tobytes()
-        if self._last.get("key") != key:
-            parts = self.derivative_parts(design, offsets)
+        if self._last.get("key") != key or self._last["order"] < order:
+            order = 2 if max(order, self.order) >= 2 else 1
+            parts = self.derivative_parts(design, offsets, order)
             value = np.zeros(self.count)
             gradient = np.zeros((self.count, 5))
-            hessian = np.zeros((self.count, 5, 5))
+            hessian = np.zeros((self.count, 5, 5)) if order == 2 else None
             used = [(c, i) for c, i in zip(self.coefficients, (-1, 0)) if c]
             for (coefficient, _), eigen in zip(used, eigen_derivatives(*parts, [i for _, i in used])):
                 v, g, h = _log_parts(*eigen) if self.logarithmic else eigen
                 value = value + coefficient * v
                 gradient = gradient + coefficient * g
-                hessian = hessian + coefficient * h
+                if hessian is not None:
+                    hessian = hessian + coefficient * h
             # d vec(J) / d design, vec(J)[k + K j] = dr_k / dx_j: row j K + k, column l
-            self._last.update(
-                key=key,
-                value=[value.reshape(-1, 1), gradient, hessian.transpose(1, 0, 2).reshape(5 * self.count, 5)],
-            )
+            stacked = None if hessian is None else hessian.transpose(1, 0, 2).reshape(5 * self.count, 5)
+            self._last.update(key=key, order=order, value=[value.reshape(-1, 1), gradient, stacked])
         return self._last["value"]

@@ -43,23 +43,30 @@ def geometry_derivatives(order: int = 2) -> ca.Function:
 class GeometryRows:
     """q at P poses (18 P,), pose-major, as an MX expression of the design with exact derivatives."""
 
-    def __init__(self, poses: int, name: str):
-        self.poses = poses
-        self.function = geometry_derivatives().map("geometry_over_poses", "serial", poses, [0], [])
+    def __init__(self, poses: int, name: str, order: int = 2):
+        self.poses, self.order = poses, order  # order: what one pass at a new point computes
+        self._functions: dict[int, ca.Function] = {}  # by order, built when first asked
         self._last: dict = {}
         self.callback = RowsCallback(self._evaluate, PER_POSE * poses, poses, 0, name)
 
-    def _evaluate(self, design: np.ndarray, offsets: np.ndarray):
+    def _evaluate(self, design: np.ndarray, offsets: np.ndarray, order: int = 2):
+        """[q (18 P, 1), dq/d design (18 P, 5), its d vec / d design (90 P, 5)], the last None below order 2."""
         key = design.tobytes() + offsets.tobytes()
-        if self._last.get("key") != key:
+        if self._last.get("key") != key or self._last["order"] < order:
+            order = 2 if max(order, self.order) >= 2 else 1
+            if order not in self._functions:
+                self._functions[order] = geometry_derivatives(order).map(
+                    f"geometry_over_poses{order}", "serial", self.poses, [0], []
+                )
             p, r = self.poses, PER_POSE
-            q, first, second = read_buffers(self.function, [design, offsets], (p * r, p * r * 5, p * r * 25))
+            sizes = (p * r, p * r * 5, p * r * 25)[: order + 1]
+            q, first, *second = read_buffers(self._functions[order], [design, offsets], sizes)
             # column-major: q (18, P) is [k, r]; dq (18, 5 P) is [k, j, r]; its Jacobian (90, 5 P),
             # row r + 18 j, column 5 k + l, is [k, l, j, r]
             gradient = first.reshape(p, 5, r).transpose(0, 2, 1).reshape(p * r, 5)
             # d vec(J) / d design for J (18 P, 5): row j (18 P) + 18 k + r, column l
-            hessian = second.reshape(p, 5, 5, r).transpose(2, 0, 3, 1).reshape(5 * p * r, 5)
-            self._last.update(key=key, value=[q.reshape(-1, 1), gradient, hessian])
+            hessian = second[0].reshape(p, 5, 5, r).transpose(2, 0, 3, 1).reshape(5 * p * r, 5) if second else None
+            self._last.update(key=key, order=order, value=[q.reshape(-1, 1), gradient, hessian])
         return self._last["value"]
 
 
@@ -76,10 +83,12 @@ class MXConstraintRows:
     geometry: GeometryRows | None
 
 
-def mx_constraint_rows(limits: PoseLimits, design: ca.MX, offsets: ca.MX, poses: int, scale: float, name: str):
+def mx_constraint_rows(
+    limits: PoseLimits, design: ca.MX, offsets: ca.MX, poses: int, scale: float, name: str, order: int = 2
+):
     """The rows of `limits` (no leg clearance) for the MX design (5) at `poses` offsets (6 P, MX,
     pose-major, in the NLP's unit), the limits' lengths divided by `scale`: the rows and slacks
-    of pose_constraints.constraint_rows, in its order."""
+    of pose_constraints.constraint_rows, in its order; order as GeometryRows'."""
     if limits.leg_clearance:
         raise ValueError("leg clearance has no geometry rows; use pose_constraints.constraint_rows")
     g, lbg, ubg = [], [], []
@@ -96,7 +105,7 @@ def mx_constraint_rows(limits: PoseLimits, design: ca.MX, offsets: ca.MX, poses:
     slack = ca.MX(0, 1)
     slack_lower, slack_upper = np.zeros(0), np.zeros(0)
     if poses and limits.per_pose:
-        geometry = GeometryRows(poses, name)
+        geometry = GeometryRows(poses, name, order)
         _alive.append(geometry)
         q = ca.reshape(geometry.callback(design, offsets), PER_POSE, poses)  # column k: pose k
         squares, base_cos, platform_cos = q[0:6, :], q[6:12, :], q[12:18, :]

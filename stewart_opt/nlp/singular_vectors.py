@@ -22,7 +22,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .compiled import find_compiler, notice
+from .compiled import compiled_function, find_compiler, notice
 
 #: Eigenvalues closer than this (relative to the largest) form one cluster.
 CLUSTER_RTOL = 1e-9
@@ -121,7 +121,7 @@ class _MeanOverPoses(ca.Callback):
         return ca.Sparsity.dense(*[(1, 1), (1, self.size), (self.size, self.size)][self.order])
 
     def eval(self, args):
-        return [self.evaluate(np.array(args[0]).ravel())[self.order]]
+        return [self.evaluate(np.array(args[0]).ravel(), self.order)[self.order]]
 
     def has_jacobian(self):
         return self.order < 2
@@ -133,36 +133,49 @@ class _MeanOverPoses(ca.Callback):
         return ca.Function(name, [design, output], [self.derivative(design)], inames, onames)
 
 
-def _per_pose_derivatives(matrix: ca.Function, term) -> ca.Function:
-    """`_pose_term` with its gradient and Hessian in the design (the first input of `matrix`)."""
+def _per_pose_derivatives(matrix: ca.Function, term, order: int = 2) -> ca.Function:
+    """`_pose_term` with its gradient and (order 2) Hessian in the design (the first input of `matrix`)."""
     function = _pose_term(matrix, term)
     inputs = function.sx_in()
     value = function.call(inputs)[0]
+    if order < 2:
+        return ca.Function("pose_term_gradient", inputs, [value, ca.gradient(value, inputs[0]).T])
     hessian, gradient = ca.hessian(value, inputs[0])
     return ca.Function("pose_term_derivatives", inputs, [value, gradient.T, hessian])
 
 
-def mean_over_matrices(term, matrix: ca.Function, offsets: np.ndarray, design: ca.MX) -> ca.MX:
+def mean_over_matrices(term, matrix: ca.Function, offsets: np.ndarray, design: ca.MX, order: int = 2) -> ca.MX:
     """mean_k term(sigma_max(A_k), sigma_min(A_k)) (MX scalar) for A_k = matrix(design, offsets[k]),
     `term` an SX expression of the two singular values, offsets (N, m) numbers; exact value,
-    gradient and Hessian in the design. Compiled to C from COMPILE_COUNT poses on."""
+    gradient and Hessian in the design. Compiled to C from COMPILE_COUNT poses on. order: what
+    one pass at a new point computes (2: all three, as IPOPT asks; 1: no Hessian until asked)."""
     count = len(offsets)
     rows, cols = matrix.size1_out(0), matrix.size2_out(0)
     columns = np.ascontiguousarray(np.asarray(offsets, dtype=float).T)
     matrices = matrix.map(count)
-    derivatives = _per_pose_derivatives(matrix, term)
-    if count >= COMPILE_COUNT:
-        derivatives = _compiled(derivatives)
-    summed = derivatives.map("summed_pose_terms", "serial", count, [0], [0, 1, 2])
+    summed: dict[int, ca.Function] = {}  # by order, built when first asked
     last: dict = {}
 
-    def evaluate(values: np.ndarray):
-        # value, gradient and Hessian come from one pass; IPOPT asks for them at the same point
+    first = order
+
+    def evaluate(values: np.ndarray, wanted: int = 2):
+        # value, gradient and Hessian come from one pass; IPOPT asks for them at the same point,
+        # a solver without Hessians (SLSQP) never for the Hessian
         key = values.tobytes()
-        if last.get("key") != key:
+        if last.get("key") != key or last["order"] < wanted:
+            order = 2 if max(wanted, first) >= 2 else 1
+            if order not in summed:
+                derivatives = _per_pose_derivatives(matrix, term, order)
+                if order < 2:
+                    derivatives = compiled_function(derivatives)  # small: compiled once, cached on disk
+                elif count >= COMPILE_COUNT:
+                    derivatives = _compiled(derivatives)
+                outputs = list(range(order + 1))
+                summed[order] = derivatives.map(f"summed_pose_terms{order}", "serial", count, [0], outputs)
             vectors, low, high = _decomposition(np.array(matrices(values, columns)), rows, cols, count)
-            total = summed(values, columns, vectors, low, high)
-            last.update(key=key, value=[np.array(v) / count for v in total])
+            total = summed[order](values, columns, vectors, low, high)
+            parts = [np.array(v) / count for v in total]
+            last.update(key=key, order=order, value=parts + [None] * (3 - len(parts)))
         return last["value"]
 
     mean = _MeanOverPoses(evaluate, design.numel(), 0, f"mean_over_{count}_poses")

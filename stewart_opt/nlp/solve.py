@@ -22,11 +22,14 @@ from ..model.three_points import ThreePoints
 from .compiled import nlpsol as compiled_nlpsol
 from .ipopt_options import COST_IPOPT, DEFAULT_IPOPT, QUIET_IPOPT
 from .problem import DesignProblem, build_problem
+from .slsqp import SUCCEEDED as SLSQP_SUCCEEDED
 
 #: Relative gap between the NLP's objective and the SVD recomputation that is flagged.
 MISMATCH_RTOL = 1e-6
 #: The only IPOPT status that counts as converged (Solved_To_Acceptable_Level does not).
 CONVERGED = "Solve_Succeeded"
+#: Statuses of a converged solve: IPOPT's, and SLSQP's for the workspace NLPs (nlp/slsqp.py).
+CONVERGED_STATUSES = (CONVERGED, SLSQP_SUCCEEDED)
 #: Largest start value accepted: the gauge squares lengths, so far larger ones overflow.
 MAX_START = 1e100
 
@@ -128,8 +131,9 @@ def _json_safe(value):
 def failure_reason(status: str, fun, nlp_value, mismatch: bool, indices: Indices | None = None) -> str | None:
     """Why a solve is not a verified success, or None when it is one; indices: the design's at
     the neutral pose, whose singularity fails it (None: not judged here)."""
-    if status != CONVERGED:
-        return f"IPOPT did not converge ({status})"
+    if status not in CONVERGED_STATUSES:
+        solver = "SLSQP" if status.startswith("SLSQP") else "IPOPT"
+        return f"{solver} did not converge ({status})"
     if indices is not None and indices.singular:
         return f"singular design: {indices.reason}"
     if fun is None or not math.isfinite(fun):

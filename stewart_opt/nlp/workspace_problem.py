@@ -177,19 +177,21 @@ def _pose_matrix(three_points, jacobian, length) -> ca.Function:
     return ca.Function("pose_matrix", [design, offset], [matrix])
 
 
-def _direct_nlp(cost, matrix: ca.Function, x_design, design, rows, g_rows, p, scaled_offsets) -> dict:
+def _direct_nlp(cost, matrix: ca.Function, x_design, design, rows, g_rows, p, scaled_offsets, order=2) -> dict:
     """The MX NLP of a cost written on the extreme singular values of `matrix` at the poses
     (N, 6), built in: x = [free design; constraint slacks], g = g_rows (SX)."""
     inner = ca.Function("design_and_rows", [x_design, rows.slack, p], [design, g_rows])
     x_mx, slack_mx = ca.MX.sym("x", x_design.numel()), ca.MX.sym("slack", rows.slack.numel())
     p_mx = ca.MX.sym("p", p.numel())
     design_mx, g_mx = inner(x_mx, slack_mx, p_mx)
-    mean = mean_over_matrices(cost.direct, matrix, scaled_offsets, design_mx)
+    mean = mean_over_matrices(cost.direct, matrix, scaled_offsets, design_mx, order)
     objective = mean if cost.sense == "minimise" else -mean
     return {"x": ca.vertcat(x_mx, slack_mx), "f": objective, "g": g_mx, "p": p_mx}
 
 
-def _rows_nlp(cost, matrix: ca.Function, x_design, design, rows, gauge_rows, p, fixed_offsets, slots, pose_rows):
+def _rows_nlp(
+    cost, matrix: ca.Function, x_design, design, rows, gauge_rows, p, fixed_offsets, slots, pose_rows, order=2
+):
     """The MX NLP of a worst-case cost in the rows form: x = [free design; epigraph e; constraint
     slacks], g = [e - r_k >= 0 (minimised) or r_k - e >= 0 (maximised) per cost pose; constraint
     rows; gauge rows], f = e or -e (log e or -log e for rows without logs, e > 0); and the
@@ -212,13 +214,13 @@ def _rows_nlp(cost, matrix: ca.Function, x_design, design, rows, gauge_rows, p, 
         )
         design_mx, offsets_mx, constraint_mx, gauge_mx = inner(x_mx, p_mx)
         geometry = mx_constraint_rows(
-            limits, design_mx, constraint_mx, constraint_symbols.shape[1], scale, f"{cost.name}_geometry_{count}"
+            limits, design_mx, constraint_mx, constraint_symbols.shape[1], scale, f"{cost.name}_geometry_{count}", order
         )
         # the same rows, bounds and slacks as the SX ones (their bounds and start values serve both)
         assert np.array_equal(geometry.lbg, rows.lbg) and np.array_equal(geometry.ubg, rows.ubg)
         assert geometry.slack.numel() == rows.slack.numel()
         slack_mx, g_mx = geometry.slack, ca.vertcat(geometry.g, gauge_mx)
-    extreme = ExtremeRows(matrix, count, cost.rows, f"{cost.name}_rows_{count}")
+    extreme = ExtremeRows(matrix, count, cost.rows, f"{cost.name}_rows_{count}", order)
     _alive.append(extreme)
     values = extreme(design_mx, offsets_mx)
     minimised = cost.sense == "minimise"
@@ -253,6 +255,7 @@ def build_workspace_problem(
     constraint_offsets=None,
     fixed_poses: int | None = None,
     form: str = "rows",
+    derivative_order: int = 2,
 ) -> WorkspaceProblem:
     """The NLP of a workspace cost over the free variables, imposed at `offsets` (N, 6).
 
@@ -261,7 +264,9 @@ def build_workspace_problem(
     characteristic length `length`, default the platform circumradius). The first `fixed_poses`
     offsets (default all) are built into the NLP, poses on the symmetry axis with X's symmetric
     blocks; the others and the constraint offsets are parameters (`at_poses` moves them without
-    a rebuild). form (FORMS): how a worst-case cost is written, ignored for a mean. ValueError on
+    a rebuild). form (FORMS): how a worst-case cost is written, ignored for a mean.
+    derivative_order: 2 for a solver that asks for Hessians (IPOPT's exact one), 1 for one that
+    never does (SLSQP): the rows and the mean then skip the second derivatives. ValueError on
     bad input.
     """
     cost = get_workspace_cost(cost_name)
@@ -302,7 +307,7 @@ def build_workspace_problem(
         compiled_rows = not limits.leg_clearance and limits.physical is None
         pose_rows = (limits, constraint_symbols, scale) if compiled_rows else None
         nlp, extreme = _rows_nlp(
-            cost, matrix, x_design, design, rows, gauge_rows, p, scaled_fixed, slot_symbols, pose_rows
+            cost, matrix, x_design, design, rows, gauge_rows, p, scaled_fixed, slot_symbols, pose_rows, derivative_order
         )
         minimised = cost.sense == "minimise"
         cost_slack = ca.SX(1, 1)
@@ -390,7 +395,7 @@ def build_workspace_problem(
             return np.zeros(0)
 
         g_rows = ca.vertcat(rows.g, *gauge_rows)
-        nlp = _direct_nlp(cost, matrix, x_design, design, rows, g_rows, p, scaled_fixed)
+        nlp = _direct_nlp(cost, matrix, x_design, design, rows, g_rows, p, scaled_fixed, derivative_order)
         block_outputs, structure = [], []
     block_function = ca.Function("X_blocks_over_poses", [x_design, p_design, p_offsets], block_outputs)
     n_gauge = len(gauge_rows)

@@ -16,6 +16,8 @@ YAML keys (unknown keys are errors), defaults in brackets:
   constraints       {stroke_ratio, leg_length, joint_angle_deg, base_radius, leg_clearance} at every
                     sampled pose [none]; needs workspace
   jacobian          M [default] or J: the matrix of the workspace costs
+  workspace_solver  slsqp [default] or ipopt: the solver tried first on the workspace NLPs (IPOPT
+                    is the fallback either way; neutral-pose solves always use IPOPT)
   length            characteristic length L of J (length, > 0); required with jacobian: J
   certify           {gap [0.01], max_boxes [20000]}: proven bounds over the continuous workspace box
                     for every successful workspace solve (needs workspace and python-flint) [none];
@@ -51,6 +53,7 @@ from ..model.physics import Physics
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
 from ..nlp.costs import COSTS
+from ..nlp.exchange import DEFAULT_SOLVER, SOLVERS
 from ..nlp.ipopt_options import rejected_option
 from ..nlp.physics_costs import PHYSICAL_COST_FORMS
 from ..nlp.problem import DEFAULT_UPPER, Gauge, Variable
@@ -76,6 +79,7 @@ TOP_KEYS = (
     "length",
     "certify",
     "physics",
+    "workspace_solver",
 )
 #: Every cost a config may name: the neutral-pose ones, then those over a workspace.
 ALL_COSTS = tuple(COSTS) + tuple(WORKSPACE_COSTS)
@@ -113,6 +117,8 @@ class RunConfig:
     constraints: Constraints = Constraints()
     jacobian: str = "M"
     length: float | None = None
+    #: the solver tried first on the workspace NLPs (nlp.exchange.SOLVERS)
+    workspace_solver: str = DEFAULT_SOLVER
     #: {gap (relative, > 0), max_boxes (>= 1)} or None: certify the workspace optima.
     certify: dict | None = None
     physics: Physics | None = None
@@ -140,6 +146,8 @@ class RunConfig:
         if self.certify is not None:
             # only when set, so that the fingerprints of configs without it do not change
             resolved["certify"] = self.certify
+        if self.workspace_solver != DEFAULT_SOLVER:
+            resolved["workspace_solver"] = self.workspace_solver  # likewise
         return resolved
 
     def _physics_dict(self) -> dict:
@@ -523,7 +531,11 @@ def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
     if jacobian == "J" and length is None:
         reader.fail("length", "missing; jacobian: J needs the characteristic length L (length > 0)")
     certify = _certify(reader, raw.get("certify"), workspace)
+    solver = raw.get("workspace_solver", DEFAULT_SOLVER)
+    if solver not in SOLVERS:
+        reader.fail("workspace_solver", f"expected one of {', '.join(SOLVERS)}, got {_show(solver)}")
     return {
+        "workspace_solver": solver,
         "workspace": workspace,
         "constraints": constraints,
         "jacobian": jacobian,
@@ -613,7 +625,7 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run", memo:
 
 
 #: The top-level keys _workspace_keys reads (with the costs): its memo key.
-_WORKSPACE_PART = ("workspace", "constraints", "physics", "jacobian", "length", "certify")
+_WORKSPACE_PART = ("workspace", "constraints", "physics", "jacobian", "length", "certify", "workspace_solver")
 
 
 def load_config(path: str | Path) -> RunConfig:

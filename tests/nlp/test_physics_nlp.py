@@ -15,6 +15,7 @@ from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.physics_constraints import PhysicalLimits
 from stewart_opt.nlp.pose_constraints import PoseLimits
 from stewart_opt.nlp.problem import Variable
+from stewart_opt.nlp.solve import CONVERGED_STATUSES
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow
@@ -132,7 +133,7 @@ def _nelder_mead(cost, offsets, start) -> float:
 @pytest.mark.parametrize("cost", ["worst_leg_force", "lowest_natural_frequency"])
 def test_optimum_is_verified_by_the_reference_on_the_grid(optima, cost):
     for result in optima[cost]:
-        assert result.status == "Solve_Succeeded" and result.success, result
+        assert result.status in CONVERGED_STATUSES and result.success, result
         design = _design(result)
         assert reference.hexagon(design[2], design[3])[0] == pytest.approx(1.0, rel=1e-8)
         forces, frequencies = reference_values(design, np.vstack([SAMPLES, VERIFY]))
@@ -162,7 +163,7 @@ def test_leg_force_and_frequency_limits_hold_on_the_grid_and_are_active():
     force_max, frequency_min = 30.0, 200.0
     solver = _solver("worst_condition_number", leg_force_max_N=force_max, natural_frequency_min_hz=frequency_min)
     result = solver.solve(STARTS[0], "limited")
-    assert result.status == "Solve_Succeeded" and result.success, result
+    assert result.status in CONVERGED_STATUSES and result.success, result
     forces, frequencies = reference_values(_design(result), np.vstack([SAMPLES, VERIFY]))
     assert forces.max() <= force_max * (1 + 1e-6)
     assert frequencies.min() >= frequency_min * (1 - 1e-6)

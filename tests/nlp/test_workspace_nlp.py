@@ -14,6 +14,7 @@ from stewart_opt.model.workspace import Workspace
 from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.pose_constraints import PoseLimits
 from stewart_opt.nlp.problem import Variable
+from stewart_opt.nlp.solve import CONVERGED_STATUSES
 
 DEG = math.pi / 180
 #: A small box: translations of 0.15 platform radii, tilts of 8 deg (corners: 17 poses).
@@ -83,7 +84,7 @@ def box_solvers():
 def test_objective_is_the_reference_svd_cost_over_the_samples(box_solvers, cost):
     solver = box_solvers[cost]
     result = solver.solve(STARTS[0], "s0")
-    assert result.status == "Solve_Succeeded" and result.success, result
+    assert result.status in CONVERGED_STATUSES and result.success, result
     design = _design(result)
     added = [_offset(p) for p in result.exchange_poses]
     poses = np.vstack([solver.samples] + ([np.array(added)] if added and cost != "conditioning_index" else []))
@@ -150,7 +151,7 @@ def constrained_results():
 @pytest.mark.parametrize("cost", list(REFERENCE_COSTS))
 def test_successful_results_satisfy_their_constraints_on_a_denser_grid(constrained_results, cost):
     results = constrained_results[cost]
-    assert sum(r.status == "Solve_Succeeded" for r in results) >= 2, [r.status for r in results]
+    assert sum(r.status in CONVERGED_STATUSES for r in results) >= 2, [r.status for r in results]
     dense = _dense_grid(BOX, 5)  # verify grid has 3 levels
     for result in results:
         if result.success:
@@ -173,22 +174,38 @@ def test_an_infeasible_constraint_set_is_a_result_not_a_crash():
     result = solver.solve(STARTS[2], "infeasible")
     record = result.to_json()
     assert not result.success and record["success"] is False
-    assert record["status"] != "Solve_Succeeded"
+    assert record["status"] not in CONVERGED_STATUSES
     assert record["constraint_violation"] is not None and record["constraint_violation"] > 1e-6
     assert record["failure"] and record["status"] in record["failure"]
 
 
 def test_every_unsuccessful_workspace_solve_says_why():
-    solver = WorkspaceSolver("worst_min_singular_value", samples=TASK, ipopt_options={"max_iter": 2}, max_rounds=0)
+    solver = WorkspaceSolver(
+        "worst_min_singular_value", samples=TASK, ipopt_options={"max_iter": 2}, max_rounds=0, solver="ipopt"
+    )
     record = solver.solve(STARTS[0], "two iterations").to_json()
     assert record["success"] is False and record["status"] == "Maximum_Iterations_Exceeded"
     assert record["failure"] == "IPOPT did not converge (Maximum_Iterations_Exceeded)"
 
 
+def test_an_slsqp_failure_says_why_and_ipopt_takes_over(monkeypatch):
+    import stewart_opt.nlp.slsqp as slsqp
+
+    monkeypatch.setattr(slsqp, "DEFAULT_SLSQP", slsqp.DEFAULT_SLSQP | {"maxiter": 2})
+    solver = WorkspaceSolver("worst_min_singular_value", samples=TASK, max_rounds=0)
+    assert solver.attempts[0] == ("rows", "slsqp") and all(a[1] != "slsqp" for a in solver.attempts[1:])
+    first = solver._solve_attempt(STARTS[0], "two iterations", solver.attempts[0])
+    record = first.to_json()
+    assert record["success"] is False and record["status"].startswith("SLSQP_Failed_9")
+    assert record["failure"] == f"SLSQP did not converge ({record['status']})"
+    result = solver.solve(STARTS[0], "two iterations")  # the IPOPT attempts follow
+    assert result.success and result.status == "Solve_Succeeded" and result.attempts >= 2, result
+
+
 def test_the_j_version_is_the_svd_cost_of_j():
     solver = WorkspaceSolver("worst_condition_number", samples=TASK, jacobian="J", length=1.0)
     result = solver.solve(STARTS[0], "j")
-    assert result.status == "Solve_Succeeded", result
+    assert result.status in CONVERGED_STATUSES, result
     cond, _ = reference_values(_design(result), TASK, jacobian="J", length=1.0)
     assert result.fun == pytest.approx(cond.max(), rel=1e-8)
     assert result.nlp_value == pytest.approx(cond.max(), rel=1e-6)
@@ -229,7 +246,7 @@ def _nelder_mead_best(cost, offsets, limits: PoseLimits | None, starts) -> float
 def test_no_derivative_free_result_beats_ipopt(cost, limits):
     solver = WorkspaceSolver(cost, samples=TASK, variables=BOUNDS, constraints=limits)
     results = [solver.solve(start, f"s{i}") for i, start in enumerate(STARTS)]
-    values = [r.fun for r in results if r.status == "Solve_Succeeded" and r.success]
+    values = [r.fun for r in results if r.status in CONVERGED_STATUSES and r.success]
     assert values, [r.status for r in results]
     ipopt_best = min(values) if cost == "worst_condition_number" else max(values)
     starts = [np.array(s) / reference.hexagon(s[2], s[3])[0] for s in STARTS[:2]]
@@ -246,7 +263,7 @@ def test_leg_clearance_is_an_exact_constraint():
         "worst_condition_number", samples=TASK, variables=bounds, constraints=PoseLimits(leg_clearance=gap)
     )
     result = solver.solve(STARTS[0], "clear")
-    assert result.status == "Solve_Succeeded" and result.success, result
+    assert result.status in CONVERGED_STATUSES and result.success, result
     design = _design(result)
     base, platform = reference.joints(design)
     distances = []

@@ -71,15 +71,18 @@ def test_a_dropped_active_pose_fails_the_check(solvers, monkeypatch):
     active[:, :3] /= solver._first.scale  # the NLP's offsets are in its unit
     original = extreme_rows.ExtremeRows._evaluate
 
-    def dropped(self, design, offsets):
-        value, gradient, hessian = (np.array(part) for part in original(self, design, offsets))
+    def dropped(self, design, offsets, order=2):
+        parts = original(self, design, offsets, order)
+        value, gradient, hessian = (None if part is None else np.array(part) for part in parts)
         poses = offsets.reshape(-1, 6)
         gone = np.any(np.all(np.abs(poses[:, None, :] - active[None]) < 1e-12, axis=2), axis=1)
         if gone.any() and not gone.all():
             best = int(np.flatnonzero(~gone)[np.argmin(value[~gone])])
-            stacked = hessian.reshape(5, self.count, 5)
-            value[gone], gradient[gone], stacked[:, gone] = value[best], gradient[best], stacked[:, [best]]
-            hessian = stacked.reshape(5 * self.count, 5)
+            value[gone], gradient[gone] = value[best], gradient[best]
+            if hessian is not None:
+                stacked = hessian.reshape(5, self.count, 5)
+                stacked[:, gone] = stacked[:, [best]]
+                hessian = stacked.reshape(5 * self.count, 5)
         return [value, gradient, hessian]
 
     monkeypatch.setattr(extreme_rows.ExtremeRows, "_evaluate", dropped)
@@ -102,10 +105,15 @@ def test_the_limited_memory_fallback_is_still_needed():
         rotation_deg={"roll": (-8, 8)},
         verify_grid=3,
     )
-    solver = WorkspaceSolver("worst_min_singular_value", box)
+    solver = WorkspaceSolver("worst_min_singular_value", box, solver="ipopt")
     start = [2.0, 0.5, 1.5, 0.5, 1.2]
     assert not solver._solve_attempt(start, "s0", solver.attempts[0]).success
     result = solver.solve(start, "s0")
     assert result.success and result.attempts == 2
     # the slack form's value from this start (df0f701): 0.5934108125616252
     assert abs(result.fun - 0.5934108125616252) <= 1e-7 * 0.5934108125616252
+    # SLSQP on the rows form (the default first attempt) reaches it without a fallback
+    first = WorkspaceSolver("worst_min_singular_value", box)
+    direct = first._solve_attempt(start, "s0", first.attempts[0])
+    assert first.attempts[0] == ("rows", "slsqp") and direct.success
+    assert abs(direct.fun - result.fun) <= 1e-7 * result.fun

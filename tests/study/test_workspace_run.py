@@ -10,6 +10,7 @@ import reference
 
 from stewart_opt import load_config, run
 from stewart_opt.model.design import DESIGN_NAMES
+from stewart_opt.nlp.solve import CONVERGED_STATUSES
 from stewart_opt.study.compare import compare
 from stewart_opt.study.summary import format_table, summarise
 
@@ -56,7 +57,7 @@ def test_at_least_95_percent_solve_succeeded_from_feasible_starts(demo):
     assert len(records) == len(config.costs) * len(config.starts)
     for cost in config.costs:
         mine = [r for r in records if r["cost"] == cost]
-        succeeded = sum(r["status"] == "Solve_Succeeded" and r["success"] for r in mine)
+        succeeded = sum(r["status"] in CONVERGED_STATUSES and r["success"] for r in mine)
         assert succeeded >= 0.95 * len(mine), [(r["start"], r["status"], r["constraint_violation"]) for r in mine]
 
 
