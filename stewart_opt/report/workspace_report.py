@@ -554,7 +554,7 @@ def render_constrained(rows: Sequence[ConstrainedOptimum]) -> list[str]:
         f"above: {sizes}. Each size starts from the previous optimum; each result is re-checked on the "
         f"{GRID_LEVELS}-level grid of its workspace (columns from 'on the grid' on).",
         "",
-        "| size | a2, b2 >= | start | IPOPT status | success | exchange rounds | worst cond(M), samples | on the grid "
+        "| size | a2, b2 >= | start | solver status | success | exchange rounds | worst cond(M), samples | on the grid "
         "| stroke ratio | base angle (deg) | platform angle (deg) | base radius | leg clearance | limit violation "
         "| design |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
