@@ -1,6 +1,6 @@
 """Per-cost summary of a run's records: best objective, its design, how many starts reach it.
 
-Only verified successes (IPOPT converged, the SVD value agrees with the NLP's, the design is
+Only verified successes (the solver converged, the SVD value agrees with the NLP's, the design is
 not singular) count: the best design is the best of those, or none.
 """
 
@@ -43,7 +43,9 @@ def same_value(a: float, b: float, rtol: float = SAME_VALUE_RTOL) -> bool:
 def _failure(record: dict) -> str | None:
     if record.get("success"):
         return None
-    return record.get("failure") or f"IPOPT did not converge ({record.get('status')})"
+    status = str(record.get("status"))
+    solver = "SLSQP" if status.startswith("SLSQP") else "IPOPT"
+    return record.get("failure") or f"{solver} did not converge ({status})"
 
 
 #: A short side below this share of its long side makes the joints of a pair one joint.
@@ -141,7 +143,7 @@ def format_table(summaries: list[CostSummary]) -> str:
                     f"{s.verified:.8g} (verified_objective)"
                 )
             lines.extend(f"    warning: {w}" for w in s.warnings)
-        lines.append("    IPOPT: " + ", ".join(f"{status} {n}" for status, n in sorted(s.statuses.items())))
+        lines.append("    solver status: " + ", ".join(f"{status} {n}" for status, n in sorted(s.statuses.items())))
         if s.best is not None and s.best.get("certified") is not None:
             lines.append("    " + certified_line(s.best))
         for reason, count in s.failures.items():
