@@ -3,6 +3,7 @@ the slack-factor form before it (commit df0f701, `stewart-opt run` on both confi
 value of each cost over the config's five starts) to 1e-7 relative, each verified by SVD over
 its samples and verify grid; dropping an active pose from the NLP makes the check fail."""
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,8 @@ def solvers():
     for name, cost, _ in PREVIOUS:
         config = load_config(CONFIGS / f"{name}.yaml")
         out[name, cost] = (config, WorkspaceSolver.from_config(config, cost))
+        ipopt = replace(config, workspace_solver="ipopt")
+        out[name, cost, "ipopt"] = (ipopt, WorkspaceSolver.from_config(ipopt, cost))
     return out
 
 
@@ -48,12 +51,15 @@ def _start(config, name):
     return next(s for s in config.starts if s.name == name)
 
 
+@pytest.mark.parametrize("solver_name", ["slsqp", "ipopt"])
 @pytest.mark.parametrize("key", list(PREVIOUS), ids=lambda k: f"{k[0]}-{k[1]}")
-def test_optimum_equals_the_slack_forms(solvers, key):
-    config, solver = solvers[key[:2]]
+def test_optimum_equals_the_slack_forms(solvers, key, solver_name):
+    # SLSQP (the default first attempt) and IPOPT alone reach the same optimum on the rows form
+    config, solver = solvers[key[:2] + (("ipopt",) if solver_name == "ipopt" else ())]
     start = _start(config, key[2])
     result = solver.solve(start.design, start.name)
     assert result.attempts == 1, "the rows form alone reaches it"
+    assert solver.attempts[0] == ("rows", "slsqp" if solver_name == "slsqp" else "exact")
     _check(config, solver, result, PREVIOUS[key])
 
 
