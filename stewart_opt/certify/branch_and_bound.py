@@ -22,8 +22,10 @@ from ..model.indices import SINGULAR_RTOL
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
 from . import arb as arb_support
-from .arb import arb
+from .arb import arb, interval
 from .clearance_bound import clearance_lower
+from .float_intervals import Intervals
+from .float_model import FloatIntervalModel
 from .interval_model import Geometry, IntervalModel, PointValues, design_geometry
 from .result import CertifiedBounds
 from .singular_bounds import extreme_bounds, midpoint_and_radius
@@ -37,11 +39,34 @@ SINGULAR_COND = 1.0 / SINGULAR_RTOL
 #: A box that cannot exclude sigma_min = 0 and is narrower than this (relative to the
 #: workspace's widths) is not split further: a singular pose is there to this resolution.
 MIN_RELATIVE_WIDTH = 1e-9
+#: Interval models: numpy intervals (float_model.py, cond(M) only) or arb (interval_model.py).
+BACKENDS = ("auto", "float", "arb")
+
+
+def _ends(values) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) float arrays of Intervals or of a list of arb balls."""
+    if isinstance(values, Intervals):
+        return values.lo, values.hi
+    return np.array([float(v.lower()) for v in values]), np.array([float(v.upper()) for v in values])
+
+
+def _mids(values) -> np.ndarray:
+    """Float midpoints of Intervals or of a list of arb balls."""
+    if isinstance(values, Intervals):
+        return 0.5 * values.lo + 0.5 * values.hi
+    return np.array([float(v.mid()) for v in values])
+
+
+def _arb_vectors(vectors) -> list:
+    """Leg vectors as 6 x 3 arb balls from Intervals (3, 6) (or already so)."""
+    if not isinstance(vectors, Intervals):
+        return vectors
+    return [[interval(float(vectors.lo[r, i]), float(vectors.hi[r, i])) for r in range(3)] for i in range(6)]
 
 
 def _angle_upper(cosines) -> float:
-    """Upper bound (degrees) of the angles whose cosines lie in the balls `cosines`."""
-    least = max(-1.0, min(float(c.lower()) for c in cosines))
+    """Upper bound (degrees) of the angles whose cosines lie in the balls `cosines` (or Intervals)."""
+    least = max(-1.0, float(np.min(_ends(cosines)[0])))
     return float((arb(least).acos() * 180 / arb.pi()).upper()) if least < 1.0 else 0.0
 
 
@@ -60,13 +85,13 @@ def _found(point: PointValues, jacobian: str, clearance: bool, base, centre=None
     else:
         values[COND] = math.inf if sigma[-1] <= SINGULAR_RTOL * sigma[0] else sigma[0] / sigma[-1]
     values[SIGMA] = -sigma[-1]
-    legs = np.array([float(v.mid()) for v in point.legs])
+    legs = _mids(point.legs)
     values[LEG_LOW : LEG_LOW + 6] = -legs
     values[LEG_HIGH : LEG_HIGH + 6] = legs
-    values[BASE] = np.degrees(np.arccos(np.clip([float(c.mid()) for c in point.cos_base], -1, 1))).max()
-    values[PLATFORM] = np.degrees(np.arccos(np.clip([float(c.mid()) for c in point.cos_platform], -1, 1))).max()
+    values[BASE] = np.degrees(np.arccos(np.clip(_mids(point.cos_base), -1, 1))).max()
+    values[PLATFORM] = np.degrees(np.arccos(np.clip(_mids(point.cos_platform), -1, 1))).max()
     if clearance:
-        values[CLEARANCE] = -clearance_lower(base, point.vectors, np.zeros(6))
+        values[CLEARANCE] = -clearance_lower(base, _arb_vectors(point.vectors), np.zeros(6))
     return values, sigma
 
 
@@ -78,12 +103,13 @@ def _bounds(box, jacobian: str, clearance: bool, base, centre=None) -> np.ndarra
     if jacobian == "J":
         _, _, cond, _ = extreme_bounds(box.J, box.centre.J, box.dJ, box.deviations)
     bounds[COND] = cond
-    bounds[LEG_LOW : LEG_LOW + 6] = [-float(v.lower()) for v in box.legs]
-    bounds[LEG_HIGH : LEG_HIGH + 6] = [float(v.upper()) for v in box.legs]
+    leg_low, leg_high = _ends(box.legs)
+    bounds[LEG_LOW : LEG_LOW + 6] = -leg_low
+    bounds[LEG_HIGH : LEG_HIGH + 6] = leg_high
     bounds[BASE] = _angle_upper(box.cos_base)
     bounds[PLATFORM] = _angle_upper(box.cos_platform)
     if clearance:
-        bounds[CLEARANCE] = -clearance_lower(base, box.centre.vectors, box.displacement)
+        bounds[CLEARANCE] = -clearance_lower(base, _arb_vectors(box.centre.vectors), box.displacement)
     return bounds
 
 
@@ -114,6 +140,7 @@ def certify_box(
     progress: bool = False,
     split=None,
     max_seconds: float | None = None,
+    backend: str = "auto",
 ) -> CertifiedBounds:
     """Proven bounds over the box of offsets low <= p <= high (6,) (length, radians).
 
@@ -122,7 +149,9 @@ def certify_box(
     geometry.length); clearance: also bound the leg clearance (linear convergence, costly);
     progress: a tqdm bar on stderr for runs over a second; max_seconds: a time budget (None:
     none), which ends the run like the box budget. split: a function (box) -> children,
-    for tests only (None: bisection).
+    for tests only (None: bisection). backend: the interval model, 'float' (numpy intervals,
+    cond(M) only), 'arb' or 'auto' (float for cond(M), arb for cond(J)); the bounds are rigorous
+    either way and nearly equal (the float model rounds each operation outward by one ulp).
     """
     arb_support.require()
     if jacobian not in ("M", "J"):
@@ -131,11 +160,15 @@ def certify_box(
         raise ValueError("jacobian 'J' needs the characteristic length L (geometry.length)")
     if not gap > 0:
         raise ValueError(f"gap must be > 0, got {gap!r}")
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    if backend == "float" and jacobian == "J":
+        raise ValueError("the float interval model has no J: use backend 'arb' or 'auto' for jacobian 'J'")
     started = time.perf_counter()
     low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     widths = np.where(high > low, high - low, 1.0)
-    model = IntervalModel(geometry)
-    base = model._base
+    model = IntervalModel(geometry) if backend == "arb" or jacobian == "J" else FloatIntervalModel(geometry)
+    base = [[arb(float(v)) for v in row] for row in geometry.base]
 
     found = np.full(QUANTITIES, -np.inf)
     found_pose = np.zeros((QUANTITIES, 6))

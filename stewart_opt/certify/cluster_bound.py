@@ -30,7 +30,10 @@ def ball_arrays(matrix) -> tuple[np.ndarray, np.ndarray]:
     """arb_mat (r, c) -> float (mid, rad) with every entry's ball inside mid +- rad.
 
     The midpoint is rounded to a double (its error added to the radius); the radius, a 30-bit
-    magnitude, converts exactly and is inflated by two units of roundoff anyway."""
+    magnitude, converts exactly and is inflated by two units of roundoff anyway. A (mid, rad)
+    pair of float arrays (float_model.py's, already rigorous) is returned as it is."""
+    if isinstance(matrix, tuple):
+        return matrix
     entries = matrix.entries()
     mid = np.array([float(x.mid()) for x in entries])
     rad = np.array([float(x.rad()) for x in entries])

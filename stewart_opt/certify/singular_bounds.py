@@ -181,9 +181,28 @@ def _derivative_enclosures(M0, U, S, V, index, delta, margin, derivatives):
     return enclosures
 
 
-def _cluster_inputs(M0, svd, point, margin, centre_radius, radius, derivatives, deviations) -> ClusterBounds:
+def derivative_arrays(derivatives) -> tuple[np.ndarray, np.ndarray]:
+    """(mid, rad) float arrays (axes, n, n) of the derivative enclosures: a list of arb_mat, or
+    such a pair already (float_model.py)."""
+    if isinstance(derivatives, tuple):
+        return derivatives
     balls = [ball_arrays(derivative) for derivative in derivatives]
-    d_mid, d_rad = np.array([b[0] for b in balls]), np.array([b[1] for b in balls])
+    return np.array([b[0] for b in balls]), np.array([b[1] for b in balls])
+
+
+def _as_ball_matrices(derivatives) -> list:
+    """The derivative enclosures as arb_mat balls (the first-order forms' arb arithmetic)."""
+    if not isinstance(derivatives, tuple):
+        return derivatives
+    mid, rad = derivatives
+    return [
+        arb_mat([[arb(float(m), float(r)) for m, r in zip(mrow, rrow)] for mrow, rrow in zip(mk, rk)])
+        for mk, rk in zip(mid, rad)
+    ]
+
+
+def _cluster_inputs(M0, svd, point, margin, centre_radius, radius, derivatives, deviations) -> ClusterBounds:
+    d_mid, d_rad = derivative_arrays(derivatives)
     U, S, V = svd
     return ClusterBounds(M0, U, S, V, point[0], point[1], margin, centre_radius, radius, d_mid, d_rad, deviations)
 
@@ -203,11 +222,11 @@ def extreme_bounds(
 ) -> tuple[float, float, float, np.ndarray]:
     """(sigma_max upper, sigma_min lower, cond upper, S) over a box for a square matrix function.
 
-    box_matrix: ball matrix of M over the box; centre_matrix: ball of M at the centre c;
-    derivatives: balls of dM/dp_k over the box; deviations: balls of p_k - c_k. Weyl's bounds
-    always; the second-order cluster bounds (cluster_bound.py, also at doubled singular values)
-    where their cluster is separated over the box; where those do not hold and sigma_max,
-    sigma_min are simple, the first-order centred forms sigma(c) + sum_k [d sigma / dp_k](P)
+    box_matrix: ball matrix of M over the box; centre_matrix: ball of M at the centre c (each an
+    arb_mat or float (mid, rad) arrays); derivatives: balls of dM/dp_k over the box (arb_mat list
+    or (mid, rad) arrays (axes, n, n)); deviations: balls of p_k - c_k. Weyl's bounds always; the
+    second-order cluster bounds (cluster_bound.py, also at doubled singular values) where their
+    cluster is separated over the box; where those do not hold and sigma_max, sigma_min are simple, the first-order centred forms sigma(c) + sum_k [d sigma / dp_k](P)
     (p_k - c_k) and that of cond. The sharpest valid bound is kept. cond upper is inf when
     sigma_min cannot be bounded away from 0. S: numpy's singular values of the centre's midpoint.
     centre: (midpoint_and_radius(centre_matrix), numpy's SVD of that midpoint) if already computed.
@@ -240,6 +259,7 @@ def extreme_bounds(
     top = bottom = None
     # The first-order forms only where the second-order cluster bounds do not hold (they are sharper).
     if deviations and n > 1 and cluster_cond is None:
+        derivatives = _as_ball_matrices(derivatives)
         top = _derivative_enclosures(M0, U, S, V, 0, float(S[0]) - high[1], margin, derivatives)
         # Other eigenvalues of the Jordan-Wielandt matrix: sigma_j >= low[-2] and -sigma_j <= 0.
         bottom = _derivative_enclosures(

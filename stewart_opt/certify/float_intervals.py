@@ -1,0 +1,141 @@
+"""Outward-rounded interval arithmetic on numpy arrays of doubles (whole arrays of intervals per operation).
+
+IEEE 754 doubles round +, -, *, / and sqrt to nearest, so the exact result of each operation on
+the end points lies within half an ulp of the float one; stepping every computed lower end one
+float down and every upper end one float up (np.nextafter) therefore encloses the exact
+interval result. No other function (sin, cos) is evaluated here: those come from arb.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_DOWN, _UP = -np.inf, np.inf
+
+
+def _down(x):
+    return np.nextafter(x, _DOWN)
+
+
+def _up(x):
+    return np.nextafter(x, _UP)
+
+
+def _make(lo, hi):
+    """Intervals from two float arrays, unchecked (the operators' fast path)."""
+    out = object.__new__(Intervals)
+    out.lo, out.hi = lo, hi
+    return out
+
+
+class Intervals:
+    """An array of intervals [lo, hi] (two float arrays of one shape); operators broadcast like numpy.
+
+    Operands may be Intervals or exact float arrays/scalars (taken as degenerate intervals)."""
+
+    __slots__ = ("lo", "hi")
+
+    def __init__(self, lo, hi=None):
+        self.lo = np.asarray(lo, dtype=float)
+        self.hi = self.lo if hi is None else np.asarray(hi, dtype=float)
+
+    @property
+    def shape(self):
+        return np.broadcast_shapes(self.lo.shape, self.hi.shape)
+
+    def __getitem__(self, key):
+        return _make(self.lo[key], self.hi[key])
+
+    def __neg__(self):
+        return _make(-self.hi, -self.lo)
+
+    def __add__(self, other):
+        if isinstance(other, Intervals):
+            return _make(_down(self.lo + other.lo), _up(self.hi + other.hi))
+        return _make(_down(self.lo + other), _up(self.hi + other))
+
+    __radd__ = __add__
+
+    def __sub__(self, other):
+        if isinstance(other, Intervals):
+            return _make(_down(self.lo - other.hi), _up(self.hi - other.lo))
+        return _make(_down(self.lo - other), _up(self.hi - other))
+
+    def __rsub__(self, other):
+        return _make(_down(other - self.hi), _up(other - self.lo))
+
+    def __mul__(self, other):
+        if not isinstance(other, Intervals):
+            a, b = self.lo * other, self.hi * other
+            return _make(_down(np.minimum(a, b)), _up(np.maximum(a, b)))
+        a, b = self.lo * other.lo, self.lo * other.hi
+        c, d = self.hi * other.lo, self.hi * other.hi
+        lo = np.minimum(np.minimum(a, b), np.minimum(c, d))
+        hi = np.maximum(np.maximum(a, b), np.maximum(c, d))
+        return _make(_down(lo), _up(hi))
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, other):
+        """Division by intervals of one strict sign (leg lengths), checked."""
+        if not isinstance(other, Intervals):
+            other = Intervals(other)
+        if not np.all(other.lo > 0):
+            raise ZeroDivisionError("interval divisor must be positive")
+        a, b = self.lo / other.lo, self.lo / other.hi
+        c, d = self.hi / other.lo, self.hi / other.hi
+        lo = np.minimum(np.minimum(a, b), np.minimum(c, d))
+        hi = np.maximum(np.maximum(a, b), np.maximum(c, d))
+        return _make(_down(lo), _up(hi))
+
+    def square(self):
+        """x^2 (not x * x: the dependency-free range, [0, ...] where the interval holds 0)."""
+        a, b = self.lo * self.lo, self.hi * self.hi
+        lo = np.where((self.lo <= 0) & (self.hi >= 0), 0.0, _down(np.minimum(a, b)))
+        return _make(np.maximum(lo, 0.0), _up(np.maximum(a, b)))
+
+    def sqrt(self):
+        """sqrt of non-negative intervals (IEEE sqrt is correctly rounded)."""
+        return _make(np.maximum(_down(np.sqrt(np.maximum(self.lo, 0.0))), 0.0), _up(np.sqrt(self.hi)))
+
+    def intersect(self, other: Intervals) -> Intervals:
+        """The meet of two enclosures of the same values (never empty when both are valid)."""
+        return _make(np.maximum(self.lo, other.lo), np.minimum(self.hi, other.hi))
+
+    def magnitude(self) -> np.ndarray:
+        """max |x| over each interval (exact)."""
+        return np.maximum(np.abs(self.lo), np.abs(self.hi))
+
+    def sum(self, axis) -> Intervals:
+        """Sum along an axis, one outward-rounded addition at a time."""
+        ndim = self.lo.ndim
+        axis %= ndim
+        order = (axis, *(a for a in range(ndim) if a != axis))
+        lo, hi = self.lo.transpose(order), self.hi.transpose(order)
+        total_lo, total_hi = lo[0], hi[0]
+        for a, b in zip(lo[1:], hi[1:]):
+            total_lo, total_hi = _down(total_lo + a), _up(total_hi + b)
+        return _make(total_lo, total_hi)
+
+    def mid_rad(self) -> tuple[np.ndarray, np.ndarray]:
+        """(mid, rad) float arrays with [lo, hi] inside [mid - rad, mid + rad] exactly."""
+        lo, hi = np.broadcast_arrays(self.lo, self.hi)
+        mid = 0.5 * lo + 0.5 * hi  # no overflow; rounding is covered by the radius below
+        rad = _up(np.maximum(_up(hi - mid), _up(mid - lo)))
+        return mid, rad
+
+
+def stack(parts, axis=0) -> Intervals:
+    """np.stack of Intervals (or exact float arrays)."""
+    parts = [p if isinstance(p, Intervals) else Intervals(p) for p in parts]
+    los = np.broadcast_arrays(*[p.lo for p in parts])
+    his = np.broadcast_arrays(*[p.hi for p in parts])
+    return _make(np.stack(los, axis=axis), np.stack(his, axis=axis))
+
+
+def matmul(a: Intervals, b) -> Intervals:
+    """Interval (.., n, m) times interval or exact float (.., m, p): outward-rounded products and sums."""
+    terms = _make(a.lo[..., :, :, None], a.hi[..., :, :, None]) * (
+        _make(b.lo[..., None, :, :], b.hi[..., None, :, :]) if isinstance(b, Intervals) else b[..., None, :, :]
+    )
+    return terms.sum(axis=-2)
