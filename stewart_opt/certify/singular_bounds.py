@@ -226,9 +226,10 @@ def extreme_bounds(
     arb_mat or float (mid, rad) arrays); derivatives: balls of dM/dp_k over the box (arb_mat list
     or (mid, rad) arrays (axes, n, n)); deviations: balls of p_k - c_k. Weyl's bounds always; the
     second-order cluster bounds (cluster_bound.py, also at doubled singular values) where their
-    cluster is separated over the box; where those do not hold and sigma_max, sigma_min are simple, the first-order centred forms sigma(c) + sum_k [d sigma / dp_k](P)
-    (p_k - c_k) and that of cond. The sharpest valid bound is kept. cond upper is inf when
-    sigma_min cannot be bounded away from 0. S: numpy's singular values of the centre's midpoint.
+    cluster is separated over the box; where those do not hold and sigma_max, sigma_min are
+    simple, the first-order centred forms sigma(c) + sum_k [d sigma / dp_k](P) (p_k - c_k) and
+    that of cond. The sharpest valid bound is kept. cond upper is inf when sigma_min cannot be
+    bounded away from 0. S: numpy's singular values of the centre's midpoint.
     centre: (midpoint_and_radius(centre_matrix), numpy's SVD of that midpoint) if already computed.
     """
     if centre is None:
