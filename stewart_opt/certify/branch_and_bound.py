@@ -39,6 +39,8 @@ SINGULAR_COND = 1.0 / SINGULAR_RTOL
 #: A box that cannot exclude sigma_min = 0 and is narrower than this (relative to the
 #: workspace's widths) is not split further: a singular pose is there to this resolution.
 MIN_RELATIVE_WIDTH = 1e-9
+#: Boxes split per round of the branch and bound (their children evaluated in one call).
+BATCH = 8
 #: Interval models: numpy intervals (float_model.py, cond(M) only) or arb (interval_model.py).
 BACKENDS = ("auto", "float", "arb")
 
@@ -202,15 +204,22 @@ def certify_box(
     kept: list[np.ndarray] = []
     boxes = 0
 
-    def evaluate(lo, hi) -> _Box:
+    def evaluate(children) -> list[_Box]:
+        """The _Box of each (low, high) child; the float model takes them in one call."""
         nonlocal boxes
-        boxes += 1
-        values = model.over(lo, hi)
-        mid_radius = midpoint_and_radius(values.centre.M)
-        centre = (mid_radius, np.linalg.svd(mid_radius[0]))  # shared by the value found and the bounds
-        record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
-        bounds = _bounds(values, jacobian, clearance, base, centre)
-        return _Box(lo, hi, bounds, values.split_weight, values.centre_offset)
+        boxes += len(children)
+        if isinstance(model, FloatIntervalModel):
+            all_values = model.over_many(np.array([c[0] for c in children]), np.array([c[1] for c in children]))
+        else:
+            all_values = [model.over(lo, hi) for lo, hi in children]
+        out = []
+        for (lo, hi), values in zip(children, all_values):
+            mid_radius = midpoint_and_radius(values.centre.M)
+            centre = (mid_radius, np.linalg.svd(mid_radius[0]))  # shared by the value found and the bounds
+            record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
+            bounds = _bounds(values, jacobian, clearance, base, centre)
+            out.append(_Box(lo, hi, bounds, values.split_weight, values.centre_offset))
+        return out
 
     def excess(box: _Box) -> float:
         with np.errstate(invalid="ignore"):
@@ -234,36 +243,48 @@ def certify_box(
         disable=not progress,
         leave=False,
     )
-    push(evaluate(low, high))
+    push(evaluate([(low, high)])[0])
     bar.update(1)
     status, singular_pose = "certified", None
     while heap:
         if math.isinf(found[COND]):
             status, singular_pose = "singular", found_pose[COND]
             break
-        _, _, box = heapq.heappop(heap)
-        current = excess(box)
-        if current <= gap:
-            kept.append(box.bounds)
-            continue
-        if heap and -heap[0][0] > current:
-            push(box)  # its priority went stale as better values were found
-            continue
-        out_of_time = max_seconds is not None and time.perf_counter() - started > max_seconds
-        if boxes >= max_boxes or out_of_time:
-            heapq.heappush(heap, (-current, next(counter), box))
-            status = "budget"
+        # Up to BATCH boxes are split per round and their children evaluated together (the float
+        # model's per-call cost is shared); every popped box is split or pushed back, never lost.
+        batch, stop = [], None
+        while heap and len(batch) < BATCH:
+            _, _, box = heapq.heappop(heap)
+            current = excess(box)
+            if current <= gap:
+                kept.append(box.bounds)
+                continue
+            if heap and -heap[0][0] > current:
+                push(box)  # its priority went stale as better values were found
+                continue
+            out_of_time = max_seconds is not None and time.perf_counter() - started > max_seconds
+            if boxes + 2 * len(batch) >= max_boxes or out_of_time:
+                heapq.heappush(heap, (-current, next(counter), box))
+                stop = ("budget", None)
+                break
+            active = np.flatnonzero(box.high > box.low)
+            too_small = np.all((box.high - box.low)[active] <= MIN_RELATIVE_WIDTH * widths[active])
+            if active.size == 0 or too_small:
+                heapq.heappush(heap, (-current, next(counter), box))
+                singular = math.isinf(box.bounds[COND])
+                stop = ("singular", box.centre) if singular else ("budget", None)
+                break
+            batch.append(box)
+        if stop is not None:
+            for box in batch:
+                push(box)
+            status, singular_pose = stop
             break
-        active = np.flatnonzero(box.high > box.low)
-        too_small = np.all((box.high - box.low)[active] <= MIN_RELATIVE_WIDTH * widths[active])
-        if active.size == 0 or too_small:
-            heapq.heappush(heap, (-current, next(counter), box))
-            status = "singular" if math.isinf(box.bounds[COND]) else "budget"
-            singular_pose = box.centre if status == "singular" else None
-            break
-        children = (split or bisect_box)(box, widths)
-        for lo, hi in children:
-            push(evaluate(lo, hi))
+        if not batch:
+            continue
+        children = [child for box in batch for child in (split or bisect_box)(box, widths)]
+        for child in evaluate(children):
+            push(child)
         bar.update(len(children))
     bar.close()
     if status != "singular":

@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 _DOWN, _UP = -np.inf, np.inf
+#: Unit roundoff of doubles.
+_UNIT = np.finfo(float).eps / 2
 
 
 def _down(x):
@@ -107,15 +109,18 @@ class Intervals:
         return np.maximum(np.abs(self.lo), np.abs(self.hi))
 
     def sum(self, axis) -> Intervals:
-        """Sum along an axis, one outward-rounded addition at a time."""
-        ndim = self.lo.ndim
-        axis %= ndim
-        order = (axis, *(a for a in range(ndim) if a != axis))
-        lo, hi = self.lo.transpose(order), self.hi.transpose(order)
-        total_lo, total_hi = lo[0], hi[0]
-        for a, b in zip(lo[1:], hi[1:]):
-            total_lo, total_hi = _down(total_lo + a), _up(total_hi + b)
-        return _make(total_lo, total_hi)
+        """Sum along an axis: numpy's float sum of each end, moved outward by a bound of its rounding.
+
+        Any order of summing m terms errs by at most gamma_(m-1) sum |x_i| (Higham, Thm 4.3);
+        2 (m + 1) u times the float sum of |x_i| exceeds that, its own rounding included."""
+        count = self.lo.shape[axis]
+        if count == 1:
+            return _make(np.take(self.lo, 0, axis), np.take(self.hi, 0, axis))
+        factor = 2 * (count + 1) * _UNIT
+        lo_sum, hi_sum = self.lo.sum(axis=axis), self.hi.sum(axis=axis)
+        lo_err = np.abs(self.lo).sum(axis=axis) * factor
+        hi_err = np.abs(self.hi).sum(axis=axis) * factor
+        return _make(_down(lo_sum - lo_err), _up(hi_sum + hi_err))
 
     def mid_rad(self) -> tuple[np.ndarray, np.ndarray]:
         """(mid, rad) float arrays with [lo, hi] inside [mid - rad, mid + rad] exactly."""

@@ -18,9 +18,6 @@ from .arb import arb, interval
 from .float_intervals import Intervals, matmul
 from .interval_model import Geometry, IntervalModel
 
-#: Rigid rows of M: the edges (a, b) = (1, 2), (2, 3), (3, 1) of the three points.
-_EDGES = ((0, 1), (1, 2), (2, 0))
-
 
 def _from_ball(ball) -> tuple[float, float]:
     """Float ends (one float outward) of an arb ball."""
@@ -28,10 +25,9 @@ def _from_ball(ball) -> tuple[float, float]:
 
 
 def _angle_terms(balls):
-    """cos and sin Intervals (3,) of the roll, pitch, yaw balls (arb), from arb's outward-rounded functions."""
-    ends = [_from_ball(f(b)) for b in balls for f in (arb.cos, arb.sin)]
-    lo, hi = np.array(ends).T
-    return Intervals(lo[0::2], hi[0::2]), Intervals(lo[1::2], hi[1::2])
+    """cos and sin Intervals (B, 3) of rows of roll, pitch, yaw balls (B x 3 arb), by arb (outward rounded)."""
+    ends = np.array([[_from_ball(f(b)) for b in row for f in (arb.cos, arb.sin)] for row in balls])  # (B, 6, 2)
+    return Intervals(ends[:, 0::2, 0], ends[:, 0::2, 1]), Intervals(ends[:, 1::2, 0], ends[:, 1::2, 1])
 
 
 #: R = Rz(yaw) Ry(pitch) Rx(roll) and its partials along roll, pitch, yaw, entry by entry (row-major),
@@ -79,14 +75,16 @@ _INDEX, _SIGN = _monomial_tables()
 
 
 def _rotations(cos: Intervals, sin: Intervals):
-    """R (3, 3) and dR/d(roll, pitch, yaw) (3, 3, 3) as Intervals from the angles' cos, sin (3,)."""
-    lo = np.array([cos.lo[0], sin.lo[0], cos.lo[1], sin.lo[1], cos.lo[2], sin.lo[2], 1.0])
-    hi = np.array([cos.hi[0], sin.hi[0], cos.hi[1], sin.hi[1], cos.hi[2], sin.hi[2], 1.0])
-    factors = Intervals(lo[_INDEX], hi[_INDEX])  # (36, 2, 3)
-    monomials = (factors[:, :, 0] * factors[:, :, 1]) * factors[:, :, 2] * _SIGN
-    entries = monomials[:, 0] + monomials[:, 1]
-    R = Intervals(entries.lo[:9].reshape(3, 3), entries.hi[:9].reshape(3, 3))
-    return R, Intervals(entries.lo[9:].reshape(3, 3, 3), entries.hi[9:].reshape(3, 3, 3))
+    """R (B, 3, 3) and dR/d(roll, pitch, yaw) (B, 3, 3, 3) as Intervals from the angles' cos, sin (B, 3)."""
+    count = cos.lo.shape[0]
+    one = np.ones((count, 1))
+    lo = np.hstack([np.stack([cos.lo, sin.lo], axis=2).reshape(count, 6), one])  # [cr, sr, cp, sp, cy, sy, 1]
+    hi = np.hstack([np.stack([cos.hi, sin.hi], axis=2).reshape(count, 6), one])
+    factors = Intervals(lo[:, _INDEX], hi[:, _INDEX])  # (B, 36, 2, 3)
+    monomials = (factors[..., 0] * factors[..., 1]) * factors[..., 2] * _SIGN
+    entries = monomials[..., 0] + monomials[..., 1]  # (B, 36)
+    R = Intervals(entries.lo[:, :9].reshape(count, 3, 3), entries.hi[:, :9].reshape(count, 3, 3))
+    return R, Intervals(entries.lo[:, 9:].reshape(count, 3, 3, 3), entries.hi[:, 9:].reshape(count, 3, 3, 3))
 
 
 @dataclass
@@ -120,7 +118,10 @@ class BoxArrays:
 
 
 class FloatIntervalModel:
-    """M, legs and joint-angle cosines of one geometry at poses and over boxes of offsets (6,), in numpy intervals."""
+    """M, legs and joint-angle cosines of one geometry at poses and over boxes of offsets (6,), in numpy intervals.
+
+    Internally every array has a leading axis over several boxes (B): one call of `over_many`
+    costs about as much as one box, numpy's per-call overhead dominating at these sizes."""
 
     def __init__(self, geometry: Geometry):
         arb_support.require()
@@ -134,15 +135,14 @@ class FloatIntervalModel:
         self._platform = np.array(geometry.platform[:, :2], dtype=float).T  # (2, 6): z = 0
         self._zp = float(geometry.zp)
 
-    def _pose_terms(self, balls, position: Intervals, trig=None):
-        """Legs, units, R and its derivatives for the angle balls (3 arb) and position Intervals (3,);
-        trig: their (cos, sin) Intervals if already taken."""
-        cos, sin = _angle_terms(balls) if trig is None else trig
+    def _pose_terms(self, cos: Intervals, sin: Intervals, position: Intervals):
+        """R (B, 3, 3), dR (B, 3, 3, 3), leg vectors (B, 3, 6), legs (B, 6), units (B, 3, 6) for the
+        angles' cos, sin (B, 3) and positions (B, 3)."""
         R, dR = _rotations(cos, sin)
-        joints = matmul(R[:, :2], self._platform)  # (3, 6)
-        vectors = Intervals(position.lo[:, None], position.hi[:, None]) + joints - self._base.T  # (3, 6)
-        legs = vectors.square().sum(axis=0).sqrt()
-        units = vectors / legs
+        joints = matmul(R[..., :2], self._platform)  # (B, 3, 6)
+        vectors = position[:, :, None] + joints - self._base.T
+        legs = vectors.square().sum(axis=1).sqrt()
+        units = vectors / legs[:, None, :]
         return R, dR, vectors, legs, units
 
     def _assemble(self, units: Intervals, R_edges: Intervals) -> Intervals:
@@ -164,132 +164,164 @@ class FloatIntervalModel:
         """R (.., 3, 3) times the unit edges (z = 0): (.., 3, 3) [xyz, edge]."""
         return matmul(R[..., :2], Intervals(self._edges.lo.T, self._edges.hi.T))
 
-    def _point(self, offset):
-        """(PointArrays, R, dR, units) at one offset (6,)."""
-        offset = np.asarray(offset, dtype=float)
-        position = Intervals(offset[:3]) + np.array([0.0, 0.0, self._zp])
-        angles = [arb(float(v)) for v in offset[3:]]
-        R, dR, vectors, legs, units = self._pose_terms(angles, position)
+    def _points(self, offsets: np.ndarray):
+        """(PointArrays (B,), dR (B, 3, 3, 3), units (B, 3, 6)) at offsets (B, 6)."""
+        position = Intervals(offsets[:, :3]) + np.array([0.0, 0.0, self._zp])
+        cos, sin = _angle_terms([[arb(float(v)) for v in row[3:]] for row in offsets])
+        R, dR, vectors, legs, units = self._pose_terms(cos, sin, position)
         M = self._assemble(units, self._rotated_edges(R))
-        normal = R[:, 2]
-        cos_platform = (units * Intervals(normal.lo[:, None], normal.hi[:, None])).sum(axis=0)
-        return PointArrays(M.mid_rad(), legs, vectors, units[2], cos_platform), R, dR, units
+        cos_platform = (units * R[:, :, 2][:, :, None]).sum(axis=1)
+        return PointValuesBatch(M, legs, vectors, units[:, 2], cos_platform), dR, units
 
     def at(self, offset) -> PointArrays:
         """Enclosures at one offset (6,) (length, radians)."""
-        return self._point(offset)[0]
+        return self._points(np.asarray(offset, dtype=float)[None])[0].point(0)
 
     def _moves(self, dR: Intervals, active):
-        """dv_i/dp_k (A, 3, 6) and dR/dp_k (A, 3, 3) for the active axes: translations move p only
-        (dR = 0), rotations move R b_i."""
-        A = len(active)
-        rotated = matmul(dR[:, :, :2], self._platform)  # (3 angles, 3, 6)
-        moves_lo, moves_hi = np.zeros((A, 3, 6)), np.zeros((A, 3, 6))
-        rot_lo, rot_hi = np.zeros((A, 3, 3)), np.zeros((A, 3, 3))
+        """dv_i/dp_k (B, A, 3, 6) and dR/dp_k (B, A, 3, 3) for the active axes: translations move p
+        only (dR = 0), rotations move R b_i."""
+        count, A = dR.lo.shape[0], len(active)
+        rotated = matmul(dR[..., :2], self._platform)  # (B, 3 angles, 3, 6)
+        moves_lo, moves_hi = np.zeros((count, A, 3, 6)), np.zeros((count, A, 3, 6))
+        rot_lo, rot_hi = np.zeros((count, A, 3, 3)), np.zeros((count, A, 3, 3))
         for a, k in enumerate(active):
             if k < 3:
-                moves_lo[a, k], moves_hi[a, k] = 1.0, 1.0
+                moves_lo[:, a, k], moves_hi[:, a, k] = 1.0, 1.0
             else:
-                moves_lo[a], moves_hi[a] = rotated.lo[k - 3], rotated.hi[k - 3]
-                rot_lo[a], rot_hi[a] = dR.lo[k - 3], dR.hi[k - 3]
+                moves_lo[:, a], moves_hi[:, a] = rotated.lo[:, k - 3], rotated.hi[:, k - 3]
+                rot_lo[:, a], rot_hi[:, a] = dR.lo[:, k - 3], dR.hi[:, k - 3]
         return Intervals(moves_lo, moves_hi), Intervals(rot_lo, rot_hi)
 
     def _second_moves(self, cos: Intervals, sin: Intervals, active):
-        """d2v_i/dp_k dp_j (A, A, 3, 6) and d2R/dp_k dp_j (A, A, 3, 3) over the angles' cos, sin (3,)."""
-        A = len(active)
-        d2R = _second_rotations(cos, sin)  # (3, 3, 3, 3): [angle, angle, r, c]
-        moved = matmul(d2R[..., :2], self._platform)  # (3, 3, 3, 6)
-        moves = np.zeros((2, A, A, 3, 6))
-        rot = np.zeros((2, A, A, 3, 3))
-        for a, k in enumerate(active):
-            for b, j in enumerate(active):
-                if k >= 3 and j >= 3:
-                    moves[0, a, b], moves[1, a, b] = moved.lo[k - 3, j - 3], moved.hi[k - 3, j - 3]
-                    rot[0, a, b], rot[1, a, b] = d2R.lo[k - 3, j - 3], d2R.hi[k - 3, j - 3]
+        """d2v_i/dp_k dp_j (B, A, A, 3, 6) and d2R/dp_k dp_j (B, A, A, 3, 3) over the angles' cos,
+        sin (B, 3) (zero unless both axes are angles)."""
+        count, A = cos.lo.shape[0], len(active)
+        d2R = _second_rotations(cos, sin)  # (B, 3, 3, 3, 3): [box, angle, angle, r, c]
+        moved = matmul(d2R[..., :2], self._platform)  # (B, 3, 3, 3, 6)
+        where = np.array([a for a, k in enumerate(active) if k >= 3], dtype=int)
+        angles = np.array([active[a] - 3 for a in where], dtype=int)
+        moves = np.zeros((2, count, A, A, 3, 6))
+        rot = np.zeros((2, count, A, A, 3, 3))
+        target, source = (slice(None), where[:, None], where[None, :]), (slice(None), angles[:, None], angles[None, :])
+        moves[0][target], moves[1][target] = moved.lo[source], moved.hi[source]
+        rot[0][target], rot[1][target] = d2R.lo[source], d2R.hi[source]
         return Intervals(moves[0], moves[1]), Intervals(rot[0], rot[1])
 
     def over(self, low, high, centred_derivatives: bool = True) -> BoxArrays:
-        """Enclosures over the box of offsets low <= p <= high (6,) (length, radians).
+        """Enclosures over the box of offsets low <= p <= high (6,) (length, radians); see over_many."""
+        low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
+        return self.over_many(low[None], high[None], centred_derivatives)[0]
+
+    def over_many(self, lows, highs, centred_derivatives: bool = True) -> list[BoxArrays]:
+        """Enclosures over boxes of offsets lows <= p <= highs (B, 6), all with the same active axes.
 
         centred_derivatives: also enclose dM/dp_k by its centred form dM_k(c) + sum_j
         [d2M/dp_k dp_j](P) (P_j - c_j) and keep the meet with the natural one (tighter, dearer)."""
-        low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
-        balls = [interval(lo, hi) for lo, hi in zip(low, high)]
-        active = [k for k in range(6) if high[k] > low[k]]
-        centre_offset = low.copy()
-        for k in active:
-            centre_offset[k] = float(balls[k].mid())
-        deviations = [balls[k] - centre_offset[k] for k in active]
-        centre, _, centre_dR, centre_units = self._point(centre_offset)
-        position = Intervals(low[:3], high[:3]) + np.array([0.0, 0.0, self._zp])
-        cos, sin = _angle_terms(balls[3:])
-        R, dR, vectors, legs, units = self._pose_terms(balls[3:], position, (cos, sin))
+        lows, highs = np.atleast_2d(np.asarray(lows, dtype=float)), np.atleast_2d(np.asarray(highs, dtype=float))
+        count = len(lows)
+        balls = [[interval(lo, hi) for lo, hi in zip(low, high)] for low, high in zip(lows, highs)]
+        active = [k for k in range(6) if highs[0, k] > lows[0, k]]
+        if any([k for k in range(6) if high[k] > low[k]] != active for low, high in zip(lows, highs)):
+            raise ValueError("over_many needs boxes with the same active axes")
+        centres = lows.copy()
+        for b in range(count):
+            for k in active:
+                centres[b, k] = float(balls[b][k].mid())
+        deviations = [[balls[b][k] - centres[b, k] for k in active] for b in range(count)]
+        centre, centre_dR, centre_units = self._points(centres)
+        position = Intervals(lows[:, :3], highs[:, :3]) + np.array([0.0, 0.0, self._zp])
+        cos, sin = _angle_terms([row[3:] for row in balls])
+        R, dR, vectors, legs, units = self._pose_terms(cos, sin, position)
         if not active:
-            return BoxArrays(
-                centre, centre_offset, centre.M, legs, units[2], centre.cos_platform, np.zeros(6), np.zeros(6),
-                [], (np.zeros((0, 9, 9)), np.zeros((0, 9, 9))),
-            )  # fmt: skip
-        steps = Intervals(*np.array([_from_ball(d) for d in deviations]).T)  # (A,)
-        normal = R[:, 2]
+            return [
+                BoxArrays(centre.point(b), centres[b], centre.M[b].mid_rad(), legs[b], units[b, 2],
+                          centre.cos_platform[b], np.zeros(6), np.zeros(6), [], (np.zeros((0, 9, 9)),) * 2)
+                for b in range(count)
+            ]  # fmt: skip
+        ends = np.array([[_from_ball(d) for d in row] for row in deviations])  # (B, A, 2)
+        steps = Intervals(ends[..., 0], ends[..., 1])  # (B, A)
         moves, d_rotations = self._moves(dR, active)
-        d_normal = d_rotations[:, :, 2:3]  # (A, 3, 1)
+        normal = R[:, :, 2][:, :, None]  # (B, 3, 1)
+        d_normal = d_rotations[..., 2:3]  # (B, A, 3, 1)
 
         def unit_derivatives(n: Intervals, length: Intervals, moves: Intervals):
-            along = (n * moves).sum(axis=1)  # (A, 6)
-            return along, (moves - n * along[:, None, :]) / length
+            """n . dv_k (B, A, 6) and dn/dp_k = (dv_k - n (n . dv_k)) / |v| (B, A, 3, 6)."""
+            along = (n[:, None] * moves).sum(axis=2)
+            return along, (moves - n[:, None] * along[:, :, None, :]) / length[:, None, None, :]
 
-        along, d_units = unit_derivatives(units, legs, moves)  # (A, 6), (A, 3, 6)
-        step = steps[:, None, None]
-        shift_units = (d_units * step).sum(axis=0)  # (3, 6)
-        shift_legs = (along * steps[:, None]).sum(axis=0)
-        shift_vectors = (moves * step).sum(axis=0)
-        n3 = normal[:, None]
-        d_cos_platform = (d_units * n3).sum(axis=1) + (units * d_normal).sum(axis=1)  # (A, 6)
-        shift_platform = (d_cos_platform * steps[:, None]).sum(axis=0)
-        split_weight = np.zeros(6)
-        split_weight[active] = d_units.magnitude().sum(axis=(1, 2)) * steps.magnitude()
+        along, d_units = unit_derivatives(units, legs, moves)
+        step = steps[:, :, None, None]
+        shift_units = (d_units * step).sum(axis=1)  # (B, 3, 6)
+        shift_legs = (along * steps[:, :, None]).sum(axis=1)  # (B, 6)
+        shift_vectors = (moves * step).sum(axis=1)
+        d_cos_platform = (d_units * normal[:, None]).sum(axis=2) + (units[:, None] * d_normal).sum(axis=2)
+        shift_platform = (d_cos_platform * steps[:, :, None]).sum(axis=1)
+        split_weight = np.zeros((count, 6))
+        split_weight[:, active] = d_units.magnitude().sum(axis=(2, 3)) * steps.magnitude()
 
         units_box = units.intersect(centre_units + shift_units)
         M_box = self._assemble(units_box, self._rotated_edges(R))
         # Centred form of M: M(c) + rows k_ij (sum_k dn_i/dp_k step_k), rigid rows (sum_k dR_k step_k) e_ab.
-        shift = self._assemble(shift_units, self._rotated_edges((d_rotations * step).sum(axis=0)))
-        centre_mid, centre_rad = centre.M
-        centre_M = Intervals(_down(centre_mid - centre_rad), _up(centre_mid + centre_rad))
-        M = M_box.intersect(centre_M + shift)
+        shift = self._assemble(shift_units, self._rotated_edges((d_rotations * step).sum(axis=1)))
+        M = M_box.intersect(centre.M + shift)
         leg_box = legs.intersect(centre.legs + shift_legs)
         along, tight = unit_derivatives(units_box, leg_box, moves)
         d_units = d_units.intersect(tight)
-        cos_base = units_box[2]
-        cos_platform = (units_box * n3).sum(axis=0).intersect(centre.cos_platform + shift_platform)
+        cos_base = units_box[:, 2]
+        cos_platform = (units_box * normal).sum(axis=1).intersect(centre.cos_platform + shift_platform)
         parts = (vectors - centre.vectors).intersect(shift_vectors)
-        displacement = _up(np.sqrt(_up(_up(parts.magnitude() ** 2).sum(axis=0) * (1 + 4 * np.finfo(float).eps))))
-        d_edges = self._rotated_edges(d_rotations)
-        dM = self._assemble(d_units, d_edges)  # (A, 9, 9)
+        squares = _up(parts.magnitude() ** 2).sum(axis=1) * (1 + 4 * np.finfo(float).eps)
+        displacement = _up(np.sqrt(_up(squares)))  # (B, 6)
+        dM = self._assemble(d_units, self._rotated_edges(d_rotations))  # (B, A, 9, 9)
         if centred_derivatives:
             second, second_rotations = self._second_moves(cos, sin, active)
             # d2n_i/dp_k dp_j = (v_kj - n (n . v_kj) - dn_j a_k - dn_k a_j - n (dn_j . v_k)) / |v|, a_k = n . v_k,
             # v_k = dv_i/dp_k, v_kj its derivative (the derivative of dn_k = (v_k - n a_k) / |v|).
-            n = units_box
-            term = second - n * (n * second).sum(axis=2)[:, :, None, :]
-            term = term - d_units[None] * along[:, None, None, :] - d_units[:, None] * along[None, :, None, :]
-            term = term - n * (d_units[None] * moves[:, None]).sum(axis=2)[:, :, None, :]
-            hessian = self._assemble(term / leg_box, self._rotated_edges(second_rotations))  # (A, A, 9, 9)
+            n = units_box[:, None, None]  # (B, 1, 1, 3, 6)
+            term = second - n * (n * second).sum(axis=3)[:, :, :, None, :]
+            term = (
+                term - d_units[:, None] * along[:, :, None, None, :] - d_units[:, :, None] * along[:, None, :, None, :]
+            )
+            term = term - n * (d_units[:, None] * moves[:, :, None]).sum(axis=3)[:, :, :, None, :]
+            hessian = self._assemble(term / leg_box[:, None, None, None, :], self._rotated_edges(second_rotations))
             centre_moves, centre_rotations = self._moves(centre_dR, active)
             _, centre_d_units = unit_derivatives(centre_units, centre.legs, centre_moves)
             centre_dM = self._assemble(centre_d_units, self._rotated_edges(centre_rotations))
-            dM = dM.intersect(centre_dM + (hessian * steps[None, :, None, None]).sum(axis=1))
-        return BoxArrays(
-            centre,
-            centre_offset,
-            M.mid_rad(),
-            leg_box,
-            cos_base,
-            cos_platform,
-            displacement,
-            split_weight,
-            deviations,
-            dM.mid_rad(),
-        )
+            dM = dM.intersect(centre_dM + (hessian * steps[:, None, :, None, None]).sum(axis=2))
+        M_mid, M_rad = M.mid_rad()
+        dM_mid, dM_rad = dM.mid_rad()
+        return [
+            BoxArrays(
+                centre.point(b),
+                centres[b],
+                (M_mid[b], M_rad[b]),
+                leg_box[b],
+                cos_base[b],
+                cos_platform[b],
+                displacement[b],
+                split_weight[b],
+                deviations[b],
+                (dM_mid[b], dM_rad[b]),
+            )
+            for b in range(count)
+        ]
+
+
+@dataclass
+class PointValuesBatch:
+    """Enclosures at B poses as Intervals: M (B, 9, 9), legs (B, 6), vectors (B, 3, 6), cos_base,
+    cos_platform (B, 6)."""
+
+    M: Intervals
+    legs: Intervals
+    vectors: Intervals
+    cos_base: Intervals
+    cos_platform: Intervals
+
+    def point(self, b: int) -> PointArrays:
+        """The b-th pose's PointArrays (M as (mid, rad) arrays)."""
+        mid, rad = self.M[b].mid_rad()
+        return PointArrays((mid, rad), self.legs[b], self.vectors[b], self.cos_base[b], self.cos_platform[b])
 
 
 #: The factors Rx, Ry, Rz and their first and second derivatives, entry by entry (row-major):
@@ -307,33 +339,43 @@ _FACTOR_TERMS = (
 )  # fmt: skip
 
 
-def _factor(cos: Intervals, sin: Intervals, angle: int, order: int) -> Intervals:
-    """The order-th derivative (0, 1, 2) of Rx, Ry or Rz (angle 0, 1, 2) as Intervals (3, 3)."""
-    values = {"c": cos[angle], "s": sin[angle]}
-    lo, hi = np.zeros(9), np.zeros(9)
-    for e, text in enumerate(_FACTOR_TERMS[angle][order]):
-        if text == "1":
-            lo[e] = hi[e] = 1.0
-        elif text != "0":
-            v = values[text[-1]]
-            lo[e], hi[e] = (-v.hi, -v.lo) if text[0] == "-" else (v.lo, v.hi)
-    return Intervals(lo.reshape(3, 3), hi.reshape(3, 3))
+def _factor_tables():
+    """(index (3 angles, 3 orders, 9) into [cos, sin, 1, 0], sign (same shape)) of _FACTOR_TERMS."""
+    index = np.zeros((3, 3, 9), dtype=int)
+    sign = np.ones((3, 3, 9))
+    for angle, orders in enumerate(_FACTOR_TERMS):
+        for order, entries in enumerate(orders):
+            for e, text in enumerate(entries):
+                index[angle, order, e] = {"c": 0, "s": 1, "1": 2, "0": 3}[text[-1]]
+                sign[angle, order, e] = -1.0 if text[0] == "-" else 1.0
+    return index, sign
+
+
+_FACTOR_INDEX, _FACTOR_SIGN = _factor_tables()
+#: For each pair (a, b) of angles (row-major), how often each angle is differentiated: (9, 3).
+_PAIR_ORDERS = np.array([[(a == angle) + (b == angle) for angle in range(3)] for a in range(3) for b in range(3)])
 
 
 def _second_rotations(cos: Intervals, sin: Intervals) -> Intervals:
-    """d2R / d angle_a d angle_b (3, 3, 3, 3) of R = Rz Ry Rx: Rz^(nz) Ry^(ny) Rx^(nx), n the derivative counts."""
-    factors = [[_factor(cos, sin, angle, order) for order in range(3)] for angle in range(3)]
-    pairs = [(a, b) for a in range(3) for b in range(3)]
-    count = [[(a == angle) + (b == angle) for angle in range(3)] for a, b in pairs]
-    X = _stack9([factors[0][c[0]] for c in count])
-    Y = _stack9([factors[1][c[1]] for c in count])
-    Z = _stack9([factors[2][c[2]] for c in count])
-    out = matmul(matmul(Z, Y), X)
-    return Intervals(out.lo.reshape(3, 3, 3, 3), out.hi.reshape(3, 3, 3, 3))
-
-
-def _stack9(parts) -> Intervals:
-    return Intervals(np.stack([p.lo for p in parts]), np.stack([p.hi for p in parts]))
+    """d2R / d angle_a d angle_b (B, 3, 3, 3, 3) of R = Rz Ry Rx, from cos, sin (B, 3): Rz^(nz) Ry^(ny) Rx^(nx),
+    n the derivative counts of each angle."""
+    count = cos.lo.shape[0]
+    fill = np.ones((count, 3)), np.zeros((count, 3))
+    values_lo = np.stack([cos.lo, sin.lo, *fill], axis=2)  # (B, 3 angles, 4)
+    values_hi = np.stack([cos.hi, sin.hi, *fill], axis=2)
+    angle = np.arange(3)[:, None, None]
+    lo, hi = values_lo[:, angle, _FACTOR_INDEX], values_hi[:, angle, _FACTOR_INDEX]  # (B, 3, 3, 9)
+    # a negative sign swaps and negates the ends (exact)
+    lo, hi = np.where(_FACTOR_SIGN > 0, lo, -hi), np.where(_FACTOR_SIGN > 0, hi, -lo)
+    factors = [
+        Intervals(
+            lo[:, a][:, _PAIR_ORDERS[:, a]].reshape(count, 9, 3, 3),
+            hi[:, a][:, _PAIR_ORDERS[:, a]].reshape(count, 9, 3, 3),
+        )
+        for a in range(3)
+    ]
+    out = matmul(matmul(factors[2], factors[1]), factors[0])
+    return Intervals(out.lo.reshape(count, 3, 3, 3, 3), out.hi.reshape(count, 3, 3, 3, 3))
 
 
 def _down(x):

@@ -69,12 +69,15 @@ def _dense(design, low, high, count=600):
     }
 
 
-@pytest.fixture(scope="module")
-def certified():
+@pytest.fixture(scope="module", params=["float", "arb"])
+def certified(request):
+    """The three cases certified with either interval model (numpy intervals, arb balls)."""
     results = []
     for index, (design, low, high) in enumerate(CASES):
         geometry = design_geometry(design)
-        results.append(certify_box(geometry, low, high, gap=GAP, max_boxes=4000, clearance=index == 2))
+        results.append(
+            certify_box(geometry, low, high, gap=GAP, max_boxes=4000, clearance=index == 2, backend=request.param)
+        )
     return results
 
 
@@ -116,6 +119,14 @@ def test_json_record_has_the_documented_keys(certified):
     assert len(record["leg_length"]) == 6 and record["stroke_ratio"]["upper"] > 1
     assert {"base", "platform"} <= set(record["joint_angle_deg"])
     assert {"gap", "boxes", "seconds", "leg_clearance"} <= set(record)
+
+
+def test_backend_is_checked():
+    design, low, high = CASES[0]
+    with pytest.raises(ValueError, match="backend"):
+        certify_box(design_geometry(design), low, high, backend="codac")
+    with pytest.raises(ValueError, match="no J"):
+        certify_box(design_geometry(design, length=1.0), low, high, jacobian="J", backend="float")
 
 
 def test_cond_J_is_bounded_too():

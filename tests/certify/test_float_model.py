@@ -143,9 +143,7 @@ def test_centred_dM_is_tighter_than_the_arb_models():
 
 def test_second_rotations_match_differences():
     angles = np.array([0.13, -0.2, 0.31])
-    cos = Intervals(np.cos(angles))
-    sin = Intervals(np.sin(angles))
-    d2 = _second_rotations(cos, sin)
+    d2 = _second_rotations(Intervals(np.cos(angles)[None]), Intervals(np.sin(angles)[None]))[0]
     h = 1e-5
     for a in range(3):
         for b in range(3):
@@ -194,3 +192,48 @@ def test_interval_operations_hold_the_exact_results():
         for c in range(2):
             exact = sum(Fraction(A.lo[r, m]) * Fraction(B[m, c]) for m in range(4))
             assert Fraction(C.lo[r, c]) <= exact <= Fraction(C.hi[r, c])
+
+
+def test_boxes_in_one_call_get_the_enclosures_of_one_at_a_time():
+    design, low, high = BOXES[2]
+    model = FloatIntervalModel(design_geometry(design))
+    low, high = np.asarray(low, float), np.asarray(high, float)
+    middle = 0.5 * (low + high)
+    lows, highs = np.array([low, middle, low]), np.array([middle, high, high])
+    together = model.over_many(lows, highs)
+    for b in range(3):
+        alone = model.over(lows[b], highs[b])
+        for name in ("M", "dM"):
+            assert np.array_equal(getattr(together[b], name)[0], getattr(alone, name)[0])
+            assert np.array_equal(getattr(together[b], name)[1], getattr(alone, name)[1])
+        assert np.array_equal(together[b].legs.lo, alone.legs.lo) and np.array_equal(together[b].legs.hi, alone.legs.hi)
+    with pytest.raises(ValueError, match="same active axes"):
+        model.over_many(np.array([low, low]), np.array([high, np.where(np.arange(6) == 0, low, high)]))
+
+
+def test_six_axis_corner_bound_is_above_sampling_and_local_maximisation():
+    """certify_box (numpy intervals) on a corner box of the six-axis workspace at 1 %: above the
+    sampled and locally maximised worst cond(M) of the independent reference, within the gap."""
+    import reference
+    from scipy.optimize import minimize
+
+    from stewart_opt.certify import certify_box
+
+    low, high = _corner_box(1 / 8)
+    result = certify_box(design_geometry(OPTIMUM), low, high, gap=0.01, max_boxes=20000)
+    assert result.status == "certified", result.message
+    base, platform = reference.joints(OPTIMUM)
+
+    def cond(offset):
+        pose = np.asarray(offset) + [0, 0, OPTIMUM[4], 0, 0, 0]
+        return np.linalg.cond(reference.pose_M(base, platform, platform[[0, 2, 4], :2], pose))
+
+    offsets = _poses(low, high, 9)[:2064]
+    values = np.array([cond(o) for o in offsets])
+    best = values.max()
+    for start in offsets[np.argsort(values)[-3:]]:
+        found = minimize(lambda x: -cond(x), start, method="L-BFGS-B", bounds=list(zip(low, high)))
+        best = max(best, -found.fun)
+    assert result.cond_upper >= best * (1 - 1e-12)
+    assert result.cond_lower <= best * (1 + 1e-9)
+    assert result.cond_upper <= best * 1.01 + 1e-12
