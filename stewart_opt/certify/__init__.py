@@ -1,16 +1,20 @@
-"""Certified bounds over a continuous workspace box: interval model, singular-value bounds, branch and bound.
+"""Certified bounds over a continuous workspace box: interval models, singular-value bounds, branch and bound.
 
-Depends on `model` only; needs python-flint (the `certify` extra).
+Two interval models: numpy intervals for M (float_model.py, the default for cond(M)) and arb
+balls (interval_model.py: M, J, legs, for cond(J) and the physical indices). Depends on `model`
+only; needs python-flint (the `certify` extra) for arb, used by both.
 """
 
 from .arb import MISSING, available
 from .branch_and_bound import certify_box, certify_workspace
+from .float_model import FloatIntervalModel
 from .interval_model import Geometry, IntervalModel, design_geometry
 from .result import CertifiedBounds
 
 __all__ = [
     "MISSING",
     "CertifiedBounds",
+    "FloatIntervalModel",
     "Geometry",
     "IntervalModel",
     "available",

@@ -400,6 +400,7 @@ def certify_workspace(
     clearance: bool = False,
     progress: bool = False,
     max_seconds: float | None = None,
+    backend: str = "auto",
 ) -> CertifiedBounds:
     """Proven bounds for a semi-regular design (5,) over the continuous box of `workspace`.
 
@@ -410,5 +411,14 @@ def certify_workspace(
         geometry = design_geometry(design, three_points, geometry.platform_radius)
     ranges = workspace.axis_ranges()
     return certify_box(
-        geometry, ranges[:, 0], ranges[:, 1], gap, max_boxes, jacobian, clearance, progress, max_seconds=max_seconds
+        geometry,
+        ranges[:, 0],
+        ranges[:, 1],
+        gap,
+        max_boxes,
+        jacobian,
+        clearance,
+        progress,
+        max_seconds=max_seconds,
+        backend=backend,
     )
