@@ -1,9 +1,10 @@
 """M(p) and dM/dp_k written once as explicit expressions of the pose offsets p (6,), for any arithmetic.
 
-The same code builds codac expressions (interval evaluation over a box, codac_model.py) and
-evaluates float arrays (numpy, the tests' reference): `ops` supplies cos, sin and sqrt, and the
-constants (the design's joints, the k_ij coefficients, the rigid rows' unit edges) are passed in
-already converted to the arithmetic's constants.
+The closed forms (R = Rz Ry Rx and its partials written out, dn_i/dp_k = (dv - n (n . dv)) / |v|)
+evaluate float arrays (numpy: the tests' reference for dM at many poses at once) or build
+expressions of another arithmetic (codac's, measured in docs/formulation.md): `ops` supplies
+cos, sin and sqrt, and the constants (the design's joints, the k_ij coefficients, the rigid rows'
+unit edges) are passed in already converted to the arithmetic's constants.
 """
 
 from __future__ import annotations
