@@ -165,7 +165,8 @@ class ExtremeRows:
         self.order = order
         self.n = matrix.size2_out(0)
         self._matrix = matrix
-        self._derivatives: dict[int, ca.Function] = {}  # by order, mapped over the poses, built when first asked
+        self._derivatives: dict[int, ca.Function] = {}  # by order, mapped over the poses
+        self._mapped(order)  # the order used at every point built now, with the NLP (the other one if ever asked)
         self.matrices = matrix.map(count)
         self._last: dict = {}
         self.callback = RowsCallback(self._evaluate, count, count, 0, name)
@@ -194,17 +195,22 @@ class ExtremeRows:
         numeric design and offsets (6K,)."""
         n, count = self.n, self.count
         order = 1 if order < 2 else 2
-        if order not in self._derivatives:
-            mapped = matrix_derivatives(self._matrix, order).map(f"pose_derivatives{order}", "serial", count, [0], [])
-            self._derivatives[order] = mapped  # one design, K poses
         sizes = (count * n * n, count * 5 * n * n, count * 25 * n * n)[: order + 1]
-        outputs = read_buffers(self._derivatives[order], [design, offsets], sizes)
+        outputs = read_buffers(self._mapped(order), [design, offsets], sizes)
         # column-major outputs: A (n, n K) is [k, c, r]; d vec(A)/dx (n^2, 5 K) is [k, j, c, r];
         # its Jacobian (5 n^2, 5 K), row r + n c + n^2 j, column 5 k + l, is [k, l, j, c, r]
         a = outputs[0].reshape(count, n, n).transpose(0, 2, 1)
         da = outputs[1].reshape(count, 5, n, n).transpose(0, 1, 3, 2)
         d2a = outputs[2].reshape(count, 5, 5, n, n).transpose(0, 2, 1, 4, 3) if order == 2 else None
         return a, da, d2a
+
+    def _mapped(self, order: int) -> ca.Function:
+        """A, dA/dx (and d2A/dx2 at order 2) mapped over the K poses for one design."""
+        order = 1 if order < 2 else 2
+        if order not in self._derivatives:
+            function = matrix_derivatives(self._matrix, order)
+            self._derivatives[order] = function.map(f"pose_derivatives{order}", "serial", self.count, [0], [])
+        return self._derivatives[order]
 
     def _evaluate(self, design: np.ndarray, offsets: np.ndarray, order: int = 2):
         """[rows (K, 1), Jacobian (K, 5), d vec(Jacobian) / d design (5K, 5)], the last None below

@@ -45,22 +45,28 @@ class GeometryRows:
 
     def __init__(self, poses: int, name: str, order: int = 2):
         self.poses, self.order = poses, order  # order: what one pass at a new point computes
-        self._functions: dict[int, ca.Function] = {}  # by order, built when first asked
+        self._functions: dict[int, ca.Function] = {}  # by order
+        self._mapped(order)  # the order used at every point built now, with the NLP
         self._last: dict = {}
         self.callback = RowsCallback(self._evaluate, PER_POSE * poses, poses, 0, name)
+
+    def _mapped(self, order: int) -> ca.Function:
+        """q and its derivatives to `order` (1 or 2) mapped over the P poses for one design."""
+        order = 1 if order < 2 else 2
+        if order not in self._functions:
+            self._functions[order] = geometry_derivatives(order).map(
+                f"geometry_over_poses{order}", "serial", self.poses, [0], []
+            )
+        return self._functions[order]
 
     def _evaluate(self, design: np.ndarray, offsets: np.ndarray, order: int = 2):
         """[q (18 P, 1), dq/d design (18 P, 5), its d vec / d design (90 P, 5)], the last None below order 2."""
         key = design.tobytes() + offsets.tobytes()
         if self._last.get("key") != key or self._last["order"] < order:
             order = 2 if max(order, self.order) >= 2 else 1
-            if order not in self._functions:
-                self._functions[order] = geometry_derivatives(order).map(
-                    f"geometry_over_poses{order}", "serial", self.poses, [0], []
-                )
             p, r = self.poses, PER_POSE
             sizes = (p * r, p * r * 5, p * r * 25)[: order + 1]
-            q, first, *second = read_buffers(self._functions[order], [design, offsets], sizes)
+            q, first, *second = read_buffers(self._mapped(order), [design, offsets], sizes)
             # column-major: q (18, P) is [k, r]; dq (18, 5 P) is [k, j, r]; its Jacobian (90, 5 P),
             # row r + 18 j, column 5 k + l, is [k, l, j, r]
             gradient = first.reshape(p, 5, r).transpose(0, 2, 1).reshape(p * r, 5)

@@ -153,10 +153,21 @@ def mean_over_matrices(term, matrix: ca.Function, offsets: np.ndarray, design: c
     rows, cols = matrix.size1_out(0), matrix.size2_out(0)
     columns = np.ascontiguousarray(np.asarray(offsets, dtype=float).T)
     matrices = matrix.map(count)
-    summed: dict[int, ca.Function] = {}  # by order, built when first asked
+    summed: dict[int, ca.Function] = {}  # by order
     last: dict = {}
-
     first = order
+
+    def mapped(order: int) -> ca.Function:
+        if order not in summed:
+            derivatives = _per_pose_derivatives(matrix, term, order)
+            if order < 2:
+                derivatives = compiled_function(derivatives)  # small: compiled once, cached on disk
+            elif count >= COMPILE_COUNT:
+                derivatives = _compiled(derivatives)
+            summed[order] = derivatives.map(f"summed_pose_terms{order}", "serial", count, [0], list(range(order + 1)))
+        return summed[order]
+
+    mapped(2 if first >= 2 else 1)  # the order used at every point built now, with the NLP
 
     def evaluate(values: np.ndarray, wanted: int = 2):
         # value, gradient and Hessian come from one pass; IPOPT asks for them at the same point,
@@ -164,16 +175,8 @@ def mean_over_matrices(term, matrix: ca.Function, offsets: np.ndarray, design: c
         key = values.tobytes()
         if last.get("key") != key or last["order"] < wanted:
             order = 2 if max(wanted, first) >= 2 else 1
-            if order not in summed:
-                derivatives = _per_pose_derivatives(matrix, term, order)
-                if order < 2:
-                    derivatives = compiled_function(derivatives)  # small: compiled once, cached on disk
-                elif count >= COMPILE_COUNT:
-                    derivatives = _compiled(derivatives)
-                outputs = list(range(order + 1))
-                summed[order] = derivatives.map(f"summed_pose_terms{order}", "serial", count, [0], outputs)
             vectors, low, high = _decomposition(np.array(matrices(values, columns)), rows, cols, count)
-            total = summed[order](values, columns, vectors, low, high)
+            total = mapped(order)(values, columns, vectors, low, high)
             parts = [np.array(v) / count for v in total]
             last.update(key=key, order=order, value=parts + [None] * (3 - len(parts)))
         return last["value"]
