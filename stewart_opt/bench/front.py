@@ -1,5 +1,5 @@
 """Benchmark: the trade-off front between worst cond(M) and the actuator stroke ratio over a fixed
-workspace, by the epsilon-constraint method with IPOPT against pymoo's NSGA-II.
+workspace, by the epsilon-constraint method (the workspace solver) against pymoo's NSGA-II.
 
 Epsilon-constraint: for each bound rho on the stroke ratio (every leg's max / min length over
 the workspace), minimise the worst cond(M) subject to it (the workspace solver, exchange method),
@@ -248,7 +248,7 @@ def format_front(entry: dict) -> str:
         [
             f"trade-off front, worst cond(M) against stroke ratio, {entry['wall_time_s']:.1f} s each"
             f" (hypervolume against {tuple(entry['reference_point'])}):",
-            f"  epsilon-constraint (IPOPT, {len(eps['stroke_ratio_bounds'])} bounds x {eps['starts_per_bound']}"
+            f"  epsilon-constraint (ours, {len(eps['stroke_ratio_bounds'])} bounds x {eps['starts_per_bound']}"
             f" starts): hypervolume {eps['hypervolume']:.4f}, 99% of the best at {when(eps['time_to_99_percent_s'])}",
             f"  NSGA-II (pymoo, population {ga['population']}, {ga['generations']} generations):"
             f" hypervolume {ga['hypervolume']:.4f}, 99% of the best at {when(ga['time_to_99_percent_s'])}",

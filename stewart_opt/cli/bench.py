@@ -34,7 +34,7 @@ def cmd_bench(args) -> int:
 
 
 def _cmd_workspace(args) -> int:
-    # a workspace config: IPOPT (exchange method) against the SLSQP-FD epigraph baseline, and scaling
+    # a workspace config: the toolbox (exchange method) against the SLSQP baselines, and scaling
     from ..bench.workspace import format_workspace, workspace_benchmark
     from ..study.errors import ConfigError
 
@@ -155,7 +155,7 @@ def add_parser(commands) -> None:
     bench_cmd.add_argument(
         "--workspace",
         metavar="CONFIG",
-        help="only: IPOPT against the SLSQP-FD epigraph baseline on this workspace config",
+        help="only: the toolbox (SLSQP first, and IPOPT alone) against the SLSQP baselines on this workspace config",
     )
     bench_cmd.add_argument(
         "--form",
@@ -175,7 +175,7 @@ def add_parser(commands) -> None:
         help="seconds per scaling size, > 0; a slower one ends the study [none]",
     )
     bench_cmd.add_argument(
-        "--front", action="store_true", help="only: a trade-off front, epsilon-constraint (IPOPT) against NSGA-II"
+        "--front", action="store_true", help="only: a trade-off front, epsilon-constraint against NSGA-II"
     )
     bench_cmd.add_argument(
         "--page",
