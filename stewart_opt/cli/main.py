@@ -36,7 +36,6 @@ COMMANDS = (evaluate, run, compare, reproduce, bench, sweep, view, export)
 
 #: Optional dependencies by module: the extra that installs them.
 EXTRAS = {
-    "scipy": "bench",
     "pymoo": "bench",
     "pandas": "tables",
     "pyarrow": "tables",

@@ -20,7 +20,7 @@ SUCCEEDED = "SLSQP_Succeeded"
 #: SLSQP's options unless a caller overrides them: ftol is its tolerance on the change of f
 #: between iterations (f is the epigraph value, about 1 here); maxiter its iteration limit.
 DEFAULT_SLSQP = {"ftol": 1e-10, "maxiter": 300}
-MISSING = "the SLSQP workspace solver needs scipy: pip install -e '.[bench]' (or pip install scipy)"
+MISSING = "the SLSQP workspace solver needs scipy (a dependency of stewart_opt): pip install scipy"
 
 
 def status_name(mode: int, message: str) -> str:
