@@ -3,7 +3,8 @@ workspace, by the epsilon-constraint method (the workspace solver) against pymoo
 
 Epsilon-constraint: for each bound rho on the stroke ratio (every leg's max / min length over
 the workspace), minimise the worst cond(M) subject to it (the workspace solver, exchange method),
-from a few seeded starts; each bound gives one point of the front. NSGA-II: the same two
+from a few seeded starts and, from the second bound on, the optimum of the looser bound before
+(bounds loosest first); each bound gives one point of the front. NSGA-II: the same two
 objectives over the same sample poses and the same bounds on the design, with the gauge
 (platform radius 1) applied by scaling each candidate, for the same wall time. Both fronts are
 judged alike: every design is re-evaluated by SVD over the samples and the verify grid, and the
@@ -41,8 +42,10 @@ VARIABLES = {
     "b2": {"lower": 0.2, "upper": 4.0},
     "zp": {"lower": 0.5, "upper": 4.0},
 }
-#: The stroke-ratio bounds of the epsilon-constraint method.
-RATIOS = (1.1, 1.15, 1.2, 1.3, 1.4, 1.5)
+#: The stroke-ratio bounds of the epsilon-constraint method, loosest first: the front grows from
+#: the unconstrained end, and each bound also starts from the optimum of the one before
+#: (continuation), a point just outside its feasible set.
+RATIOS = (1.5, 1.4, 1.3, 1.2, 1.15, 1.1)
 #: Hypervolume reference point (worst cond(M), stroke ratio), both minimised: the front runs from
 #: stroke ratio about 1.04 (long legs, cond(M) over 100) to about 1.48 (the unconstrained optimum).
 REFERENCE = (20.0, 1.6)
@@ -88,7 +91,8 @@ def hypervolume(points) -> float:
 
 
 def epsilon_constraint(starts: int, seed: int, progress: bool = True) -> dict:
-    """Every bound of RATIOS solved from `starts` seeded starts; the best verified success per bound.
+    """Every bound of RATIOS solved from the previous bound's optimum (when there is one) and
+    `starts` seeded starts; the best verified success per bound.
 
     Returns points [(cond, stroke)] as judged, the designs, per-bound statuses, the history
     [(elapsed s, hypervolume of the points so far)] and solve_s, the method's wall time.
@@ -97,15 +101,16 @@ def epsilon_constraint(starts: int, seed: int, progress: bool = True) -> dict:
 
     began, judging = time.perf_counter(), 0.0  # the judging is the benchmark's, not the method's
     points, designs, history, bounds = [], [], [], []
-    bar = Progress(len(RATIOS) * starts, "epsilon-constraint", progress)
+    bar = Progress(len(RATIOS) * (starts + 1) - 1, "epsilon-constraint", progress)
     for ratio in RATIOS:
         config = front_config(ratio, starts, seed)
         solver = WorkspaceSolver.from_config(config, COST)
         records = []
         raised = 0
-        for start in config.starts:
+        previous = [("previous bound's optimum", designs[-1])] if designs else []
+        for name, design in previous + [(start.name, start.design) for start in config.starts]:
             try:
-                record = solver.solve(start.design, start.name).to_json()
+                record = solver.solve(design, name).to_json()
             except (ArithmeticError, ValueError, RuntimeError):
                 # the solver should return a failed result instead: counted, reported, not hidden
                 raised += 1
@@ -249,7 +254,8 @@ def format_front(entry: dict) -> str:
             f"trade-off front, worst cond(M) against stroke ratio, {entry['wall_time_s']:.1f} s each"
             f" (hypervolume against {tuple(entry['reference_point'])}):",
             f"  epsilon-constraint (ours, {len(eps['stroke_ratio_bounds'])} bounds x {eps['starts_per_bound']}"
-            f" starts): hypervolume {eps['hypervolume']:.4f}, 99% of the best at {when(eps['time_to_99_percent_s'])}",
+            f" starts + the looser bound's optimum): hypervolume {eps['hypervolume']:.4f},"
+            f" 99% of the best at {when(eps['time_to_99_percent_s'])}",
             f"  NSGA-II (pymoo, population {ga['population']}, {ga['generations']} generations):"
             f" hypervolume {ga['hypervolume']:.4f}, 99% of the best at {when(ga['time_to_99_percent_s'])}",
         ]
