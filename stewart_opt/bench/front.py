@@ -213,6 +213,8 @@ def _time_to(history, target: float) -> float | None:
 
 def front_benchmark(starts: int = 2, seed: int = 0, progress: bool = True) -> dict:
     """Both methods at the same wall time; the JSON-ready entry (hypervolumes, times, fronts)."""
+    import pymoo  # noqa: F401  (the hypervolume and NSGA-II: missing, it is named before any solve)
+
     epsilon = epsilon_constraint(starts, seed, progress)
     epsilon_s = epsilon["solve_s"]
     genetic = nsga2(epsilon_s, seed)

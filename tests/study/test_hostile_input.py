@@ -260,9 +260,9 @@ def test_closed_stdout_keeps_the_exit_status(tmp_path):
 def test_missing_extra_is_named(tmp_path):
     script = (
         "import sys\n"
-        "sys.modules['scipy'] = None\n"  # as if scipy were not installed
+        "sys.modules['pymoo'] = None\n"  # as if pymoo (the bench extra) were not installed
         "from stewart_opt.cli import main\n"
-        "sys.exit(main(['bench', '--starts', '1']))\n"
+        "sys.exit(main(['bench', '--front']))\n"
     )
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
     _check_one_line(result.returncode, result.stderr)
