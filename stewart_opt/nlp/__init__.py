@@ -1,4 +1,4 @@
-"""The design NLPs: cost registry, smooth PSD reformulations, problem builder, IPOPT wrapper.
+"""The design NLPs: cost registry, smooth PSD reformulations, problem builder, IPOPT and SLSQP wrappers.
 
 Imports only from `stewart_opt.model`.
 """

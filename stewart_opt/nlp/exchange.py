@@ -199,7 +199,8 @@ def _members(pool: np.ndarray, rows: np.ndarray) -> np.ndarray:
 
 
 class WorkspaceSolver:
-    """IPOPT over a workspace by the exchange method, for one cost; reuse it for every start.
+    """A workspace cost solved by the exchange method (SLSQP first, then IPOPT's attempts, or
+    IPOPT alone: `solver`, one of SOLVERS), for one cost; reuse it for every start.
 
     samples (N, 6) and verify (n, 6) are offsets; by default those of `workspace`
     (model.workspace.sample_offsets / verify_offsets). constraints: PoseLimits or any object
