@@ -49,3 +49,19 @@ def test_the_iteration_limit_is_reported():
     solver = SlsqpSolver(NLP, {"maxiter": 1})
     solver(x0=[0.0, 0.0], lbx=[-np.inf] * 2, ubx=[np.inf] * 2, p=[3.0], **ROWS)
     assert solver.stats()["return_status"].startswith("SLSQP_Failed_9")
+
+
+def test_the_config_key_chooses_the_first_solver():
+    from dataclasses import replace
+    from pathlib import Path
+
+    from stewart_opt.nlp.exchange import WorkspaceSolver
+    from stewart_opt.study.config import load_config
+
+    config = load_config(Path(__file__).resolve().parents[2] / "configs" / "workspace_demo.yaml")
+    assert config.workspace_solver == "slsqp" and "workspace_solver" not in config.to_dict()
+    ipopt = replace(config, workspace_solver="ipopt")
+    assert ipopt.to_dict()["workspace_solver"] == "ipopt"
+    for cost, form in (("worst_condition_number", "rows"), ("conditioning_index", "direct")):
+        assert WorkspaceSolver.from_config(config, cost).attempts[0] == (form, "slsqp")
+        assert all(attempt[1] != "slsqp" for attempt in WorkspaceSolver.from_config(ipopt, cost).attempts)

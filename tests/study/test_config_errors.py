@@ -54,6 +54,7 @@ CASES = {
     "ipopt value rejected": (GOOD + "ipopt: {mu_strategy: fastest}\n", "ipopt.mu_strategy"),
     "ipopt type rejected": (GOOD + "ipopt: {tol: small}\n", "ipopt.tol"),
     "not a mapping": ("- just\n- a list\n", "top level"),
+    "unknown workspace solver": (GOOD + "workspace_solver: fast\n", "workspace_solver: expected one of ipopt, slsqp"),
 }
 
 
