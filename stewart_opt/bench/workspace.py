@@ -25,7 +25,7 @@ from ..model.design import DESIGN_NAMES
 from ..model.three_points import ThreePoints
 from ..model.workspace import sample_offsets
 from ..model.workspace_indices import evaluate_over_poses
-from ..nlp.exchange import DEFAULT_SOLVER, WorkspaceSolver
+from ..nlp.exchange import DEFAULT_SOLVER, WorkspaceSolver, attempts_for
 from ..nlp.pose_constraints import PoseLimits, violations
 from ..nlp.solve import CONVERGED_STATUSES
 from ..nlp.workspace_costs import WORKSPACE_COSTS, get_workspace_cost
@@ -124,11 +124,11 @@ def workspace_comparison(
         entry = {"poses": len(offsets)}
         runs = {}
         for solver_name, method in SOLVER_METHODS.items():
+            if solver_name != "ipopt" and all(a[1] != solver_name for a in attempts_for(cost_name, form, solver_name)):
+                continue  # this form or cost is IPOPT's alone: the IPOPT row says it all
             began = time.perf_counter()
             solver = WorkspaceSolver.from_config(replace(config, workspace_solver=solver_name), cost_name, form)
             build = time.perf_counter() - began
-            if solver_name != "ipopt" and all(attempt[1] != solver_name for attempt in solver.attempts):
-                continue  # this form or cost is IPOPT's alone: the IPOPT row says it all
             results = [solver.solve(s, n) for s, n in zip(starts, names)]
             judged = [_judge(config, cost_name, np.array([r.x[k] for k in DESIGN_NAMES]), offsets) for r in results]
             runs[method] = (results, judged)

@@ -80,6 +80,23 @@ RELAXED_FIRST = True
 RELAXED_VIOLATION = 0.05
 
 
+def attempts_for(cost_name: str, form: str = "rows", solver: str = DEFAULT_SOLVER) -> tuple[tuple[str, str], ...]:
+    """The (form, solver or Hessian) attempts of a workspace cost, in the order they are tried."""
+    cost = get_workspace_cost(cost_name)
+    if not cost.worst_case:
+        attempts = (("direct", "exact"),)
+    elif cost.rows is None:
+        attempts = (("slack", "exact"),)  # a cost on the physical indices has the slack form only
+    else:
+        # the chosen form first, then the fallbacks of ATTEMPTS
+        attempts = ((form, "exact"),) + tuple(a for a in ATTEMPTS if a != (form, "exact"))
+    if solver == "slsqp" and attempts[0][0] in ("rows", "direct"):
+        # SLSQP on the first form; IPOPT's attempts stay as the fallbacks (the eigen form's
+        # hundreds of eigenpair variables are IPOPT's: SLSQP's dense steps do not pay there)
+        attempts = ((attempts[0][0], "slsqp"),) + attempts
+    return attempts
+
+
 def workspace_failure(status: str, message: str, fun, nlp_value, mismatch: bool, violation: float) -> str | None:
     """Why an exchange-method solve is not a verified success, or None when it is one: the
     neutral solve's reasons (solve.failure_reason; a singular pose makes the cost infinite), then
@@ -234,7 +251,6 @@ class WorkspaceSolver:
             raise ValueError(f"unknown form '{form}'; valid: {', '.join(FORMS)}")
         if solver not in SOLVERS:
             raise ValueError(f"unknown workspace solver '{solver}'; valid: {', '.join(SOLVERS)}")
-        self.solver = solver
         if samples is None and workspace is None:
             raise ValueError("a workspace solve needs a workspace or explicit sample offsets")
         self.samples = np.asarray(sample_offsets(workspace) if samples is None else samples, dtype=float).reshape(-1, 6)
@@ -249,17 +265,7 @@ class WorkspaceSolver:
         self._user_options = dict(ipopt_options or {})
         self._solvers: dict[tuple, tuple[WorkspaceProblem, ca.Function]] = {}
         self._lock = threading.RLock()
-        if not self.cost.worst_case:
-            self.attempts = (("direct", "exact"),)
-        elif self.cost.rows is None:
-            self.attempts = (("slack", "exact"),)  # a cost on the physical indices has the slack form only
-        else:
-            # the chosen form first, then the fallbacks of ATTEMPTS
-            self.attempts = ((form, "exact"),) + tuple(a for a in ATTEMPTS if a != (form, "exact"))
-        if solver == "slsqp" and self.attempts[0][0] in ("rows", "direct"):
-            # SLSQP on the first form; IPOPT's attempts stay as the fallbacks (the eigen form's
-            # hundreds of eigenpair variables are IPOPT's: SLSQP's dense steps do not pay there)
-            self.attempts = ((self.attempts[0][0], "slsqp"),) + self.attempts
+        self.attempts = attempts_for(cost_name, form, solver)
         # built now, so that bad input fails here and not in the middle of a run
         self._first = self._problem(*self._initial_sizes(), self.attempts[0])[0]
         self._relaxed = None

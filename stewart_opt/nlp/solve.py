@@ -128,12 +128,17 @@ def _json_safe(value):
     return value
 
 
+def not_converged(status: str) -> str:
+    """The failure of a solve that ended in `status` without converging, naming its solver."""
+    solver = "SLSQP" if str(status).startswith("SLSQP") else "IPOPT"
+    return f"{solver} did not converge ({status})"
+
+
 def failure_reason(status: str, fun, nlp_value, mismatch: bool, indices: Indices | None = None) -> str | None:
     """Why a solve is not a verified success, or None when it is one; indices: the design's at
     the neutral pose, whose singularity fails it (None: not judged here)."""
     if status not in CONVERGED_STATUSES:
-        solver = "SLSQP" if status.startswith("SLSQP") else "IPOPT"
-        return f"{solver} did not converge ({status})"
+        return not_converged(status)
     if indices is not None and indices.singular:
         return f"singular design: {indices.reason}"
     if fun is None or not math.isfinite(fun):

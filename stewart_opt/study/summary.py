@@ -10,6 +10,7 @@ from collections import Counter
 from dataclasses import dataclass
 
 from ..model.design import DESIGN_NAMES
+from ..nlp.solve import not_converged
 from .records import best_records, minimised
 
 #: Two objectives within this relative gap count as the same optimum.
@@ -43,9 +44,7 @@ def same_value(a: float, b: float, rtol: float = SAME_VALUE_RTOL) -> bool:
 def _failure(record: dict) -> str | None:
     if record.get("success"):
         return None
-    status = str(record.get("status"))
-    solver = "SLSQP" if status.startswith("SLSQP") else "IPOPT"
-    return record.get("failure") or f"{solver} did not converge ({status})"
+    return record.get("failure") or not_converged(record.get("status"))
 
 
 #: A short side below this share of its long side makes the joints of a pair one joint.
