@@ -281,6 +281,16 @@ def physics_reference(base, platform, pose, unit, gravity, mass, com, inertia, w
     return np.array(forces), stiffness_matrix, mass_matrix, frequencies
 
 
+#: A run config's physics block for the small physics tests: a 40 kg payload above the platform,
+#: one load case and stiff legs, in a unit of 0.1 m.
+PHYSICS_BLOCK = {
+    "unit_m": 0.1,
+    "payload": {"mass_kg": 40, "com": [0, 0, 0.3], "inertia_kgm2": [0.4, 0.4, 0.6]},
+    "wrenches": [[0, 60, -100, 2, 0, 0]],
+    "leg_stiffness_N_per_m": 2.0e7,
+}
+
+
 def physics_of(base, platform, pose, physics):
     """`physics_reference` with its SI inputs read off a physics block (any object with unit_m,
     gravity_m_s2, mass_kg, com, inertia_kgm2, wrenches and leg_stiffness_N_per_m)."""

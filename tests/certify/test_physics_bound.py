@@ -46,12 +46,7 @@ CASES = [
 ]
 GAP = 0.04
 #: the physics block and the small box of the run-record and CLI tests
-PHYSICS = {
-    "unit_m": 0.1,
-    "payload": {"mass_kg": 40, "com": [0, 0, 0.3], "inertia_kgm2": [0.4, 0.4, 0.6]},
-    "wrenches": [[0, 60, -100, 2, 0, 0]],
-    "leg_stiffness_N_per_m": 2.0e7,
-}
+PHYSICS = reference.PHYSICS_BLOCK
 WORKSPACE = {
     "translation": {"x": [-0.02, 0.02], "z": [-0.02, 0.02]},
     "rotation_deg": {"roll": [-2, 2]},

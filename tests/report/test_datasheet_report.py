@@ -18,12 +18,7 @@ from stewart_opt.model.workspace import sample_offsets, verify_offsets
 from stewart_opt.report import datasheet_report
 from stewart_opt.study.config import load_config
 
-PHYSICS = {
-    "unit_m": 0.1,
-    "payload": {"mass_kg": 40, "com": [0, 0, 0.3], "inertia_kgm2": [0.4, 0.4, 0.6]},
-    "wrenches": [[0, 60, -100, 2, 0, 0]],
-    "leg_stiffness_N_per_m": 2.0e7,
-}
+PHYSICS = reference.PHYSICS_BLOCK
 CONFIG = {
     "name": "datasheet_tiny",
     "variables": {name: {"lower": 0.2, "upper": 4.0} for name in ("a1", "a2", "b1", "b2", "zp")},
