@@ -19,7 +19,7 @@ import numpy as np
 from ..model.three_points import ThreePoints
 from ..nlp.extreme_rows import matrix_derivatives, read_buffers
 from ..nlp.pose_rows import PER_POSE, geometry_derivatives
-from ..nlp.workspace_problem import _pose_matrix
+from ..nlp.workspace_problem import pose_matrix
 from .baseline import _WORKSPACE_VALUES, BaselineResult, _hexagon, workspace_value
 
 METHOD = "SLSQP exact gradients (scipy, numpy SVD)"
@@ -31,7 +31,7 @@ class _Poses:
     def __init__(self, offsets: np.ndarray):
         self.count = len(offsets)
         self.offsets = np.ascontiguousarray(offsets, dtype=float).ravel()
-        matrix = matrix_derivatives(_pose_matrix(ThreePoints(), "M", None), 1)
+        matrix = matrix_derivatives(pose_matrix(ThreePoints(), "M", None), 1)
         self.matrix = matrix.map("baseline_M", "serial", self.count, [0], [])
         self.geometry = geometry_derivatives(1).map("baseline_geometry", "serial", self.count, [0], [])
         self._last: dict = {}

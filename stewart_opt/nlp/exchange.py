@@ -27,15 +27,17 @@ from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
+from .active_rows import ACTIVE_COSTS, ActiveRowsSolver, Limits
 from .compiled import nlpsol as compiled_nlpsol
 from .ipopt_options import DEFAULT_IPOPT, LIMITED_MEMORY_IPOPT, QUIET_IPOPT
 from .physics_constraints import PhysicalLimits, physical_violations
 from .pose_constraints import PoseLimits, violations
+from .pose_sets import contains, members, unique_rows
 from .problem import Gauge, Variable
 from .slsqp import SlsqpSolver
 from .solve import CONVERGED_STATUSES, EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number, failure_reason
 from .workspace_costs import get_workspace_cost
-from .workspace_problem import FORMS, WorkspaceProblem, build_workspace_problem
+from .workspace_problem import FORMS, WorkspaceProblem, build_workspace_problem, pose_matrix, scaled_offsets
 
 #: A pose is worse than the NLP's poses when its cost or violation exceeds them by this (relative).
 EXCHANGE_RTOL = 1e-6
@@ -56,8 +58,9 @@ POSES_PER_ROUND = 4
 #: one can wander into near-singular designs where the perturbation terms change fast), then
 #: the slack-factor form (workspace_problem.FORMS). A mean cost has the one direct form.
 ATTEMPTS = (("rows", "exact"), ("rows", "limited-memory"), ("slack", "exact"))
-#: The solvers of a workspace NLP: "slsqp" tries SLSQP first (nlp/slsqp.py) on the chosen form,
-#: then IPOPT's ATTEMPTS; "ipopt" only the latter. Costs on the physical indices (slack form
+#: The solvers of a workspace NLP: "slsqp" tries SLSQP first, on the active rows (active_rows.py)
+#: where the problem has them, else on the chosen form through CasADi (slsqp.py), then IPOPT's
+#: ATTEMPTS; "ipopt" only the latter. Costs on the physical indices (slack form
 #: only: hundreds of factor variables, where SLSQP's dense steps do not pay) always use IPOPT.
 SOLVERS = ("ipopt", "slsqp")
 DEFAULT_SOLVER = "slsqp"
@@ -80,8 +83,12 @@ RELAXED_FIRST = True
 RELAXED_VIOLATION = 0.05
 
 
-def attempts_for(cost_name: str, form: str = "rows", solver: str = DEFAULT_SOLVER) -> tuple[tuple[str, str], ...]:
-    """The (form, solver or Hessian) attempts of a workspace cost, in the order they are tried."""
+def attempts_for(
+    cost_name: str, form: str = "rows", solver: str = DEFAULT_SOLVER, active: bool = True
+) -> tuple[tuple[str, str], ...]:
+    """The (form, solver or Hessian) attempts of a workspace cost, in the order they are tried;
+    active: whether the problem has the active-rows form (active_rows.py: cond(M) costs, limits
+    without leg clearance or physics), SLSQP's first attempt where it does."""
     cost = get_workspace_cost(cost_name)
     if not cost.worst_case:
         attempts = (("direct", "exact"),)
@@ -93,7 +100,8 @@ def attempts_for(cost_name: str, form: str = "rows", solver: str = DEFAULT_SOLVE
     if solver == "slsqp" and attempts[0][0] in ("rows", "direct"):
         # SLSQP on the first form; IPOPT's attempts stay as the fallbacks (the eigen form's
         # hundreds of eigenpair variables are IPOPT's: SLSQP's dense steps do not pay there)
-        attempts = ((attempts[0][0], "slsqp"),) + attempts
+        first = "active" if active and cost_name in ACTIVE_COSTS else attempts[0][0]
+        attempts = ((first, "slsqp"),) + attempts
     return attempts
 
 
@@ -188,33 +196,6 @@ def _without_own_limit(limits: PoseLimits, cost_name: str) -> PoseLimits:
     return replace(limits, physical=replace(physical, **{own: None}))
 
 
-def _unique_rows(*arrays) -> np.ndarray:
-    """Rows of the arrays, in order, each once (rows equal to 12 decimals are one row)."""
-    rows = np.vstack([np.asarray(array, dtype=float).reshape(-1, 6) for array in arrays])
-    # one array, not a set of tuples: 10^6 verify poses took 300 MB as Python objects
-    _, first = np.unique(np.round(rows, 12) + 0.0, axis=0, return_index=True)
-    return rows[np.sort(first)]
-
-
-def _contains(rows: np.ndarray, row: np.ndarray) -> bool:
-    return bool(len(rows)) and bool(np.any(np.all(np.abs(rows - row) <= 1e-12, axis=1)))
-
-
-def _row_keys(rows: np.ndarray) -> np.ndarray:
-    """One bytes key per row (N, 6), equal for rows equal after rounding to 12 decimals."""
-    rounded = np.ascontiguousarray(np.round(np.asarray(rows, dtype=float).reshape(-1, 6), 12) + 0.0)
-    return rounded.view(np.dtype((np.void, rounded.dtype.itemsize * 6))).ravel()
-
-
-def _members(pool: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """Whether each row of `pool` (N, 6) is one of `rows` (M, 6) (N,) bool, as _unique_rows
-    compares them; sorted keys, so memory stays O(N + M) (a broadcast comparison of the 16354
-    poses of a 5-level grid against its 15625 samples took 12 GB)."""
-    if not len(rows):
-        return np.zeros(len(pool), dtype=bool)
-    return np.isin(_row_keys(pool), _row_keys(rows))
-
-
 class WorkspaceSolver:
     """A workspace cost solved by the exchange method (SLSQP first, then IPOPT's attempts, or
     IPOPT alone: `solver`, one of SOLVERS), for one cost; reuse it for every start.
@@ -265,9 +246,13 @@ class WorkspaceSolver:
         self._user_options = dict(ipopt_options or {})
         self._solvers: dict[tuple, tuple[WorkspaceProblem, ca.Function]] = {}
         self._lock = threading.RLock()
-        self.attempts = attempts_for(cost_name, form, solver)
-        # built now, so that bad input fails here and not in the middle of a run
-        self._first = self._problem(*self._initial_sizes(), self.attempts[0])[0]
+        active = jacobian == "M" and not self.limits.leg_clearance and self._nlp_limits.physical is None
+        self.attempts = attempts_for(cost_name, form, solver, active)
+        # built now, so that bad input fails here and not in the middle of a run (the active
+        # rows have no CasADi NLP: the next attempt's gives the variables, gauge and scale)
+        first = self.attempts[1] if self.attempts[0][0] == "active" else self.attempts[0]
+        self._first = self._problem(*self._initial_sizes(), first)[0]
+        self._active = self._active_rows() if self.attempts[0][0] == "active" else None
         self._relaxed = None
         physical = self._nlp_limits.physical
         if RELAXED_FIRST and physical is not None and physical.per_pose:
@@ -307,6 +292,53 @@ class WorkspaceSolver:
             compiled=compiled,
             solver=getattr(config, "workspace_solver", DEFAULT_SOLVER),
         )
+
+    def _active_rows(self) -> ActiveRowsSolver:
+        """The active-rows SLSQP solver of this problem, in the NLP's unit (the first problem's scale)."""
+        problem = self._first
+        scale, free = problem.scale, [DESIGN_NAMES.index(n) for n in problem.free]
+        gauge = None
+        if problem.gauge.kind != "none":
+            gauge = ((2, 3) if problem.gauge.kind == "platform_radius" else (0, 1)) + (problem.gauge.value / scale,)
+        return ActiveRowsSolver(
+            self.cost,
+            pose_matrix(self.three_points, "M", None),
+            Limits.of(self._nlp_limits, scale),
+            scaled_offsets(self.samples, scale),
+            scaled_offsets(unique_rows(self.samples, self.verify), scale),
+            free,
+            problem.lbx[: len(free)],
+            problem.ubx[: len(free)],
+            gauge,
+            EXCHANGE_RTOL,
+        )
+
+    def _solve_active(self, start_design, start_name: str) -> WorkspaceSolveResult:
+        """The active-rows attempt from a start: SLSQP and its exchange (active_rows.py), then
+        the verification of every attempt. The exchange's last pool check, which found no worse
+        pose, is a verification too: its time goes to verify_time_s, every other to wall_time_s."""
+        start = np.asarray(start_design, dtype=float)
+        problem = self._first
+        design = problem.gauged_start(start)
+        began = time.perf_counter()
+        try:
+            if not np.all(np.isfinite(design)):
+                raise ValueError("the start is not finite")
+            run = self._active.solve(design / problem.scale, self.max_rounds)
+        except (np.linalg.LinAlgError, ValueError) as error:
+            message = str(error).splitlines()[0] if str(error) else type(error).__name__
+            wall = time.perf_counter() - began
+            return self._result(start, start_name, design, "Invalid_Start", message, 0, wall, None, {}, 0.0, 0,
+                                np.zeros((0, 6)), ["Invalid_Start"])  # fmt: skip
+        wall = time.perf_counter() - began - run.final_check_s
+        design = self._clip(problem.full_design(run.x[: problem.n_design]))
+        added = run.added.copy()
+        added[:, :3] *= problem.scale
+        counts = {"f": run.evaluations, "grad_f": run.evaluations, "g": run.evaluations, "jac_g": run.evaluations}
+        return self._result(
+            start, start_name, design, run.status, "", run.nit, wall, run.nlp_value, counts,
+            run.evaluation_time_s, run.rounds, added, run.statuses, checked_s=run.final_check_s,
+        )  # fmt: skip
 
     def _initial_sizes(self) -> tuple[int, int]:
         count = len(self.samples)
@@ -476,12 +508,14 @@ class WorkspaceSolver:
 
     def _solve_attempt(self, start_design, start_name: str, attempt) -> WorkspaceSolveResult:
         """One attempt (form, Hessian) of the exchange method from a start."""
+        if attempt[0] == "active":
+            return self._solve_active(start_design, start_name)
         cost = self.cost
         start = np.asarray(start_design, dtype=float)
         design = self._first.gauged_start(start)
         began = time.perf_counter()
         cost_set, constraint_set = self._initial_sets(design)
-        pool = _unique_rows(self.samples, self.verify)
+        pool = unique_rows(self.samples, self.verify)
         added: list[np.ndarray] = []
         statuses: list[str] = []
         status, nit, nlp_value, message = "Invalid_Start", 0, None, ""
@@ -537,7 +571,7 @@ class WorkspaceSolver:
                 break
             cost_set, new_cost, constraint_set, new_constraint = exchange
             for row in list(new_cost) + list(new_constraint):
-                if not _contains(self.samples, row) and not any(np.array_equal(row, a) for a in added):
+                if not contains(self.samples, row) and not any(np.array_equal(row, a) for a in added):
                     added.append(row)
             cost_set = np.vstack([cost_set, new_cost])
             constraint_set = np.vstack([constraint_set, new_constraint])
@@ -590,8 +624,8 @@ class WorkspaceSolver:
         if limits.per_pose:
             reference = self._indices(design, constraint_set)
             constraint_excess = violations(limits, indices, reference, design=design)[1]
-        outside_cost = ~_members(pool, cost_set)
-        outside_constraint = ~_members(pool, constraint_set)
+        outside_cost = ~members(pool, cost_set)
+        outside_constraint = ~members(pool, constraint_set)
         candidates = np.ones(len(pool), dtype=bool) if check_set else outside_cost
         worse = (cost_excess is not None and np.any(candidates & (cost_excess > EXCHANGE_RTOL))) or (
             constraint_excess is not None and np.any(outside_constraint & (constraint_excess > EXCHANGE_RTOL))
@@ -603,7 +637,7 @@ class WorkspaceSolver:
             keep = INITIAL_POSES + POSES_PER_ROUND * finished_rounds
             if len(cost_set) > keep:
                 cost_set = self._worst_rows(cost_set, self._excess(design, cost_set, nlp_value), keep)
-                outside_cost = ~_members(pool, cost_set)
+                outside_cost = ~members(pool, cost_set)
             new_cost = self._worst(pool, cost_excess, outside_cost)
         if constraint_excess is not None:
             new_constraint = self._worst(pool, constraint_excess, outside_constraint)
@@ -646,12 +680,15 @@ class WorkspaceSolver:
         rounds,
         added,
         statuses,
+        checked_s: float = 0.0,
     ) -> WorkspaceSolveResult:
+        """The verified result at `design`; checked_s: time of a verification already made (the
+        active rows' last pool check), added to verify_time_s."""
         cost, limits = self.cost, self.limits
         began = time.perf_counter()
-        objective_set = _unique_rows(self.samples, added) if cost.worst_case else self.samples
+        objective_set = unique_rows(self.samples, added) if cost.worst_case else self.samples
         fun = cost.value(*self._cost_values(design, objective_set))
-        everything = _unique_rows(self.samples, added, self.verify)
+        everything = unique_rows(self.samples, added, self.verify)
         indices = self._indices(design, everything, full=True)
         if self.jacobian == "M" and self.cost.pose_values is None:
             verified_values = indices.cond_M, indices.min_sigma_M
@@ -665,7 +702,7 @@ class WorkspaceSolver:
             worst = int(np.argmax(per_pose) if cost.sense == "minimise" else np.argmin(per_pose))
         else:
             worst = int(np.argmax(verified_values[0]))
-        verify_time = time.perf_counter() - began
+        verify_time = time.perf_counter() - began + checked_s
         neutral = evaluate_design(design, self.three_points, length=self.length)
         mismatch = (
             nlp_value is not None

@@ -32,12 +32,12 @@ from .singular_vectors import second_order_weights
 
 @cache
 def matrix_derivatives(matrix: ca.Function, order: int = 2) -> ca.Function:
-    """Function(design (5), offset (6)) -> A (n, n), d vec(A) / d design (n^2, 5) and (order 2)
-    d vec(d vec(A) / d design) / d design (5 n^2, 5), all dense (numpy reads the buffers),
-    compiled and cached when possible."""
+    """Function(design (5), offset (6)) -> A (n, n), (order >= 1) d vec(A) / d design (n^2, 5)
+    and (order 2) d vec(d vec(A) / d design) / d design (5 n^2, 5), all dense (numpy reads the
+    buffers), compiled and cached when possible."""
     design, offset = ca.SX.sym("design", matrix.sparsity_in(0)), ca.SX.sym("offset", matrix.sparsity_in(1))
     a = matrix(design, offset)
-    outputs = [a, ca.jacobian(ca.vec(a), design)]
+    outputs = [a, ca.jacobian(ca.vec(a), design)][: order + 1]
     if order == 2:
         outputs.append(ca.jacobian(ca.vec(outputs[1]), design))
     outputs = [ca.densify(ca.cse(m)) for m in outputs]

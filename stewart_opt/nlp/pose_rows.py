@@ -25,7 +25,7 @@ PER_POSE = 18
 
 @cache
 def geometry_derivatives(order: int = 2) -> ca.Function:
-    """Function(design (5), offset (6)) -> q (18), dq/d design (18, 5) and (order 2)
+    """Function(design (5), offset (6)) -> q (18), (order >= 1) dq/d design (18, 5) and (order 2)
     d vec(dq/d design) / d design (90, 5), dense; compiled and cached when possible."""
     design, offset = ca.SX.sym("design", 5), ca.SX.sym("offset", 6)
     base, joints, normal = pose_geometry()(design, offset)
@@ -33,7 +33,7 @@ def geometry_derivatives(order: int = 2) -> ca.Function:
     square = ca.sum2(legs**2)
     length = ca.sqrt(square)
     q = ca.vertcat(square, legs[:, 2] / length, (legs @ normal) / length)
-    outputs = [q, ca.jacobian(q, design)]
+    outputs = [q, ca.jacobian(q, design)][: order + 1]
     if order == 2:
         outputs.append(ca.jacobian(ca.vec(outputs[1]), design))
     outputs = [ca.densify(ca.cse(m)) for m in outputs]

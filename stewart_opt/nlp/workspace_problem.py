@@ -50,7 +50,8 @@ def symmetric_offset(offset) -> bool:
     return bool(np.all(np.abs(offset[[0, 1, 3, 4]]) <= _SYMMETRY_ATOL))
 
 
-def _scaled(offsets: np.ndarray, scale: float) -> np.ndarray:
+def scaled_offsets(offsets: np.ndarray, scale: float) -> np.ndarray:
+    """Offsets (N, 6) in the NLP's unit: translations divided by the reference length `scale`."""
     offsets = np.array(offsets, dtype=float).reshape(-1, 6)
     offsets[:, :3] /= scale
     return offsets
@@ -58,7 +59,7 @@ def _scaled(offsets: np.ndarray, scale: float) -> np.ndarray:
 
 def _pose_blocks(matrix: ca.Function, design, offset, three_points, jacobian, symmetric: bool):
     """The blocks (re, im, multiplicity) of X = M^T M (or J^T J) at one offset (6,) (numbers or SX),
-    as SX of `design`, with `matrix` from _pose_matrix; `symmetric` uses the three-fold symmetric
+    as SX of `design`, with `matrix` from pose_matrix; `symmetric` uses the three-fold symmetric
     blocks (only for a pose that keeps it)."""
     at_pose = matrix(design, offset)
     if not symmetric:
@@ -105,7 +106,7 @@ class WorkspaceProblem:
     def cost_offsets(self) -> np.ndarray:
         """The cost poses' offsets (6 N,) in the NLP's unit, as the NLP sees them (fixed, then slots)."""
         slots = self.p[6 : 6 + 6 * (len(self.offsets) - self.fixed_poses)]
-        return np.concatenate([_scaled(self.offsets[: self.fixed_poses], self.scale).ravel(), slots])
+        return np.concatenate([scaled_offsets(self.offsets[: self.fixed_poses], self.scale).ravel(), slots])
 
     @property
     def n_design(self) -> int:
@@ -143,7 +144,7 @@ class WorkspaceProblem:
             [
                 scaled[free_index],
                 cost_start,
-                self.constraint_initial(scaled, _scaled(self.constraint_offsets, self.scale)),
+                self.constraint_initial(scaled, scaled_offsets(self.constraint_offsets, self.scale)),
             ]
         )
 
@@ -160,7 +161,7 @@ class WorkspaceProblem:
 
 
 @lru_cache(maxsize=32)
-def _pose_matrix(three_points, jacobian, length) -> ca.Function:
+def pose_matrix(three_points, jacobian, length) -> ca.Function:
     """Function(design (5), offset (6)) -> M (9, 9) or J (6, 6), scaled design and offset.
 
     One Function per (three points, jacobian, length) and process, so that what is cached by the
@@ -240,7 +241,9 @@ _alive: list = []
 
 def _parameters(head, slot_offsets, constraint_offsets, scale) -> np.ndarray:
     """p = [design values (5); gauge; slot offsets (6 per pose); constraint offsets (6 per pose)], scaled."""
-    return np.concatenate([head, _scaled(slot_offsets, scale).ravel(), _scaled(constraint_offsets, scale).ravel()])
+    return np.concatenate(
+        [head, scaled_offsets(slot_offsets, scale).ravel(), scaled_offsets(constraint_offsets, scale).ravel()]
+    )
 
 
 def build_workspace_problem(
@@ -299,8 +302,8 @@ def build_workspace_problem(
         long, short = (design[2], design[3]) if gauge.kind == "platform_radius" else (design[0], design[1])
         gauge_rows.append((long**2 + long * short + short**2) / 3 - p_gauge**2)
     p = ca.vertcat(p_design, p_gauge, p_offsets)
-    scaled_fixed = _scaled(offsets[:fixed_poses], scale)
-    matrix = _pose_matrix(three_points, jacobian, scaled_length)
+    scaled_fixed = scaled_offsets(offsets[:fixed_poses], scale)
+    matrix = pose_matrix(three_points, jacobian, scaled_length)
     extreme = None
     if cost.direct is None and cost.rows is not None and form == "rows":
         # leg clearance and the physical limits have no compiled per-pose form: they stay SX rows

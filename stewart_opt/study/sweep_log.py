@@ -27,6 +27,7 @@ from ..model.workspace_indices import evaluate_over_poses
 from ..nlp.costs import COSTS
 from ..nlp.exchange import VIOLATION_TOL, pose_values
 from ..nlp.pose_constraints import PoseLimits, violations
+from ..nlp.pose_sets import unique_rows
 from ..nlp.workspace_costs import get_workspace_cost
 from .records import FILE_MODE, repair_torn_line, valid_record
 
@@ -167,7 +168,7 @@ def confirmed(record: dict, config) -> bool:
 def _workspace_confirmed(record: dict, config, design: np.ndarray) -> bool:
     cost = get_workspace_cost(record["cost"])
     samples, verify = sample_offsets(config.workspace), verify_offsets(config.workspace)
-    everything = _unique_rows(np.vstack([samples, verify]))
+    everything = unique_rows(samples, verify)
     values = pose_values(design, everything, config.three_points, config.jacobian, config.length)
     if not _close(record.get("verified_objective"), cost.value(*values)):
         return False
@@ -185,9 +186,3 @@ def _workspace_confirmed(record: dict, config, design: np.ndarray) -> bool:
     indices = evaluate_over_poses(design, everything, config.three_points, config.length)
     design_violation, pose_violation = violations(PoseLimits.of(config.constraints), indices)
     return max(0.0, design_violation, float(np.max(pose_violation))) <= VIOLATION_TOL
-
-
-def _unique_rows(rows: np.ndarray) -> np.ndarray:
-    """The rows (N, 6), each once, in their first order (as the exchange method's pose set)."""
-    _, first = np.unique(np.round(rows, 12), axis=0, return_index=True)
-    return rows[np.sort(first)]

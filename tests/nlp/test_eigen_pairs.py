@@ -15,12 +15,12 @@ from stewart_opt.nlp import eigen_pairs
 from stewart_opt.nlp.eigen_pairs import eigen_pair_rows, initial_pairs
 from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.workspace_costs import get_workspace_cost
-from stewart_opt.nlp.workspace_problem import _pose_matrix
+from stewart_opt.nlp.workspace_problem import pose_matrix
 from stewart_opt.study.config import load_config
 
 
 def _pairs(cost_name, offsets=OFFSETS):
-    matrix = _pose_matrix(ThreePoints(), "M", None)
+    matrix = pose_matrix(ThreePoints(), "M", None)
     design = ca.SX.sym("design", 5)
     pairs = eigen_pair_rows(matrix, design, [ca.DM(o) for o in offsets], get_workspace_cost(cost_name).rows)
     functions = ca.Function("pairs", [design, pairs.variables], [pairs.rows, pairs.extremes])

@@ -7,7 +7,8 @@ import reference
 from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.model.workspace import Workspace, grid_offsets
 from stewart_opt.model.workspace_indices import BLOCK
-from stewart_opt.nlp.exchange import _unique_rows, pose_values
+from stewart_opt.nlp.exchange import pose_values
+from stewart_opt.nlp.pose_sets import unique_rows
 
 DESIGN = [2.0, 0.5, 1.0, 0.2, 1.5]
 
@@ -22,7 +23,7 @@ def test_unique_rows_keep_the_first_of_each_in_order():
         if key not in seen:
             seen.add(key)
             expected.append(row)
-    assert np.array_equal(_unique_rows(first, second), np.array(expected))
+    assert np.array_equal(unique_rows(first, second), np.array(expected))
 
 
 def test_j_values_across_a_block_boundary_match_numpy_svd():

@@ -12,7 +12,7 @@ from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.nlp import extreme_rows
 from stewart_opt.nlp.extreme_rows import ExtremeRows
 from stewart_opt.nlp.workspace_costs import get_workspace_cost
-from stewart_opt.nlp.workspace_problem import _pose_matrix
+from stewart_opt.nlp.workspace_problem import pose_matrix
 
 DEG = math.pi / 180
 DESIGN = np.array([2.0, 0.5, 1.5, 0.5, 1.2])
@@ -62,7 +62,7 @@ def reference_derivatives(cost_name, design, h1=1e-6, h2=1e-4):
 
 @pytest.fixture(scope="module")
 def rows():
-    matrix = _pose_matrix(ThreePoints(), "M", None)
+    matrix = pose_matrix(ThreePoints(), "M", None)
     return {c: ExtremeRows(matrix, len(OFFSETS), get_workspace_cost(c).rows, f"test_{c}") for c in COSTS}
 
 

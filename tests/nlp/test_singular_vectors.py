@@ -13,7 +13,7 @@ import reference
 from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.model.workspace import Workspace, sample_offsets
 from stewart_opt.nlp.singular_vectors import mean_over_matrices, second_order_weights
-from stewart_opt.nlp.workspace_problem import _pose_matrix, build_workspace_problem
+from stewart_opt.nlp.workspace_problem import build_workspace_problem, pose_matrix
 
 DEG = math.pi / 180
 DESIGNS = ([2.0, 0.5, 1.5, 0.5, 1.2], [0.9, 2.1, 1.3, 0.3, 0.8])
@@ -46,7 +46,7 @@ def _index(design, offsets):
 def _functions(offsets):
     """design -> (mean sigma_max, mean sigma_min, index, its gradient, its Hessian) by the module."""
     design = ca.MX.sym("design", 5)
-    matrix = _pose_matrix(ThreePoints(), "M", None)
+    matrix = pose_matrix(ThreePoints(), "M", None)
     means = [mean_over_matrices(term, matrix, offsets, design) for term in (lambda a, b: a, lambda a, b: b)]
     index = mean_over_matrices(lambda a, b: b / a, matrix, offsets, design)
     hessian, gradient = ca.hessian(index, design)
