@@ -31,16 +31,17 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from functools import lru_cache
 
-import casadi as ca
 import numpy as np
 
 from . import slsqp
-from .extreme_rows import matrix_derivatives
-from .pose_rows import PER_POSE, geometry_derivatives
+from .active_nlp import ActiveNLP, Limits, RowSet
+from .pose_arrays import PoseArrays
+from .pose_rows import PER_POSE
 from .pose_sets import members
 from .slsqp import SUCCEEDED, status_name
+
+__all__ = ["ACTIVE_COSTS", "ActiveResult", "ActiveRowsSolver", "Limits", "RowSet"]
 
 #: The costs with an active-rows form (on M's extreme eigenvalues).
 ACTIVE_COSTS = ("worst_condition_number", "worst_min_singular_value", "conditioning_index")
@@ -50,177 +51,6 @@ INITIAL_PER_LEG = 2
 INITIAL_COST_POSES = 8
 #: Cost poses added per round: the pool's worst outside the set.
 COST_POSES_PER_ROUND = 4
-#: Poses are evaluated in blocks of this many (a mapped Function per block size, built once).
-BLOCK = 1024
-
-
-def _bucket(count: int) -> int:
-    """The size a set of `count` poses is padded to: one mapped Function serves several sizes."""
-    return max(8, 8 * math.ceil(count / 8))
-
-
-class _Kernel:
-    """A Function(design (5), offset (6)) mapped over `count` poses, evaluated through one
-    buffer kept with its numpy arrays (a new buffer per call cost about 0.1 ms, the
-    evaluation of 8 poses less)."""
-
-    def __init__(self, function: ca.Function, count: int, per_pose: tuple[int, ...]):
-        mapped = function.map(f"{function.name()}_{count}", "serial", count, [0], [])
-        self.design, self.offsets = np.zeros(5), np.zeros(6 * count)
-        self.outputs = [np.zeros(count * size) for size in per_pose]
-        self.buffer, self.evaluate = mapped.buffer()
-        self.buffer.set_arg(0, memoryview(self.design))
-        self.buffer.set_arg(1, memoryview(self.offsets))
-        for index, output in enumerate(self.outputs):
-            self.buffer.set_res(index, memoryview(output))
-
-    def __call__(self, design, offsets) -> list[np.ndarray]:
-        self.design[:] = design
-        self.offsets[:] = offsets.ravel()
-        self.evaluate()
-        return self.outputs
-
-
-@lru_cache(maxsize=64)
-def _kernel(function: ca.Function, count: int, per_pose: tuple[int, ...]) -> _Kernel:
-    return _Kernel(function, count, per_pose)
-
-
-def _over_poses(function: ca.Function, design: np.ndarray, offsets: np.ndarray, per_pose: tuple[int, ...]):
-    """The outputs of Function(design (5), offset (6)) at each offset (K, 6), flat per pose:
-    a list of arrays (K, size) in CasADi's column-major order, evaluated in padded blocks."""
-    count = len(offsets)
-    outputs = [np.empty((count, size)) for size in per_pose]
-    for start in range(0, count, BLOCK):
-        block = offsets[start : start + BLOCK]
-        size = _bucket(len(block))
-        padded = np.empty((size, 6))
-        padded[: len(block)], padded[len(block) :] = block, block[-1]
-        parts = _kernel(function, size, per_pose)(design, padded)
-        for output, part, s in zip(outputs, parts, per_pose):
-            output[start : start + len(block)] = part.reshape(size, s)[: len(block)]
-    return outputs
-
-
-class PoseArrays:
-    """M (K, n, n), dM/dx (K, 5, n, n), the 18 leg numbers q (K, 18) and dq/dx (K, 18, 5) of
-    pose_rows (squared lengths, base cosines, platform cosines) at offsets (K, 6), for a
-    design (5,), all in the NLP's unit; values alone for a pool check."""
-
-    def __init__(self, matrix: ca.Function):
-        self.n = matrix.size2_out(0)
-        self._values = matrix_derivatives(matrix, 0)
-        self._derivatives = matrix_derivatives(matrix, 1)
-        self._geometry_values = geometry_derivatives(0)
-        self._geometry = geometry_derivatives(1)
-
-    def matrices(self, design, offsets):
-        n = self.n
-        a, da = _over_poses(self._derivatives, design, offsets, (n * n, 5 * n * n))
-        # column-major per pose: A is [c, r]; d vec(A)/dx (n^2, 5) is [j, c, r]
-        return a.reshape(-1, n, n).transpose(0, 2, 1), da.reshape(-1, 5, n, n).transpose(0, 1, 3, 2)
-
-    def geometry(self, design, offsets):
-        q, dq = _over_poses(self._geometry, design, offsets, (PER_POSE, 5 * PER_POSE))
-        return q, dq.reshape(-1, 5, PER_POSE).transpose(0, 2, 1)
-
-    def values(self, design, offsets):
-        """(lambda (K, n) of M^T M ascending, nan where not finite; q (K, 18))."""
-        n = self.n
-        (a,) = _over_poses(self._values, design, offsets, (n * n,))
-        (q,) = _over_poses(self._geometry_values, design, offsets, (PER_POSE,))
-        a = a.reshape(-1, n, n)
-        gram = np.einsum("kci,kcj->kij", a, a)  # the transpose of A^T A: same eigenvalues
-        finite = np.all(np.isfinite(gram), axis=(1, 2))
-        values = np.full((len(a), n), np.nan)
-        values[finite] = np.linalg.eigvalsh(gram[finite])
-        return values, q
-
-
-@dataclass
-class Limits:
-    """The pose constraints in the NLP's unit: squared leg bounds, cosine bounds, stroke^2, base radius^2."""
-
-    leg_squared: tuple[float, float] | None = None
-    base_cos: float | None = None
-    platform_cos: float | None = None
-    stroke_squared: float | None = None
-    base_radius_squared: float | None = None
-
-    @classmethod
-    def of(cls, limits, scale: float) -> Limits:
-        """From pose_constraints.PoseLimits (lengths in the design's unit) and the NLP's reference length."""
-
-        def cos(deg):
-            return None if deg is None else math.cos(math.radians(deg))
-
-        return cls(
-            None if limits.leg_length is None else tuple((v / scale) ** 2 for v in limits.leg_length),
-            cos(limits.base_angle),
-            cos(limits.platform_angle),
-            None if limits.stroke_ratio is None else limits.stroke_ratio**2,
-            None if limits.base_radius_max is None else (limits.base_radius_max / scale) ** 2,
-        )
-
-    @property
-    def per_pose(self) -> bool:
-        return any(v is not None for v in (self.leg_squared, self.base_cos, self.platform_cos, self.stroke_squared))
-
-
-class RowSet:
-    """The NLP's rows at some poses: cost poses (K, 6) and constraint poses (C, 6) with, per
-    constraint row, `single` (pose, column of q, bound, sign): sign (q - bound) >= 0, and
-    `pairs` (leg, short pose, long pose) of the stroke. Rows are only added."""
-
-    def __init__(self):
-        self.cost = np.zeros((0, 6))
-        self._poses: list[np.ndarray] = []
-        self._index: dict[bytes, int] = {}
-        self.single: dict[tuple[int, int, float, float], None] = {}
-        self.pairs: dict[tuple[int, int, int], None] = {}
-
-    @property
-    def poses(self) -> np.ndarray:
-        return np.array(self._poses).reshape(-1, 6)
-
-    def pose_index(self, offset: np.ndarray) -> int:
-        """The index of `offset` among the constraint poses, added if new."""
-        key = (np.round(offset, 12) + 0.0).tobytes()
-        if key not in self._index:
-            self._index[key] = len(self._poses)
-            self._poses.append(np.array(offset, dtype=float))
-        return self._index[key]
-
-    def add_single(self, offset, column: int, bound: float, sign: float) -> bool:
-        row = (self.pose_index(offset), column, bound, sign)
-        new = row not in self.single
-        self.single[row] = None
-        return new
-
-    def add_pair(self, leg: int, short, long) -> bool:
-        row = (leg, self.pose_index(short), self.pose_index(long))
-        new = row not in self.pairs
-        self.pairs[row] = None
-        return new
-
-
-def extreme_pairs(a: np.ndarray, da: np.ndarray, free: list[int]):
-    """Smallest and largest eigenvalue (K, 2) of A_k^T A_k and their gradients (K, 2, p) in the
-    `free` design columns, from A (K, n, n) and dA/dx (K, 5, n, n): d lambda = 2 (A v)^T (dA v)
-    (extreme_rows.eigen_derivatives, both ends in one pass); nan for a non-finite A."""
-    gram = np.swapaxes(a, 1, 2) @ a
-    if not np.isfinite(gram).all():
-        values = np.full((len(a), 2), np.nan)
-        gradients = np.full((len(a), 2, len(free)), np.nan)
-        finite = np.isfinite(gram).all(axis=(1, 2))
-        if finite.any():
-            values[finite], gradients[finite] = extreme_pairs(a[finite], da[finite], free)
-        return values, gradients
-    eigenvalues, vectors = np.linalg.eigh(gram)
-    ends = vectors[:, :, [0, -1]]  # (K, n, 2)
-    av = a @ ends  # (K, n, 2)
-    dav = da[:, free] @ ends[:, None]  # (K, p, n, 2)
-    return eigenvalues[:, [0, -1]], 2.0 * np.einsum("krm,kjrm->kmj", av, dav)
 
 
 @dataclass(frozen=True)
@@ -303,122 +133,23 @@ class ActiveRowsSolver:
 
     def _solve_nlp(self, rows: RowSet, x0: np.ndarray, base: np.ndarray):
         """SLSQP on the rows from x0; (x, status, nit, evaluations, evaluation time)."""
-        arrays, limits, free = self.arrays, self.limits, self.free
-        width, n_free = len(x0), len(free)
-        minimised = self.cost.sense == "minimise"
-        cache: dict = {}
-        clock = {"t": 0.0, "n": 0}
-        single = np.array(list(rows.single), dtype=float).reshape(-1, 4)
-        pairs = np.array(list(rows.pairs), dtype=int).reshape(-1, 3)
-        single_pose, single_column = single[:, 0].astype(int), single[:, 1].astype(int)
-        single_bound, single_sign = single[:, 2], single[:, 3]
-        poses = rows.poses
-        cost_offsets = rows.cost if self.worst_case else self.samples
-        n_cost = len(cost_offsets) if self.worst_case else 0
-        radius = limits.base_radius_squared is not None
-        count = n_cost + len(single) + len(pairs) + int(radius)
-        # the rows' Jacobian: its epigraph column is constant
-        jacobian = np.zeros((count, width))
-        if self.worst_case:
-            jacobian[:n_cost, -1] = 1.0 if minimised else -1.0
-        gradient = np.zeros(width)
-        if self.worst_case:
-            gradient[-1] = 1.0 if minimised else -1.0
-        radius_columns = [(free.index(c), c) for c in (0, 1) if c in free]
-
-        def evaluate(x):
-            key = x.tobytes()
-            if cache.get("key") == key:
-                return cache
-            began = time.perf_counter()
-            design = self._design(x, base)
-            g = np.empty(count)
-            a, da = arrays.matrices(design, cost_offsets)
-            values, gradients = extreme_pairs(a, da, free)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                logs = np.log(values)
-                relative = gradients / values[:, :, None]  # d log lambda (K, 2, p)
-                if self.worst_case:
-                    if minimised:  # e - log(l_max / l_min) >= 0
-                        g[:n_cost] = x[-1] - (logs[:, 1] - logs[:, 0])
-                        jacobian[:n_cost, :n_free] = relative[:, 0] - relative[:, 1]
-                    else:  # log l_min - e >= 0
-                        g[:n_cost] = logs[:, 0] - x[-1]
-                        jacobian[:n_cost, :n_free] = relative[:, 0]
-                    objective = x[-1] if minimised else -x[-1]
-                else:  # minus the mean of sqrt(l_min / l_max)
-                    ratio = np.exp(0.5 * (logs[:, 0] - logs[:, 1]))
-                    objective = -float(np.mean(ratio))
-                    gradient[:n_free] = -np.mean(0.5 * ratio[:, None] * (relative[:, 0] - relative[:, 1]), axis=0)
-            row = n_cost
-            if len(poses):
-                q, dq = arrays.geometry(design, poses)
-                if len(single):
-                    g[row : row + len(single)] = single_sign * (q[single_pose, single_column] - single_bound)
-                    jacobian[row : row + len(single), :n_free] = (
-                        single_sign[:, None] * dq[single_pose, single_column][:, free]
-                    )
-                    row += len(single)
-                if len(pairs):
-                    leg, short, long = pairs[:, 0], pairs[:, 1], pairs[:, 2]
-                    rho = limits.stroke_squared
-                    g[row : row + len(pairs)] = rho * q[short, leg] - q[long, leg]
-                    jacobian[row : row + len(pairs), :n_free] = (rho * dq[short, leg] - dq[long, leg])[:, free]
-                    row += len(pairs)
-            if radius:
-                a1, a2 = design[0], design[1]
-                g[row] = limits.base_radius_squared - (a1**2 + a1 * a2 + a2**2) / 3
-                for column, c in radius_columns:
-                    jacobian[row, column] = -((2 * a1 + a2) if c == 0 else (a1 + 2 * a2)) / 3
-            # a singular pose: rows far violated and no gradient, so SLSQP steps back
-            bad = ~np.isfinite(g)
-            if bad.any():
-                g[bad] = -1e3
-            finite = np.isfinite(gradient).all() and np.isfinite(jacobian).all()
-            grad, jac = (gradient, jacobian) if finite else (np.nan_to_num(gradient), np.nan_to_num(jacobian))
-            cache.update(key=key, f=objective, grad=grad, g=g, jac=jac)
-            clock["t"] += time.perf_counter() - began
-            clock["n"] += 1
-            return cache
-
-        constraints = [
-            {"type": "ineq", "fun": lambda x: evaluate(x)["g"], "jac": lambda x: evaluate(x)["jac"]},
-        ]
-        if self.gauge is not None:
-            long, short, value = self.gauge
-
-            def gauge_row(x):
-                design = self._design(x, base)
-                return np.array(
-                    [(design[long] ** 2 + design[long] * design[short] + design[short] ** 2) / 3 - value**2]
-                )
-
-            def gauge_jacobian(x):
-                design = self._design(x, base)
-                row = np.zeros((1, width))
-                for index, other in ((long, short), (short, long)):
-                    if index in free:
-                        row[0, free.index(index)] = (2 * design[index] + design[other]) / 3
-                return row
-
-            constraints.append({"type": "eq", "fun": gauge_row, "jac": gauge_jacobian})
+        nlp = self.nlp(rows, base)
         bounds = list(zip(self.lower, self.upper)) + ([(None, None)] if self.worst_case else [])
-
-        def objective(x):
-            values = evaluate(x)
-            return values["f"], values["grad"]
-
         options = slsqp.DEFAULT_SLSQP | self.options
         with np.errstate(all="ignore"):
             result = self._minimize(
-                objective, x0, jac=True, method="SLSQP", bounds=bounds, constraints=constraints,
+                nlp.objective, x0, jac=True, method="SLSQP", bounds=bounds, constraints=nlp.constraints(),
                 options={"ftol": options["ftol"], "maxiter": int(options["maxiter"])},
             )  # fmt: skip
         x = np.asarray(result.x, dtype=float)
-        x[: len(free)] = np.clip(x[: len(free)], self.lower, self.upper)
+        x[: len(self.free)] = np.clip(x[: len(self.free)], self.lower, self.upper)
         finite = bool(np.all(np.isfinite(x)) and np.isfinite(result.fun))
         status = status_name(int(result.status), str(result.message)) if finite else "SLSQP_Failed: not finite"
-        return x, status, int(result.nit), clock["n"], clock["t"]
+        return x, status, int(result.nit), nlp.evaluations, nlp.evaluation_time_s
+
+    def nlp(self, rows: RowSet, base: np.ndarray) -> ActiveNLP:
+        """The NLP of `rows` around the full scaled design `base` (5,)."""
+        return ActiveNLP(self.cost, self.arrays, self.limits, rows, self.samples, self.free, base, self.gauge)
 
     # --- the exchange --------------------------------------------------------------------
     def _choose(self, rows: RowSet, offsets, values, q, value, initial: bool) -> np.ndarray:

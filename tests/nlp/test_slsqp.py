@@ -63,5 +63,10 @@ def test_the_config_key_chooses_the_first_solver():
     ipopt = replace(config, workspace_solver="ipopt")
     assert ipopt.to_dict()["workspace_solver"] == "ipopt"
     for cost, form in (("worst_condition_number", "rows"), ("conditioning_index", "direct")):
-        assert WorkspaceSolver.from_config(config, cost).attempts[0] == (form, "slsqp")
+        # the active rows first (these limits have them), then IPOPT's attempts on the form
+        attempts = WorkspaceSolver.from_config(config, cost).attempts
+        assert attempts[0] == ("active", "slsqp") and attempts[1] == (form, "exact")
         assert all(attempt[1] != "slsqp" for attempt in WorkspaceSolver.from_config(ipopt, cost).attempts)
+    # leg clearance has no active rows: SLSQP goes through CasADi on the form
+    clearance = replace(config, constraints=replace(config.constraints, leg_clearance=0.05))
+    assert WorkspaceSolver.from_config(clearance, "worst_condition_number").attempts[0] == ("rows", "slsqp")

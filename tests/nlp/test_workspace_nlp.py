@@ -193,11 +193,11 @@ def test_an_slsqp_failure_says_why_and_ipopt_takes_over(monkeypatch):
 
     monkeypatch.setattr(slsqp, "DEFAULT_SLSQP", slsqp.DEFAULT_SLSQP | {"maxiter": 2})
     solver = WorkspaceSolver("worst_min_singular_value", samples=TASK, max_rounds=0)
-    assert solver.attempts[0] == ("rows", "slsqp") and all(a[1] != "slsqp" for a in solver.attempts[1:])
-    first = solver._solve_attempt(STARTS[0], "two iterations", solver.attempts[0])
-    record = first.to_json()
-    assert record["success"] is False and record["status"].startswith("SLSQP_Failed_9")
-    assert record["failure"] == f"SLSQP did not converge ({record['status']})"
+    assert solver.attempts[0] == ("active", "slsqp") and all(a[1] != "slsqp" for a in solver.attempts[1:])
+    for attempt in (solver.attempts[0], ("rows", "slsqp")):  # the active rows and the rows form
+        record = solver._solve_attempt(STARTS[0], "two iterations", attempt).to_json()
+        assert record["success"] is False and record["status"].startswith("SLSQP_Failed_9"), attempt
+        assert record["failure"] == f"SLSQP did not converge ({record['status']})"
     result = solver.solve(STARTS[0], "two iterations")  # the IPOPT attempts follow
     assert result.success and result.status == "Solve_Succeeded" and result.attempts >= 2, result
 

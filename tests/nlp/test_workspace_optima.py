@@ -1,9 +1,10 @@
-"""The worst-case optima of workspace_demo and workspace_box in the rows form equal those of
-the slack-factor form before it (commit df0f701, `stewart-opt run` on both configs: the best
-value of each cost over the config's five starts) to 1e-7 relative, each verified by SVD over
-its samples and verify grid; dropping an active pose from the NLP makes the check fail."""
+"""The worst-case optima of workspace_demo and workspace_box on the active rows and in the rows
+form (SLSQP and IPOPT) equal those of the slack-factor form before them (commit df0f701,
+`stewart-opt run` on both configs: the best value of each cost over the config's five starts)
+to 1e-7 relative, each verified by SVD over its samples and verify grid; dropping an active
+pose from the NLP makes the check fail."""
 
-from dataclasses import replace
+import copy
 from pathlib import Path
 
 import numpy as np
@@ -31,8 +32,6 @@ def solvers():
     for name, cost, _ in PREVIOUS:
         config = load_config(CONFIGS / f"{name}.yaml")
         out[name, cost] = (config, WorkspaceSolver.from_config(config, cost))
-        ipopt = replace(config, workspace_solver="ipopt")
-        out[name, cost, "ipopt"] = (ipopt, WorkspaceSolver.from_config(ipopt, cost))
     return out
 
 
@@ -51,30 +50,61 @@ def _start(config, name):
     return next(s for s in config.starts if s.name == name)
 
 
-@pytest.mark.parametrize("solver_name", ["slsqp", "ipopt"])
+#: SLSQP on the active rows (the default first attempt), SLSQP on the rows form (the first
+#: attempt with leg clearance) and IPOPT on it (the first with workspace_solver: ipopt)
+ATTEMPTS = [("active", "slsqp"), ("rows", "slsqp"), ("rows", "exact")]
+
+
+@pytest.mark.parametrize("attempt", ATTEMPTS, ids="-".join)
 @pytest.mark.parametrize("key", list(PREVIOUS), ids=lambda k: f"{k[0]}-{k[1]}")
-def test_optimum_equals_the_slack_forms(solvers, key, solver_name):
-    # SLSQP (the default first attempt) and IPOPT alone reach the same optimum on the rows form
-    config, solver = solvers[key[:2] + (("ipopt",) if solver_name == "ipopt" else ())]
-    start = _start(config, key[2])
-    result = solver.solve(start.design, start.name)
-    assert result.attempts == 1, "the rows form alone reaches it"
-    assert solver.attempts[0] == ("rows", "slsqp" if solver_name == "slsqp" else "exact")
-    _check(config, solver, result, PREVIOUS[key])
-
-
-def test_a_dropped_active_pose_fails_the_check(solvers, monkeypatch):
-    # the mutation: the poses that decide the cost at the optimum (worst cond(M) within 1e-7 of
-    # the largest, a mirror pair and more) are left out of the NLP, their rows replaced by the
-    # best row; the exchange method does not add poses already in its set, and the fallbacks
-    # are dropped too
-    key = ("workspace_box", "worst_condition_number", "wide_base")
+def test_optimum_equals_the_slack_forms(solvers, key, attempt):
+    # each attempt alone reaches the slack form's optimum
     config, solver = solvers[key[:2]]
+    start = _start(config, key[2])
+    assert solver.attempts[0] == ATTEMPTS[0]
+    _check(config, solver, solver._solve_attempt(start.design, start.name, attempt), PREVIOUS[key])
+
+
+def _worst_poses(config, solver, key):
+    """The samples within 1e-7 of the worst cond(M) at the optimum from key's start (N >= 2, 6)."""
     start = _start(config, key[2])
     design = np.array([solver.solve(start.design, start.name).x[n] for n in DESIGN_NAMES])
     cond = evaluate_over_poses(design, solver.samples, config.three_points).cond_M
     active = solver.samples[cond >= cond.max() * (1 - 1e-7)].copy()
+    assert len(active) >= 2
     active[:, :3] /= solver._first.scale  # the NLP's offsets are in its unit
+    return start, active
+
+
+def test_a_dropped_active_pose_fails_the_check_of_the_active_rows(solvers, monkeypatch):
+    # the mutation: the NLP leaves out the rows of the poses that decide the cost at the
+    # optimum while the exchange counts them as in its set (so it does not add them again)
+    from stewart_opt.nlp import active_rows
+    from stewart_opt.nlp.pose_sets import members
+
+    key = ("workspace_box", "worst_condition_number", "wide_base")
+    config, solver = solvers[key[:2]]
+    start, active = _worst_poses(config, solver, key)
+    real = active_rows.ActiveNLP
+
+    def dropped(cost, arrays, limits, rows, *rest):
+        kept = copy.copy(rows)
+        kept.cost = rows.cost[~members(rows.cost, active)]
+        return real(cost, arrays, limits, kept, *rest)
+
+    monkeypatch.setattr(active_rows, "ActiveNLP", dropped)
+    result = solver._solve_attempt(start.design, start.name, ATTEMPTS[0])
+    with pytest.raises(AssertionError):
+        _check(config, solver, result, PREVIOUS[key])
+
+
+def test_a_dropped_active_pose_fails_the_check(solvers, monkeypatch):
+    # the mutation: the poses that decide the cost at the optimum (worst cond(M) within 1e-7 of
+    # the largest, a mirror pair and more) are left out of the rows form's NLP, their rows
+    # replaced by the best row; the exchange method does not add poses already in its set
+    key = ("workspace_box", "worst_condition_number", "wide_base")
+    config, solver = solvers[key[:2]]
+    start, active = _worst_poses(config, solver, key)
     original = extreme_rows.ExtremeRows._evaluate
 
     def dropped(self, design, offsets, order=2):
@@ -93,9 +123,7 @@ def test_a_dropped_active_pose_fails_the_check(solvers, monkeypatch):
 
     monkeypatch.setattr(extreme_rows.ExtremeRows, "_evaluate", dropped)
     solver = WorkspaceSolver.from_config(config, key[1])  # its callbacks bind the mutated method
-    monkeypatch.setattr(solver, "attempts", solver.attempts[:1])
-    assert len(active) >= 2
-    result = solver.solve(start.design, start.name)
+    result = solver._solve_attempt(start.design, start.name, ("rows", "slsqp"))
     with pytest.raises(AssertionError):
         _check(config, solver, result, PREVIOUS[key])
 
@@ -118,8 +146,10 @@ def test_the_limited_memory_fallback_is_still_needed():
     assert result.success and result.attempts == 2
     # the slack form's value from this start (df0f701): 0.5934108125616252
     assert abs(result.fun - 0.5934108125616252) <= 1e-7 * 0.5934108125616252
-    # SLSQP on the rows form (the default first attempt) reaches it without a fallback
+    # SLSQP on the active rows (the default first attempt) and on the rows form reach it
+    # without a fallback
     first = WorkspaceSolver("worst_min_singular_value", box)
-    direct = first._solve_attempt(start, "s0", first.attempts[0])
-    assert first.attempts[0] == ("rows", "slsqp") and direct.success
-    assert abs(direct.fun - result.fun) <= 1e-7 * result.fun
+    assert first.attempts[0] == ATTEMPTS[0]
+    for attempt in ATTEMPTS[:2]:
+        direct = first._solve_attempt(start, "s0", attempt)
+        assert direct.success and abs(direct.fun - result.fun) <= 1e-7 * result.fun, (attempt, direct)

@@ -1,0 +1,208 @@
+"""One active-rows NLP: its rows at a set of poses, their values and exact Jacobian, as numpy arrays.
+
+x = [free scaled design values (p), epigraph e] for a worst-case cost, the free values alone
+for the conditioning index. Rows (each >= 0 for scipy's SLSQP):
+
+- e - log(lambda_max / lambda_min)_k (worst cond, e minimised) or log(lambda_min)_k - e (worst
+  sigma_min, e maximised) at each cost pose k, lambda of A_k^T A_k (pose_arrays.extreme_pairs);
+- sign (q - bound) per chosen (pose, leg number, bound): L_min^2 <= l^2 <= L_max^2 and
+  cos - cos(limit) >= 0 (pose_rows' numbers q);
+- rho^2 l_i(p)^2 - l_i(q)^2 per leg i and chosen pair (p short, q long) of the stroke;
+- the base radius on the design; the gauge as an equality.
+
+The conditioning index is minus the mean of sqrt(lambda_min / lambda_max) over every sample.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .pose_arrays import PoseArrays, extreme_pairs
+
+
+@dataclass
+class Limits:
+    """The pose constraints in the NLP's unit: squared leg bounds, cosine bounds, stroke^2, base radius^2."""
+
+    leg_squared: tuple[float, float] | None = None
+    base_cos: float | None = None
+    platform_cos: float | None = None
+    stroke_squared: float | None = None
+    base_radius_squared: float | None = None
+
+    @classmethod
+    def of(cls, limits, scale: float) -> Limits:
+        """From pose_constraints.PoseLimits (lengths in the design's unit) and the NLP's reference length."""
+
+        def cos(deg):
+            return None if deg is None else math.cos(math.radians(deg))
+
+        return cls(
+            None if limits.leg_length is None else tuple((v / scale) ** 2 for v in limits.leg_length),
+            cos(limits.base_angle),
+            cos(limits.platform_angle),
+            None if limits.stroke_ratio is None else limits.stroke_ratio**2,
+            None if limits.base_radius_max is None else (limits.base_radius_max / scale) ** 2,
+        )
+
+    @property
+    def per_pose(self) -> bool:
+        return any(v is not None for v in (self.leg_squared, self.base_cos, self.platform_cos, self.stroke_squared))
+
+
+class RowSet:
+    """The NLP's rows at some poses: cost poses (K, 6) and constraint poses (C, 6) with, per
+    constraint row, `single` (pose, column of q, bound, sign): sign (q - bound) >= 0, and
+    `pairs` (leg, short pose, long pose) of the stroke. Rows are only added."""
+
+    def __init__(self):
+        self.cost = np.zeros((0, 6))
+        self._poses: list[np.ndarray] = []
+        self._index: dict[bytes, int] = {}
+        self.single: dict[tuple[int, int, float, float], None] = {}
+        self.pairs: dict[tuple[int, int, int], None] = {}
+
+    @property
+    def poses(self) -> np.ndarray:
+        return np.array(self._poses).reshape(-1, 6)
+
+    def pose_index(self, offset: np.ndarray) -> int:
+        """The index of `offset` among the constraint poses, added if new."""
+        key = (np.round(offset, 12) + 0.0).tobytes()
+        if key not in self._index:
+            self._index[key] = len(self._poses)
+            self._poses.append(np.array(offset, dtype=float))
+        return self._index[key]
+
+    def add_single(self, offset, column: int, bound: float, sign: float) -> bool:
+        row = (self.pose_index(offset), column, bound, sign)
+        new = row not in self.single
+        self.single[row] = None
+        return new
+
+    def add_pair(self, leg: int, short, long) -> bool:
+        row = (leg, self.pose_index(short), self.pose_index(long))
+        new = row not in self.pairs
+        self.pairs[row] = None
+        return new
+
+
+class ActiveNLP:
+    """The rows of `rows` (RowSet) for one cost on one design `base` (5,) (the fixed values
+    stay), with `samples` (S, 6) the conditioning index's poses; gauge: (long, short, value)
+    or None. evaluate(x) caches the last point: SLSQP asks for f, g and their derivatives at it."""
+
+    def __init__(self, cost, arrays: PoseArrays, limits: Limits, rows: RowSet, samples, free, base, gauge):
+        self.arrays, self.limits, self.free, self.base, self.gauge = arrays, limits, list(free), base, gauge
+        self.worst_case = cost.pose_value is not None
+        self.minimised = cost.sense == "minimise"
+        single = np.array(list(rows.single), dtype=float).reshape(-1, 4)
+        self.single_pose, self.single_column = single[:, 0].astype(int), single[:, 1].astype(int)
+        self.single_bound, self.single_sign = single[:, 2], single[:, 3]
+        self.pairs = np.array(list(rows.pairs), dtype=int).reshape(-1, 3)
+        self.poses = rows.poses
+        self.cost_offsets = rows.cost if self.worst_case else np.asarray(samples, float)
+        self.n_cost = len(self.cost_offsets) if self.worst_case else 0
+        self.width = len(self.free) + int(self.worst_case)
+        self.radius = limits.base_radius_squared is not None
+        self.count = self.n_cost + len(single) + len(self.pairs) + int(self.radius)
+        # the rows' Jacobian: its epigraph column is constant
+        self._jacobian = np.zeros((self.count, self.width))
+        self._gradient = np.zeros(self.width)
+        if self.worst_case:
+            self._jacobian[: self.n_cost, -1] = 1.0 if self.minimised else -1.0
+            self._gradient[-1] = 1.0 if self.minimised else -1.0
+        self._radius_columns = [(self.free.index(c), c) for c in (0, 1) if c in self.free]
+        self._cache: dict = {}
+        self.evaluations, self.evaluation_time_s = 0, 0.0
+
+    def design(self, x: np.ndarray) -> np.ndarray:
+        design = self.base.copy()
+        design[self.free] = x[: len(self.free)]
+        return design
+
+    def evaluate(self, x: np.ndarray) -> dict:
+        """{f, grad (width,), g (count,), jac (count, width)} at x; a singular pose's rows -1e3
+        (far violated, no gradient: SLSQP steps back)."""
+        key = x.tobytes()
+        if self._cache.get("key") == key:
+            return self._cache
+        began = time.perf_counter()
+        free, n_free, n_cost = self.free, len(self.free), self.n_cost
+        jacobian, gradient = self._jacobian, self._gradient
+        design = self.design(x)
+        g = np.empty(self.count)
+        a, da = self.arrays.matrices(design, self.cost_offsets)
+        values, gradients = extreme_pairs(a, da, free)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            logs = np.log(values)
+            relative = gradients / values[:, :, None]  # d log lambda (K, 2, p)
+            if not self.worst_case:  # minus the mean of sqrt(l_min / l_max)
+                ratio = np.exp(0.5 * (logs[:, 0] - logs[:, 1]))
+                objective = -float(np.mean(ratio))
+                gradient[:n_free] = -np.mean(0.5 * ratio[:, None] * (relative[:, 0] - relative[:, 1]), axis=0)
+            elif self.minimised:  # e - log(l_max / l_min) >= 0
+                g[:n_cost] = x[-1] - (logs[:, 1] - logs[:, 0])
+                jacobian[:n_cost, :n_free] = relative[:, 0] - relative[:, 1]
+                objective = x[-1]
+            else:  # log l_min - e >= 0
+                g[:n_cost] = logs[:, 0] - x[-1]
+                jacobian[:n_cost, :n_free] = relative[:, 0]
+                objective = -x[-1]
+        row = n_cost
+        if len(self.poses):
+            q, dq = self.arrays.geometry(design, self.poses)
+            count = len(self.single_pose)
+            if count:
+                pose, column, sign = self.single_pose, self.single_column, self.single_sign
+                g[row : row + count] = sign * (q[pose, column] - self.single_bound)
+                jacobian[row : row + count, :n_free] = sign[:, None] * dq[pose, column][:, free]
+                row += count
+            if len(self.pairs):
+                leg, short, long = self.pairs.T
+                rho = self.limits.stroke_squared
+                g[row : row + len(leg)] = rho * q[short, leg] - q[long, leg]
+                jacobian[row : row + len(leg), :n_free] = (rho * dq[short, leg] - dq[long, leg])[:, free]
+                row += len(leg)
+        if self.radius:
+            a1, a2 = design[0], design[1]
+            g[row] = self.limits.base_radius_squared - (a1**2 + a1 * a2 + a2**2) / 3
+            for column, c in self._radius_columns:
+                jacobian[row, column] = -((2 * a1 + a2) if c == 0 else (a1 + 2 * a2)) / 3
+        g[~np.isfinite(g)] = -1e3
+        finite = np.isfinite(gradient).all() and np.isfinite(jacobian).all()
+        grad, jac = (gradient, jacobian) if finite else (np.nan_to_num(gradient), np.nan_to_num(jacobian))
+        self._cache.update(key=key, f=objective, grad=grad, g=g, jac=jac)
+        self.evaluation_time_s += time.perf_counter() - began
+        self.evaluations += 1
+        return self._cache
+
+    def objective(self, x):
+        values = self.evaluate(x)
+        return values["f"], values["grad"]
+
+    def gauge_row(self, x) -> np.ndarray:
+        """(1,): the gauge's mean radius squared minus its value squared."""
+        long, short, value = self.gauge
+        design = self.design(x)
+        return np.array([(design[long] ** 2 + design[long] * design[short] + design[short] ** 2) / 3 - value**2])
+
+    def gauge_jacobian(self, x) -> np.ndarray:
+        long, short, _ = self.gauge
+        design = self.design(x)
+        row = np.zeros((1, self.width))
+        for index, other in ((long, short), (short, long)):
+            if index in self.free:
+                row[0, self.free.index(index)] = (2 * design[index] + design[other]) / 3
+        return row
+
+    def constraints(self) -> list[dict]:
+        """scipy's constraint dicts: the rows, then the gauge."""
+        out = [{"type": "ineq", "fun": lambda x: self.evaluate(x)["g"], "jac": lambda x: self.evaluate(x)["jac"]}]
+        if self.gauge is not None:
+            out.append({"type": "eq", "fun": self.gauge_row, "jac": self.gauge_jacobian})
+        return out
