@@ -37,7 +37,6 @@ import numpy as np
 from . import slsqp
 from .active_nlp import ActiveNLP, Limits, RowSet
 from .pose_arrays import PoseArrays
-from .pose_rows import PER_POSE
 from .pose_sets import members
 from .slsqp import SUCCEEDED, status_name
 
@@ -180,28 +179,29 @@ class ActiveRowsSolver:
             if (initial or excess[index, column] > tolerance) and rows.add_single(offsets[index], column, bound, sign):
                 chosen[index] = True
 
-        for column in range(PER_POSE):
-            if not np.isfinite(excess[:, column]).any():
-                continue  # no bound on this number
+        # one sort per kind of number (the poses by each leg's length, by each joint's excess)
+        bounded = np.isfinite(excess).any(axis=0)  # (18,): the numbers with a bound
+        legs = np.argsort(q[:, :6], axis=0, kind="stable")  # (N, 6), shortest first
+        if bounded[6:].any():
+            tilted = np.argsort(-excess[:, 6:], axis=0, kind="stable")[:count]  # most tilted first
+        for column in np.flatnonzero(bounded):
             if column < 6:  # a leg's length: its shortest and its longest poses
-                order = np.argsort(q[:, column], kind="stable")
-                for index in order[:count]:
+                for index in legs[:count, column]:
                     add(index, column, limits.leg_squared[0], 1.0)
-                for index in order[::-1][:count]:
+                for index in legs[::-1][:count, column]:
                     add(index, column, limits.leg_squared[1], -1.0)
             else:  # a joint's cosine: the poses tilting it most
                 bound = limits.base_cos if column < 12 else limits.platform_cos
-                for index in np.argsort(-excess[:, column], kind="stable")[:count]:
+                for index in tilted[:, column - 6]:
                     add(index, column, bound, 1.0)
         if limits.stroke_squared is not None:
-            for leg in range(6):
-                order = np.argsort(q[:, leg], kind="stable")
-                stretch = q[order[-1], leg] / (limits.stroke_squared * q[order[0], leg]) - 1.0
-                if initial or not stretch <= tolerance:
-                    for short in order[:count]:
-                        for long in order[::-1][:count]:
-                            if rows.add_pair(leg, offsets[short], offsets[long]):
-                                chosen[[short, long]] = True
+            shortest, longest = legs[0], legs[-1]
+            stretch = q[longest, range(6)] / (limits.stroke_squared * q[shortest, range(6)]) - 1.0
+            for leg in np.flatnonzero(initial | ~(stretch <= tolerance)):
+                for short in legs[:count, leg]:
+                    for long in legs[::-1][:count, leg]:
+                        if rows.add_pair(int(leg), offsets[short], offsets[long]):
+                            chosen[[short, long]] = True
         return chosen
 
     def solve(self, design: np.ndarray, max_rounds: int) -> ActiveResult:
