@@ -4,7 +4,7 @@ x = [free scaled design values (p), epigraph e] for a worst-case cost, the free 
 for the conditioning index. Rows (each >= 0 for scipy's SLSQP):
 
 - e - log(lambda_max / lambda_min)_k (worst cond, e minimised) or log(lambda_min)_k - e (worst
-  sigma_min, e maximised) at each cost pose k, lambda of A_k^T A_k (pose_arrays.extreme_pairs);
+  sigma_min, e maximised) at each cost pose k, lambda of A_k^T A_k (PoseArrays.extremes);
 - sign (q - bound) per chosen (pose, leg number, bound): L_min^2 <= l^2 <= L_max^2 and
   cos - cos(limit) >= 0 (pose_rows' numbers q);
 - rho^2 l_i(p)^2 - l_i(q)^2 per leg i and chosen pair (p short, q long) of the stroke;
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .pose_arrays import PoseArrays, extreme_pairs
+from .pose_arrays import PoseArrays
 
 
 @dataclass
@@ -136,8 +136,7 @@ class ActiveNLP:
         jacobian, gradient = self._jacobian, self._gradient
         design = self.design(x)
         g = np.empty(self.count)
-        a, da = self.arrays.matrices(design, self.cost_offsets)
-        values, gradients = extreme_pairs(a, da, free)
+        values, gradients = self.arrays.extremes(design, self.cost_offsets, free)
         with np.errstate(divide="ignore", invalid="ignore"):
             logs = np.log(values)
             relative = gradients / values[:, :, None]  # d log lambda (K, 2, p)

@@ -44,10 +44,13 @@ __all__ = ["ACTIVE_COSTS", "ActiveResult", "ActiveRowsSolver", "Limits", "RowSet
 
 #: The costs with an active-rows form (on M's extreme eigenvalues).
 ACTIVE_COSTS = ("worst_condition_number", "worst_min_singular_value", "conditioning_index")
-#: Per leg and bound: the poses of the first round's rows (those nearest to the bound at the start).
-INITIAL_PER_LEG = 2
-#: Cost poses of the first round: the samples worst at the start design.
-INITIAL_COST_POSES = 8
+#: Per leg and bound: the poses of the first round's rows (those nearest to the bound at the
+#: start); 1 (the stroke: 1 pair per leg) measured faster than 2 on the benchmark configs, the
+#: exchange adding what the optimum needs (docs/performance.md)
+INITIAL_PER_LEG = 1
+#: Cost poses of the first round: the samples worst at the start design (4 measured faster than 8
+#: and than 2, which needs more rounds)
+INITIAL_COST_POSES = 4
 #: Cost poses added per round: the pool's worst outside the set.
 COST_POSES_PER_ROUND = 4
 

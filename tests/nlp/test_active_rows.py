@@ -12,11 +12,10 @@ import reference
 
 from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.model.workspace import Workspace
-from stewart_opt.nlp import active_nlp
 from stewart_opt.nlp.active_nlp import RowSet
-from stewart_opt.nlp.active_rows import ACTIVE_COSTS
+from stewart_opt.nlp.active_rows import ACTIVE_COSTS, INITIAL_COST_POSES, INITIAL_PER_LEG
 from stewart_opt.nlp.exchange import WorkspaceSolver
-from stewart_opt.nlp.pose_arrays import PoseArrays, extreme_pairs
+from stewart_opt.nlp.pose_arrays import PoseArrays
 from stewart_opt.nlp.pose_constraints import PoseLimits
 from stewart_opt.nlp.workspace_problem import pose_matrix
 
@@ -46,8 +45,7 @@ def reference_extremes(design, offsets=OFFSETS) -> np.ndarray:
 
 
 def _pairs(design=DESIGN):
-    a, da = PoseArrays(pose_matrix(ThreePoints(), "M", None)).matrices(design, OFFSETS)
-    return extreme_pairs(a, da, FREE)
+    return PoseArrays(pose_matrix(ThreePoints(), "M", None)).extremes(design, OFFSETS, FREE)
 
 
 def _gradient_error(pairs=_pairs, h=1e-6) -> float:
@@ -155,7 +153,8 @@ def test_every_row_has_its_exact_jacobian(cost):
     # the rows of every kind are there: cost rows (worst case), legs' lengths (columns 0-5),
     # joint angles (6-17), stroke pairs, the base radius, the gauge
     columns = set(nlp.single_column.tolist())
-    assert nlp.n_cost == (8 if nlp.worst_case else 0) and len(nlp.pairs) == 6 * 4 and nlp.radius
+    assert nlp.n_cost == (INITIAL_COST_POSES if nlp.worst_case else 0) and len(nlp.pairs) == 6 * INITIAL_PER_LEG**2
+    assert nlp.radius
     assert columns & set(range(6)) and columns & set(range(6, 12)) and columns & set(range(12, 18))
     assert nlp.gauge is not None
     errors = _row_errors(nlp, x)
@@ -164,12 +163,12 @@ def test_every_row_has_its_exact_jacobian(cost):
 
 @pytest.mark.parametrize("cost", ACTIVE_COSTS)
 def test_a_wrong_gradient_fails_the_row_check(cost, monkeypatch):
-    real = active_nlp.extreme_pairs
+    real = PoseArrays.extremes
 
-    def wrong(a, da, free):  # the factor 2 of d lambda = 2 (A v)^T (dA v) lost
-        values, gradients = real(a, da, free)
+    def wrong(self, design, offsets, free):  # the factor 2 of d lambda = 2 (A v)^T (dA v) lost
+        values, gradients = real(self, design, offsets, free)
         return values, 0.5 * gradients
 
-    monkeypatch.setattr(active_nlp, "extreme_pairs", wrong)
+    monkeypatch.setattr(PoseArrays, "extremes", wrong)
     nlp, x = _nlp(cost)
     assert max(_row_errors(nlp, x)) > 1e-3
