@@ -108,12 +108,20 @@ def _method_stats(times, values, violations_, best, sense) -> dict:
     }
 
 
+def _least_time(repeat: int, solve, *args, **kwargs):
+    """`solve(*args, **kwargs)` `repeat` times: the last result with the least wall time of them
+    all (timeit's rule: the least disturbed by the rest of the machine; the solves are deterministic)."""
+    results = [solve(*args, **kwargs) for _ in range(max(1, repeat))]
+    return replace(results[-1], wall_time_s=min(r.wall_time_s for r in results))
+
+
 def workspace_comparison(
-    config: RunConfig, starts: list[np.ndarray], names: list[str] | None = None, form: str = "rows"
+    config: RunConfig, starts: list[np.ndarray], names: list[str] | None = None, form: str = "rows", repeat: int = 1
 ) -> dict:
     """Per workspace cost of the config: the toolbox with each workspace solver (exchange method,
     worst-case costs first in `form`) and the two SLSQP baselines from the same starts (5,) over
-    the config's samples, judged alike; the ratios are of the default solver's median time."""
+    the config's samples, judged alike; the ratios are of the default solver's median time.
+    repeat: each solve's time is the least of this many runs, for every method alike."""
     offsets = sample_offsets(config.workspace)
     names = names or [f"start {i}" for i in range(len(starts))]
     report = {}
@@ -129,7 +137,7 @@ def workspace_comparison(
             began = time.perf_counter()
             solver = WorkspaceSolver.from_config(replace(config, workspace_solver=solver_name), cost_name, form)
             build = time.perf_counter() - began
-            results = [solver.solve(s, n) for s, n in zip(starts, names)]
+            results = [_least_time(repeat, solver.solve, s, n) for s, n in zip(starts, names)]
             judged = [_judge(config, cost_name, np.array([r.x[k] for k in DESIGN_NAMES]), offsets) for r in results]
             runs[method] = (results, judged)
             entry[method] = {
@@ -148,9 +156,9 @@ def workspace_comparison(
         unsupported = _baseline_unsupported(config, cost_name)
         theirs, theirs_judged, exact, exact_judged = [], [], [], []
         if not unsupported:
-            theirs = [_baseline(config, cost_name, s, offsets) for s in starts]
+            theirs = [_least_time(repeat, _baseline, config, cost_name, s, offsets) for s in starts]
             theirs_judged = [_judge(config, cost_name, r.x, offsets) for r in theirs]
-            exact = [_baseline(config, cost_name, s, offsets, exact=True) for s in starts]
+            exact = [_least_time(repeat, _baseline, config, cost_name, s, offsets, exact=True) for s in starts]
             exact_judged = [_judge(config, cost_name, r.x, offsets) for r in exact]
         judged = [j for _, run in runs.values() for j in run] + theirs_judged + exact_judged
         feasible_values = [v for v, g in judged if math.isfinite(v) and g <= FEASIBLE_TOL]
@@ -265,9 +273,11 @@ def workspace_benchmark(
     grids=SCALING_GRIDS,
     time_limit_s: float | None = None,
     form: str = "rows",
+    repeat: int = 1,
 ) -> dict:
     """The comparison (and with `scaling` the scaling study over `grids`) of the config at
-    `config_path`; form: the worst-case costs' first NLP form (workspace_problem.FORMS)."""
+    `config_path`; form: the worst-case costs' first NLP form (workspace_problem.FORMS); repeat:
+    runs per solve of the comparison, the least time counted."""
     config = load_config(config_path)
     if config.workspace is None:
         from ..study.errors import ConfigError
@@ -279,7 +289,8 @@ def workspace_benchmark(
         "starts": len(start_designs),
         "constraints": config.constraints.to_config(),
         "form": form,
-        "comparison": workspace_comparison(config, start_designs, names, form),
+        "repeat": repeat,
+        "comparison": workspace_comparison(config, start_designs, names, form, repeat),
     }
     if scaling:
         report["scaling"] = scaling_study(str(config_path), starts, seed, grids, time_limit_s)
@@ -287,7 +298,9 @@ def workspace_benchmark(
 
 
 def format_workspace(report: dict) -> str:
-    lines = [f"workspace benchmark of {report['config']}: {report['starts']} starts", ""]
+    repeat = report.get("repeat", 1)
+    times = f", each time the least of {repeat} runs" if repeat > 1 else ""
+    lines = [f"workspace benchmark of {report['config']}: {report['starts']} starts{times}", ""]
     header = f"{'cost / method':<40} {'median s':>9} {'max s':>8} {'feasible':>9} {'reach best':>10} {'best value':>13}"
     for cost, entry in report["comparison"].items():
         lines += [f"{cost} over {entry['poses']} poses (best feasible {entry['best_value']})", header]

@@ -42,7 +42,7 @@ def _cmd_workspace(args) -> int:
         raise ConfigError("bench", "--scaling", "a workspace config: --workspace CONFIG --scaling")
     grids = _scaling_grids(args.workspace, args.scaling_grids) if args.scaling else ()
     report = workspace_benchmark(
-        args.workspace, args.starts, args.seed, args.scaling, grids, args.scaling_time_limit, args.form
+        args.workspace, args.starts, args.seed, args.scaling, grids, args.scaling_time_limit, args.form, args.repeat
     )
     print(format_workspace(report))
     if args.json:
@@ -130,6 +130,12 @@ def add_parser(commands) -> None:
     )
     bench_cmd.add_argument("--seed", type=bounded_int(0, 2**32 - 1), default=0, help="seed of the random starts [0]")
     bench_cmd.add_argument("--json", help="write the whole report to this file")
+    bench_cmd.add_argument(
+        "--repeat",
+        type=bounded_int(1, 20),
+        default=3,
+        help="with --workspace: runs of each solve, every method alike, the least time counted [3]",
+    )
     bench_cmd.add_argument(
         "--process-starts",
         type=bounded_int(1, MAX_BENCH_STARTS),

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .pose_arrays import PoseArrays
+from .pose_arrays import PoseArrays, PoseBatch
 
 
 @dataclass
@@ -104,9 +104,9 @@ class ActiveNLP:
         self.single_pose, self.single_column = single[:, 0].astype(int), single[:, 1].astype(int)
         self.single_bound, self.single_sign = single[:, 2], single[:, 3]
         self.pairs = np.array(list(rows.pairs), dtype=int).reshape(-1, 3)
-        self.poses = rows.poses
-        self.cost_offsets = rows.cost if self.worst_case else np.asarray(samples, float)
-        self.n_cost = len(self.cost_offsets) if self.worst_case else 0
+        self.poses = PoseBatch(rows.poses)
+        self.cost_offsets = PoseBatch(rows.cost if self.worst_case else samples)
+        self.n_cost = self.cost_offsets.count if self.worst_case else 0
         self.width = len(self.free) + int(self.worst_case)
         self.radius = limits.base_radius_squared is not None
         self.count = self.n_cost + len(single) + len(self.pairs) + int(self.radius)
@@ -153,7 +153,7 @@ class ActiveNLP:
                 jacobian[:n_cost, :n_free] = relative[:, 0]
                 objective = -x[-1]
         row = n_cost
-        if len(self.poses):
+        if self.poses.count:
             q, dq = self.arrays.geometry(design, self.poses)
             count = len(self.single_pose)
             if count:

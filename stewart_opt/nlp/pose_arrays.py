@@ -27,7 +27,7 @@ BLOCK = 1024
 
 def _bucket(count: int) -> int:
     """The size a set of `count` poses is padded to: one mapped Function serves several sizes."""
-    return max(8, 8 * math.ceil(count / 8))
+    return max(4, 4 * math.ceil(count / 4))
 
 
 class _Kernel:
@@ -41,6 +41,7 @@ class _Kernel:
         self.inputs = [np.zeros(count * size) for size in inputs]
         self.outputs = [np.zeros(count * size) for size in per_pose]
         self.buffer, self.evaluate = mapped.buffer()
+        self.owner = None  # the PoseBatch whose offsets the buffer holds, if any
         self.buffer.set_arg(0, memoryview(self.design))
         for index, array in enumerate(self.inputs):
             self.buffer.set_arg(index + 1, memoryview(array))
@@ -51,6 +52,7 @@ class _Kernel:
         self.design[:] = design
         for array, values in zip(self.inputs, inputs):
             array[:] = values.ravel()
+        self.owner = None
         self.evaluate()
         return self.outputs
 
@@ -83,6 +85,37 @@ def _over_poses(function: ca.Function, design: np.ndarray, offsets: np.ndarray, 
     return outputs
 
 
+class PoseBatch:
+    """Offsets (K, 6) evaluated at many designs (one NLP's poses): written into a kernel's
+    buffer once, and again only after another batch or call used that kernel (the wrapping
+    of each call cost more than the evaluation of a few poses)."""
+
+    def __init__(self, offsets):
+        self.offsets = np.ascontiguousarray(offsets, dtype=float).reshape(-1, 6)
+        self.count = len(self.offsets)
+
+    def outputs(self, function: ca.Function, design, per_pose: tuple[int, ...], extra=None) -> list[np.ndarray]:
+        """As _over_poses(function, design, offsets, per_pose[, extra]), copies of the outputs."""
+        count = self.count
+        if count == 0 or count > BLOCK:
+            return _over_poses(function, design, self.offsets, per_pose, *(() if extra is None else (extra,)))
+        size = _bucket(count)
+        kernel = _kernel(function, size, per_pose, (6,) if extra is None else (6, extra.shape[1]))
+        if kernel.owner is not self:
+            padded = kernel.inputs[0].reshape(size, 6)
+            padded[:count], padded[count:] = self.offsets, self.offsets[-1]
+            kernel.owner = self
+        if extra is not None:
+            kernel.inputs[1][: extra.size] = extra.ravel()  # the padding poses' stay: unread
+        kernel.design[:] = design
+        kernel.evaluate()
+        return [output.reshape(size, s)[:count].copy() for output, s in zip(kernel.outputs, per_pose)]
+
+
+def _batch(poses) -> PoseBatch:
+    return poses if isinstance(poses, PoseBatch) else PoseBatch(poses)
+
+
 @cache
 def extreme_gradients(matrix: ca.Function) -> ca.Function:
     """Function(design (5), offset (6), V (n, 2)) -> the gradients (2, 5) of v_m^T A^T A v_m with
@@ -108,13 +141,14 @@ class PoseArrays:
         self._geometry_values = geometry_derivatives(0)
         self._geometry = geometry_derivatives(1)
 
-    def extremes(self, design, offsets, free: list[int]):
+    def extremes(self, design, poses, free: list[int]):
         """Smallest and largest eigenvalue (K, 2) of A_k^T A_k and their gradients (K, 2, p) in
         the `free` design columns: numpy's batched eigh, then d lambda = 2 (A v)^T (dA v) for
         each end's eigenvector v from a compiled Function of (design, offset, v) (extreme_gradients:
-        no dA/dx leaves C); nan for a pose with non-finite entries."""
-        n, count = self.n, len(offsets)
-        (flat,) = _over_poses(self._values, design, offsets, (n * n,))
+        no dA/dx leaves C); nan for a pose with non-finite entries. poses: offsets (K, 6) or a PoseBatch."""
+        batch = _batch(poses)
+        n, count = self.n, batch.count
+        (flat,) = batch.outputs(self._values, design, (n * n,))
         at = flat.reshape(-1, n, n)  # A^T per pose (column-major)
         gram = at @ np.swapaxes(at, 1, 2)
         values = np.full((count, 2), np.nan)
@@ -126,13 +160,14 @@ class PoseArrays:
         elif finite.any():
             eigenvalues, vectors = np.linalg.eigh(gram[finite])
             values[finite], ends[finite] = eigenvalues[:, [0, -1]], np.swapaxes(vectors[:, :, [0, -1]], 1, 2)
-        (flat,) = _over_poses(self._extreme_gradients, design, offsets, (10,), ends.reshape(count, 2 * n))
+        (flat,) = batch.outputs(self._extreme_gradients, design, (10,), ends.reshape(count, 2 * n))
         gradients = flat.reshape(count, 5, 2).transpose(0, 2, 1)[:, :, free]  # column-major (2, 5)
         gradients[~finite] = np.nan
         return values, gradients
 
-    def geometry(self, design, offsets):
-        q, dq = _over_poses(self._geometry, design, offsets, (PER_POSE, 5 * PER_POSE))
+    def geometry(self, design, poses):
+        """q (K, 18) and dq/dx (K, 18, 5) at offsets (K, 6) or a PoseBatch."""
+        q, dq = _batch(poses).outputs(self._geometry, design, (PER_POSE, 5 * PER_POSE))
         return q, dq.reshape(-1, 5, PER_POSE).transpose(0, 2, 1)
 
     def values(self, design, offsets):
