@@ -76,14 +76,14 @@ def test_workspace_bench_smoke(tmp_path):
     config = tmp_path / "ws.yaml"
     config.write_text(WORKSPACE_CONFIG)
     out = tmp_path / "ws_bench.json"
-    arguments = ["--workspace", str(config), "--scaling", "--scaling-grids", "3", "--json", str(out)]
+    arguments = ["--workspace", str(config), "--scaling", "--scaling-grids", "3", "--repeat", "2", "--json", str(out)]
     result = subprocess.run(
         [sys.executable, "-m", "stewart_opt.cli", "bench", *arguments], capture_output=True, text=True, timeout=600
     )
     assert result.returncode == 0, result.stderr
     assert "median-time ratio SLSQP-FD / ours" in result.stdout and "SLSQP exact / ours" in result.stdout
     report = json.loads(out.read_text())
-    assert report["starts"] == 2
+    assert report["starts"] == 2 and report["repeat"] == 2 and "the least of 2 runs" in result.stdout
     entry = report["comparison"]["worst_condition_number"]
     assert entry["poses"] == 5  # 2^2 box corners and the neutral pose
     ours, theirs = entry["stewart_opt (IPOPT, exchange)"], entry["SLSQP-FD epigraph (scipy, numpy SVD)"]
