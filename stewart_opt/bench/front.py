@@ -3,8 +3,9 @@ workspace, by the epsilon-constraint method (the workspace solver) against pymoo
 
 Epsilon-constraint: for each bound rho on the stroke ratio (every leg's max / min length over
 the workspace), minimise the worst cond(M) subject to it (the workspace solver, exchange method),
-from a few seeded starts and, from the second bound on, the optimum of the looser bound before
-(bounds loosest first); each bound gives one point of the front. NSGA-II: the same two
+bounds loosest first: the first from a few seeded starts, each next one from the optimum of the
+looser bound before (continuation), and from the seeded starts too where that fails; each bound
+gives one point of the front. NSGA-II: the same two
 objectives over the same sample poses and the same bounds on the design, with the gauge
 (platform radius 1) applied by scaling each candidate, for the same wall time. Both fronts are
 judged alike: every design is re-evaluated by SVD over the samples and the verify grid, and the
@@ -43,9 +44,11 @@ VARIABLES = {
     "zp": {"lower": 0.5, "upper": 4.0},
 }
 #: The stroke-ratio bounds of the epsilon-constraint method, loosest first: the front grows from
-#: the unconstrained end, and each bound also starts from the optimum of the one before
-#: (continuation), a point just outside its feasible set.
-RATIOS = (1.5, 1.4, 1.3, 1.2, 1.15, 1.1)
+#: the unconstrained end (1.5: the optimum's own ratio, 1.48), and each bound starts from the
+#: optimum of the one before (continuation), a point just outside its feasible set. Spaced more
+#: closely where worst cond(M) climbs fast: 3.0 at 1.5, 4.9 at 1.16, 8.7 at 1.14, 21 at 1.12
+#: (past the reference point's 20, so the front's hypervolume ends there).
+RATIOS = (1.5, 1.45, 1.4, 1.35, 1.3, 1.26, 1.22, 1.19, 1.17, 1.16, 1.15, 1.145, 1.14, 1.135, 1.13, 1.125)
 #: Hypervolume reference point (worst cond(M), stroke ratio), both minimised: the front runs from
 #: stroke ratio about 1.04 (long legs, cond(M) over 100) to about 1.48 (the unconstrained optimum).
 REFERENCE = (20.0, 1.6)
@@ -91,8 +94,9 @@ def hypervolume(points) -> float:
 
 
 def epsilon_constraint(starts: int, seed: int, progress: bool = True) -> dict:
-    """Every bound of RATIOS solved from the previous bound's optimum (when there is one) and
-    `starts` seeded starts; the best verified success per bound.
+    """Every bound of RATIOS, the first from `starts` seeded starts, each next one from the
+    previous bound's optimum and, where that fails, from the seeded starts; the best verified
+    success per bound.
 
     Returns points [(cond, stroke)] as judged, the designs, per-bound statuses, the history
     [(elapsed s, hypervolume of the points so far)] and solve_s, the method's wall time.
@@ -101,14 +105,16 @@ def epsilon_constraint(starts: int, seed: int, progress: bool = True) -> dict:
 
     began, judging = time.perf_counter(), 0.0  # the judging is the benchmark's, not the method's
     points, designs, history, bounds = [], [], [], []
-    bar = Progress(len(RATIOS) * (starts + 1) - 1, "epsilon-constraint", progress)
+    bar = Progress(len(RATIOS) + starts - 1, "epsilon-constraint", progress)
     for ratio in RATIOS:
         config = front_config(ratio, starts, seed)
         solver = WorkspaceSolver.from_config(config, COST)
         records = []
         raised = 0
-        previous = [("previous bound's optimum", designs[-1])] if designs else []
-        for name, design in previous + [(start.name, start.design) for start in config.starts]:
+        seeded = [(start.name, start.design) for start in config.starts]
+        queue = [("previous bound's optimum", designs[-1])] if designs else seeded
+        while queue:
+            name, design = queue.pop(0)
             try:
                 record = solver.solve(design, name).to_json()
             except (ArithmeticError, ValueError, RuntimeError):
@@ -117,6 +123,8 @@ def epsilon_constraint(starts: int, seed: int, progress: bool = True) -> dict:
                 record = {"success": False}
             bar.step(bool(record["success"]))
             records.append(record)
+            if not queue and not record["success"] and len(records) == 1 and designs:
+                queue = list(seeded)  # the continuation failed: the seeded starts too
         good = [r for r in records if r["success"] and r.get("verified_objective") is not None]
         bounds.append({"stroke_ratio_bound": ratio, "succeeded": len(good), "solves": len(records), "raised": raised})
         if good:
@@ -228,7 +236,7 @@ def front_benchmark(starts: int = 2, seed: int = 0, progress: bool = True) -> di
         "wall_time_s": epsilon_s,
         "epsilon_constraint": {
             "stroke_ratio_bounds": list(RATIOS),
-            "starts_per_bound": starts,
+            "seeded_starts": starts,
             "bounds": epsilon["bounds"],
             "hypervolume": volumes["epsilon_constraint"],
             "time_to_99_percent_s": _time_to(epsilon["history"], target) if best > 0 else None,
@@ -255,8 +263,9 @@ def format_front(entry: dict) -> str:
         [
             f"trade-off front, worst cond(M) against stroke ratio, {entry['wall_time_s']:.1f} s each"
             f" (hypervolume against {tuple(entry['reference_point'])}):",
-            f"  epsilon-constraint (ours, {len(eps['stroke_ratio_bounds'])} bounds x {eps['starts_per_bound']}"
-            f" starts + the looser bound's optimum): hypervolume {eps['hypervolume']:.4f},"
+            f"  epsilon-constraint (ours, {len(eps['stroke_ratio_bounds'])} bounds, each from the looser bound's"
+            f" optimum; the first, and any whose start fails, from {eps['seeded_starts']} seeded starts;"
+            f" {sum(b['solves'] for b in eps['bounds'])} solves): hypervolume {eps['hypervolume']:.4f},"
             f" 99% of the best at {when(eps['time_to_99_percent_s'])}",
             f"  NSGA-II (pymoo, population {ga['population']}, {ga['generations']} generations):"
             f" hypervolume {ga['hypervolume']:.4f}, 99% of the best at {when(ga['time_to_99_percent_s'])}",

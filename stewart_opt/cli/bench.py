@@ -89,7 +89,7 @@ def _scaling_grids(config_path: str, text: str) -> tuple[int, ...]:
 
 
 def _cmd_front(args) -> int:
-    # the worst-cond(M) / stroke-ratio front: epsilon-constraint with IPOPT against NSGA-II, alone
+    # the worst-cond(M) / stroke-ratio front: epsilon-constraint (the workspace solver) against NSGA-II, alone
     from ..bench.front import format_front, front_benchmark
 
     entry = front_benchmark(seed=args.seed)
