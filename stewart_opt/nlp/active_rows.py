@@ -20,9 +20,10 @@ L_max^2 per chosen leg and pose; rho^2 l_i(p)^2 - l_i(q)^2 >= 0 per leg i and ch
 short, q long); the base radius and the gauge on the design. The conditioning index is the mean
 of sqrt(lambda_min / lambda_max) over every sample, its gradient from the same eigenpairs.
 
-After each solve the design is evaluated over the pool (samples and verify grid; values only):
-a cost pose worse than the NLP's value, or a constraint row violated, by more than the exchange
-tolerance adds its rows, and SLSQP starts again from the last design. `ActiveRowsSolver.solve`
+After each solve the design is evaluated over the samples and, when they add nothing, over the
+pool (samples and verify grid; values only): a cost pose worse than the NLP's value, or a
+constraint row violated, by more than the exchange tolerance adds its rows, and SLSQP starts
+again from the last design. `ActiveRowsSolver.solve`
 returns the design and statuses; exchange.WorkspaceSolver verifies it as every other attempt.
 """
 
@@ -232,7 +233,16 @@ class ActiveRowsSolver:
             if status != SUCCEEDED or nlp_value is None or rounds >= max_rounds:
                 break
             began = time.perf_counter()
-            values, q = self.arrays.values(self._design(x, base), self.pool)
+            design = self._design(x, base)
+            if len(self.pool) > 2 * len(self.samples):
+                # the samples first (most active poses are corners): a round found there spares
+                # the pool check, which costs several times more (794 against 65 poses)
+                values, q = self.arrays.values(design, self.samples)
+                if self._choose(rows, self.samples, values, q, nlp_value, initial=False).any():
+                    exchange_time += time.perf_counter() - began
+                    rounds += 1
+                    continue
+            values, q = self.arrays.values(design, self.pool)
             chosen = self._choose(rows, self.pool, values, q, nlp_value, initial=False)
             if not chosen.any():
                 final_check = time.perf_counter() - began
