@@ -16,8 +16,11 @@ import numpy as np
 from ..study.sweep import Sweep, parse_sweep, run_sweep
 
 #: The benchmark sweep: the worst cond(M) over a small workspace (its 9 corners, verified on a
-#: 27-pose grid) at 4 scales x 60 starts = 240 solves of tens of milliseconds each (rows form),
-#: which reach the cluster as batches of about half a second (execution.TASK_S).
+#: 27-pose grid) at 4 scales x 300 starts = 1200 solves of about 7 ms each (active rows), about
+#: 9 s of work serially, which reach the cluster as batches of about half a second
+#: (execution.TASK_S). With 240 solves (3 s) the start-up each worker pays before its first
+#: result (imports, building its NLPs: about 1 s, which the serial run pays once) held the
+#: ratio to 1.58x.
 SWEEP = {
     "name": "cluster_bench",
     "base": {
@@ -34,7 +37,7 @@ SWEEP = {
             "rotation_deg": {"roll": [-5, 5], "yaw": [-5, 5]},
             "verify": {"grid": 3},
         },
-        "random_starts": {"count": 60, "seed": 0, "low": 0.6, "high": 2.0},
+        "random_starts": {"count": 300, "seed": 0, "low": 0.6, "high": 2.0},
     },
     "grid": {"workspace.scale": [0.5, 1.0, 1.5, 2.0]},
 }
