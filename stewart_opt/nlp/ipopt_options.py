@@ -25,15 +25,16 @@ LIMITED_MEMORY_IPOPT = {
     "mumps_scaling": 0,
     "mumps_permuting_scaling": 0,
     "max_soc": 0,
-    # the minors' rows held to 1e-12, not IPOPT's default 1e-4: near a double eigenvalue a
-    # minor's violation e moves the eigenvalue bound by about sqrt(e), and with 1e-4 IPOPT
-    # stops at a point whose NLP value lies 6.5e-5 below its SVD value (64% of the benchmark's
-    # cond(M) starts with OpenBLAS's Haswell kernels, each then retried; docs/formulation.md)
-    "constr_viol_tol": 1e-12,
     # a start this slow goes to the exact-Hessian retry sooner
     "max_iter": 300,
 }
-COST_IPOPT = {"condition_number": LIMITED_MEMORY_IPOPT, "min_singular_value": LIMITED_MEMORY_IPOPT}
+#: cond(M) holds the minors' rows to 1e-12, not IPOPT's default 1e-4: near a double eigenvalue
+#: a minor's violation e moves the eigenvalue bound by about sqrt(e), and with 1e-4 IPOPT
+#: stopped at a point whose NLP value lies 6.5e-5 below its SVD value (21 of the benchmark's 33
+#: starts with OpenBLAS's Haswell kernels, each then retried; docs/formulation.md). Not
+#: sigma_min: there 1e-12 ended a start of the test suite in Restoration_Failed on every retry.
+CONDITION_IPOPT = LIMITED_MEMORY_IPOPT | {"constr_viol_tol": 1e-12}
+COST_IPOPT = {"condition_number": CONDITION_IPOPT, "min_singular_value": LIMITED_MEMORY_IPOPT}
 #: Options the toolbox sets itself so that solves stay quiet.
 QUIET_IPOPT = {"print_level": 0, "sb": "yes"}
 

@@ -219,6 +219,10 @@ class Solver:
         # the retries, in order, each built when first needed
         self._fallback_options: list[dict] = []
         exact = options
+        if "constr_viol_tol" in tuned and not {"constr_viol_tol", "hessian_approximation"} & user.keys():
+            # the tuned rows' tight feasibility (ipopt_options.CONDITION_IPOPT) may end a
+            # start in Restoration_Failed that IPOPT's default tolerance takes to the optimum
+            self._fallback_options.append({k: v for k, v in options.items() if k != "constr_viol_tol"})
         if tuned and "hessian_approximation" not in user:
             exact = DEFAULT_IPOPT | user  # the per-cost settings' retry: exact Hessian
             self._fallback_options.append(exact)

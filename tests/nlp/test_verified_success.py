@@ -124,3 +124,17 @@ def test_options_ipopt_cannot_use_give_a_clean_record():
     result = Solver(build_problem("determinant"), {"linear_solver": "ma57"}).solve(START, "s")
     assert result.status == "Invalid_Option" and not result.success and result.nit == 0
     json.dumps(result.to_json(), allow_nan=False)
+
+
+def test_the_first_attempt_is_verified_from_every_benchmark_start(solvers):
+    # near the optimum's double eigenvalue a minor violated by e moves the eigenvalue bound by
+    # about sqrt(e): with IPOPT's default constr_viol_tol (1e-4) and OpenBLAS's Haswell kernels
+    # 21 of these 33 starts stopped 6.5e-5 below the SVD value and needed the retry
+    from stewart_opt.bench.neutral import bench_starts
+
+    cost = "condition_number"
+    for start in bench_starts(30, 0):
+        result = solvers[cost].solve(start, "s")
+        assert result.success and result.attempts == 1, (start, result.failure)
+        sigma = reference.singular_values([result.x[n] for n in DESIGN_NAMES])
+        assert result.nlp_value == pytest.approx(reference.COST_VALUES[cost](sigma), rel=1e-6)
