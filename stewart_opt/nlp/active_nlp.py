@@ -126,8 +126,8 @@ class ActiveNLP:
         return design
 
     def evaluate(self, x: np.ndarray) -> dict:
-        """{f, grad (width,), g (count,), jac (count, width)} at x; a singular pose's rows -1e3
-        (far violated, no gradient: SLSQP steps back)."""
+        """{f, grad (width,), g (count,), jac (count, width)} at x; a singular pose's cost row -1e3
+        with a zero gradient (far violated: SLSQP steps back), as any non-finite row."""
         key = x.tobytes()
         if self._cache.get("key") == key:
             return self._cache
@@ -137,21 +137,24 @@ class ActiveNLP:
         design = self.design(x)
         g = np.empty(self.count)
         values, gradients = self.arrays.extremes(design, self.cost_offsets, free)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            logs = np.log(values)
-            relative = gradients / values[:, :, None]  # d log lambda (K, 2, p)
-            if not self.worst_case:  # minus the mean of sqrt(l_min / l_max)
-                ratio = np.exp(0.5 * (logs[:, 0] - logs[:, 1]))
-                objective = -float(np.mean(ratio))
-                gradient[:n_free] = -np.mean(0.5 * ratio[:, None] * (relative[:, 0] - relative[:, 1]), axis=0)
-            elif self.minimised:  # e - log(l_max / l_min) >= 0
-                g[:n_cost] = x[-1] - (logs[:, 1] - logs[:, 0])
-                jacobian[:n_cost, :n_free] = relative[:, 0] - relative[:, 1]
-                objective = x[-1]
-            else:  # log l_min - e >= 0
-                g[:n_cost] = logs[:, 0] - x[-1]
-                jacobian[:n_cost, :n_free] = relative[:, 0]
-                objective = -x[-1]
+        # a singular pose (lambda_min <= 0, or not finite) has no log and no gradient: its cost
+        # row is far violated with a zero gradient, its share of the conditioning index 0
+        regular = (values[:, 0] > 0) & np.isfinite(values).all(axis=1) & np.isfinite(gradients).all(axis=(1, 2))
+        safe = np.where(regular[:, None], values, 1.0)
+        logs = np.log(safe)
+        relative = np.where(regular[:, None, None], gradients / safe[:, :, None], 0.0)  # d log lambda (K, 2, p)
+        if not self.worst_case:  # minus the mean of sqrt(l_min / l_max)
+            ratio = np.where(regular, np.exp(0.5 * (logs[:, 0] - logs[:, 1])), 0.0)
+            objective = -float(np.mean(ratio))
+            gradient[:n_free] = -np.mean(0.5 * ratio[:, None] * (relative[:, 0] - relative[:, 1]), axis=0)
+        elif self.minimised:  # e - log(l_max / l_min) >= 0
+            g[:n_cost] = np.where(regular, x[-1] - (logs[:, 1] - logs[:, 0]), -1e3)
+            jacobian[:n_cost, :n_free] = relative[:, 0] - relative[:, 1]
+            objective = x[-1]
+        else:  # log l_min - e >= 0
+            g[:n_cost] = np.where(regular, logs[:, 0] - x[-1], -1e3)
+            jacobian[:n_cost, :n_free] = relative[:, 0]
+            objective = -x[-1]
         row = n_cost
         if self.poses.count:
             q, dq = self.arrays.geometry(design, self.poses)
@@ -175,7 +178,8 @@ class ActiveNLP:
         g[~np.isfinite(g)] = -1e3
         finite = np.isfinite(gradient).all() and np.isfinite(jacobian).all()
         grad, jac = (gradient, jacobian) if finite else (np.nan_to_num(gradient), np.nan_to_num(jacobian))
-        self._cache.update(key=key, f=objective, grad=grad, g=g, jac=jac)
+        # copies: the arrays handed to SLSQP stay as they were when a later point is evaluated
+        self._cache.update(key=key, f=objective, grad=grad.copy(), g=g, jac=jac.copy())
         self.evaluation_time_s += time.perf_counter() - began
         self.evaluations += 1
         return self._cache

@@ -75,6 +75,8 @@ class ActiveResult:
     exchange_time_s: float
     #: the last pool check, which found no pose worse than the NLP: a verification
     final_check_s: float
+    #: how many times the pool (samples and verify grid) was checked, the last check included
+    pool_checks: int = 0
 
 
 class ActiveRowsSolver:
@@ -210,7 +212,7 @@ class ActiveRowsSolver:
 
     def solve(self, design: np.ndarray, max_rounds: int) -> ActiveResult:
         """From a full scaled design (5,) in the gauge: the exchange of active rows, at most
-        max_rounds re-solves; never raises on non-convergence."""
+        max_rounds re-solves after pool checks; never raises on non-convergence."""
         base = np.asarray(design, dtype=float).copy()
         values, q = self.arrays.values(base, self.samples)
         rows = RowSet()
@@ -222,6 +224,7 @@ class ActiveRowsSolver:
             start = np.nanmax(logs) if self.cost.sense == "minimise" else np.nanmin(logs)
             x = np.append(x, start if np.isfinite(start) else 0.0)
         statuses, nit, evaluations, evaluation_time, rounds = [], 0, 0, 0.0, 0
+        pool_rounds = pool_checks = 0  # rounds after a pool check (max_rounds counts these); checks
         exchange_time = final_check = 0.0
         known = members(self.pool, self.samples)  # pool poses that are samples
         added = np.zeros(len(self.pool), dtype=bool)
@@ -230,13 +233,15 @@ class ActiveRowsSolver:
             statuses.append(status)
             nit, evaluations, evaluation_time = nit + iterations, evaluations + count, evaluation_time + seconds
             nlp_value = self._nlp_value(x, base)
-            if status != SUCCEEDED or nlp_value is None or rounds >= max_rounds:
+            if status != SUCCEEDED or nlp_value is None or pool_rounds >= max_rounds:
                 break
             began = time.perf_counter()
             design = self._design(x, base)
             if len(self.pool) > 2 * len(self.samples):
                 # the samples first (most active poses are corners): a round found there spares
-                # the pool check, which costs several times more (794 against 65 poses)
+                # the pool check, which costs several times more (794 against 65 poses); such
+                # rounds do not count toward max_rounds (each adds a row, so they are finite),
+                # so that the limit never ends the exchange before the pool was checked
                 values, q = self.arrays.values(design, self.samples)
                 if self._choose(rows, self.samples, values, q, nlp_value, initial=False).any():
                     exchange_time += time.perf_counter() - began
@@ -244,15 +249,17 @@ class ActiveRowsSolver:
                     continue
             values, q = self.arrays.values(design, self.pool)
             chosen = self._choose(rows, self.pool, values, q, nlp_value, initial=False)
+            pool_checks += 1
             if not chosen.any():
                 final_check = time.perf_counter() - began
                 break
             added |= chosen & ~known
             exchange_time += time.perf_counter() - began
             rounds += 1
+            pool_rounds += 1
         return ActiveResult(
             x, nlp_value, status, statuses, nit, evaluations, evaluation_time, rounds,
-            self.pool[added], exchange_time, final_check,
+            self.pool[added], exchange_time, final_check, pool_checks,
         )  # fmt: skip
 
     def _nlp_value(self, x, base) -> float | None:

@@ -124,7 +124,8 @@ class WorkspaceSolveResult(SolveResult):
     fun / objective: the cost over the samples and the poses added by the exchange, by SVD;
     verified_objective: over the samples and the verify grid; constraint_violation: largest
     relative violation over samples and verify grid (0 when feasible); wall_time_s: every
-    solve round and the evaluations between them; verify_time_s: the final verification.
+    solve round and the pool checks that added poses; verify_time_s: the verification of every
+    attempt, with the exchange's last pool check (the one that found no worse pose).
     """
 
     verified_objective: float | None = None
@@ -479,6 +480,7 @@ class WorkspaceSolver:
             result,
             nit=sum(run.nit for run in runs),
             wall_time_s=sum(run.wall_time_s for run in runs),
+            verify_time_s=sum(run.verify_time_s for run in runs),
             evaluation_time_s=sum(run.evaluation_time_s for run in runs),
             evaluations=evaluations,
             attempts=sum(run.attempts for run in runs),
@@ -487,11 +489,11 @@ class WorkspaceSolver:
 
     def _solve_attempts(self, start_design, start_name: str) -> WorkspaceSolveResult:
         result, count = None, 0
-        nit, wall, evaluation_time, evaluations = 0, 0.0, 0.0, {}
+        nit, wall, verify, evaluation_time, evaluations = 0, 0.0, 0.0, 0.0, {}
         for attempt in self.attempts:
             count += 1
             result = self._solve_attempt(start_design, start_name, attempt)
-            nit, wall = nit + result.nit, wall + result.wall_time_s
+            nit, wall, verify = nit + result.nit, wall + result.wall_time_s, verify + result.verify_time_s
             evaluation_time += result.evaluation_time_s
             for name, value in result.evaluations.items():
                 evaluations[name] = evaluations.get(name, 0) + value
@@ -501,6 +503,7 @@ class WorkspaceSolver:
             result,
             nit=nit,
             wall_time_s=wall,
+            verify_time_s=verify,  # every attempt's verification, the failed ones' too
             evaluation_time_s=evaluation_time,
             evaluations=evaluations,
             attempts=count,
@@ -521,7 +524,7 @@ class WorkspaceSolver:
         status, nit, nlp_value, message = "Invalid_Start", 0, None, ""
         evaluations, evaluation_time = {}, 0.0
         wall = time.perf_counter() - began
-        rounds = 0
+        rounds, checked_s = 0, 0.0
         restarted = False
         while True:
             problem, solver = self._problem(len(cost_set), len(constraint_set), attempt)
@@ -565,10 +568,14 @@ class WorkspaceSolver:
                 break
             # eigenpair variables may have followed an eigenvalue that is no longer extreme: then
             # a cost pose itself is worse than the NLP's value, and the next round starts afresh
+            checking = time.perf_counter()
             exchange = self._exchange(design, nlp_value, pool, cost_set, constraint_set, rounds, attempt[0] == "eigen")
-            wall += time.perf_counter() - began
             if exchange is None:
+                # the check that finds no worse pose is a verification, as on the active rows
+                checked_s = time.perf_counter() - checking
+                wall += checking - began
                 break
+            wall += time.perf_counter() - began
             cost_set, new_cost, constraint_set, new_constraint = exchange
             for row in list(new_cost) + list(new_constraint):
                 if not contains(self.samples, row) and not any(np.array_equal(row, a) for a in added):
@@ -590,6 +597,7 @@ class WorkspaceSolver:
             rounds,
             np.array(added).reshape(-1, 6),
             statuses,
+            checked_s=checked_s,
         )
 
     def _physics_summary(self, design, offsets) -> dict:
@@ -683,7 +691,7 @@ class WorkspaceSolver:
         checked_s: float = 0.0,
     ) -> WorkspaceSolveResult:
         """The verified result at `design`; checked_s: time of a verification already made (the
-        active rows' last pool check), added to verify_time_s."""
+        exchange's last pool check), added to verify_time_s."""
         cost, limits = self.cost, self.limits
         began = time.perf_counter()
         objective_set = unique_rows(self.samples, added) if cost.worst_case else self.samples

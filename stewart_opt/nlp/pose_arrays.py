@@ -12,7 +12,8 @@ cosines with their gradients come the same way (pose_rows.geometry_derivatives).
 from __future__ import annotations
 
 import math
-from functools import cache, lru_cache
+import threading
+from functools import cache
 
 import casadi as ca
 import numpy as np
@@ -57,9 +58,25 @@ class _Kernel:
         return self.outputs
 
 
-@lru_cache(maxsize=64)
+#: Kernels kept per thread, at most this many each (the oldest dropped first).
+MAX_KERNELS = 64
+_local = threading.local()
+
+
 def _kernel(function: ca.Function, count: int, per_pose: tuple[int, ...], inputs: tuple[int, ...]) -> _Kernel:
-    return _Kernel(function, count, per_pose, inputs)
+    """This thread's kernel of `function` over `count` poses: its buffers are written, evaluated
+    and read in one go, so two threads sharing one would read each other's numbers (and, seen,
+    corrupt the heap); the compiled Function itself is shared."""
+    kernels = getattr(_local, "kernels", None)
+    if kernels is None:
+        kernels = _local.kernels = {}
+    key = (function, count, per_pose, inputs)
+    kernel = kernels.get(key)
+    if kernel is None:
+        if len(kernels) >= MAX_KERNELS:
+            del kernels[next(iter(kernels))]
+        kernel = kernels[key] = _Kernel(function, count, per_pose, inputs)
+    return kernel
 
 
 def _over_poses(function: ca.Function, design: np.ndarray, offsets: np.ndarray, per_pose: tuple[int, ...], *more):

@@ -5,6 +5,8 @@ differences of the rows (cost, leg-length, joint-angle, stroke, base-radius and 
 mutations of the gradients that must fail these comparisons."""
 
 import math
+import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -172,3 +174,74 @@ def test_a_wrong_gradient_fails_the_row_check(cost, monkeypatch):
     monkeypatch.setattr(PoseArrays, "extremes", wrong)
     nlp, x = _nlp(cost)
     assert max(_row_errors(nlp, x)) > 1e-3
+
+
+def test_two_threads_each_get_their_own_numbers():
+    # the kernels' buffers are per thread: shared, two threads read each other's poses
+    from stewart_opt.nlp.pose_arrays import PoseBatch
+
+    arrays = PoseArrays(pose_matrix(ThreePoints(), "M", None))
+    rng = np.random.default_rng(0)
+    batches = [PoseBatch(rng.uniform(-0.1, 0.1, (8, 6))) for _ in range(2)]
+    expected = [arrays.geometry(DESIGN, batch)[0] for batch in batches]
+    wrong = []
+
+    def work(index):
+        for _ in range(400):
+            if not np.array_equal(arrays.geometry(DESIGN, batches[index])[0], expected[index]):
+                wrong.append(index)
+                return
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert not wrong
+
+
+class _SingularAtTwoPoses:
+    """The real eigenpairs, but lambda_min 0 at the first cost pose and -1e-18 at the second."""
+
+    def __init__(self, real):
+        self.real = real
+
+    def extremes(self, design, offsets, free):
+        values, gradients = self.real.extremes(design, offsets, free)
+        values = values.copy()
+        values[0, 0], values[1, 0] = 0.0, -1e-18
+        return values, gradients
+
+    def geometry(self, design, poses):
+        return self.real.geometry(design, poses)
+
+
+@pytest.mark.parametrize("cost", ACTIVE_COSTS)
+def test_a_singular_pose_gives_a_violated_row_without_gradient(cost):
+    nlp, x = _nlp(cost)
+    nlp.arrays = _SingularAtTwoPoses(nlp.arrays)
+    values = nlp.evaluate(x)
+    assert np.isfinite(values["f"]) and np.all(np.isfinite(values["grad"])) and np.all(np.isfinite(values["jac"]))
+    if nlp.worst_case:
+        assert np.all(values["g"][:2] == -1e3)
+        assert np.all(values["jac"][:2, : len(nlp.free)] == 0.0)
+    else:  # their share of the mean of 1 / cond is 0, the others' as before
+        assert np.max(np.abs(values["grad"])) < 10.0
+
+
+def test_the_round_limit_never_ends_the_exchange_before_a_pool_check():
+    # rounds found on the samples alone do not count toward the limit
+    from stewart_opt.bench.neutral import bench_starts
+    from stewart_opt.nlp.slsqp import SUCCEEDED
+    from stewart_opt.study.config import load_config
+
+    config = load_config(str(Path(__file__).parents[2] / "configs" / "workspace_designer.yaml"))
+    solver = WorkspaceSolver.from_config(config, "worst_condition_number")
+    problem = solver._first
+    checked = 0
+    for start in bench_starts(8, 0):
+        run = solver._active.solve(problem.gauged_start(start) / problem.scale, max_rounds=1)
+        if run.status == SUCCEEDED:
+            assert run.pool_checks >= 1, start
+            checked += 1
+    assert checked >= 5
