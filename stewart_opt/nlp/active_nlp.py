@@ -23,6 +23,10 @@ import numpy as np
 
 from .pose_arrays import PoseArrays, PoseBatch
 
+#: A row's value where it has none (a singular pose, a non-finite number): far violated, so
+#: that SLSQP steps back.
+VIOLATED = -1e3
+
 
 @dataclass
 class Limits:
@@ -126,8 +130,8 @@ class ActiveNLP:
         return design
 
     def evaluate(self, x: np.ndarray) -> dict:
-        """{f, grad (width,), g (count,), jac (count, width)} at x; a singular pose's cost row -1e3
-        with a zero gradient (far violated: SLSQP steps back), as any non-finite row."""
+        """{f, grad (width,), g (count,), jac (count, width)} at x; a singular pose's cost row
+        VIOLATED with a zero gradient, as any non-finite row."""
         key = x.tobytes()
         if self._cache.get("key") == key:
             return self._cache
@@ -148,11 +152,11 @@ class ActiveNLP:
             objective = -float(np.mean(ratio))
             gradient[:n_free] = -np.mean(0.5 * ratio[:, None] * (relative[:, 0] - relative[:, 1]), axis=0)
         elif self.minimised:  # e - log(l_max / l_min) >= 0
-            g[:n_cost] = np.where(regular, x[-1] - (logs[:, 1] - logs[:, 0]), -1e3)
+            g[:n_cost] = np.where(regular, x[-1] - (logs[:, 1] - logs[:, 0]), VIOLATED)
             jacobian[:n_cost, :n_free] = relative[:, 0] - relative[:, 1]
             objective = x[-1]
         else:  # log l_min - e >= 0
-            g[:n_cost] = np.where(regular, logs[:, 0] - x[-1], -1e3)
+            g[:n_cost] = np.where(regular, logs[:, 0] - x[-1], VIOLATED)
             jacobian[:n_cost, :n_free] = relative[:, 0]
             objective = -x[-1]
         row = n_cost
@@ -175,11 +179,10 @@ class ActiveNLP:
             g[row] = self.limits.base_radius_squared - (a1**2 + a1 * a2 + a2**2) / 3
             for column, c in self._radius_columns:
                 jacobian[row, column] = -((2 * a1 + a2) if c == 0 else (a1 + 2 * a2)) / 3
-        g[~np.isfinite(g)] = -1e3
-        finite = np.isfinite(gradient).all() and np.isfinite(jacobian).all()
-        grad, jac = (gradient, jacobian) if finite else (np.nan_to_num(gradient), np.nan_to_num(jacobian))
-        # copies: the arrays handed to SLSQP stay as they were when a later point is evaluated
-        self._cache.update(key=key, f=objective, grad=grad.copy(), g=g, jac=jac.copy())
+        g[~np.isfinite(g)] = VIOLATED
+        # copies (nan_to_num's), finite: the arrays handed to SLSQP stay as they were when a
+        # later point is evaluated
+        self._cache.update(key=key, f=objective, grad=np.nan_to_num(gradient), g=g, jac=np.nan_to_num(jacobian))
         self.evaluation_time_s += time.perf_counter() - began
         self.evaluations += 1
         return self._cache

@@ -224,7 +224,7 @@ class ActiveRowsSolver:
             start = np.nanmax(logs) if self.cost.sense == "minimise" else np.nanmin(logs)
             x = np.append(x, start if np.isfinite(start) else 0.0)
         statuses, nit, evaluations, evaluation_time, rounds = [], 0, 0, 0.0, 0
-        pool_rounds = pool_checks = 0  # rounds after a pool check (max_rounds counts these); checks
+        pool_checks = 0  # max_rounds counts these: every check but a last one added rows
         exchange_time = final_check = 0.0
         known = members(self.pool, self.samples)  # pool poses that are samples
         added = np.zeros(len(self.pool), dtype=bool)
@@ -233,7 +233,7 @@ class ActiveRowsSolver:
             statuses.append(status)
             nit, evaluations, evaluation_time = nit + iterations, evaluations + count, evaluation_time + seconds
             nlp_value = self._nlp_value(x, base)
-            if status != SUCCEEDED or nlp_value is None or pool_rounds >= max_rounds:
+            if status != SUCCEEDED or nlp_value is None or pool_checks >= max_rounds:
                 break
             began = time.perf_counter()
             design = self._design(x, base)
@@ -256,7 +256,6 @@ class ActiveRowsSolver:
             added |= chosen & ~known
             exchange_time += time.perf_counter() - began
             rounds += 1
-            pool_rounds += 1
         return ActiveResult(
             x, nlp_value, status, statuses, nit, evaluations, evaluation_time, rounds,
             self.pool[added], exchange_time, final_check, pool_checks,

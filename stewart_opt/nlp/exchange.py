@@ -470,8 +470,9 @@ class WorkspaceSolver:
         return self._counted(result, runs + [result], start)
 
     @staticmethod
-    def _counted(result: WorkspaceSolveResult, runs, start) -> WorkspaceSolveResult:
-        """`result` with the iterations, wall time, evaluations and attempts of all `runs`, and the start's design."""
+    def _summed(result: WorkspaceSolveResult, runs, **fields) -> WorkspaceSolveResult:
+        """`result` with the iterations, wall, verify and evaluation times and evaluations of all
+        `runs` (every solve made for it), and `fields`."""
         evaluations: dict[str, int] = {}
         for run in runs:
             for name, value in run.evaluations.items():
@@ -480,34 +481,24 @@ class WorkspaceSolver:
             result,
             nit=sum(run.nit for run in runs),
             wall_time_s=sum(run.wall_time_s for run in runs),
-            verify_time_s=sum(run.verify_time_s for run in runs),
+            verify_time_s=sum(run.verify_time_s for run in runs),  # the failed runs' too
             evaluation_time_s=sum(run.evaluation_time_s for run in runs),
             evaluations=evaluations,
-            attempts=sum(run.attempts for run in runs),
-            start_design=design_dict(start),
+            **fields,
         )
 
+    @classmethod
+    def _counted(cls, result: WorkspaceSolveResult, runs, start) -> WorkspaceSolveResult:
+        """`result` with the sums of all `runs`, their attempts, and the start's design."""
+        return cls._summed(result, runs, attempts=sum(run.attempts for run in runs), start_design=design_dict(start))
+
     def _solve_attempts(self, start_design, start_name: str) -> WorkspaceSolveResult:
-        result, count = None, 0
-        nit, wall, verify, evaluation_time, evaluations = 0, 0.0, 0.0, 0.0, {}
+        runs = []
         for attempt in self.attempts:
-            count += 1
-            result = self._solve_attempt(start_design, start_name, attempt)
-            nit, wall, verify = nit + result.nit, wall + result.wall_time_s, verify + result.verify_time_s
-            evaluation_time += result.evaluation_time_s
-            for name, value in result.evaluations.items():
-                evaluations[name] = evaluations.get(name, 0) + value
-            if result.success or result.status in FINAL_STATUSES:
+            runs.append(self._solve_attempt(start_design, start_name, attempt))
+            if runs[-1].success or runs[-1].status in FINAL_STATUSES:
                 break
-        return replace(
-            result,
-            nit=nit,
-            wall_time_s=wall,
-            verify_time_s=verify,  # every attempt's verification, the failed ones' too
-            evaluation_time_s=evaluation_time,
-            evaluations=evaluations,
-            attempts=count,
-        )
+        return self._summed(runs[-1], runs, attempts=len(runs))
 
     def _solve_attempt(self, start_design, start_name: str, attempt) -> WorkspaceSolveResult:
         """One attempt (form, Hessian) of the exchange method from a start."""
