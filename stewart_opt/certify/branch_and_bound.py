@@ -28,7 +28,8 @@ from .float_intervals import Intervals
 from .float_model import FloatIntervalModel
 from .interval_model import Geometry, IntervalModel, PointValues, design_geometry
 from .result import CertifiedBounds
-from .singular_bounds import extreme_bounds, midpoint_and_radius
+from . import vertex_bound
+from .singular_bounds import extreme_bounds, midpoint_and_radius, vertex_inputs
 
 #: Quantity rows: 0 cond, 1 -sigma_min(M), 2..7 -leg length, 8..13 leg length, 14 base angle,
 #: 15 platform angle (degrees), 16 -clearance.
@@ -97,10 +98,10 @@ def _found(point: PointValues, jacobian: str, clearance: bool, base, centre=None
     return values, sigma
 
 
-def _bounds(box, jacobian: str, clearance: bool, base, centre=None) -> np.ndarray:
-    """Upper bounds over a box (BoxValues), in the quantity rows; centre as in extreme_bounds (of M)."""
+def _bounds(box, jacobian: str, clearance: bool, base, centre=None, vertex=None) -> np.ndarray:
+    """Upper bounds over a box (BoxValues), in the quantity rows; centre and vertex as in extreme_bounds (of M)."""
     bounds = np.full(QUANTITIES, -np.inf)
-    _, sigma_min, cond, _ = extreme_bounds(box.M, box.centre.M, box.dM, box.deviations, centre)
+    _, sigma_min, cond, _ = extreme_bounds(box.M, box.centre.M, box.dM, box.deviations, centre, vertex)
     bounds[SIGMA] = -sigma_min
     if jacobian == "J":
         _, _, cond, _ = extreme_bounds(box.J, box.centre.J, box.dJ, box.deviations)
@@ -113,6 +114,16 @@ def _bounds(box, jacobian: str, clearance: bool, base, centre=None) -> np.ndarra
     if clearance:
         bounds[CLEARANCE] = -clearance_lower(base, _arb_vectors(box.centre.vectors), box.displacement)
     return bounds
+
+
+def _vertex_bounds(boxes) -> list:
+    """Per box (BoxValues) its vertex bounds of M (sigma_max, sigma_min, cond), computed for all
+    boxes in one batch (vertex_bound.py), or None each when there is nothing to batch."""
+    if not vertex_bound.USE_VERTEX_BOUNDS or not boxes or not boxes[0].deviations:
+        return [None] * len(boxes)
+    parts = [vertex_inputs(box.centre.M, box.dM, box.deviations) for box in boxes]
+    results = vertex_bound.vertex_bounds(*(np.stack(arrays) for arrays in zip(*parts)))
+    return [tuple(float(r[b]) for r in results) for b in range(len(boxes))]
 
 
 def _scales(found: np.ndarray, geometry: Geometry) -> np.ndarray:
@@ -212,12 +223,13 @@ def certify_box(
             all_values = model.over_many(np.array([c[0] for c in children]), np.array([c[1] for c in children]))
         else:
             all_values = [model.over(lo, hi) for lo, hi in children]
+        vertices = _vertex_bounds(all_values)
         out = []
-        for (lo, hi), values in zip(children, all_values):
+        for (lo, hi), values, vertex in zip(children, all_values, vertices):
             mid_radius = midpoint_and_radius(values.centre.M)
             centre = (mid_radius, np.linalg.svd(mid_radius[0]))  # shared by the value found and the bounds
             record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
-            bounds = _bounds(values, jacobian, clearance, base, centre)
+            bounds = _bounds(values, jacobian, clearance, base, centre, vertex)
             out.append(_Box(lo, hi, bounds, values.split_weight, values.centre_offset))
         return out
 

@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from .arb import arb, arb_mat
+from . import vertex_bound
 from .cluster_bound import UNIT, ClusterBounds, _frobenius, _gamma, _product, ball_arrays, cluster_bounds
 
 #: Switch for the second-order cluster bounds (tests compare with Weyl's and the first-order forms alone).
@@ -217,8 +218,20 @@ def cluster_inputs(box_matrix, centre_matrix, derivatives, deviations) -> Cluste
     return _cluster_inputs(M0, (U, S, Vt.T), point, margin, centre_radius, radius, derivatives, deviations)
 
 
+def deviation_ends(deviations) -> np.ndarray:
+    """(A, 2) floats with lower <= p_k - c_k <= upper, from the balls of the deviations (outward ends)."""
+    return np.array([[float(d.lower()), float(d.upper())] for d in deviations]).reshape(-1, 2)
+
+
+def vertex_inputs(centre_matrix, derivatives, deviations) -> tuple:
+    """One box's arguments of vertex_bound.vertex_bounds (without the leading box axis)."""
+    M0, centre_radius = midpoint_and_radius(centre_matrix)
+    d_mid, d_rad = derivative_arrays(derivatives)
+    return M0, centre_radius, d_mid, d_rad, deviation_ends(deviations)
+
+
 def extreme_bounds(
-    box_matrix, centre_matrix, derivatives, deviations, centre=None
+    box_matrix, centre_matrix, derivatives, deviations, centre=None, vertex=None
 ) -> tuple[float, float, float, np.ndarray]:
     """(sigma_max upper, sigma_min lower, cond upper, S) over a box for a square matrix function.
 
@@ -231,12 +244,22 @@ def extreme_bounds(
     that of cond. The sharpest valid bound is kept. cond upper is inf when sigma_min cannot be
     bounded away from 0. S: numpy's singular values of the centre's midpoint.
     centre: (midpoint_and_radius(centre_matrix), numpy's SVD of that midpoint) if already computed.
+    The vertex bounds (vertex_bound.py) come first; where they bound sigma_min away from 0 they
+    are returned, and Weyl's bounds, the cluster bounds and the first-order forms are not
+    computed (on the benchmark's boxes the vertex bounds were the sharper: docs/formulation.md).
+    Weyl's and the others serve the boxes where they do not. vertex: this box's (sigma_max, sigma_min, cond) from
+    vertex_bound.vertex_bounds if already computed (the branch and bound batches them).
     """
+    if vertex is None and deviations and vertex_bound.USE_VERTEX_BOUNDS:
+        arrays = vertex_inputs(centre_matrix, derivatives, deviations)
+        vertex = tuple(float(v[0]) for v in vertex_bound.vertex_bounds(*(a[None] for a in arrays)))
     if centre is None:
         M0, centre_radius = midpoint_and_radius(centre_matrix)
         svd = np.linalg.svd(M0)
     else:
         (M0, centre_radius), svd = centre
+    if vertex is not None and math.isfinite(vertex[2]):
+        return vertex[0], vertex[1], vertex[2], svd[1]
     point = _point_bounds(M0, svd)
     centre_low, centre_high, _ = point
     radius = box_radius(box_matrix, M0)

@@ -15,7 +15,7 @@ import reference
 from conftest import FIG4
 from scipy.optimize import minimize
 
-from stewart_opt.certify import branch_and_bound, certify_box, certify_workspace, singular_bounds
+from stewart_opt.certify import branch_and_bound, certify_box, certify_workspace, singular_bounds, vertex_bound
 from stewart_opt.certify.interval_model import design_geometry
 from stewart_opt.model.clearance import leg_clearance
 from stewart_opt.model.workspace import Workspace, sample_offsets, verify_offsets
@@ -172,6 +172,7 @@ def test_mutation_a_sub_box_skipped_is_caught(dense):
 
 def test_mutation_weyl_margin_dropped_is_caught(dense, monkeypatch):
     design, low, high = CASES[2]
+    monkeypatch.setattr(vertex_bound, "USE_VERTEX_BOUNDS", False)  # Weyl's bounds serve where those fail
     monkeypatch.setattr(singular_bounds, "spectral_norm_upper", lambda radius: 0.0)
     result = certify_box(design_geometry(design), low, high, gap=GAP, max_boxes=2000)
     assert result.cond_upper < dense[2]["cond"] * (1 - 1e-6)

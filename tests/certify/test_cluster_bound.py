@@ -15,7 +15,7 @@ import pytest
 import reference
 from scipy.optimize import minimize
 
-from stewart_opt.certify import certify_box, cluster_bound, singular_bounds
+from stewart_opt.certify import certify_box, cluster_bound, singular_bounds, vertex_bound
 from stewart_opt.certify.interval_model import IntervalModel, design_geometry
 
 DEG = math.pi / 180
@@ -142,9 +142,12 @@ def test_mutation_quadratic_term_dropped_is_caught(boxes, monkeypatch):
     assert _eigen_misfit(inputs, model, _poses(low, high, count=60)) > 1e-9
 
 
-def test_one_percent_gap_converges_within_a_box_budget():
-    """Three axes about the doubled sigma_min: 1 % within 1000 boxes (Weyl and the first-order
-    forms alone stay near 10 % there after 1000)."""
+@pytest.mark.parametrize("vertex_bounds", [False, True])
+def test_one_percent_gap_converges_within_a_box_budget(monkeypatch, vertex_bounds):
+    """Three axes about the doubled sigma_min: 1 % within 1000 boxes, with the cluster bounds (the
+    vertex bounds off) and with the vertex bounds (Weyl and the first-order forms alone stay near
+    10 % there after 1000)."""
+    monkeypatch.setattr(vertex_bound, "USE_VERTEX_BOUNDS", vertex_bounds)
     low, high = np.array([-0.1, 0, 0, -5 * DEG, -5 * DEG, 0]), np.array([0.1, 0, 0, 5 * DEG, 5 * DEG, 0])
     result = certify_box(design_geometry(SYMMETRIC), low, high, gap=0.01, max_boxes=1000)
     assert result.status == "certified", result.message
@@ -159,6 +162,7 @@ def test_one_percent_gap_converges_within_a_box_budget():
 def test_without_the_cluster_bounds_the_same_budget_falls_short(monkeypatch):
     """Weyl's bounds and the first-order forms alone, same box and budget: the gap stays well above 1 %."""
     monkeypatch.setattr(singular_bounds, "USE_CLUSTER_BOUNDS", False)
+    monkeypatch.setattr(vertex_bound, "USE_VERTEX_BOUNDS", False)
     low, high = np.array([-0.1, 0, 0, -5 * DEG, -5 * DEG, 0]), np.array([0.1, 0, 0, 5 * DEG, 5 * DEG, 0])
     result = certify_box(design_geometry(SYMMETRIC), low, high, gap=0.01, max_boxes=1000)
     assert result.status == "budget" and result.cond_gap > 0.05

@@ -1,0 +1,208 @@
+"""Second-order bounds on sigma_max, sigma_min and cond of M over a box, from M's linear part at the box's vertices.
+
+Over a box of deviations d = p - c, M(c + d) = M0 + L(d) + E(d) with M0 the centre's float
+matrix, L(d) = sum_k G_k d_k (G_k the midpoints of the box's enclosures of dM/dp_k) and
+||E(d)||_2 <= rho, rho bounding |M(c) - M0| + sum_k rad(dM/dp_k over P) |d_k| (mean value
+theorem entry by entry): rho = O(h^2) in the box width h. By Weyl, sigma_i(M(p)) is within rho
+of sigma_i(M0 + L(d)), and
+
+- sigma_max(M0 + L(d)) is a norm of an affine function of d, convex, so at most its largest
+  value at a vertex of the box;
+- sigma_min(M0 + L(d)) >= lambda_min(sym(Q^T (M0 + L(d)))) / ||Q||_2 for any matrix Q (for a
+  unit x, ||Q|| ||B x|| >= x^T Q^T B x), and that lambda_min of an affine symmetric function is
+  concave, so at least its least value at a vertex. With Q the polar factor U V^T of M0's SVD,
+  sym(Q^T M0) = V S V^T: the bound is exact at the centre and to first order in d, at simple and
+  at clustered singular values alike;
+- cond: the ratio of the convex top bound to the concave positive bottom one is quasi-convex in
+  d, so at most its largest value at a vertex.
+
+No gap between singular values is needed (the cluster bounds' e^2 / eta can fail on wide boxes,
+where Weyl's margin closes the gap). Every float step has its rounding bounded: the vertex
+matrices and products by Higham's a-priori bounds, the eigenvalues of each symmetric matrix by
+the residual of its float eigenvectors (Weyl) and their orthogonality defect (Ostrowski).
+Everything is batched over boxes (leading axis) and their 2^A vertices.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from .cluster_bound import UNIT, _gamma
+
+#: Switch for the vertex bounds (tests compare the branch and bound with and without them).
+USE_VERTEX_BOUNDS = True
+
+
+def _frobenius_rows(parts: np.ndarray) -> np.ndarray:
+    """Floats >= the Frobenius norms of the non-negative matrices (..., r, c), rounding inflated."""
+    count = parts.shape[-1] * parts.shape[-2]
+    return np.sqrt(np.sum(parts * parts, axis=(-2, -1)) * (1 + _gamma(count))) * (1 + 2 * UNIT)
+
+
+def _product(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(fl(A B), a bound >= |fl(A B) - A B|) for batched float matrices (Higham: gamma_n |A| |B|)."""
+    return A @ B, _gamma(A.shape[-1]) * (np.abs(A) @ np.abs(B)) * (1 + 2 * UNIT)
+
+
+def spectral_norm_upper_many(R: np.ndarray) -> np.ndarray:
+    """Floats >= ||R_b||_2 for non-negative matrices R (B, n, m): Collatz-Wielandt on R^T R
+    (as singular_bounds.spectral_norm_upper, batched), never above the Frobenius norm."""
+    rows, cols = R.shape[-2:]
+    Rt = np.swapaxes(R, -1, -2)
+    x = np.ones(R.shape[:-2] + (cols, 1))
+    for _ in range(8):
+        x = Rt @ (R @ x)
+        x = x / np.maximum(np.max(x, axis=-2, keepdims=True), 1e-300)
+    x = np.maximum(x, 1e-3)
+    y = Rt @ (R @ x)
+    ratio = np.max(y / x, axis=(-2, -1)) * (1 + 2 * _gamma(rows + cols)) * (1 + 2 * UNIT)
+    collatz = np.sqrt(ratio) * (1 + 2 * UNIT)
+    return np.minimum(collatz, _frobenius_rows(R))
+
+
+def vertices_of(ends: np.ndarray) -> np.ndarray:
+    """Vertices (B, 2^A, A) of boxes given by their deviation ends (B, A, 2)."""
+    axes = ends.shape[1]
+    choices = np.array(list(itertools.product((0, 1), repeat=axes)), dtype=int).reshape(-1, axes)
+    return ends[:, np.arange(axes)[None, :], choices]
+
+
+def _pair_extremes(a, b, c) -> tuple[np.ndarray, np.ndarray]:
+    """Floats below lambda_min and above lambda_max of [[a, b], [b, c]] (arrays): the closed form,
+    each of its few operations' rounding (<= u relative) covered by a margin of 8 u (|a| + |c| + 2 |b|)."""
+    middle, half = 0.5 * (a + c), 0.5 * (a - c)
+    radius = np.sqrt(half * half + b * b)
+    margin = 8 * UNIT * (np.abs(a) + np.abs(c) + 2 * np.abs(b)) + 1e-300
+    return middle - radius - margin, middle + radius + margin
+
+
+def _block_bound(Y: np.ndarray, k: int, side: str) -> np.ndarray:
+    """A float below lambda_min (side 'bottom': the last k rows and columns as the block) or above
+    lambda_max ('top': the first k) of each exact float symmetric matrix Y (..., n, n); -inf / inf
+    where the block is not separated from the rest.
+
+    With Y = [[A, R^T], [R, C]] (A the k x k block) and c bounding eig(C) on the far side of eig(A)
+    (Gershgorin), lambda_min(Y) >= lambda_min(A) - ||R||^2 / (c - lambda_min(A)) when c >
+    lambda_min(A): lambda_min(Y) <= lambda_min(A) is an eigenvalue of A - R^T (C - lambda)^-1 R, whose
+    subtracted term is at most ||R||^2 / (c - lambda) <= ||R||^2 / (c - lambda_min(A)). Likewise for
+    lambda_max. The excess over the block's eigenvalue is O(||R||^2), second order near diag."""
+    n = Y.shape[-1]
+    block, rest = (slice(n - k, n), slice(0, n - k)) if side == "bottom" else (slice(0, k), slice(k, n))
+    A, C, R = Y[..., block, block], Y[..., rest, rest], Y[..., rest, block]
+    if k == 1:
+        low = high = A[..., 0, 0]
+    else:
+        low, high = _pair_extremes(A[..., 0, 0], A[..., 0, 1], A[..., 1, 1])
+    diagonal = np.diagonal(C, axis1=-2, axis2=-1)
+    off = np.sum(np.abs(C), axis=-1) - np.abs(diagonal)
+    slack = _gamma(n) * (np.abs(diagonal) + off) * 2 + 1e-300  # the sums' and differences' rounding
+    r2 = np.sum(R * R, axis=(-2, -1)) * (1 + _gamma(R.shape[-1] * R.shape[-2] + 1)) * (1 + 2 * UNIT)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if side == "bottom":
+            edge = np.min(diagonal - off - slack, axis=-1)  # <= lambda_min(C)
+            gap = (edge - low) * (1 - 4 * UNIT)
+            shift = r2 / gap * (1 + 4 * UNIT)
+            value = low - shift - 4 * UNIT * (np.abs(low) + shift) - 1e-300
+            return np.where(gap > 0, value, -np.inf)
+        edge = np.max(diagonal + off + slack, axis=-1)  # >= lambda_max(C)
+        gap = (high - edge) * (1 - 4 * UNIT)
+        shift = r2 / gap * (1 + 4 * UNIT)
+        value = high + shift + 4 * UNIT * (np.abs(high) + shift) + 1e-300
+        return np.where(gap > 0, value, np.inf)
+
+
+def _orthogonality(Q: np.ndarray) -> np.ndarray:
+    """Floats alpha >= ||Q^T Q - I||_F (B,) for float matrices Q (B, n, n): sigma(Q)^2 in [1 - alpha, 1 + alpha]."""
+    gram, gram_err = _product(np.swapaxes(Q, -1, -2), Q)
+    return _frobenius_rows(np.abs(gram - np.eye(Q.shape[-1])) * (1 + 2 * UNIT) + gram_err)
+
+
+def _rotated(U, X, V) -> tuple[np.ndarray, np.ndarray]:
+    """(fl(U^T X V), a bound of its error) for float U, V (B, n, n) and X (B, ..., n, n)."""
+    n = U.shape[-1]
+    extra = X.ndim - U.ndim
+    Ut = np.swapaxes(U, -1, -2).reshape(U.shape[:1] + (1,) * extra + U.shape[1:])
+    Vb = V.reshape(V.shape[:1] + (1,) * extra + V.shape[1:])
+    UX, UX_err = _product(Ut, X)
+    W, W_err = _product(UX, Vb)
+    return W, (W_err + UX_err @ np.abs(Vb)) * (1 + _gamma(n))
+
+
+def remainder(centre_radius, d_rad, ends) -> np.ndarray:
+    """rho (B,) >= ||M(c + d) - M0 - L(d)||_2 over each box (arguments as vertex_values): per entry
+    |M(c) - M0| + sum_k rad(dM/dp_k over P) |d_k| by the mean value theorem, then its spectral norm."""
+    reach = np.max(np.abs(ends), axis=2)  # (B, A)
+    axes = d_rad.shape[1]
+    entries = (centre_radius + np.einsum("ba,baij->bij", reach, d_rad)) * (1 + _gamma(axes + 1)) * (1 + 2 * UNIT)
+    return spectral_norm_upper_many(entries)
+
+
+def vertex_values(M0, centre_radius, d_mid, d_rad, ends) -> tuple[np.ndarray, np.ndarray]:
+    """(top, bottom) (B, V) per box and vertex (vertices_of(ends)): top >= the convex bound
+    N(d) = sigma_max(M0 + L(d)) + rho and bottom <= the concave one D(d) = lambda_min(sym W(d)) /
+    (||U|| ||V||) - rho at that vertex, so sigma_max(M(c + d)) <= N(d) and sigma_min(M(c + d)) >=
+    D(d) at every d of the box (inf / -inf where a block bound fails).
+
+    M0 (B, n, n): the centre's float matrix; centre_radius (B, n, n) >= |M(c) - M0|; d_mid,
+    d_rad (B, A, n, n): dM/dp_k over the box in d_mid +- d_rad; ends (B, A, 2): floats with
+    lower <= p_k - c_k <= upper over the box.
+
+    In the basis of M0's float SVD, W(d) = U^T (M0 + L(d)) V is affine in d and near diag(S):
+    sigma_max(M0 + L) <= ||W|| / (sigma_min(U) sigma_min(V)), sigma_min(M0 + L) >=
+    lambda_min(sym W) / (||U|| ||V||) (for z = V x: ||U|| ||B z|| >= x^T sym(U^T B V) x); the
+    eigenvalues of sym W and W^T W at each vertex from _block_bound (k = 1 or 2, the sharper)."""
+    M0, centre_radius = np.asarray(M0, dtype=float), np.asarray(centre_radius, dtype=float)
+    d_mid, d_rad, ends = np.asarray(d_mid, dtype=float), np.asarray(d_rad, dtype=float), np.asarray(ends, dtype=float)
+    n, axes = M0.shape[-1], d_mid.shape[1]
+    rho = remainder(centre_radius, d_rad, ends)
+    U, _, Vt = np.linalg.svd(M0)
+    V = np.swapaxes(Vt, -1, -2)
+    alpha_u, alpha_v = _orthogonality(U), _orthogonality(V)
+    W0, W0_err = _rotated(U, M0, V)
+    Wk, Wk_err = _rotated(U, d_mid, V)  # (B, A, n, n)
+    vertices = vertices_of(ends)  # (B, V, A)
+    W = W0[:, None] + np.einsum("bva,baij->bvij", vertices, Wk)
+    W_err = (
+        _gamma(axes + 1) * (np.abs(W0)[:, None] + np.einsum("bva,baij->bvij", np.abs(vertices), np.abs(Wk)))
+        + W0_err[:, None]
+        + np.einsum("bva,baij->bvij", np.abs(vertices), Wk_err)
+    ) * (1 + 2 * UNIT)
+    spread = _frobenius_rows(W_err)  # (B, V) >= ||W_exact - fl(W)||_2
+    # bottom: lambda_min(sym W) at each vertex
+    Y = 0.5 * (W + np.swapaxes(W, -1, -2))
+    Y_round = _frobenius_rows(UNIT * np.abs(Y))
+    low = np.maximum(_block_bound(Y, 1, "bottom"), _block_bound(Y, 2, "bottom"))
+    low = low - spread - Y_round
+    low = low - 2 * UNIT * np.abs(low) - 1e-300
+    scale_low = (np.sqrt((1 + alpha_u) * (1 + alpha_v)) * (1 + 4 * UNIT))[:, None]
+    # only a positive lambda_min bound gives one of sigma_min (and needs U, V nonsingular)
+    usable = (low > 0) & ((alpha_u < 1) & (alpha_v < 1))[:, None]
+    bottom = np.where(usable, low, 0.0) / scale_low - rho[:, None]
+    bottom = np.where(usable, bottom - 4 * UNIT * np.abs(bottom) - 1e-300, -np.inf)  # (B, V)
+    # top: ||W|| = sqrt(lambda_max(W^T W)) at each vertex, then the exact W's excess
+    gram, gram_err = _product(np.swapaxes(W, -1, -2), W)
+    high = np.minimum(_block_bound(gram, 1, "top"), _block_bound(gram, 2, "top")) + _frobenius_rows(gram_err)
+    norm = np.sqrt(np.maximum(high, 0.0)) * (1 + 2 * UNIT) + spread
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale_high = np.where(
+            (alpha_u < 1) & (alpha_v < 1), np.sqrt((1 - alpha_u) * (1 - alpha_v)) * (1 - 4 * UNIT), 0.0
+        )[:, None]
+        top = (norm / scale_high + rho[:, None]) * (1 + 4 * UNIT)  # (B, V)
+    return np.where(np.isfinite(top), top, np.inf), bottom
+
+
+def vertex_bounds(M0, centre_radius, d_mid, d_rad, ends) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(sigma_max upper, sigma_min lower, cond upper) (B,) over boxes, every matrix of each box
+    (arguments as vertex_values): the largest top, the least bottom and the largest ratio
+    top / bottom over the vertices (N convex, D concave, N / D quasi-convex). sigma_min lower is 0
+    and cond inf where a bottom is not positive, sigma_max upper inf where a top fails."""
+    top, bottom = vertex_values(M0, centre_radius, d_mid, d_rad, ends)
+    sigma_max = np.max(top, axis=1)
+    positive = np.all(bottom > 0, axis=1)
+    sigma_min = np.where(positive, np.min(bottom, axis=1), 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.max(top / np.where(positive[:, None], bottom, 1.0), axis=1) * (1 + 4 * UNIT)
+    cond = np.where(positive & np.isfinite(ratio), ratio, np.inf)
+    return sigma_max, sigma_min, cond
