@@ -22,13 +22,13 @@ from ..model.indices import SINGULAR_RTOL
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
 from . import arb as arb_support
+from . import vertex_bound
 from .arb import arb, interval
 from .clearance_bound import clearance_lower
 from .float_intervals import Intervals
 from .float_model import FloatIntervalModel
 from .interval_model import Geometry, IntervalModel, PointValues, design_geometry
 from .result import CertifiedBounds
-from . import vertex_bound
 from .singular_bounds import extreme_bounds, midpoint_and_radius, vertex_inputs
 
 #: Quantity rows: 0 cond, 1 -sigma_min(M), 2..7 -leg length, 8..13 leg length, 14 base angle,
@@ -147,7 +147,7 @@ def certify_box(
     low,
     high,
     gap: float = 0.01,
-    max_boxes: int = 20000,
+    max_boxes: int = 50000,
     jacobian: str = "M",
     clearance: bool = False,
     progress: bool = False,
@@ -408,7 +408,7 @@ def certify_workspace(
     length: float | None = None,
     jacobian: str = "M",
     gap: float = 0.01,
-    max_boxes: int = 20000,
+    max_boxes: int = 50000,
     clearance: bool = False,
     progress: bool = False,
     max_seconds: float | None = None,

@@ -18,8 +18,8 @@ import math
 
 import numpy as np
 
-from .arb import arb, arb_mat
 from . import vertex_bound
+from .arb import arb, arb_mat
 from .cluster_bound import UNIT, ClusterBounds, _frobenius, _gamma, _product, ball_arrays, cluster_bounds
 
 #: Switch for the second-order cluster bounds (tests compare with Weyl's and the first-order forms alone).

@@ -155,7 +155,7 @@ def vertex_values(M0, centre_radius, d_mid, d_rad, ends) -> tuple[np.ndarray, np
     eigenvalues of sym W and W^T W at each vertex from _block_bound (k = 1 or 2, the sharper)."""
     M0, centre_radius = np.asarray(M0, dtype=float), np.asarray(centre_radius, dtype=float)
     d_mid, d_rad, ends = np.asarray(d_mid, dtype=float), np.asarray(d_rad, dtype=float), np.asarray(ends, dtype=float)
-    n, axes = M0.shape[-1], d_mid.shape[1]
+    axes = d_mid.shape[1]
     rho = remainder(centre_radius, d_rad, ends)
     U, _, Vt = np.linalg.svd(M0)
     V = np.swapaxes(Vt, -1, -2)

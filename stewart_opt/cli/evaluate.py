@@ -364,6 +364,6 @@ def add_parser(commands) -> None:
     )
     evaluate.add_argument("--gap", type=float, default=0.01, help="--certify's target relative gap [0.01]")
     evaluate.add_argument(
-        "--max-boxes", type=positive_int, default=20000, help="--certify's budget of sub-boxes [20000]"
+        "--max-boxes", type=positive_int, default=50000, help="--certify's budget of sub-boxes [50000]"
     )
     evaluate.set_defaults(handler=cmd_evaluate)

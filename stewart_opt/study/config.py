@@ -19,7 +19,7 @@ YAML keys (unknown keys are errors), defaults in brackets:
   workspace_solver  slsqp [default] or ipopt: the solver tried first on the workspace NLPs (IPOPT
                     is the fallback either way; neutral-pose solves always use IPOPT)
   length            characteristic length L of J (length, > 0); required with jacobian: J
-  certify           {gap [0.01], max_boxes [20000]}: proven bounds over the continuous workspace box
+  certify           {gap [0.01], max_boxes [50000]}: proven bounds over the continuous workspace box
                     for every successful workspace solve (needs workspace and python-flint) [none];
                     with physics also of the largest |leg force| and the lowest first frequency
   physics           {unit_m, gravity_m_s2, payload, wrenches, leg_stiffness_N_per_m}: SI data for leg
@@ -556,7 +556,7 @@ def _certify(reader: _Reader, raw, workspace) -> dict | None:
     gap = reader.number(raw.get("gap", 0.01), "certify.gap", maximum=1e6)
     if gap <= 0:
         reader.fail("certify.gap", f"expected a relative gap > 0, got {gap}")
-    max_boxes = reader.integer(raw.get("max_boxes", 20000), "certify.max_boxes", 1, 10_000_000)
+    max_boxes = reader.integer(raw.get("max_boxes", 50000), "certify.max_boxes", 1, 10_000_000)
     return {"gap": gap, "max_boxes": max_boxes}
 
 

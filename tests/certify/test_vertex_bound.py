@@ -27,7 +27,11 @@ OPTIMUM = [3.170088, 0.2, 1.623369, 0.2, 2.001581]
 #: (design, low, high): six-axis boxes at the neutral pose (doubled sigma_min), at a corner of the
 #: +-0.2 / +-10 deg box, a wide one, and boxes of other designs over fewer axes.
 CASES = [
-    (OPTIMUM, [-0.05, -0.05, -0.05, -2.5 * DEG, -2.5 * DEG, -2.5 * DEG], [0.05, 0.05, 0.05, 2.5 * DEG, 2.5 * DEG, 2.5 * DEG]),
+    (
+        OPTIMUM,
+        [-0.05, -0.05, -0.05, -2.5 * DEG, -2.5 * DEG, -2.5 * DEG],
+        [0.05, 0.05, 0.05, 2.5 * DEG, 2.5 * DEG, 2.5 * DEG],
+    ),
     (OPTIMUM, [-0.2, -0.2, 0.15, -10 * DEG, 7.5 * DEG, 7.5 * DEG], [-0.15, -0.15, 0.2, -7.5 * DEG, 10 * DEG, 10 * DEG]),
     (OPTIMUM, [-0.1, 0.0, 0.0, 0.0, -5 * DEG, 0.0], [0.0, 0.1, 0.1, 10 * DEG, 5 * DEG, 5 * DEG]),
     ([2.2, 0.4, 1.5, 0.3, 1.3], [0, 0, 0, 0, 2 * DEG, -5 * DEG], [0, 0, 0, 0, 6 * DEG, 5 * DEG]),
