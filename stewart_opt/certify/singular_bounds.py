@@ -219,8 +219,10 @@ def cluster_inputs(box_matrix, centre_matrix, derivatives, deviations) -> Cluste
 
 
 def deviation_ends(deviations) -> np.ndarray:
-    """(A, 2) floats with lower <= p_k - c_k <= upper, from the balls of the deviations (outward ends)."""
-    return np.array([[float(d.lower()), float(d.upper())] for d in deviations]).reshape(-1, 2)
+    """(A, 2) floats with lower <= p_k - c_k <= upper, from the balls of the deviations: their
+    ends converted to doubles and stepped one float outward (exact at arb's 53 bits, safe at any)."""
+    ends = np.array([[float(d.lower()), float(d.upper())] for d in deviations]).reshape(-1, 2)
+    return np.stack([np.nextafter(ends[:, 0], -np.inf), np.nextafter(ends[:, 1], np.inf)], axis=1)
 
 
 def vertex_inputs(centre_matrix, derivatives, deviations) -> tuple:

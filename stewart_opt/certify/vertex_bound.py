@@ -4,22 +4,23 @@ Over a box of deviations d = p - c, M(c + d) = M0 + L(d) + E(d) with M0 the cent
 matrix, L(d) = sum_k G_k d_k (G_k the midpoints of the box's enclosures of dM/dp_k) and
 ||E(d)||_2 <= rho, rho bounding |M(c) - M0| + sum_k rad(dM/dp_k over P) |d_k| (mean value
 theorem entry by entry): rho = O(h^2) in the box width h. By Weyl, sigma_i(M(p)) is within rho
-of sigma_i(M0 + L(d)), and
+of sigma_i(M0 + L(d)). In the basis of M0's float SVD U S V^T, W(d) = U^T (M0 + L(d)) V is affine
+in d and near diag(S), and
 
-- sigma_max(M0 + L(d)) is a norm of an affine function of d, convex, so at most its largest
-  value at a vertex of the box;
-- sigma_min(M0 + L(d)) >= lambda_min(sym(Q^T (M0 + L(d)))) / ||Q||_2 for any matrix Q (for a
-  unit x, ||Q|| ||B x|| >= x^T Q^T B x), and that lambda_min of an affine symmetric function is
-  concave, so at least its least value at a vertex. With Q the polar factor U V^T of M0's SVD,
-  sym(Q^T M0) = V S V^T: the bound is exact at the centre and to first order in d, at simple and
-  at clustered singular values alike;
+- sigma_max(M0 + L(d)) <= ||W(d)|| / (sigma_min(U) sigma_min(V)): a norm of an affine function,
+  convex in d, so at most its largest value at a vertex of the box;
+- sigma_min(M0 + L(d)) >= lambda_min(sym W(d)) / (||U|| ||V||) (for z = V x, ||U|| ||B z|| ||x||
+  >= x^T sym(U^T B V) x): lambda_min of an affine symmetric function is concave, so at least its
+  least value at a vertex; exact at the centre and to first order in d, at simple and at
+  clustered singular values alike;
 - cond: the ratio of the convex top bound to the concave positive bottom one is quasi-convex in
   d, so at most its largest value at a vertex.
 
-No gap between singular values is needed (the cluster bounds' e^2 / eta can fail on wide boxes,
-where Weyl's margin closes the gap). Every float step has its rounding bounded: the vertex
-matrices and products by Higham's a-priori bounds, the eigenvalues of each symmetric matrix by
-the residual of its float eigenvectors (Weyl) and their orthogonality defect (Ostrowski).
+The eigenvalues at each vertex come from a block bound (the bottom or top k x k block, k = 1 or
+2, against Gershgorin's edge of the rest), which needs a gap only between the block and the rest
+(the cluster bounds' e^2 / eta can fail on wide boxes, where Weyl's margin closes the gap). Every
+float step has its rounding bounded a priori (Higham's gamma_n); each box is scaled by a power of
+two to max |M0| ~ 1 first and the norms get absolute floors, so underflow cannot undo the bounds.
 Everything is batched over boxes (leading axis) and their 2^A vertices.
 """
 
@@ -33,12 +34,17 @@ from .cluster_bound import UNIT, _gamma
 
 #: Switch for the vertex bounds (tests compare the branch and bound with and without them).
 USE_VERTEX_BOUNDS = True
+#: An absolute floor of the norms and margins (2^-530, about 3e-160): the square root of what the
+#: squares' underflow can lose, so the a-priori relative rounding bounds stay valid near 0.
+FLOOR = 2.0**-530
+#: The smallest positive double: what one scaling by a power of two can lose in a subnormal result.
+TINY = np.nextafter(0.0, 1.0)
 
 
 def _frobenius_rows(parts: np.ndarray) -> np.ndarray:
     """Floats >= the Frobenius norms of the non-negative matrices (..., r, c), rounding inflated."""
     count = parts.shape[-1] * parts.shape[-2]
-    return np.sqrt(np.sum(parts * parts, axis=(-2, -1)) * (1 + _gamma(count))) * (1 + 2 * UNIT)
+    return np.sqrt(np.sum(parts * parts, axis=(-2, -1)) * (1 + _gamma(count))) * (1 + 2 * UNIT) + FLOOR
 
 
 def _product(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -58,7 +64,7 @@ def spectral_norm_upper_many(R: np.ndarray) -> np.ndarray:
     x = np.maximum(x, 1e-3)
     y = Rt @ (R @ x)
     ratio = np.max(y / x, axis=(-2, -1)) * (1 + 2 * _gamma(rows + cols)) * (1 + 2 * UNIT)
-    collatz = np.sqrt(ratio) * (1 + 2 * UNIT)
+    collatz = np.sqrt(ratio) * (1 + 2 * UNIT) + FLOOR
     return np.minimum(collatz, _frobenius_rows(R))
 
 
@@ -71,10 +77,11 @@ def vertices_of(ends: np.ndarray) -> np.ndarray:
 
 def _pair_extremes(a, b, c) -> tuple[np.ndarray, np.ndarray]:
     """Floats below lambda_min and above lambda_max of [[a, b], [b, c]] (arrays): the closed form,
-    each of its few operations' rounding (<= u relative) covered by a margin of 8 u (|a| + |c| + 2 |b|)."""
+    each of its few operations' rounding (<= u relative) covered by a margin of 8 u (|a| + |c| + 2 |b|)
+    plus FLOOR (the squares' underflow)."""
     middle, half = 0.5 * (a + c), 0.5 * (a - c)
     radius = np.sqrt(half * half + b * b)
-    margin = 8 * UNIT * (np.abs(a) + np.abs(c) + 2 * np.abs(b)) + 1e-300
+    margin = 8 * UNIT * (np.abs(a) + np.abs(c) + 2 * np.abs(b)) + FLOOR
     return middle - radius - margin, middle + radius + margin
 
 
@@ -98,7 +105,7 @@ def _block_bound(Y: np.ndarray, k: int, side: str) -> np.ndarray:
     diagonal = np.diagonal(C, axis1=-2, axis2=-1)
     off = np.sum(np.abs(C), axis=-1) - np.abs(diagonal)
     slack = _gamma(n) * (np.abs(diagonal) + off) * 2 + 1e-300  # the sums' and differences' rounding
-    r2 = np.sum(R * R, axis=(-2, -1)) * (1 + _gamma(R.shape[-1] * R.shape[-2] + 1)) * (1 + 2 * UNIT)
+    r2 = np.sum(R * R, axis=(-2, -1)) * (1 + _gamma(R.shape[-1] * R.shape[-2] + 1)) * (1 + 2 * UNIT) + FLOOR**2
     with np.errstate(divide="ignore", invalid="ignore"):
         if side == "bottom":
             edge = np.min(diagonal - off - slack, axis=-1)  # <= lambda_min(C)
@@ -155,6 +162,29 @@ def vertex_values(M0, centre_radius, d_mid, d_rad, ends) -> tuple[np.ndarray, np
     eigenvalues of sym W and W^T W at each vertex from _block_bound (k = 1 or 2, the sharper)."""
     M0, centre_radius = np.asarray(M0, dtype=float), np.asarray(centre_radius, dtype=float)
     d_mid, d_rad, ends = np.asarray(d_mid, dtype=float), np.asarray(d_rad, dtype=float), np.asarray(ends, dtype=float)
+    # a box with a non-finite input gets no bound (the others keep theirs): identity in its place
+    finite = np.isfinite(M0).all(axis=(1, 2)) & np.isfinite(centre_radius).all(axis=(1, 2))
+    finite &= np.isfinite(d_mid).all(axis=(1, 2, 3)) & np.isfinite(d_rad).all(axis=(1, 2, 3))
+    finite &= np.isfinite(ends).all(axis=(1, 2))
+    if not finite.all():
+        keep = finite[:, None, None]
+        M0, centre_radius = np.where(keep, M0, np.eye(M0.shape[-1])), np.where(keep, centre_radius, 0.0)
+        d_mid, d_rad = np.where(keep[..., None], d_mid, 0.0), np.where(keep[..., None], d_rad, 0.0)
+        ends = np.where(keep, ends, 0.0)
+    # scaled by 2^e to max |M0| ~ 1: exact but where a result is subnormal, which the radii cover
+    largest = np.max(np.abs(M0), axis=(1, 2))
+    e = -np.frexp(np.where(largest > 0, largest, 1.0))[1]
+    M0, d_mid = np.ldexp(M0, e[:, None, None]), np.ldexp(d_mid, e[:, None, None, None])
+    centre_radius = np.ldexp(centre_radius, e[:, None, None]) + 2 * TINY
+    d_rad = np.ldexp(d_rad, e[:, None, None, None]) + 2 * TINY
+    top, bottom = _scaled_values(M0, centre_radius, d_mid, d_rad, ends)
+    top = np.where(finite[:, None], np.nextafter(np.ldexp(top, -e[:, None]), np.inf), np.inf)
+    bottom = np.where(finite[:, None], np.nextafter(np.ldexp(bottom, -e[:, None]), -np.inf), -np.inf)
+    return top, bottom
+
+
+def _scaled_values(M0, centre_radius, d_mid, d_rad, ends) -> tuple[np.ndarray, np.ndarray]:
+    """vertex_values for finite inputs with max |M0| ~ 1."""
     axes = d_mid.shape[1]
     rho = remainder(centre_radius, d_rad, ends)
     U, _, Vt = np.linalg.svd(M0)
@@ -183,6 +213,10 @@ def vertex_values(M0, centre_radius, d_mid, d_rad, ends) -> tuple[np.ndarray, np
     bottom = np.where(usable, bottom - 4 * UNIT * np.abs(bottom) - 1e-300, -np.inf)  # (B, V)
     # top: ||W|| = sqrt(lambda_max(W^T W)) at each vertex, then the exact W's excess
     gram, gram_err = _product(np.swapaxes(W, -1, -2), W)
+    # exactly symmetric (the block bound needs it): the upper triangle mirrored, each entry still
+    # within its error bound of the exact, symmetric W^T W
+    gram = np.triu(gram) + np.swapaxes(np.triu(gram, 1), -1, -2)
+    gram_err = np.maximum(gram_err, np.swapaxes(gram_err, -1, -2))
     high = np.minimum(_block_bound(gram, 1, "top"), _block_bound(gram, 2, "top")) + _frobenius_rows(gram_err)
     norm = np.sqrt(np.maximum(high, 0.0)) * (1 + 2 * UNIT) + spread
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -249,3 +249,32 @@ def test_pair_closed_form_encloses_the_exact_eigenvalues_and_its_margin_is_neede
     middle, half = 0.5 * (a + c), 0.5 * (a - c)
     radius = np.sqrt(half * half + b * b)
     assert any(lo > e[0] or hi < e[1] for lo, hi, e in zip(middle - radius, middle + radius, exact))
+
+
+@pytest.mark.parametrize("scale", [1.0, 1e-100, 1e-200, 1e100])
+def test_bounds_hold_at_any_scale(scale):
+    """An affine family s (M0 + d G), d in [-1, 1]: without the scaling to max |M0| ~ 1 the top
+    bound at s = 1e-100 came out 25 % below the true sigma_max (the squares underflowed)."""
+    M0 = scale * np.diag([2.0, 1.0, 0.5])
+    G = scale * 0.5 * (np.outer([1, 0, 0], [0, 0, 1]) + np.outer([0, 0, 1], [1, 0, 0]))
+    args = (M0[None], np.zeros((1, 3, 3)), G[None, None], np.zeros((1, 1, 3, 3)), np.array([[[-1.0, 1.0]]]))
+    sigma_max, sigma_min, _ = (v[0] for v in vertex_bound.vertex_bounds(*args))
+    sigma = np.array([np.linalg.svd(M0 + d * G, compute_uv=False) for d in np.linspace(-1, 1, 201)])
+    assert sigma_max >= sigma[:, 0].max()
+    assert sigma_min <= sigma[:, -1].min()
+    assert sigma_max <= 1.01 * sigma[:, 0].max()
+
+
+def test_a_box_with_non_finite_inputs_gets_no_bound_and_spoils_no_other():
+    rng = np.random.default_rng(5)
+    count = 5
+    M0 = rng.normal(size=(count, 9, 9)) + 3 * np.eye(9)
+    G = rng.normal(size=(count, 2, 9, 9)) * 0.1
+    ends = np.tile(np.array([[-0.5, 0.5], [-0.2, 0.3]]), (count, 1, 1))
+    args = [M0, np.zeros((count, 9, 9)), G, np.zeros((count, 2, 9, 9)), ends]
+    alone = [[float(v[0]) for v in vertex_bound.vertex_bounds(*(a[b : b + 1] for a in args))] for b in range(count)]
+    M0[1, 2, 3], M0[3, 0, 0] = np.nan, np.inf
+    together = vertex_bound.vertex_bounds(*args)
+    for b in range(count):
+        values = [float(v[b]) for v in together]
+        assert values == ([math.inf, 0.0, math.inf] if b in (1, 3) else alone[b]), b
