@@ -28,13 +28,25 @@ LIMITED_MEMORY_IPOPT = {
     # a start this slow goes to the exact-Hessian retry sooner
     "max_iter": 300,
 }
-#: cond(M) holds the minors' rows to 1e-12, not IPOPT's default 1e-4: near a double eigenvalue
-#: a minor's violation e moves the eigenvalue bound by about sqrt(e), and with 1e-4 IPOPT
-#: stopped at a point whose NLP value lies 6.5e-5 below its SVD value (21 of the benchmark's 33
-#: starts with OpenBLAS's Haswell kernels, each then retried; docs/formulation.md). Not
-#: sigma_min: there 1e-12 ended a start of the test suite in Restoration_Failed on every retry.
-CONDITION_IPOPT = LIMITED_MEMORY_IPOPT | {"constr_viol_tol": 1e-12}
-COST_IPOPT = {"condition_number": CONDITION_IPOPT, "min_singular_value": LIMITED_MEMORY_IPOPT}
+#: cond and sigma_min hold the minors' rows to 1e-12. IPOPT relaxes every inequality bound by
+#: its bound_relax_factor (1e-8), capped at constr_viol_tol since IPOPT 3.14, and near the
+#: optimum's double eigenvalue a minor's slack e lets the eigenvalue bound pass the eigenvalue
+#: by about sqrt(e): with the default 1e-4 IPOPT stopped where the NLP's value lies 6.5e-5 from
+#: the SVD's, failed verification and was retried (docs/formulation.md, "Solver settings").
+TIGHT_FEASIBILITY = {"constr_viol_tol": 1e-12}
+#: For M also the relaxation itself: with 1e-12 left, 20 of the benchmark's 33 cond(M) starts
+#: ended 6.5e-7 from the SVD value. Not for J, where 7 of the 33 then ended unconverged.
+TIGHT_RELAXATION = {"bound_relax_factor": 1e-14}
+TUNED_COSTS = ("condition_number", "min_singular_value")
+
+
+def tuned_ipopt(cost: str, jacobian: str = "M") -> dict:
+    """The per-cost IPOPT settings added to DEFAULT_IPOPT (empty for the exact-Hessian costs)."""
+    if cost not in TUNED_COSTS:
+        return {}
+    return LIMITED_MEMORY_IPOPT | TIGHT_FEASIBILITY | (TIGHT_RELAXATION if jacobian == "M" else {})
+
+
 #: Options the toolbox sets itself so that solves stay quiet.
 QUIET_IPOPT = {"print_level": 0, "sb": "yes"}
 

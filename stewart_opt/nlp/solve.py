@@ -20,12 +20,16 @@ from ..model.design import DESIGN_NAMES, design_dict
 from ..model.indices import Indices, evaluate_design
 from ..model.three_points import ThreePoints
 from .compiled import nlpsol as compiled_nlpsol
-from .ipopt_options import COST_IPOPT, DEFAULT_IPOPT, QUIET_IPOPT
+from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT, TIGHT_FEASIBILITY, TIGHT_RELAXATION, tuned_ipopt
 from .problem import DesignProblem, build_problem
 from .slsqp import SUCCEEDED as SLSQP_SUCCEEDED
 
 #: Relative gap between the NLP's objective and the SVD recomputation that is flagged.
 MISMATCH_RTOL = 1e-6
+#: A verified attempt whose NLP value lies further than this from its SVD value goes on to the
+#: next retry, and the closer of the two is kept: near the optimum's double eigenvalue a bound
+#: can pass the eigenvalue by the square root of the minors' feasibility (docs/formulation.md).
+PRECISE_RTOL = 1e-7
 #: The only IPOPT status that counts as converged (Solved_To_Acceptable_Level does not).
 CONVERGED = "Solve_Succeeded"
 #: Statuses of a converged solve: IPOPT's, and SLSQP's for the workspace NLPs (nlp/slsqp.py).
@@ -186,6 +190,20 @@ EVALUATIONS = ("f", "g", "grad_f", "jac_g", "hess_l")
 SINGULAR_START_FAILS = ("condition_number",)
 
 
+def _gap(result: SolveResult) -> float:
+    """Relative gap between a verified result's NLP value and its SVD value."""
+    return abs(result.nlp_value - result.fun) / max(abs(result.fun), 1e-300)
+
+
+def _precise(result: SolveResult) -> bool:
+    return _gap(result) <= PRECISE_RTOL
+
+
+def _refuted(result: SolveResult) -> bool:
+    """IPOPT converged, but to a value the SVD of the returned design refutes."""
+    return result.status == CONVERGED and result.objective_mismatch
+
+
 class Solver:
     """IPOPT (casadi.nlpsol) for one DesignProblem, built once and reused for every start.
 
@@ -211,7 +229,7 @@ class Solver:
         # re-entrant: a solve builds and calls other Solvers, never this one, but be safe
         self._lock = threading.RLock()
         user = dict(ipopt_options or {})
-        tuned = COST_IPOPT.get(problem.cost.name, {})
+        tuned = tuned_ipopt(problem.cost.name, problem.jacobian)
         options = DEFAULT_IPOPT | tuned | user
         self.ipopt_options = options
         self._jit = jit
@@ -219,10 +237,11 @@ class Solver:
         # the retries, in order, each built when first needed
         self._fallback_options: list[dict] = []
         exact = options
-        if "constr_viol_tol" in tuned and not {"constr_viol_tol", "hessian_approximation"} & user.keys():
-            # the tuned rows' tight feasibility (ipopt_options.CONDITION_IPOPT) may end a
-            # start in Restoration_Failed that IPOPT's default tolerance takes to the optimum
-            self._fallback_options.append({k: v for k, v in options.items() if k != "constr_viol_tol"})
+        tight = (TIGHT_FEASIBILITY.keys() | TIGHT_RELAXATION.keys()) & tuned.keys()
+        if tight and not (tight | {"hessian_approximation"}) & user.keys():
+            # the tuned rows' tight feasibility (ipopt_options.TIGHT_FEASIBILITY) may end a
+            # start unconverged that IPOPT's default relaxation takes to the optimum
+            self._fallback_options.append({k: v for k, v in options.items() if k not in tight})
         if tuned and "hessian_approximation" not in user:
             exact = DEFAULT_IPOPT | user  # the per-cost settings' retry: exact Hessian
             self._fallback_options.append(exact)
@@ -268,6 +287,7 @@ class Solver:
             raise ValueError(f"start_name must be a string, got {type(start_name).__name__}")
         start = check_start(start_design, self.problem)
         runs: list[SolveResult] = []  # every solve made for this start, to add up its cost
+        refuted = False  # whether an attempt converged to a value the SVD refutes
         initials = [(start, False)]  # (initial design, whether it is the warm start)
         if self._guided:
             if self._guide is None:
@@ -285,14 +305,15 @@ class Solver:
                 # bound as a slack factorisation. Sylvester's minors admit a bound past a
                 # near-double eigenvalue by the square root of IPOPT's tolerance; a factor's
                 # residual does not.
-                refuted = any(r.status == CONVERGED and r.objective_mismatch for r in runs)
                 if self.problem.jacobian != "M" or not refuted:
                     break
                 solver = self._alternative_solver()
             else:
                 solver = self
             for initial, warm in initials:
-                result = replace(solver._solve_from(initial, start, start_name), warm_start=warm)
+                result, any_refuted = solver._solve_from(initial, start, start_name)
+                result = replace(result, warm_start=warm)
+                refuted = refuted or any_refuted
                 runs.append(result)
                 first = first or result
                 if result.success:
@@ -318,20 +339,26 @@ class Solver:
             self._alternative._guided = False
         return self._alternative
 
-    def _solve_from(self, initial: np.ndarray, start: np.ndarray, start_name: str) -> SolveResult:
-        """The solve from `initial` (5,) with the retries; the record names `start` as its start."""
+    def _solve_from(self, initial: np.ndarray, start: np.ndarray, start_name: str) -> tuple[SolveResult, bool]:
+        """(the solve from `initial` (5,) with the retries, whether any attempt converged to a
+        value the SVD refutes); the record names `start` as its start."""
         first = result = self._solve_with(self._solver, initial, start_name, start)
         attempts, wall, evaluation = 1, result.wall_time_s, result.evaluation_time_s
+        refuted = _refuted(result)
+        verified = [result] if result.success else []
         for index, options in enumerate(self._fallback_options):
-            if result.success or result.status == "Invalid_Start":
+            if (verified and _precise(verified[-1])) or result.status == "Invalid_Start":
                 break
             if self._fallbacks[index] is None:
                 self._fallbacks[index] = self._build(options)[0]
             result = self._solve_with(self._fallbacks[index], initial, start_name, start)
             attempts, wall, evaluation = attempts + 1, wall + result.wall_time_s, evaluation + result.evaluation_time_s
-        # a start that fails every time is reported as the first attempt left it
-        chosen = result if result.success else first
-        return replace(chosen, attempts=attempts, wall_time_s=wall, evaluation_time_s=evaluation)
+            refuted = refuted or _refuted(result)
+            verified += [result] if result.success else []
+        # the verified attempt closest to its SVD value; a start that fails every time is
+        # reported as the first attempt left it
+        chosen = min(verified, key=_gap) if verified else first
+        return replace(chosen, attempts=attempts, wall_time_s=wall, evaluation_time_s=evaluation), refuted
 
     def _solve_with(self, solver, initial: np.ndarray, start_name: str, start: np.ndarray) -> SolveResult:
         problem = self.problem
