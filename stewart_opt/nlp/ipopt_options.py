@@ -14,7 +14,7 @@ DEFAULT_IPOPT = {"tol": 1e-8, "max_iter": 1000, "mu_strategy": "adaptive"}
 #: Added to DEFAULT_IPOPT for the costs whose optimum is degenerate (a double eigenvalue on a
 #: curve of optimal designs): there a limited-memory Hessian needs about 20 iterations where the
 #: exact one needs 45-70, and no Hessian code is generated. Chosen by measurement
-#: (docs/formulation.md, "Solver settings"); a start that fails is retried with DEFAULT_IPOPT.
+#: (docs/formulation.md, "Solver settings"); a start that fails is retried (nlp/solve.Solver).
 LIMITED_MEMORY_IPOPT = {
     "hessian_approximation": "limited-memory",
     "limited_memory_max_history": 3,

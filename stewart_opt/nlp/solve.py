@@ -26,9 +26,10 @@ from .slsqp import SUCCEEDED as SLSQP_SUCCEEDED
 
 #: Relative gap between the NLP's objective and the SVD recomputation that is flagged.
 MISMATCH_RTOL = 1e-6
-#: A verified attempt whose NLP value lies further than this from its SVD value goes on to the
-#: next retry, and the closer of the two is kept: near the optimum's double eigenvalue a bound
-#: can pass the eigenvalue by the square root of the minors' feasibility (docs/formulation.md).
+#: cond and sigma_min: a verified attempt whose NLP value lies further than this from its SVD
+#: value goes on to the exact-Hessian retries, and the closest verified attempt is kept: near the
+#: optimum's double eigenvalue a bound can pass the eigenvalue by the square root of the minors'
+#: feasibility (docs/formulation.md, "Solver settings").
 PRECISE_RTOL = 1e-7
 #: The only IPOPT status that counts as converged (Solved_To_Acceptable_Level does not).
 CONVERGED = "Solve_Succeeded"
@@ -66,7 +67,8 @@ class SolveResult:
     evaluation_time_s: float = 0.0
     #: why the solve is not a success (None when it is): IPOPT's status, a mismatch, a singular design
     failure: str | None = None
-    #: IPOPT runs made (a start that does not converge is retried with other settings)
+    #: IPOPT runs made (a start that does not end verified, or for cond and sigma_min not within
+    #: PRECISE_RTOL of its SVD value, is retried with other settings)
     attempts: int = 1
     #: whether the solve started from the optimum of the same cost with the default points T
     warm_start: bool = False
@@ -207,13 +209,16 @@ def _refuted(result: SolveResult) -> bool:
 class Solver:
     """IPOPT (casadi.nlpsol) for one DesignProblem, built once and reused for every start.
 
-    A start that does not end in a verified success is solved again: with the exact Hessian if
-    the cost's tuned settings use a limited-memory one, then with the other barrier strategy
-    (adaptive <-> monotone), each unless the user's options fix it. The settings fail from
-    different starts, so the retries recover almost every one (tests/nlp/test_robustness.py).
-    With points T other than the default, the start goes first through the same cost's NLP with
-    T = B1, B3, B5, and a converged value that the SVD refutes is solved again with slack
-    factorisations for every semidefinite bound.
+    A start that does not end in a verified success is solved again: without the tuned tight
+    feasibility (cond and sigma_min), with the exact Hessian if the cost's tuned settings use a
+    limited-memory one, then with the other barrier strategy (adaptive <-> monotone), each unless
+    the user's options fix it. The settings fail from different starts, so the retries recover
+    almost every one (tests/nlp/test_robustness.py). For cond and sigma_min a verified attempt
+    further than PRECISE_RTOL from its SVD value also goes on to the exact-Hessian retries, and
+    the closest verified attempt is kept. With points T other than the default, the start goes
+    first through the same cost's NLP with T = B1, B3, B5; a converged value that the SVD refutes
+    in any attempt, with none verified, is solved again with slack factorisations for every
+    semidefinite bound.
 
     Threads: one Solver may be shared by several threads; its solves then run one at a time (a
     lock: IPOPT's and MUMPS's work arrays belong to the solver, and two solves at once in them
@@ -238,10 +243,17 @@ class Solver:
         self._fallback_options: list[dict] = []
         exact = options
         tight = (TIGHT_FEASIBILITY.keys() | TIGHT_RELAXATION.keys()) & tuned.keys()
+        # index of the retry without the tight feasibility, if any: it helps only a start that
+        # the tight one leaves unconverged (a verified but imprecise attempt it takes back to
+        # the 6.5e-5 that the minors admit under IPOPT's default relaxation)
+        self._loose_retry = None
         if tight and not (tight | {"hessian_approximation"}) & user.keys():
             # the tuned rows' tight feasibility (ipopt_options.TIGHT_FEASIBILITY) may end a
             # start unconverged that IPOPT's default relaxation takes to the optimum
+            self._loose_retry = len(self._fallback_options)
             self._fallback_options.append({k: v for k, v in options.items() if k not in tight})
+        # retries for precision only where the tuned settings set it and the user did not loosen it
+        self._precision_retry = bool(tight) and not {"tol", "constr_viol_tol", "bound_relax_factor"} & user.keys()
         if tuned and "hessian_approximation" not in user:
             exact = DEFAULT_IPOPT | user  # the per-cost settings' retry: exact Hessian
             self._fallback_options.append(exact)
@@ -287,7 +299,6 @@ class Solver:
             raise ValueError(f"start_name must be a string, got {type(start_name).__name__}")
         start = check_start(start_design, self.problem)
         runs: list[SolveResult] = []  # every solve made for this start, to add up its cost
-        refuted = False  # whether an attempt converged to a value the SVD refutes
         initials = [(start, False)]  # (initial design, whether it is the warm start)
         if self._guided:
             if self._guide is None:
@@ -298,6 +309,8 @@ class Solver:
             runs.append(guide)
             if guide.success:
                 initials.insert(0, (np.array([guide.x[n] for n in DESIGN_NAMES]), True))
+        # whether an attempt converged to a value the SVD refutes (the guide's record counts)
+        refuted = any(_refuted(r) for r in runs)
         first, chosen = None, None
         for alternative in (False, True):
             if alternative:
@@ -347,8 +360,12 @@ class Solver:
         refuted = _refuted(result)
         verified = [result] if result.success else []
         for index, options in enumerate(self._fallback_options):
-            if (verified and _precise(verified[-1])) or result.status == "Invalid_Start":
+            if result.status == "Invalid_Start":
                 break
+            if verified and (_precise(verified[-1]) or not self._precision_retry):
+                break
+            if verified and index == self._loose_retry:
+                continue
             if self._fallbacks[index] is None:
                 self._fallbacks[index] = self._build(options)[0]
             result = self._solve_with(self._fallbacks[index], initial, start_name, start)
