@@ -29,7 +29,7 @@ from .float_intervals import Intervals
 from .float_model import FloatIntervalModel
 from .interval_model import Geometry, IntervalModel, PointValues, design_geometry
 from .result import CertifiedBounds
-from .singular_bounds import extreme_bounds, midpoint_and_radius, vertex_inputs
+from .singular_bounds import box_vertex_bounds, extreme_bounds, midpoint_and_radius, vertex_inputs
 
 #: Quantity rows: 0 cond, 1 -sigma_min(M), 2..7 -leg length, 8..13 leg length, 14 base angle,
 #: 15 platform angle (degrees), 16 -clearance.
@@ -116,14 +116,15 @@ def _bounds(box, jacobian: str, clearance: bool, base, centre=None, vertex=None)
     return bounds
 
 
-def _vertex_bounds(boxes) -> list:
+def _vertex_bounds(boxes, mid_radii) -> list:
     """Per box (BoxValues) its vertex bounds of M (sigma_max, sigma_min, cond), computed for all
-    boxes in one batch (vertex_bound.py), or None each when there is nothing to batch."""
+    boxes in one batch (vertex_bound.py), or None each when there is nothing to batch;
+    mid_radii: midpoint_and_radius of each box's centre M."""
     if not vertex_bound.USE_VERTEX_BOUNDS or not boxes or not boxes[0].deviations:
         return [None] * len(boxes)
-    parts = [vertex_inputs(box.centre.M, box.dM, box.deviations) for box in boxes]
-    results = vertex_bound.vertex_bounds(*(np.stack(arrays) for arrays in zip(*parts)))
-    return [tuple(float(r[b]) for r in results) for b in range(len(boxes))]
+    return box_vertex_bounds(
+        [vertex_inputs(box.centre.M, box.dM, box.deviations, mr) for box, mr in zip(boxes, mid_radii)]
+    )
 
 
 def _scales(found: np.ndarray, geometry: Geometry) -> np.ndarray:
@@ -223,10 +224,10 @@ def certify_box(
             all_values = model.over_many(np.array([c[0] for c in children]), np.array([c[1] for c in children]))
         else:
             all_values = [model.over(lo, hi) for lo, hi in children]
-        vertices = _vertex_bounds(all_values)
+        mid_radii = [midpoint_and_radius(values.centre.M) for values in all_values]
+        vertices = _vertex_bounds(all_values, mid_radii)
         out = []
-        for (lo, hi), values, vertex in zip(children, all_values, vertices):
-            mid_radius = midpoint_and_radius(values.centre.M)
+        for (lo, hi), values, mid_radius, vertex in zip(children, all_values, mid_radii, vertices):
             centre = (mid_radius, np.linalg.svd(mid_radius[0]))  # shared by the value found and the bounds
             record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
             bounds = _bounds(values, jacobian, clearance, base, centre, vertex)

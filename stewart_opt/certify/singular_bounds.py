@@ -225,11 +225,19 @@ def deviation_ends(deviations) -> np.ndarray:
     return np.stack([np.nextafter(ends[:, 0], -np.inf), np.nextafter(ends[:, 1], np.inf)], axis=1)
 
 
-def vertex_inputs(centre_matrix, derivatives, deviations) -> tuple:
-    """One box's arguments of vertex_bound.vertex_bounds (without the leading box axis)."""
-    M0, centre_radius = midpoint_and_radius(centre_matrix)
+def vertex_inputs(centre_matrix, derivatives, deviations, mid_radius=None) -> tuple:
+    """One box's arguments of vertex_bound.vertex_bounds (without the leading box axis);
+    mid_radius: midpoint_and_radius(centre_matrix) if already computed."""
+    M0, centre_radius = midpoint_and_radius(centre_matrix) if mid_radius is None else mid_radius
     d_mid, d_rad = derivative_arrays(derivatives)
     return M0, centre_radius, d_mid, d_rad, deviation_ends(deviations)
+
+
+def box_vertex_bounds(inputs: list) -> list[tuple[float, float, float]]:
+    """Per box its vertex bounds (sigma_max upper, sigma_min lower, cond upper) from its
+    vertex_inputs, all boxes in one batch of vertex_bound.vertex_bounds."""
+    results = vertex_bound.vertex_bounds(*(np.stack(arrays) for arrays in zip(*inputs)))
+    return [tuple(float(r[b]) for r in results) for b in range(len(inputs))]
 
 
 def extreme_bounds(
@@ -252,14 +260,13 @@ def extreme_bounds(
     Weyl's and the others serve the boxes where they do not. vertex: this box's (sigma_max, sigma_min, cond) from
     vertex_bound.vertex_bounds if already computed (the branch and bound batches them).
     """
-    if vertex is None and deviations and vertex_bound.USE_VERTEX_BOUNDS:
-        arrays = vertex_inputs(centre_matrix, derivatives, deviations)
-        vertex = tuple(float(v[0]) for v in vertex_bound.vertex_bounds(*(a[None] for a in arrays)))
     if centre is None:
         M0, centre_radius = midpoint_and_radius(centre_matrix)
         svd = np.linalg.svd(M0)
     else:
         (M0, centre_radius), svd = centre
+    if vertex is None and deviations and vertex_bound.USE_VERTEX_BOUNDS:
+        (vertex,) = box_vertex_bounds([vertex_inputs(centre_matrix, derivatives, deviations, (M0, centre_radius))])
     if vertex is not None and math.isfinite(vertex[2]):
         return vertex[0], vertex[1], vertex[2], svd[1]
     point = _point_bounds(M0, svd)

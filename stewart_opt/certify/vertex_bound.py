@@ -30,7 +30,7 @@ import itertools
 
 import numpy as np
 
-from .cluster_bound import UNIT, _gamma
+from .cluster_bound import UNIT, _gamma, _product
 
 #: Switch for the vertex bounds (tests compare the branch and bound with and without them).
 USE_VERTEX_BOUNDS = True
@@ -45,11 +45,6 @@ def _frobenius_rows(parts: np.ndarray) -> np.ndarray:
     """Floats >= the Frobenius norms of the non-negative matrices (..., r, c), rounding inflated."""
     count = parts.shape[-1] * parts.shape[-2]
     return np.sqrt(np.sum(parts * parts, axis=(-2, -1)) * (1 + _gamma(count))) * (1 + 2 * UNIT) + FLOOR
-
-
-def _product(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(fl(A B), a bound >= |fl(A B) - A B|) for batched float matrices (Higham: gamma_n |A| |B|)."""
-    return A @ B, _gamma(A.shape[-1]) * (np.abs(A) @ np.abs(B)) * (1 + 2 * UNIT)
 
 
 def spectral_norm_upper_many(R: np.ndarray) -> np.ndarray:
