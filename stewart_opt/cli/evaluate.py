@@ -183,9 +183,9 @@ def _workspace_table(design: dict, samples, together, length) -> str:
     """samples: WorkspaceIndices over the samples; together: over the samples and the verify grid."""
     lines = [
         _design_line(design),
-        f"poses: {len(samples.offsets)} samples + verify grid = {len(together.offsets)}; values over all of them",
+        f"poses: {len(samples.cond_M)} samples + verify grid = {len(together.cond_M)}; values over all of them",
         f"worst cond(M)       {_number(together.worst_cond_M)}   (over the samples: {_number(samples.worst_cond_M)})",
-        *offset_lines(together.worst_pose, design["zp"], "  at "),
+        *offset_lines(together.worst_pose_rad, design["zp"], "  at "),
         f"mean cond(M)        {_number(together.mean_cond_M)}",
         f"conditioning index  {_number(together.conditioning_index)}   (mean of 1/cond(M))",
         f"worst min sigma(M)  {_number(together.worst_min_sigma_M)}",
@@ -242,8 +242,8 @@ def _evaluate_workspace(args) -> int:
             "samples": over_samples.to_json(),
             "all": together.to_json(),
         }
-        record["all"]["worst_pose_absolute"] = offset_record(absolute_pose(vector[4], together.worst_pose))
-        record["samples"]["worst_pose_absolute"] = offset_record(absolute_pose(vector[4], over_samples.worst_pose))
+        record["all"]["worst_pose_absolute"] = offset_record(absolute_pose(vector[4], together.worst_pose_rad))
+        record["samples"]["worst_pose_absolute"] = offset_record(absolute_pose(vector[4], over_samples.worst_pose_rad))
         if physical is not None:
             record["physics"] = workspace_physics_record(physical, vector[4])
         if certified is not None:

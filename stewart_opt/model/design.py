@@ -8,6 +8,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from .arguments import did_you_mean
+
 #: Order of the design vector everywhere in the toolbox: base long/short side, platform
 #: long/short side, neutral height. All are lengths in one (any) unit.
 DESIGN_NAMES: tuple[str, ...] = ("a1", "a2", "b1", "b2", "zp")
@@ -21,12 +23,16 @@ def hexagon_radius(long_side: float, short_side: float) -> float:
 def design_vector(design: Mapping[str, float] | Sequence[float]) -> np.ndarray:
     """Design as a float array (5,) in DESIGN_NAMES order, from a mapping or a sequence."""
     if isinstance(design, Mapping):
+        # unknown keys first: a misspelt name is also a missing one, and the spelling is the news
+        extra = sorted(set(design) - set(DESIGN_NAMES), key=str)
+        if extra:
+            raise ValueError(
+                f"design has unknown key {extra[0]!r}{did_you_mean(extra[0], DESIGN_NAMES)}; "
+                f"expected {', '.join(DESIGN_NAMES)}"
+            )
         missing = [name for name in DESIGN_NAMES if name not in design]
         if missing:
             raise ValueError(f"design lacks {', '.join(missing)}; expected all of {', '.join(DESIGN_NAMES)}")
-        extra = sorted(set(design) - set(DESIGN_NAMES))
-        if extra:
-            raise ValueError(f"design has unknown keys {', '.join(extra)}; expected {', '.join(DESIGN_NAMES)}")
         values = [design[name] for name in DESIGN_NAMES]
     elif isinstance(design, (str, bytes)) or not isinstance(design, (Sequence, np.ndarray)):
         raise ValueError(

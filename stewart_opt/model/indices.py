@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .arguments import checked_length, checked_pose, checked_three_points
 from .design import DESIGN_NAMES, design_vector, hexagon_radius
 from .functions import general_model, semi_regular_model
 from .three_points import ThreePoints
@@ -102,12 +103,17 @@ def evaluate_design(
     pose=None,
     length: float | None = None,
 ) -> Indices:
-    """Indices of a semi-regular design (mapping or sequence in DESIGN_NAMES order).
+    """Indices of a semi-regular design (mapping or sequence in DESIGN_NAMES order, lengths).
 
-    pose (6,) defaults to the neutral pose (0, 0, zp, 0, 0, 0); length L of J defaults to the
-    platform circumradius. Negative lengths raise ValueError; degenerate designs are reported
-    as singular with a reason, never as NaN.
+    pose (6,) [x, y, z, roll, pitch, yaw] (length, radians) defaults to the neutral pose
+    (0, 0, zp, 0, 0, 0); length L of J (> 0) defaults to the platform circumradius. Negative
+    lengths, a bad pose shape or length raise ValueError, a three_points that is not a
+    ThreePoints TypeError; degenerate designs are reported as singular with a reason, never as
+    NaN. For many designs or poses: `evaluate_designs`.
     """
+    three_points = checked_three_points(three_points)
+    length = checked_length(length)
+    pose = None if pose is None else checked_pose(pose)
     vector = design_vector(design)
     negative = [name for name, v in zip(DESIGN_NAMES, vector) if v < 0]
     if negative:
@@ -115,7 +121,7 @@ def evaluate_design(
     reason = degeneracy(vector)
     if hexagon_radius(vector[2], vector[3]) == 0.0:
         return Indices(None, None, True, reason)  # T coincide: M cannot be formed at all
-    pose = [0.0, 0.0, vector[4], 0.0, 0.0, 0.0] if pose is None else list(pose)
+    pose = [0.0, 0.0, vector[4], 0.0, 0.0, 0.0] if pose is None else pose
     if length is None:
         length = hexagon_radius(vector[2], vector[3])
     out = semi_regular_model(three_points)(design=vector, pose=pose, length=length)

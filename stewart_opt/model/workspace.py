@@ -101,6 +101,26 @@ class Workspace:
                 ranges[column] = np.radians(self.rotation_deg[axis])
         return self.scale * ranges
 
+    def sample_offsets(self) -> np.ndarray:
+        """(N, 6) the offsets the costs and constraints are imposed on (`sample_offsets`), angles in degrees."""
+        return in_degrees(sample_offsets(self))
+
+    def verify_offsets(self) -> np.ndarray:
+        """(n, 6) the offsets of the verify grid (`verify_offsets`), angles in degrees."""
+        return in_degrees(verify_offsets(self))
+
+    def grid_offsets(self, levels: int) -> np.ndarray:
+        """(levels^k, 6) the full grid of `levels` per non-degenerate axis (`grid_offsets`), angles in degrees."""
+        return in_degrees(grid_offsets(self, levels))
+
+    def sample_offsets_rad(self) -> np.ndarray:
+        """(N, 6) `sample_offsets()` with the angles in radians (the model's unit)."""
+        return sample_offsets(self)
+
+    def verify_offsets_rad(self) -> np.ndarray:
+        """(n, 6) `verify_offsets()` with the angles in radians."""
+        return verify_offsets(self)
+
     def to_config(self) -> dict:
         """The YAML form of this workspace (JSON-safe)."""
         if self.samples == "corners":
@@ -116,6 +136,13 @@ class Workspace:
             "verify": {"grid": self.verify_grid},
             "scale": self.scale,
         }
+
+
+def in_degrees(offsets: np.ndarray) -> np.ndarray:
+    """Offsets (..., 6) with the angle columns converted from radians to degrees (a new array)."""
+    converted = np.array(offsets, dtype=float)
+    converted[..., 3:] = np.degrees(converted[..., 3:])
+    return converted
 
 
 def _levels(ranges: np.ndarray, count: int) -> list[np.ndarray]:

@@ -13,6 +13,7 @@ from functools import cache, lru_cache
 import casadi as ca
 import numpy as np
 
+from .arguments import checked_length, checked_three_points
 from .clearance import leg_clearance
 from .design import DESIGN_NAMES, design_vector, hexagon_radius
 from .functions import general_model, semi_regular_model
@@ -20,7 +21,7 @@ from .indices import SINGULAR_RTOL, Indices, indices_from_matrices
 from .kinematics import platform_joints_in_base
 from .pose import split_pose
 from .three_points import ThreePoints
-from .workspace import absolute_pose, offset_record
+from .workspace import absolute_pose, in_degrees, offset_record
 
 
 @cache
@@ -109,14 +110,16 @@ def _finite(value) -> float | None:
 class WorkspaceIndices:
     """Per-pose indices of one design over N offsets (rows [dx, dy, dz, roll, pitch, yaw]).
 
-    cond_M, min_sigma_M (N,); cond_J (N,) or None (no length L given); leg_lengths (N, 6)
-    (length); base_angle_deg (N, 6): leg vs the base normal z at the base joint;
+    offsets (N, 6) and worst_pose (6,) have their angles in degrees, offsets_rad and
+    worst_pose_rad in radians (what the model computes with). cond_M, min_sigma_M (N,); cond_J
+    (N,) or None (no length L given); leg_lengths (N, 6) (length); base_angle_deg (N, 6): leg
+    vs the base normal z at the base joint;
     platform_angle_deg (N, 6): leg vs the platform normal R e_z at the platform joint;
     clearance (N,): least distance between two legs (length). base_radius: the base
     circumradius (length). A singular pose has cond inf.
     """
 
-    offsets: np.ndarray
+    offsets_rad: np.ndarray
     cond_M: np.ndarray
     min_sigma_M: np.ndarray
     cond_J: np.ndarray | None
@@ -126,6 +129,11 @@ class WorkspaceIndices:
     clearance: np.ndarray
     base_radius: float
     length: float | None = None
+
+    @property
+    def offsets(self) -> np.ndarray:
+        """(N, 6) the offsets [dx, dy, dz (length), roll, pitch, yaw (degrees)]."""
+        return in_degrees(self.offsets_rad)
 
     @property
     def worst_cond_M(self) -> float:
@@ -159,8 +167,13 @@ class WorkspaceIndices:
 
     @property
     def worst_pose(self) -> np.ndarray:
+        """Offset (6,) of the largest cond(M), angles in degrees."""
+        return in_degrees(self.worst_pose_rad)
+
+    @property
+    def worst_pose_rad(self) -> np.ndarray:
         """Offset (6,) of the largest cond(M), angles in radians."""
-        return self.offsets[self.worst_index]
+        return self.offsets_rad[self.worst_index]
 
     @property
     def leg_range(self) -> np.ndarray:
@@ -192,7 +205,7 @@ class WorkspaceIndices:
         per_pose adds the per-pose arrays under "poses".
         """
         record = {
-            "poses": int(len(self.offsets)),
+            "poses": int(len(self.offsets_rad)),
             "worst_cond_M": _finite(self.worst_cond_M),
             "mean_cond_M": _finite(self.mean_cond_M),
             "conditioning_index": _finite(self.conditioning_index),
@@ -200,7 +213,7 @@ class WorkspaceIndices:
             "worst_cond_J": _finite(self.worst_cond_J),
             "mean_cond_J": _finite(self.mean_cond_J),
             "length": self.length,
-            "worst_pose": offset_record(self.worst_pose),
+            "worst_pose": offset_record(self.worst_pose_rad),
             "leg_range": [[_finite(v) for v in row] for row in self.leg_range],
             "stroke_ratio": [_finite(v) for v in self.stroke_ratio],
             "max_stroke_ratio": _finite(float(np.max(self.stroke_ratio))),
@@ -211,7 +224,7 @@ class WorkspaceIndices:
         }
         if per_pose:
             record["per_pose"] = {
-                "offsets": [offset_record(offset) for offset in self.offsets],
+                "offsets": [offset_record(offset) for offset in self.offsets_rad],
                 "cond_M": [_finite(v) for v in self.cond_M],
                 "min_sigma_M": [_finite(v) for v in self.min_sigma_M],
                 "cond_J": None if self.cond_J is None else [_finite(v) for v in self.cond_J],
@@ -272,22 +285,37 @@ def _blockwise(evaluate_block, poses: np.ndarray) -> dict:
 
 
 def evaluate_over_poses(
-    design, offsets, three_points: ThreePoints = ThreePoints(), length: float | None = None, clearance: bool = True
-):
+    design,
+    offsets_rad=None,
+    three_points: ThreePoints = ThreePoints(),
+    length: float | None = None,
+    clearance: bool = True,
+    *,
+    offsets_deg=None,
+) -> WorkspaceIndices:
     """WorkspaceIndices of a semi-regular design over offsets (N, 6) from its neutral pose.
 
-    design: mapping or sequence [a1, a2, b1, b2, zp] (length, >= 0); offsets rows
-    [dx, dy, dz, roll, pitch, yaw] (length, radians); length: L of the classical J (cond_J is
-    None without it); clearance False skips the leg clearance (inf at every pose: the exchange
-    method's rounds, when no clearance is imposed). Evaluated in blocks of BLOCK poses: memory is
-    about 250 bytes per pose plus a fixed 20 MB (10^6 poses: some 300 MB). Raises ValueError on negative design
-    variables or a bad offsets shape.
+    design: mapping or sequence [a1, a2, b1, b2, zp] (length, >= 0); offsets: rows
+    [dx, dy, dz, roll, pitch, yaw] (length, then angles), exactly one of offsets_rad (radians)
+    or offsets_deg (degrees, as `Workspace.sample_offsets()` gives them); length: L of the
+    classical J (> 0; cond_J is None without it); clearance False skips the leg clearance (inf
+    at every pose: the exchange method's rounds, when no clearance is imposed). Evaluated in
+    blocks of BLOCK poses: memory is about 250 bytes per pose plus a fixed 20 MB (10^6 poses:
+    some 300 MB). Raises ValueError on negative design variables, a bad offsets shape or
+    length, TypeError on a three_points that is not a ThreePoints.
     """
+    three_points, length = checked_three_points(three_points), checked_length(length)
+    if (offsets_rad is None) == (offsets_deg is None):
+        raise TypeError("evaluate_over_poses needs exactly one of offsets_rad (radians) or offsets_deg (degrees)")
     vector = design_vector(design)
     negative = [name for name, v in zip(DESIGN_NAMES, vector) if v < 0]
     if negative:
         raise ValueError(f"design variables must be >= 0 (Eq. 16): {', '.join(negative)} negative")
-    offsets = _rows(offsets, "offsets")
+    if offsets_deg is not None:
+        offsets = _rows(offsets_deg, "offsets_deg").copy()
+        offsets[:, 3:] = np.radians(offsets[:, 3:])
+    else:
+        offsets = _rows(offsets_rad, "offsets_rad")
     model = semi_regular_model(three_points)
 
     def block(rows: np.ndarray) -> dict:
@@ -297,7 +325,9 @@ def evaluate_over_poses(
         return _over_poses(outputs, outputs["base"][0], outputs["platform"][0], poses, length, clearance)
 
     arrays = _blockwise(block, offsets)
-    return WorkspaceIndices(offsets=offsets, base_radius=hexagon_radius(vector[0], vector[1]), length=length, **arrays)
+    return WorkspaceIndices(
+        offsets_rad=offsets, base_radius=hexagon_radius(vector[0], vector[1]), length=length, **arrays
+    )
 
 
 def _joint_rows(joints, what: str) -> np.ndarray:
@@ -370,7 +400,7 @@ def evaluate_architecture_over_poses(base, platform, points, poses, length: floa
 
     arrays = _blockwise(block, poses)
     base_radius = float(np.max(np.linalg.norm(base[:, :2], axis=1)))
-    return WorkspaceIndices(offsets=poses, base_radius=base_radius, length=length, **arrays)
+    return WorkspaceIndices(offsets_rad=poses, base_radius=base_radius, length=length, **arrays)
 
 
 def architecture_indices(base, platform, points, pose, length: float) -> tuple[Indices, np.ndarray]:

@@ -271,7 +271,7 @@ def violations(limits: PoseLimits, indices, reference=None, design=None) -> tupl
     if limits.physical is not None and limits.physical.per_pose:
         if design_values is None:
             raise ValueError("leg-force and frequency limits are verified with the design: pass design=")
-        per_pose = np.maximum(per_pose, physical_violations(limits.physical, design_values, indices.offsets))
+        per_pose = np.maximum(per_pose, physical_violations(limits.physical, design_values, indices.offsets_rad))
     return float(design), per_pose
 
 

@@ -58,7 +58,7 @@ class OverWorkspace:
 
     @property
     def neutral_row(self) -> int:
-        return int(np.flatnonzero(np.all(self.indices.offsets == 0.0, axis=1))[0])
+        return int(np.flatnonzero(np.all(self.indices.offsets_rad == 0.0, axis=1))[0])
 
     @property
     def neutral_cond(self) -> float:
@@ -74,7 +74,7 @@ class OverWorkspace:
 
     @property
     def min_offset(self) -> np.ndarray:
-        return self.indices.offsets[self.min_row]
+        return self.indices.offsets_rad[self.min_row]
 
     @property
     def poses_below_neutral(self) -> int:
@@ -180,7 +180,7 @@ def _verdict(holds: bool | None) -> str:
 
 def render_claim(facts: WorkspaceFacts, figures: Mapping[str, str]) -> list[str]:
     """Markdown lines of (a): where cond(M) is smallest over the grid, and the claim's verdict."""
-    poses = len(next(iter(facts.claim.values())).indices.offsets)
+    poses = len(next(iter(facts.claim.values())).indices.offsets_rad)
     status = neutral_claim_status(facts)
     holding = neutral_minimum_designs(facts)
     failing = [label for label in facts.claim if label not in holding]
@@ -235,7 +235,8 @@ def render_optima(facts: WorkspaceFacts, figures: Mapping[str, str], preamble: S
     for label, row in rows.items():
         indices = row.indices
         lines.append(
-            f"| {label} | {_g(indices.worst_cond_M)} | {offset_text(indices.worst_pose)} | {_g(indices.mean_cond_M)} | "
+            f"| {label} | {_g(indices.worst_cond_M)} | {offset_text(indices.worst_pose_rad)} | "
+            f"{_g(indices.mean_cond_M)} | "
             f"{_g(float(np.max(indices.stroke_ratio)), 4)} | {_g(indices.max_base_angle_deg, 4)} | "
             f"{_g(indices.max_platform_angle_deg, 4)} | {_g(indices.min_clearance, 3)} |"
         )
@@ -343,7 +344,7 @@ def worst_pose_views(rows: Mapping[str, OverWorkspace], path: Path) -> Path:
     for index, row in enumerate(rows.values()):
         ax = figure.add_subplot(1, len(rows), index + 1, projection="3d")
         base, neutral = joints_at(row.design, np.zeros(6))
-        _, platform = joints_at(row.design, row.indices.worst_pose)
+        _, platform = joints_at(row.design, row.indices.worst_pose_rad)
         rings = (
             (base, "-", "tab:blue", "base"),
             (neutral, ":", "0.6", "platform at the neutral pose"),
@@ -365,7 +366,7 @@ def worst_pose_views(rows: Mapping[str, OverWorkspace], path: Path) -> Path:
         ax.view_init(elev=18, azim=-60)
         ax.set_title(
             f"{row.label} at its worst pose, cond(M) = {row.indices.worst_cond_M:.4g}\n"
-            f"{offset_text(row.indices.worst_pose)}",
+            f"{offset_text(row.indices.worst_pose_rad)}",
             fontsize=8,
         )
     figure.subplots_adjust(left=0.02, right=0.96, bottom=0.04, top=0.9, wspace=0.1)

@@ -55,7 +55,7 @@ def test_semi_regular_indices_at_arbitrary_poses_match_reference(name, rng):
         legs = np.linalg.norm(reference.leg_vectors(base, platform, pose), axis=1)
         assert np.allclose(result.leg_lengths[row], legs, rtol=1e-12)
     assert result.worst_cond_M == pytest.approx(result.cond_M.max())
-    assert np.array_equal(result.worst_pose, offsets[np.argmax(result.cond_M)])
+    assert np.array_equal(result.worst_pose_rad, offsets[np.argmax(result.cond_M)])
     assert result.conditioning_index == pytest.approx(np.mean(1 / result.cond_M))
 
 

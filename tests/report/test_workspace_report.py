@@ -113,10 +113,10 @@ def test_neutral_pose_claim_against_reference(facts, independent):
 def test_indices_over_the_workspace_against_reference(facts, independent):
     for label, row in {**facts.claim, **facts.optima}.items():
         ref, indices = independent[label], row.indices
-        assert len(indices.offsets) == len(ref["cond"]) == wr.GRID_LEVELS**6
+        assert len(indices.offsets_rad) == len(ref["cond"]) == wr.GRID_LEVELS**6
         assert indices.worst_cond_M == pytest.approx(ref["cond"].max(), rel=COND_RTOL)
         assert indices.mean_cond_M == pytest.approx(ref["cond"].mean(), rel=COND_RTOL)
-        worst_there = reference_over(row.design, indices.worst_pose[None, :])["cond"][0]
+        worst_there = reference_over(row.design, indices.worst_pose_rad[None, :])["cond"][0]
         assert worst_there == pytest.approx(ref["cond"].max(), rel=COND_RTOL)
         stroke = ref["lengths"].max(axis=0) / ref["lengths"].min(axis=0)
         assert np.max(indices.stroke_ratio) == pytest.approx(stroke.max(), rel=1e-10)
