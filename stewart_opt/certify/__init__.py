@@ -6,7 +6,7 @@ only; needs python-flint (the `certify` extra) for arb, used by both.
 """
 
 from .arb import MISSING, available
-from .branch_and_bound import certify_box, certify_workspace
+from .branch_and_bound import certify_box, certify_boxes, certify_workspace
 from .float_model import FloatIntervalModel
 from .interval_model import Geometry, IntervalModel, design_geometry
 from .result import CertifiedBounds
@@ -19,6 +19,7 @@ __all__ = [
     "IntervalModel",
     "available",
     "certify_box",
+    "certify_boxes",
     "certify_workspace",
     "design_geometry",
 ]

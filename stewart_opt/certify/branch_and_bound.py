@@ -20,7 +20,7 @@ import numpy as np
 
 from ..model.indices import SINGULAR_RTOL
 from ..model.three_points import ThreePoints
-from ..model.workspace import Workspace
+from ..model.workspace import Workspace, sample_offsets
 from . import arb as arb_support
 from . import vertex_bound
 from .arb import arb, interval
@@ -30,6 +30,7 @@ from .float_model import FloatIntervalModel
 from .interval_model import Geometry, IntervalModel, PointValues, design_geometry
 from .result import CertifiedBounds
 from .singular_bounds import box_vertex_bounds, extreme_bounds, midpoint_and_radius, vertex_inputs
+from .singular_search import find_singular, relative_sigma_min
 
 #: Quantity rows: 0 cond, 1 -sigma_min(M), 2..7 -leg length, 8..13 leg length, 14 base angle,
 #: 15 platform angle (degrees), 16 -clearance.
@@ -76,14 +77,11 @@ def _angle_upper(cosines) -> float:
 def _found(point: PointValues, jacobian: str, clearance: bool, base, centre=None) -> tuple[np.ndarray, np.ndarray]:
     """Values at one pose (floats), in the quantity rows; and the float SVD's values of M.
     centre: (midpoint_and_radius(point.M), numpy's SVD of that midpoint) if already computed."""
-    if centre is None:
-        M0, _ = midpoint_and_radius(point.M)
-        sigma = np.linalg.svd(M0, compute_uv=False)
-    else:
-        sigma = centre[1][1]
+    # a pose where M is not finite (a leg of zero length) counts as singular: its SVD is taken of zeros
+    sigma = _svd(midpoint_and_radius(point.M)[0])[1] if centre is None else centre[1][1]
     values = np.full(QUANTITIES, -np.inf)
     if jacobian == "J":
-        sigma_J = np.linalg.svd(midpoint_and_radius(point.J)[0], compute_uv=False)
+        sigma_J = _svd(midpoint_and_radius(point.J)[0])[1]
         values[COND] = math.inf if sigma_J[-1] <= SINGULAR_RTOL * sigma_J[0] else sigma_J[0] / sigma_J[-1]
     else:
         values[COND] = math.inf if sigma[-1] <= SINGULAR_RTOL * sigma[0] else sigma[0] / sigma[-1]
@@ -113,6 +111,7 @@ def _bounds(box, jacobian: str, clearance: bool, base, centre=None, vertex=None)
     bounds[PLATFORM] = _angle_upper(box.cos_platform)
     if clearance:
         bounds[CLEARANCE] = -clearance_lower(base, _arb_vectors(box.centre.vectors), box.displacement)
+    bounds[np.isnan(bounds)] = np.inf  # an enclosure that is not finite (a leg reaching zero length) bounds nothing
     return bounds
 
 
@@ -143,10 +142,19 @@ class _Box:
         self.low, self.high, self.bounds, self.weight, self.centre = low, high, bounds, weight, centre
 
 
-def certify_box(
+def _vertices(low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """The vertices (2^k, 6) of the box [low, high] (6,), k its active axes."""
+    return np.array(list(itertools.product(*[sorted({lo, hi}) for lo, hi in zip(low, high)])), dtype=float)
+
+
+def certify_box(geometry: Geometry, low, high, gap: float = 0.01, max_boxes: int = 50000, *args, **kwargs):
+    """Proven bounds over the box of offsets low <= p <= high (6,) (length, radians); see certify_boxes."""
+    return certify_boxes(geometry, [(low, high)], gap, max_boxes, *args, **kwargs)
+
+
+def certify_boxes(
     geometry: Geometry,
-    low,
-    high,
+    roots,
     gap: float = 0.01,
     max_boxes: int = 50000,
     jacobian: str = "M",
@@ -155,8 +163,11 @@ def certify_box(
     split=None,
     max_seconds: float | None = None,
     backend: str = "auto",
+    stop=None,
+    covers: str = "over the box",
 ) -> CertifiedBounds:
-    """Proven bounds over the box of offsets low <= p <= high (6,) (length, radians).
+    """Proven bounds over the union of boxes of offsets `roots`, [(low (6,), high (6,)), ...] (length,
+    radians); a box with low = high is one pose (a task pose), bounded exactly there.
 
     gap: target relative gap between each bound and the best value found (> 0); max_boxes:
     the budget of sub-boxes evaluated; jacobian: 'M' or 'J' for the condition number (J needs
@@ -166,6 +177,11 @@ def certify_box(
     for tests only (None: bisection). backend: the interval model, 'float' (numpy intervals,
     cond(M) only), 'arb' or 'auto' (float for cond(M), arb for cond(J)); the bounds are rigorous
     either way and nearly equal (the float model rounds each operation outward by one ulp).
+    stop: a function () -> bool asked every round (True: end now, status "interrupted", the bounds
+    still proven over every box); covers: what the roots are, in the messages ("over the box",
+    "at the 3 task poses"). Where a box's bound cannot exclude sigma_min = 0, a local search
+    (singular_search.py) looks inside it for a singular pose: at the roots, then each time the
+    boxes evaluated double, and at a box too narrow to split.
     """
     arb_support.require()
     if jacobian not in ("M", "J"):
@@ -178,10 +194,14 @@ def certify_box(
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if backend == "float" and jacobian == "J":
         raise ValueError("the float interval model has no J: use backend 'arb' or 'auto' for jacobian 'J'")
+    if not roots:
+        raise ValueError("no box to certify: the workspace has neither ranges nor task poses")
     started = time.perf_counter()
-    low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
-    widths = np.where(high > low, high - low, 1.0)
-    model = IntervalModel(geometry) if backend == "arb" or jacobian == "J" else FloatIntervalModel(geometry)
+    roots = [(np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)) for lo, hi in roots]
+    spans = np.max([hi - lo for lo, hi in roots], axis=0)
+    widths = np.where(spans > 0, spans, 1.0)
+    searcher = FloatIntervalModel(geometry)  # float M for the singular search, whatever the backend
+    model = IntervalModel(geometry) if backend == "arb" or jacobian == "J" else searcher
     base = [[arb(float(v)) for v in row] for row in geometry.base]
 
     found = np.full(QUANTITIES, -np.inf)
@@ -192,9 +212,19 @@ def certify_box(
         found[better] = values[better]
         found_pose[better] = offset
 
-    ranges = [sorted({lo, hi}) for lo, hi in zip(low, high)]
-    for vertex in itertools.product(*ranges):
-        record(_found(model.at(vertex), jacobian, clearance, base)[0], np.array(vertex))
+    def look_for_singular(low, high, centre) -> None:
+        # a found singular pose (checked by numpy's SVD) makes found[COND] inf: the loop then ends
+        vertices = _vertices(low, high)
+        best = vertices[np.argmin(relative_sigma_min(searcher.matrices(vertices)))]
+        pose = find_singular(searcher.matrices, low, high, np.array([best, centre]))
+        if pose is not None:
+            record(_found(model.at(pose), jacobian, clearance, base)[0], pose)
+            if not math.isinf(found[COND]):  # the float M said singular, the enclosure's midpoint not quite
+                found[COND], found_pose[COND] = math.inf, pose
+
+    for low, high in roots:
+        for vertex in _vertices(low, high):
+            record(_found(model.at(vertex), jacobian, clearance, base)[0], vertex)
 
     def climb():
         # A bounded compass search from the worst pose found: the found value is a pose's value,
@@ -202,11 +232,14 @@ def certify_box(
         if not math.isfinite(found[COND]):
             return
         start, value = found_pose[COND].copy(), found[COND]
+        inside = [(lo, hi) for lo, hi in roots if np.all(lo <= start) and np.all(start <= hi)]
+        if not inside:
+            return
 
         def values_at(offset):
             return _found(model.at(offset), jacobian, clearance, base)[0]
 
-        best, best_value = local_max_cond(values_at, start, value, low, high)
+        best, best_value = local_max_cond(values_at, start, value, *inside[0])
         if best_value > value:
             record(_found(model.at(best), jacobian, clearance, base)[0], best)
 
@@ -214,21 +247,34 @@ def certify_box(
     counter = itertools.count()
     heap: list = []
     kept: list[np.ndarray] = []
+    narrow: list[_Box] = []  # boxes too narrow to split, their bounds kept
     boxes = 0
 
     def evaluate(children) -> list[_Box]:
-        """The _Box of each (low, high) child; the float model takes them in one call."""
+        """The _Box of each (low, high) child; the float model takes those of one set of active axes in one call."""
         nonlocal boxes
         boxes += len(children)
-        if isinstance(model, FloatIntervalModel):
-            all_values = model.over_many(np.array([c[0] for c in children]), np.array([c[1] for c in children]))
-        else:
-            all_values = [model.over(lo, hi) for lo, hi in children]
+        with np.errstate(invalid="ignore"):  # inf * 0 where a leg reaches zero length: nan, bounded as inf
+            return _evaluate(children)
+
+    def _evaluate(children) -> list[_Box]:
+        groups: dict[tuple, list[int]] = {}
+        for index, (lo, hi) in enumerate(children):
+            groups.setdefault(tuple(hi > lo), []).append(index)
+        all_values = [None] * len(children)
+        for indices in groups.values():
+            if isinstance(model, FloatIntervalModel):
+                lows, highs = np.array([children[i][0] for i in indices]), np.array([children[i][1] for i in indices])
+                for i, values in zip(indices, model.over_many(lows, highs)):
+                    all_values[i] = values
+            else:
+                for i in indices:
+                    all_values[i] = model.over(*children[i])
         mid_radii = [midpoint_and_radius(values.centre.M) for values in all_values]
         vertices = _vertex_bounds(all_values, mid_radii)
         out = []
         for (lo, hi), values, mid_radius, vertex in zip(children, all_values, mid_radii, vertices):
-            centre = (mid_radius, np.linalg.svd(mid_radius[0]))  # shared by the value found and the bounds
+            centre = (mid_radius, _svd(mid_radius[0]))  # shared by the value found and the bounds
             record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
             bounds = _bounds(values, jacobian, clearance, base, centre, vertex)
             out.append(_Box(lo, hi, bounds, values.split_weight, values.centre_offset))
@@ -256,16 +302,23 @@ def certify_box(
         disable=not progress,
         leave=False,
     )
-    push(evaluate([(low, high)])[0])
-    bar.update(1)
+    for root in evaluate(roots):
+        push(root)
+        if math.isinf(root.bounds[COND]) and not math.isinf(found[COND]):
+            look_for_singular(root.low, root.high, root.centre)
+    bar.update(len(roots))
+    next_search = 2 * boxes + 16
     status, singular_pose = "certified", None
     while heap:
         if math.isinf(found[COND]):
             status, singular_pose = "singular", found_pose[COND]
             break
+        if stop is not None and stop():
+            status = "interrupted"
+            break
         # Up to BATCH boxes are split per round and their children evaluated together (the float
-        # model's per-call cost is shared); every popped box is split or pushed back, never lost.
-        batch, stop = [], None
+        # model's per-call cost is shared); every popped box is split, set aside or pushed back, never lost.
+        batch, end = [], None
         while heap and len(batch) < BATCH:
             _, _, box = heapq.heappop(heap)
             current = excess(box)
@@ -278,34 +331,58 @@ def certify_box(
             out_of_time = max_seconds is not None and time.perf_counter() - started > max_seconds
             if boxes + 2 * len(batch) >= max_boxes or out_of_time:
                 heapq.heappush(heap, (-current, next(counter), box))
-                stop = ("budget", None)
+                end = ("budget", None)
                 break
+            singular_bound = math.isinf(box.bounds[COND])
             active = np.flatnonzero(box.high > box.low)
             too_small = np.all((box.high - box.low)[active] <= MIN_RELATIVE_WIDTH * widths[active])
+            if singular_bound and (boxes >= next_search or active.size == 0 or too_small):
+                next_search = 2 * boxes
+                look_for_singular(box.low, box.high, box.centre)
+                if math.isinf(found[COND]):
+                    heapq.heappush(heap, (-current, next(counter), box))
+                    break
             if active.size == 0 or too_small:
-                heapq.heappush(heap, (-current, next(counter), box))
-                singular = math.isinf(box.bounds[COND])
-                stop = ("singular", box.centre) if singular else ("budget", None)
-                break
+                if singular_bound:
+                    heapq.heappush(heap, (-current, next(counter), box))
+                    end = ("singular", box.centre)  # sigma_min = 0 not excluded, to this resolution
+                    break
+                narrow.append(box)  # bounded as far as splitting goes: its bounds stay in the result
+                continue
             batch.append(box)
-        if stop is not None:
-            for box in batch:
-                push(box)
-            status, singular_pose = stop
+        for box in batch if end is not None or math.isinf(found[COND]) else []:
+            push(box)
+        if end is not None:
+            status, singular_pose = end
             break
-        if not batch:
+        if math.isinf(found[COND]) or not batch:
             continue
         children = [child for box in batch for child in (split or bisect_box)(box, widths)]
         for child in evaluate(children):
             push(child)
         bar.update(len(children))
     bar.close()
-    if status != "singular":
+    if math.isinf(found[COND]) and status != "singular":
+        status, singular_pose = "singular", found_pose[COND]
+    if status == "certified" and any(excess(box) > gap for box in narrow):
+        status = "width"
+    if status not in ("singular", "interrupted"):
         climb()
 
-    leaves = kept + [entry[2].bounds for entry in heap]
+    leaves = kept + [box.bounds for box in narrow] + [entry[2].bounds for entry in heap]
     bound = np.max(np.vstack(leaves), axis=0)
-    return _result(bound, found, found_pose, geometry, jacobian, clearance, gap, boxes, started, status, singular_pose)
+    singular_found = status == "singular" and math.isinf(found[COND])
+    return _result(
+        bound, found, found_pose, geometry, jacobian, clearance, gap, boxes, started, status, singular_pose,
+        singular_found, covers, searcher,
+    )  # fmt: skip
+
+
+def _svd(matrix: np.ndarray):
+    """numpy's SVD of a float matrix; of zeros where it is not finite (M undefined at a leg of zero length)."""
+    if not np.all(np.isfinite(matrix)):
+        return np.linalg.svd(np.zeros_like(matrix))
+    return np.linalg.svd(matrix)
 
 
 def local_max_cond(values_at, start: np.ndarray, value: float, low: np.ndarray, high: np.ndarray, rounds: int = 40):
@@ -355,7 +432,50 @@ def bisect_box(box, widths: np.ndarray):
     return [(box.low, left_high), (right_low, box.high)]
 
 
-def _result(bound, found, found_pose, geometry, jacobian, clearance, gap, boxes, started, status, singular_pose):
+def _offset_text(offset) -> str:
+    """An offset (6,) as "[x, y, z, roll, pitch, yaw]" (length, degrees)."""
+    return "[" + ", ".join(f"{v:.6g}" for v in np.concatenate([offset[:3], np.degrees(offset[3:])])) + "]"
+
+
+def _message(jacobian, status, pose, singular_found, covers, boxes, cond_upper, worst, achieved, gap, searcher) -> str:
+    """The one line saying what a certification proved, and over what (covers)."""
+    name = f"cond({jacobian})"
+    if status == "singular" and singular_found:
+        matrix = searcher.matrices(pose)[0]
+        if not np.all(np.isfinite(matrix)):
+            what = "a leg has zero length there, M is undefined"
+        else:
+            what = f"sigma_min/sigma_max = {relative_sigma_min(matrix[None])[0]:.3g} by SVD"
+        return (
+            f"not certified {covers}: a singular pose cannot be excluded: one lies at offset "
+            f"{_offset_text(pose)} (length, degrees; {what})"
+        )
+    if status == "singular":
+        return (
+            f"not certified {covers}: a singular pose cannot be excluded near offset {_offset_text(pose)} "
+            f"(length, degrees; boxes narrower than {MIN_RELATIVE_WIDTH:g} of the workspace do not exclude it)"
+        )
+    ended = {"budget": "budget reached", "interrupted": "interrupted", "width": "the boxes reached their least width"}
+    if cond_upper is None:
+        return (
+            f"not certified {covers}: {ended.get(status, status)} after {boxes} boxes, "
+            "before sigma_min was bounded away from 0"
+        )
+    if status == "certified":
+        return f"certified {covers}: {name} <= {cond_upper:.6g} (found {worst:.6g}), gap <= {gap:g}"
+    if status == "width":
+        return (
+            f"not to the gap {covers}: boxes narrower than {MIN_RELATIVE_WIDTH:g} of the workspace keep the gap "
+            f"at {achieved:.3g} > {gap:g}; {name} <= {cond_upper:.6g} proven (found {worst:.6g})"
+        )
+    head = f"{ended[status]} after {boxes} boxes {covers}"
+    return f"{head}: {name} <= {cond_upper:.6g} proven, gap {achieved:.3g} > {gap:g}"
+
+
+def _result(
+    bound, found, found_pose, geometry, jacobian, clearance, gap, boxes, started, status, singular_pose,
+    singular_found, covers, searcher,
+):  # fmt: skip
     scales = _scales(found, geometry)
     rows = [COND, SIGMA, *range(LEG_LOW, PLATFORM + 1)] + ([CLEARANCE] if clearance else [])
     with np.errstate(invalid="ignore"):
@@ -367,16 +487,9 @@ def _result(bound, found, found_pose, geometry, jacobian, clearance, gap, boxes,
     stroke = max(
         float((arb(float(hi)) / float(lo)).upper()) if lo > 0 else math.inf for lo, hi in zip(leg_lower, leg_upper)
     )
-    name = f"cond({jacobian})"
-    if status == "singular":
-        where = ", ".join(f"{v:.6g}" for v in np.concatenate([singular_pose[:3], np.degrees(singular_pose[3:])]))
-        message = f"not certified: a singular pose cannot be excluded near offset [{where}] (length, degrees)"
-    elif cond_upper is None:
-        message = f"not certified: the budget ended after {boxes} boxes, before sigma_min was bounded away from 0"
-    elif status == "budget":
-        message = f"budget reached after {boxes} boxes: {name} <= {cond_upper:.6g} proven, gap {achieved:.3g} > {gap:g}"
-    else:
-        message = f"certified: {name} <= {cond_upper:.6g} on the whole box (found {found[COND]:.6g}), gap <= {gap:g}"
+    message = _message(
+        jacobian, status, singular_pose, singular_found, covers, boxes, cond_upper, found[COND], achieved, gap, searcher
+    )
     return CertifiedBounds(
         jacobian=jacobian,
         cond_upper=cond_upper,
@@ -399,7 +512,28 @@ def _result(bound, found, found_pose, geometry, jacobian, clearance, gap, boxes,
         status=status,
         message=message,
         singular_pose=singular_pose,
+        singular_found=singular_found,
+        covers=covers,
     )
+
+
+def workspace_roots(workspace: Workspace) -> tuple[list, str]:
+    """What a workspace asks to certify: ([(low (6,), high (6,)), ...], its description).
+
+    The box of its ranges, unless its samples are task poses and it has no ranges (then the box
+    would be the neutral pose alone, which it does not ask for); each task pose as a box of zero
+    width (offsets, radians), the scale applied as in its samples."""
+    roots, parts = [], []
+    poses = workspace.samples != "corners" and "poses" in workspace.samples
+    if not poses or workspace.translation or workspace.rotation_deg:
+        ranges = workspace.axis_ranges()
+        roots.append((ranges[:, 0], ranges[:, 1]))
+        parts.append("over the box")
+    if poses:
+        offsets = np.unique(sample_offsets(workspace), axis=0)
+        roots += [(offset, offset.copy()) for offset in offsets]
+        parts.append(f"at the {len(offsets)} task pose" + ("s" if len(offsets) > 1 else ""))
+    return roots, " and ".join(parts)
 
 
 def certify_workspace(
@@ -414,19 +548,20 @@ def certify_workspace(
     progress: bool = False,
     max_seconds: float | None = None,
     backend: str = "auto",
+    stop=None,
 ) -> CertifiedBounds:
-    """Proven bounds for a semi-regular design (5,) over the continuous box of `workspace`.
+    """Proven bounds for a semi-regular design (5,) over what `workspace` asks for: the continuous
+    box of its ranges and its task poses (workspace_roots).
 
-    length: L of J (None: the platform radius, used only with jacobian 'J'). See certify_box.
+    length: L of J (None: the platform radius, used only with jacobian 'J'). See certify_boxes.
     """
     geometry = design_geometry(design, three_points, length)
     if jacobian == "J" and length is None:
         geometry = design_geometry(design, three_points, geometry.platform_radius)
-    ranges = workspace.axis_ranges()
-    return certify_box(
+    roots, covers = workspace_roots(workspace)
+    return certify_boxes(
         geometry,
-        ranges[:, 0],
-        ranges[:, 1],
+        roots,
         gap,
         max_boxes,
         jacobian,
@@ -434,4 +569,6 @@ def certify_workspace(
         progress,
         max_seconds=max_seconds,
         backend=backend,
+        stop=stop,
+        covers=covers,
     )

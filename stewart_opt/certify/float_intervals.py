@@ -79,16 +79,17 @@ class Intervals:
     __rmul__ = __mul__
 
     def __truediv__(self, other):
-        """Division by intervals of one strict sign (leg lengths), checked."""
+        """Division by positive intervals (leg lengths); where a divisor reaches 0 (a leg of zero
+        length, where its unit vector is undefined) the quotient is unbounded, [-inf, inf]."""
         if not isinstance(other, Intervals):
             other = Intervals(other)
-        if not np.all(other.lo > 0):
-            raise ZeroDivisionError("interval divisor must be positive")
-        a, b = self.lo / other.lo, self.lo / other.hi
-        c, d = self.hi / other.lo, self.hi / other.hi
-        lo = np.minimum(np.minimum(a, b), np.minimum(c, d))
-        hi = np.maximum(np.maximum(a, b), np.maximum(c, d))
-        return _make(_down(lo), _up(hi))
+        positive = other.lo > 0
+        divisor_lo, divisor_hi = np.where(positive, other.lo, 1.0), np.where(positive, other.hi, 1.0)
+        a, b = self.lo / divisor_lo, self.lo / divisor_hi
+        c, d = self.hi / divisor_lo, self.hi / divisor_hi
+        lo = np.where(positive, _down(np.minimum(np.minimum(a, b), np.minimum(c, d))), -np.inf)
+        hi = np.where(positive, _up(np.maximum(np.maximum(a, b), np.maximum(c, d))), np.inf)
+        return _make(lo, hi)
 
     def square(self):
         """x^2 (not x * x: the dependency-free range, [0, ...] where the interval holds 0)."""

@@ -173,6 +173,16 @@ class FloatIntervalModel:
         cos_platform = (units * R[:, :, 2][:, :, None]).sum(axis=1)
         return PointValuesBatch(M, legs, vectors, units[:, 2], cos_platform), dR, units
 
+    def matrices(self, offsets) -> np.ndarray:
+        """M (B, 9, 9) in floats at offsets (B, 6) (length, radians), sin and cos by numpy: for searches,
+        not proofs (each entry within a few ulps of the exact one; nan where a leg has zero length)."""
+        offsets = np.atleast_2d(np.asarray(offsets, dtype=float))
+        angles = offsets[:, 3:]
+        position = Intervals(offsets[:, :3]) + np.array([0.0, 0.0, self._zp])
+        R, _, _, _, units = self._pose_terms(Intervals(np.cos(angles)), Intervals(np.sin(angles)), position)
+        mid, _ = self._assemble(units, self._rotated_edges(R)).mid_rad()
+        return mid
+
     def at(self, offset) -> PointArrays:
         """Enclosures at one offset (6,) (length, radians)."""
         return self._points(np.asarray(offset, dtype=float)[None])[0].point(0)

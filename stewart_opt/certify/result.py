@@ -9,8 +9,9 @@ import numpy as np
 
 from ..model.workspace import offset_record
 
-#: Why a certification ended.
-STATUSES = ("certified", "budget", "singular")
+#: Why a certification ended: every bound within the gap; the box budget (or time) ended first; a
+#: singular pose found or not excluded; boxes too narrow to split kept the gap open; a signal.
+STATUSES = ("certified", "budget", "singular", "width", "interrupted")
 
 
 def _finite(value) -> float | None:
@@ -30,7 +31,10 @@ class CertifiedBounds:
     upper bounds (degrees) with the largest found; clearance_lower: a lower bound of the least
     leg clearance (None when not asked). gap: the target relative gap; achieved_gap: the
     largest relative gap (bound - found) / found left over the quantities; boxes: sub-boxes
-    evaluated; status in STATUSES; message: one line saying what holds.
+    evaluated; status in STATUSES; message: one line saying what holds. singular_pose: the
+    offset (6,) of a singular pose found (singular_found: numpy's SVD confirmed it) or not excluded
+    near; covers: what was certified, "over the box", "at the 3 task poses" or "over the box and
+    at the 2 task poses".
     """
 
     jacobian: str
@@ -54,6 +58,8 @@ class CertifiedBounds:
     status: str
     message: str
     singular_pose: np.ndarray | None = None
+    singular_found: bool = False
+    covers: str = "over the box"
 
     def __str__(self) -> str:
         return f"{self.message} ({self.boxes} boxes, {self.seconds:.2f} s)"
@@ -71,6 +77,7 @@ class CertifiedBounds:
             "lower_pose": offset_record(self.cond_lower_pose),
         }
         return {
+            "covers": self.covers,
             f"cond_{self.jacobian}": cond,
             "min_sigma_M": {"lower": float(self.sigma_min_lower), "upper": float(self.sigma_min_upper)},
             "leg_length": [[float(lo), float(hi)] for lo, hi in self.leg_length],
@@ -91,4 +98,5 @@ class CertifiedBounds:
             "status": self.status,
             "message": self.message,
             "singular_pose": None if self.singular_pose is None else offset_record(self.singular_pose),
+            "singular_found": self.singular_found,
         }
