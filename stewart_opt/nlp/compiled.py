@@ -10,10 +10,17 @@ p), so one library serves them all, across runs and processes. Without a compile
 compilation fails, the solver runs on CasADi's interpreted functions after a one-line notice
 on stderr. `compiled_function` does the same for one Function (numeric kernels that are
 called from Python, such as the per-pose matrix derivatives of extreme_rows.py).
+
+A library is loaded only from a folder and a file of this user's that group and others cannot
+write, and only when its SHA-256 is the one recorded beside it at its build (cache_trust.py).
+A refused library is compiled again (or the solver is interpreted), after a one-line notice;
+a cache folder that is not private is not used at all: libraries are then compiled into a
+private temporary folder of this process.
 """
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import os
 import shutil
@@ -26,6 +33,8 @@ from pathlib import Path
 
 import casadi as ca
 
+from .cache_trust import folder_problem, library_problem, make_private_folder, sha256_of, write_manifest
+
 #: Environment variable naming the cache folder (default ~/.cache/stewart_opt).
 CACHE_ENV = "STEWART_OPT_CACHE"
 #: Environment variable naming the C compiler (default gcc, then cc).
@@ -34,7 +43,7 @@ COMPILER_ENV = "CC"
 #: no floating-point contraction, so compiled and interpreted evaluations agree to the last bit.
 FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
 #: Bumped when the way libraries are generated changes, so old cache entries are not reused.
-FORMAT = "1"
+FORMAT = "2"
 #: IPOPT options that change which functions the solver needs (so they are part of the key).
 _FUNCTION_OPTIONS = ("hessian_approximation",)
 
@@ -67,6 +76,39 @@ def cache_dir() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "stewart_opt"
 
 
+_private: Path | None = None
+
+
+def cache_folder() -> Path:
+    """`cache_dir()` when libraries may be loaded from it (it is this user's and private, or does
+    not exist yet); else, after a one-line notice, a private temporary folder of this process's
+    (mode 0o700, removed at exit)."""
+    global _private
+    folder = cache_dir()
+    problem = folder_problem(folder)
+    if problem is None:
+        return folder
+    notice(
+        f"{problem}: no library is loaded from it (make it private, or set {CACHE_ENV});"
+        " libraries are compiled into a private folder of this process instead"
+    )
+    if _private is None or not _private.is_dir():
+        _private = Path(tempfile.mkdtemp(prefix="stewart_opt-"))
+        atexit.register(shutil.rmtree, _private, ignore_errors=True)
+    return _private
+
+
+def _loadable(library: Path, instead: str) -> bool:
+    """Whether `library` is in the cache and may be loaded; one that is there but refused (not
+    private, not this user's, no manifest or another hash) is noticed once, with what is done `instead`."""
+    if not os.path.lexists(library):  # (a manifest alone: another process is placing its library)
+        return False
+    problem = library_problem(library)
+    if problem:
+        notice(f"not loading {problem}; {instead}")
+    return problem is None
+
+
 def find_compiler() -> str | None:
     """Path of the C compiler ($CC, else gcc, else cc), or None when there is none."""
     names = [os.environ[COMPILER_ENV]] if os.environ.get(COMPILER_ENV) else ["gcc", "cc"]
@@ -83,8 +125,13 @@ def structure_key(nlp: dict, options: dict | None = None) -> str:
     function = ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
     ipopt = dict((options or {}).get("ipopt", {}))
     chosen = {k: str(ipopt[k]) for k in _FUNCTION_OPTIONS if k in ipopt}
+    return _digest(repr(sorted(chosen.items())), function.serialize())
+
+
+def _digest(*parts: str) -> str:
+    """32 hex digits of SHA-256 over the library format, casadi's version, the flags and `parts`."""
     digest = hashlib.sha256()
-    for part in (FORMAT, ca.__version__, " ".join(FLAGS), repr(sorted(chosen.items())), function.serialize()):
+    for part in (FORMAT, ca.__version__, " ".join(FLAGS), *parts):
         digest.update(part.encode())
         digest.update(b"\0")
     return digest.hexdigest()[:32]
@@ -107,9 +154,8 @@ def compiled_library(name: str, nlp: dict, options: dict, compile_missing: bool 
     IPOPT rejects the options.
     """
     key = structure_key(nlp, options)
-    folder = cache_dir()
-    library = folder / f"{name}_{key}.so"
-    if library.is_file():
+    library = cache_folder() / f"{name}_{key}.so"
+    if _loadable(library, "compiling it again" if compile_missing else "solving with interpreted functions"):
         return Build(key, library, True, 0.0)
     if not compile_missing:
         return Build(key, None, False, 0.0)
@@ -128,9 +174,10 @@ def compiled_library(name: str, nlp: dict, options: dict, compile_missing: bool 
 
 def _build_library(name: str, functions: list[ca.Function], library: Path, compiler: str) -> str | None:
     """Generate C for `functions`, compile it and move the library to `library` atomically
-    (built under a temporary name in its folder); None, or the first line of why it failed."""
+    (built under a temporary name in its folder, its manifest written first); None, or the first
+    line of why it failed. A missing folder is created with mode 0o700."""
     try:
-        library.parent.mkdir(parents=True, exist_ok=True)
+        make_private_folder(library.parent)
         with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build_") as work:
             generator = ca.CodeGenerator(name, {"with_header": False})
             for function in functions:
@@ -140,6 +187,9 @@ def _build_library(name: str, functions: list[ca.Function], library: Path, compi
             subprocess.run(
                 [compiler, *FLAGS, source, "-o", str(partial), "-lm"], check=True, capture_output=True, text=True
             )
+            os.chmod(partial, 0o700)  # whatever the umask: a library others may write is refused
+            # the manifest before the library: a library in place always has its hash beside it
+            write_manifest(library, sha256_of(partial))
             os.replace(partial, library)
     except (OSError, subprocess.CalledProcessError) as error:
         detail = (getattr(error, "stderr", "") or str(error)).strip()
@@ -168,21 +218,21 @@ def nlpsol(name: str, nlp: dict, options: dict, compiled: bool | None = None) ->
 _functions: dict[str, ca.Function] = {}
 
 
+def function_key(function: ca.Function) -> str:
+    """`<name>_<hash>`, the stem of `function`'s library: its name and a hash of the function,
+    casadi's version and the compiler flags."""
+    return f"{function.name()}_{_digest(function.serialize())}"
+
+
 def compiled_function(function: ca.Function) -> ca.Function:
     """`function` compiled to C and loaded as an external, the library cached on disk under a
     hash of the function (once per process after that); `function` itself, after a one-line
     notice, without a compiler or when compiling fails. Same inputs and outputs."""
-    digest = hashlib.sha256()
-    for part in (FORMAT, ca.__version__, " ".join(FLAGS), function.serialize()):
-        digest.update(part.encode())
-        digest.update(b"\0")
-    name = function.name()
-    key = f"{name}_{digest.hexdigest()[:32]}"
+    name, key = function.name(), function_key(function)
     if key in _functions:
         return _functions[key]
-    folder = cache_dir()
-    library = folder / f"{key}.so"
-    if not library.is_file():
+    library = cache_folder() / f"{key}.so"
+    if not _loadable(library, "compiling it again"):
         compiler = find_compiler()
         if compiler is None:
             notice(f"no C compiler found (set CC); {name} stays interpreted")

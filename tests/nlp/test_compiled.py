@@ -56,7 +56,7 @@ def test_compiled_and_interpreted_give_the_same_results(compiled_solver, cache):
     # one): the build folders and partial files are gone
     names = sorted(p.name for p in cache.iterdir())
     assert compiled_solver.build.library.name in names
-    assert all(name.startswith("design_condition_number_") and name.endswith(".so") for name in names)
+    assert all(name.startswith("design_condition_number_") and name.endswith((".so", ".so.sha256")) for name in names)
 
 
 @needs_compiler
