@@ -98,16 +98,28 @@ def worker_count(text: str) -> int:
     return bounded_int(1, max_workers())(text)
 
 
+def folder_name(text: str) -> str:
+    """argparse type of --out: a folder name, not empty (an empty one would mean the default)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a folder name, got an empty one")
+    return text
+
+
 def add_multistart_parser(commands, name: str, description: str) -> argparse.ArgumentParser:
     """A subcommand that runs a config's multistart: CONFIG, --out, --resume, --workers, --quiet."""
     command = commands.add_parser(name, help=description)
     command.add_argument("config", help="YAML config file")
-    command.add_argument("--out", help="output folder [results/<config name>/]")
-    command.add_argument("--resume", action="store_true", help="keep the solves already in DIR/runs.jsonl")
+    command.add_argument("--out", type=folder_name, help="output folder [results/<config name>/]")
     command.add_argument(
+        "--resume", action="store_true", help="keep the solves already in DIR/runs.jsonl (each checked again)"
+    )
+    command.add_argument(
+        "--force",
         "--force-new",
+        dest="force",
         action="store_true",
-        help="with --resume: start over when DIR holds results of a different config (else refused)",
+        help="start over where DIR holds results (of this or another config): they are moved to "
+        "DIR/previous-<UTC time>/, never deleted (else refused)",
     )
     command.add_argument(
         "--retry-failed",
@@ -147,6 +159,6 @@ def run_config(args):
             workers=args.workers,
             progress=not args.quiet,
             scheduler=getattr(args, "scheduler", None),
-            force_new=getattr(args, "force_new", False),
+            force=args.force,
         ),
     )

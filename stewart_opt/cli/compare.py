@@ -47,7 +47,7 @@ def cmd_compare(args) -> int:
         workers=args.workers,
         progress=not args.quiet,
         scheduler=getattr(args, "scheduler", None),
-        force_new=args.force_new,
+        force=args.force,
     )
     comparison = compare(outcome.records, list(config.costs))
     write_json_atomic(out_dir / "comparison.json", comparison)

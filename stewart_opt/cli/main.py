@@ -75,8 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 #: After a full disk, where each command's finished work is (None: the command keeps none).
 KEPT_ON_ENOSPC = {
-    "run": "finished solves are in DIR/runs.jsonl",
-    "reproduce": "finished solves are in DIR/runs.jsonl",
+    "run": "finished solves are in the out folder's runs.jsonl",
+    "reproduce": "finished solves are in the out folder's runs.jsonl",
     "sweep": "finished solves are in DIR/solves.jsonl",
     "view": "a previous file of that name is unchanged",
     "export": "a previous file of that name is unchanged",

@@ -3,9 +3,9 @@ results.json (written atomically: temporary file, then rename).
 
 Both carry the fingerprint of the resolved config, so a resumed run only ever keeps solves of
 the same config. `RunDirectory` holds an out directory for the length of one run: an exclusive
-lock (a second run into it is refused at once), the records of a resumed run (invalid or
-foreign ones skipped and counted), a repaired torn last line, and the previous results kept
-aside until the new run has written its own.
+lock (a second run into it is refused at once), the lines of a resumed run (checked by
+`resume_check`), a repaired torn last line, and the results of a previous run, which a fresh run
+never replaces: it is refused, or with `force` moves them aside into a folder of their own.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ import hashlib
 import json
 import math
 import os
-import sys
 import tempfile
+import time
 from pathlib import Path
 
 from .errors import ConfigError
@@ -25,8 +25,6 @@ from .errors import ConfigError
 RUNS_FILE = "runs.jsonl"
 RESULTS_FILE = "results.json"
 LOCK_FILE = ".lock"
-#: Where a fresh run keeps the previous run's files until it has written its own results.
-PREVIOUS_SUFFIX = ".previous"
 #: Mode of every file written (rw-r--r--): results are meant to be read by others.
 FILE_MODE = 0o644
 DESIGN_KEYS = ("a1", "a2", "b1", "b2", "zp")
@@ -150,7 +148,7 @@ class RunLog:
         path = directory / RUNS_FILE
         if not fresh:
             repair_torn_line(path)
-        self.fingerprint = fingerprint
+        self.fingerprint, self.path = fingerprint, path
         self._file = open(path, "w" if fresh else "a")
         os.chmod(path, FILE_MODE)
 
@@ -158,26 +156,103 @@ class RunLog:
         """Write one record; it is stamped (in place) with the config's fingerprint first."""
         if self.fingerprint is not None:
             record["fingerprint"] = self.fingerprint
-        self._file.write(json.dumps(record, allow_nan=False) + "\n")
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        try:
+            self._file.write(json.dumps(record, allow_nan=False) + "\n")
+            self._file.flush()
+            os.fsync(self._file.fileno())
+        except OSError as error:
+            if error.filename is None:  # a write error (a full disk, `ulimit -f`) names no file
+                error.filename = str(self.path)
+            raise
 
     def close(self) -> None:
-        self._file.close()
+        try:
+            self._file.close()
+        except OSError:
+            pass  # the failed write was reported where it happened; what was flushed is on disk
+
+
+class ResultsExist(ConfigError):
+    """A fresh run would replace the results already in its out directory (neither resume nor force)."""
+
+
+#: What a run leaves in its out directory; `force` moves them aside together.
+RUN_FILES = (RUNS_FILE, RESULTS_FILE, "best_designs.png", "comparison.json", "comparison.png")
+RUN_FILES_LEGACY = (RUNS_FILE + ".previous", RESULTS_FILE + ".previous")  # kept aside by older versions
+#: The folder inside the out directory that `force` moves a previous run's files into (UTC time).
+ASIDE_PATTERN = "previous-%Y%m%dT%H%M%SZ"
+
+
+def _solves_held(directory: Path) -> int:
+    """How many solves the directory's results hold: the non-empty lines of runs.jsonl, else the
+    runs of results.json (1 when it cannot be read: it is kept all the same)."""
+    runs = directory / RUNS_FILE
+    if runs.exists():
+        with open(runs, "rb") as file:
+            count = sum(1 for line in file if line.strip())
+        if count:
+            return count
+    results = directory / RESULTS_FILE
+    if not results.exists():
+        return 0
+    try:
+        payload = json.loads(results.read_text())
+        return len(payload["runs"]) if isinstance(payload, dict) and isinstance(payload.get("runs"), list) else 1
+    except (OSError, ValueError, RecursionError):
+        return 1
+
+
+def _aside_name(directory: Path) -> Path:
+    """A new folder name for the previous results (the UTC time, then -2, -3, ... if taken)."""
+    base = directory / time.strftime(ASIDE_PATTERN, time.gmtime())
+    candidate, number = base, 1
+    while os.path.lexists(candidate):
+        number += 1
+        candidate = base.with_name(f"{base.name}-{number}")
+    return candidate
+
+
+def move_aside(directory: Path) -> Path:
+    """Move a previous run's files into a new folder DIR/previous-<UTC time>/ (renames: nothing is
+    copied or deleted, so an interrupt leaves every file in one of the two places); its path."""
+    aside = _aside_name(directory)
+    aside.mkdir()
+    for name in (*RUN_FILES, *RUN_FILES_LEGACY):
+        if os.path.lexists(directory / name):
+            os.replace(directory / name, aside / name)
+    return aside
+
+
+def _checked_folder(directory: Path) -> None:
+    """Refuse an out directory that is a file, a symbolic link loop or a link to nothing, naming it."""
+    if os.path.islink(directory) and not directory.exists():
+        try:
+            os.stat(directory)
+            reason = "a symbolic link to nothing; expected a folder"
+        except OSError as error:
+            if error.errno != errno.ELOOP:
+                reason = "a symbolic link to a missing folder; expected a folder"
+            else:
+                reason = "a symbolic link loop; expected a folder"
+        raise NotADirectoryError(errno.ENOTDIR, reason, str(directory))
+    if directory.exists() and not directory.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, "not a directory", str(directory))
 
 
 class RunDirectory:
-    """An out directory held by one run: locked, resumed records checked, old results kept aside.
+    """An out directory held by one run: locked, its previous results resumed, kept or moved aside.
 
-    Raises DirectoryBusy when another run holds it, ConfigError (one line) when `resume` meets
-    results of a different config and `force_new` is not given.
+    resume: the lines of runs.jsonl of this config are read (`lines`, `broken`) for the caller to
+    check. A fresh run (no resume) into a directory holding results raises ResultsExist unless
+    `force`; resuming results of a different config raises ConfigError unless `force`. With force,
+    the previous files go to `moved_to` (`move_aside`), never deleted. DirectoryBusy when another
+    run holds the lock.
     """
 
-    def __init__(self, directory: Path, fingerprint: str, resume: bool = False, force_new: bool = False):
+    def __init__(self, directory: Path, fingerprint: str, resume: bool = False, force: bool = False):
         self.directory = Path(directory)
         self.fingerprint = fingerprint
-        if self.directory.exists() and not self.directory.is_dir():
-            raise NotADirectoryError(errno.ENOTDIR, "not a directory", str(self.directory))
+        _checked_folder(self.directory)
         self.directory.mkdir(parents=True, exist_ok=True)
         self._lock = open(self.directory / LOCK_FILE, "a")
         try:
@@ -186,48 +261,38 @@ class RunDirectory:
             self._lock.close()
             raise DirectoryBusy(f"{self.directory}: another run is writing into this directory") from None
         try:
-            self.records, self.skipped = [], 0
-            on_disk = _fingerprint_on_disk(self.directory) if resume else None
-            if resume and on_disk is not None and on_disk != fingerprint and not force_new:
+            self.lines, self.broken, self.moved_to = [], 0, None
+            held = _solves_held(self.directory)
+            on_disk = _fingerprint_on_disk(self.directory) if held else None
+            foreign = on_disk is not None and on_disk != fingerprint
+            aside = self.directory / ASIDE_PATTERN.replace("%Y%m%dT%H%M%SZ", "<UTC time>")
+            if held and resume and foreign and not force:
                 raise ConfigError(
                     str(self.directory / RUNS_FILE),
                     "",
                     f"written by a different config (fingerprint {on_disk}, this config {fingerprint}); "
-                    "choose another --out, or add --force-new to start over in this one",
+                    f"choose another --out, or add --force to move them aside to {aside} and start over",
                 )
-            fresh = not resume or (on_disk is not None and on_disk != fingerprint)
-            if not fresh:
-                self.records, self.skipped = read_runs_checked(self.directory, fingerprint)
-                if self.skipped:
-                    print(
-                        f"{self.directory / RUNS_FILE}: skipped {self.skipped} invalid or foreign records",
-                        file=sys.stderr,
-                    )
-            else:
-                self._set_aside_previous()
+            if held and not resume and not force:
+                raise ResultsExist(
+                    str(self.directory),
+                    "",
+                    f"holds the results of {held} solves; add --resume to keep them and complete the run, "
+                    f"or --force to move them aside to {aside} and start over",
+                )
+            fresh = not resume or foreign or not held
+            if held and fresh:
+                self.moved_to = move_aside(self.directory)
+            elif not fresh:
+                self.lines, self.broken = _parse_lines((self.directory / RUNS_FILE).read_text(errors="replace"))
             self.log = RunLog(self.directory, fresh=fresh, fingerprint=fingerprint)
         except BaseException:
             self.release()
             raise
 
-    def _set_aside_previous(self) -> None:
-        # Keep the old results until this run has written its own (see write_results). An older
-        # copy set aside is only replaced by a complete set (a results.json exists next to it).
-        kept = self.directory / (RESULTS_FILE + PREVIOUS_SUFFIX)
-        if not (self.directory / RESULTS_FILE).exists() and kept.exists():
-            return
-        for name in (RUNS_FILE, RESULTS_FILE):
-            path = self.directory / name
-            if path.exists():
-                os.replace(path, self.directory / (name + PREVIOUS_SUFFIX))
-
     def write_results(self, payload: dict) -> None:
-        """Write results.json (atomically), then drop the previous run's files set aside."""
+        """Write results.json (atomically)."""
         write_json_atomic(self.directory / RESULTS_FILE, payload)
-        for name in (RUNS_FILE, RESULTS_FILE):
-            previous = self.directory / (name + PREVIOUS_SUFFIX)
-            if previous.exists():
-                previous.unlink()
 
     def release(self) -> None:
         """Close the log (if open) and release the lock."""

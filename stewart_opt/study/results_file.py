@@ -46,10 +46,16 @@ def readable_record(record) -> bool:
         return False
     if not _optional_number(record.get("verified_objective")):
         return False
+    if not (record.get("failure") is None or isinstance(record["failure"], str)):
+        return False
+    if "certified" in record and not _readable_certified(record):
+        return False
     workspace = record.get("workspace")
     if workspace is None:
         return True
     if not isinstance(workspace, dict):
+        return False
+    if not all(_optional_number(workspace.get(key)) for key in WORKSPACE_NUMBERS):
         return False
     leg_range = workspace.get("leg_range")
     return leg_range is None or (
@@ -57,6 +63,24 @@ def readable_record(record) -> bool:
         and len(leg_range) == 6
         and all(isinstance(row, list) and len(row) == 2 and all(map(_optional_number, row)) for row in leg_range)
     )
+
+
+#: The numbers of a record's workspace summary that tables print.
+WORKSPACE_NUMBERS = ("worst_cond_M", "worst_cond_J", "min_clearance")
+
+
+def _readable_certified(record: dict) -> bool:
+    """Whether a record's `certified` block is as `certification.certify_record` writes it, in
+    what tables print of it: one cond_M or cond_J bound {upper: number or null}, a whole number
+    of boxes, a printable status, and certified_feasible true, false or null."""
+    certified = record["certified"]
+    if not isinstance(certified, dict) or record.get("certified_feasible") not in (True, False, None):
+        return False
+    conds = [certified[key] for key in ("cond_M", "cond_J") if key in certified]
+    if len(conds) != 1 or not isinstance(conds[0], dict) or not _optional_number(conds[0].get("upper")):
+        return False
+    boxes, status = certified.get("boxes"), certified.get("status")
+    return isinstance(boxes, int) and not isinstance(boxes, bool) and isinstance(status, str) and status.isprintable()
 
 
 def _checked_config(config, source: str) -> dict:

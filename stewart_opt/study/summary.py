@@ -114,7 +114,7 @@ def _record_of(records: list[dict], top: dict) -> dict:
 def certified_line(best: dict) -> str:
     """The certified worst value beside the sampled one, for a best record with a `certified` key."""
     certified = best["certified"]
-    name = next(key for key in certified if key.startswith("cond_"))
+    name = "cond_J" if "cond_J" in certified else "cond_M"
     upper = certified[name]["upper"]
     bound = "not certified (singular pose not excluded)" if upper is None else f"<= {upper:.6g}"
     feasible = {True: "all constraints proven", False: "constraints not all proven", None: "no constraints"}

@@ -1,5 +1,5 @@
 """Runs you can trust: fingerprints, refused resumes of other configs, invalid records skipped,
-one run per out directory, torn lines repaired, old results kept until new ones exist."""
+one run per out directory, torn lines repaired, old results never replaced."""
 
 import fcntl
 import json
@@ -100,10 +100,12 @@ def test_resume_with_a_different_config_is_refused_in_one_line(tmp_path, capsys,
     code = main(["run", str(path), "--out", str(out), "--quiet", "--resume"])
     err = capsys.readouterr().err
     assert code == 2
-    assert len(err.strip().splitlines()) == 1 and "different config" in err and "--force-new" in err
+    assert len(err.strip().splitlines()) == 1 and "different config" in err and "--force" in err
     assert ((out / "results.json").read_bytes(), (out / "runs.jsonl").read_bytes()) == before
-    # --force-new starts over with the new config
+    # --force-new (the older name of --force) starts over with the new config, the old files moved aside
     assert main(["run", str(path), "--out", str(out), "--quiet", "--resume", "--force-new"]) == 0
+    (aside,) = out.glob("previous-*")
+    assert ((aside / "results.json").read_bytes(), (aside / "runs.jsonl").read_bytes()) == before
     new = parse_config(yaml.safe_load(changed), str(path), default_name="config")
     records = _lines(out / "runs.jsonl")
     assert len(records) == 6 and {r["fingerprint"] for r in records} == {config_fingerprint(new.to_dict())}
@@ -129,7 +131,7 @@ def test_invalid_and_foreign_records_are_skipped_and_counted(tmp_path, capsys):
     assert main(["run", str(path), "--out", str(out), "--quiet", "--resume"]) == 0
     captured = capsys.readouterr()
     assert f"skipped {len(bad)} invalid or foreign records" in captured.err
-    assert "(3 resumed)" in captured.out
+    assert f"(3 resumed, {len(bad)} invalid lines skipped)" in captured.out
     results = json.loads((out / "results.json").read_text())["runs"]
     assert len(results) == 6 and len({r["start"] for r in results}) == 6
     assert _without_times(results) == _without_times(good)
@@ -191,7 +193,7 @@ def test_a_torn_last_line_is_cut_before_appending(tmp_path, capsys):
     assert repaired.endswith("\n")
     records = [json.loads(line) for line in repaired.splitlines()]  # every line parses: nothing glued
     assert len(records) == 6 and len({r["start"] for r in records}) == 6
-    assert "(4 resumed)" in capsys.readouterr().out
+    assert "(4 resumed, 1 invalid lines skipped)" in capsys.readouterr().out  # the torn line
     # the repair itself, on its own
     other = tmp_path / "other.jsonl"
     other.write_bytes(b'{"a": 1}\n{"b": ')
@@ -220,14 +222,19 @@ def test_sigkill_then_resume_gives_the_fresh_results(tmp_path):
     assert _without_times(resumed) == _without_times(fresh)
 
 
-def test_a_fresh_run_keeps_the_old_results_until_it_has_its_own(tmp_path):
+def test_a_fresh_run_never_replaces_old_results(tmp_path):
     old_path = _write(tmp_path, QUICK, "old.yaml")
     out = tmp_path / "out"
     assert main(["run", str(old_path), "--out", str(out), "--quiet"]) == 0
-    old_results = (out / "results.json").read_bytes()
+    old_results, old_runs = (out / "results.json").read_bytes(), (out / "runs.jsonl").read_bytes()
     new_path = _write(tmp_path, SLOW, "new.yaml")
+    refused = _cli("run", new_path, "--out", out, "--quiet")
+    assert refused.returncode == 2, refused.stderr
+    assert "--resume" in refused.stderr and "--force" in refused.stderr
+    assert (out / "results.json").read_bytes() == old_results
     process = subprocess.Popen(
-        [sys.executable, "-m", "stewart_opt.cli", "run", str(new_path), "--out", str(out), "--quiet", "--workers", "1"],
+        [sys.executable, "-m", "stewart_opt.cli", "run", str(new_path), "--out", str(out), "--quiet", "--workers", "1"]
+        + ["--force"],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
@@ -239,9 +246,11 @@ def test_a_fresh_run_keeps_the_old_results_until_it_has_its_own(tmp_path):
         time.sleep(0.02)
     process.kill()
     process.wait(timeout=30)
-    assert (out / "results.json.previous").read_bytes() == old_results  # the killed run destroyed nothing
-    assert main(["run", str(new_path), "--out", str(out), "--quiet"]) == 0
-    assert not (out / "results.json.previous").exists() and not (out / "runs.jsonl.previous").exists()
+    (aside,) = out.glob("previous-*")
+    assert (aside / "results.json").read_bytes() == old_results  # the killed run destroyed nothing
+    assert (aside / "runs.jsonl").read_bytes() == old_runs
+    assert main(["run", str(new_path), "--out", str(out), "--quiet", "--resume"]) == 0
+    assert (aside / "results.json").read_bytes() == old_results  # nor did completing it
     assert json.loads((out / "results.json").read_text())["config"]["name"] == "slow"
 
 
