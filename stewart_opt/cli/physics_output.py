@@ -30,9 +30,18 @@ def offset_lines(offset, zp: float, indent: str) -> list[str]:
     ]
 
 
+#: What a singular pose means for the physical indices (model/physics.py), said where one is met.
+SINGULAR_LINE = (
+    "singular pose: J_SI is singular, so the legs cannot hold every load: leg forces unbounded (inf), "
+    "compliance infinite (stiffness 0) along the axes the free motion reaches, first natural frequency 0 Hz "
+    "(a mode without stiffness)"
+)
+
+
 def physics_lines(result) -> list[str]:
     """Table lines of a PosePhysics: leg forces per load case, K, the natural frequencies."""
-    lines = ["leg forces (N, > 0 compression)"]
+    lines = [SINGULAR_LINE] if result.singular else []
+    lines.append("leg forces (N, > 0 compression)")
     for case, forces in enumerate(result.leg_forces_N):
         label = "weight" if case == 0 else f"weight + wrench {case}"
         lines.append(f"  {label:<18}" + " ".join(f"{f:11.5g}" for f in forces))
@@ -50,7 +59,9 @@ def workspace_physics_lines(over, zp: float) -> list[str]:
     worst = over.worst_leg_force()
     case = "the weight alone" if worst["load_case"] == 0 else f"weight + wrench {worst['load_case']}"
     lowest = over.lowest_first_frequency()
-    lines = [f"max |leg force|     {worst['value_N']:.6g} N   (leg {worst['leg']}, {case})"]
+    singular = len(over.singular_offsets())
+    lines = [f"singular poses      {singular} of {len(over.offsets)}: {SINGULAR_LINE[15:]}"] if singular else []
+    lines.append(f"max |leg force|     {worst['value_N']:.6g} N   (leg {worst['leg']}, {case})")
     lines += offset_lines(_offset(worst["offset"]), zp, "  at ")
     lines.append(f"lowest first freq.  {lowest['value_hz']:.6g} Hz")
     lines += offset_lines(_offset(lowest["offset"]), zp, "  at ")
@@ -67,8 +78,9 @@ def _offset(record: dict) -> np.ndarray:
 
 
 def workspace_physics_record(over, zp: float) -> dict:
-    """JSON of a WorkspacePhysics, with the absolute pose next to every offset."""
-    record = over.to_json()
+    """JSON of a WorkspacePhysics, with the absolute pose next to every offset (a singular pose's
+    inf stays, for strict_json to null and name under non_finite)."""
+    record = over.summary()
     for item in [record["worst_leg_force"], record["lowest_first_frequency"], *record["least_stiffness"].values()]:
         item["pose"] = offset_record(absolute_pose(zp, _offset(item["offset"])))
     return record

@@ -7,6 +7,17 @@ centre; f_i > 0 pushes the platform away from A_i (compression). K = k J_SI^T J_
 rigid-body mass matrix about the centre is
 M_rb = [[m I, -m [r]x], [m [r]x, R I_c R^T + m [r]x^T [r]x]] with r = R c, and the natural
 frequencies are sqrt(eig(K, M_rb)) / (2 pi): massless legs, no preload (geometric) term.
+
+Numerics: everything is computed in design units, free of unit_m, k and m except through the
+ratios that matter. With J (6, 6) = [n_i, (R b_i) x n_i] in design units (J_SI = J diag(I, u I)),
+the leg forces solve J^T f = -[F; tau / u]; with J_c = [n_i, ((b_i - c) x R^T n_i)] (about the
+com, platform axes) and W = (I_c / (m u^2))^(-1/2) (the inverse radius of gyration, design
+units), eig(K, M_rb) = (k / m) sigma(G)^2 for G = [J_c,t, J_c,r W], since
+M_rb = X^T diag(m I, R I_c R^T) X with X the shift of the twist to the com. An SVD of G gives
+every frequency to eps sigma_max(G) / sigma_min(G) relative, and a singular pose (sigma_min(J)
+<= SINGULAR_RTOL sigma_max(J)) is a result: leg forces inf, compliance inf (stiffness 0) along
+the axes the null space reaches, first frequency 0 Hz (a mode without stiffness). No Cholesky
+factor and no inverse of K are formed.
 """
 
 from __future__ import annotations
@@ -83,17 +94,24 @@ def skew(vector):
 
 
 PHYSICS_INPUTS = ("base", "platform", "pose", "unit_m", "gravity", "mass", "com", "inertia", "wrench", "stiffness")
-PHYSICS_OUTPUTS = ("J_SI", "load", "leg_forces", "K", "M_rb")
+PHYSICS_OUTPUTS = ("J_SI", "load", "leg_forces", "K", "M_rb", "J", "J_com", "load_scaled")
 
 
 def _physics_expressions(base, platform, pose, unit_m, gravity, mass, com, inertia, wrench, stiffness):
     position, rotation = split_pose(pose)
-    _, _, units = legs(base * unit_m, platform * unit_m, position * unit_m, rotation)
-    arms = (rotation @ (platform * unit_m).T).T
-    jacobian = ca.horzcat(units, ca.vertcat(*[ca.cross(arms[i, :], units[i, :]) for i in range(6)]))
+    # the leg directions in design units: unit vectors do not depend on the unit of length
+    _, _, units = legs(base, platform, position, rotation)
+    arms = (rotation @ platform.T).T
+    scaled = ca.horzcat(units, ca.vertcat(*[ca.cross(arms[i, :], units[i, :]) for i in range(6)]))
+    jacobian = ca.horzcat(scaled[:, :3], scaled[:, 3:] * unit_m)
+    # about the com in the platform axes: rows [n_i, (b_i - c) x R^T n_i] (design units)
+    local = (rotation.T @ units.T).T
+    about_com = ca.horzcat(units, ca.vertcat(*[ca.cross(platform[i, :] - com.T, local[i, :]) for i in range(6)]))
     arm = rotation @ com * unit_m  # r = R c (m)
     weight = ca.vertcat(0, 0, -mass * gravity)
     load = ca.vertcat(weight, ca.cross(arm, weight)) + wrench
+    # T^-1 load = [F; tau / u]: the torque of the weight in N times design units, no unit_m
+    load_scaled = ca.vertcat(weight, ca.cross(rotation @ com, weight)) + ca.vertcat(wrench[:3], wrench[3:] / unit_m)
     forces = ca.solve(jacobian.T, -load)
     stiffness_matrix = stiffness * (jacobian.T @ jacobian)
     cross = skew(arm)
@@ -102,8 +120,9 @@ def _physics_expressions(base, platform, pose, unit_m, gravity, mass, com, inert
         ca.horzcat(mass * ca.DM.eye(3), -mass * cross),
         ca.horzcat(mass * cross, rotational),
     )
+    outputs = (jacobian, load, forces, stiffness_matrix, mass_matrix, scaled, about_com, load_scaled)
     # dense outputs: numpy buffers of mapped evaluations hold every entry, structural zeros too
-    return tuple(ca.densify(e) for e in (jacobian, load, forces, stiffness_matrix, mass_matrix))
+    return tuple(ca.densify(e) for e in outputs)
 
 
 def _symbols():
@@ -124,7 +143,8 @@ def _symbols():
 @cache
 def general_physics() -> ca.Function:
     """Function(base (6,3), platform (6,3), pose (6), unit_m, gravity, mass, com (3), inertia (3,3),
-    wrench (6), stiffness) -> J_SI (6,6), load (6) = -J_SI^T f, leg_forces (6) N, K (6,6) SI, M_rb (6,6) SI.
+    wrench (6), stiffness) -> J_SI (6,6), load (6) = -J_SI^T f, leg_forces (6) N, K (6,6) SI, M_rb (6,6) SI,
+    J (6,6) and J_com (6,6) in design units (module docstring), load_scaled (6) = [F; tau / unit_m].
 
     Joints, pose position and com in design units (times unit_m: metres); the load is the weight
     at the com plus `wrench` (N, N m at the platform centre, base frame).
@@ -151,8 +171,9 @@ def semi_regular_physics() -> ca.Function:
 @dataclass(frozen=True)
 class PosePhysics:
     """SI indices at one pose: J_SI (6, 6), leg_forces_N (C, 6) per load case (case 0 the weight
-    alone), stiffness_SI (6, 6) K, mass_matrix (6, 6) M_rb, natural_frequencies_hz (6,) ascending
-    (inf where M_rb is singular, nan where J_SI is), least stiffness along x, y, z (N/m, 1 / (K^-1)_ii)."""
+    alone), stiffness_SI (6, 6) K, mass_matrix (6, 6) M_rb, natural_frequencies_hz (6,) ascending,
+    least stiffness along x, y, z (N/m, 1 / (K^-1)_ii). singular: J_SI is singular at the pose
+    (forces inf, stiffness 0 along the axes of infinite compliance, first frequency 0 Hz)."""
 
     jacobian_SI: np.ndarray
     leg_forces_N: np.ndarray
@@ -160,89 +181,99 @@ class PosePhysics:
     mass_matrix: np.ndarray
     natural_frequencies_hz: np.ndarray
     translational_stiffness_N_per_m: np.ndarray
+    singular: bool = False
 
     def to_json(self) -> dict:
+        """The indices as lists of floats; non-finite ones stay inf / nan (the caller's JSON writer
+        nulls and names them) and `physics_singular` says why."""
         return {
-            "leg_forces_N": _json(self.leg_forces_N),
-            "stiffness_SI": _json(self.stiffness_SI),
-            "mass_matrix_SI": _json(self.mass_matrix),
-            "natural_frequencies_hz": _json(self.natural_frequencies_hz),
-            "translational_stiffness_N_per_m": _json(self.translational_stiffness_N_per_m),
+            "physics_singular": self.singular,
+            "leg_forces_N": self.leg_forces_N.tolist(),
+            "stiffness_SI": self.stiffness_SI.tolist(),
+            "mass_matrix_SI": self.mass_matrix.tolist(),
+            "natural_frequencies_hz": self.natural_frequencies_hz.tolist(),
+            "translational_stiffness_N_per_m": self.translational_stiffness_N_per_m.tolist(),
         }
 
 
-def _json(array: np.ndarray):
-    """A numpy array as nested lists of floats; non-finite entries as None (JSON null)."""
-    if np.ndim(array) == 0:
-        value = float(array)
-        return value if math.isfinite(value) else None
-    return [_json(item) for item in array]
-
-
-#: J_SI counts as singular below this ratio of its singular values: leg forces and the
-#: translational stiffness are then not defined (inf / 0).
+#: J counts as singular at or below this ratio of its singular values (as model.indices for M):
+#: leg forces are then not defined (inf), the compliance is infinite along the null directions.
 SINGULAR_RTOL = 1e-12
+#: A null direction of J reaches an axis x, y or z when its component there exceeds this.
+NULL_REACH = 1e-8
 
 
-def natural_frequencies(stiffness: np.ndarray, mass_matrix: np.ndarray) -> np.ndarray:
-    """sqrt(eig(K, M_rb)) / (2 pi), Hz, ascending; K (..., 6, 6) symmetric PSD, M_rb (..., 6, 6) symmetric PD."""
-    # M_rb = L L^T (Cholesky) turns K v = lambda M_rb v into the symmetric L^-1 K L^-T
-    lower = np.linalg.cholesky(mass_matrix)
-    half = np.linalg.solve(lower, stiffness)
-    reduced = np.linalg.solve(lower, np.swapaxes(half, -1, -2))
-    eigenvalues = np.linalg.eigvalsh(0.5 * (reduced + np.swapaxes(reduced, -1, -2)))
-    return np.sqrt(np.clip(eigenvalues, 0.0, None)) / (2.0 * math.pi)
+def inverse_gyration(physics: Physics) -> np.ndarray:
+    """W (3, 3) = (I_c / (m unit_m^2))^(-1/2): the inverse radii of gyration about the com along
+    the platform axes, 1 / design unit (symmetric; the config admits moments that keep it finite)."""
+    ratio = np.asarray(physics.inertia_kgm2, dtype=float) / physics.mass_kg / physics.unit_m**2
+    moments, axes = np.linalg.eigh(0.5 * (ratio + ratio.T))
+    return (axes / np.sqrt(moments)) @ axes.T
 
 
-def _regular(matrices: np.ndarray, rtol: float) -> np.ndarray:
-    """(N,) whether each of the stack (N, n, n) is finite with sigma_min > rtol sigma_max."""
-    finite = np.all(np.isfinite(matrices), axis=(1, 2))
-    regular = np.zeros(len(matrices), dtype=bool)
-    if finite.any():
-        sigma = np.linalg.svd(matrices[finite], compute_uv=False)
-        regular[finite] = sigma[:, -1] > rtol * sigma[:, 0]
-    return regular
-
-
-def indices_from_stacks(jacobians, weight_loads, mass_matrices, physics: Physics) -> dict[str, np.ndarray]:
-    """Leg forces (N, C, 6), K (N, 6, 6), frequencies (N, 6), translational stiffness (N, 3) from
-    J_SI (N, 6, 6), the weight's load (N, 6) and M_rb (N, 6, 6) at N poses. Where J_SI is singular:
-    forces inf and stiffness 0; where K or M_rb is not finite: frequencies nan."""
-    jacobians, weight_loads = np.asarray(jacobians), np.asarray(weight_loads)
-    count = len(jacobians)
-    loads = weight_loads[:, None, :] + physics.load_cases[None, :, :]
-    forces = np.full(loads.shape, math.inf)
-    regular = _regular(jacobians, SINGULAR_RTOL)
-    if regular.any():
-        transposed = np.swapaxes(jacobians[regular], 1, 2)
-        forces[regular] = np.swapaxes(np.linalg.solve(transposed, -np.swapaxes(loads[regular], 1, 2)), 1, 2)
-    stiffness = physics.leg_stiffness_N_per_m * np.swapaxes(jacobians, 1, 2) @ jacobians
+def indices_from_outputs(out: dict[str, np.ndarray], physics: Physics) -> dict[str, np.ndarray]:
+    """Leg forces (N, C, 6), K (N, 6, 6), frequencies (N, 6), translational stiffness (N, 3) and
+    singular (N,) from the physics Function's outputs at N poses (name -> (N, rows, cols)), by the
+    scaled forms of the module docstring. A pose whose J is not finite gets nan throughout."""
+    scaled, about_com = np.asarray(out["J"]), np.asarray(out["J_com"])
+    count = len(scaled)
+    cases = physics.load_cases.copy()
+    cases[:, 3:] /= physics.unit_m
+    loads = np.asarray(out["load_scaled"]).reshape(count, 1, 6) + cases[None, :, :]
+    finite = np.all(np.isfinite(scaled), axis=(1, 2)) & np.all(np.isfinite(about_com), axis=(1, 2))
+    forces = np.full(loads.shape, math.nan)
     frequencies = np.full((count, 6), math.nan)
-    usable = np.all(np.isfinite(stiffness), axis=(1, 2)) & np.all(np.isfinite(mass_matrices), axis=(1, 2))
-    if usable.any():
-        frequencies[usable] = natural_frequencies(stiffness[usable], np.asarray(mass_matrices)[usable])
-    translational = np.zeros((count, 3))
-    if regular.any():
-        compliance = np.linalg.inv(stiffness[regular])
-        translational[regular] = 1.0 / np.diagonal(compliance, axis1=1, axis2=2)[:, :3]
+    translational = np.full((count, 3), math.nan)
+    singular = ~finite
+    if finite.any():
+        _, sigma, vt = np.linalg.svd(scaled[finite])
+        null = sigma <= SINGULAR_RTOL * sigma[:, :1]
+        singular[finite] = null[:, -1]
+        # (K^-1)_ii k = sum_j (V_ij / sigma_j)^2 (J = U S V^T); a null direction counts as sigma_j = 0
+        # where it reaches axis i, and not at all where it does not
+        reach = np.abs(vt[:, :, :3]) > NULL_REACH
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            shares = (vt[:, :, :3] / sigma[:, :, None]) ** 2
+        shares = np.where(null[:, :, None], np.where(reach, math.inf, 0.0), shares)
+        compliance = shares.sum(axis=1)
+        translational[finite] = physics.leg_stiffness_N_per_m / compliance
+        frequencies[finite] = _frequencies(about_com[finite], physics)
+        frequencies[np.flatnonzero(finite)[null[:, -1]], 0] = 0.0
+        regular = np.flatnonzero(finite)[~null[:, -1]]
+        forces[np.flatnonzero(finite)[null[:, -1]]] = math.inf
+        if len(regular):
+            transposed = np.swapaxes(scaled[regular], 1, 2)
+            forces[regular] = np.swapaxes(np.linalg.solve(transposed, -np.swapaxes(loads[regular], 1, 2)), 1, 2)
+    si = np.asarray(out["J_SI"])
+    stiffness = physics.leg_stiffness_N_per_m * np.swapaxes(si, 1, 2) @ si
     return {
         "leg_forces": forces,
         "stiffness": stiffness,
         "frequencies": frequencies,
         "translational_stiffness": translational,
+        "singular": singular,
     }
 
 
-def _pose_physics(outputs: dict, physics: Physics, row: int = 0) -> PosePhysics:
-    jacobian, load, mass_matrix = (np.asarray(outputs[n])[row : row + 1] for n in ("J_SI", "load", "M_rb"))
-    stacks = indices_from_stacks(jacobian, load.reshape(1, 6), mass_matrix, physics)
+def _frequencies(about_com: np.ndarray, physics: Physics) -> np.ndarray:
+    """(N, 6) natural frequencies (Hz, ascending) sqrt(k / m) sigma(G) / (2 pi) from J_com (N, 6, 6)."""
+    weighted = np.concatenate([about_com[:, :, :3], about_com[:, :, 3:] @ inverse_gyration(physics)], axis=2)
+    sigma = np.linalg.svd(weighted, compute_uv=False)[:, ::-1]
+    return math.sqrt(physics.leg_stiffness_N_per_m / physics.mass_kg) * sigma / (2.0 * math.pi)
+
+
+def _pose_physics(out: dict, physics: Physics) -> PosePhysics:
+    """The PosePhysics of one pose from the Function's outputs there (DM)."""
+    stacked = {name: np.array(value)[None] for name, value in out.items()}
+    stacks = indices_from_outputs(stacked, physics)
     return PosePhysics(
-        jacobian[0],
+        stacked["J_SI"][0],
         stacks["leg_forces"][0],
         stacks["stiffness"][0],
-        mass_matrix[0],
+        stacked["M_rb"][0],
         stacks["frequencies"][0],
         stacks["translational_stiffness"][0],
+        bool(stacks["singular"][0]),
     )
 
 
@@ -252,7 +283,7 @@ def evaluate_physics(base: np.ndarray, platform: np.ndarray, pose, physics: Phys
     out = general_physics()(
         base=base, platform=platform, pose=np.asarray(pose, dtype=float), wrench=np.zeros(6), **physics.parameters()
     )
-    return _pose_physics({name: np.array(value)[None] for name, value in out.items()}, physics)
+    return _pose_physics(out, physics)
 
 
 def evaluate_design_physics(design, pose, physics: Physics) -> PosePhysics:
@@ -263,4 +294,4 @@ def evaluate_design_physics(design, pose, physics: Physics) -> PosePhysics:
         wrench=np.zeros(6),
         **physics.parameters(),
     )
-    return _pose_physics({name: np.array(value)[None] for name, value in out.items()}, physics)
+    return _pose_physics(out, physics)

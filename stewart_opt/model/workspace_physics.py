@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .physics import Physics, indices_from_stacks, semi_regular_physics
+from .physics import Physics, indices_from_outputs, semi_regular_physics
 from .workspace import absolute_pose, offset_record
 from .workspace_indices import _evaluate_mapped
 
@@ -21,13 +21,15 @@ class WorkspacePhysics:
     """Per-pose physical indices of one design over N offsets (rows [dx, dy, dz, roll, pitch, yaw]).
 
     leg_forces_N (N, C, 6): per pose, load case (0: the weight alone) and leg, N; frequencies_hz
-    (N, 6) ascending; translational_stiffness_N_per_m (N, 3): 1 / (K^-1)_ii along x, y, z.
+    (N, 6) ascending; translational_stiffness_N_per_m (N, 3): 1 / (K^-1)_ii along x, y, z;
+    singular (N,): J singular at the pose (forces inf, first frequency 0 Hz; model/physics.py).
     """
 
     offsets: np.ndarray
     leg_forces_N: np.ndarray
     frequencies_hz: np.ndarray
     translational_stiffness_N_per_m: np.ndarray
+    singular: np.ndarray | None = None
 
     @property
     def pose_max_force(self) -> np.ndarray:
@@ -54,7 +56,15 @@ class WorkspacePhysics:
     def lowest_first_frequency(self) -> dict:
         """The least first natural frequency over the poses: value (Hz) and offset."""
         pose = int(np.argmin(self.first_frequency))
-        return {"value_hz": float(self.first_frequency[pose]), "offset": offset_record(self.offsets[pose])}
+        return {
+            "value_hz": float(self.first_frequency[pose]),
+            "offset": offset_record(self.offsets[pose]),
+            "singular": bool(self.singular is not None and self.singular[pose]),
+        }
+
+    def singular_offsets(self) -> np.ndarray:
+        """(S, 6) the offsets where J is singular (a result: forces unbounded there)."""
+        return self.offsets[np.zeros(len(self.offsets), bool) if self.singular is None else self.singular]
 
     def least_stiffness(self) -> dict:
         """Per axis x, y, z the least translational stiffness (N/m) over the poses and its offset."""
@@ -65,16 +75,20 @@ class WorkspacePhysics:
             result[axis] = {"value_N_per_m": value, "offset": offset_record(self.offsets[pose])}
         return result
 
+    def summary(self) -> dict:
+        """poses, worst_leg_force, lowest_first_frequency, least_stiffness, singular_poses (a count);
+        a singular pose's force stays inf."""
+        return {
+            "poses": len(self.offsets),
+            "worst_leg_force": self.worst_leg_force(),
+            "lowest_first_frequency": self.lowest_first_frequency(),
+            "least_stiffness": self.least_stiffness(),
+            "singular_poses": int(len(self.singular_offsets())),
+        }
+
     def to_json(self) -> dict:
-        """Summary as a JSON-safe dict: infinite values (a singular pose) as null."""
-        return _finite_values(
-            {
-                "poses": len(self.offsets),
-                "worst_leg_force": self.worst_leg_force(),
-                "lowest_first_frequency": self.lowest_first_frequency(),
-                "least_stiffness": self.least_stiffness(),
-            }
-        )
+        """`summary` as a JSON-safe dict: infinite values (a singular pose) as null."""
+        return _finite_values(self.summary())
 
 
 def _finite_values(item):
@@ -93,5 +107,7 @@ def physics_over_poses(design, offsets, physics: Physics) -> WorkspacePhysics:
     arguments = {"design": design, "pose": poses[:, :, None], "wrench": np.zeros(6)} | physics.parameters()
     arguments = {name: np.asarray(value, dtype=float) for name, value in arguments.items()}
     out = _evaluate_mapped(semi_regular_physics(), arguments, len(offsets))
-    stacks = indices_from_stacks(out["J_SI"], out["load"][:, :, 0], out["M_rb"], physics)
-    return WorkspacePhysics(offsets, stacks["leg_forces"], stacks["frequencies"], stacks["translational_stiffness"])
+    stacks = indices_from_outputs(out, physics)
+    return WorkspacePhysics(
+        offsets, stacks["leg_forces"], stacks["frequencies"], stacks["translational_stiffness"], stacks["singular"]
+    )

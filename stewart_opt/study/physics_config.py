@@ -2,15 +2,16 @@
 
 YAML (SI units; lengths of the geometry stay in design units):
   physics:
-    unit_m                  metres per design unit (> 0)
-    gravity_m_s2            along -z of the base frame (>= 0) [9.81]
-    payload                 {mass_kg > 0, com [x, y, z] in the platform frame, design units [0, 0, 0],
-                            inertia_kgm2: principal moments [Ixx, Iyy, Izz] about the com along the
-                            platform axes, or a symmetric 3x3 list; physically realisable}; the
-                            whole moving mass (platform plate included), the legs massless
+    unit_m                  metres per design unit, in [1e-6, 1e6]
+    gravity_m_s2            along -z of the base frame, in [0, 1000] [9.81]
+    payload                 {mass_kg in [1e-6, 1e7], com [x, y, z] in the platform frame, design units,
+                            each within +-100 [0, 0, 0], inertia_kgm2: principal moments [Ixx, Iyy, Izz]
+                            about the com along the platform axes, or a symmetric 3x3 list; physically
+                            realisable, each radius of gyration sqrt(I / mass_kg) / unit_m in [1e-3, 1e3]
+                            design units}; the whole moving mass (platform plate included), the legs massless
     wrenches                optional load cases [[fx, fy, fz, mx, my, mz], ...] (N, N m, base frame, at
                             the platform centre), each added to the weight [none]
-    leg_stiffness_N_per_m   axial stiffness of one leg (> 0)
+    leg_stiffness_N_per_m   axial stiffness of one leg, in [1, 1e12]
   constraints:
     leg_force_N             {max: F > 0}: |f_i| <= F for every leg, pose and load case (needs physics)
     natural_frequency_hz    {min: f > 0}: the first natural frequency >= f at every pose (needs physics)
@@ -33,8 +34,20 @@ PAYLOAD_KEYS = ("mass_kg", "com", "inertia_kgm2")
 PHYSICS_CONSTRAINT_KEYS = ("leg_force_N", "natural_frequency_hz")
 #: Most load cases (each multiplies the force rows of the NLP).
 MAX_WRENCHES = 20
-#: Largest magnitude of any physical value: far larger ones overflow when squared.
+#: Largest magnitude of a wrench component or a limit: far larger ones overflow when squared.
 MAX_VALUE = 1e12
+#: Admitted ranges (docs/configuration.md derives them). The frequencies depend on the payload
+#: only through com / platform size and radius of gyration / platform size (model/physics.py);
+#: within these, every index agrees with a 60-digit computation to 1e-9 relative or better for
+#: designs of order one design unit, and the SI values neither overflow nor underflow.
+UNIT_RANGE_M = (1e-6, 1e6)
+GRAVITY_RANGE_M_S2 = (0.0, 1e3)
+MASS_RANGE_KG = (1e-6, 1e7)
+STIFFNESS_RANGE_N_PER_M = (1.0, 1e12)
+#: Largest |com| component, design units (100 platform radii at the gauge's platform_radius 1).
+COM_LIMIT = 100.0
+#: Radius of gyration sqrt(I / m) / unit_m of each principal moment, design units.
+GYRATION_RANGE = (1e-3, 1e3)
 
 
 @dataclass(frozen=True)
@@ -63,30 +76,53 @@ def _value(source, value, key, minimum=None, strict=False) -> float:
     return number
 
 
-def _vector(source: str, raw, key: str, size: int, what: str) -> tuple[float, ...]:
+def _in_range(source: str, value, key: str, bounds: tuple[float, float], what: str) -> float:
+    """A finite number within [low, high] (the key's admitted range, named in the error)."""
+    number = _number(source, value, key)
+    low, high = bounds
+    if not low <= number <= high:
+        raise ConfigError(source, key, f"expected {what} in [{low:g}, {high:g}], got {value!r}")
+    return number
+
+
+def _vector(source: str, raw, key: str, size: int, what: str, limit: float = MAX_VALUE) -> tuple[float, ...]:
     if not isinstance(raw, list) or len(raw) != size:
         raise ConfigError(source, key, f"expected {what}, got {raw!r}")
-    return tuple(_value(source, v, f"{key}[{i}]") for i, v in enumerate(raw))
+    return tuple(_in_range(source, v, f"{key}[{i}]", (-limit, limit), "a number") for i, v in enumerate(raw))
 
 
-def _inertia(source: str, raw, key: str) -> tuple[tuple[float, ...], ...]:
-    expected = "expected principal moments [Ixx, Iyy, Izz] (kg m^2) or a symmetric 3x3 list"
+def _inertia(source: str, raw, key: str, mass: float, unit: float) -> tuple[tuple[float, ...], ...]:
+    expected = "principal moments [Ixx, Iyy, Izz] (kg m^2) or a symmetric 3x3 list"
     if isinstance(raw, list) and len(raw) == 3 and all(not isinstance(v, list) for v in raw):
         matrix = np.diag(_vector(source, raw, key, 3, expected))
     elif isinstance(raw, list) and len(raw) == 3 and all(isinstance(row, list) for row in raw):
-        matrix = np.array([_vector(source, row, f"{key}[{i}]", 3, expected) for i, row in enumerate(raw)])
+        matrix = np.array([_vector(source, row, f"{key}[{i}]", 3, "a row of 3 numbers") for i, row in enumerate(raw)])
         if not np.allclose(matrix, matrix.T, rtol=1e-12, atol=0.0):
             raise ConfigError(source, key, f"expected a symmetric 3x3 inertia, got {raw!r}")
     else:
-        raise ConfigError(source, key, f"{expected}, got {raw!r}")
-    moments = np.linalg.eigvalsh(matrix)
+        raise ConfigError(source, key, f"expected {expected}, got {raw!r}")
+    # scaled by a power of two (exact) to a largest entry of order one: subnormal moments keep their digits
+    exponent = int(np.frexp(np.abs(matrix).max())[1]) if np.abs(matrix).max() > 0 else 0
+    scaled = np.linalg.eigvalsh(np.ldexp(matrix, -exponent))
+    moments = np.ldexp(scaled, exponent)
+    shown = [float(f"{m:.6g}") for m in moments]
     # a rigid body: principal moments > 0 and each at most the sum of the other two
-    if moments[0] <= 0 or moments[2] > (moments[0] + moments[1]) * (1 + 1e-12):
+    if scaled[0] <= 0 or scaled[2] > (scaled[0] + scaled[1]) * (1 + 1e-12):
         raise ConfigError(
             source,
             key,
             f"expected a rigid body's inertia (principal moments > 0, each <= the sum of the other two), "
-            f"got moments {[float(f'{m:.6g}') for m in moments]}",
+            f"got moments {shown}",
+        )
+    gyration = np.sqrt(scaled / mass) * 2.0 ** (exponent / 2) / unit
+    low, high = GYRATION_RANGE
+    if not (low <= gyration[0] and gyration[2] <= high):
+        raise ConfigError(
+            source,
+            key,
+            f"expected principal moments whose radii of gyration sqrt(I / mass_kg) / unit_m are in "
+            f"[{low:g}, {high:g}] design units, got moments {shown} kg m^2 "
+            f"(radii {[float(f'{g:.3g}') for g in gyration]})",
         )
     return tuple(tuple(float(v) for v in row) for row in matrix)
 
@@ -99,17 +135,19 @@ def parse_physics(raw, source: str) -> Physics | None:
     for name in ("unit_m", "payload", "leg_stiffness_N_per_m"):
         if raw.get(name) is None:
             raise ConfigError(source, f"physics.{name}", f"missing; expected {_EXPECTED[name]}")
-    unit = _value(source, raw["unit_m"], "physics.unit_m", 0.0, strict=True)
-    gravity = _value(source, raw.get("gravity_m_s2", 9.81), "physics.gravity_m_s2", 0.0)
+    unit = _in_range(source, raw["unit_m"], "physics.unit_m", UNIT_RANGE_M, "metres per design unit")
+    gravity = _in_range(
+        source, raw.get("gravity_m_s2", 9.81), "physics.gravity_m_s2", GRAVITY_RANGE_M_S2, "an acceleration (m/s^2)"
+    )
     payload = _mapping(source, raw["payload"], "physics.payload", PAYLOAD_KEYS)
     for name in ("mass_kg", "inertia_kgm2"):
         if payload.get(name) is None:
             raise ConfigError(source, f"physics.payload.{name}", f"missing; expected {_EXPECTED[name]}")
-    mass = _value(source, payload["mass_kg"], "physics.payload.mass_kg", 0.0, strict=True)
+    mass = _in_range(source, payload["mass_kg"], "physics.payload.mass_kg", MASS_RANGE_KG, "a mass (kg)")
     com = (0.0, 0.0, 0.0)
     if payload.get("com") is not None:
-        com = _vector(source, payload["com"], "physics.payload.com", 3, "[x, y, z] (design units)")
-    inertia = _inertia(source, payload["inertia_kgm2"], "physics.payload.inertia_kgm2")
+        com = _vector(source, payload["com"], "physics.payload.com", 3, "[x, y, z] (design units)", COM_LIMIT)
+    inertia = _inertia(source, payload["inertia_kgm2"], "physics.payload.inertia_kgm2", mass, unit)
     wrenches_raw = raw.get("wrenches") or []
     if not isinstance(wrenches_raw, list) or len(wrenches_raw) > MAX_WRENCHES:
         raise ConfigError(
@@ -119,15 +157,18 @@ def parse_physics(raw, source: str) -> Physics | None:
         _vector(source, w, f"physics.wrenches[{i}]", 6, "[fx, fy, fz, mx, my, mz] (N, N m)")
         for i, w in enumerate(wrenches_raw)
     )
-    stiffness = _value(source, raw["leg_stiffness_N_per_m"], "physics.leg_stiffness_N_per_m", 0.0, strict=True)
+    stiffness = _in_range(
+        source, raw["leg_stiffness_N_per_m"], "physics.leg_stiffness_N_per_m", STIFFNESS_RANGE_N_PER_M, "N/m"
+    )
     return Physics(unit, gravity, mass, com, inertia, wrenches, stiffness)
 
 
 _EXPECTED = {
-    "unit_m": "metres per design unit (> 0)",
+    "unit_m": f"metres per design unit in [{UNIT_RANGE_M[0]:g}, {UNIT_RANGE_M[1]:g}]",
     "payload": "{mass_kg, com, inertia_kgm2}",
-    "leg_stiffness_N_per_m": "the axial stiffness of one leg (N/m, > 0)",
-    "mass_kg": "the moving mass (kg, > 0)",
+    "leg_stiffness_N_per_m": f"the axial stiffness of one leg (N/m) in [{STIFFNESS_RANGE_N_PER_M[0]:g}, "
+    f"{STIFFNESS_RANGE_N_PER_M[1]:g}]",
+    "mass_kg": f"the moving mass (kg) in [{MASS_RANGE_KG[0]:g}, {MASS_RANGE_KG[1]:g}]",
     "inertia_kgm2": "principal moments [Ixx, Iyy, Izz] about the com (kg m^2)",
 }
 

@@ -105,7 +105,11 @@ def test_singular_pose_reports_infinite_forces_not_a_crash():
     result = evaluate_design_physics(design, [0, 0, 0, 0, 0, 0], Physics())
     assert np.isfinite(result.stiffness_SI).all()
     assert np.all(np.isinf(result.leg_forces_N))
-    assert np.all(result.translational_stiffness_N_per_m == 0)
+    assert result.singular
+    # infinite compliance along z, which the null space (z, roll, pitch) reaches; x and y are held
+    assert result.translational_stiffness_N_per_m[2] == 0
+    assert np.all(result.translational_stiffness_N_per_m[:2] > 0)
+    assert result.natural_frequencies_hz[0] == 0
     assert np.isfinite(evaluate_design_physics(design, [0, 0, 1, 0, 0, 0], Physics()).leg_forces_N).all()
 
 
