@@ -102,8 +102,9 @@ class Intervals:
         return _make(np.maximum(_down(np.sqrt(np.maximum(self.lo, 0.0))), 0.0), _up(np.sqrt(self.hi)))
 
     def intersect(self, other: Intervals) -> Intervals:
-        """The meet of two enclosures of the same values (never empty when both are valid)."""
-        return _make(np.maximum(self.lo, other.lo), np.minimum(self.hi, other.hi))
+        """The meet of two enclosures of the same values (never empty when both are valid); an end
+        that is nan (an enclosure undefined there, as at a leg of zero length) yields the other's."""
+        return _make(np.fmax(self.lo, other.lo), np.fmin(self.hi, other.hi))
 
     def magnitude(self) -> np.ndarray:
         """max |x| over each interval (exact)."""

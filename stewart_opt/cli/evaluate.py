@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 
 import numpy as np
 
@@ -27,7 +28,7 @@ from ..study.architecture_file import (
     parse_pose,
 )
 from ..study.errors import ConfigError
-from .common import EXIT_CERTIFY_BUDGET, EXIT_NOT_CERTIFIED, EXIT_OK, positive_int
+from .common import EXIT_CERTIFY_BUDGET, EXIT_INTERRUPTED, EXIT_NOT_CERTIFIED, EXIT_OK, positive_int
 from .physics_output import offset_lines, physics_lines, pose_lines, workspace_physics_lines, workspace_physics_record
 
 
@@ -225,15 +226,10 @@ def _evaluate_workspace(args) -> int:
         together = evaluate_over_poses(vector, everything, spec.three_points, length)
     except ValueError as error:
         raise ConfigError("--design", "", str(error)) from None
-    certified = _certify(args, vector, spec, length) if args.certify else None
     physical = None if physics is None else physics_over_poses(vector, everything, physics)
-    physical_certified = None
-    if certified is not None and physics is not None:
-        from ..certify.physics_bound import certify_physics
-
-        physical_certified = certify_physics(
-            vector, physics, spec.workspace, spec.three_points, args.gap, args.max_boxes
-        )
+    certified = physical_certified = stop = None
+    if args.certify:
+        certified, physical_certified, stop = _certify(args, vector, spec, length, physics)
     if args.json:
         record = {
             "design": design,
@@ -251,7 +247,7 @@ def _evaluate_workspace(args) -> int:
         if physical_certified is not None:
             from ..study.certification import physics_record
 
-            record["certified"] |= physics_record(physical_certified)
+            record["certified"] |= physics_record(physical_certified, certified.covers)
         print(strict_json(record))
     else:
         lines = [_workspace_table(design, over_samples, together, length)]
@@ -260,29 +256,61 @@ def _evaluate_workspace(args) -> int:
         if certified is not None:
             lines.append(_certified_table(certified))
         if physical_certified is not None:
-            lines.append(_certified_physics_lines(physical_certified))
+            lines.append(_certified_physics_lines(physical_certified, certified.covers))
+        elif physics is not None and certified is not None:
+            lines.append(f"certified physics {certified.covers}: not run (interrupted)")
         print("\n".join(lines))
-    return EXIT_OK if certified is None else _certified_status(certified)
+    if certified is None:
+        return EXIT_OK
+    status = _certified_status(certified, physical_certified, stop)
+    if status == EXIT_INTERRUPTED:
+        print(
+            f"error: interrupted by {stop.name}: the bounds printed hold {certified.covers}, "
+            "looser than asked (the certification stopped early)",
+            file=sys.stderr,
+        )
+    return status
 
 
-def _certified_status(result) -> int:
-    """Exit status of a certification: 0 the gap reached, 7 no cond bound (a singular pose not
-    excluded), 8 the budget ended short of the gap (the bounds printed hold, looser)."""
-    if result.cond_upper is None:
+def _certified_status(result, physical, stop) -> int:
+    """Exit status of a certification (cond and, when asked, the physical indices): 130 a signal
+    ended it; 7 no cond bound or a singular pose (M's or the physics'); 8 a budget or the least box
+    width ended short of the gap (the bounds printed hold, looser); 0 every bound reached it."""
+    if stop():
+        return EXIT_INTERRUPTED
+    statuses = [result.status] + ([] if physical is None else [physical.status])
+    if result.cond_upper is None or "singular" in statuses:
         return EXIT_NOT_CERTIFIED
-    return EXIT_OK if result.status == "certified" else EXIT_CERTIFY_BUDGET
+    return EXIT_OK if all(status == "certified" for status in statuses) else EXIT_CERTIFY_BUDGET
 
 
-def _certify(args, vector, spec, length):
-    """Proven bounds over the continuous workspace box (stewart_opt.certify)."""
+def _certify(args, vector, spec, length, physics):
+    """(CertifiedBounds, PhysicsBounds or None, SignalStop): proven bounds over what the workspace
+    asks for, its box and its task poses (stewart_opt.certify), and of the physical indices when
+    there is a physics; the first SIGINT or SIGTERM ends them at once, keeping what was proven."""
     from ..certify import certify_workspace
+    from ..certify.interruption import SignalStop
+    from ..study.certification import certify_physics_over
 
     if not args.gap > 0:
         raise ConfigError("--gap", "", f"expected a relative gap > 0, got {args.gap:g}")
     clearance = bool(spec.constraints is not None and spec.constraints.leg_clearance)
-    return certify_workspace(
-        vector, spec.workspace, spec.three_points, length, spec.jacobian, args.gap, args.max_boxes, clearance, True
-    )
+    stop = SignalStop()
+    with stop.installed():
+        certified = certify_workspace(
+            vector, spec.workspace, spec.three_points, length, spec.jacobian, args.gap, args.max_boxes, clearance,
+            True, stop=stop,
+        )  # fmt: skip
+    physical = None
+    if physics is not None and not stop():
+        try:
+            with stop.installed(raising=True):
+                physical = certify_physics_over(vector, physics, spec.workspace, spec.three_points, args.gap,
+                                                args.max_boxes)  # fmt: skip
+        except KeyboardInterrupt:
+            if stop.signum is None:
+                raise
+    return certified, physical, stop
 
 
 def _certified_table(result) -> str:
@@ -290,7 +318,7 @@ def _certified_table(result) -> str:
     name = f"cond({result.jacobian})"
     upper = "null (not certified)" if result.cond_upper is None else f"{result.cond_upper:.6g}"
     lines = [
-        f"certified over the whole box ({result.boxes} boxes, {result.seconds:.2f} s): {result.message}",
+        f"certification ({result.boxes} boxes, {result.seconds:.2f} s): {result.message}",
         f"  {name} upper bound  {upper}   (worst found {_number(result.cond_lower)})",
         f"  min sigma(M) lower bound  {result.sigma_min_lower:.6g}   (least found {result.sigma_min_upper:.6g})",
         f"  stroke ratio upper bound  {result.stroke_ratio_upper:.6g}",
@@ -304,12 +332,12 @@ def _certified_table(result) -> str:
     return "\n".join(lines)
 
 
-def _certified_physics_lines(bounds) -> str:
-    """The proven bounds of the physical indices as text (certify/physics_bound.py)."""
+def _certified_physics_lines(bounds, covers: str) -> str:
+    """The proven bounds of the physical indices as text (certify/physics_bound.py); covers: over what."""
     force = "null (not proven finite)" if bounds.leg_force_upper_N is None else f"{bounds.leg_force_upper_N:.6g}"
     return "\n".join(
         [
-            f"certified physics over the whole box ({bounds.boxes} boxes, {bounds.seconds:.2f} s, {bounds.status})",
+            f"certified physics {covers} ({bounds.boxes} boxes, {bounds.seconds:.2f} s, {bounds.status})",
             f"  max |leg force| upper bound   {force} N   (largest found {bounds.leg_force_found_N:.6g} N)",
             f"  first natural frequency lower bound  {bounds.frequency_lower_hz:.6g} Hz   "
             f"(least found {bounds.frequency_found_hz:.6g} Hz)",

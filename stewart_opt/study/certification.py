@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from ..certify import CertifiedBounds, certify_workspace
+from ..certify.interruption import SignalStop
 from ..model.design import DESIGN_NAMES, hexagon_radius
 from .workspace_config import Constraints
 
@@ -49,11 +51,13 @@ def physics_excess(bounds, limits) -> dict[str, float]:
     return excess
 
 
-def physics_record(bounds) -> dict:
+def physics_record(bounds, covers: str | None = None) -> dict:
     """The keys certify/physics_bound.PhysicsBounds adds to a `certified` record: leg_force_N
     {upper, found, found_offset}, natural_frequency_hz {lower, found, found_offset} and
-    physics_certification {gap, achieved_gap, boxes, seconds, status, message}."""
+    physics_certification {gap, achieved_gap, boxes, seconds, status, message[, covers]}."""
     record = bounds.to_json()
+    if covers is not None:
+        record["covers"] = covers
     return {
         "leg_force_N": record.pop("leg_force_N"),
         "natural_frequency_hz": record.pop("natural_frequency_hz"),
@@ -61,39 +65,98 @@ def physics_record(bounds) -> dict:
     }
 
 
+#: Physics statuses from the best to the worst: a union of boxes ends with the worst of its parts.
+_PHYSICS_ORDER = ("certified", "budget", "width", "interrupted", "singular")
+
+
+def merge_physics(parts: list):
+    """One PhysicsBounds (certify/physics_bound.py) over a union of boxes from those of its parts:
+    the largest force bound (None if any is not finite) and found force, the least frequency bound
+    and found frequency, boxes and seconds summed, the worst status."""
+    first = parts[0]
+    if len(parts) == 1:
+        return first
+    force = max(parts, key=lambda part: part.leg_force_found_N)
+    frequency = min(parts, key=lambda part: part.frequency_found_hz)
+    uppers = [part.leg_force_upper_N for part in parts]
+    return replace(
+        first,
+        leg_force_upper_N=None if any(upper is None for upper in uppers) else max(uppers),
+        leg_force_found_N=force.leg_force_found_N,
+        leg_force_pose=force.leg_force_pose,
+        frequency_lower_hz=min(part.frequency_lower_hz for part in parts),
+        frequency_found_hz=frequency.frequency_found_hz,
+        frequency_pose=frequency.frequency_pose,
+        achieved_gap=max(part.achieved_gap for part in parts),
+        boxes=sum(part.boxes for part in parts),
+        seconds=sum(part.seconds for part in parts),
+        status=max((part.status for part in parts), key=_PHYSICS_ORDER.index),
+    )
+
+
+def certify_physics_over(vector, physics, workspace, three_points, gap: float, max_boxes: int):
+    """Proven bounds of the physical indices over what `workspace` asks for (its box and its task
+    poses, as certify_workspace); raises KeyboardInterrupt when a signal stops it (interruption.py)."""
+    from ..certify.branch_and_bound import workspace_roots
+    from ..certify.physics_bound import certify_physics_box
+
+    roots, _ = workspace_roots(workspace)
+    return merge_physics(
+        [certify_physics_box(vector, physics, low, high, three_points, gap, max_boxes) for low, high in roots]
+    )
+
+
 def certify_record(config, design: dict) -> dict:
     """The keys a successful workspace record gets under `certify`: certified (the bounds' record,
     with the physical indices' bounds when the config has `physics`), certified_feasible (every
-    constraint proven on the whole box, None without constraints; False when a singular pose
-    cannot be excluded) and certified_constraint_excess."""
+    constraint proven on what the workspace asks for, its box and its task poses; None without
+    constraints; False when a singular pose cannot be excluded) and certified_constraint_excess.
+
+    The first SIGINT or SIGTERM ends the certification at once with status "interrupted" (its
+    bounds hold, looser) and is passed on to the run, which then stops after this solve."""
     vector = [float(design[name]) for name in DESIGN_NAMES]
-    bounds = certify_workspace(
-        vector,
-        config.workspace,
-        config.three_points,
-        config.length,
-        config.jacobian,
-        config.certify["gap"],
-        config.certify["max_boxes"],
-        clearance=bool(config.constraints.leg_clearance),
-    )
+    stop = SignalStop()
+    with stop.installed():
+        bounds = certify_workspace(
+            vector,
+            config.workspace,
+            config.three_points,
+            config.length,
+            config.jacobian,
+            config.certify["gap"],
+            config.certify["max_boxes"],
+            clearance=bool(config.constraints.leg_clearance),
+            stop=stop,
+        )
     excess = constraint_excess(bounds, config.constraints, vector)
     certified = bounds.to_json()
     physics = getattr(config, "physics", None)
     limits = getattr(config, "physics_limits", None)
+    physics_proven = True
     if physics is not None:
-        from ..certify.physics_bound import certify_physics
-
-        physical = certify_physics(
-            vector, physics, config.workspace, config.three_points, config.certify["gap"], config.certify["max_boxes"]
-        )
-        certified |= physics_record(physical)
-        excess |= physics_excess(physical, limits)
+        physical = None
+        if not stop():
+            try:
+                with stop.installed(raising=True):
+                    physical = certify_physics_over(
+                        vector, physics, config.workspace, config.three_points, config.certify["gap"],
+                        config.certify["max_boxes"],
+                    )  # fmt: skip
+            except KeyboardInterrupt:
+                if stop.signum is None:
+                    raise
+        if physical is None:
+            certified["physics_certification"] = {"status": "interrupted", "message": "interrupted before it ended"}
+            physics_proven = limits is None or not limits.active()
+        else:
+            certified |= physics_record(physical, bounds.covers)
+            excess |= physics_excess(physical, limits)
     finite = all(math.isfinite(v) for v in excess.values())
     if not config.constraints.active() and not (limits is not None and limits.active()):
         feasible = None
     else:
-        feasible = bool(bounds.cond_upper is not None and finite and all(v <= 0.0 for v in excess.values()))
+        proven = finite and all(v <= 0.0 for v in excess.values())
+        feasible = bool(bounds.cond_upper is not None and physics_proven and proven)
     return {
         "certified": certified,
         "certified_feasible": feasible,
