@@ -248,6 +248,9 @@ def _evaluate_workspace(args) -> int:
             from ..study.certification import physics_record
 
             record["certified"] |= physics_record(physical_certified, certified.covers)
+        elif certified is not None and physics is not None:
+            status = "interrupted" if stop() else "singular"
+            record["certified"]["physics_certification"] = {"status": status, "message": f"not run ({status})"}
         print(strict_json(record))
     else:
         lines = [_workspace_table(design, over_samples, together, length)]
@@ -258,7 +261,8 @@ def _evaluate_workspace(args) -> int:
         if physical_certified is not None:
             lines.append(_certified_physics_lines(physical_certified, certified.covers))
         elif physics is not None and certified is not None:
-            lines.append(f"certified physics {certified.covers}: not run (interrupted)")
+            why = "interrupted" if stop() else "M is singular at a pose of the workspace"
+            lines.append(f"certified physics {certified.covers}: not run ({why})")
         print("\n".join(lines))
     if certified is None:
         return EXIT_OK
@@ -302,7 +306,8 @@ def _certify(args, vector, spec, length, physics):
             True, stop=stop,
         )  # fmt: skip
     physical = None
-    if physics is not None and not stop():
+    # at a singular pose of M the leg forces are unbounded: the physics is not certified there either
+    if physics is not None and not stop() and certified.status != "singular":
         try:
             with stop.installed(raising=True):
                 physical = certify_physics_over(vector, physics, spec.workspace, spec.three_points, args.gap,

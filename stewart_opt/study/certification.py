@@ -135,7 +135,8 @@ def certify_record(config, design: dict) -> dict:
     physics_proven = True
     if physics is not None:
         physical = None
-        if not stop():
+        # at a singular pose of M the leg forces are unbounded: the physics is not certified there either
+        if not stop() and bounds.status != "singular":
             try:
                 with stop.installed(raising=True):
                     physical = certify_physics_over(
@@ -146,7 +147,8 @@ def certify_record(config, design: dict) -> dict:
                 if stop.signum is None:
                     raise
         if physical is None:
-            certified["physics_certification"] = {"status": "interrupted", "message": "interrupted before it ended"}
+            why = ("interrupted", "interrupted before it ended") if stop() else ("singular", "not run: M is singular")
+            certified["physics_certification"] = {"status": why[0], "message": why[1]}
             physics_proven = limits is None or not limits.active()
         else:
             certified |= physics_record(physical, bounds.covers)
