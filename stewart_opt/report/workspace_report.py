@@ -531,7 +531,8 @@ def render_certified(rows: Sequence[ConstrainedOptimum]) -> list[str]:
         else:
             upper = "null (sigma_min > 0 not proven yet)"
         gap = "n/a" if c.cond_gap is None else f"{100 * c.cond_gap:.2f} %"
-        status = {"certified": "gap reached", "budget": "budget reached", "singular": "not certified"}[c.status]
+        status = {"certified": "gap reached", "budget": "budget reached", "singular": "not certified",
+                  "width": "least box width reached", "interrupted": "interrupted"}[c.status]  # fmt: skip
         lines.append(
             f"| {row.size:g} | {SHORT_SIDE_MIN if row.bounded else 0:g} | {_g(row.check.worst_cond_M, 6)} | {upper} | "
             f"{_g(c.cond_lower, 6)} | {gap} | {_g(c.sigma_min_lower, 6)} | {c.boxes} | {status} |"
