@@ -73,21 +73,22 @@ def compare_solvers(starts: list[np.ndarray]) -> dict:
         build_time = time.perf_counter() - began
         ours = [_counted(bar, solver.solve(s)) for s in starts]
         baselines = {m: [_counted(bar, baseline_solve(name, s, m)) for s in starts] for m in BASELINES}
-        values = [r.fun for r in ours if r.fun is not None] + [r.fun for rs in baselines.values() for r in rs]
+        values = [r.objective for r in ours if r.objective is not None]
+        values += [r.fun for rs in baselines.values() for r in rs]
         finite = [v for v in values if np.isfinite(v)]
         best = min(finite) if cost.sense == "minimise" else max(finite)
         methods = {
             "stewart_opt (IPOPT)": _stats(
                 [r.wall_time_s for r in ours],
                 [r.evaluations.get("f", 0) for r in ours],
-                [r.fun for r in ours],
+                [r.objective for r in ours],
                 best,
                 cost,
             )
             | {
                 "solve_succeeded_share": float(np.mean([r.status == "Solve_Succeeded" for r in ours])),
                 "build_time_s": build_time,
-                "median_iterations": float(np.median([r.nit for r in ours])),
+                "median_iterations": float(np.median([r.iterations for r in ours])),
                 "retried_share": float(np.mean([r.attempts > 1 for r in ours])),
                 "compiled": solver.build.compiled,
                 "hessian": solver.ipopt_options.get("hessian_approximation", "exact"),
@@ -142,7 +143,8 @@ def compiled_effect(starts: list[np.ndarray], costs=tuple(COSTS)) -> dict:
                     "interpreted_median_time_s": slow,
                     "compiled_median_time_s": fast,
                     "identical_results": all(
-                        a.status == b.status and a.x == b.x and a.fun == b.fun for a, b in zip(interpreted, compiled)
+                        a.status == b.status and a.design == b.design and a.objective == b.objective
+                        for a, b in zip(interpreted, compiled)
                     ),
                     "payback_solves": solvers["cold"].build.compile_s / saving if saving > 0 else None,
                 }

@@ -138,13 +138,13 @@ def workspace_comparison(
             solver = WorkspaceSolver.from_config(replace(config, workspace_solver=solver_name), cost_name, form)
             build = time.perf_counter() - began
             results = [_least_time(repeat, solver.solve, s, n) for s, n in zip(starts, names)]
-            judged = [_judge(config, cost_name, np.array([r.x[k] for k in DESIGN_NAMES]), offsets) for r in results]
+            judged = [_judge(config, cost_name, r.design_vector, offsets) for r in results]
             runs[method] = (results, judged)
             entry[method] = {
                 "build_s": build,
                 "converged_share": float(np.mean([r.status in CONVERGED_STATUSES for r in results])),
                 "verified_success_share": float(np.mean([r.success for r in results])),
-                "median_iterations": float(np.median([r.nit for r in results])),
+                "median_iterations": float(np.median([r.iterations for r in results])),
                 "median_exchange_rounds": float(np.median([r.exchange_rounds for r in results])),
                 "median_verify_time_s": float(np.median([r.verify_time_s for r in results])),
                 # how many solves each attempt count ended in: 1 = the first solver and form alone

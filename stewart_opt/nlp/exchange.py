@@ -20,6 +20,7 @@ from dataclasses import dataclass, field, replace
 import casadi as ca
 import numpy as np
 
+from ..model.arguments import checked_length, checked_three_points
 from ..model.design import DESIGN_NAMES, design_dict
 from ..model.functions import semi_regular_model
 from ..model.indices import SINGULAR_RTOL, evaluate_design
@@ -30,12 +31,21 @@ from ..model.workspace_physics import physics_over_poses
 from .active_rows import ACTIVE_COSTS, ActiveRowsSolver, Limits
 from .compiled import nlpsol as compiled_nlpsol
 from .ipopt_options import DEFAULT_IPOPT, LIMITED_MEMORY_IPOPT, QUIET_IPOPT
+from .multistart_memory import SolveResults, solve_many
 from .physics_constraints import PhysicalLimits, physical_violations
 from .pose_constraints import PoseLimits, violations
 from .pose_sets import contains, members, unique_rows
-from .problem import Gauge, Variable
+from .problem import Gauge, Variable, checked_gauge
 from .slsqp import SlsqpSolver
-from .solve import CONVERGED_STATUSES, EVALUATIONS, MISMATCH_RTOL, SolveResult, _json_number, failure_reason
+from .solve import (
+    CONVERGED_STATUSES,
+    EVALUATIONS,
+    MISMATCH_RTOL,
+    SolveResult,
+    _json_number,
+    check_start,
+    failure_reason,
+)
 from .workspace_costs import get_workspace_cost
 from .workspace_problem import FORMS, WorkspaceProblem, build_workspace_problem, pose_matrix, scaled_offsets
 
@@ -227,8 +237,10 @@ class WorkspaceSolver:
         compiled: bool = True,
         solver: str = DEFAULT_SOLVER,
     ):
+        three_points, gauge = checked_three_points(three_points), checked_gauge(gauge)
+        length = checked_length(length)
         self.cost = get_workspace_cost(cost_name)
-        self.compiled = compiled
+        self.compiled, self._solver_name = compiled, solver
         if form not in FORMS:
             raise ValueError(f"unknown form '{form}'; valid: {', '.join(FORMS)}")
         if solver not in SOLVERS:
@@ -434,15 +446,34 @@ class WorkspaceSolver:
         return self._cost_values(design, offsets), indices
 
     def solve(self, start_design, start_name: str = "start") -> WorkspaceSolveResult:
-        """Solve from a full design start (5,) in any scale; never raises on solver failure.
-        Thread-safe: concurrent calls on one WorkspaceSolver wait for each other.
+        """Solve from a full design start (5,) in any scale (a sequence, a design mapping or a
+        previous result); never raises on solver failure, ValueError for a start that is not a
+        design (solve.check_start). Thread-safe: concurrent calls on one WorkspaceSolver wait
+        for each other.
 
         The attempts (ATTEMPTS) run in order until one is verified or ends in a FINAL_STATUSES
         status (every attempt but the last with at most EARLY_MAX_ITER iterations per round);
         the result is the last one's, with the iterations, wall time and evaluations of all and `attempts` their count.
         """
+        if not isinstance(start_name, str):
+            raise ValueError(f"start_name must be a string, got {type(start_name).__name__}")
+        start = check_start(start_design, self._first)
         with self._lock:
-            return self._solve(start_design, start_name)
+            return self._solve(start, start_name)
+
+    def solve_many(self, starts, seed=None, workers: int = 1, names=None) -> SolveResults:
+        """Solve from many starts; a SolveResults list in the starts' order (`.to_frame()`).
+
+        starts, seed, workers, names: as `Solver.solve_many` (workers: forked processes, each
+        with its own copy of this solver; each result equals what `solve` gives from its start).
+        """
+        return solve_many(self, self._first, check_start, starts, seed, workers, names)
+
+    def __repr__(self) -> str:
+        return (
+            f"WorkspaceSolver(cost={self.cost.name!r}, jacobian={self.jacobian!r}, samples={len(self.samples)}, "
+            f"verify={len(self.verify)}, solver={self._solver_name!r}, first attempt={self.attempts[0][0]!r})"
+        )
 
     def _solve(self, start_design, start_name: str) -> WorkspaceSolveResult:
         """RELAXED_FIRST's two phases where the run has physical limits, else `_solve_attempts`;
@@ -451,7 +482,7 @@ class WorkspaceSolver:
             return self._solve_attempts(start_design, start_name)
         start = np.asarray(start_design, dtype=float)
         relaxed = self._relaxed._solve_attempts(start, start_name)
-        design = np.array([relaxed.x[name] for name in DESIGN_NAMES], dtype=float)
+        design = relaxed.design_vector
         runs = [relaxed]
         near = False
         if np.all(np.isfinite(design)):
@@ -479,7 +510,7 @@ class WorkspaceSolver:
                 evaluations[name] = evaluations.get(name, 0) + value
         return replace(
             result,
-            nit=sum(run.nit for run in runs),
+            iterations=sum(run.iterations for run in runs),
             wall_time_s=sum(run.wall_time_s for run in runs),
             verify_time_s=sum(run.verify_time_s for run in runs),  # the failed runs' too
             evaluation_time_s=sum(run.evaluation_time_s for run in runs),
@@ -717,21 +748,22 @@ class WorkspaceSolver:
         return WorkspaceSolveResult(
             cost=cost.name,
             start=start_name,
-            x=design_dict(design),
-            fun=fun if math.isfinite(fun) else None,
+            design=design_dict(design),
+            objective=fun if math.isfinite(fun) else None,
             success=failure is None,
             failure=failure,
             status=status,
             message=message,
-            nit=nit,
+            iterations=nit,
             wall_time_s=wall,
-            nlp_value=nlp_value,
+            nlp_objective=nlp_value,
             objective_mismatch=bool(mismatch),
             indices=neutral,
             start_design=design_dict(start),
-            x_start_scale=design_dict(design * scale),
+            design_start_scale=design_dict(design * scale),
             evaluations=evaluations,
             evaluation_time_s=evaluation_time,
+            jacobian=self.jacobian,
             verified_objective=verified if math.isfinite(verified) else None,
             worst_pose=offset_record(everything[worst]),
             exchange_rounds=rounds,

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..model.arguments import checked_length, checked_three_points, did_you_mean
 from ..model.design import DESIGN_NAMES, hexagon_radius
 from ..model.functions import neutral_classical_jacobian, neutral_jacobian
 from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
@@ -61,7 +62,9 @@ class Gauge:
 
     def __post_init__(self):
         if self.kind not in GAUGES:
-            raise ValueError(f"unknown gauge '{self.kind}'; valid gauges: {', '.join(GAUGES)}")
+            raise ValueError(
+                f"unknown gauge '{self.kind}'{did_you_mean(self.kind, GAUGES)}; valid gauges: {', '.join(GAUGES)}"
+            )
         if self.kind != "none" and not self.value > 0:
             raise ValueError(f"gauge value must be > 0, got {self.value}")
 
@@ -140,6 +143,15 @@ class DesignProblem:
         return np.concatenate([design[free_index] / self.scale, self.initial_slack(self.numeric_blocks(design))])
 
 
+def checked_gauge(gauge) -> Gauge:
+    """`gauge` itself when it is a Gauge; TypeError naming the fix otherwise (a bare name is
+    not taken: its value would be a silent default)."""
+    if isinstance(gauge, Gauge):
+        return gauge
+    example = f"Gauge({gauge!r})" if isinstance(gauge, str) else "Gauge('platform_radius', 1.0)"
+    raise TypeError(f"gauge must be a Gauge (for example {example}), got {type(gauge).__name__} {str(gauge)[:60]}")
+
+
 def _block_function(three_points: ThreePoints, jacobian: str, length: float | None):
     """Function design (5,) -> the blocks of X = M^T M (or J^T J) at the neutral pose (re, then
     im for complex blocks), and the blocks' (real, multiplicity)."""
@@ -209,12 +221,19 @@ def build_problem(
 ) -> DesignProblem:
     """The NLP of `cost_name` over the free variables (bounds per Variable; default [0, inf)).
 
-    With a gauge other than 'none', no variable may be fixed at a non-zero value (that already
-    fixes the scale) and the gauged sides must stay free. Raises ValueError with the reason.
+    three_points: where the points T lie (a ThreePoints); gauge: a Gauge; jacobian: "M" or "J";
+    length: J's characteristic length L (> 0, default the platform circumradius). With a gauge
+    other than 'none', no variable may be fixed at a non-zero value (that already fixes the
+    scale) and the gauged sides must stay free. Raises ValueError with the reason, TypeError
+    for a gauge or three_points of the wrong type.
     """
+    three_points, gauge = checked_three_points(three_points), checked_gauge(gauge)
+    length = checked_length(length)
     cost = get_cost(cost_name)
     if jacobian not in JACOBIANS:
-        raise ValueError(f"unknown jacobian '{jacobian}'; valid: {', '.join(JACOBIANS)}")
+        raise ValueError(
+            f"unknown jacobian {jacobian!r}{did_you_mean(str(jacobian), JACOBIANS)}; valid: {', '.join(JACOBIANS)}"
+        )
     if jacobian == "J" and length is not None and gauge.kind != "none":
         raise ValueError("a fixed characteristic length L fixes the scale of J: use gauge none")
     variables, free = resolve_variables(variables, gauge)

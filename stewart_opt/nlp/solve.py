@@ -12,15 +12,18 @@ from __future__ import annotations
 import math
 import threading
 import time
+import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..model.design import DESIGN_NAMES, design_dict
+from ..model.design import DESIGN_NAMES, design_dict, design_vector
 from ..model.indices import Indices, evaluate_design
 from ..model.three_points import ThreePoints
 from .compiled import nlpsol as compiled_nlpsol
 from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT, TIGHT_FEASIBILITY, TIGHT_RELAXATION, tuned_ipopt
+from .multistart_memory import SolveResults, solve_many
 from .problem import DesignProblem, build_problem
 from .slsqp import SUCCEEDED as SLSQP_SUCCEEDED
 
@@ -39,28 +42,42 @@ CONVERGED_STATUSES = (CONVERGED, SLSQP_SUCCEEDED)
 MAX_START = 1e100
 
 
+def deprecated_alias(former: str, name: str) -> property:
+    """A read-only former name of attribute `name` that warns (DeprecationWarning) on each read."""
+
+    def read(self):
+        message = f"{type(self).__name__}.{former} is deprecated: use .{name} (the JSON key)"
+        warnings.warn(message, DeprecationWarning, stacklevel=2)
+        return getattr(self, name)
+
+    return property(read, doc=f"Deprecated name of `{name}`.")
+
+
 @dataclass(frozen=True)
 class SolveResult:
-    """One IPOPT solve of one cost from one start.
+    """One IPOPT solve of one cost from one start; every attribute is the JSON key of `to_json()`.
 
-    x: design in the gauge {name: length}; fun: the cost at x recomputed by SVD (not negated);
-    status: IPOPT's return_status; nit: iterations; wall_time_s: the solve alone (s).
+    design: the design in the gauge {name: length}; objective: the cost at design recomputed by
+    SVD (not negated); nlp_objective: the NLP's own value there; status: IPOPT's return_status;
+    iterations; wall_time_s: the solve alone (s); jacobian: "M" or "J", the matrix the cost is
+    of; design_start_scale: the design at the start's scale. The former names x, fun, nit,
+    nlp_value and x_start_scale still read, with a DeprecationWarning.
     """
 
     cost: str
     start: str
-    x: dict[str, float]
-    fun: float | None
+    design: dict[str, float]
+    objective: float | None
     success: bool
     status: str
     message: str
-    nit: int
+    iterations: int
     wall_time_s: float
-    nlp_value: float | None
+    nlp_objective: float | None
     objective_mismatch: bool
     indices: Indices
     start_design: dict[str, float]
-    x_start_scale: dict[str, float] = field(default_factory=dict)
+    design_start_scale: dict[str, float] = field(default_factory=dict)
     #: IPOPT's function evaluation counts: f, g, grad_f, jac_g, hess_l
     evaluations: dict[str, int] = field(default_factory=dict)
     #: wall time (s) spent evaluating those functions, the rest of wall_time_s is IPOPT itself
@@ -72,6 +89,19 @@ class SolveResult:
     attempts: int = 1
     #: whether the solve started from the optimum of the same cost with the default points T
     warm_start: bool = False
+    #: the Jacobian the cost is of: "M" (three points) or "J" (classical)
+    jacobian: str = "M"
+
+    x = deprecated_alias("x", "design")
+    fun = deprecated_alias("fun", "objective")
+    nit = deprecated_alias("nit", "iterations")
+    nlp_value = deprecated_alias("nlp_value", "nlp_objective")
+    x_start_scale = deprecated_alias("x_start_scale", "design_start_scale")
+
+    @property
+    def design_vector(self) -> np.ndarray:
+        """The design (5,) as an array in DESIGN_NAMES order."""
+        return np.array([self.design[name] for name in DESIGN_NAMES])
 
     def __post_init__(self):
         # every non-success says why, whichever solver built the record
@@ -80,10 +110,18 @@ class SolveResult:
             object.__setattr__(self, "failure", f"not a verified success ({why})")
 
     def __str__(self) -> str:
-        design = ", ".join(f"{k}={v:.4f}" for k, v in self.x.items())
-        value = "n/a" if self.fun is None else f"{self.fun:.10g}"
+        design = ", ".join(f"{k}={v:.4f}" for k, v in self.design.items())
+        value = "n/a" if self.objective is None else f"{self.objective:.10g}"
         why = "" if self.failure is None else f" (not a success: {self.failure})"
-        return f"{self.cost} from {self.start}: {self.status} after {self.nit} it, {value} at {design}{why}"
+        return f"{self.cost} from {self.start}: {self.status} after {self.iterations} it, {value} at {design}{why}"
+
+    def __repr__(self) -> str:
+        value = "n/a" if self.objective is None else f"{self.objective:.10g}"
+        design = ", ".join(f"{k}={v:.6g}" for k, v in self.design.items())
+        return (
+            f"{type(self).__name__}(cost={self.cost!r}, start={self.start!r}, success={self.success}, "
+            f"objective={value}, jacobian={self.jacobian!r}, design={{{design}}})"
+        )
 
     def to_json(self) -> dict:
         """The results.json record (contract keys first, then extensions)."""
@@ -94,10 +132,10 @@ class SolveResult:
                 "start": self.start,
                 "status": self.status,
                 "success": self.success,
-                "iterations": self.nit,
+                "iterations": self.iterations,
                 "wall_time_s": self.wall_time_s,
-                "design": self.x,
-                "objective": _json_number(self.fun),
+                "design": self.design,
+                "objective": _json_number(self.objective),
                 "cond_M": indices["cond_M"],
                 "cond_J": indices["cond_J"],
                 "sigma_M": indices["sigma_M"],
@@ -106,15 +144,16 @@ class SolveResult:
                 "min_sigma_M": indices["min_sigma_M"],
                 "singular": indices["singular"],
                 "reason": indices["reason"],
-                "nlp_objective": _json_number(self.nlp_value),
+                "nlp_objective": _json_number(self.nlp_objective),
                 "objective_mismatch": self.objective_mismatch,
                 "message": self.message,
-                "design_start_scale": self.x_start_scale,
+                "design_start_scale": self.design_start_scale,
                 "start_design": self.start_design,
                 "evaluations": self.evaluations,
                 "failure": self.failure,
                 "attempts": self.attempts,
                 "warm_start": self.warm_start,
+                "jacobian": self.jacobian,
             }
         )
 
@@ -156,16 +195,30 @@ def failure_reason(status: str, fun, nlp_value, mismatch: bool, indices: Indices
     return None
 
 
+def start_values(start_design):
+    """A start's values: a previous result's design, a {name: length} mapping's values in
+    DESIGN_NAMES order (ValueError naming an unknown key), or the start itself."""
+    if isinstance(getattr(start_design, "design", None), Mapping):
+        start_design = start_design.design  # a SolveResult, to go on from its optimum
+    if isinstance(start_design, Mapping):
+        return design_vector(start_design)
+    return start_design
+
+
 def check_start(start_design, problem: DesignProblem) -> np.ndarray:
-    """A start as a float array (5,); ValueError for a wrong shape or type, NaN or infinity, a
-    negative length, or a free variable outside its bounds (the start is scaled into the gauge
-    afterwards, so with a gauge only the sign is checked)."""
-    if isinstance(start_design, (str, bytes, dict)):
+    """A start as a float array (5,) from a sequence or array (5,), a design mapping or a
+    previous result; ValueError for a wrong shape or type, NaN or infinity, a negative length,
+    or a free variable outside its bounds (the start is scaled into the gauge afterwards, so
+    with a gauge only the sign is checked)."""
+    start_design = start_values(start_design)
+    if isinstance(start_design, (str, bytes)):
         raise ValueError(f"a start is a sequence of {len(DESIGN_NAMES)} numbers ({', '.join(DESIGN_NAMES)})")
     try:
         start = np.asarray(start_design, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(f"a start is a sequence of {len(DESIGN_NAMES)} numbers ({', '.join(DESIGN_NAMES)})") from None
+    if start.ndim == 2 and start.shape[1] == len(DESIGN_NAMES):
+        raise ValueError(f"solve takes one start (5,), got {start.shape}: use solve_many(starts) for several")
     if start.shape != (len(DESIGN_NAMES),):
         raise ValueError(f"a start has shape ({len(DESIGN_NAMES)},) ({', '.join(DESIGN_NAMES)}), got {start.shape}")
     if not np.all(np.isfinite(start)):
@@ -194,7 +247,7 @@ SINGULAR_START_FAILS = ("condition_number",)
 
 def _gap(result: SolveResult) -> float:
     """Relative gap between a verified result's NLP value and its SVD value."""
-    return abs(result.nlp_value - result.fun) / max(abs(result.fun), 1e-300)
+    return abs(result.nlp_objective - result.objective) / max(abs(result.objective), 1e-300)
 
 
 def _precise(result: SolveResult) -> bool:
@@ -294,6 +347,25 @@ class Solver:
         with self._lock:
             return self._solve(start_design, start_name)
 
+    def solve_many(self, starts, seed=None, workers: int = 1, names=None) -> SolveResults:
+        """Solve from many starts; a SolveResults list in the starts' order (`.to_frame()`).
+
+        starts: an array (N, 5), a list of designs (sequences, mappings or results), a DataFrame
+        with columns a1..zp, or a number n of random starts uniform within the bounds (an
+        infinite upper bound taken as twice the NLP's reference length), drawn with `seed`.
+        workers: processes forked from this one, each solving on its own copy of this Solver
+        (serial where the platform cannot fork); each result equals what `solve` gives from its
+        start. names: one string per start (default 'start i').
+        """
+        return solve_many(self, self.problem, check_start, starts, seed, workers, names)
+
+    def __repr__(self) -> str:
+        p = self.problem
+        return (
+            f"Solver(cost={p.cost.name!r}, jacobian={p.jacobian!r}, free={p.free}, gauge={p.gauge.kind!r}, "
+            f"three_points={p.three_points.to_config()}, ipopt_options={len(self._user_options)} set)"
+        )
+
     def _solve(self, start_design, start_name: str) -> SolveResult:
         if not isinstance(start_name, str):
             raise ValueError(f"start_name must be a string, got {type(start_name).__name__}")
@@ -308,7 +380,7 @@ class Solver:
             guide = self._guide.solve(start, start_name)
             runs.append(guide)
             if guide.success:
-                initials.insert(0, (np.array([guide.x[n] for n in DESIGN_NAMES]), True))
+                initials.insert(0, (guide.design_vector, True))
         # whether an attempt converged to a value the SVD refutes (the guide's record counts)
         refuted = any(_refuted(r) for r in runs)
         first, chosen = None, None
@@ -433,19 +505,20 @@ class Solver:
         return SolveResult(
             cost=problem.cost.name,
             start=start_name,
-            x=design_dict(design),
-            fun=fun,
+            design=design_dict(design),
+            objective=fun,
             success=failure is None,
             status=status,
             message=message,
-            nit=nit,
+            iterations=nit,
             wall_time_s=wall,
-            nlp_value=nlp_value,
+            nlp_objective=nlp_value,
             objective_mismatch=bool(mismatch),
             indices=indices,
             start_design=design_dict(start),
-            x_start_scale=design_dict(design * scale),
+            design_start_scale=design_dict(design * scale),
             evaluations=evaluations,
             evaluation_time_s=evaluation_time,
             failure=failure,
+            jacobian=problem.jacobian,
         )

@@ -111,7 +111,7 @@ def solve_point(config: RunConfig, force: float | None, frequency: float | None,
             best, best_start = result, start.name
     if best is None:
         return LimitPoint(force, frequency, len(starts), 0, None, None, None, None)
-    design = design_vector(best.x)
+    design = design_vector(best.design)
     everything = np.unique(np.vstack([sample_offsets(config.workspace), verify_offsets(config.workspace)]), axis=0)
     indices = evaluate_over_poses(design, everything, config.three_points)
     physics = physics_over_poses(design, everything, config.physics)

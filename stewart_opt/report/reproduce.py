@@ -126,8 +126,12 @@ def length_dependence() -> list:
         solver = Solver(problem)
         results = [solver.solve(s, f"L={length} start {i}") for i, s in enumerate(starts)]
         good = [r for r in results if r.status == "Solve_Succeeded"]
-        best = min(good, key=lambda r: r.fun) if good else None
-        radii = [hexagon_radius(r.x["b1"], r.x["b2"]) for r in good if same_value(r.fun, best.fun, 1e-6)]
+        best = min(good, key=lambda r: r.objective) if good else None
+        radii = [
+            hexagon_radius(r.design["b1"], r.design["b2"])
+            for r in good
+            if same_value(r.objective, best.objective, 1e-6)
+        ]
         rows.append({"length": length, "best": best, "succeeded": len(good), "solves": len(results), "radii": radii})
     return rows
 
@@ -150,7 +154,7 @@ def three_point_dependence() -> list:
         solver = Solver(build_problem("condition_number", three_points=choice))
         results = [solver.solve(s) for s in starts]
         good = [r for r in results if r.status == "Solve_Succeeded"]
-        best = min(good, key=lambda r: r.fun) if good else None
+        best = min(good, key=lambda r: r.objective) if good else None
         rows.append(
             {
                 "label": label,
@@ -203,7 +207,7 @@ def workspace_designs(facts: Facts) -> tuple[dict, dict, dict]:
     """
     claim = {f"Fig. 4 ({case})": np.array(design) for case, design in FIG4.items()}
     cond_label = wr.OPTIMUM_LABELS["condition_number"]
-    claim[cond_label] = design_vector(facts.local[("condition_number", "a")]["solve"].x)
+    claim[cond_label] = design_vector(facts.local[("condition_number", "a")]["solve"].design)
     represented = {"condition_number": cond_label}
     if len(fig4_globally_optimal(facts, "determinant")) == len(FIG4):
         represented["determinant"] = "the Fig. 4 designs"
@@ -213,7 +217,7 @@ def workspace_designs(facts: Facts) -> tuple[dict, dict, dict]:
     for cost in COSTS:
         solve = facts.local[(cost, "a")]["solve"]
         if cost not in represented and solve.success:
-            optima[wr.OPTIMUM_LABELS[cost]] = design_vector(solve.x)
+            optima[wr.OPTIMUM_LABELS[cost]] = design_vector(solve.design)
             represented[cost] = wr.OPTIMUM_LABELS[cost]
     return claim, optima, represented
 
@@ -269,14 +273,14 @@ def claim3_status(facts: Facts) -> dict[str, bool]:
 
 def unit_ratios(facts: Facts) -> dict[str, float | None]:
     m, mm = facts.units["m"], facts.units["mm"]
-    return {n: (mm.x[n] / m.x[n] if m.x[n] > 1e-9 else None) for n in DESIGN_NAMES}
+    return {n: (mm.design[n] / m.design[n] if m.design[n] > 1e-9 else None) for n in DESIGN_NAMES}
 
 
 def claim4_holds(facts: Facts) -> bool:
     m, mm = facts.units["m"], facts.units["mm"]
     ratios_ok = all(r is None or abs(r - 1000.0) <= 1e-6 * 1000.0 for r in unit_ratios(facts).values())
     sigma_ok = facts.units["fig4a_sigma_gap"] <= 1e-9 * max(evaluate_design(FIG4["a"]).sigma_M)
-    return bool(m.success and mm.success and same_value(m.fun, mm.fun, 1e-9) and ratios_ok and sigma_ok)
+    return bool(m.success and mm.success and same_value(m.objective, mm.objective, 1e-9) and ratios_ok and sigma_ok)
 
 
 def pair_holds(facts: Facts, best_of: str, optimal_for: str) -> bool:
@@ -291,7 +295,9 @@ def same_best_t(facts: Facts) -> list[str]:
     return [
         row["label"]
         for row in facts.three_points[1:]
-        if row["best"] is not None and default is not None and same_value(row["best"].fun, default.fun, 1e-6)
+        if row["best"] is not None
+        and default is not None
+        and same_value(row["best"].objective, default.objective, 1e-6)
     ]
 
 
@@ -416,8 +422,8 @@ def _claim2(facts: Facts, config_name: str) -> list[str]:
         answer = "yes" if check.is_local_optimum else "no"
         lines.append(
             f"| {cost} | ({case}) | {_g(check.value, 8)} | {_g(check.best_rate, 3)} ({check.best_direction}) | "
-            f"{_g(check.perturbation_gain, 3)} | {answer} | {solve.status}, {_g(solve.fun, 8)}, "
-            f"{_design_text(solve.x)} |"
+            f"{_g(check.perturbation_gain, 3)} | {answer} | {solve.status}, {_g(solve.objective, 8)}, "
+            f"{_design_text(solve.design)} |"
         )
     lines += [
         "",
@@ -510,8 +516,8 @@ def _claim4(facts: Facts, figures: dict[str, str]) -> list[str]:
         "",
         "| unit | status | cond(M) | design |",
         "|---|---|---|---|",
-        f"| m | {m.status} | {_g(m.fun, 10)} | {_design_text(m.x)} |",
-        f"| mm | {mm.status} | {_g(mm.fun, 10)} | {_design_text(mm.x)} |",
+        f"| m | {m.status} | {_g(m.objective, 10)} | {_design_text(m.design)} |",
+        f"| mm | {mm.status} | {_g(mm.objective, 10)} | {_design_text(mm.design)} |",
         "",
         "Design ratio mm / m: "
         + ", ".join(f"{n} {_g(r, 9) if r is not None else 'n/a'}" for n, r in ratio.items())
@@ -533,8 +539,8 @@ def _claim4(facts: Facts, figures: dict[str, str]) -> list[str]:
             else "n/a"
         )
         lines.append(
-            f"| {row['length']:g} | {row['succeeded']}/{row['solves']} | {_g(best.fun if best else None, 8)} | "
-            f"{radii} | {_design_text(best.x) if best else 'n/a'} |"
+            f"| {row['length']:g} | {row['succeeded']}/{row['solves']} | {_g(best.objective if best else None, 8)} | "
+            f"{radii} | {_design_text(best.design) if best else 'n/a'} |"
         )
     lines += [
         "",
@@ -564,8 +570,8 @@ def _three_points(facts: Facts) -> list[str]:
         lines.append(
             f"| {row['label']} | "
             + " | ".join(_g(row["fig4"][c]) for c in FIG4)
-            + f" | {_g(best.fun if best else None, 8)} | {row['succeeded']}/{row['solves']} | "
-            + (_design_text(best.x) if best else "n/a")
+            + f" | {_g(best.objective if best else None, 8)} | {row['succeeded']}/{row['solves']} | "
+            + (_design_text(best.design) if best else "n/a")
             + " |"
         )
     agree = same_best_t(facts)
@@ -605,10 +611,10 @@ def _workspace_optima(facts: Facts, figures: dict[str, str]) -> list[str]:
     sources = []
     for cost in COSTS:
         solve = facts.local[(cost, "a")]["solve"]
-        reaches = solve.fun is not None and same_value(solve.fun, best_value(facts, cost), 1e-6)
+        reaches = solve.objective is not None and same_value(solve.objective, best_value(facts, cost), 1e-6)
         where = represented.get(cost, "no row (the solve failed)")
         sources.append(
-            f"{cost}: {where} (the solve from Fig. 4 (a): {solve.status}, {_g(solve.fun, 8)}, "
+            f"{cost}: {where} (the solve from Fig. 4 (a): {solve.status}, {_g(solve.objective, 8)}, "
             f"{'equal to' if reaches else 'not'} the multistart best)"
         )
     lines = [

@@ -431,7 +431,7 @@ class ConstrainedOptimum:
 
     @property
     def design(self) -> np.ndarray:
-        return design_vector(self.result.x)
+        return design_vector(self.result.design)
 
 
 def constrained_optimum(size: float, start, start_label: str, bounded: bool = True) -> ConstrainedOptimum:
@@ -446,8 +446,8 @@ def constrained_optimum(size: float, start, start_label: str, bounded: bool = Tr
     variables = {name: Variable(lower[name]) for name in DESIGN_NAMES}
     solver = WorkspaceSolver("worst_condition_number", workspace, variables=variables, constraints=constrained_limits())
     result = solver.solve(design_vector(start), start_label)
-    check = evaluate_over_poses(design_vector(result.x), grid_offsets(workspace, GRID_LEVELS))
-    certified = certify_optimum(design_vector(result.x), workspace) if result.success else None
+    check = evaluate_over_poses(design_vector(result.design), grid_offsets(workspace, GRID_LEVELS))
+    certified = certify_optimum(design_vector(result.design), workspace) if result.success else None
     violation = total_violation(constrained_limits(), check)
     return ConstrainedOptimum(size, bounded, start_label, result, check, violation, certified)
 
@@ -565,7 +565,8 @@ def render_constrained(rows: Sequence[ConstrainedOptimum]) -> list[str]:
         r, c = row.result, row.check
         lines.append(
             f"| {row.size:g} | {SHORT_SIDE_MIN if row.bounded else 0:g} | {row.start} | {r.status} | "
-            f"{'yes' if r.success else 'no'} | {r.exchange_rounds} | {_g(r.fun, 8)} | {_g(c.worst_cond_M, 8)} | "
+            f"{'yes' if r.success else 'no'} | {r.exchange_rounds} | {_g(r.objective, 8)} | "
+            f"{_g(c.worst_cond_M, 8)} | "
             f"{_g(float(np.max(c.stroke_ratio)), 6)} | {_g(c.max_base_angle_deg, 6)} | "
             f"{_g(c.max_platform_angle_deg, 6)} | {_g(c.base_radius, 6)} | {_g(c.min_clearance, 4)} | "
             f"{_g(row.grid_violation, 2)} | {full_design_text(row.design)} |"

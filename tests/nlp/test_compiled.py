@@ -38,9 +38,9 @@ def compiled_solver(cache):
 
 
 def _same(a, b):
-    assert a.status == b.status and a.success == b.success and a.nit == b.nit
-    assert a.fun == pytest.approx(b.fun, rel=1e-12)
-    assert np.allclose(list(a.x.values()), list(b.x.values()), rtol=0, atol=1e-12)
+    assert a.status == b.status and a.success == b.success and a.iterations == b.iterations
+    assert a.objective == pytest.approx(b.objective, rel=1e-12)
+    assert np.allclose(list(a.design.values()), list(b.design.values()), rtol=0, atol=1e-12)
 
 
 @needs_compiler
@@ -70,12 +70,12 @@ def test_a_second_build_and_another_process_hit_the_cache(compiled_solver, cache
     script = (
         "from stewart_opt.nlp.problem import build_problem; from stewart_opt.nlp.solve import Solver; "
         "s = Solver(build_problem('condition_number'), jit=True); "
-        "print(s.build.cached, s.build.library, s.solve([2.0, 0.7, 1.7, 0.1, 1.0]).fun)"
+        "print(s.build.cached, s.build.library, s.solve([2.0, 0.7, 1.7, 0.1, 1.0]).objective)"
     )
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True)
     cached, path, value = out.stdout.split()
     assert cached == "True" and path == str(library) and library.stat().st_mtime_ns == stamp
-    assert float(value) == pytest.approx(compiled_solver.solve(STARTS[0]).fun, rel=1e-12)
+    assert float(value) == pytest.approx(compiled_solver.solve(STARTS[0]).objective, rel=1e-12)
 
 
 @needs_compiler
@@ -88,7 +88,7 @@ def test_bounds_and_fixed_values_are_inputs_of_the_library(compiled_solver):
     for start in STARTS:
         ours = tight.solve(start)
         _same(ours, reference.solve(start))
-        assert ours.x["a1"] <= 1.5 + 1e-9
+        assert ours.design["a1"] <= 1.5 + 1e-9
     # fixed values are parameters: two fixed heights share one library and give their own optimum
     results = []
     for zp in (1.0, 2.0):
@@ -97,7 +97,7 @@ def test_bounds_and_fixed_values_are_inputs_of_the_library(compiled_solver):
         solver = Solver(problem, jit=True)
         results.append((solver.build, solver.solve(STARTS[0])))
         _same(results[-1][1], Solver(problem, jit=False).solve(STARTS[0]))
-        assert results[-1][1].x["zp"] == zp and results[-1][1].x["a2"] == 0.0
+        assert results[-1][1].design["zp"] == zp and results[-1][1].design["a2"] == 0.0
     assert results[0][0].key == results[1][0].key and results[1][0].cached
 
 

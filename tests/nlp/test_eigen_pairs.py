@@ -140,7 +140,7 @@ def test_a_pair_started_off_its_extreme_is_caught_by_the_exchange(monkeypatch, r
     if recheck:
         expected = rows.solve(start.design, start.name)
         assert expected.success and result.success and result.exchange_rounds >= 1, result.round_statuses
-        assert abs(result.fun - expected.fun) <= 1e-7 * expected.fun
+        assert abs(result.objective - expected.objective) <= 1e-7 * expected.objective
     else:
         # the mutation: the wrong eigenvalue's value is below the SVD's, the result unverified
         assert not result.success and result.objective_mismatch, result.round_statuses

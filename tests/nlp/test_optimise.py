@@ -110,7 +110,7 @@ def test_both_psd_methods_reach_the_same_optimum(cost):
     for method in (None, "minors", "cholesky"):
         result = Solver(build_problem(cost, psd_method=method)).solve(start)
         assert result.success, result.status
-        values.append(result.fun)
+        values.append(result.objective)
     assert values[1] == pytest.approx(values[0], rel=1e-6)
     assert values[2] == pytest.approx(values[0], rel=1e-6)
 
@@ -119,9 +119,9 @@ def test_fixed_variables_and_no_gauge():
     variables = {"zp": Variable(1.0, 1.0), "b2": Variable(0.0, 0.0), "b1": Variable(0.0, 3.0)}
     result = Solver(build_problem("condition_number", variables, gauge=Gauge("none"))).solve([2, 0.5, 1.5, 0, 1])
     assert result.status == "Solve_Succeeded"
-    assert result.x["zp"] == 1.0 and result.x["b2"] == 0.0 and result.x["b1"] <= 3.0
-    assert result.fun == pytest.approx(
-        reference.COST_VALUES["condition_number"](reference.singular_values([result.x[n] for n in DESIGN_NAMES])),
+    assert result.design["zp"] == 1.0 and result.design["b2"] == 0.0 and result.design["b1"] <= 3.0
+    assert result.objective == pytest.approx(
+        reference.COST_VALUES["condition_number"](reference.singular_values([result.design[n] for n in DESIGN_NAMES])),
         rel=1e-12,
     )
 
@@ -129,15 +129,15 @@ def test_fixed_variables_and_no_gauge():
 def test_non_convergence_is_a_result_not_a_crash():
     result = Solver(build_problem("condition_number"), {"max_iter": 2}).solve([1.3, 0.4, 0.7, 0.9, 1.1], "short")
     assert not result.success and result.status == "Maximum_Iterations_Exceeded"
-    assert result.nit == 2 and result.fun is not None
-    gap = abs(result.nlp_value - result.fun) > 1e-6 * result.fun
+    assert result.iterations == 2 and result.objective is not None
+    gap = abs(result.nlp_objective - result.objective) > 1e-6 * result.objective
     assert result.objective_mismatch == gap
 
 
 def test_gauge_rescales_the_start_and_reports_both_scales():
     start = np.array([3.0, 1.0, 2.0, 0.5, 2.5])
     result = Solver(build_problem("mean_singular_value")).solve(start)
-    design = np.array([result.x[n] for n in DESIGN_NAMES])
-    scaled = np.array([result.x_start_scale[n] for n in DESIGN_NAMES])
+    design = np.array([result.design[n] for n in DESIGN_NAMES])
+    scaled = np.array([result.design_start_scale[n] for n in DESIGN_NAMES])
     np.testing.assert_allclose(scaled, design * hexagon_radius(2.0, 0.5), rtol=1e-12)
     np.testing.assert_allclose(reference.singular_values(scaled), reference.singular_values(design), rtol=1e-9)

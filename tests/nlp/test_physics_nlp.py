@@ -35,7 +35,7 @@ SAMPLES, VERIFY = sample_offsets(WORKSPACE), verify_offsets(WORKSPACE)
 
 
 def _design(result) -> np.ndarray:
-    return np.array([result.x[n] for n in DESIGN_NAMES])
+    return np.array([result.design[n] for n in DESIGN_NAMES])
 
 
 def _pose_constants(offset):
@@ -139,7 +139,7 @@ def test_optimum_is_verified_by_the_reference_on_the_grid(optima, cost):
         forces, frequencies = reference_values(design, np.vstack([SAMPLES, VERIFY]))
         expected = forces.max() if cost == "worst_leg_force" else frequencies.min()
         assert result.verified_objective == pytest.approx(expected, rel=1e-9)
-        assert result.nlp_value == pytest.approx(expected, rel=1e-6)  # the NLP's own value, tol-limited
+        assert result.nlp_objective == pytest.approx(expected, rel=1e-6)  # the NLP's own value, tol-limited
         # the record carries the physical indices over the same poses
         summary = result.to_json()["workspace"]["physics"]
         assert summary["poses"] == len(np.unique(np.vstack([SAMPLES, VERIFY]), axis=0))
@@ -152,10 +152,10 @@ def test_optimum_is_verified_by_the_reference_on_the_grid(optima, cost):
 def test_no_nelder_mead_result_beats_the_best_optimum(optima, cost):
     results = optima[cost]
     better = min if cost == "worst_leg_force" else max
-    best = better(results, key=lambda r: r.fun)
+    best = better(results, key=lambda r: r.objective)
     nelder_mead = _nelder_mead(cost, SAMPLES, _design(best))
-    gap = best.fun - nelder_mead if cost == "worst_leg_force" else nelder_mead - best.fun
-    assert gap <= 1e-6 * abs(best.fun), (best.fun, nelder_mead)
+    gap = best.objective - nelder_mead if cost == "worst_leg_force" else nelder_mead - best.objective
+    assert gap <= 1e-6 * abs(best.objective), (best.objective, nelder_mead)
 
 
 def test_leg_force_and_frequency_limits_hold_on_the_grid_and_are_active():
@@ -171,7 +171,7 @@ def test_leg_force_and_frequency_limits_hold_on_the_grid_and_are_active():
     free_forces, free_frequencies = reference_values(_design(free), np.vstack([SAMPLES, VERIFY]))
     # the free optimum violates at least one limit, so the limited one is worse in cond and a limit is active
     assert free_forces.max() > force_max or free_frequencies.min() < frequency_min
-    assert result.fun >= free.fun * (1 - 1e-9)
+    assert result.objective >= free.objective * (1 - 1e-9)
     active = min(abs(forces.max() / force_max - 1), abs(frequencies.min() / frequency_min - 1))
     assert active <= 1e-5, (forces.max(), frequencies.min())
 
@@ -205,11 +205,11 @@ def test_relaxed_first_reaches_the_direct_optimum_and_keeps_the_start(monkeypatc
     monkeypatch.setattr(exchange, "RELAXED_FIRST", False)
     direct = _solver("worst_condition_number", **limits).solve(STARTS[0], "limited")
     assert two_phase.success and direct.success
-    assert two_phase.fun == pytest.approx(direct.fun, rel=1e-6)
+    assert two_phase.objective == pytest.approx(direct.objective, rel=1e-6)
     assert two_phase.warm_start and not direct.warm_start
     assert [two_phase.start_design[n] for n in DESIGN_NAMES] == STARTS[0]
     relaxed = _solver("worst_condition_number").solve(STARTS[0], "free")
-    assert two_phase.nit > relaxed.nit
+    assert two_phase.iterations > relaxed.iterations
 
 
 def test_a_limit_on_the_costs_own_index_is_verified_not_imposed():
@@ -222,9 +222,9 @@ def test_a_limit_on_the_costs_own_index_is_verified_not_imposed():
     ):
         free = _solver(cost).solve(STARTS[1], "free")
         assert free.success
-        value = free.fun
+        value = free.objective
         relaxed = _solver(cost, **{limit: loose * value}).solve(STARTS[1], "loose")
-        assert relaxed.success and relaxed.fun == pytest.approx(value, rel=1e-6)
+        assert relaxed.success and relaxed.objective == pytest.approx(value, rel=1e-6)
         past = _solver(cost, **{limit: tight * value}).solve(STARTS[1], "tight")
         assert not past.success and "violated" in past.failure
         forces, frequencies = reference_values(_design(past), np.vstack([SAMPLES, VERIFY]))

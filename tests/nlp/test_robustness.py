@@ -24,9 +24,9 @@ CONFIG = Path(__file__).parents[2] / "configs" / "paper_fig4.yaml"
 def _check_verified(result, three_points: ThreePoints = ThreePoints()):
     """A success's value is the cost of the returned design by an independent SVD (the numpy
     model of tests/reference.py, with the same points T)."""
-    design = [result.x[n] for n in DESIGN_NAMES]
+    design = [result.design[n] for n in DESIGN_NAMES]
     sigma = np.linalg.svd(_reference_M(design, three_points), compute_uv=False)
-    assert result.fun == pytest.approx(reference.COST_VALUES[result.cost](sigma), rel=1e-9)
+    assert result.objective == pytest.approx(reference.COST_VALUES[result.cost](sigma), rel=1e-9)
     assert sigma[-1] > 1e-9 * sigma[0]
 
 

@@ -29,7 +29,7 @@ else:
     starts = np.vstack([guesses, guesses * rng.uniform(0.9, 1.1, size=(3, 5))])
 
 def record(result):
-    return {"x": result.x, "fun": result.fun, "success": result.success, "status": result.status}
+    return {"x": result.design, "fun": result.objective, "success": result.success, "status": result.status}
 
 alone = make()  # a solver of its own, used from this thread only
 serial = [record(alone.solve(s, f"s{i}")) for i, s in enumerate(starts)]

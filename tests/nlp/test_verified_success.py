@@ -25,11 +25,11 @@ def solvers():
 def test_a_success_is_converged_verified_and_regular(solvers, cost):
     result = solvers[cost].solve(START, "s")
     assert result.success and result.status == CONVERGED and result.failure is None
-    design = [result.x[n] for n in DESIGN_NAMES]
+    design = [result.design[n] for n in DESIGN_NAMES]
     sigma = reference.singular_values(design)
     assert sigma[-1] > 1e-6 * sigma[0]
-    assert result.fun == pytest.approx(reference.COST_VALUES[cost](sigma), rel=1e-10)
-    assert result.nlp_value == pytest.approx(result.fun, rel=1e-6)
+    assert result.objective == pytest.approx(reference.COST_VALUES[cost](sigma), rel=1e-10)
+    assert result.nlp_objective == pytest.approx(result.objective, rel=1e-6)
 
 
 @pytest.mark.parametrize("cost", list(COSTS))
@@ -122,7 +122,7 @@ def test_records_are_strict_json_whatever_the_start(solvers, cost, start):
 def test_options_ipopt_cannot_use_give_a_clean_record():
     # ma57 is not part of this IPOPT: it refuses to start; the record stays sane JSON
     result = Solver(build_problem("determinant"), {"linear_solver": "ma57"}).solve(START, "s")
-    assert result.status == "Invalid_Option" and not result.success and result.nit == 0
+    assert result.status == "Invalid_Option" and not result.success and result.iterations == 0
     json.dumps(result.to_json(), allow_nan=False)
 
 
@@ -142,9 +142,9 @@ def test_the_benchmark_starts_are_verified_mostly_at_once_and_precise(solvers, c
     assert np.mean([r.attempts == 1 for r in results]) >= 0.75
     gaps = []
     for result in results:
-        sigma = reference.singular_values([result.x[n] for n in DESIGN_NAMES])
+        sigma = reference.singular_values([result.design[n] for n in DESIGN_NAMES])
         svd = reference.COST_VALUES[cost](sigma)
-        gaps.append(abs(result.nlp_value - svd) / svd)
+        gaps.append(abs(result.nlp_objective - svd) / svd)
     assert np.mean(np.array(gaps) <= 1e-7) >= 0.95
 
 
@@ -160,5 +160,5 @@ def test_a_value_refuted_in_any_attempt_brings_the_slack_factor_form(index):
     result = solver.solve(start, "s")
     assert result.success, result.failure
     assert solver._alternative is not None  # the slack form was built for this start
-    sigma = reference.singular_values([result.x[n] for n in DESIGN_NAMES])
-    assert result.nlp_value == pytest.approx(reference.COST_VALUES["min_singular_value"](sigma), rel=1e-7)
+    sigma = reference.singular_values([result.design[n] for n in DESIGN_NAMES])
+    assert result.nlp_objective == pytest.approx(reference.COST_VALUES["min_singular_value"](sigma), rel=1e-7)

@@ -72,7 +72,7 @@ REFERENCE_COSTS = {
 
 
 def _design(result) -> np.ndarray:
-    return np.array([result.x[n] for n in DESIGN_NAMES])
+    return np.array([result.design[n] for n in DESIGN_NAMES])
 
 
 @pytest.fixture(scope="module")
@@ -89,16 +89,16 @@ def test_objective_is_the_reference_svd_cost_over_the_samples(box_solvers, cost)
     added = [_offset(p) for p in result.exchange_poses]
     poses = np.vstack([solver.samples] + ([np.array(added)] if added and cost != "conditioning_index" else []))
     expected = REFERENCE_COSTS[cost](*reference_values(design, poses))
-    assert result.fun == pytest.approx(expected, rel=1e-8)
+    assert result.objective == pytest.approx(expected, rel=1e-8)
     assert result.to_json()["objective"] == pytest.approx(expected, rel=1e-8)
     # the NLP's own value agrees (the reformulation is exact), to IPOPT's tolerance
-    assert result.nlp_value == pytest.approx(expected, rel=1e-6)
+    assert result.nlp_objective == pytest.approx(expected, rel=1e-6)
     # verified over samples and verify grid: never better than over the samples alone
     everything = np.unique(np.round(np.vstack([solver.samples, solver.verify]), 12), axis=0)  # each pose once
     verified = REFERENCE_COSTS[cost](*reference_values(design, everything))
     assert result.verified_objective == pytest.approx(verified, rel=1e-8)
     if cost == "worst_condition_number":
-        assert result.verified_objective <= result.fun * (1 + 1e-6)
+        assert result.verified_objective <= result.objective * (1 + 1e-6)
 
 
 def test_record_keeps_the_solve_keys_and_adds_the_workspace_ones(box_solvers):
@@ -157,7 +157,7 @@ def test_successful_results_satisfy_their_constraints_on_a_denser_grid(constrain
         if result.success:
             assert result.constraint_violation <= 1e-6
             assert _reference_violation(_design(result), dense, LIMITS) <= 1e-6
-            assert result.x["a2"] >= 0.2 - 1e-12 and result.x["b2"] >= 0.2 - 1e-12
+            assert result.design["a2"] >= 0.2 - 1e-12 and result.design["b2"] >= 0.2 - 1e-12
 
 
 def test_an_infeasible_constraint_set_is_a_result_not_a_crash():
@@ -207,8 +207,8 @@ def test_the_j_version_is_the_svd_cost_of_j():
     result = solver.solve(STARTS[0], "j")
     assert result.status in CONVERGED_STATUSES, result
     cond, _ = reference_values(_design(result), TASK, jacobian="J", length=1.0)
-    assert result.fun == pytest.approx(cond.max(), rel=1e-8)
-    assert result.nlp_value == pytest.approx(cond.max(), rel=1e-6)
+    assert result.objective == pytest.approx(cond.max(), rel=1e-8)
+    assert result.nlp_objective == pytest.approx(cond.max(), rel=1e-6)
 
 
 def _nelder_mead_best(cost, offsets, limits: PoseLimits | None, starts) -> float:
@@ -246,7 +246,7 @@ def _nelder_mead_best(cost, offsets, limits: PoseLimits | None, starts) -> float
 def test_no_derivative_free_result_beats_ipopt(cost, limits):
     solver = WorkspaceSolver(cost, samples=TASK, variables=BOUNDS, constraints=limits)
     results = [solver.solve(start, f"s{i}") for i, start in enumerate(STARTS)]
-    values = [r.fun for r in results if r.status in CONVERGED_STATUSES and r.success]
+    values = [r.objective for r in results if r.status in CONVERGED_STATUSES and r.success]
     assert values, [r.status for r in results]
     ipopt_best = min(values) if cost == "worst_condition_number" else max(values)
     starts = [np.array(s) / reference.hexagon(s[2], s[3])[0] for s in STARTS[:2]]

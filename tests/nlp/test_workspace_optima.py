@@ -39,8 +39,8 @@ def _check(config, solver, result, expected):
     """The result is verified, its value is `expected` to 1e-7 and is the SVD value over the
     samples and the verify grid (an independent evaluation of the returned design)."""
     assert result.success, result
-    assert abs(result.fun - expected) <= 1e-7 * abs(expected), (result.fun, expected)
-    design = np.array([result.x[n] for n in DESIGN_NAMES])
+    assert abs(result.objective - expected) <= 1e-7 * abs(expected), (result.objective, expected)
+    design = np.array([result.design[n] for n in DESIGN_NAMES])
     indices = evaluate_over_poses(design, np.vstack([solver.samples, solver.verify]), config.three_points)
     value = indices.worst_cond_M if result.cost == "worst_condition_number" else indices.worst_min_sigma_M
     assert abs(value - expected) <= 1e-7 * abs(expected), (value, expected)
@@ -68,7 +68,7 @@ def test_optimum_equals_the_slack_forms(solvers, key, attempt):
 def _worst_poses(config, solver, key):
     """The samples within 1e-7 of the worst cond(M) at the optimum from key's start (N >= 2, 6)."""
     start = _start(config, key[2])
-    design = np.array([solver.solve(start.design, start.name).x[n] for n in DESIGN_NAMES])
+    design = np.array([solver.solve(start.design, start.name).design[n] for n in DESIGN_NAMES])
     cond = evaluate_over_poses(design, solver.samples, config.three_points).cond_M
     active = solver.samples[cond >= cond.max() * (1 - 1e-7)].copy()
     assert len(active) >= 2
@@ -145,11 +145,11 @@ def test_the_limited_memory_fallback_is_still_needed():
     result = solver.solve(start, "s0")
     assert result.success and result.attempts == 2
     # the slack form's value from this start (df0f701): 0.5934108125616252
-    assert abs(result.fun - 0.5934108125616252) <= 1e-7 * 0.5934108125616252
+    assert abs(result.objective - 0.5934108125616252) <= 1e-7 * 0.5934108125616252
     # SLSQP on the active rows (the default first attempt) and on the rows form reach it
     # without a fallback
     first = WorkspaceSolver("worst_min_singular_value", box)
     assert first.attempts[0] == ATTEMPTS[0]
     for attempt in ATTEMPTS[:2]:
         direct = first._solve_attempt(start, "s0", attempt)
-        assert direct.success and abs(direct.fun - result.fun) <= 1e-7 * result.fun, (attempt, direct)
+        assert direct.success and abs(direct.objective - result.objective) <= 1e-7 * result.objective, (attempt, direct)

@@ -115,9 +115,9 @@ def test_claim4_units(generated):
     # under J with a fixed L the optimal platform radius follows L
     for row in facts.lengths:
         best = row["best"]
-        d = np.array([best.x[n] for n in ("a1", "a2", "b1", "b2", "zp")])
-        assert np.linalg.cond(reference.classical_J(d, row["length"])) == pytest.approx(best.fun, rel=1e-10)
-        assert best.fun == pytest.approx(math.sqrt(2), abs=1e-6)
+        d = np.array([best.design[n] for n in ("a1", "a2", "b1", "b2", "zp")])
+        assert np.linalg.cond(reference.classical_J(d, row["length"])) == pytest.approx(best.objective, rel=1e-10)
+        assert best.objective == pytest.approx(math.sqrt(2), abs=1e-6)
         assert reference.hexagon(d[2], d[3])[0] == pytest.approx(row["length"], rel=1e-4)
     assert len({round(row["length"], 6) for row in facts.lengths}) == len(facts.lengths) > 1
 

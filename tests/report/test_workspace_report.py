@@ -76,7 +76,7 @@ def designs():
     for cost, target in (("condition_number", claim), ("mean_singular_value", optima)):
         solve = Solver(build_problem(cost)).solve(rp.FIG4["a"], "fig4a")
         assert solve.status == "Solve_Succeeded"
-        target[wr.OPTIMUM_LABELS[cost]] = np.array([solve.x[n] for n in ("a1", "a2", "b1", "b2", "zp")])
+        target[wr.OPTIMUM_LABELS[cost]] = np.array([solve.design[n] for n in ("a1", "a2", "b1", "b2", "zp")])
     return claim, optima
 
 
