@@ -2,10 +2,11 @@
 
 `map_tasks(function, tasks, workers=..., scheduler=...)` runs `function(*task)` for every task
 serially, over a local process pool (`workers` > 1) or as tasks on a Dask cluster (`scheduler`
-= "tcp://host:port"), and yields `(index, result)` in completion order, one at a time, so the
-caller can write each result down before the next arrives (on Dask, as each batch of tasks
-arrives: a Dask task carries about `TASK_S` seconds of solves). Tasks carry plain data (a config
-and a start); each worker process builds and caches its own NLP (see `multistart.solve_task`).
+= "tcp://host:port", or "tls://host:port" with the certificates of Dask's configuration), and
+yields `(index, result)` in completion order, one at a time, so the caller can write each result
+down before the next arrives (on Dask, as each batch of tasks arrives: a Dask task carries about
+`TASK_S` seconds of solves). Tasks carry plain data (a config and a start); each worker process
+builds and caches its own NLP (see `multistart.solve_task`).
 
 Stopping: `stop_on_signals()` turns the first SIGINT/SIGTERM into a request that `map_tasks`
 honours within a fraction of a second: nothing new is started, the solves in flight finish and
@@ -283,7 +284,9 @@ def _connect(scheduler: str):
 
     distributed = optional_module("distributed", "cluster")
     if not _ADDRESS.fullmatch(scheduler):
-        raise ConfigError("--scheduler", "", f"expected an address tcp://HOST:PORT, got {scheduler!r:.200}")
+        raise ConfigError(
+            "--scheduler", "", f"expected an address tcp://HOST:PORT or tls://HOST:PORT, got {scheduler!r:.200}"
+        )
     probe_scheduler(scheduler)  # refused, silent or another protocol: one line at once, not a hang
     try:
         client = distributed.Client(scheduler, set_as_default=False, timeout=CONNECT_TIMEOUT_S)
@@ -305,14 +308,14 @@ ALIVE_CHECK_S = 2.0
 
 
 def _scheduler_alive(scheduler: str) -> bool:
-    """Whether the scheduler still takes TCP connections (True for addresses other than TCP)."""
-    from .scheduler_probe import tcp_endpoint
+    """Whether the scheduler still takes TCP connections (also under TLS; True for other schemes)."""
+    from .scheduler_probe import endpoint
 
-    endpoint = tcp_endpoint(scheduler)
-    if endpoint is None:
+    found = endpoint(scheduler)
+    if found is None:
         return True
     try:
-        socket.create_connection(endpoint, timeout=ALIVE_CHECK_S).close()
+        socket.create_connection(found[1:], timeout=ALIVE_CHECK_S).close()
     except OSError:
         return False
     return True
