@@ -46,7 +46,7 @@ from .singular_bounds import (
 )
 
 #: Why a certification ended (as result.STATUSES; "singular": J_SI or the force system could not
-#: be shown regular on a box).
+#: be shown regular on a box, or a pose of the box is singular: singular_pose then names it).
 STATUSES = ("certified", "budget", "singular")
 
 
@@ -58,7 +58,9 @@ class PhysicsBounds:
     largest |f_i| found at a pose (leg_force_pose, offset (6,), radians);
     frequency_lower_hz <= the first natural frequency everywhere (0 when nothing positive is
     proven); frequency_found_hz the least found (frequency_pose). achieved_gap: the larger of
-    the two relative gaps left; boxes: sub-boxes evaluated; status in STATUSES.
+    the two relative gaps left; boxes: sub-boxes evaluated; status in STATUSES; singular_pose:
+    an offset (6,) where J_SI is singular (forces unbounded, first frequency 0 Hz; the search
+    stops there, status "singular"), None when none was met.
     """
 
     leg_force_upper_N: float | None
@@ -72,11 +74,21 @@ class PhysicsBounds:
     boxes: int
     seconds: float
     status: str
+    singular_pose: np.ndarray | None = None
 
     @property
     def message(self) -> str:
+        if self.singular_pose is not None:
+            record = offset_record(self.singular_pose)
+            where = ", ".join(f"{name}={value:g}" for name, value in record.items())
+            return (
+                f"not certified: J_SI is singular at offset {where} (length, degrees): the leg forces are "
+                f"unbounded there and the first natural frequency is 0 Hz"
+            )
         force = "not proven finite" if self.leg_force_upper_N is None else f"<= {self.leg_force_upper_N:.6g} N"
-        head = {"certified": "certified", "budget": "budget reached", "singular": "not certified"}[self.status]
+        head = {"certified": "certified", "budget": "budget reached", "singular": "not certified"}.get(
+            self.status, self.status
+        )
         return (
             f"{head}: |f_i| {force} (found {self.leg_force_found_N:.6g} N), first natural frequency "
             f">= {self.frequency_lower_hz:.6g} Hz (found {self.frequency_found_hz:.6g} Hz), gap {self.achieved_gap:.3g}"
@@ -86,10 +98,11 @@ class PhysicsBounds:
         """JSON-safe record: leg_force_N {upper, found, found_offset}, natural_frequency_hz {lower, found,
         found_offset}, then gap, achieved_gap, boxes, seconds, status, message."""
         upper = self.leg_force_upper_N
+        found = self.leg_force_found_N
         return {
             "leg_force_N": {
                 "upper": upper if upper is not None and math.isfinite(upper) else None,
-                "found": self.leg_force_found_N,
+                "found": found if math.isfinite(found) else None,
                 "found_offset": offset_record(self.leg_force_pose),
             },
             "natural_frequency_hz": {
@@ -102,6 +115,7 @@ class PhysicsBounds:
             "boxes": self.boxes,
             "seconds": self.seconds,
             "status": self.status,
+            "singular_offset": None if self.singular_pose is None else offset_record(self.singular_pose),
             "message": self.message,
         }
 
@@ -398,10 +412,10 @@ def _intersect(a, b):
     return arb_mat([[a[r, c].intersection(b[r, c]) for c in range(a.ncols())] for r in range(a.nrows())])
 
 
-def _found(design, physics: Physics, offsets) -> tuple[np.ndarray, np.ndarray]:
-    """(largest |f_i| (N,), first frequency (N,)) at offsets (N, 6) by the float model."""
+def _found(design, physics: Physics, offsets) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(largest |f_i| (N,), first frequency (N,), singular (N,)) at offsets (N, 6) by the float model."""
     over = physics_over_poses(design, offsets, physics)
-    return over.pose_max_force, over.first_frequency
+    return over.pose_max_force, over.first_frequency, over.singular
 
 
 class _Box:
@@ -432,18 +446,22 @@ def certify_physics_box(
     widths = np.where(high > low, high - low, 1.0)
     model = PhysicsBoxModel(design, physics, three_points)
     vertices = np.array(list(itertools.product(*[sorted({lo, hi}) for lo, hi in zip(low, high)])), dtype=float)
-    forces, frequencies = _found(model.design, physics, vertices)
+    forces, frequencies, singular = _found(model.design, physics, vertices)
     worst = int(np.argmax(forces))
     least = int(np.argmin(frequencies))
     found = {"force": float(forces[worst]), "frequency": float(frequencies[least])}
     poses = {"force": vertices[worst].copy(), "frequency": vertices[least].copy()}
+    # a singular pose met at a vertex or a box centre is the answer: nothing finite bounds the forces
+    met = {"singular": vertices[int(np.argmax(singular))].copy() if singular.any() else None}
     boxes = 0
 
     def evaluate(lo, hi) -> _Box:
         nonlocal boxes
         boxes += 1
         force, frequency, centre, weight = model.over(lo, hi)
-        at_force, at_frequency = _found(model.design, physics, centre[None])
+        at_force, at_frequency, at_singular = _found(model.design, physics, centre[None])
+        if at_singular[0] and met["singular"] is None:
+            met["singular"] = centre.copy()
         if at_force[0] > found["force"]:
             found["force"], poses["force"] = float(at_force[0]), centre.copy()
         if at_frequency[0] < found["frequency"]:
@@ -464,7 +482,7 @@ def certify_physics_box(
 
     push(evaluate(low, high))
     status = "certified"
-    while heap:
+    while heap and met["singular"] is None:
         _, _, box = heapq.heappop(heap)
         current = excess(box)
         if current <= gap:
@@ -484,12 +502,16 @@ def certify_physics_box(
     leaves = kept + [entry[2] for entry in heap]
     force_upper = max(leaf.force for leaf in leaves)
     frequency_lower = max(0.0, min(leaf.frequency for leaf in leaves))
+    if met["singular"] is not None:
+        force_upper, frequency_lower, status = math.inf, 0.0, "singular"
     if not math.isfinite(force_upper) and status == "budget":
         status = "singular"
-    achieved = max(
-        (force_upper - found["force"]) / max(found["force"], 1e-12),
-        (found["frequency"] - frequency_lower) / max(found["frequency"], 1e-12),
-    )
+    achieved = math.inf
+    if math.isfinite(force_upper):
+        achieved = max(
+            (force_upper - found["force"]) / max(found["force"], 1e-12),
+            (found["frequency"] - frequency_lower) / max(found["frequency"], 1e-12),
+        )
     return PhysicsBounds(
         leg_force_upper_N=force_upper if math.isfinite(force_upper) else None,
         leg_force_found_N=found["force"],
@@ -502,6 +524,7 @@ def certify_physics_box(
         boxes=boxes,
         seconds=time.perf_counter() - started,
         status=status,
+        singular_pose=met["singular"],
     )
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..model.pose import POSE_NAMES
@@ -61,9 +63,13 @@ def workspace_physics_lines(over, zp: float) -> list[str]:
     lowest = over.lowest_first_frequency()
     singular = len(over.singular_offsets())
     lines = [f"singular poses      {singular} of {len(over.offsets)}: {SINGULAR_LINE[15:]}"] if singular else []
-    lines.append(f"max |leg force|     {worst['value_N']:.6g} N   (leg {worst['leg']}, {case})")
+    if math.isinf(worst["value_N"]):
+        lines.append("max |leg force|     inf (a singular pose)")
+    else:
+        lines.append(f"max |leg force|     {worst['value_N']:.6g} N   (leg {worst['leg']}, {case})")
     lines += offset_lines(_offset(worst["offset"]), zp, "  at ")
-    lines.append(f"lowest first freq.  {lowest['value_hz']:.6g} Hz")
+    note = "   (a singular pose: a mode without stiffness)" if lowest["singular"] else ""
+    lines.append(f"lowest first freq.  {lowest['value_hz']:.6g} Hz{note}")
     lines += offset_lines(_offset(lowest["offset"]), zp, "  at ")
     for axis, item in over.least_stiffness().items():
         lines.append(f"least stiffness {axis}   {item['value_N_per_m']:.6g} N/m")

@@ -96,8 +96,12 @@ def _formulate_lowest_frequency(pose_blocks):
 
 
 def _least_eigenvalue(stiffness: np.ndarray, mass: np.ndarray) -> float:
-    lower = np.linalg.cholesky(mass)
-    reduced = np.linalg.solve(lower, np.linalg.solve(lower, stiffness).T)
+    """The least eigenvalue of (K, M) for a start value: M^(-1/2) from M's eigenpairs, which exist
+    however ill-conditioned M is (a Cholesky factor of a far-off-centre payload's M may not)."""
+    moments, axes = np.linalg.eigh(0.5 * (mass + mass.T))
+    floor = np.finfo(float).eps * max(float(moments[-1]), np.finfo(float).tiny)
+    half = axes / np.sqrt(np.maximum(moments, floor))
+    reduced = half.T @ stiffness @ half
     return float(np.linalg.eigvalsh(0.5 * (reduced + reduced.T))[0])
 
 

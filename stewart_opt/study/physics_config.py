@@ -2,7 +2,7 @@
 
 YAML (SI units; lengths of the geometry stay in design units):
   physics:
-    unit_m                  metres per design unit, in [1e-6, 1e6]
+    unit_m                  metres per design unit, in [1e-6, 1e3]
     gravity_m_s2            along -z of the base frame, in [0, 1000] [9.81]
     payload                 {mass_kg in [1e-6, 1e7], com [x, y, z] in the platform frame, design units,
                             each within +-100 [0, 0, 0], inertia_kgm2: principal moments [Ixx, Iyy, Izz]
@@ -20,6 +20,7 @@ Errors are ConfigError(file, dotted key, what is expected).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,7 +41,7 @@ MAX_VALUE = 1e12
 #: only through com / platform size and radius of gyration / platform size (model/physics.py);
 #: within these, every index agrees with a 60-digit computation to 1e-9 relative or better for
 #: designs of order one design unit, and the SI values neither overflow nor underflow.
-UNIT_RANGE_M = (1e-6, 1e6)
+UNIT_RANGE_M = (1e-6, 1e3)
 GRAVITY_RANGE_M_S2 = (0.0, 1e3)
 MASS_RANGE_KG = (1e-6, 1e7)
 STIFFNESS_RANGE_N_PER_M = (1.0, 1e12)
@@ -94,14 +95,19 @@ def _vector(source: str, raw, key: str, size: int, what: str, limit: float = MAX
 def _inertia(source: str, raw, key: str, mass: float, unit: float) -> tuple[tuple[float, ...], ...]:
     expected = "principal moments [Ixx, Iyy, Izz] (kg m^2) or a symmetric 3x3 list"
     if isinstance(raw, list) and len(raw) == 3 and all(not isinstance(v, list) for v in raw):
-        matrix = np.diag(_vector(source, raw, key, 3, expected))
+        matrix = np.diag(_vector(source, raw, key, 3, expected, math.inf))
     elif isinstance(raw, list) and len(raw) == 3 and all(isinstance(row, list) for row in raw):
-        matrix = np.array([_vector(source, row, f"{key}[{i}]", 3, "a row of 3 numbers") for i, row in enumerate(raw)])
+        rows = [
+            _vector(source, row, f"{key}[{i}]", 3, "a row of 3 numbers (kg m^2) of a symmetric 3x3 inertia", math.inf)
+            for i, row in enumerate(raw)
+        ]
+        matrix = np.array(rows)
         if not np.allclose(matrix, matrix.T, rtol=1e-12, atol=0.0):
             raise ConfigError(source, key, f"expected a symmetric 3x3 inertia, got {raw!r}")
     else:
         raise ConfigError(source, key, f"expected {expected}, got {raw!r}")
-    # scaled by a power of two (exact) to a largest entry of order one: subnormal moments keep their digits
+    # any finite size (the radii of gyration bound it below), scaled by a power of two (exact) to a
+    # largest entry of order one: subnormal moments keep their digits
     exponent = int(np.frexp(np.abs(matrix).max())[1]) if np.abs(matrix).max() > 0 else 0
     scaled = np.linalg.eigvalsh(np.ldexp(matrix, -exponent))
     moments = np.ldexp(scaled, exponent)
@@ -116,7 +122,8 @@ def _inertia(source: str, raw, key: str, mass: float, unit: float) -> tuple[tupl
         )
     gyration = np.sqrt(scaled / mass) * 2.0 ** (exponent / 2) / unit
     low, high = GYRATION_RANGE
-    if not (low <= gyration[0] and gyration[2] <= high):
+    # a radius typed at an end of the range is in it, whatever the rounding of sqrt(I / m) / u
+    if not (low * (1 - 1e-12) <= gyration[0] and gyration[2] <= high * (1 + 1e-12)):
         raise ConfigError(
             source,
             key,
@@ -197,4 +204,23 @@ def parse_physics_limits(raw: dict, physics: Physics | None, source: str) -> Phy
         if spec.get(bound) is None:
             raise ConfigError(source, f"{key}.{bound}", "missing; expected a number > 0")
         values[field] = _value(source, spec[bound], f"{key}.{bound}", 0.0, strict=True)
+    if "leg_force_max_N" in values:
+        _check_holdable(source, physics, values["leg_force_max_N"])
     return PhysicsLimits(**values)
+
+
+def _check_holdable(source: str, physics: Physics, force_max: float) -> None:
+    """ConfigError unless six legs of |f_i| <= force_max can carry every load case's force: the legs'
+    forces sum to -F (sum f_i n_i = -F, |n_i| = 1), so |F| <= 6 force_max at any design and pose."""
+    forces = physics.load_cases[:, :3] + np.array([0.0, 0.0, -physics.mass_kg * physics.gravity_m_s2])
+    needed = np.linalg.norm(forces, axis=1)
+    case = int(np.argmax(needed))
+    if needed[case] > 6 * force_max:
+        what = "the weight alone" if case == 0 else f"the weight with wrench {case}"
+        raise ConfigError(
+            source,
+            "constraints.leg_force_N.max",
+            f"the payload cannot be held: {what} is a force of {needed[case]:.6g} N and six legs of "
+            f"{force_max:g} N carry at most {6 * force_max:.6g} N; expected a limit of at least "
+            f"{needed[case] / 6:.6g} N (or a lighter payload)",
+        )
