@@ -3,6 +3,7 @@ real `dask scheduler` and `dask worker` started with self-signed certificates on
 one line (exit 2) for a tcp:// client at that scheduler, for a tls:// client without
 certificates, with certificates of another CA, or at a listener that does not speak TLS."""
 
+import contextlib
 import datetime
 import ipaddress
 import json
@@ -20,7 +21,7 @@ import dask  # noqa: E402
 from cryptography.hazmat.primitives import hashes, serialization  # noqa: E402
 from cryptography.hazmat.primitives.asymmetric import ec  # noqa: E402
 from cryptography.x509.oid import NameOID  # noqa: E402
-from test_scheduler_errors import _dask, _Listener  # noqa: E402
+from test_scheduler_errors import _dask, _lines, _Listener  # noqa: E402
 
 from stewart_opt.cli import main  # noqa: E402
 from stewart_opt.study import scheduler_probe  # noqa: E402
@@ -83,14 +84,12 @@ def _settings(files):
     }
 
 
-@pytest.fixture(scope="module")
-def tls_cluster(tmp_path_factory):
-    """(tls:// address, the cluster's certificate files, another CA's) of a scheduler and one
-    single-thread worker that speak TLS only."""
-    folder = tmp_path_factory.mktemp("tls")
-    ours, theirs = _authority(folder, "cluster"), _authority(folder, "foreign")
+@contextlib.contextmanager
+def _started_cluster(folder, files):
+    """(tls:// address, scheduler process, a client) of a scheduler and one single-thread worker
+    that speak TLS only, with the certificate `files`."""
     scheduler_file = folder / "scheduler.json"
-    common = [*_tls_arguments(ours), "--no-dashboard"]
+    common = [*_tls_arguments(files), "--no-dashboard"]
     processes = [
         _dask("scheduler", "--protocol", "tls", "--host", "127.0.0.1", "--port", "0", *common,
               "--scheduler-file", str(scheduler_file))
@@ -102,11 +101,11 @@ def tls_cluster(tmp_path_factory):
         address = json.loads(scheduler_file.read_text())["address"]
         processes.append(_dask("worker", address, "--nthreads", "1", "--host", "127.0.0.1", *common))
         security = distributed.Security(
-            tls_ca_file=str(ours["ca"]), tls_client_cert=str(ours["cert"]), tls_client_key=str(ours["key"])
+            tls_ca_file=str(files["ca"]), tls_client_cert=str(files["cert"]), tls_client_key=str(files["key"])
         )
         with distributed.Client(address, security=security, timeout=60, set_as_default=False) as client:
             client.wait_for_workers(1, timeout=60)
-            yield address, ours, theirs, client
+            yield address, processes[0], client
     finally:
         for process in processes:
             process.terminate()
@@ -117,23 +116,45 @@ def tls_cluster(tmp_path_factory):
                 process.kill()
 
 
+@pytest.fixture(scope="module")
+def certificates(tmp_path_factory):
+    """The cluster's certificate files and another CA's."""
+    folder = tmp_path_factory.mktemp("certificates")
+    return _authority(folder, "cluster"), _authority(folder, "foreign")
+
+
+@pytest.fixture(scope="module")
+def tls_cluster(tmp_path_factory, certificates):
+    """(tls:// address, the cluster's certificate files, another CA's, a client)."""
+    ours, theirs = certificates
+    with _started_cluster(tmp_path_factory.mktemp("tls"), ours) as (address, _, client):
+        yield address, ours, theirs, client
+
+
+def _environment(files):
+    """This process's environment with Dask's client TLS settings for `files`."""
+    environment = dict(os.environ)
+    environment.update(
+        DASK_DISTRIBUTED__COMM__TLS__CA_FILE=str(files["ca"]),
+        DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT=str(files["cert"]),
+        DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY=str(files["key"]),
+    )
+    return environment
+
+
+def _sweep_command(tmp_path, address, sweep=SWEEP):
+    (tmp_path / "sweep.yaml").write_text(sweep)
+    command = [sys.executable, "-m", "stewart_opt.cli", "sweep", str(tmp_path / "sweep.yaml")]
+    return [*command, "--out", str(tmp_path / "out"), "--scheduler", address, "--quiet"]
+
+
 def test_a_sweep_runs_on_a_tls_cluster_with_the_certificates_from_the_environment(tls_cluster, tmp_path):
     address, ours, _, client = tls_cluster
     assert address.startswith("tls://127.0.0.1:")
-    (tmp_path / "sweep.yaml").write_text(SWEEP)
-    environment = dict(os.environ)
-    environment.update(
-        DASK_DISTRIBUTED__COMM__TLS__CA_FILE=str(ours["ca"]),
-        DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT=str(ours["cert"]),
-        DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY=str(ours["key"]),
-    )
-    out = tmp_path / "out"
-    command = [sys.executable, "-m", "stewart_opt.cli", "sweep", str(tmp_path / "sweep.yaml"), "--out", str(out)]
-    done = subprocess.run(
-        [*command, "--scheduler", address, "--quiet"], capture_output=True, text=True, timeout=120, env=environment
-    )
+    command = _sweep_command(tmp_path, address)
+    done = subprocess.run(command, capture_output=True, text=True, timeout=120, env=_environment(ours))
     assert done.returncode == 0, done.stderr
-    solves = [json.loads(line) for line in (out / "solves.jsonl").read_text().splitlines()]
+    solves = [json.loads(line) for line in (tmp_path / "out" / "solves.jsonl").read_text().splitlines()]
     assert len(solves) == 6 and all(s["success"] for s in solves)  # 2 grid points x 3 starts
     # the solves ran as tasks on this scheduler (batches of map_tasks' worker function)
     prefixes = client.run_on_scheduler(lambda dask_scheduler: sorted(dask_scheduler.task_prefixes))
@@ -197,3 +218,23 @@ def test_a_tls_client_at_a_listener_without_tls_is_told_so(tls_cluster, tmp_path
     finally:
         listener.close()
     assert "the listener does not speak TLS" in line and "tcp://HOST:PORT" in line
+
+
+def test_a_tls_scheduler_lost_mid_sweep_keeps_the_solves_and_exits_6(certificates, tmp_path):
+    ours, _ = certificates
+    with _started_cluster(tmp_path, ours) as (address, scheduler, _):
+        command = _sweep_command(tmp_path, address, SWEEP.replace("count: 3", "count: 200"))
+        sweep = subprocess.Popen(
+            command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_environment(ours)
+        )
+        log = tmp_path / "out" / "solves.jsonl"
+        deadline = time.monotonic() + 60
+        while _lines(log) < 5 and time.monotonic() < deadline and sweep.poll() is None:
+            time.sleep(0.02)
+        scheduler.kill()
+        _, err = sweep.communicate(timeout=60)
+    finished = _lines(log)
+    assert 5 <= finished < 400, "the kill came too late to test anything"
+    # the scheduler's port is looked at under TLS too (it ended in Dask's own error before)
+    assert sweep.returncode == 6, err
+    assert len(err.strip().splitlines()) == 1 and "was lost after" in err and str(log) in err
