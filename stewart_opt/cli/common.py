@@ -132,7 +132,11 @@ def add_multistart_parser(commands, name: str, description: str) -> argparse.Arg
         help="processes, 1 to twice the cores available [all cores from 40 solves on, else 1]",
     )
     command.add_argument("--quiet", action="store_true", help="no progress bar")
-    command.add_argument("--scheduler", help="run every solve on the Dask cluster at this address (tcp://HOST:PORT)")
+    command.add_argument(
+        "--scheduler",
+        help="run every solve on the Dask cluster at this address (tcp://HOST:PORT, or tls://HOST:PORT: certificates"
+        " from Dask's config, docs/sweeps-and-clusters.md)",
+    )
     return command
 
 
