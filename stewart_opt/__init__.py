@@ -31,6 +31,7 @@ if _cpu_has_avx2():
     _os.environ.setdefault("OPENBLAS_CORETYPE", "Haswell")
 
 
+from .certify import CertifiedBounds, certify_workspace
 from .interop.mjcf import mjcf, write_mjcf
 from .interop.tables import load_results
 from .interop.view import view, write_view
@@ -38,48 +39,82 @@ from .model import (
     DESIGN_NAMES,
     Indices,
     ThreePoints,
+    Workspace,
+    WorkspaceIndices,
     design_dict,
     design_vector,
     evaluate_design,
     evaluate_general,
+    evaluate_over_poses,
     general_model,
     hexagon_radius,
     neutral_jacobian,
     semi_regular_model,
 )
-from .nlp import COSTS, DesignProblem, Gauge, Solver, SolveResult, Variable, build_problem, get_cost
+from .model.batch import BatchIndices, BatchWorkspace, evaluate_designs, evaluate_designs_over_poses
+from .nlp import (
+    COSTS,
+    WORKSPACE_COSTS,
+    DesignProblem,
+    Gauge,
+    PoseLimits,
+    Solver,
+    SolveResult,
+    Variable,
+    WorkspaceSolver,
+    WorkspaceSolveResult,
+    build_problem,
+    get_cost,
+)
+from .nlp.multistart_memory import SolveResults
 from .report import draw_top_view, top_views
 from .study import ConfigError, RunConfig, load_config, parse_config, run
+from .study.multistart import RunOutcome
 
 __all__ = [
     "COSTS",
     "DESIGN_NAMES",
+    "WORKSPACE_COSTS",
+    "BatchIndices",
+    "BatchWorkspace",
+    "CertifiedBounds",
     "ConfigError",
     "DesignProblem",
     "Gauge",
     "Indices",
+    "PoseLimits",
     "RunConfig",
+    "RunOutcome",
     "SolveResult",
+    "SolveResults",
     "Solver",
     "ThreePoints",
     "Variable",
+    "Workspace",
+    "WorkspaceIndices",
+    "WorkspaceSolveResult",
+    "WorkspaceSolver",
     "build_problem",
+    "certify_workspace",
     "design_dict",
     "design_vector",
+    "draw_top_view",
     "evaluate_design",
+    "evaluate_designs",
+    "evaluate_designs_over_poses",
     "evaluate_general",
+    "evaluate_over_poses",
     "general_model",
     "get_cost",
     "hexagon_radius",
     "load_config",
+    "load_results",
+    "mjcf",
     "neutral_jacobian",
     "parse_config",
     "run",
     "semi_regular_model",
-    "draw_top_view",
     "top_views",
-    "load_results",
-    "mjcf",
     "view",
     "write_mjcf",
     "write_view",

@@ -91,27 +91,31 @@ class Workspace:
             (tuple(self.translation.items()), tuple(self.rotation_deg.items()), samples, self.verify_grid, self.scale)
         )
 
-    def axis_ranges(self) -> np.ndarray:
-        """(6, 2) scaled [low, high] per offset column; angles in radians, omitted axes [0, 0]."""
+    def axis_ranges(self, degrees: bool = False) -> np.ndarray:
+        """(6, 2) scaled [low, high] per offset column; angles in radians (in degrees with
+        `degrees`), omitted axes [0, 0]."""
         ranges = np.zeros((6, 2))
         for column, axis in enumerate(OFFSET_AXES):
             if axis in self.translation:
                 ranges[column] = self.translation[axis]
             elif axis in self.rotation_deg:
-                ranges[column] = np.radians(self.rotation_deg[axis])
+                bounds = np.asarray(self.rotation_deg[axis], dtype=float)
+                ranges[column] = bounds if degrees else np.radians(bounds)
         return self.scale * ranges
 
     def sample_offsets(self) -> np.ndarray:
-        """(N, 6) the offsets the costs and constraints are imposed on (`sample_offsets`), angles in degrees."""
-        return in_degrees(sample_offsets(self))
+        """(N, 6) the offsets the costs and constraints are imposed on (`sample_offsets`), angles
+        in degrees (built from the degree ranges, so 30 stays 30)."""
+        return sample_offsets(self, degrees=True)
 
     def verify_offsets(self) -> np.ndarray:
         """(n, 6) the offsets of the verify grid (`verify_offsets`), angles in degrees."""
-        return in_degrees(verify_offsets(self))
+        return grid_offsets(self, self.verify_grid, degrees=True)
 
     def grid_offsets(self, levels: int) -> np.ndarray:
-        """(levels^k, 6) the full grid of `levels` per non-degenerate axis (`grid_offsets`), angles in degrees."""
-        return in_degrees(grid_offsets(self, levels))
+        """(levels^k, 6) the full grid of `levels` per non-degenerate axis (`grid_offsets`),
+        angles in degrees."""
+        return grid_offsets(self, levels, degrees=True)
 
     def sample_offsets_rad(self) -> np.ndarray:
         """(N, 6) `sample_offsets()` with the angles in radians (the model's unit)."""
@@ -150,11 +154,12 @@ def _levels(ranges: np.ndarray, count: int) -> list[np.ndarray]:
     return [np.array([low]) if low == high else np.linspace(low, high, count) for low, high in ranges]
 
 
-def grid_offsets(workspace: Workspace, levels: int) -> np.ndarray:
-    """Offsets (levels^k, 6) of the full grid, k the number of non-degenerate axes."""
+def grid_offsets(workspace: Workspace, levels: int, degrees: bool = False) -> np.ndarray:
+    """Offsets (levels^k, 6) of the full grid, k the number of non-degenerate axes (angles in
+    radians, in degrees with `degrees`)."""
     if isinstance(levels, bool) or not isinstance(levels, int) or levels < 2:
         raise ValueError(f"grid levels must be an integer >= 2, got {levels!r}")
-    axes = _levels(workspace.axis_ranges(), levels)
+    axes = _levels(workspace.axis_ranges(degrees), levels)
     # the rows of itertools.product(*axes) (last axis fastest), built as one array: a list of
     # 10^6 tuples would take 200 MB
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 6)
@@ -180,16 +185,17 @@ def verify_offsets(workspace: Workspace) -> np.ndarray:
     return grid_offsets(workspace, workspace.verify_grid)
 
 
-def sample_offsets(workspace: Workspace) -> np.ndarray:
+def sample_offsets(workspace: Workspace, degrees: bool = False) -> np.ndarray:
     """Offsets (N, 6) the costs and constraints are imposed on.
 
     corners: the neutral offset 0 first when it lies in the box (not otherwise: the samples are
     the workspace's own poses), then the 2^k vertices of the box of the k non-degenerate axes
     (a vertex equal to 0 is not repeated); grid: `grid_offsets` with N
-    levels; poses: the task offsets, scaled, angles converted to radians.
+    levels; poses: the task offsets, scaled, angles converted to radians (kept in degrees with
+    `degrees`).
     """
     if workspace.samples == "corners":
-        ranges = workspace.axis_ranges()
+        ranges = workspace.axis_ranges(degrees)
         vertices = np.array(list(itertools.product(*[sorted({low, high}) for low, high in ranges])), dtype=float)
         vertices = vertices.reshape(-1, 6)
         if not np.all((ranges[:, 0] <= 0.0) & (0.0 <= ranges[:, 1])):
@@ -197,9 +203,10 @@ def sample_offsets(workspace: Workspace) -> np.ndarray:
         vertices = vertices[np.any(vertices != 0.0, axis=1)]
         return np.vstack([np.zeros((1, 6)), vertices])
     if "grid" in workspace.samples:
-        return grid_offsets(workspace, workspace.samples["grid"])
+        return grid_offsets(workspace, workspace.samples["grid"], degrees)
     poses = np.array(workspace.samples["poses"], dtype=float).reshape(-1, 6)
-    poses[:, 3:] = np.radians(poses[:, 3:])
+    if not degrees:
+        poses[:, 3:] = np.radians(poses[:, 3:])
     return workspace.scale * poses
 
 
