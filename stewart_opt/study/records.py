@@ -16,6 +16,7 @@ import hashlib
 import json
 import math
 import os
+import signal
 import tempfile
 import time
 from pathlib import Path
@@ -214,12 +215,17 @@ def _aside_name(directory: Path) -> Path:
 
 def move_aside(directory: Path) -> Path:
     """Move a previous run's files into a new folder DIR/previous-<UTC time>/ (renames: nothing is
-    copied or deleted, so an interrupt leaves every file in one of the two places); its path."""
-    aside = _aside_name(directory)
-    aside.mkdir()
-    for name in (*RUN_FILES, *RUN_FILES_LEGACY):
-        if os.path.lexists(directory / name):
-            os.replace(directory / name, aside / name)
+    copied or deleted); its path. SIGINT and SIGTERM wait until every file is moved, so that an
+    interrupt never leaves a run's files split between the two folders."""
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        aside = _aside_name(directory)
+        aside.mkdir()
+        for name in (*RUN_FILES, *RUN_FILES_LEGACY):
+            if os.path.lexists(directory / name):
+                os.replace(directory / name, aside / name)
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
     return aside
 
 
