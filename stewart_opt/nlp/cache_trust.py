@@ -42,15 +42,24 @@ def _ownership(path: Path, status: os.stat_result) -> str | None:
 
 def folder_problem(folder: Path) -> str | None:
     """Why libraries in `folder` may not be loaded (None: it is private, or does not exist yet)."""
-    try:
-        status = folder.stat()
-    except FileNotFoundError:
+    if not folder.exists():
         return None
+    return _problem(folder, folder.stat, stat.S_ISDIR, "folder")
+
+
+def _file_problem(path: Path) -> str | None:
+    """None for a regular file (not a link) of this user's that only it may write; else why not."""
+    return _problem(path, path.lstat, stat.S_ISREG, "regular file")
+
+
+def _problem(path: Path, status_of, is_kind, kind: str) -> str | None:
+    try:
+        status = status_of()
     except OSError as error:
-        return f"{folder}: {error.strerror or type(error).__name__}"
-    if not stat.S_ISDIR(status.st_mode):
-        return f"{folder} is not a folder"
-    return _ownership(folder, status)
+        return f"{path}: {error.strerror or type(error).__name__}"
+    if not is_kind(status.st_mode):
+        return f"{path} is not a {kind}"
+    return _ownership(path, status)
 
 
 def make_private_folder(folder: Path) -> None:
@@ -58,17 +67,6 @@ def make_private_folder(folder: Path) -> None:
     if not folder.is_dir():
         folder.mkdir(mode=FOLDER_MODE, parents=True, exist_ok=True)
         os.chmod(folder, FOLDER_MODE)  # mkdir's mode is masked by the umask
-
-
-def _file_problem(path: Path) -> str | None:
-    """None for a regular file (not a link) of this user's that only it may write; else why not."""
-    try:
-        status = path.lstat()
-    except OSError as error:
-        return f"{path}: {error.strerror or type(error).__name__}"
-    if not stat.S_ISREG(status.st_mode):
-        return f"{path} is not a regular file"
-    return _ownership(path, status)
 
 
 def sha256_of(path: Path) -> str:

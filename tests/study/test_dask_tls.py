@@ -108,12 +108,8 @@ def _started_cluster(folder, files):
             yield address, processes[0], client
     finally:
         for process in processes:
-            process.terminate()
-        for process in processes:
-            try:
-                process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                process.kill()
+            process.kill()
+            process.wait()
 
 
 @pytest.fixture(scope="module")
