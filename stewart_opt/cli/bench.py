@@ -21,6 +21,8 @@ def cmd_bench(args) -> int:
         return _cmd_cluster(args)
     if getattr(args, "front", False):
         return _cmd_front(args)
+    if getattr(args, "batch", False):
+        return _cmd_batch(args)
     if args.workspace or args.scaling:
         return _cmd_workspace(args)
     from ..bench.neutral import benchmark, format_report
@@ -121,6 +123,17 @@ def _cmd_certify(args) -> int:
     return EXIT_OK
 
 
+def _cmd_batch(args) -> int:
+    # the batched API (evaluate_designs, solve_many) against its one-at-a-time loops, alone
+    from ..bench.batch import batch_benchmark, format_batch
+
+    report = batch_benchmark()
+    print(format_batch(report))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=1))
+    return EXIT_OK
+
+
 def add_parser(commands) -> None:
     bench_cmd = commands.add_parser("bench", help="speed and robustness against the scipy baseline, in one run")
     bench_cmd.add_argument(
@@ -199,5 +212,10 @@ def add_parser(commands) -> None:
         type=bounded_float(0.0, 86400.0),
         default=60.0,
         help="with --certify: time budget of each certification, > 0 [60]",
+    )
+    bench_cmd.add_argument(
+        "--batch",
+        action="store_true",
+        help="only: evaluate_designs on 10^4 designs and solve_many on 100 starts against their loops",
     )
     bench_cmd.set_defaults(handler=cmd_bench)
