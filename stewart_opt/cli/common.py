@@ -118,8 +118,8 @@ def add_multistart_parser(commands, name: str, description: str) -> argparse.Arg
         "--force-new",
         dest="force",
         action="store_true",
-        help="start over where DIR holds results (of this or another config): they are moved to "
-        "DIR/previous-<UTC time>/, never deleted (else refused)",
+        help="start over where DIR holds results (with --resume: only another config's); they are moved "
+        "to DIR/previous-<UTC time>/, never deleted (else refused)",
     )
     command.add_argument(
         "--retry-failed",
