@@ -158,7 +158,8 @@ def _numeric_pose_physics(physics: Physics, design, offsets, scale: float):
 
 def physical_violations(limits: PhysicalLimits, design, offsets) -> np.ndarray:
     """Per-pose violation (N,) at offsets (N, 6) of a design (5,), user units: max |f_i| / F - 1 and
-    (f_min - f_1) / f_min (the larger); <= 0 where feasible, inf where the pose is singular."""
+    (f_min - f_1) / f_min (the larger); <= 0 where feasible; at a singular pose inf with a force
+    limit (the forces are unbounded), 1 with a frequency limit alone (f_1 = 0 Hz there)."""
     offsets = np.asarray(offsets, dtype=float).reshape(-1, 6)
     violation = np.full(len(offsets), -np.inf)
     if not limits.per_pose or not len(offsets):
