@@ -261,23 +261,20 @@ def certify_boxes(
         groups: dict[tuple, list[int]] = {}
         for index, (lo, hi) in enumerate(children):
             groups.setdefault(tuple(hi > lo), []).append(index)
-        all_values = [None] * len(children)
-        for indices in groups.values():
+        out: list = [None] * len(children)
+        for indices in groups.values():  # the batched enclosures and vertex bounds take one set of active axes
+            group = [children[i] for i in indices]
             if isinstance(model, FloatIntervalModel):
-                lows, highs = np.array([children[i][0] for i in indices]), np.array([children[i][1] for i in indices])
-                for i, values in zip(indices, model.over_many(lows, highs)):
-                    all_values[i] = values
+                all_values = model.over_many(np.array([c[0] for c in group]), np.array([c[1] for c in group]))
             else:
-                for i in indices:
-                    all_values[i] = model.over(*children[i])
-        mid_radii = [midpoint_and_radius(values.centre.M) for values in all_values]
-        vertices = _vertex_bounds(all_values, mid_radii)
-        out = []
-        for (lo, hi), values, mid_radius, vertex in zip(children, all_values, mid_radii, vertices):
-            centre = (mid_radius, _svd(mid_radius[0]))  # shared by the value found and the bounds
-            record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
-            bounds = _bounds(values, jacobian, clearance, base, centre, vertex)
-            out.append(_Box(lo, hi, bounds, values.split_weight, values.centre_offset))
+                all_values = [model.over(lo, hi) for lo, hi in group]
+            mid_radii = [midpoint_and_radius(values.centre.M) for values in all_values]
+            vertices = _vertex_bounds(all_values, mid_radii)
+            for i, (lo, hi), values, mid_radius, vertex in zip(indices, group, all_values, mid_radii, vertices):
+                centre = (mid_radius, _svd(mid_radius[0]))  # shared by the value found and the bounds
+                record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
+                bounds = _bounds(values, jacobian, clearance, base, centre, vertex)
+                out[i] = _Box(lo, hi, bounds, values.split_weight, values.centre_offset)
         return out
 
     def excess(box: _Box) -> float:
