@@ -5,8 +5,11 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import sys
 from pathlib import Path
+
+from ..model.design import parse_number
 
 #: Exit statuses (README "Exit status"): 0 all solves succeeded; 1 some did not; 2 bad input
 #: (config, arguments, a missing optional dependency); 3 no solve succeeded; 4 a file could not
@@ -39,12 +42,21 @@ def silence_stdout() -> None:
         pass
 
 
+#: An integer as a user writes it: int() alone also reads '1_000' as 1000 and non-ASCII digits.
+_INTEGER = re.compile(r"[+-]?[0-9]+")
+
+
+def _plain_int(text: str) -> int | None:
+    """The integer `text` writes in plain decimal digits, else None."""
+    text = text.strip()
+    return int(text) if _INTEGER.fullmatch(text) else None
+
+
 def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text[:50]!r}") from None
+    """argparse type: an integer >= 1 (a decimal integer as written: no 1_000, no 1e3)."""
+    value = _plain_int(text)
+    if value is None:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text[:50]!r}")
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
     return value
@@ -54,9 +66,9 @@ def bounded_int(low: int, high: int):
     """argparse type: an integer in [low, high] (a decimal integer as written: no 1_7, no 1e3)."""
 
     def parse(text: str) -> int:
-        if not text.strip().lstrip("+-").isdigit():
+        value = _plain_int(text)
+        if value is None:
             raise argparse.ArgumentTypeError(f"expected an integer from {low} to {high}, got {text[:50]!r}")
-        value = int(text)
         if not low <= value <= high:
             raise argparse.ArgumentTypeError(f"expected an integer from {low} to {high}, got {value}")
         return value
@@ -65,16 +77,31 @@ def bounded_int(low: int, high: int):
 
 
 def bounded_float(low: float, high: float):
-    """argparse type: a finite number in (low, high]."""
+    """argparse type: a finite number in (low, high], written as a plain decimal (no 0.0_1, no inf;
+    1e400, which float() reads as inf, is refused too)."""
 
     def parse(text: str) -> float:
+        expected = f"expected a number in ({low:g}, {high:g}]"
         try:
-            value = float(text)
+            value = parse_number(text, "", math.inf)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number in ({low:g}, {high:g}], got {text[:50]!r}") from None
+            raise argparse.ArgumentTypeError(f"{expected}, got {text[:50]!r}") from None
         if not (math.isfinite(value) and low < value <= high):
-            raise argparse.ArgumentTypeError(f"expected a number in ({low:g}, {high:g}], got {text[:50]}")
+            raise argparse.ArgumentTypeError(f"{expected}, got {text.strip()[:50]}")
         return value
+
+    return parse
+
+
+def grid_levels(high: int):
+    """argparse type: comma-separated grid levels, each an integer from 2 to `high` -> tuple[int, ...]."""
+
+    def parse(text: str) -> tuple[int, ...]:
+        levels = tuple(_plain_int(item) for item in text.split(","))
+        if not all(level is not None and 2 <= level <= high for level in levels):
+            expected = f"expected comma-separated grid levels from 2 to {high}"
+            raise argparse.ArgumentTypeError(f"{expected}, got {text[:50]!r}")
+        return levels
 
     return parse
 

@@ -28,7 +28,8 @@ from ..study.architecture_file import (
     parse_pose,
 )
 from ..study.errors import ConfigError
-from .common import EXIT_CERTIFY_BUDGET, EXIT_INTERRUPTED, EXIT_NOT_CERTIFIED, EXIT_OK, positive_int
+from .common import EXIT_CERTIFY_BUDGET, EXIT_INTERRUPTED, EXIT_NOT_CERTIFIED, EXIT_OK, bounded_float, bounded_int
+from .option_checks import given_options, parsed, refused
 from .physics_output import offset_lines, physics_lines, pose_lines, workspace_physics_lines, workspace_physics_record
 
 
@@ -395,8 +396,31 @@ def add_parser(commands) -> None:
     evaluate.add_argument(
         "--certify", action="store_true", help="with --workspace: proven bounds over the whole continuous box"
     )
-    evaluate.add_argument("--gap", type=float, default=0.01, help="--certify's target relative gap [0.01]")
+    # read as text: _checked_certify_options parses them once it knows --certify is there
+    evaluate.add_argument("--gap", help="with --certify: target relative gap, in (0, 1e6] [0.01]")
     evaluate.add_argument(
-        "--max-boxes", type=positive_int, default=50000, help="--certify's budget of sub-boxes [50000]"
+        "--max-boxes", help=f"with --certify: budget of sub-boxes, an integer from 1 to {MAX_CERTIFY_BOXES} [50000]"
     )
-    evaluate.set_defaults(handler=cmd_evaluate)
+    evaluate.set_defaults(handler=_checked_certify_options)
+
+
+#: --gap's largest value, as the config's certify.gap; --max-boxes' largest: the certification's
+#: memory grows by about 0.6 kB per box, so 2e6 boxes stay within 1.2 GB (1e12 were accepted).
+MAX_CERTIFY_GAP = 1e6
+MAX_CERTIFY_BOXES = 2_000_000
+#: The certification's options, read with --certify only: (default, parser of the text given).
+CERTIFY_OPTIONS = {
+    "gap": (0.01, bounded_float(0.0, MAX_CERTIFY_GAP)),
+    "max_boxes": (50000, bounded_int(1, MAX_CERTIFY_BOXES)),
+}
+
+
+def _checked_certify_options(args) -> int:
+    """cmd_evaluate once --gap and --max-boxes are known to come with --certify (else refused, not
+    ignored) and within their bounds; those left out have their defaults."""
+    given = given_options(args, {dest: default for dest, (default, _) in CERTIFY_OPTIONS.items()})
+    for dest in sorted(given):
+        if not args.certify:
+            raise refused(dest, "evaluate without --certify", "--certify")
+        setattr(args, dest, parsed(dest, getattr(args, dest), CERTIFY_OPTIONS[dest][1]))
+    return cmd_evaluate(args)

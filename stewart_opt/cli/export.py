@@ -5,12 +5,13 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from ..interop.mjcf import UNIT_M_RANGE
 from ..model.design import DESIGN_NAMES, design_vector, parse_design
 from ..study.architecture_file import load_physics_file
 from ..study.errors import ConfigError
 from ..study.physics_config import parse_physics
 from ..study.results_file import best_record, read_records
-from .common import EXIT_OK
+from .common import EXIT_OK, bounded_float
 
 
 def chosen_record(directory: str, cost: str | None) -> tuple[dict, dict]:
@@ -47,12 +48,13 @@ def workspace_leg_range(config: dict, record: dict, source: str):
 
 
 def cmd_export(args) -> int:
-    from ..interop.mjcf import UNIT_M_RANGE, Dynamics, write_mjcf
+    from ..interop.mjcf import Dynamics, write_mjcf
 
     if (args.design is None) == (args.source is None):
         raise ConfigError("export", "", "give --design or --from DIR (one of them)")
     leg_range = None
     physics = None if args.config is None else load_physics_file(args.config)
+    physics_source = args.config  # who is named when MuJoCo refuses the physics' masses
     if args.design is not None:
         try:
             design = design_vector(parse_design(args.design))
@@ -66,19 +68,20 @@ def cmd_export(args) -> int:
         leg_range = workspace_leg_range(config, record, args.source)
         if physics is None:  # the run's own physics, when it had one
             physics = parse_physics(config.get("physics"), args.source)
+            physics_source = f"{args.source} (its run's config)"
         value = record.get("verified_objective", record.get("objective"))
         what = (
             f"{record['cost']} best (start {record['start']}, objective {'n/a' if value is None else f'{value:.6g}'})"
         )
-    low, high = UNIT_M_RANGE
-    if not (math.isfinite(args.unit_m) and low <= args.unit_m <= high):
-        raise ConfigError(
-            "--unit-m", "", f"expected metres per design unit within [{low:g}, {high:g}], got {args.unit_m:g}"
-        )
+    unit_m = _unit_m(args.unit_m, physics, physics_source)
     try:
-        dynamics = Dynamics(unit_m=args.unit_m)
+        dynamics = Dynamics(unit_m=unit_m)
         path = write_mjcf(design, Path(args.mjcf), leg_range=leg_range, dynamics=dynamics, physics=physics)
     except ValueError as error:  # the design or the model refused before anything is written
+        if physics is not None and _loads_without_physics(design, leg_range, dynamics):
+            raise ConfigError(
+                physics_source, "physics", f"{error} (the model's masses and gains come from it)"
+            ) from None
         raise ConfigError(
             "--design" if args.design else args.source, "" if args.design else "design", str(error)
         ) from None
@@ -91,13 +94,47 @@ def cmd_export(args) -> int:
     return EXIT_OK
 
 
+def _unit_m(given: float | None, physics, physics_source: str | None) -> float:
+    """Metres per design unit of the model without a physics: --unit-m (within UNIT_M_RANGE), else 1.
+    With a physics its own unit_m sets the model (mjcf), so a different --unit-m is refused, not ignored."""
+    if given is None:
+        return 1.0
+    low, high = UNIT_M_RANGE
+    if not (math.isfinite(given) and low <= given <= high):
+        raise ConfigError("--unit-m", "", f"expected metres per design unit within [{low:g}, {high:g}], got {given:g}")
+    if physics is not None and given != physics.unit_m:
+        raise ConfigError(
+            "--unit-m",
+            "",
+            f"{given:g} differs from unit_m {physics.unit_m:g} of the physics in {physics_source}, which sets the "
+            "model's unit; leave --unit-m out",
+        )
+    return given
+
+
+def _loads_without_physics(design, leg_range, dynamics) -> bool:
+    """Whether the model is accepted with the default masses and gains (then the physics' were refused)."""
+    from ..interop.mjcf import check_loads, mjcf
+
+    try:
+        check_loads(mjcf(design, leg_range, dynamics))
+    except ValueError:
+        return False
+    return True
+
+
 def add_parser(commands) -> None:
     command = commands.add_parser("export", help="a design as a MuJoCo model (MJCF)")
     command.add_argument("--design", help="a1=..,a2=..,b1=..,b2=..,zp=..")
     command.add_argument("--from", dest="source", metavar="DIR", help="results directory: its verified best design")
     command.add_argument("--cost", help="which cost's best (with --from; needed when the run has several)")
     command.add_argument("--mjcf", required=True, metavar="FILE.xml", help="MJCF file to write")
-    command.add_argument("--unit-m", type=float, default=1.0, help="metres per design unit, for gravity [1]")
+    command.add_argument(
+        "--unit-m",
+        type=bounded_float(0.0, UNIT_M_RANGE[1]),
+        help="metres per design unit, for gravity [1; with a physics its unit_m, which a different value may not "
+        "override]",
+    )
     command.add_argument(
         "--config",
         metavar="CONFIG",

@@ -7,12 +7,19 @@ import sys
 import time
 from pathlib import Path
 
+from ..model.design import parse_number
 from ..study.errors import ConfigError
-from .common import EXIT_OK
+from ..study.physics_config import MAX_VALUE
+from .common import EXIT_NONE, EXIT_OK, EXIT_PARTIAL
+from .option_checks import check_output_folder, refused
+
+#: The multistart config of the reproduction report when --config is left out.
+DEFAULT_CONFIG = "configs/paper_fig4.yaml"
 
 
 def parse_levels(text: str, option: str) -> list[float | None]:
-    """'none,180,165' -> [None, 180.0, 165.0]; ConfigError naming the option otherwise."""
+    """'none,180,165' -> [None, 180.0, 165.0]: each a plain decimal in (0, MAX_VALUE] (a config's
+    own limit) or none; ConfigError naming the option otherwise."""
     levels: list[float | None] = []
     for item in text.split(","):
         item = item.strip()
@@ -20,13 +27,36 @@ def parse_levels(text: str, option: str) -> list[float | None]:
             levels.append(None)
             continue
         try:
-            value = float(item)
+            value = parse_number(item, option, MAX_VALUE)
         except ValueError:
             value = float("nan")
-        if not value > 0 or value == float("inf"):
-            raise ConfigError(option, "", f"expected a comma list of positive numbers or none, got {item!r}")
+        if not value > 0:
+            raise ConfigError(
+                option, "", f"expected a comma list of numbers in (0, {MAX_VALUE:g}] or none, got {item[:50]!r}"
+            )
         levels.append(value)
     return levels
+
+
+def datasheet_status(points) -> int:
+    """0 when every pair of limits has a verified optimum; else 1 (3 when no pair has one), and a
+    line on stderr naming the pairs whose rows are n/a."""
+    missing = [p for p in points if p.verified == 0]
+    if not missing:
+        return EXIT_OK
+    pairs = "; ".join(
+        f"|f_i| <= {_level(p.leg_force_max_N, 'N')}, frequency >= {_level(p.frequency_min_hz, 'Hz')}" for p in missing
+    )
+    print(
+        f"datasheet: {len(missing)} of {len(points)} pairs of limits without a verified optimum (their rows are n/a): "
+        f"{pairs}",
+        file=sys.stderr,
+    )
+    return EXIT_NONE if len(missing) == len(points) else EXIT_PARTIAL
+
+
+def _level(value: float | None, unit: str) -> str:
+    return "none" if value is None else f"{value:g} {unit}"
 
 
 def cmd_reproduce(args) -> int:
@@ -35,22 +65,26 @@ def cmd_reproduce(args) -> int:
     def say(step: str) -> None:  # every step is named as it starts: no long silences
         print(f"reproduce [{time.perf_counter() - began:5.1f} s]: {step}", file=sys.stderr, flush=True)
 
+    # every option checked before anything is solved: a refusal after minutes of solves loses them
+    check_output_folder(args.out, "--out")
     if args.datasheet is not None:
         from ..report.datasheet_report import write_section
 
+        if args.config is not None:
+            raise refused("config", "--datasheet", "the reproduction report (the data sheet's is --datasheet CONFIG)")
         forces = None if args.force_levels is None else parse_levels(args.force_levels, "--force-levels")
         frequencies = (
             None if args.frequency_levels is None else parse_levels(args.frequency_levels, "--frequency-levels")
         )
-        path, _ = write_section(Path(args.datasheet), Path(args.out), forces, frequencies, say)
+        path, points = write_section(Path(args.datasheet), Path(args.out), forces, frequencies, say)
         print(f"section: {path}")
-        return EXIT_OK
-    if args.force_levels is not None or args.frequency_levels is not None:
-        option = "--force-levels" if args.force_levels is not None else "--frequency-levels"
-        raise ConfigError(option, "", "works with --datasheet CONFIG only")
+        return datasheet_status(points)
+    for dest in ("force_levels", "frequency_levels"):
+        if getattr(args, dest) is not None:
+            raise refused(dest, "the reproduction report", "--datasheet CONFIG")
     from ..report.reproduce import reproduce
 
-    path, _ = reproduce(Path(args.out), Path(args.config), say)
+    path, _ = reproduce(Path(args.out), Path(args.config or DEFAULT_CONFIG), say)
     print(f"report: {path}")
     return EXIT_OK
 
@@ -60,7 +94,9 @@ def add_parser(commands) -> None:
         "reproduce", help="regenerate docs/reproduction.md and its figures (or the data-sheet section)"
     )
     reproduce_cmd.add_argument("--out", default="docs", help="output folder [docs]")
-    reproduce_cmd.add_argument("--config", default="configs/paper_fig4.yaml", help="multistart config [paper_fig4]")
+    reproduce_cmd.add_argument(
+        "--config", help=f"multistart config of the reproduction report (not with --datasheet) [{DEFAULT_CONFIG}]"
+    )
     reproduce_cmd.add_argument(
         "--datasheet",
         metavar="CONFIG",
@@ -68,10 +104,13 @@ def add_parser(commands) -> None:
         "limits tighten, and its figure",
     )
     reproduce_cmd.add_argument(
-        "--force-levels", help="with --datasheet: leg-force limits, N, e.g. none,180,165 [none, 1, 0.92 x CONFIG's]"
+        "--force-levels",
+        help="with --datasheet: leg-force limits, N, each in (0, 1e12] or none, e.g. none,180,165 "
+        "[none, 1, 0.92 x CONFIG's]",
     )
     reproduce_cmd.add_argument(
         "--frequency-levels",
-        help="with --datasheet: first-frequency limits, Hz, e.g. none,110,118 [none, 1, 1.07 x CONFIG's]",
+        help="with --datasheet: first-frequency limits, Hz, each in (0, 1e12] or none, e.g. none,110,118 "
+        "[none, 1, 1.07 x CONFIG's]",
     )
     reproduce_cmd.set_defaults(handler=cmd_reproduce)
