@@ -8,7 +8,9 @@ for the conditioning index. Rows (each >= 0 for scipy's SLSQP):
 - sign (q - bound) per chosen (pose, leg number, bound): L_min^2 <= l^2 <= L_max^2 and
   cos - cos(limit) >= 0 (pose_rows' numbers q);
 - rho^2 l_i(p)^2 - l_i(q)^2 per leg i and chosen pair (p short, q long) of the stroke;
-- the base radius on the design; the gauge as an equality.
+- the base radius on the design; the gauge as an equality;
+- the physical rows (physics_rows.py): a physical cost's epigraph rows, the leg-force and
+  frequency limits at their chosen poses.
 
 The conditioning index is minus the mean of sqrt(lambda_min / lambda_max) over every sample.
 """
@@ -21,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .physics_arrays import PhysicsArrays
+from .physics_rows import PHYSICAL_COSTS, PhysicalRows
 from .pose_arrays import PoseArrays, PoseBatch
 
 #: A row's value where it has none (a singular pose, a non-finite number): far violated, so
@@ -30,13 +34,16 @@ VIOLATED = -1e3
 
 @dataclass
 class Limits:
-    """The pose constraints in the NLP's unit: squared leg bounds, cosine bounds, stroke^2, base radius^2."""
+    """The pose constraints in the NLP's unit: squared leg bounds, cosine bounds, stroke^2, base
+    radius^2; the leg-force limit (N) and the frequency limit as mu (physics_arrays)."""
 
     leg_squared: tuple[float, float] | None = None
     base_cos: float | None = None
     platform_cos: float | None = None
     stroke_squared: float | None = None
     base_radius_squared: float | None = None
+    force_max: float | None = None
+    mu_min: float | None = None
 
     @classmethod
     def of(cls, limits, scale: float) -> Limits:
@@ -45,26 +52,40 @@ class Limits:
         def cos(deg):
             return None if deg is None else math.cos(math.radians(deg))
 
+        physical = limits.physical
+        force = None if physical is None else physical.leg_force_max_N
+        mu = None
+        if physical is not None and physical.natural_frequency_min_hz is not None:
+            mu = PhysicsArrays.mu_at(physical.physics, physical.natural_frequency_min_hz)
         return cls(
             None if limits.leg_length is None else tuple((v / scale) ** 2 for v in limits.leg_length),
             cos(limits.base_angle),
             cos(limits.platform_angle),
             None if limits.stroke_ratio is None else limits.stroke_ratio**2,
             None if limits.base_radius_max is None else (limits.base_radius_max / scale) ** 2,
+            force,
+            mu,
         )
 
     @property
     def per_pose(self) -> bool:
         return any(v is not None for v in (self.leg_squared, self.base_cos, self.platform_cos, self.stroke_squared))
 
+    @property
+    def physical(self) -> bool:
+        return self.force_max is not None or self.mu_min is not None
+
 
 class RowSet:
     """The NLP's rows at some poses: cost poses (K, 6) and constraint poses (C, 6) with, per
     constraint row, `single` (pose, column of q, bound, sign): sign (q - bound) >= 0, and
-    `pairs` (leg, short pose, long pose) of the stroke. Rows are only added."""
+    `pairs` (leg, short pose, long pose) of the stroke; the poses (P, 6) of the leg-force and
+    of the frequency limit. Rows are only added."""
 
     def __init__(self):
         self.cost = np.zeros((0, 6))
+        self.force = np.zeros((0, 6))
+        self.frequency = np.zeros((0, 6))
         self._poses: list[np.ndarray] = []
         self._index: dict[bytes, int] = {}
         self.single: dict[tuple[int, int, float, float], None] = {}
@@ -98,22 +119,32 @@ class RowSet:
 class ActiveNLP:
     """The rows of `rows` (RowSet) for one cost on one design `base` (5,) (the fixed values
     stay), with `samples` (S, 6) the conditioning index's poses; gauge: (long, short, value)
-    or None. evaluate(x) caches the last point: SLSQP asks for f, g and their derivatives at it."""
+    or None; physics: the PhysicsArrays of a physical cost or limit (else None). evaluate(x)
+    caches the last point: SLSQP asks for f, g and their derivatives at it."""
 
-    def __init__(self, cost, arrays: PoseArrays, limits: Limits, rows: RowSet, samples, free, base, gauge):
+    def __init__(
+        self, cost, arrays: PoseArrays, limits: Limits, rows: RowSet, samples, free, base, gauge, physics=None
+    ):
         self.arrays, self.limits, self.free, self.base, self.gauge = arrays, limits, list(free), base, gauge
         self.worst_case = cost.pose_value is not None
         self.minimised = cost.sense == "minimise"
+        self.physical = None
+        if physics is not None:
+            self.physical = PhysicalRows(
+                physics, cost.name, rows.cost, rows.force, rows.frequency, limits.force_max, limits.mu_min
+            )
+        physical_cost = cost.name in PHYSICAL_COSTS
         single = np.array(list(rows.single), dtype=float).reshape(-1, 4)
         self.single_pose, self.single_column = single[:, 0].astype(int), single[:, 1].astype(int)
         self.single_bound, self.single_sign = single[:, 2], single[:, 3]
         self.pairs = np.array(list(rows.pairs), dtype=int).reshape(-1, 3)
         self.poses = PoseBatch(rows.poses)
-        self.cost_offsets = PoseBatch(rows.cost if self.worst_case else samples)
-        self.n_cost = self.cost_offsets.count if self.worst_case else 0
+        self.cost_offsets = PoseBatch(np.zeros((0, 6)) if physical_cost else rows.cost if self.worst_case else samples)
+        self.n_cost = self.physical.cost_rows if physical_cost else self.cost_offsets.count if self.worst_case else 0
+        self.n_physical = 0 if self.physical is None else self.physical.limit_rows
         self.width = len(self.free) + int(self.worst_case)
         self.radius = limits.base_radius_squared is not None
-        self.count = self.n_cost + len(single) + len(self.pairs) + int(self.radius)
+        self.count = self.n_cost + len(single) + len(self.pairs) + self.n_physical + int(self.radius)
         # the rows' Jacobian: its epigraph column is constant
         self._jacobian = np.zeros((self.count, self.width))
         self._gradient = np.zeros(self.width)
@@ -140,6 +171,34 @@ class ActiveNLP:
         jacobian, gradient = self._jacobian, self._gradient
         design = self.design(x)
         g = np.empty(self.count)
+        physical = self.physical
+        if physical is not None:
+            cost_g, cost_jac, limit_g, limit_jac = physical.evaluate(design, x[-1] if self.worst_case else 0.0, free)
+        if physical is not None and physical.cost_name is not None:
+            g[:n_cost], jacobian[:n_cost, :n_free] = cost_g, cost_jac
+            objective = x[-1] if self.minimised else -x[-1]
+        else:
+            objective = self._matrix_cost(x, design, g, jacobian, gradient)
+        row = self._pose_rows(design, g, jacobian, n_cost)
+        if self.n_physical:
+            g[row : row + self.n_physical], jacobian[row : row + self.n_physical, :n_free] = limit_g, limit_jac
+            row += self.n_physical
+        if self.radius:
+            a1, a2 = design[0], design[1]
+            g[row] = self.limits.base_radius_squared - (a1**2 + a1 * a2 + a2**2) / 3
+            for column, c in self._radius_columns:
+                jacobian[row, column] = -((2 * a1 + a2) if c == 0 else (a1 + 2 * a2)) / 3
+        g[~np.isfinite(g)] = VIOLATED
+        # copies (nan_to_num's), finite: the arrays handed to SLSQP stay as they were when a
+        # later point is evaluated
+        self._cache.update(key=key, f=objective, grad=np.nan_to_num(gradient), g=g, jac=np.nan_to_num(jacobian))
+        self.evaluation_time_s += time.perf_counter() - began
+        self.evaluations += 1
+        return self._cache
+
+    def _matrix_cost(self, x, design, g, jacobian, gradient) -> float:
+        """The objective, with the cost rows on M's extreme eigenvalues written into g and jacobian."""
+        free, n_free, n_cost = self.free, len(self.free), self.n_cost
         values, gradients = self.arrays.extremes(design, self.cost_offsets, free)
         # a singular pose (lambda_min <= 0, or not finite) has no log and no gradient: its cost
         # row is far violated with a zero gradient, its share of the conditioning index 0
@@ -149,17 +208,19 @@ class ActiveNLP:
         relative = np.where(regular[:, None, None], gradients / safe[:, :, None], 0.0)  # d log lambda (K, 2, p)
         if not self.worst_case:  # minus the mean of sqrt(l_min / l_max)
             ratio = np.where(regular, np.exp(0.5 * (logs[:, 0] - logs[:, 1])), 0.0)
-            objective = -float(np.mean(ratio))
             gradient[:n_free] = -np.mean(0.5 * ratio[:, None] * (relative[:, 0] - relative[:, 1]), axis=0)
-        elif self.minimised:  # e - log(l_max / l_min) >= 0
+            return -float(np.mean(ratio))
+        if self.minimised:  # e - log(l_max / l_min) >= 0
             g[:n_cost] = np.where(regular, x[-1] - (logs[:, 1] - logs[:, 0]), VIOLATED)
             jacobian[:n_cost, :n_free] = relative[:, 0] - relative[:, 1]
-            objective = x[-1]
-        else:  # log l_min - e >= 0
-            g[:n_cost] = np.where(regular, logs[:, 0] - x[-1], VIOLATED)
-            jacobian[:n_cost, :n_free] = relative[:, 0]
-            objective = -x[-1]
-        row = n_cost
+            return x[-1]
+        g[:n_cost] = np.where(regular, logs[:, 0] - x[-1], VIOLATED)  # log l_min - e >= 0
+        jacobian[:n_cost, :n_free] = relative[:, 0]
+        return -x[-1]
+
+    def _pose_rows(self, design, g, jacobian, row: int) -> int:
+        """The leg, joint and stroke rows from `row` on; the next row."""
+        free, n_free = self.free, len(self.free)
         if self.poses.count:
             q, dq = self.arrays.geometry(design, self.poses)
             count = len(self.single_pose)
@@ -174,18 +235,7 @@ class ActiveNLP:
                 g[row : row + len(leg)] = rho * q[short, leg] - q[long, leg]
                 jacobian[row : row + len(leg), :n_free] = (rho * dq[short, leg] - dq[long, leg])[:, free]
                 row += len(leg)
-        if self.radius:
-            a1, a2 = design[0], design[1]
-            g[row] = self.limits.base_radius_squared - (a1**2 + a1 * a2 + a2**2) / 3
-            for column, c in self._radius_columns:
-                jacobian[row, column] = -((2 * a1 + a2) if c == 0 else (a1 + 2 * a2)) / 3
-        g[~np.isfinite(g)] = VIOLATED
-        # copies (nan_to_num's), finite: the arrays handed to SLSQP stay as they were when a
-        # later point is evaluated
-        self._cache.update(key=key, f=objective, grad=np.nan_to_num(gradient), g=g, jac=np.nan_to_num(jacobian))
-        self.evaluation_time_s += time.perf_counter() - began
-        self.evaluations += 1
-        return self._cache
+        return row
 
     def objective(self, x):
         values = self.evaluate(x)

@@ -12,7 +12,12 @@ variable and some tens of rows, whatever the pose count. Per SLSQP evaluation:
   a cluster of equal eigenvalues gives the gradient of one member, which the three-fold symmetry
   of a pose makes the gradient of all);
 - the legs' squared lengths and joint-angle cosines with their gradients likewise
-  (pose_rows.geometry_derivatives) at the constraint poses.
+  (pose_rows.geometry_derivatives) at the constraint poses;
+- leg forces and the first frequency with their exact gradients (physics_arrays.py) at the
+  poses of a physical cost (worst_leg_force, lowest_natural_frequency) and of the leg-force and
+  frequency limits (physics_rows.py): each limit keeps the poses where it is nearest to its
+  bound (per leg the pose of its largest |f_i|; the lowest frequencies), the exchange adding
+  the pool's poses that break it.
 
 Rows: e - log(lambda_max / lambda_min)_k >= 0 (worst cond, e minimised) or log(lambda_min)_k - e
 >= 0 (worst sigma_min, e maximised); cos - cos(limit) >= 0 per chosen joint; L_min^2 <= l^2 <=
@@ -37,14 +42,20 @@ import numpy as np
 
 from . import slsqp
 from .active_nlp import ActiveNLP, Limits, RowSet
+from .physics_arrays import PhysicsArrays, PhysicsNumbers
+from .physics_rows import PHYSICAL_COSTS
 from .pose_arrays import PoseArrays
 from .pose_sets import members
 from .slsqp import SUCCEEDED, status_name
 
-__all__ = ["ACTIVE_COSTS", "ActiveResult", "ActiveRowsSolver", "Limits", "RowSet"]
+__all__ = ["ACTIVE_COSTS", "ALL_ACTIVE_COSTS", "ActiveResult", "ActiveRowsSolver", "Limits", "RowSet"]
 
-#: The costs with an active-rows form (on M's extreme eigenvalues).
+#: The costs with an active-rows form on M's extreme eigenvalues.
 ACTIVE_COSTS = ("worst_condition_number", "worst_min_singular_value", "conditioning_index")
+#: Every cost with an active-rows form: those on M and those on the physical indices.
+ALL_ACTIVE_COSTS = ACTIVE_COSTS + PHYSICAL_COSTS
+#: Poses of the frequency limit in the first round: the samples of lowest first frequency.
+INITIAL_FREQUENCY_POSES = 4
 #: Per leg and bound: the poses of the first round's rows (those nearest to the bound at the
 #: start); 1 (the stroke: 1 pair per leg) measured faster than 2 on the benchmark configs, the
 #: exchange adding what the optimum needs (docs/performance.md)
@@ -81,16 +92,23 @@ class ActiveResult:
 
 class ActiveRowsSolver:
     """One workspace cost (worst_condition_number, worst_min_singular_value or
-    conditioning_index, on M) with pose limits (no clearance, no physics), solved by SLSQP on
-    active rows; samples and pool (samples and verify grid) are offsets in the NLP's unit.
+    conditioning_index on M, worst_leg_force or lowest_natural_frequency) with pose limits and
+    physical limits (no clearance), solved by SLSQP on active rows; samples and pool (samples
+    and verify grid) are offsets in the NLP's unit.
 
     free: indices (into the 5 design values) of the free variables; lower, upper their scaled
-    bounds; gauge: (long, short, value) indices and value of the gauge row, or None."""
+    bounds; gauge: (long, short, value) indices and value of the gauge row, or None; physics:
+    the PhysicsArrays (NLP's unit) of a physical cost or limit, else None."""
 
     def __init__(
-        self, cost, matrix, limits: Limits, samples, pool, free, lower, upper, gauge, tolerance: float, options=None
-    ):
+        self, cost, matrix, limits: Limits, samples, pool, free, lower, upper, gauge, tolerance: float, options=None,
+        physics: PhysicsArrays | None = None,
+    ):  # fmt: skip
         self.cost, self.limits, self.tolerance = cost, limits, tolerance
+        self.physical_cost = cost.name in PHYSICAL_COSTS
+        if (self.physical_cost or limits.physical) and physics is None:
+            raise ValueError(f"{cost.name} with physical limits needs the physics")
+        self.physics = physics
         self.arrays = PoseArrays(matrix)
         self.samples, self.pool = np.asarray(samples, float), np.asarray(pool, float)
         self.free, self.lower, self.upper, self.gauge = list(free), np.asarray(lower), np.asarray(upper), gauge
@@ -101,15 +119,43 @@ class ActiveRowsSolver:
         self._minimize = minimize
 
     # --- the per-pose numbers ------------------------------------------------------------
+    def _numbers(self, design, offsets):
+        """(eigenvalues (N, n) of M^T M, leg numbers q (N, 18), PhysicsNumbers or None) at offsets (N, 6)."""
+        values, q = self.arrays.values(design, offsets)
+        return values, q, None if self.physics is None else self.physics.values(design, offsets)
+
+    def _start_epigraph(self, values, physical: PhysicsNumbers | None) -> float:
+        """The epigraph at the worst sample, so that every cost row holds at the start."""
+        if self.cost.name == "worst_leg_force":
+            start = float(np.max(physical.pose_force)) / self.physics_nominal
+        elif self.cost.name == "lowest_natural_frequency":
+            with np.errstate(divide="ignore"):
+                start = float(np.min(np.log(np.maximum(physical.mu, 0.0))))
+        else:
+            logs = self._pose_logs(values)
+            start = np.nanmax(logs) if self.cost.sense == "minimise" else np.nanmin(logs)
+        return start if np.isfinite(start) else 0.0
+
+    @property
+    def physics_nominal(self) -> float:
+        from .physics_costs import _nominal_force
+
+        return _nominal_force(self.physics.physics)
+
     def _pose_logs(self, values: np.ndarray) -> np.ndarray:
         """The per-pose row value (K,) from eigenvalues (K, n): log(l_max / l_min) or log(l_min)."""
         with np.errstate(divide="ignore", invalid="ignore"):
             low = np.log(np.where(values[:, 0] > 0, values[:, 0], np.nan))
             return np.log(values[:, -1]) - low if self.cost.sense == "minimise" else low
 
-    def _badness(self, values: np.ndarray) -> np.ndarray:
+    def _badness(self, values: np.ndarray, physical: PhysicsNumbers | None = None) -> np.ndarray:
         """Per pose, larger is worse (K,): the cost's per-pose value (cond, or minus sigma_min for
-        the maximised cost), in the unit of the NLP's value; inf where undefined."""
+        the maximised cost; the largest |f_i| (N) or minus the first frequency (Hz)), in the unit
+        of the NLP's value; inf where undefined."""
+        if self.cost.name == "worst_leg_force":
+            return np.nan_to_num(physical.pose_force, nan=np.inf)
+        if self.cost.name == "lowest_natural_frequency":
+            return np.nan_to_num(-self.physics.frequency(physical.mu), nan=np.inf)
         with np.errstate(invalid="ignore"):
             value = np.exp(0.5 * self._pose_logs(values))  # sqrt(l_max / l_min) or sqrt(l_min)
         badness = value if self.cost.sense == "minimise" else -value
@@ -154,17 +200,20 @@ class ActiveRowsSolver:
 
     def nlp(self, rows: RowSet, base: np.ndarray) -> ActiveNLP:
         """The NLP of `rows` around the full scaled design `base` (5,)."""
-        return ActiveNLP(self.cost, self.arrays, self.limits, rows, self.samples, self.free, base, self.gauge)
+        return ActiveNLP(
+            self.cost, self.arrays, self.limits, rows, self.samples, self.free, base, self.gauge, self.physics
+        )
 
     # --- the exchange --------------------------------------------------------------------
-    def _choose(self, rows: RowSet, offsets, values, q, value, initial: bool) -> np.ndarray:
+    def _choose(self, rows: RowSet, offsets, values, q, value, initial: bool, physical=None) -> np.ndarray:
         """Add to `rows` the rows at `offsets` (N, 6) worse than the NLP's `value` or violated by
         more than the tolerance (initial: the rows nearest their bounds, whatever their value),
-        from the eigenvalues (N, n) and leg numbers q (N, 18) there; which offsets (N,) gave rows."""
+        from the eigenvalues (N, n), leg numbers q (N, 18) and PhysicsNumbers (or None) there;
+        which offsets (N,) gave rows."""
         chosen = np.zeros(len(offsets), dtype=bool)
         tolerance = self.tolerance
         if self.worst_case:
-            badness = self._badness(values)
+            badness = self._badness(values, physical)
             if initial:
                 worst = np.argsort(-badness, kind="stable")[:INITIAL_COST_POSES]
             else:
@@ -175,6 +224,8 @@ class ActiveRowsSolver:
             if len(worst):
                 rows.cost = np.vstack([rows.cost, offsets[np.sort(worst)]])
                 chosen[worst] = True
+        if physical is not None:
+            chosen |= self._choose_physical(rows, offsets, physical, initial)
         if not self.limits.per_pose:
             return chosen
         limits = self.limits
@@ -210,19 +261,42 @@ class ActiveRowsSolver:
                             chosen[[short, long]] = True
         return chosen
 
+    def _choose_physical(self, rows: RowSet, offsets, physical: PhysicsNumbers, initial: bool) -> np.ndarray:
+        """The leg-force and frequency limits' share of _choose: which offsets (N,) gave rows."""
+        limits, chosen = self.limits, np.zeros(len(offsets), dtype=bool)
+
+        def add(name, excess, first):
+            current = getattr(rows, name)
+            if initial:
+                picked = first
+            else:
+                candidates = np.flatnonzero(~members(offsets, current) & ~(excess <= self.tolerance))
+                picked = candidates[np.argsort(-np.nan_to_num(excess[candidates], nan=np.inf), kind="stable")]
+                picked = picked[:COST_POSES_PER_ROUND]
+            picked = np.unique(picked)
+            if len(picked):
+                setattr(rows, name, np.vstack([current, offsets[picked]]))
+                chosen[picked] = True
+
+        if limits.force_max is not None:
+            legs = np.nan_to_num(np.max(np.abs(physical.forces), axis=1), nan=np.inf)  # (N, 6)
+            # per leg, the pose of its largest |f_i|: the poses nearest to the limit
+            add("force", legs.max(axis=1) / limits.force_max - 1.0, np.argmax(legs, axis=0))
+        if limits.mu_min is not None:
+            excess = 1.0 - physical.mu / limits.mu_min
+            add("frequency", excess, np.argsort(-excess, kind="stable")[:INITIAL_FREQUENCY_POSES])
+        return chosen
+
     def solve(self, design: np.ndarray, max_rounds: int) -> ActiveResult:
         """From a full scaled design (5,) in the gauge: the exchange of active rows, at most
         max_rounds re-solves after pool checks; never raises on non-convergence."""
         base = np.asarray(design, dtype=float).copy()
-        values, q = self.arrays.values(base, self.samples)
+        numbers = self._numbers(base, self.samples)
         rows = RowSet()
-        self._choose(rows, self.samples, values, q, None, initial=True)
+        self._choose(rows, self.samples, *numbers[:2], None, initial=True, physical=numbers[2])
         x = base[self.free]
         if self.worst_case:
-            # the epigraph at the worst sample: every cost row holds at the start
-            logs = self._pose_logs(values)
-            start = np.nanmax(logs) if self.cost.sense == "minimise" else np.nanmin(logs)
-            x = np.append(x, start if np.isfinite(start) else 0.0)
+            x = np.append(x, self._start_epigraph(numbers[0], numbers[2]))
         statuses, nit, evaluations, evaluation_time, rounds = [], 0, 0, 0.0, 0
         pool_checks = 0  # max_rounds counts these: every check but a last one added rows
         exchange_time = final_check = 0.0
@@ -242,13 +316,13 @@ class ActiveRowsSolver:
                 # the pool check, which costs several times more (794 against 65 poses); such
                 # rounds do not count toward max_rounds (each adds a row, so they are finite),
                 # so that the limit never ends the exchange before the pool was checked
-                values, q = self.arrays.values(design, self.samples)
-                if self._choose(rows, self.samples, values, q, nlp_value, initial=False).any():
+                numbers = self._numbers(design, self.samples)
+                if self._choose(rows, self.samples, *numbers[:2], nlp_value, False, numbers[2]).any():
                     exchange_time += time.perf_counter() - began
                     rounds += 1
                     continue
-            values, q = self.arrays.values(design, self.pool)
-            chosen = self._choose(rows, self.pool, values, q, nlp_value, initial=False)
+            values, q, physical = self._numbers(design, self.pool)
+            chosen = self._choose(rows, self.pool, values, q, nlp_value, False, physical)
             pool_checks += 1
             if not chosen.any():
                 final_check = time.perf_counter() - began
@@ -266,6 +340,10 @@ class ActiveRowsSolver:
         log sigma_min^2), the mean of 1 / cond over the samples for the conditioning index."""
         if not np.all(np.isfinite(x)):
             return None
+        if self.cost.name == "worst_leg_force":
+            return float(x[-1]) * self.physics_nominal
+        if self.cost.name == "lowest_natural_frequency":
+            return float(self.physics.frequency(math.exp(min(x[-1], 700.0))))
         if self.worst_case:
             value = math.exp(x[-1] / 2) if x[-1] < 700 else math.inf
             return value if math.isfinite(value) else None

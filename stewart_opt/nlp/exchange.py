@@ -28,10 +28,12 @@ from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
-from .active_rows import ACTIVE_COSTS, ActiveRowsSolver, Limits
+from .active_rows import ALL_ACTIVE_COSTS, ActiveRowsSolver, Limits
 from .compiled import nlpsol as compiled_nlpsol
+from .elastic import INFEASIBLE, LIMITS, ElasticPhase
 from .ipopt_options import DEFAULT_IPOPT, LIMITED_MEMORY_IPOPT, QUIET_IPOPT
 from .multistart_memory import SolveResults, solve_many
+from .physics_arrays import PhysicsArrays
 from .physics_constraints import PhysicalLimits, physical_violations
 from .pose_constraints import PoseLimits, violations
 from .pose_sets import contains, members, unique_rows
@@ -70,8 +72,9 @@ POSES_PER_ROUND = 4
 ATTEMPTS = (("rows", "exact"), ("rows", "limited-memory"), ("slack", "exact"))
 #: The solvers of a workspace NLP: "slsqp" tries SLSQP first, on the active rows (active_rows.py)
 #: where the problem has them, else on the chosen form through CasADi (slsqp.py), then IPOPT's
-#: ATTEMPTS; "ipopt" only the latter. Costs on the physical indices (slack form
-#: only: hundreds of factor variables, where SLSQP's dense steps do not pay) always use IPOPT.
+#: ATTEMPTS; "ipopt" only the latter. Costs on the physical indices have the active rows and,
+#: as fallback, IPOPT on the slack form (hundreds of factor variables, where SLSQP's dense steps
+#: do not pay).
 SOLVERS = ("ipopt", "slsqp")
 DEFAULT_SOLVER = "slsqp"
 #: Iterations per round of every attempt but the last, at most: a start that needs more goes to
@@ -80,7 +83,7 @@ DEFAULT_SOLVER = "slsqp"
 EARLY_MAX_ITER = 300
 #: IPOPT statuses that end the attempts: the constraints have no feasible point near the start,
 #: which the other forms do not change (all three forms ended so at that bound)
-FINAL_STATUSES = ("Infeasible_Problem_Detected",)
+FINAL_STATUSES = ("Infeasible_Problem_Detected", INFEASIBLE)
 #: With leg-force or frequency limits, each start is first solved without them (every other
 #: limit kept, a cheap NLP), then with them from that optimum when it violates them by at most
 #: RELAXED_VIOLATION (relative) on the samples, else from the start; from the start too if the
@@ -97,21 +100,22 @@ def attempts_for(
     cost_name: str, form: str = "rows", solver: str = DEFAULT_SOLVER, active: bool = True
 ) -> tuple[tuple[str, str], ...]:
     """The (form, solver or Hessian) attempts of a workspace cost, in the order they are tried;
-    active: whether the problem has the active-rows form (active_rows.py: cond(M) costs, limits
-    without leg clearance or physics), SLSQP's first attempt where it does."""
+    active: whether the problem has the active-rows form (active_rows.py: the costs of
+    ALL_ACTIVE_COSTS), SLSQP's first attempt where it does."""
     cost = get_workspace_cost(cost_name)
     if not cost.worst_case:
         attempts = (("direct", "exact"),)
     elif cost.rows is None:
-        attempts = (("slack", "exact"),)  # a cost on the physical indices has the slack form only
+        attempts = (("slack", "exact"),)  # IPOPT on a cost on the physical indices: the slack form only
     else:
         # the chosen form first, then the fallbacks of ATTEMPTS
         attempts = ((form, "exact"),) + tuple(a for a in ATTEMPTS if a != (form, "exact"))
-    if solver == "slsqp" and attempts[0][0] in ("rows", "direct"):
+    if solver == "slsqp" and active and cost_name in ALL_ACTIVE_COSTS:
+        attempts = (("active", "slsqp"),) + attempts
+    elif solver == "slsqp" and attempts[0][0] in ("rows", "direct"):
         # SLSQP on the first form; IPOPT's attempts stay as the fallbacks (the eigen form's
         # hundreds of eigenpair variables are IPOPT's: SLSQP's dense steps do not pay there)
-        first = "active" if active and cost_name in ACTIVE_COSTS else attempts[0][0]
-        attempts = ((first, "slsqp"),) + attempts
+        attempts = ((attempts[0][0], "slsqp"),) + attempts
     return attempts
 
 
@@ -259,16 +263,19 @@ class WorkspaceSolver:
         self._user_options = dict(ipopt_options or {})
         self._solvers: dict[tuple, tuple[WorkspaceProblem, ca.Function]] = {}
         self._lock = threading.RLock()
-        active = jacobian == "M" and not self.limits.leg_clearance and self._nlp_limits.physical is None
+        # a leg clearance is not among the active rows: the verification checks it, and a design
+        # that breaks it goes on to IPOPT's attempts, where it is a row
+        active = jacobian == "M" or self.cost.pose_values is not None
         self.attempts = attempts_for(cost_name, form, solver, active)
         # built now, so that bad input fails here and not in the middle of a run (the active
         # rows have no CasADi NLP: the next attempt's gives the variables, gauge and scale)
         first = self.attempts[1] if self.attempts[0][0] == "active" else self.attempts[0]
         self._first = self._problem(*self._initial_sizes(), first)[0]
         self._active = self._active_rows() if self.attempts[0][0] == "active" else None
+        self._elastic = self._elastic_phase() if self._active is not None else None
         self._relaxed = None
         physical = self._nlp_limits.physical
-        if RELAXED_FIRST and physical is not None and physical.per_pose:
+        if RELAXED_FIRST and physical is not None and physical.per_pose and self._active is None:
             unlimited = replace(physical, leg_force_max_N=None, natural_frequency_min_hz=None)
             self._relaxed = WorkspaceSolver(
                 cost_name,
@@ -306,17 +313,36 @@ class WorkspaceSolver:
             solver=getattr(config, "workspace_solver", DEFAULT_SOLVER),
         )
 
-    def _active_rows(self) -> ActiveRowsSolver:
-        """The active-rows SLSQP solver of this problem, in the NLP's unit (the first problem's scale)."""
+    def _elastic_phase(self) -> ElasticPhase | None:
+        """Each physical limit's cost under the other limits on the active rows (elastic.py), or
+        None without physical limits."""
+        physical = self.limits.physical
+        if physical is None or not physical.per_pose:
+            return None
+        solvers = {}
+        for limit, (cost_name, *_) in LIMITS.items():
+            if getattr(physical, limit) is not None:
+                others = replace(self.limits, physical=replace(physical, **{limit: None}))
+                solvers[limit] = self._active_rows(get_workspace_cost(cost_name), others)
+        problem = self._first
+        pool = unique_rows(self.samples, self.verify)
+        full = lambda x: self._clip(problem.full_design(x))  # noqa: E731
+        return ElasticPhase(solvers, physical, pool, problem.scale, full, EXCHANGE_RTOL)
+
+    def _active_rows(self, cost=None, limits: PoseLimits | None = None) -> ActiveRowsSolver:
+        """The active-rows SLSQP solver of this problem (or of `cost` under `limits`), in the
+        NLP's unit (the first problem's scale)."""
+        cost, limits = cost or self.cost, limits or self._nlp_limits
         problem = self._first
         scale, free = problem.scale, [DESIGN_NAMES.index(n) for n in problem.free]
         gauge = None
         if problem.gauge.kind != "none":
             gauge = ((2, 3) if problem.gauge.kind == "platform_radius" else (0, 1)) + (problem.gauge.value / scale,)
+        physical = self.limits.physical
         return ActiveRowsSolver(
-            self.cost,
+            cost,
             pose_matrix(self.three_points, "M", None),
-            Limits.of(self._nlp_limits, scale),
+            Limits.of(limits, scale),
             scaled_offsets(self.samples, scale),
             scaled_offsets(unique_rows(self.samples, self.verify), scale),
             free,
@@ -324,15 +350,40 @@ class WorkspaceSolver:
             problem.ubx[: len(free)],
             gauge,
             EXCHANGE_RTOL,
+            physics=None if physical is None else PhysicsArrays(physical.physics, scale),
         )
 
     def _solve_active(self, start_design, start_name: str) -> WorkspaceSolveResult:
-        """The active-rows attempt from a start: SLSQP and its exchange (active_rows.py), then
-        the verification of every attempt. The exchange's last pool check, which found no worse
-        pose, is a verification too: its time goes to verify_time_s, every other to wall_time_s."""
+        """The active-rows attempt from a start; when it fails and the run has physical limits,
+        the elastic phase (elastic.py): a limit that cannot be met near the start ends the start
+        (status elastic.INFEASIBLE, the failure naming each such limit and its reach), else the
+        attempt is made again from the elastic phase's design, which meets every limit."""
         start = np.asarray(start_design, dtype=float)
         problem = self._first
         design = problem.gauged_start(start)
+        result = self._active_attempt(start, start_name, design)
+        if result.success or self._elastic is None or not np.all(np.isfinite(design)):
+            return result
+        began = time.perf_counter()
+        reaches = self._elastic.reach(design / problem.scale, self.max_rounds)
+        elastic_s = time.perf_counter() - began
+        unmet = [reach for reach in reaches if not reach.met]
+        if unmet or not reaches:
+            fields = {}
+            if unmet:
+                failure = "; ".join(reach.message() for reach in unmet)
+                statuses = [*result.round_statuses, INFEASIBLE]
+                fields = {"status": INFEASIBLE, "failure": failure, "round_statuses": statuses}
+            return replace(result, wall_time_s=result.wall_time_s + elastic_s, **fields)
+        retry = self._active_attempt(start, start_name, reaches[0].design)
+        summed = self._summed(retry, [result, retry])
+        return replace(summed, wall_time_s=summed.wall_time_s + elastic_s)
+
+    def _active_attempt(self, start, start_name: str, design) -> WorkspaceSolveResult:
+        """SLSQP and its exchange (active_rows.py) from a full design (5,) in the gauge, then the
+        verification of every attempt. The exchange's last pool check, which found no worse
+        pose, is a verification too: its time goes to verify_time_s, every other to wall_time_s."""
+        problem = self._first
         began = time.perf_counter()
         try:
             if not np.all(np.isfinite(design)):

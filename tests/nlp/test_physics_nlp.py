@@ -94,9 +94,9 @@ def test_the_fast_reference_is_the_reference():
         assert frequencies[row] == pytest.approx(freq[0], rel=1e-12)
 
 
-def _solver(cost, **limits):
+def _solver(cost, solver="slsqp", **limits):
     physical = PhysicalLimits(PHYSICS, **limits)
-    return WorkspaceSolver(cost, WORKSPACE, variables=BOUNDS, constraints=PoseLimits(physical=physical))
+    return WorkspaceSolver(cost, WORKSPACE, variables=BOUNDS, constraints=PoseLimits(physical=physical), solver=solver)
 
 
 @pytest.fixture(scope="module")
@@ -201,14 +201,15 @@ def test_relaxed_first_reaches_the_direct_optimum_and_keeps_the_start(monkeypatc
     limits = {"leg_force_max_N": 30.0, "natural_frequency_min_hz": 200.0}
     # the relaxed optimum violates these limits by more than RELAXED_VIOLATION: take it anyway
     monkeypatch.setattr(exchange, "RELAXED_VIOLATION", math.inf)
-    two_phase = _solver("worst_condition_number", **limits).solve(STARTS[0], "limited")
+    # on IPOPT: the active rows impose the limits from the start
+    two_phase = _solver("worst_condition_number", "ipopt", **limits).solve(STARTS[0], "limited")
     monkeypatch.setattr(exchange, "RELAXED_FIRST", False)
-    direct = _solver("worst_condition_number", **limits).solve(STARTS[0], "limited")
+    direct = _solver("worst_condition_number", "ipopt", **limits).solve(STARTS[0], "limited")
     assert two_phase.success and direct.success
     assert two_phase.objective == pytest.approx(direct.objective, rel=1e-6)
     assert two_phase.warm_start and not direct.warm_start
     assert [two_phase.start_design[n] for n in DESIGN_NAMES] == STARTS[0]
-    relaxed = _solver("worst_condition_number").solve(STARTS[0], "free")
+    relaxed = _solver("worst_condition_number", "ipopt").solve(STARTS[0], "free")
     assert two_phase.iterations > relaxed.iterations
 
 
@@ -226,7 +227,7 @@ def test_a_limit_on_the_costs_own_index_is_verified_not_imposed():
         relaxed = _solver(cost, **{limit: loose * value}).solve(STARTS[1], "loose")
         assert relaxed.success and relaxed.objective == pytest.approx(value, rel=1e-6)
         past = _solver(cost, **{limit: tight * value}).solve(STARTS[1], "tight")
-        assert not past.success and "violated" in past.failure
+        assert not past.success and "cannot be met" in past.failure
         forces, frequencies = reference_values(_design(past), np.vstack([SAMPLES, VERIFY]))
         if cost == "worst_leg_force":
             assert forces.max() > tight * value

@@ -1,0 +1,91 @@
+"""The elastic phase: when a start's limits cannot all hold, which one cannot, and how near it comes.
+
+For each physical limit of a run (the leg-force maximum, the first-frequency minimum) its own
+cost (worst_leg_force, lowest_natural_frequency) is solved on the active rows under every other
+limit, from the start: the least worst |f_i| (the highest lowest frequency) reachable there. A
+limit that this value breaks cannot be met near the start, and the failure names it with that
+value, its pose and leg; when every limit can be met, the first such solve's design meets them
+all and is the start the failed solve is tried again from.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.workspace_physics import physics_over_poses
+from .slsqp import SUCCEEDED
+
+#: Per limit of PhysicalLimits: its cost and how the failure names it.
+LIMITS = {
+    "leg_force_max_N": ("worst_leg_force", "leg_force_N max {bound:g} N", "the least worst |f_i|", "N"),
+    "natural_frequency_min_hz": (
+        "lowest_natural_frequency",
+        "natural_frequency_hz min {bound:g} Hz",
+        "the highest lowest first frequency",
+        "Hz",
+    ),
+}
+#: The status of a start whose limits the elastic phase showed cannot all hold: final, as IPOPT's
+#: Infeasible_Problem_Detected (the other attempts do not change the limits).
+INFEASIBLE = "Limits_Cannot_Hold"
+
+
+@dataclass(frozen=True)
+class Reach:
+    """What one limit's cost reached under the other limits: `value` (N or Hz) over the pool at
+    `design` (5,, the user's unit), whether it meets the limit `bound`, where (offset record, leg
+    1..6 or None) and the solve's wall time (s)."""
+
+    limit: str
+    bound: float
+    value: float
+    met: bool
+    design: np.ndarray
+    offset: dict
+    leg: int | None
+    wall_time_s: float
+
+    def message(self) -> str:
+        cost, name, what, unit = LIMITS[self.limit]
+        where = ", ".join(f"{key} {value:.4g}" for key, value in self.offset.items())
+        leg = "" if self.leg is None else f", leg {self.leg}"
+        return (
+            f"{name.format(bound=self.bound)} cannot be met: {what} under the other limits is "
+            f"{self.value:.4g} {unit} (pose {where}{leg})"
+        )
+
+
+class ElasticPhase:
+    """The limits' costs on the active rows: `solvers` {limit name: ActiveRowsSolver of its
+    cost under the other limits}, `physical` the run's PhysicalLimits, `pool` (N, 6) the
+    samples and verify grid (user's unit), `scale` the NLP's reference length, `full_design`
+    maps an NLP's scaled free values to a full design (5,, the user's unit)."""
+
+    def __init__(self, solvers: dict, physical, pool: np.ndarray, scale: float, full_design, tolerance: float):
+        self.solvers, self.physical, self.pool, self.scale = solvers, physical, pool, scale
+        self.full_design, self.tolerance = full_design, tolerance
+
+    def reach(self, design: np.ndarray, max_rounds: int) -> list[Reach]:
+        """Each limit's reach from a full scaled design (5,) in the gauge (limits whose cost's
+        solve did not converge are left out)."""
+        found = []
+        for limit, solver in self.solvers.items():
+            began = time.perf_counter()
+            run = solver.solve(design, max_rounds)
+            if run.status != SUCCEEDED or run.nlp_value is None:
+                continue
+            reached = self.full_design(run.x[: len(solver.free)])
+            over = physics_over_poses(reached, self.pool, self.physical.physics)
+            bound = getattr(self.physical, limit)
+            if limit == "leg_force_max_N":
+                worst = over.worst_leg_force()
+                value, leg, met = worst["value_N"], worst["leg"], worst["value_N"] <= bound * (1 + self.tolerance)
+            else:
+                worst = over.lowest_first_frequency()
+                value, leg, met = worst["value_hz"], None, worst["value_hz"] >= bound * (1 - self.tolerance)
+            wall = time.perf_counter() - began
+            found.append(Reach(limit, bound, value, bool(met), reached, worst["offset"], leg, wall))
+        return found

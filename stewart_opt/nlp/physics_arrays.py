@@ -1,0 +1,182 @@
+"""Leg forces and the first natural frequency at a batch of poses, with exact gradients, as numpy arrays.
+
+The numbers of model/physics.py (design units, no Cholesky, no inverse of K), per pose k:
+
+- leg forces f_kc (6,) per load case c: J_k^T f_kc = -w_kc, J = [n_i, (R b_i) x n_i] and w the
+  scaled load [F; tau / u] (the weight at the com plus the case's wrench). Implicit
+  differentiation of that solve: J^T df + dJ^T f = -dw, so df/dx = -J^-T d(J^T f + w)/dx with
+  f held fixed; the inner Jacobian comes from a compiled Function of (design, offset, f), so
+  dJ/dx never leaves C;
+- the first natural frequency: the generalised eigenproblem K v = lambda M_rb v equals
+  lambda = (k / m) sigma(G)^2 with G = [J_c,t, J_c,r W] (model/physics.py), so mu = sigma_min(G)^2
+  is the least eigenvalue of G^T G and, v its unit eigenvector, dmu = 2 (G v)^T (dG v) (the
+  form dlambda = v^T (dK - lambda dM_rb) v takes here: M_rb does not depend on the design).
+  A cluster of equal frequencies gives the gradient of one member, which the three-fold
+  symmetry of a pose makes the gradient of all, as for M's singular values (pose_arrays.py).
+
+Everything is in the NLP's unit (lengths of `scale` design units each): forces in N,
+frequencies f = rate sqrt(mu) in Hz with rate = sqrt(k / m) / (2 pi). The compiled Functions take
+the physics as per-pose inputs (com, W, weight), so one library serves every payload.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from functools import cache
+
+import casadi as ca
+import numpy as np
+
+from ..model.physics import SINGULAR_RTOL, Physics, inverse_gyration, semi_regular_physics
+from .compiled import compiled_function
+from .pose_arrays import PoseBatch, _batch, _over_poses
+
+#: Per-pose physical inputs of the kernels: com (3), W (3, 3) column-major, weight m g (1).
+PARAMETERS = 13
+
+
+def _symbols():
+    design, offset = ca.SX.sym("design", 5), ca.SX.sym("offset", 6)
+    parameters = ca.SX.sym("parameters", PARAMETERS)
+    com, gyration, weight = parameters[:3], ca.reshape(parameters[3:12], 3, 3), parameters[12]
+    pose = offset + ca.vertcat(0, 0, design[4], 0, 0, 0)
+    out = semi_regular_physics()(
+        design=design, pose=pose, unit_m=1.0, gravity=1.0, mass=weight, com=com, inertia=ca.DM.eye(3),
+        wrench=ca.DM.zeros(6), stiffness=1.0,
+    )  # fmt: skip
+    about_com = out["J_com"]
+    weighted = ca.horzcat(about_com[:, :3], about_com[:, 3:] @ gyration)  # G (6, 6)
+    return design, offset, parameters, out["J"], weighted, out["load_scaled"]
+
+
+@cache
+def physics_values() -> ca.Function:
+    """Function(design (5), offset (6), parameters (13)) -> J (6, 6), G (6, 6), w (6): the force
+    Jacobian, the frequency matrix and the scaled load of the weight, design units; compiled."""
+    design, offset, parameters, jacobian, weighted, load = _symbols()
+    function = ca.Function("physics_values", [design, offset, parameters], [jacobian, weighted, load])
+    return compiled_function(function)
+
+
+@cache
+def physics_gradients(cases: int) -> ca.Function:
+    """Function(design (5), offset (6), [parameters (13), F (6, cases), v (6)]) -> D (6 cases, 5)
+    = d vec(J^T F + w)/dx and dmu (1, 5) = d |G v|^2 / dx, F and v held fixed; compiled."""
+    design, offset, parameters, jacobian, weighted, load = _symbols()
+    forces, vector = ca.SX.sym("forces", 6, cases), ca.SX.sym("vector", 6)
+    residual = ca.vec(jacobian.T @ forces + ca.repmat(load, 1, cases))
+    extra = ca.vertcat(parameters, ca.vec(forces), vector)
+    eigenvalue = ca.gradient(ca.sumsqr(weighted @ vector), design).T
+    outputs = [ca.densify(ca.cse(ca.jacobian(residual, design))), ca.densify(eigenvalue)]
+    function = ca.Function(f"physics_gradients_{cases}", [design, offset, extra], outputs)
+    return compiled_function(function)
+
+
+def _rate(physics: Physics) -> float:
+    """Hz per sqrt(mu): sqrt(k / m) / (2 pi)."""
+    return math.sqrt(physics.leg_stiffness_N_per_m / physics.mass_kg) / (2 * math.pi)
+
+
+@dataclass(frozen=True)
+class PhysicsNumbers:
+    """At K poses: forces (K, C, 6) N, dforces (K, C, 6, p) (None for values alone), mu (K,) the
+    least eigenvalue of G^T G, dmu (K, p) or None; a singular or non-finite pose has forces inf
+    (its gradients 0) and mu 0."""
+
+    forces: np.ndarray
+    mu: np.ndarray
+    dforces: np.ndarray | None = None
+    dmu: np.ndarray | None = None
+
+    @property
+    def pose_force(self) -> np.ndarray:
+        """(K,) the largest |f_i| over legs and load cases."""
+        return np.max(np.abs(self.forces), axis=(1, 2))
+
+
+class PhysicsArrays:
+    """Leg forces and the first frequency's eigenvalue mu with gradients at offsets (K, 6), all in
+    the NLP's unit: `physics` in design units, `scale` design units per NLP length unit."""
+
+    def __init__(self, physics: Physics, scale: float = 1.0):
+        com = tuple(float(c) / scale for c in physics.com)
+        self.physics = replace(physics, unit_m=physics.unit_m * scale, com=com)
+        unit = self.physics.unit_m
+        cases = physics.load_cases.copy()
+        cases[:, 3:] /= unit  # [F; tau / u] as the scaled load
+        self.cases = cases  # (C, 6)
+        weight = physics.mass_kg * physics.gravity_m_s2
+        self.parameters = np.concatenate([com, inverse_gyration(self.physics).ravel(order="F"), [weight]])
+        #: Hz per sqrt(mu)
+        self.rate = _rate(physics)
+        self._values = physics_values()
+        self._gradients = physics_gradients(len(cases))
+
+    def frequency(self, mu) -> np.ndarray:
+        """Hz from mu (any shape); 0 where mu <= 0."""
+        return self.rate * np.sqrt(np.maximum(mu, 0.0))
+
+    @staticmethod
+    def mu_at(physics: Physics, hz: float) -> float:
+        """The mu of a first frequency `hz` (Hz) for `physics` (independent of the unit)."""
+        return (hz / _rate(physics)) ** 2
+
+    def _solve(self, jacobian: np.ndarray, weighted: np.ndarray, load: np.ndarray):
+        """forces (K, C, 6), mu (K,), the eigenvectors v (K, 6) and which poses are regular."""
+        count = len(jacobian)
+        loads = load[:, None, :] + self.cases[None]  # (K, C, 6)
+        forces = np.full(loads.shape, np.inf)
+        mu, vectors = np.zeros(count), np.zeros((count, 6))
+        finite = np.isfinite(jacobian).all(axis=(1, 2)) & np.isfinite(weighted).all(axis=(1, 2))
+        regular = finite.copy()
+        if finite.any():
+            sigma_j = np.linalg.svd(jacobian[finite], compute_uv=False)
+            regular[finite] = sigma_j[:, -1] > SINGULAR_RTOL * sigma_j[:, 0]
+        if regular.any():
+            transposed = np.swapaxes(jacobian[regular], 1, 2)
+            forces[regular] = np.swapaxes(np.linalg.solve(transposed, -np.swapaxes(loads[regular], 1, 2)), 1, 2)
+            _, sigma, vt = np.linalg.svd(weighted[regular])
+            mu[regular], vectors[regular] = sigma[:, -1] ** 2, vt[:, -1, :]
+        return forces, mu, vectors, regular
+
+    def _matrices(self, design, batch: PoseBatch, count: int):
+        extra = np.broadcast_to(self.parameters, (count, PARAMETERS))
+        flat_j, flat_g, load = batch.outputs(self._values, design, (36, 36, 6), extra)
+        # column-major (6, 6) per pose: reshape gives the transpose
+        return np.swapaxes(flat_j.reshape(-1, 6, 6), 1, 2), np.swapaxes(flat_g.reshape(-1, 6, 6), 1, 2), load
+
+    def numbers(self, design, poses, free: list[int]) -> PhysicsNumbers:
+        """Forces, mu and their gradients in the `free` design columns at offsets (K, 6) or a PoseBatch."""
+        batch = _batch(poses)
+        count, cases = batch.count, len(self.cases)
+        if count == 0:
+            empty = np.zeros((0, cases, 6))
+            return PhysicsNumbers(empty, np.zeros(0), np.zeros((0, cases, 6, len(free))), np.zeros((0, len(free))))
+        jacobian, weighted, load = self._matrices(design, batch, count)
+        forces, mu, vectors, regular = self._solve(jacobian, weighted, load)
+        finite_forces = np.where(regular[:, None, None], forces, 0.0)
+        extra = np.concatenate(
+            [np.broadcast_to(self.parameters, (count, PARAMETERS)), finite_forces.reshape(count, 6 * cases), vectors],
+            axis=1,
+        )  # F (6, C) column-major is the cases' forces one after the other
+        inner, dmu = batch.outputs(self._gradients, design, (6 * cases * 5, 5), extra)
+        inner = inner.reshape(count, 5, cases, 6).transpose(0, 2, 3, 1)[..., free]  # (K, C, 6, p)
+        dforces = np.zeros((count, cases, 6, len(free)))
+        if regular.any():
+            transposed = np.swapaxes(jacobian[regular], 1, 2)  # J^T (R, 6, 6)
+            stacked = inner[regular].transpose(0, 2, 1, 3).reshape(int(regular.sum()), 6, cases * len(free))
+            solved = -np.linalg.solve(transposed, stacked)
+            dforces[regular] = solved.reshape(-1, 6, cases, len(free)).transpose(0, 2, 1, 3)
+        dmu = np.where(regular[:, None], dmu[:, free], 0.0)
+        return PhysicsNumbers(forces, mu, dforces, dmu)
+
+    def values(self, design, offsets) -> PhysicsNumbers:
+        """Forces and mu alone at offsets (N, 6), any N (a pool check)."""
+        offsets = np.asarray(offsets, dtype=float).reshape(-1, 6)
+        extra = np.broadcast_to(self.parameters, (len(offsets), PARAMETERS))
+        flat_j, flat_g, load = _over_poses(self._values, design, offsets, (36, 36, 6), extra)
+        jacobian = np.swapaxes(flat_j.reshape(-1, 6, 6), 1, 2)
+        weighted = np.swapaxes(flat_g.reshape(-1, 6, 6), 1, 2)
+        forces, mu, _, _ = self._solve(jacobian, weighted, load)
+        return PhysicsNumbers(forces, mu)

@@ -1,0 +1,95 @@
+"""The physical rows of an active-rows NLP: leg forces and the first frequency at chosen poses.
+
+Each row is >= 0 for scipy's SLSQP; per pose k, load case c, leg i and sign s = +-1:
+
+- worst_leg_force (cost, epigraph t in units of F0, a leg's share of the weight): t - s f_kci / F0;
+- lowest_natural_frequency (cost, epigraph e = log mu, maximised): log mu_k - e;
+- the leg-force limit |f| <= F: 1 - s f_kci / F;
+- the frequency limit f_1 >= f_min: log mu_k - log mu_min (mu_min the limit's mu).
+
+Values and gradients from physics_arrays.PhysicsArrays, one batch for every physical pose of the
+NLP (the cost's, the force limit's and the frequency limit's, in that order).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .physics_arrays import PhysicsArrays, PhysicsNumbers
+from .pose_arrays import PoseBatch
+
+#: The workspace costs on the physical indices, with an active-rows form.
+PHYSICAL_COSTS = ("worst_leg_force", "lowest_natural_frequency")
+
+
+def signed(values: np.ndarray) -> np.ndarray:
+    """(K, 2, C, 6, ...) from (K, C, 6, ...): +values, then -values, per pose."""
+    return np.stack([values, -values], axis=1)
+
+
+class PhysicalRows:
+    """The physical rows of one NLP: cost rows at `cost_poses` (K, 6) when `cost_name` is one of
+    PHYSICAL_COSTS, limit rows at `force_poses` (F, 6) (with force_max N) and `frequency_poses`
+    (W, 6) (with mu_min), offsets in the NLP's unit."""
+
+    def __init__(self, arrays: PhysicsArrays, cost_name, cost_poses, force_poses, frequency_poses, force_max, mu_min):
+        self.arrays, self.cost_name = arrays, cost_name if cost_name in PHYSICAL_COSTS else None
+        self.force_max, self.mu_min = force_max, mu_min
+        cost_poses = np.zeros((0, 6)) if self.cost_name is None else np.asarray(cost_poses).reshape(-1, 6)
+        force_poses = np.zeros((0, 6)) if force_max is None else np.asarray(force_poses).reshape(-1, 6)
+        frequency_poses = np.zeros((0, 6)) if mu_min is None else np.asarray(frequency_poses).reshape(-1, 6)
+        self.counts = (len(cost_poses), len(force_poses), len(frequency_poses))
+        self.batch = PoseBatch(np.vstack([cost_poses, force_poses, frequency_poses]))
+        per_force_pose = 12 * len(arrays.cases)
+        self.cost_rows = self.counts[0] * (per_force_pose if self.cost_name == "worst_leg_force" else 1)
+        self.limit_rows = self.counts[1] * per_force_pose + self.counts[2]
+        from .physics_costs import _nominal_force  # physics_costs imports the cost registry, which imports this
+
+        self.nominal = _nominal_force(arrays.physics)
+
+    def evaluate(self, design, epigraph, free: list[int]):
+        """(cost rows (R,), their design Jacobian (R, p), limit rows (L,), their Jacobian (L, p));
+        a singular pose's rows -inf (the caller marks them violated) with zero gradients."""
+        p = len(free)
+        if not self.batch.count:
+            return np.zeros(0), np.zeros((0, p)), np.zeros(0), np.zeros((0, p))
+        numbers = self.arrays.numbers(design, self.batch, free)
+        k, f, _ = self.counts
+        cost_g, cost_jac = self._cost(numbers, slice(0, k), epigraph, p)
+        parts_g, parts_jac = [], []
+        if f:
+            forces = signed(numbers.forces[k : k + f]).reshape(f, -1)
+            gradients = signed(numbers.dforces[k : k + f]).reshape(-1, p)
+            parts_g.append((1.0 - forces / self.force_max).ravel())
+            parts_jac.append(-gradients / self.force_max)
+        if self.counts[2]:
+            g, jac = _logs(numbers, slice(k + f, None))
+            parts_g.append(g - np.log(self.mu_min))
+            parts_jac.append(jac)
+        limit_g = np.concatenate(parts_g) if parts_g else np.zeros(0)
+        limit_jac = np.vstack(parts_jac) if parts_jac else np.zeros((0, p))
+        return cost_g, cost_jac, limit_g, limit_jac
+
+    def _cost(self, numbers: PhysicsNumbers, poses: slice, epigraph, p: int):
+        if self.cost_name is None:
+            return np.zeros(0), np.zeros((0, p))
+        if self.cost_name == "worst_leg_force":  # t - s f / F0 >= 0
+            forces = signed(numbers.forces[poses]).ravel()
+            return epigraph - forces / self.nominal, -signed(numbers.dforces[poses]).reshape(-1, p) / self.nominal
+        g, jac = _logs(numbers, poses)  # log mu - e >= 0
+        return g - epigraph, jac
+
+    def value(self, epigraph: float) -> float:
+        """The cost in its unit (N or Hz) from the epigraph variable."""
+        if self.cost_name == "worst_leg_force":
+            return float(epigraph * self.nominal)
+        return float(self.arrays.frequency(np.exp(epigraph)))
+
+
+def _logs(numbers: PhysicsNumbers, poses: slice):
+    """log mu (K,) and its gradient (K, p) at the poses; -inf (gradient 0) where mu <= 0."""
+    mu, dmu = numbers.mu[poses], numbers.dmu[poses]
+    positive = mu > 0
+    with np.errstate(divide="ignore"):
+        logs = np.where(positive, np.log(np.where(positive, mu, 1.0)), -np.inf)
+    return logs, np.where(positive[:, None], dmu / np.where(positive, mu, 1.0)[:, None], 0.0)
