@@ -405,7 +405,8 @@ def add_parser(commands) -> None:
 
 
 #: --gap's largest value, as the config's certify.gap; --max-boxes' largest: the certification's
-#: memory grows by about 0.6 kB per box, so 2e6 boxes stay within 1.2 GB (1e12 were accepted).
+#: memory grows by about 0.5 kB per box (157 MB at 2000 boxes, 166 MB at 20000 on a six-axis box),
+#: so 2e6 boxes stay near 1.2 GB, under 2 GB (1e12 were accepted).
 MAX_CERTIFY_GAP = 1e6
 MAX_CERTIFY_BOXES = 2_000_000
 #: The certification's options, read with --certify only: (default, parser of the text given).
