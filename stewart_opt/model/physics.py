@@ -238,9 +238,10 @@ def indices_from_outputs(out: dict[str, np.ndarray], physics: Physics) -> dict[s
         compliance = shares.sum(axis=1)
         translational[finite] = physics.leg_stiffness_N_per_m / compliance
         frequencies[finite] = _frequencies(about_com[finite], physics)
-        frequencies[np.flatnonzero(finite)[null[:, -1]], 0] = 0.0
-        regular = np.flatnonzero(finite)[~null[:, -1]]
-        forces[np.flatnonzero(finite)[null[:, -1]]] = math.inf
+        rows = np.flatnonzero(finite)
+        frequencies[rows[null[:, -1]], 0] = 0.0  # the free motion: a mode without stiffness
+        forces[rows[null[:, -1]]] = math.inf
+        regular = rows[~null[:, -1]]
         if len(regular):
             transposed = np.swapaxes(scaled[regular], 1, 2)
             forces[regular] = np.swapaxes(np.linalg.solve(transposed, -np.swapaxes(loads[regular], 1, 2)), 1, 2)

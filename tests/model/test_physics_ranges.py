@@ -196,3 +196,20 @@ def test_over_poses_through_the_singular_yaw_counts_it():
     assert over.singular.tolist() == [False, False, False, True, False, False, False]
     assert over.lowest_first_frequency()["singular"] and over.lowest_first_frequency()["value_hz"] == 0
     assert over.to_json()["worst_leg_force"]["value_N"] is None and over.to_json()["singular_poses"] == 1
+
+
+def test_certified_physics_over_the_singular_yaw_box_names_the_pose():
+    pytest.importorskip("flint")
+    from stewart_opt.certify.physics_bound import certify_physics_box
+
+    physics = pc.parse_physics(_block(), "demo.yaml")
+    low, high = np.zeros(6), np.zeros(6)
+    low[5], high[5] = np.radians([80, 95])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        bounds = certify_physics_box(FIG4B, physics, low, high, max_boxes=2000)
+    assert bounds.status == "singular" and bounds.leg_force_upper_N is None and bounds.frequency_lower_hz == 0
+    assert np.degrees(bounds.singular_pose[5]) == pytest.approx(90, abs=1e-6)
+    record = bounds.to_json()
+    assert record["singular_offset"]["yaw"] == pytest.approx(90, abs=1e-6) and "singular" in record["message"]
+    assert record["leg_force_N"]["found"] is None  # inf, JSON-safe
