@@ -119,13 +119,15 @@ def attempts_for(
     return attempts
 
 
-def workspace_failure(status: str, message: str, fun, nlp_value, mismatch: bool, violation: float) -> str | None:
+def workspace_failure(
+    status: str, message: str, fun, nlp_value, mismatch: bool, violation: float, verified_by: str = "the SVD value"
+) -> str | None:
     """Why an exchange-method solve is not a verified success, or None when it is one: the
     neutral solve's reasons (solve.failure_reason; a singular pose makes the cost infinite), then
     a constraint violated on the samples or the verify grid."""
     if status == "Invalid_Start":
         return f"the NLP cannot start here: {message or 'no reason given'}"
-    reason = failure_reason(status, fun, nlp_value, mismatch)
+    reason = failure_reason(status, fun, nlp_value, mismatch, verified_by=verified_by)
     if reason is None and not violation <= VIOLATION_TOL:
         return f"a constraint is violated by {violation:.3g} (relative) on the samples or the verify grid"
     return reason
@@ -323,11 +325,16 @@ class WorkspaceSolver:
         for limit, (cost_name, *_) in LIMITS.items():
             if getattr(physical, limit) is not None:
                 others = replace(self.limits, physical=replace(physical, **{limit: None}))
-                solvers[limit] = self._active_rows(get_workspace_cost(cost_name), others)
+                solvers[limit] = (self._active_rows(get_workspace_cost(cost_name), others), others)
         problem = self._first
         pool = unique_rows(self.samples, self.verify)
+
+        def violation(design, limits):
+            design_violation, pose_violation = violations(limits, self._indices(design, pool), design=design)
+            return max(0.0, design_violation, float(np.max(pose_violation, initial=-np.inf)))
+
         full = lambda x: self._clip(problem.full_design(x))  # noqa: E731
-        return ElasticPhase(solvers, physical, pool, problem.scale, full, EXCHANGE_RTOL)
+        return ElasticPhase(solvers, physical, pool, full, violation, VIOLATION_TOL)
 
     def _active_rows(self, cost=None, limits: PoseLimits | None = None) -> ActiveRowsSolver:
         """The active-rows SLSQP solver of this problem (or of `cost` under `limits`), in the
@@ -792,7 +799,9 @@ class WorkspaceSolver:
         )
         if not message:
             message = neutral.reason or ""
-        failure = workspace_failure(status, message, fun, nlp_value, bool(mismatch), violation)
+        # a physical cost is re-evaluated by the physics model (model/workspace_physics.py), not by an SVD of M
+        verified_by = "the physics model's value" if cost.pose_values is not None else "the SVD value"
+        failure = workspace_failure(status, message, fun, nlp_value, bool(mismatch), violation, verified_by)
         gauge = self._first.gauge
         start_radius = gauge.radius(start)
         scale = start_radius / gauge.value if gauge.kind != "none" and start_radius > 0 else 1.0

@@ -179,9 +179,11 @@ def not_converged(status: str) -> str:
     return f"{solver} did not converge ({status})"
 
 
-def failure_reason(status: str, fun, nlp_value, mismatch: bool, indices: Indices | None = None) -> str | None:
+def failure_reason(
+    status: str, fun, nlp_value, mismatch: bool, indices: Indices | None = None, verified_by: str = "the SVD value"
+) -> str | None:
     """Why a solve is not a verified success, or None when it is one; indices: the design's at
-    the neutral pose, whose singularity fails it (None: not judged here)."""
+    the neutral pose, whose singularity fails it (None: not judged here); verified_by: what `fun` is."""
     if status not in CONVERGED_STATUSES:
         return not_converged(status)
     if indices is not None and indices.singular:
@@ -191,7 +193,7 @@ def failure_reason(status: str, fun, nlp_value, mismatch: bool, indices: Indices
     if nlp_value is None or not math.isfinite(nlp_value):
         return "the NLP's objective is not finite"
     if mismatch:
-        return f"the SVD value {fun:.10g} disagrees with the NLP's {nlp_value:.10g} (not an optimum of the cost)"
+        return f"{verified_by} {fun:.10g} disagrees with the NLP's {nlp_value:.10g} (not an optimum of the cost)"
     return None
 
 

@@ -213,3 +213,27 @@ def test_certified_physics_over_the_singular_yaw_box_names_the_pose():
     record = bounds.to_json()
     assert record["singular_offset"]["yaw"] == pytest.approx(90, abs=1e-6) and "singular" in record["message"]
     assert record["leg_force_N"]["found"] is None  # inf, JSON-safe
+
+
+def test_a_frequency_cost_mismatch_names_the_physics_model_not_an_svd(monkeypatch):
+    """A physical cost is verified by the physics model: a disagreement says so (here the model's
+    frequencies are halved behind the solver's back, so the NLP's value cannot match them)."""
+    from dataclasses import replace
+
+    from stewart_opt.model.workspace import Workspace
+    from stewart_opt.nlp import physics_costs
+    from stewart_opt.nlp.exchange import WorkspaceSolver
+    from stewart_opt.nlp.physics_constraints import PhysicalLimits
+    from stewart_opt.nlp.pose_constraints import PoseLimits
+
+    def halved(design, offsets, physics):
+        over = physics_over_poses(design, offsets, physics)
+        return replace(over, frequencies_hz=over.frequencies_hz / 2)
+
+    monkeypatch.setattr(physics_costs, "physics_over_poses", halved)
+    physics = pc.parse_physics(_block(), "demo.yaml")
+    workspace = Workspace({"z": (-0.1, 0.1)}, {}, verify_grid=2)
+    limits = PoseLimits(physical=PhysicalLimits(physics))
+    result = WorkspaceSolver("lowest_natural_frequency", workspace, constraints=limits).solve(FIG4B, "fig4b")
+    assert not result.success
+    assert result.failure.startswith("the physics model's value ") and "SVD" not in result.failure
