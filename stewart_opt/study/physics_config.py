@@ -13,7 +13,8 @@ YAML (SI units; lengths of the geometry stay in design units):
                             the platform centre), each added to the weight [none]
     leg_stiffness_N_per_m   axial stiffness of one leg, in [1, 1e12]
   constraints:
-    leg_force_N             {max: F > 0}: |f_i| <= F for every leg, pose and load case (needs physics)
+    leg_force_N             {max: F > 0}: |f_i| <= F for every leg, pose and load case (needs physics);
+                            at least the largest |weight + wrench force| / 6, else no design holds the payload
     natural_frequency_hz    {min: f > 0}: the first natural frequency >= f at every pose (needs physics)
 Errors are ConfigError(file, dotted key, what is expected).
 """
