@@ -46,8 +46,15 @@ def config_fingerprint(resolved: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _finite_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+def finite_number(value) -> bool:
+    """Whether a JSON value is a finite number as a float holds it (not a bool, not an integer
+    beyond the floats, which JSON may carry: 1 followed by 400 zeros)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
 
 
 def valid_record(record, fingerprint: str | None = None) -> bool:
@@ -63,10 +70,10 @@ def valid_record(record, fingerprint: str | None = None) -> bool:
     design = record.get("design")
     if not isinstance(design, dict) or set(design) != set(DESIGN_KEYS):
         return False
-    if not all(_finite_number(v) and v >= 0 for v in design.values()):
+    if not all(finite_number(v) and v >= 0 for v in design.values()):
         return False
     objective = record.get("objective")
-    if objective is not None and not _finite_number(objective):
+    if objective is not None and not finite_number(objective):
         return False
     # a success is only ever recorded with its value
     return not (record["success"] and objective is None)
@@ -80,7 +87,7 @@ def _parse_lines(text: str) -> tuple[list, int]:
             continue
         try:
             values.append(json.loads(line))
-        except json.JSONDecodeError:
+        except (json.JSONDecodeError, RecursionError):  # not JSON, or nested too deeply to read
             broken += 1
     return values, broken
 
@@ -126,7 +133,7 @@ def _fingerprint_on_disk(directory: Path) -> str | None:
         payload = json.loads(results.read_text())
         if isinstance(payload, dict) and isinstance(payload.get("fingerprint"), str):
             return payload["fingerprint"]
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         pass
     runs = directory / RUNS_FILE
     if runs.exists():

@@ -6,13 +6,12 @@ from __future__ import annotations
 
 import importlib
 import json
-import math
 import sys
 from pathlib import Path
 
 from ..model.design import MAX_LENGTH
 from .errors import ConfigError
-from .records import RESULTS_FILE, RUNS_FILE, read_runs, valid_record
+from .records import RESULTS_FILE, RUNS_FILE, finite_number, read_runs, valid_record
 
 
 class MissingExtra(ModuleNotFoundError):
@@ -30,7 +29,7 @@ def optional_module(name: str, extra: str):
 
 
 def _optional_number(value) -> bool:
-    return value is None or (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value))
+    return value is None or finite_number(value)
 
 
 def readable_record(record) -> bool:

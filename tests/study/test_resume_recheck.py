@@ -111,8 +111,17 @@ def test_a_failure_that_does_not_parse_is_skipped_and_counted(tmp_path):
     assert len(runs) == 3 and all(r["success"] and r.get("failure") is None for r in runs)
 
 
-def test_a_line_that_is_not_json_is_skipped_and_counted(tmp_path):
-    code, stdout, _, out = _edited(tmp_path, NEUTRAL, lambda r: '{"cost": "condition_number", "start": ')
+@pytest.mark.parametrize(
+    "edit",
+    [
+        lambda r: '{"cost": "condition_number", "start": ',  # torn
+        lambda r: "[" * 100_000 + "]" * 100_000,  # nested beyond what the JSON reader recurses
+        lambda r: json.dumps(r).replace(json.dumps(r["design"]["a1"]), "1" + "0" * 400, 1),  # beyond the floats
+    ],
+    ids=["torn", "nested", "huge number"],
+)
+def test_a_line_that_does_not_parse_is_skipped_and_counted(tmp_path, edit):
+    code, stdout, _, out = _edited(tmp_path, NEUTRAL, edit)
     assert code == 0 and "(2 resumed, 1 invalid lines skipped)" in stdout
     assert len(_best(out, "condition_number")[1]) == 3
 
