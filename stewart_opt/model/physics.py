@@ -239,7 +239,8 @@ def indices_from_outputs(out: dict[str, np.ndarray], physics: Physics) -> dict[s
         translational[finite] = physics.leg_stiffness_N_per_m / compliance
         frequencies[finite] = _frequencies(about_com[finite], physics)
         rows = np.flatnonzero(finite)
-        frequencies[rows[null[:, -1]], 0] = 0.0  # the free motion: a mode without stiffness
+        # each free motion (a null direction of J, and so of G) is a mode without stiffness: 0 Hz
+        frequencies[finite] = np.where(np.arange(6) < null.sum(axis=1)[:, None], 0.0, frequencies[finite])
         forces[rows[null[:, -1]]] = math.inf
         regular = rows[~null[:, -1]]
         if len(regular):

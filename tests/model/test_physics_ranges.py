@@ -237,3 +237,24 @@ def test_a_frequency_cost_mismatch_names_the_physics_model_not_an_svd(monkeypatc
     result = WorkspaceSolver("lowest_natural_frequency", workspace, constraints=limits).solve(FIG4B, "fig4b")
     assert not result.success
     assert result.failure.startswith("the physics model's value ") and "SVD" not in result.failure
+
+
+def test_an_architecturally_singular_hexapod_has_a_zero_mode_per_free_motion():
+    """Vertical legs (base = platform, a unit hexagon): x, y and yaw are free, so three modes have
+    no stiffness; z and roll / pitch ring at sqrt(6 k / m) and sqrt(3 k u^2 / I) / (2 pi)."""
+    from stewart_opt.model.physics import evaluate_physics
+
+    angles = np.radians(np.arange(6) * 60.0)
+    joints = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(6)])
+    block = _block(com=(0.0, 0.0, 0.0))
+    physics = pc.parse_physics(block, "vertical.yaml")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = evaluate_physics(joints, joints, [0, 0, 1, 0, 0, 0], physics)
+    k, m, u = physics.leg_stiffness_N_per_m, physics.mass_kg, physics.unit_m
+    inertia = np.diag(physics.inertia_kgm2)
+    expected = np.sqrt([6 * k / m, 3 * k * u**2 / inertia[0], 3 * k * u**2 / inertia[1]]) / (2 * np.pi)
+    assert result.singular and result.natural_frequencies_hz[:3].tolist() == [0.0, 0.0, 0.0]
+    assert np.allclose(np.sort(result.natural_frequencies_hz[3:]), np.sort(expected), rtol=1e-12)
+    assert result.translational_stiffness_N_per_m[:2].tolist() == [0.0, 0.0]
+    assert result.translational_stiffness_N_per_m[2] == pytest.approx(6 * k, rel=1e-12)
