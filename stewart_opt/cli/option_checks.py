@@ -23,7 +23,7 @@ def flag(dest: str) -> str:
 def given_options(args, defaults: dict[str, object]) -> set[str]:
     """The dests of `defaults` given on the command line (parsed to something other than None or
     False); each one left out is set to its default in `args`."""
-    given = {dest for dest in defaults if getattr(args, dest) not in (None, False)}
+    given = {dest for dest in defaults if getattr(args, dest) is not None and getattr(args, dest) is not False}
     for dest in defaults.keys() - given:
         setattr(args, dest, defaults[dest])
     return given

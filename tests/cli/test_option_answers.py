@@ -82,6 +82,7 @@ CASES = {
     "scaling_grids_alone": (["bench", "--scaling-grids", "a"], 2, ["--scaling-grids", "from 2 to 10"]),
     "scaling_grids_default_bench": (["bench", "--scaling-grids", "3"], 2, ["--scaling-grids", "--scaling"]),
     "scaling_time_limit_alone": (["bench", "--scaling-time-limit", "5"], 2, ["--scaling-time-limit", "--scaling"]),
+    "starts_zero_with_front": (["bench", "--front", "--starts", "0"], 2, ["--starts", "--front"]),  # 0 is given too
     "front_workspace": (["bench", "--front", "--workspace", DEMO], 2, ["--workspace", "--front"]),
     "cluster_front": (["bench", "--cluster", "--front"], 2, ["--cluster", "--front", "one benchmark per run"]),
     "certify_no_workspace": (["bench", "--certify", "--workspace", PAPER], 2, ["paper_fig4.yaml", "workspace"]),
