@@ -250,8 +250,9 @@ def _evaluate_workspace(args) -> int:
 
             record["certified"] |= physics_record(physical_certified, certified.covers)
         elif certified is not None and physics is not None:
-            status = "interrupted" if stop() else "singular"
-            record["certified"]["physics_certification"] = {"status": status, "message": f"not run ({status})"}
+            from ..study.certification import physics_not_run
+
+            record["certified"]["physics_certification"] = physics_not_run(stop())
         print(strict_json(record))
     else:
         lines = [_workspace_table(design, over_samples, together, length)]
@@ -262,8 +263,9 @@ def _evaluate_workspace(args) -> int:
         if physical_certified is not None:
             lines.append(_certified_physics_lines(physical_certified, certified.covers))
         elif physics is not None and certified is not None:
-            why = "interrupted" if stop() else "M is singular at a pose of the workspace"
-            lines.append(f"certified physics {certified.covers}: not run ({why})")
+            from ..study.certification import physics_not_run
+
+            lines.append(f"certified physics {certified.covers}: {physics_not_run(stop())['message']}")
         print("\n".join(lines))
     if certified is None:
         return EXIT_OK

@@ -106,6 +106,14 @@ def certify_physics_over(vector, physics, workspace, three_points, gap: float, m
     )
 
 
+def physics_not_run(interrupted: bool) -> dict:
+    """The `physics_certification` record of physical indices left uncertified: a signal ended them,
+    or M is singular in the workspace (their forces are unbounded there)."""
+    if interrupted:
+        return {"status": "interrupted", "message": "interrupted before it ended"}
+    return {"status": "singular", "message": "not run: M is singular at a pose of the workspace"}
+
+
 def certify_record(config, design: dict) -> dict:
     """The keys a successful workspace record gets under `certify`: certified (the bounds' record,
     with the physical indices' bounds when the config has `physics`), certified_feasible (every
@@ -147,8 +155,7 @@ def certify_record(config, design: dict) -> dict:
                 if stop.signum is None:
                     raise
         if physical is None:
-            why = ("interrupted", "interrupted before it ended") if stop() else ("singular", "not run: M is singular")
-            certified["physics_certification"] = {"status": why[0], "message": why[1]}
+            certified["physics_certification"] = physics_not_run(stop())
             physics_proven = limits is None or not limits.active()
         else:
             certified |= physics_record(physical, bounds.covers)
