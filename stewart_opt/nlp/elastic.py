@@ -59,25 +59,28 @@ class Reach:
 
 
 class ElasticPhase:
-    """The limits' costs on the active rows: `solvers` {limit name: ActiveRowsSolver of its
-    cost under the other limits}, `physical` the run's PhysicalLimits, `pool` (N, 6) the
-    samples and verify grid (user's unit), `scale` the NLP's reference length, `full_design`
-    maps an NLP's scaled free values to a full design (5,, the user's unit)."""
+    """The limits' costs on the active rows: `solvers` {limit name: (ActiveRowsSolver of its
+    cost under the other limits, those limits)}, `physical` the run's PhysicalLimits, `pool`
+    (N, 6) the samples and verify grid (user's unit), `full_design` maps an NLP's scaled free
+    values to a full design (5,, the user's unit), `violation(design, limits)` the largest
+    relative violation of `limits` over the pool (0 when they hold)."""
 
-    def __init__(self, solvers: dict, physical, pool: np.ndarray, scale: float, full_design, tolerance: float):
-        self.solvers, self.physical, self.pool, self.scale = solvers, physical, pool, scale
-        self.full_design, self.tolerance = full_design, tolerance
+    def __init__(self, solvers: dict, physical, pool: np.ndarray, full_design, violation, tolerance: float):
+        self.solvers, self.physical, self.pool = solvers, physical, pool
+        self.full_design, self.violation, self.tolerance = full_design, violation, tolerance
 
     def reach(self, design: np.ndarray, max_rounds: int) -> list[Reach]:
         """Each limit's reach from a full scaled design (5,) in the gauge (limits whose cost's
-        solve did not converge are left out)."""
+        solve did not converge, or ended where the other limits do not hold, are left out)."""
         found = []
-        for limit, solver in self.solvers.items():
+        for limit, (solver, others) in self.solvers.items():
             began = time.perf_counter()
             run = solver.solve(design, max_rounds)
             if run.status != SUCCEEDED or run.nlp_value is None:
                 continue
             reached = self.full_design(run.x[: len(solver.free)])
+            if not self.violation(reached, others) <= self.tolerance:
+                continue  # the others cannot hold near the start either: no reach under them
             over = physics_over_poses(reached, self.pool, self.physical.physics)
             bound = getattr(self.physical, limit)
             if limit == "leg_force_max_N":
