@@ -8,6 +8,7 @@ from dataclasses import replace
 from ..certify import CertifiedBounds, certify_workspace
 from ..certify.interruption import SignalStop
 from ..model.design import DESIGN_NAMES, hexagon_radius
+from .execution import stop_requested
 from .workspace_config import Constraints
 
 
@@ -134,7 +135,7 @@ def certify_record(config, design: dict) -> dict:
             config.certify["gap"],
             config.certify["max_boxes"],
             clearance=bool(config.constraints.leg_clearance),
-            stop=stop,
+            stop=lambda: stop() or stop_requested(),  # a signal in this certification, or before it in the run
         )
     excess = constraint_excess(bounds, config.constraints, vector)
     certified = bounds.to_json()
@@ -143,8 +144,9 @@ def certify_record(config, design: dict) -> dict:
     physics_proven = True
     if physics is not None:
         physical = None
+        interrupted = bool(stop() or stop_requested())
         # at a singular pose of M the leg forces are unbounded: the physics is not certified there either
-        if not stop() and bounds.status != "singular":
+        if not interrupted and bounds.status != "singular":
             try:
                 with stop.installed(raising=True):
                     physical = certify_physics_over(
@@ -155,7 +157,7 @@ def certify_record(config, design: dict) -> dict:
                 if stop.signum is None:
                     raise
         if physical is None:
-            certified["physics_certification"] = physics_not_run(stop())
+            certified["physics_certification"] = physics_not_run(bool(stop()) or interrupted)
             physics_proven = limits is None or not limits.active()
         else:
             certified |= physics_record(physical, bounds.covers)

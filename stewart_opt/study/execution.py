@@ -69,6 +69,14 @@ class StopRequest:
 
 
 NEVER = StopRequest()
+#: The stop request of the innermost `stop_on_signals` block of this process (NEVER outside one).
+_current = NEVER
+
+
+def stop_requested() -> bool:
+    """Whether a signal asked the running `stop_on_signals` block to stop (for work inside one task,
+    such as a certification, that can end early)."""
+    return bool(_current)
 
 
 @contextlib.contextmanager
@@ -86,10 +94,13 @@ def stop_on_signals() -> Iterator[StopRequest]:
     if threading.current_thread() is not threading.main_thread():
         yield stop
         return
+    global _current
     previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    outer, _current = _current, stop
     try:
         yield stop
     finally:
+        _current = outer
         for sig, old in previous.items():
             signal.signal(sig, old)
 

@@ -135,3 +135,22 @@ def test_a_signal_during_a_runs_certification_ends_it_and_keeps_the_solve(tmp_pa
     certified = records[0]["certified"]
     assert certified["status"] == "interrupted" and certified["cond_M"]["upper"] is not None
     assert json.loads((out_dir / "results.json").read_text())["runs"][0]["certified"]["status"] == "interrupted"
+
+
+def test_a_stop_asked_of_the_run_before_its_certification_ends_it_at_once(tmp_path):
+    """A signal during the solve (the run's stop request set) leaves the certification that follows
+    nothing to wait for: it ends at its first round, interrupted, with bounds over its one box."""
+    from stewart_opt.study.certification import certify_record
+    from stewart_opt.study.config import load_config
+    from stewart_opt.study.execution import stop_on_signals
+
+    config = yaml.safe_load((ROOT / "configs" / "workspace_demo.yaml").read_text())
+    config.update(name="stopped", workspace=LONG_BOX, certify={"gap": 1e-6, "max_boxes": 2000000})
+    run = load_config(_file(tmp_path, "run.yaml", config))
+    design = dict(zip(("a1", "a2", "b1", "b2", "zp"), (3.1701, 0.2, 1.6234, 0.2, 2.0016)))
+    started = time.perf_counter()
+    with stop_on_signals() as stop:
+        stop.request(signal.SIGINT)
+        record = certify_record(run, design)
+    assert time.perf_counter() - started < 5
+    assert record["certified"]["status"] == "interrupted" and record["certified"]["boxes"] == 1
