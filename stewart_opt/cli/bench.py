@@ -1,7 +1,7 @@
 """`stewart-opt bench`: speed and robustness against the scipy baseline, in one run.
 
 One benchmark per run: the default (neutral designs), `--workspace CONFIG` (with `--scaling`),
-`--front`, `--cluster`, `--certify` or `--page MD`. Every option is checked before anything is
+`--front`, `--cluster`, `--certify`, `--batch` or `--page MD`. Every option is checked before anything is
 measured: an option the chosen benchmark does not read, two benchmarks at once, a config without
 a workspace where one is needed or a `--json` that could not be written is refused in one line.
 """
@@ -24,41 +24,24 @@ MAX_BENCH_STARTS = 10_000
 #: command is run from (an installed package without the source tree has none: --workspace then).
 DEFAULT_CERTIFY_CONFIG = Path(__file__).resolve().parents[2] / "configs" / "workspace_demo.yaml"
 
-#: Options whose default is filled in once the benchmark is known (None: given or not is told apart).
-DEFAULTS = {
-    "starts": None,
-    "seed": 0,
-    "json": None,
-    "repeat": 3,
-    "form": "rows",
-    "scaling": False,
-    "scaling_grids": (3, 4, 5),
-    "scaling_time_limit": None,
-    "process_starts": 30,
-    "parallel_starts": 100,
-    "memory_starts": 200,
-    "jit": False,
-    "certify_seconds": 60.0,
-    "workspace": None,
-}
-
 _DEFAULT_BENCH = "the default benchmark"
-#: Per option: the benchmarks that read it, and how the refusal names them.
-READ_BY = {
-    "starts": ({"neutral", "workspace"}, f"{_DEFAULT_BENCH} or --workspace CONFIG"),
-    "seed": ({"neutral", "workspace", "front"}, f"{_DEFAULT_BENCH}, --workspace CONFIG or --front"),
-    "json": ({"neutral", "workspace", "front", "cluster", "certify", "batch"}, "every benchmark but --page"),
-    "repeat": ({"workspace"}, "--workspace CONFIG"),
-    "form": ({"workspace"}, "--workspace CONFIG"),
-    "scaling": ({"workspace"}, "--workspace CONFIG"),
-    "scaling_grids": ({"scaling"}, "--workspace CONFIG --scaling"),
-    "scaling_time_limit": ({"scaling"}, "--workspace CONFIG --scaling"),
-    "process_starts": ({"neutral"}, _DEFAULT_BENCH),
-    "parallel_starts": ({"neutral"}, _DEFAULT_BENCH),
-    "memory_starts": ({"neutral"}, _DEFAULT_BENCH),
-    "jit": ({"neutral"}, _DEFAULT_BENCH),
-    "certify_seconds": ({"certify"}, "--certify"),
-    "workspace": ({"workspace", "certify"}, "its own benchmark or --certify"),
+#: Per option: its default (filled in once the benchmark is known: no argparse default, so that one
+#: given is told from one left out), the benchmarks that read it and how a refusal names them.
+OPTIONS = {
+    "starts": (None, {"neutral", "workspace"}, f"{_DEFAULT_BENCH} or --workspace CONFIG"),
+    "seed": (0, {"neutral", "workspace", "front"}, f"{_DEFAULT_BENCH}, --workspace CONFIG or --front"),
+    "json": (None, {"neutral", "workspace", "front", "cluster", "certify", "batch"}, "every benchmark but --page"),
+    "repeat": (3, {"workspace"}, "--workspace CONFIG"),
+    "form": ("rows", {"workspace"}, "--workspace CONFIG"),
+    "scaling": (False, {"workspace"}, "--workspace CONFIG"),
+    "scaling_grids": ((3, 4, 5), {"scaling"}, "--workspace CONFIG --scaling"),
+    "scaling_time_limit": (None, {"scaling"}, "--workspace CONFIG --scaling"),
+    "process_starts": (30, {"neutral"}, _DEFAULT_BENCH),
+    "parallel_starts": (100, {"neutral"}, _DEFAULT_BENCH),
+    "memory_starts": (200, {"neutral"}, _DEFAULT_BENCH),
+    "jit": (False, {"neutral"}, _DEFAULT_BENCH),
+    "certify_seconds": (60.0, {"certify"}, "--certify"),
+    "workspace": (None, {"workspace", "certify"}, "its own benchmark or --certify"),
 }
 #: The benchmarks that run alone, by their flag.
 ALONE = ("page", "certify", "cluster", "front", "batch")
@@ -66,7 +49,7 @@ _NAMES = {"neutral": _DEFAULT_BENCH, "workspace": "--workspace CONFIG", "page": 
 
 
 def chosen_benchmark(args) -> set[str]:
-    """The benchmark the arguments ask for, as the READ_BY names it reads by ({"workspace",
+    """The benchmark the arguments ask for, by the names OPTIONS knows it by ({"workspace",
     "scaling"} for the scaling study); ConfigError for two at once or an option it does not read.
     Every option left out gets its default."""
     alone = [name for name in ALONE if getattr(args, name)]
@@ -75,11 +58,10 @@ def chosen_benchmark(args) -> set[str]:
         raise ConfigError(
             flags, "", "one benchmark per run (each is its own report for docs/performance.md); run them one by one"
         )
-    given = given_options(args, DEFAULTS)
+    given = given_options(args, {dest: default for dest, (default, _, _) in OPTIONS.items()})
     main = alone[0] if alone else ("workspace" if args.workspace else "neutral")
     reading = {main} | ({"scaling"} if main == "workspace" and args.scaling else set())
-    for dest in DEFAULTS:
-        readers, works_with = READ_BY[dest]
+    for dest, (_, readers, works_with) in OPTIONS.items():
         if dest in given and not readers & reading:
             raise refused(dest, _NAMES.get(main, f"--{main}"), works_with)
     return reading
@@ -89,52 +71,61 @@ def cmd_bench(args) -> int:
     reading = chosen_benchmark(args)
     if "page" in reading:
         return _cmd_page(args)
+    _check_inputs(args, reading)
     if "certify" in reading:
         return _cmd_certify(args)
     if "cluster" in reading:
-        _json_first(args)
         return _cmd_cluster(args)
     if "front" in reading:
-        _json_first(args)
         return _cmd_front(args)
     if "batch" in reading:
-        _json_first(args)
         return _cmd_batch(args)
     if "workspace" in reading:
         return _cmd_workspace(args)
     from ..bench.neutral import benchmark, format_report
 
-    _json_first(args)
     starts = 30 if args.starts is None else args.starts
     report = benchmark(starts, args.seed, args.process_starts, args.parallel_starts, args.memory_starts, args.jit)
     print(format_report(report))
+    return _write_json(args, report)
+
+
+def _check_inputs(args, reading: set[str]) -> None:
+    """Before the benchmark runs: its config (a workspace where one is needed, the scaling grids),
+    then --json (a folder or a missing one was found only at the end, after minutes)."""
+    if "certify" in reading and args.workspace is None:
+        if not DEFAULT_CERTIFY_CONFIG.is_file():
+            raise ConfigError(
+                "--certify",
+                "",
+                f"no default config at {DEFAULT_CERTIFY_CONFIG} (no source tree); give --workspace CONFIG",
+            )
+        args.workspace = str(DEFAULT_CERTIFY_CONFIG)
+    if args.workspace is not None:
+        config = _workspace_config(args.workspace, "--certify" if "certify" in reading else "--workspace")
+        if "scaling" in reading:
+            _check_scaling_grids(args.workspace, config.workspace, args.scaling_grids)
+    if args.json:
+        check_output_file(args.json, "--json")
+
+
+def _write_json(args, report: dict) -> int:
+    """The report to --json, when given; the exit status of a benchmark that ran."""
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=1))
     return EXIT_OK
-
-
-def _json_first(args) -> None:
-    """--json checked before the benchmark runs (a folder or a missing one was found only at the end)."""
-    if args.json:
-        check_output_file(args.json, "--json")
 
 
 def _cmd_workspace(args) -> int:
     # a workspace config: the toolbox (exchange method) against the SLSQP baselines, and scaling
     from ..bench.workspace import format_workspace, workspace_benchmark
 
-    _workspace_config(args.workspace, "--workspace")
-    if args.scaling:
-        _check_scaling_grids(args.workspace, args.scaling_grids)
-    _json_first(args)
     report = workspace_benchmark(
         args.workspace, args.starts, args.seed, args.scaling, args.scaling_grids, args.scaling_time_limit, args.form,
         args.repeat,
     )  # fmt: skip
     print(format_workspace(report))
-    if args.json:
-        Path(args.json).write_text(json.dumps(report, indent=1))
-    return EXIT_OK
+    return _write_json(args, report)
 
 
 def _cmd_page(args) -> int:
@@ -156,13 +147,12 @@ def _workspace_config(path: str, option: str):
     return config
 
 
-def _check_scaling_grids(config_path: str, grids: tuple[int, ...]) -> None:
+def _check_scaling_grids(config_path: str, workspace, grids: tuple[int, ...]) -> None:
     """Each grid of --scaling-grids gives at most MAX_SAMPLE_POSES sample poses on the config's
     workspace (what a run of that config would accept)."""
     from ..model.workspace import grid_pose_count
     from ..study.workspace_config import MAX_SAMPLE_POSES
 
-    workspace = _workspace_config(config_path, "--scaling").workspace
     for levels in grids:
         count = grid_pose_count(workspace, levels)
         if count > MAX_SAMPLE_POSES:
@@ -180,9 +170,7 @@ def _cmd_front(args) -> int:
 
     entry = front_benchmark(seed=args.seed)
     print(format_front(entry))
-    if args.json:
-        Path(args.json).write_text(json.dumps({"front": entry}, indent=1))
-    return EXIT_OK
+    return _write_json(args, {"front": entry})
 
 
 def _cmd_cluster(args) -> int:
@@ -191,25 +179,16 @@ def _cmd_cluster(args) -> int:
 
     entry = cluster_speedup()
     print(format_cluster(entry))
-    if args.json:
-        Path(args.json).write_text(json.dumps({"cluster": entry}, indent=1))
-    return EXIT_OK
+    return _write_json(args, {"cluster": entry})
 
 
 def _cmd_certify(args) -> int:
     # proven bounds for the workspace demo's optima, on its box and a six-axis box, at three gaps
     from ..bench.certify import certify_benchmark, format_certify
 
-    path = args.workspace or DEFAULT_CERTIFY_CONFIG
-    if args.workspace is None and not DEFAULT_CERTIFY_CONFIG.is_file():
-        raise ConfigError("--certify", "", f"no default config at {path} (no source tree); give --workspace CONFIG")
-    _workspace_config(str(path), "--certify")
-    _json_first(args)
-    report = certify_benchmark(str(path), args.certify_seconds, progress=True)
+    report = certify_benchmark(args.workspace, args.certify_seconds, progress=True)
     print(format_certify(report))
-    if args.json:
-        Path(args.json).write_text(json.dumps(report, indent=1))
-    return EXIT_OK
+    return _write_json(args, report)
 
 
 def _cmd_batch(args) -> int:
@@ -218,13 +197,11 @@ def _cmd_batch(args) -> int:
 
     report = batch_benchmark()
     print(format_batch(report))
-    if args.json:
-        Path(args.json).write_text(json.dumps(report, indent=1))
-    return EXIT_OK
+    return _write_json(args, report)
 
 
 def add_parser(commands) -> None:
-    # options a benchmark reads have no argparse default (DEFAULTS fills them in): one given to a
+    # options a benchmark reads have no argparse default (OPTIONS fills them in): one given to a
     # benchmark that does not read it is refused instead of ignored
     bench_cmd = commands.add_parser("bench", help="speed and robustness against the scipy baseline, in one run")
     bench_cmd.add_argument(
