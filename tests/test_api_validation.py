@@ -32,6 +32,12 @@ FIG4A = [3.464, 0.0, 1.732, 0.0, 1.732]
         (lambda: so.evaluate_designs(np.ones((2, 4))), ValueError, r"array \(N, 5\)"),
         (lambda: so.evaluate_designs([FIG4A, [1, -1, 1, 1, 1]]), ValueError, r"designs row 1: .* a2 negative"),
         (lambda: so.evaluate_designs([FIG4A], np.ones((2, 5))), ValueError, r"poses must have 6 entries"),
+        (
+            lambda: so.build_problem("condition_number", {"z_p": so.Variable()}),
+            ValueError,
+            r"'z_p' \(did you mean 'zp'\?\)",
+        ),
+        (lambda: so.Workspace(rotation_deg={"yew": (0, 1)}), ValueError, r"'yew' \(did you mean 'yaw'\?\)"),
         (lambda: so.evaluate_over_poses(FIG4A), TypeError, r"exactly one of offsets_rad .* offsets_deg"),
         (lambda: so.evaluate_over_poses(FIG4A, [[0, 0, 0, 0, 0, 1]], length=0.0), ValueError, r"length"),
     ],

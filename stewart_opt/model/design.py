@@ -87,7 +87,10 @@ def parse_design(text: str) -> dict[str, float]:
         if not sep:
             raise ValueError(f"design item '{item}' is not of the form name=value")
         if name not in DESIGN_NAMES:
-            raise ValueError(f"unknown design variable '{name}'; expected {', '.join(DESIGN_NAMES)}")
+            raise ValueError(
+                f"unknown design variable '{name}'{did_you_mean(name, DESIGN_NAMES)}; "
+                f"expected {', '.join(DESIGN_NAMES)}"
+            )
         if name in design:
             raise ValueError(f"design variable '{name}' is given twice")
         design[name] = parse_number(value, f"design variable '{name}'", MAX_LENGTH)

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .arguments import did_you_mean
+
 TRANSLATION_AXES: tuple[str, ...] = ("x", "y", "z")
 ROTATION_AXES: tuple[str, ...] = ("roll", "pitch", "yaw")
 #: Column order of an offset row (and of a pose).
@@ -28,7 +30,7 @@ def _ranges(raw: Mapping, axes: tuple[str, ...], what: str) -> dict[str, tuple[f
     ranges = {}
     for axis, bounds in raw.items():
         if axis not in axes:
-            raise ValueError(f"{what} has unknown axis {axis!r}; expected {', '.join(axes)}")
+            raise ValueError(f"{what} has unknown axis {axis!r}{did_you_mean(axis, axes)}; expected {', '.join(axes)}")
         low, high = (float(v) for v in bounds)
         if not (math.isfinite(low) and math.isfinite(high)):
             raise ValueError(f"{what}.{axis} must be finite, got [{low}, {high}]")

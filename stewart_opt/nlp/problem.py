@@ -194,7 +194,10 @@ def resolve_variables(variables: dict[str, Variable] | None, gauge: Gauge) -> tu
     variables = {name: Variable() for name in DESIGN_NAMES} | dict(variables or {})
     unknown = sorted(set(variables) - set(DESIGN_NAMES))
     if unknown:
-        raise ValueError(f"unknown design variables {', '.join(unknown)}; valid: {', '.join(DESIGN_NAMES)}")
+        raise ValueError(
+            f"unknown design variable {unknown[0]!r}{did_you_mean(unknown[0], DESIGN_NAMES)}; valid: "
+            f"{', '.join(DESIGN_NAMES)}"
+        )
     wrong = sorted(name for name, v in variables.items() if not isinstance(v, Variable))
     if wrong:
         raise ValueError(f"variables {', '.join(wrong)} must be Variable(lower, upper) (lower == upper fixes one)")
