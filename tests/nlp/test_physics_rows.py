@@ -196,3 +196,24 @@ def test_a_limit_that_cannot_hold_is_named_with_its_reach(optima):
         assert value == pytest.approx(least, rel=0.01)
         frequency = result.failure.split("; natural_frequency_hz min 110 Hz cannot be met: ")[1]
         assert float(frequency.split(" is ")[1].split(" Hz")[0]) < 110
+
+
+def test_the_exchange_brings_in_the_limits_active_poses():
+    """Sampled at the neutral pose alone, the limits' active poses (both limits bind at this
+    cost's optimum: without them it has 189 N and 104 Hz) are all on the verify grid: the
+    exchange adds them, and the optimum is the one over every pose."""
+    physical = PhysicalLimits(PHYSICS, **LIMITS)
+    constraints = PoseLimits(stroke_ratio=1.5, joint_angle_deg=(60.0, 60.0), base_radius_max=2.0, physical=physical)
+    grid = np.vstack([sample_offsets(BOX), verify_offsets(BOX)])
+    sparse = WorkspaceSolver(
+        "worst_condition_number", variables=BOUNDS, constraints=constraints, samples=np.zeros((1, 6)), verify=grid
+    )
+    result = sparse.solve(STARTS[0], "neutral only")
+    assert result.success and result.attempts == 1 and result.status == "SLSQP_Succeeded"
+    assert len(result.exchange_poses) >= 2
+    full = _solver("worst_condition_number").solve(STARTS[0], "every pose")
+    assert full.success and result.verified_objective == pytest.approx(full.objective, rel=1e-6)
+    design = np.array([result.design[n] for n in DESIGN_NAMES])
+    values = [_reference(PHYSICS, design, offset) for offset in grid]
+    assert max(np.abs(f).max() for f, *_ in values) == pytest.approx(LIMITS["leg_force_max_N"], rel=1e-6)
+    assert min(first for _, first, *_ in values) == pytest.approx(LIMITS["natural_frequency_min_hz"], rel=1e-6)
