@@ -241,13 +241,11 @@ def _checked_folder(directory: Path) -> None:
     if os.path.islink(directory) and not directory.exists():
         try:
             os.stat(directory)
-            reason = "a symbolic link to nothing; expected a folder"
+            loop = False
         except OSError as error:
-            if error.errno != errno.ELOOP:
-                reason = "a symbolic link to a missing folder; expected a folder"
-            else:
-                reason = "a symbolic link loop; expected a folder"
-        raise NotADirectoryError(errno.ENOTDIR, reason, str(directory))
+            loop = error.errno == errno.ELOOP
+        reason = "a symbolic link loop" if loop else "a symbolic link to a missing folder"
+        raise NotADirectoryError(errno.ENOTDIR, f"{reason}; expected a folder", str(directory))
     if directory.exists() and not directory.is_dir():
         raise NotADirectoryError(errno.ENOTDIR, "not a directory", str(directory))
 
