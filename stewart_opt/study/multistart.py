@@ -147,8 +147,8 @@ def _resumed(config: RunConfig, directory, retry_failed: bool) -> Resumed:
         print(f"{runs}: skipped {resumed.invalid} invalid or foreign records", file=sys.stderr)
     if resumed.refuted:
         print(
-            f"{runs}: {resumed.refuted} successes not confirmed at their design by the SVD or a new "
-            "certification: solved or certified again",
+            f"{runs}: successes not confirmed at their design by the SVD or a new certification: "
+            f"{resumed.refuted}, solved or certified again",
             file=sys.stderr,
         )
     for record in resumed.corrected:

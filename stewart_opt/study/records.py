@@ -288,8 +288,8 @@ class RunDirectory:
                 raise ResultsExist(
                     str(self.directory),
                     "",
-                    f"holds the results of {held} solves; add --resume to keep them and complete the run, "
-                    f"or --force to move them aside to {aside} and start over",
+                    f"holds the results of {held} solve{'s' if held > 1 else ''}; add --resume to keep them and "
+                    f"complete the run, or --force to move them aside to {aside} and start over",
                 )
             fresh = not resume or foreign or not held
             if held and fresh:
