@@ -71,15 +71,18 @@ WORKSPACE_NUMBERS = ("worst_cond_M", "worst_cond_J", "min_clearance")
 def _readable_certified(record: dict) -> bool:
     """Whether a record's `certified` block is as `certification.certify_record` writes it, in
     what tables print of it: one cond_M or cond_J bound {upper: number or null}, a whole number
-    of boxes, a printable status, and certified_feasible true, false or null."""
+    of boxes, a printable status (and `covers`, where it says), and certified_feasible true,
+    false or null."""
     certified = record["certified"]
     if not isinstance(certified, dict) or record.get("certified_feasible") not in (True, False, None):
         return False
     conds = [certified[key] for key in ("cond_M", "cond_J") if key in certified]
     if len(conds) != 1 or not isinstance(conds[0], dict) or not _optional_number(conds[0].get("upper")):
         return False
-    boxes, status = certified.get("boxes"), certified.get("status")
-    return isinstance(boxes, int) and not isinstance(boxes, bool) and isinstance(status, str) and status.isprintable()
+    boxes, texts = certified.get("boxes"), (certified.get("status"), certified.get("covers", ""))
+    if not isinstance(boxes, int) or isinstance(boxes, bool):
+        return False
+    return all(isinstance(text, str) and text.isprintable() for text in texts)
 
 
 def _checked_config(config, source: str) -> dict:
