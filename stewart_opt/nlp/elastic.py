@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.workspace import offset_record
 from ..model.workspace_physics import physics_over_poses
 from .slsqp import SUCCEEDED
 
@@ -28,6 +29,8 @@ LIMITS = {
         "Hz",
     ),
 }
+#: Values this close (relative) to the worst are ties: the failure names the first such pose.
+TIE_RTOL = 1e-9
 #: The status of a start whose limits the elastic phase showed cannot all hold: final, as IPOPT's
 #: Infeasible_Problem_Detected (the other attempts do not change the limits).
 INFEASIBLE = "Limits_Cannot_Hold"
@@ -84,11 +87,23 @@ class ElasticPhase:
             over = physics_over_poses(reached, self.pool, self.physical.physics)
             bound = getattr(self.physical, limit)
             if limit == "leg_force_max_N":
-                worst = over.worst_leg_force()
-                value, leg, met = worst["value_N"], worst["leg"], worst["value_N"] <= bound * (1 + self.tolerance)
+                per_leg = np.max(np.abs(over.leg_forces_N), axis=1)  # (N, 6)
+                pose, leg = _first_of_worst(per_leg)
+                value, met, leg = float(per_leg[pose, leg]), per_leg[pose, leg] <= bound * (1 + self.tolerance), leg + 1
             else:
-                worst = over.lowest_first_frequency()
-                value, leg, met = worst["value_hz"], None, worst["value_hz"] >= bound * (1 - self.tolerance)
+                pose, _ = _first_of_worst(-over.first_frequency[:, None])
+                value, leg = float(over.first_frequency[pose]), None
+                met = value >= bound * (1 - self.tolerance)
             wall = time.perf_counter() - began
-            found.append(Reach(limit, bound, value, bool(met), reached, worst["offset"], leg, wall))
+            found.append(Reach(limit, bound, value, bool(met), reached, offset_record(self.pool[pose]), leg, wall))
         return found
+
+
+def _first_of_worst(values: np.ndarray) -> tuple[int, int]:
+    """(row, column) of the first entry (row-major) within TIE_RTOL of the largest of `values`
+    (N, m): of poses that symmetry makes equally bad, the same one whatever the rounding, so
+    that starts that reach one optimum give one failure text."""
+    largest = float(np.max(values))
+    close = values >= largest - TIE_RTOL * max(abs(largest), 1e-300)
+    row, column = np.unravel_index(int(np.argmax(close)), values.shape)
+    return int(row), int(column)

@@ -6,10 +6,12 @@ not singular) count: the best design is the best of those, or none.
 
 from __future__ import annotations
 
+import re
 from collections import Counter
 from dataclasses import dataclass
 
 from ..model.design import DESIGN_NAMES
+from ..nlp.elastic import INFEASIBLE
 from ..nlp.solve import not_converged
 from .records import best_records, minimised
 
@@ -44,7 +46,12 @@ def same_value(a: float, b: float, rtol: float = SAME_VALUE_RTOL) -> bool:
 def _failure(record: dict) -> str | None:
     if record.get("success"):
         return None
-    return record.get("failure") or not_converged(record.get("status"))
+    failure = record.get("failure") or not_converged(record.get("status"))
+    if record.get("status") == INFEASIBLE:
+        # a limit's reach without its pose: symmetric optima reach one value at mirrored poses,
+        # and the summary says it once (each record names its pose)
+        failure = re.sub(r" \(pose [^)]*\)", "", failure)
+    return failure
 
 
 #: A short side below this share of its long side makes the joints of a pair one joint.

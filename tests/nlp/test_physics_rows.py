@@ -217,3 +217,17 @@ def test_the_exchange_brings_in_the_limits_active_poses():
     values = [_reference(PHYSICS, design, offset) for offset in grid]
     assert max(np.abs(f).max() for f, *_ in values) == pytest.approx(LIMITS["leg_force_max_N"], rel=1e-6)
     assert min(first for _, first, *_ in values) == pytest.approx(LIMITS["natural_frequency_min_hz"], rel=1e-6)
+
+
+def test_the_summary_names_a_limit_once_per_cost():
+    """Starts that reach one value at mirrored poses: one summary line, each record its pose."""
+    from stewart_opt.study.summary import summarise
+
+    text = "leg_force_N max 150 N cannot be met: the least worst |f_i| under the other limits is 165.7 N"
+    records = [
+        {"cost": "worst_leg_force", "success": False, "status": "Limits_Cannot_Hold", "objective": None,
+         "failure": f"{text} (pose x {x}, y -50, z -25, roll -15, pitch 15, yaw -30, leg {leg})"}
+        for x, leg in ((50, 2), (-50, 4), (50, 2))
+    ]  # fmt: skip
+    (summary,) = summarise(records, ["worst_leg_force"])
+    assert summary.failures == {text: 3}
