@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from .config import RunConfig
 from .records import valid_record
 from .results_file import readable_record
-from .sweep_log import _within_bounds, confirmed
+from .sweep_log import confirmed, within_bounds
 
 #: Keys of a `certified` block that say how long the certification took, not what it proved.
 _TIMING_KEYS = ("seconds",)
@@ -51,7 +51,7 @@ def resumed_records(config: RunConfig, fingerprint: str, lines: list, broken: in
         if value["cost"] not in config.costs or value["start"] not in starts:
             invalid += 1
             continue
-        if not _within_bounds(value["design"], config):
+        if not within_bounds(value["design"], config):
             invalid += 1
             continue
         if value["success"] and not confirmed(value, config):

@@ -118,7 +118,7 @@ def resumable(sweep, out_dir: Path) -> Resumed:
             value["cost"] not in config.costs
             or value["start"] not in starts[point]
             or _canonical(value.get("grid")) != grids[point]
-            or not _within_bounds(value["design"], config)
+            or not within_bounds(value["design"], config)
         ):
             invalid += 1
             continue
@@ -133,7 +133,8 @@ def _canonical(values) -> str:
     return json.dumps(values, sort_keys=True, default=str)
 
 
-def _within_bounds(design: dict, config) -> bool:
+def within_bounds(design: dict, config) -> bool:
+    """Whether every design variable lies within the config's bounds (to 1e-12 relative)."""
     for name in DESIGN_NAMES:
         variable = config.variables[name]
         slack = 1e-12 * max(1.0, abs(variable.lower), abs(variable.upper) if math.isfinite(variable.upper) else 1.0)
