@@ -240,13 +240,19 @@ def run(
                 directory.release()
     return RunOutcome(
         records,
-        bool(stop) and len(records) < wanted,
+        bool(stop) and (len(records) < wanted or any(map(_certification_interrupted, records))),
         len(known),
         resumed.refuted,
         resumed.invalid,
         out_dir,
         directory.moved_to,
     )
+
+
+def _certification_interrupted(record: dict) -> bool:
+    """Whether a signal ended this record's certification (its bounds hold, looser than asked)."""
+    certified = record.get("certified")
+    return isinstance(certified, dict) and certified.get("status") == "interrupted"
 
 
 def _where(out_dir: Path | None, *names: str) -> str:

@@ -130,6 +130,7 @@ def test_a_signal_during_a_runs_certification_ends_it_and_keeps_the_solve(tmp_pa
     out_dir = tmp_path / "out"
     code, out, err, seconds = _interrupt(["run", path, "--out", str(out_dir), "--quiet"], tmp_path, signal.SIGINT, 10)
     assert seconds < 1.5, err
+    assert code == 130, err  # every solve finished, but its certification did not: an interrupted run
     records = [json.loads(line) for line in (out_dir / "runs.jsonl").read_text().splitlines()]
     assert len(records) == 1 and records[0]["success"]
     certified = records[0]["certified"]
