@@ -1,6 +1,10 @@
 """A MuJoCo model (MJCF) of a design: base, platform, six actuated legs in closed chains.
 
-Layout of the model (lengths in the design's unit, everywhere):
+Units: SI whatever the design's unit. Lengths are the design's times `unit_m` (metres), masses kg,
+forces N, gravity 9.81 m/s^2, so MuJoCo's `actuator_force` is the leg force in N and a control is a
+leg length in m.
+
+Layout of the model (lengths in metres):
 
 - body `base` at the world origin, with no joint (fixed), frame = the base frame (joints A_i at z = 0);
 - body `platform` with a free joint `platform_free`; its frame is the platform frame (origin at the
@@ -12,14 +16,15 @@ Layout of the model (lengths in the design's unit, everywhere):
   length. The rod's far end is tied to the platform's joint B_i by a `connect` equality
   constraint `leg{i}_platform` (a ball joint closing the chain);
 - position actuators `leg1` .. `leg6` on the slide joints: the control of `leg{i}` is the length
-  of leg i. `ctrlrange` is the leg-length range when one is given (a workspace run's).
+  of leg i in m. `ctrlrange` is the leg-length range when one is given (a workspace run's, given
+  in design units and written in m).
 - sites `A{i}` (base) and `B{i}` (platform) mark the joint centres;
 - keyframe `neutral`: qpos0 with every control at its neutral length (`mj_resetData` sets the
   controls to 0, which would pull every leg to zero length: start from this keyframe).
 
 Dynamics, documented defaults: masses in kg (platform 1 kg, each cylinder 0.1 kg, each rod
-0.05 kg; inertias from the geoms); `unit_m` metres per design unit sets gravity (9.81 m/s^2
-along -z, written in design units per s^2). Gains: each leg's kp makes the static compression
+0.05 kg; inertias from the geoms); gravity 9.81 m/s^2 along -z; `unit_m` metres per design unit
+scales every length. Gains: each leg's kp makes the static compression
 under a sixth of the whole weight `sag` platform radii (default 5e-5), kv damps the platform's
 heave critically. MuJoCo's default equality softness (solref 0.02 s, solimp 0.9..0.95) lets the
 platform of Fig. 4 (a) sag by 1.4e-3 platform radii under its weight, so the connect constraints
@@ -135,9 +140,11 @@ def mjcf(
     and gains, the servos then damping the first mode by `damping_ratio`. See the module docstring
     for the model's layout and dynamics."""
     design = design_vector(design)
-    check_model_inputs(design, dynamics.unit_m)
-    base, platform = joints(design)
-    zp = design[4]
+    # the model in metres: every length of the design scales by unit_m (a physics' own unit_m)
+    unit_m = dynamics.unit_m if physics is None else physics.unit_m
+    check_model_inputs(design, unit_m)
+    base, platform = joints(design * unit_m)
+    zp = design[4] * unit_m
     platform_radius = _radius(platform)
     base_radius = _radius(base)
     top = platform + [0.0, 0.0, zp]
@@ -146,12 +153,13 @@ def mjcf(
         leg_range = np.asarray(leg_range, dtype=float)
         if leg_range.shape != (6, 2) or not np.all(np.isfinite(leg_range)) or np.any(leg_range[:, 0] > leg_range[:, 1]):
             raise ValueError(f"leg_range must be (6, 2) rows [min, max], got {leg_range.tolist()}")
+        leg_range = leg_range * unit_m
 
     for field in ("platform_mass", "cylinder_mass", "rod_mass", "sag", "unit_m"):
         value = getattr(dynamics, field)
         if not (value > 0 and math.isfinite(value)):
             raise ValueError(f"Dynamics.{field} must be a finite number > 0, got {value}")
-    gravity = STANDARD_GRAVITY / dynamics.unit_m  # design units / s^2
+    gravity = STANDARD_GRAVITY  # m/s^2
     moving_mass = dynamics.platform_mass + 6 * (dynamics.rod_mass + dynamics.cylinder_mass / 2)
     kp = moving_mass * gravity / 6 / (dynamics.sag * platform_radius)
     # heave of the platform on six servos: omega^2 = 6 kp / m; critical damping per leg
@@ -264,8 +272,8 @@ def mjcf(
     ET.indent(root)
     comment = (
         f"stewart_opt design {_design_text(design)}; "
-        f"control of leg{{i}} = length of leg i (design unit, 1 unit = {dynamics.unit_m:g} m); "
-        f"kp = {kp:.6g}, kv = {kv:.6g}"
+        f"SI units (design unit = {unit_m:g} m); control of leg{{i}} = length of leg i (m); "
+        f"kp = {kp:.6g} N/m, kv = {kv:.6g} N s/m"
     )
     return f"<!-- {comment} -->\n" + ET.tostring(root, encoding="unicode") + "\n"
 

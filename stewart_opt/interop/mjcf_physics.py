@@ -1,9 +1,9 @@
 """Masses and gains of the MuJoCo model from a config's physics, so that the simulated statics and
 resonance are the computed ones (model/physics.py).
 
-Model units: lengths in design units (u = unit_m metres), kg, s. So a force is unit_m N, the
-servo gain kp (force per length) is kg/s^2 in any length unit and equals the leg stiffness k
-in N/m, gravity is g / unit_m, an inertia I kg m^2 is I / unit_m^2. The platform body carries
+Model units: SI (m, kg, s, N) whatever the design's unit: the com is the config's times unit_m,
+gravity and the inertia are the config's own, the servo gain kp is the leg stiffness k in N/m and
+kv is in N s/m, so MuJoCo's actuator forces are the leg forces in N. The platform body carries
 the payload's inertial (mass at the com, inertia about it); the plate and the legs are
 (nearly) massless, as the computation assumes: each leg body weighs LEG_MASS_RATIO of the
 payload (MuJoCo needs a mass on every moving body; lighter legs make the chains unstable at this
@@ -30,8 +30,9 @@ TIME_STEP_RATIO = 0.02
 
 @dataclass(frozen=True)
 class PhysicalGains:
-    """What the MJCF takes from the physics: gravity (u/s^2), kp, kv, time step (s), leg body mass (kg),
-    the platform's inertial: com (3,) (u), mass (kg), full inertia (6,) [xx yy zz xy xz yz] (kg u^2)."""
+    """What the MJCF takes from the physics: gravity (m/s^2), kp (N/m), kv (N s/m), time step (s), leg
+    body mass (kg), the platform's inertial: com (3,) (m), mass (kg), full inertia (6,) [xx yy zz xy xz yz]
+    (kg m^2)."""
 
     gravity: float
     kp: float
@@ -54,15 +55,15 @@ def physical_gains(design, physics: Physics, damping_ratio: float = 0.02) -> Phy
         raise ValueError("the design has no finite positive natural frequencies at its neutral pose (singular)")
     k = physics.leg_stiffness_N_per_m
     unit = physics.unit_m
-    inertia = np.asarray(physics.inertia_kgm2) / unit**2
+    inertia = np.asarray(physics.inertia_kgm2, dtype=float)
     return PhysicalGains(
-        gravity=physics.gravity_m_s2 / unit,
+        gravity=physics.gravity_m_s2,
         kp=k,
         # modal damping of leg dampers kv J^T J: zeta_i = kv omega_i / (2 k)
         kv=2 * damping_ratio * k / omega[0],
         timestep=min(1e-3, TIME_STEP_RATIO / omega[-1]),
         leg_mass=LEG_MASS_RATIO * physics.mass_kg,
-        com=tuple(float(v) for v in physics.com),
+        com=tuple(float(v) * unit for v in physics.com),
         mass=physics.mass_kg,
         fullinertia=(inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]),
     )

@@ -220,9 +220,10 @@ def test_a_design_in_millimetres_settles_as_accurately(tmp_path):
     design = [1000 * v for v in FIG4A]
     path = write_mjcf(design, tmp_path / "mm.xml", dynamics=Dynamics(unit_m=1e-3))
     model = mujoco.MjModel.from_xml_path(str(path))
-    assert model.opt.gravity[2] == pytest.approx(-9810.0)
+    assert model.opt.gravity[2] == pytest.approx(-9.81)  # SI whatever the design's unit
     data = mujoco.MjData(model)
-    radius, poses = _poses(design)
-    drive_to(model, data, design, poses[-1])
+    metres = [1e-3 * v for v in design]  # the model's lengths are in m
+    radius, poses = _poses(metres)
+    drive_to(model, data, metres, poses[-1])
     position_error, angle_error = platform_error(model, data, poses[-1], radius)
     assert position_error < 1e-3 and angle_error < 0.1

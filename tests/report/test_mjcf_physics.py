@@ -52,7 +52,8 @@ def _hold_at(model, data, pose, forces, wrench=None):
     mujoco.mj_resetDataKeyframe(model, data, model.key("neutral").id)
     mujoco.mj_forward(model, data)
     rotation = reference.rotation(*pose[3:])
-    legs = pose[:3] + platform @ rotation.T - base
+    # the model is in SI: lengths in m
+    legs = (pose[:3] + platform @ rotation.T - base) * PHYSICS.unit_m
     lengths = np.linalg.norm(legs, axis=1)
     for i in range(6):
         frame = data.xmat[model.body(f"leg{i + 1}_cylinder").id].reshape(3, 3)  # the ball joint at identity
@@ -60,17 +61,16 @@ def _hold_at(model, data, pose, forces, wrench=None):
         data.qpos[ball : ball + 4] = _quaternion_between(np.array([0.0, 0.0, 1.0]), frame.T @ legs[i] / lengths[i])
         data.qpos[slide] = lengths[i]
     free = model.joint("platform_free").qposadr[0]
-    data.qpos[free : free + 3] = pose[:3]
+    data.qpos[free : free + 3] = pose[:3] * PHYSICS.unit_m
     mujoco.mju_mat2Quat(quaternion := np.zeros(4), rotation.ravel())
     data.qpos[free + 3 : free + 7] = quaternion
     data.qvel[:] = 0.0
-    data.ctrl[:] = lengths + np.asarray(forces) / PHYSICS.leg_stiffness_N_per_m / PHYSICS.unit_m
+    data.ctrl[:] = lengths + np.asarray(forces) / PHYSICS.leg_stiffness_N_per_m
     mujoco.mj_forward(model, data)
     body = model.body("platform").id
-    # the wrench acts at the platform centre; MuJoCo applies it at the body's com (model units:
-    # force unit_m N, torque unit_m^2 N m)
-    force = np.asarray(wrench[:3]) / PHYSICS.unit_m
-    torque = np.asarray(wrench[3:]) / PHYSICS.unit_m**2 + np.cross(data.xpos[body] - data.xipos[body], force)
+    # the wrench acts at the platform centre; MuJoCo applies it at the body's com (N, N m)
+    force = np.asarray(wrench[:3])
+    torque = np.asarray(wrench[3:]) + np.cross(data.xpos[body] - data.xipos[body], force)
     data.xfrc_applied[body] = np.concatenate([force, torque])
 
 
@@ -83,7 +83,7 @@ def test_held_at_a_pose_the_leg_forces_are_the_computed_ones(model):
         for _ in range(round(0.15 / model.opt.timestep)):
             mujoco.mj_step(model, data)
         assert np.max(np.abs(data.qvel)) < 1e-3
-        simulated = data.actuator_force * PHYSICS.unit_m  # > 0: the servo pushes the leg apart (compression)
+        simulated = data.actuator_force  # N; > 0: the servo pushes the leg apart (compression)
         error = np.max(np.abs(simulated / computed.leg_forces_N[case] - 1))
         print(f"load case {case}: largest relative leg-force difference {error:.2e}")
         assert error <= 1e-2, (case, simulated)
@@ -102,16 +102,16 @@ def test_a_small_push_rings_at_the_first_natural_frequency(model):
     first, mode = math.sqrt(eigenvalues[0]) / (2 * math.pi), modes[:, 0]
     assert first == pytest.approx(computed.natural_frequencies_hz[0], rel=1e-9)
     # push along the first mode: twist of the platform centre, MuJoCo's free joint takes the
-    # linear velocity in the world frame (model units) and the angular one in the body frame
+    # linear velocity in the world frame (m/s) and the angular one in the body frame
     free = model.joint("platform_free").dofadr[0]
-    data.qvel[free : free + 3] = 1e-3 * mode[:3] / PHYSICS.unit_m
+    data.qvel[free : free + 3] = 1e-3 * mode[:3]
     data.qvel[free + 3 : free + 6] = orientation.T @ (1e-3 * mode[3:])
     times, amplitude = [], []
     for _ in range(round(12 / first / model.opt.timestep)):
         mujoco.mj_step(model, data)
         turn = data.xmat[body].reshape(3, 3) @ orientation.T
         angle = 0.5 * np.array([turn[2, 1] - turn[1, 2], turn[0, 2] - turn[2, 0], turn[1, 0] - turn[0, 1]])
-        offset = np.concatenate([(data.xpos[body] - centre) * PHYSICS.unit_m, angle])
+        offset = np.concatenate([data.xpos[body] - centre, angle])
         times.append(data.time)
         amplitude.append(mode @ computed.mass_matrix @ offset)  # the first modal coordinate
     times, amplitude = np.array(times), np.array(amplitude)
@@ -139,6 +139,6 @@ def test_export_takes_the_physics_of_a_config(tmp_path, capsys):
     exported = mujoco.MjModel.from_xml_path(str(out))
     platform = exported.body("platform")
     assert platform.mass[0] == pytest.approx(10.0)
-    assert np.allclose(platform.ipos, [0.02, 0.0, 0.3])
+    assert np.allclose(platform.ipos, [0.002, 0.0, 0.03])  # m: the com [0.02, 0, 0.3] in units of 0.1 m
     assert np.allclose(exported.actuator_gainprm[:, 0], 2e7)
-    assert exported.opt.gravity[2] == pytest.approx(-98.1)  # 9.81 m/s^2 in units of 0.1 m
+    assert exported.opt.gravity[2] == pytest.approx(-9.81)  # SI whatever the design's unit
