@@ -24,7 +24,12 @@ YAML keys (unknown keys are errors), defaults in brackets:
                     with physics also of the largest |leg force| and the lowest first frequency
   physics           {unit_m, gravity_m_s2, payload, wrenches, leg_stiffness_N_per_m}: SI data for leg
                     forces, stiffness and natural frequencies [none]; with it the constraints may
-                    also hold leg_force_N and natural_frequency_hz (schema: study/physics_config.py)
+                    also hold leg_force_N and natural_frequency_hz (schema: study/physics_config.py);
+                    physics.actuator {length_m, force_N, speed_m_s, resolution_m, stiffness_N_per_m}
+                    bounds every leg length over the workspace (with constraints.leg_length: both hold)
+  actuators         a catalogue [{name, length_m, ...}, ...] of physics.actuator blocks, names distinct;
+                    `run` designs for each one (study/catalogue.py) [none]; needs physics, not
+                    physics.actuator
 Costs may be the neutral-pose ones or worst_condition_number, worst_min_singular_value,
 conditioning_index, worst_leg_force, lowest_natural_frequency (these need workspace; the last
 two need physics).
@@ -37,6 +42,7 @@ the bounds; joints as T that coincide for a design within the bounds are refused
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import functools
 import math
@@ -48,6 +54,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.actuator import Actuator
 from ..model.design import DESIGN_NAMES, hexagon_radius
 from ..model.physics import Physics
 from ..model.three_points import ThreePoints
@@ -59,7 +66,7 @@ from ..nlp.physics_costs import PHYSICAL_COST_FORMS
 from ..nlp.problem import DEFAULT_UPPER, Gauge, Variable
 from ..nlp.workspace_costs import WORKSPACE_COSTS
 from .errors import ConfigError
-from .physics_config import PhysicsLimits, parse_physics, parse_physics_limits, split_constraints
+from .physics_config import PhysicsLimits, parse_actuator, parse_physics, parse_physics_limits, split_constraints
 from .workspace_config import Constraints, parse_constraints, parse_workspace
 from .yaml_file import MAX_DEPTH, read_yaml  # noqa: F401 (MAX_DEPTH: kept importable here)
 from .yaml_file import HardenedLoader as _Loader  # noqa: F401 (kept importable here)
@@ -80,6 +87,7 @@ TOP_KEYS = (
     "certify",
     "physics",
     "workspace_solver",
+    "actuators",
 )
 #: Every cost a config may name: the neutral-pose ones, then those over a workspace.
 ALL_COSTS = tuple(COSTS) + tuple(WORKSPACE_COSTS)
@@ -123,6 +131,10 @@ class RunConfig:
     certify: dict | None = None
     physics: Physics | None = None
     physics_limits: PhysicsLimits = PhysicsLimits()
+    #: physics.actuator: its lengths are in constraints.leg_length already (in design units)
+    actuator: Actuator | None = None
+    #: the `actuators` catalogue: this config once per actuator (each with its `actuator`), or ()
+    catalogue: tuple[RunConfig, ...] = ()
 
     def to_dict(self) -> dict:
         resolved = {
@@ -148,13 +160,18 @@ class RunConfig:
             resolved["certify"] = self.certify
         if self.workspace_solver != DEFAULT_SOLVER:
             resolved["workspace_solver"] = self.workspace_solver  # likewise
+        if self.catalogue:
+            resolved["actuators"] = [variant.actuator.to_config() for variant in self.catalogue]
         return resolved
 
     def _physics_dict(self) -> dict:
         # only configs with physics carry the key, so the records of the others are unchanged
         if self.physics is None:
             return {}
-        return {"physics": self.physics.to_config(), "physics_constraints": self.physics_limits.to_config()}
+        physics = self.physics.to_config()
+        if self.actuator is not None:
+            physics["actuator"] = self.actuator.to_config()
+        return {"physics": physics, "physics_constraints": self.physics_limits.to_config()}
 
 
 def _json_bound(value: float):
@@ -512,7 +529,12 @@ def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
     kinematic, physical = split_constraints(raw.get("constraints"))
     constraints = parse_constraints(kinematic, reader.source)
     physics = parse_physics(raw.get("physics"), reader.source)
-    physics_limits = parse_physics_limits(physical, physics, reader.source)
+    actuator = None if physics is None else parse_actuator(raw["physics"].get("actuator"), "", reader.source)
+    physics_limits = parse_physics_limits(physical, physics, reader.source, actuator)
+    if actuator is not None:
+        if workspace is None:
+            reader.fail("physics.actuator", "its lengths bound every leg over the workspace; add a workspace key")
+        constraints = _actuator_lengths(reader, constraints, actuator, physics.unit_m)
     if workspace is None:
         needing = next((i for i, cost in enumerate(costs) if cost in WORKSPACE_COSTS), None)
         if needing is not None:
@@ -543,7 +565,25 @@ def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
         "certify": certify,
         "physics": physics,
         "physics_limits": physics_limits,
+        "actuator": actuator,
     }
+
+
+def _actuator_lengths(reader: _Reader, constraints: Constraints, actuator: Actuator, unit_m: float) -> Constraints:
+    """constraints with leg_length the actuator's lengths / unit_m (design units), within an
+    explicit leg_length too (both limits hold: the tighter end of each wins)."""
+    low, high = actuator.leg_length_limits(unit_m)
+    if constraints.leg_length is not None:
+        given = constraints.leg_length
+        low, high = max(low, given[0]), min(high, given[1])
+        if low > high:
+            reader.fail(
+                "physics.actuator.length_m",
+                f"the actuator's leg lengths [{actuator.length_m[0]:g}, {actuator.length_m[1]:g}] m are "
+                f"[{low:g}, {high:g}] design units within constraints.leg_length [{given[0]:g}, {given[1]:g}]: "
+                "expected overlapping ranges",
+            )
+    return dataclasses.replace(constraints, leg_length=(low, high))
 
 
 def _certify(reader: _Reader, raw, workspace) -> dict | None:
@@ -568,6 +608,8 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run", memo:
     are checked once per distinct text, the rest (how they combine) at every call."""
     reader = _Reader(source)
     raw = reader.mapping(raw, "", TOP_KEYS)
+    if raw.get("actuators") is not None:
+        return _catalogue(reader, raw, default_name, memo)
     name = reader.text(raw.get("name", default_name), "name")
     if any(c in name for c in "/\\") or name in (".", "..") or not name.isprintable():
         reader.fail("name", f"expected a plain name usable as a folder (no / \\ or control codes), got {_show(name)}")
@@ -622,6 +664,38 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run", memo:
         initial_guesses=tuple(guesses),
         **_memoised(memo, "workspace", workspace_part, lambda: _workspace_keys(reader, raw, costs)),
     )
+
+
+def _catalogue(reader: _Reader, raw: dict, default_name: str, memo: dict | None) -> RunConfig:
+    """A config with `actuators`: the document once per actuator as physics.actuator, in a
+    RunConfig whose `catalogue` holds them (its own fields: the first actuator's, actuator None)."""
+    blocks = raw["actuators"]
+    if not isinstance(blocks, list) or not blocks:
+        reader.fail("actuators", f"expected a non-empty list of blocks {{name, length_m, ...}}, got {_show(blocks)}")
+    if not isinstance(raw.get("physics"), dict):
+        reader.fail("actuators", "an actuator's lengths are in metres: add a physics key (unit_m, payload)")
+    if raw["physics"].get("actuator") is not None:
+        reader.fail("actuators", "give physics.actuator (one actuator) or actuators (a catalogue), not both")
+    names = []
+    for index, block in enumerate(blocks):
+        key = f"actuators[{index}]"
+        if isinstance(block, dict) and block.get("name") is None:
+            reader.fail(f"{key}.name", "missing; every actuator of a catalogue is named")
+        names.append(parse_actuator(block, key, reader.source).name)
+        if names.count(names[-1]) > 1:
+            reader.fail(f"{key}.name", f"expected distinct names, {_show(names[-1])} appears twice")
+    memo = {} if memo is None else memo
+    variants = []
+    for index, block in enumerate(blocks):
+        document = {key: value for key, value in raw.items() if key != "actuators"}
+        document["physics"] = dict(raw["physics"], actuator=block)
+        try:
+            variants.append(parse_config(document, reader.source, default_name, memo))
+        except ConfigError as error:  # named by its place in the catalogue
+            if not error.key.startswith("physics.actuator"):
+                raise
+            raise ConfigError(reader.source, f"actuators[{index}]{error.key[16:]}", error.expected) from None
+    return dataclasses.replace(variants[0], actuator=None, catalogue=tuple(variants))
 
 
 #: The top-level keys _workspace_keys reads (with the costs): its memo key.

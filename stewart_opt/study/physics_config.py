@@ -11,10 +11,17 @@ YAML (SI units; lengths of the geometry stay in design units):
                             design units}; the whole moving mass (platform plate included), the legs massless
     wrenches                optional load cases [[fx, fy, fz, mx, my, mz], ...] (N, N m, base frame, at
                             the platform centre), each added to the weight [none]
-    leg_stiffness_N_per_m   axial stiffness of one leg, in [1, 1e12]
+    leg_stiffness_N_per_m   axial stiffness of one leg, in [1, 1e12] [the actuator's stiffness_N_per_m]
+    actuator                optional, one leg's actuator from its data sheet (SI, model/actuator.py):
+                            {length_m: [retracted, extended] joint centre to joint centre, 0 < retracted
+                            < extended; force_N > 0; speed_m_s > 0; resolution_m > 0; stiffness_N_per_m in
+                            [1, 1e12]; name}: every leg length within length_m / unit_m over the workspace,
+                            force_N the default leg_force_N.max, stiffness_N_per_m the default
+                            leg_stiffness_N_per_m (both given: they must agree)
   constraints:
     leg_force_N             {max: F > 0}: |f_i| <= F for every leg, pose and load case (needs physics);
-                            at least the largest |weight + wrench force| / 6, else no design holds the payload
+                            at least the largest |weight + wrench force| / 6, else no design holds the
+                            payload [the actuator's force_N: an explicit limit wins]
     natural_frequency_hz    {min: f > 0}: the first natural frequency >= f at every pose (needs physics)
 Errors are ConfigError(file, dotted key, what is expected).
 """
@@ -26,11 +33,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.actuator import Actuator
 from ..model.physics import Physics
 from .errors import ConfigError
 from .workspace_config import _mapping, _number
 
-PHYSICS_KEYS = ("unit_m", "gravity_m_s2", "payload", "wrenches", "leg_stiffness_N_per_m")
+PHYSICS_KEYS = ("unit_m", "gravity_m_s2", "payload", "wrenches", "leg_stiffness_N_per_m", "actuator")
+ACTUATOR_KEYS = ("name", "length_m", "force_N", "speed_m_s", "resolution_m", "stiffness_N_per_m")
 PAYLOAD_KEYS = ("mass_kg", "com", "inertia_kgm2")
 #: Keys of the `constraints` block that this module owns (the others: workspace_config.py).
 PHYSICS_CONSTRAINT_KEYS = ("leg_force_N", "natural_frequency_hz")
@@ -140,8 +149,9 @@ def parse_physics(raw, source: str) -> Physics | None:
     if raw is None:
         return None
     raw = _mapping(source, raw, "physics", PHYSICS_KEYS)
+    actuator = parse_actuator(raw.get("actuator"), "physics.actuator", source)
     for name in ("unit_m", "payload", "leg_stiffness_N_per_m"):
-        if raw.get(name) is None:
+        if raw.get(name) is None and not (name == "leg_stiffness_N_per_m" and _actuator_stiffness(actuator)):
             raise ConfigError(source, f"physics.{name}", f"missing; expected {_EXPECTED[name]}")
     unit = _in_range(source, raw["unit_m"], "physics.unit_m", UNIT_RANGE_M, "metres per design unit")
     gravity = _in_range(
@@ -165,17 +175,64 @@ def parse_physics(raw, source: str) -> Physics | None:
         _vector(source, w, f"physics.wrenches[{i}]", 6, "[fx, fy, fz, mx, my, mz] (N, N m)")
         for i, w in enumerate(wrenches_raw)
     )
-    stiffness = _in_range(
-        source, raw["leg_stiffness_N_per_m"], "physics.leg_stiffness_N_per_m", STIFFNESS_RANGE_N_PER_M, "N/m"
-    )
+    stiffness = _actuator_stiffness(actuator)
+    if raw.get("leg_stiffness_N_per_m") is not None:
+        given = _in_range(
+            source, raw["leg_stiffness_N_per_m"], "physics.leg_stiffness_N_per_m", STIFFNESS_RANGE_N_PER_M, "N/m"
+        )
+        if stiffness is not None and given != stiffness:
+            raise ConfigError(
+                source,
+                "physics.leg_stiffness_N_per_m",
+                f"{given:g} N/m differs from physics.actuator.stiffness_N_per_m {stiffness:g} N/m; "
+                "expected one of them (or both equal)",
+            )
+        stiffness = given
     return Physics(unit, gravity, mass, com, inertia, wrenches, stiffness)
+
+
+def _actuator_stiffness(actuator: Actuator | None) -> float | None:
+    return None if actuator is None else actuator.stiffness_N_per_m
+
+
+def parse_actuator(raw, key: str, source: str, default_name: str = "actuator") -> Actuator | None:
+    """Validate one actuator block (None: absent) at `key` (physics.actuator, actuators[i]); ConfigError."""
+    if raw is None:
+        return None
+    raw = _mapping(source, raw, key, ACTUATOR_KEYS)
+    lengths = raw.get("length_m")
+    if lengths is None:
+        raise ConfigError(source, f"{key}.length_m", "missing; expected [retracted, extended] (m)")
+    retracted, extended = _vector(source, lengths, f"{key}.length_m", 2, "[retracted, extended] (m)")
+    if not 0 < retracted < extended:
+        raise ConfigError(
+            source,
+            f"{key}.length_m",
+            f"expected 0 < retracted < extended (m, joint centre to joint centre), got {lengths!r}",
+        )
+    values = {}
+    for name in ("force_N", "speed_m_s", "resolution_m"):
+        if raw.get(name) is not None:
+            values[name] = _value(source, raw[name], f"{key}.{name}", 0.0, strict=True)
+    if raw.get("stiffness_N_per_m") is not None:
+        values["stiffness_N_per_m"] = _in_range(
+            source, raw["stiffness_N_per_m"], f"{key}.stiffness_N_per_m", STIFFNESS_RANGE_N_PER_M, "N/m"
+        )
+    name = raw.get("name", default_name)
+    if not isinstance(name, str) or not name.strip() or not name.isprintable() or any(c in name for c in "/\\"):
+        raise ConfigError(
+            source, f"{key}.name", f"expected a printable name usable as a folder (no / or \\), got {name!r}"
+        )
+    if name.strip() in (".", ".."):
+        raise ConfigError(source, f"{key}.name", f"expected a name usable as a folder, got {name!r}")
+    return Actuator((retracted, extended), name=name.strip(), **values)
 
 
 _EXPECTED = {
     "unit_m": f"metres per design unit in [{UNIT_RANGE_M[0]:g}, {UNIT_RANGE_M[1]:g}]",
     "payload": "{mass_kg, com, inertia_kgm2}",
     "leg_stiffness_N_per_m": f"the axial stiffness of one leg (N/m) in [{STIFFNESS_RANGE_N_PER_M[0]:g}, "
-    f"{STIFFNESS_RANGE_N_PER_M[1]:g}]",
+    f"{STIFFNESS_RANGE_N_PER_M[1]:g}] (or physics.actuator.stiffness_N_per_m)",
     "mass_kg": f"the moving mass (kg) in [{MASS_RANGE_KG[0]:g}, {MASS_RANGE_KG[1]:g}]",
     "inertia_kgm2": "principal moments [Ixx, Iyy, Izz] about the com (kg m^2)",
 }
@@ -189,8 +246,11 @@ def split_constraints(raw) -> tuple[object, dict]:
     return rest, {k: v for k, v in raw.items() if k in PHYSICS_CONSTRAINT_KEYS}
 
 
-def parse_physics_limits(raw: dict, physics: Physics | None, source: str) -> PhysicsLimits:
-    """Validate `constraints.leg_force_N` and `constraints.natural_frequency_hz`; ConfigError on any problem."""
+def parse_physics_limits(
+    raw: dict, physics: Physics | None, source: str, actuator: Actuator | None = None
+) -> PhysicsLimits:
+    """Validate `constraints.leg_force_N` and `constraints.natural_frequency_hz` (the leg force's
+    default: the actuator's force_N); ConfigError on any problem."""
     values = {}
     for name, bound, field in (
         ("leg_force_N", "max", "leg_force_max_N"),
@@ -205,12 +265,15 @@ def parse_physics_limits(raw: dict, physics: Physics | None, source: str) -> Phy
         if spec.get(bound) is None:
             raise ConfigError(source, f"{key}.{bound}", "missing; expected a number > 0")
         values[field] = _value(source, spec[bound], f"{key}.{bound}", 0.0, strict=True)
+    key = "constraints.leg_force_N.max"
+    if "leg_force_max_N" not in values and actuator is not None and actuator.force_N is not None:
+        values["leg_force_max_N"], key = actuator.force_N, "physics.actuator.force_N"
     if "leg_force_max_N" in values:
-        _check_holdable(source, physics, values["leg_force_max_N"])
+        _check_holdable(source, physics, values["leg_force_max_N"], key)
     return PhysicsLimits(**values)
 
 
-def _check_holdable(source: str, physics: Physics, force_max: float) -> None:
+def _check_holdable(source: str, physics: Physics, force_max: float, key: str) -> None:
     """ConfigError unless six legs of |f_i| <= force_max can carry every load case's force: the legs'
     forces sum to -F (sum f_i n_i = -F, |n_i| = 1), so |F| <= 6 force_max at any design and pose."""
     forces = physics.load_cases[:, :3] + np.array([0.0, 0.0, -physics.mass_kg * physics.gravity_m_s2])
@@ -220,7 +283,7 @@ def _check_holdable(source: str, physics: Physics, force_max: float) -> None:
         what = "the weight alone" if case == 0 else f"the weight with wrench {case}"
         raise ConfigError(
             source,
-            "constraints.leg_force_N.max",
+            key,
             f"the payload cannot be held: {what} is a force of {needed[case]:.6g} N and six legs of "
             f"{force_max:g} N carry at most {6 * force_max:.6g} N; expected a limit of at least "
             f"{needed[case] / 6:.6g} N (or a lighter payload)",
