@@ -14,6 +14,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
+import sys
 import time
 
 import numpy as np
@@ -172,7 +173,7 @@ def certify_boxes(
     gap: target relative gap between each bound and the best value found (> 0); max_boxes:
     the budget of sub-boxes evaluated; jacobian: 'M' or 'J' for the condition number (J needs
     geometry.length); clearance: also bound the leg clearance (linear convergence, costly);
-    progress: a tqdm bar on stderr for runs over a second; max_seconds: a time budget (None:
+    progress: a tqdm bar on stderr (a terminal only) for runs over a second; max_seconds: a time budget (None:
     none), which ends the run like the box budget. split: a function (box) -> children,
     for tests only (None: bisection). backend: the interval model, 'float' (numpy intervals,
     cond(M) only), 'arb' or 'auto' (float for cond(M), arb for cond(J)); the bounds are rigorous
@@ -296,7 +297,8 @@ def certify_boxes(
         desc="certify",
         unit="box",
         delay=1.0,
-        disable=not progress,
+        # only on a terminal: redirected, a bar's carriage returns pile up as text in the log
+        disable=not (progress and sys.stderr.isatty()),
         leave=False,
     )
     for root in evaluate(roots):

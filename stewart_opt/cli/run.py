@@ -25,6 +25,7 @@ def cmd_run(args) -> int:
                 path,
                 values=[f"{s.cost} = {s.best['objective']:.6g}" for s in best],
                 three_points=config.three_points,
+                unit_m=None if config.physics is None else config.physics.unit_m,
             )
         except OSError as error:
             if error.filename is None:  # a write error of the figure names no file

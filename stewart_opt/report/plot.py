@@ -1,4 +1,8 @@
-"""Top views of designs at the neutral pose, in the style of the seed's Fig. 4."""
+"""Top views of designs at the neutral pose, in the style of the seed's Fig. 4.
+
+Every view has its unit on its axes and a scale bar: millimetres when the metres per design unit
+are known (a config's physics `unit_m`), else "design units" (the toolbox's lengths are relative).
+"""
 
 from __future__ import annotations
 
@@ -9,6 +13,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure  # no pyplot: saving figures never touches the user's backend
 from matplotlib.lines import Line2D
+from matplotlib.ticker import FuncFormatter
 
 from ..model.design import DESIGN_NAMES, design_vector, hexagon_radius
 from ..model.functions import semi_regular_model
@@ -45,9 +50,50 @@ def _legend_handles() -> list[Line2D]:
     ]
 
 
-def draw_top_view(ax, design, title: str = "", value: str = "", three_points: ThreePoints | None = None) -> None:
+def length_unit(unit_m: float | None) -> tuple[float, str]:
+    """(display units per design unit, unit name) of a figure: mm when unit_m (m per design unit)
+    is known, else the design's own unit."""
+    return (1.0, "design units") if unit_m is None else (1e3 * unit_m, "mm")
+
+
+def scale_length(span: float) -> float:
+    """A round length 1, 2 or 5 x 10^k, at most `span` (> 0) and more than span / 2.5."""
+    exponent = 10.0 ** np.floor(np.log10(span))
+    return float(max(m * exponent for m in (1.0, 2.0, 5.0) if m * exponent <= span))
+
+
+def dimension_axes(ax, reach: float, unit_m: float | None, axes: str = "xy") -> None:
+    """Label the axes of a view drawn in design units with the display unit (mm or design units),
+    ticks in that unit, and draw a scale bar of a round length in the lower left corner."""
+    factor, name = length_unit(unit_m)
+    ticks = FuncFormatter(lambda value, _: f"{value * factor:.4g}")
+    ax.xaxis.set_major_formatter(ticks)
+    ax.yaxis.set_major_formatter(ticks)
+    ax.set_xlabel(f"{axes[0]} ({name})", fontsize=7)
+    ax.set_ylabel(f"{axes[1]} ({name})", fontsize=7)
+    ax.tick_params(labelsize=6)
+    bar = scale_length(0.4 * reach * factor)
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    left, bottom = x0 + 0.05 * (x1 - x0), y0 + 0.05 * (y1 - y0)
+    ax.plot([left, left + bar / factor], [bottom, bottom], color="black", lw=2, solid_capstyle="butt")
+    ax.annotate(
+        f"{bar:g} {'units' if unit_m is None else name}",
+        (left + bar / factor / 2, bottom),
+        xytext=(0, 3),
+        textcoords="offset points",
+        fontsize=6,
+        ha="center",
+        va="bottom",
+    )
+
+
+def draw_top_view(
+    ax, design, title: str = "", value: str = "", three_points: ThreePoints | None = None, unit_m: float | None = None
+) -> None:
     """Base (solid), platform (dashed), legs, joint labels and the points T of one design,
-    seen from above. `value`: a line such as "cond_M = 2.32" shown under the title."""
+    seen from above. `value`: a line such as "cond_M = 2.32" shown under the title; unit_m: metres
+    per design unit (axes and scale bar in mm), None: in design units."""
     three_points = ThreePoints() if three_points is None else three_points
     base, platform = joints(design)
     reach = max(np.abs(base[:, :2]).max(), np.abs(platform[:, :2]).max(), 1e-9)
@@ -109,7 +155,7 @@ def draw_top_view(ax, design, title: str = "", value: str = "", three_points: Th
     ax.set_xlim(-limit, limit)
     ax.set_ylim(-limit, limit)
     ax.set_aspect("equal")
-    ax.axis("off")
+    dimension_axes(ax, reach, unit_m)
 
 
 def top_views(
@@ -119,21 +165,24 @@ def top_views(
     columns: int = 4,
     values: Sequence[str] | None = None,
     three_points: ThreePoints | None = None,
+    unit_m: float | None = None,
 ) -> Path:
     """Save a grid of top views to `path` (PNG), one legend for the figure.
 
-    values: one line per design (e.g. the cost value), shown under its title.
+    values: one line per design (e.g. the cost value), shown under its title; unit_m: metres per
+    design unit (axes in mm), None: axes in design units.
     """
     count = max(len(designs), 1)
     columns = min(columns, count)
     rows = -(-count // columns)
-    figure = Figure(figsize=(3.3 * columns, 3.9 * rows + 0.6), layout="constrained")
+    figure = Figure(figsize=(3.3 * columns, 4.2 * rows + 0.6), layout="constrained")
     axes = figure.subplots(rows, columns, squeeze=False)
     for ax in axes.ravel():
         ax.axis("off")
     values = list(values) if values is not None else [""] * len(designs)
     for ax, design, title, value in zip(axes.ravel(), designs, titles, values):
-        draw_top_view(ax, design, title, value, three_points)
+        ax.axis("on")
+        draw_top_view(ax, design, title, value, three_points, unit_m)
     figure.legend(handles=_legend_handles(), loc="outside lower center", ncols=min(4, 2 * columns), fontsize=7)
     figure.savefig(path, dpi=120)
     Path(path).chmod(FILE_MODE)
