@@ -16,6 +16,7 @@ import numpy as np
 from . import arb as arb_support
 from .arb import arb, interval
 from .float_intervals import Intervals, matmul
+from .float_intervals import step_up as _up
 from .interval_model import Geometry, IntervalModel
 
 
@@ -388,11 +389,3 @@ def _second_rotations(cos: Intervals, sin: Intervals) -> Intervals:
     ]
     out = matmul(matmul(factors[2], factors[1]), factors[0])
     return Intervals(out.lo.reshape(count, 3, 3, 3, 3), out.hi.reshape(count, 3, 3, 3, 3))
-
-
-def _down(x):
-    return np.nextafter(x, -np.inf)
-
-
-def _up(x):
-    return np.nextafter(x, np.inf)
