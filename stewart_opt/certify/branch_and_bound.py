@@ -11,6 +11,7 @@ all boxes, kept or set aside, so no box is ever dropped.
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import itertools
 import math
@@ -21,7 +22,7 @@ import numpy as np
 
 from ..model.indices import SINGULAR_RTOL
 from ..model.three_points import ThreePoints
-from ..model.workspace import Workspace, sample_offsets
+from ..model.workspace import Workspace, sample_offsets, travel_segments
 from . import arb as arb_support
 from . import vertex_bound
 from .arb import arb, interval
@@ -519,19 +520,27 @@ def _result(
 def workspace_roots(workspace: Workspace) -> tuple[list, str]:
     """What a workspace asks to certify: ([(low (6,), high (6,)), ...], its description).
 
-    The box of its ranges, unless its samples are task poses and it has no ranges (then the box
-    would be the neutral pose alone, which it does not ask for); each task pose as a box of zero
-    width (offsets, radians), the scale applied as in its samples."""
+    The box of its ranges, unless its samples are task poses or it has travel, and it has no
+    ranges (then the box would be the neutral pose alone, which it does not ask for); each task
+    pose as a box of zero width (offsets, radians), the scale applied as in its samples; each
+    travel segment as a box of one non-zero axis. Rotations about the platform centre only: a
+    pivot elsewhere (a box of its offsets is not a box of the centre's) is a ValueError."""
+    if any(workspace.pivot):
+        raise ValueError(f"certification covers rotations about the platform centre only, got pivot {workspace.pivot}")
     roots, parts = [], []
     poses = workspace.samples != "corners" and "poses" in workspace.samples
-    if not poses or workspace.translation or workspace.rotation_deg:
+    if workspace.has_box():
         ranges = workspace.axis_ranges()
         roots.append((ranges[:, 0], ranges[:, 1]))
         parts.append("over the box")
     if poses:
-        offsets = np.unique(sample_offsets(workspace), axis=0)
+        offsets = np.unique(sample_offsets(dataclasses.replace(workspace, travel={})), axis=0)
         roots += [(offset, offset.copy()) for offset in offsets]
         parts.append(f"at the {len(offsets)} task pose" + ("s" if len(offsets) > 1 else ""))
+    segments = travel_segments(workspace)
+    if segments:
+        roots += segments
+        parts.append(f"along the {len(segments)} travel segment" + ("s" if len(segments) > 1 else ""))
     return roots, " and ".join(parts)
 
 

@@ -593,6 +593,12 @@ def _certify(reader: _Reader, raw, workspace) -> dict | None:
     raw = reader.mapping(raw, "certify", ("gap", "max_boxes"))
     if workspace is None:
         reader.fail("certify", "certifies results over a workspace; add a workspace key")
+    if any(workspace.pivot):
+        reader.fail(
+            "certify",
+            f"certifies rotations about the platform centre only, the workspace's pivot is {list(workspace.pivot)}: "
+            "drop workspace.pivot or certify",
+        )
     gap = reader.number(raw.get("gap", 0.01), "certify.gap", maximum=1e6)
     if gap <= 0:
         reader.fail("certify.gap", f"expected a relative gap > 0, got {gap}")

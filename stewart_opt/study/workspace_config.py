@@ -7,7 +7,13 @@ YAML (every key optional; lengths in the design's unit, angles in degrees):
     samples       corners [default] | {grid: N} (N >= 2 levels per axis) | {poses: [[x, y, z, roll, pitch, yaw], ...]}
                   (at most 15625 poses)
     verify        {grid: N} [5]: the grid every optimum is checked on (N <= 10)
-    scale         factor >= 0 on every range and task pose [1.0]
+    scale         factor >= 0 on every range, task pose and travel [1.0]
+    travel        {x, y, z, roll, pitch, yaw: [low, high]}, each holding 0 (length, degrees): a data
+                  sheet's travel, each axis alone from the neutral pose (translation/rotation_deg
+                  are one box of all axes at once); with or without a box or task poses
+    pivot         [px, py, pz] (platform frame, length): the point the rotations of the box and of
+                  the travel turn about [0, 0, 0, the platform centre]; task poses stay poses of
+                  the centre; certify needs the centre
   Translations within +-1e12, rotations within +-360 degrees (after the scale).
   constraints:
     stroke_ratio     rho >= 1: every leg's max / min length over the workspace <= rho
@@ -27,10 +33,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.design import MAX_LENGTH
-from ..model.workspace import ROTATION_AXES, TRANSLATION_AXES, Workspace, sample_count
+from ..model.workspace import OFFSET_AXES, ROTATION_AXES, TRANSLATION_AXES, Workspace, sample_count, travel_segments
 from .errors import ConfigError
 
-WORKSPACE_KEYS = ("translation", "rotation_deg", "samples", "verify", "scale")
+WORKSPACE_KEYS = ("translation", "rotation_deg", "samples", "verify", "scale", "travel", "pivot")
 CONSTRAINT_KEYS = ("stroke_ratio", "leg_length", "joint_angle_deg", "base_radius", "leg_clearance")
 
 
@@ -199,17 +205,23 @@ def parse_workspace(raw, source: str) -> Workspace:
     rotation = _ranges(
         source, raw.get("rotation_deg"), "workspace.rotation_deg", ROTATION_AXES, "degrees", MAX_ROTATION_DEG
     )
+    travel = _travel(source, raw.get("travel"))
+    pivot = _pivot(source, raw.get("pivot"))
     samples = _samples(source, raw.get("samples"), "workspace.samples")
     verify = 5 if raw.get("verify") is None else _grid(source, raw["verify"], "workspace.verify")
     scale = _number(source, raw.get("scale", 1.0), "workspace.scale", 0.0)
     if scale > MAX_SCALE:
         raise ConfigError(source, "workspace.scale", f"expected a factor in [0, {MAX_SCALE:g}], got {scale:g}")
     try:
-        workspace = Workspace(translation, rotation, samples, verify_grid=verify, scale=scale)
+        workspace = Workspace(
+            translation, rotation, samples, verify_grid=verify, scale=scale, travel=travel, pivot=pivot
+        )
     except ValueError as error:  # anything the checks above let through
         raise ConfigError(source, "workspace", str(error)) from None
     # the scaled offsets too: a scale of 1000 on 1 degree would be 1000 degrees
-    ranges = np.abs(workspace.axis_ranges())
+    ranges = np.abs(
+        np.hstack([workspace.axis_ranges(), *(np.stack(pair, axis=1) for pair in travel_segments(workspace))])
+    )
     if workspace.samples != "corners" and "poses" in workspace.samples:
         poses = np.abs(np.array(workspace.samples["poses"])) * scale
         poses[:, 3:] = np.radians(poses[:, 3:])
@@ -230,6 +242,37 @@ def parse_workspace(raw, source: str) -> Workspace:
             "use fewer grid levels, and a finer verify grid)",
         )
     return workspace
+
+
+def _travel(source: str, raw) -> dict[str, tuple[float, float]]:
+    """workspace.travel: per axis a range [low, high] holding 0 (length or degrees)."""
+    raw = {} if raw is None else _mapping(source, raw, "workspace.travel", OFFSET_AXES)
+    travel = {}
+    for axes, unit, limit in (
+        (TRANSLATION_AXES, "length", MAX_TRANSLATION),
+        (ROTATION_AXES, "degrees", MAX_ROTATION_DEG),
+    ):
+        part = {axis: raw[axis] for axis in axes if axis in raw}
+        travel |= _ranges(source, part, "workspace.travel", axes, unit, limit)
+    for axis, (low, high) in travel.items():
+        if not low <= 0.0 <= high:
+            raise ConfigError(
+                source,
+                f"workspace.travel.{axis}",
+                f"expected a range holding 0 (each axis travels from the neutral pose), got [{low:g}, {high:g}]",
+            )
+    return travel
+
+
+def _pivot(source: str, raw) -> tuple[float, float, float]:
+    """workspace.pivot: [px, py, pz] in the platform frame (length)."""
+    if raw is None:
+        return (0.0, 0.0, 0.0)
+    if not isinstance(raw, list) or len(raw) != 3:
+        raise ConfigError(source, "workspace.pivot", f"expected [px, py, pz] (platform frame, length), got {raw!r}")
+    pivot = tuple(_number(source, value, f"workspace.pivot[{i}]") for i, value in enumerate(raw))
+    _within(source, pivot, "workspace.pivot", MAX_TRANSLATION, "(length)")
+    return pivot
 
 
 def parse_constraints(raw, source: str) -> Constraints:
