@@ -120,9 +120,9 @@ def _rotations(angles: np.ndarray) -> np.ndarray:
     )
 
 
-def numpy_poses(design: np.ndarray, offsets: np.ndarray):
-    """M (N, 9, 9), leg vectors (N, 6, 3) and platform normals (N, 3) at the poses
-    [0, 0, zp, 0, 0, 0] + offsets (N, 6), T = B1, B3, B5, in plain numpy."""
+def _joints(design: np.ndarray, offsets: np.ndarray):
+    """base joints (6, 3), platform joints in the platform frame (6, 3), rotations (N, 3, 3) and
+    the platform joints in the base frame (N, 6, 3) at the poses [0, 0, zp, 0, 0, 0] + offsets."""
     a1, a2, b1, b2, zp = design
     ra, tha2 = _hexagon(a1, a2)
     rb, thb2 = _hexagon(b1, b2)
@@ -131,12 +131,18 @@ def numpy_poses(design: np.ndarray, offsets: np.ndarray):
     platform_angles = np.ravel(np.column_stack([k - SIXTY + thb2 / 2, k + SIXTY - thb2 / 2]))
     base = np.column_stack([ra * np.cos(base_angles), ra * np.sin(base_angles), np.zeros(6)])
     local = np.column_stack([rb * np.cos(platform_angles), rb * np.sin(platform_angles), np.zeros(6)])
+    rotations = _rotations(offsets[:, 3:])
+    centres = offsets[:, :3] + np.array([0.0, 0.0, zp])
+    return base, local, rotations, centres[:, None, :] + np.einsum("nij,kj->nki", rotations, local)
+
+
+def numpy_poses(design: np.ndarray, offsets: np.ndarray):
+    """M (N, 9, 9), leg vectors (N, 6, 3) and platform normals (N, 3) at the poses
+    [0, 0, zp, 0, 0, 0] + offsets (N, 6), T = B1, B3, B5, in plain numpy."""
+    base, local, rotations, joints = _joints(design, offsets)
     # barycentric coefficients in the platform frame (unchanged by the motion)
     system = np.vstack([local[[0, 2, 4], :2].T, np.ones(3)])
     coeffs = np.linalg.solve(system, np.vstack([local[:, :2].T, np.ones(6)])).T
-    rotations = _rotations(offsets[:, 3:])
-    centres = offsets[:, :3] + np.array([0.0, 0.0, zp])
-    joints = centres[:, None, :] + np.einsum("nij,kj->nki", rotations, local)
     legs = joints - base[None]
     units = legs / np.linalg.norm(legs, axis=2, keepdims=True)
     count = len(offsets)
@@ -151,13 +157,43 @@ def numpy_poses(design: np.ndarray, offsets: np.ndarray):
     return M, legs, rotations[:, :, 2]
 
 
+def numpy_physics(design: np.ndarray, offsets: np.ndarray, physics) -> tuple[np.ndarray, np.ndarray]:
+    """(leg forces (N, C, 6) N per load case, first natural frequency (N,) Hz) at the poses, in
+    plain numpy and design units: J = [n_i, (R b_i) x n_i], J^T f = -[F; tau / u] with the weight
+    at the com plus each case's wrench; the frequencies sqrt(k / m) sigma(G) / (2 pi) with
+    G = [n_i, ((b_i - c) x R^T n_i) W], W the inverse radii of gyration (docs/conventions.md)."""
+    base, local, rotations, joints = _joints(design, offsets)
+    legs = joints - base[None]
+    units = legs / np.linalg.norm(legs, axis=2, keepdims=True)
+    arms = joints - (offsets[:, :3] + np.array([0.0, 0.0, design[4]]))[:, None, :]
+    jacobian = np.concatenate([units, np.cross(arms, units)], axis=2)
+    unit, com = physics.unit_m, np.asarray(physics.com, dtype=float)
+    weight = np.array([0.0, 0.0, -physics.mass_kg * physics.gravity_m_s2])
+    torque = np.cross(rotations @ com, weight)
+    cases = np.vstack([np.zeros((1, 6)), np.asarray(physics.wrenches, dtype=float).reshape(-1, 6)])
+    cases[:, 3:] /= unit
+    loads = np.concatenate([np.broadcast_to(weight, torque.shape), torque], axis=1)[:, None, :] + cases[None]
+    try:
+        forces = np.swapaxes(np.linalg.solve(np.swapaxes(jacobian, 1, 2), -np.swapaxes(loads, 1, 2)), 1, 2)
+    except np.linalg.LinAlgError:  # a singular pose: no forces hold the load
+        forces = np.full(loads.shape, np.inf)
+    moments, axes = np.linalg.eigh(np.asarray(physics.inertia_kgm2, dtype=float) / (physics.mass_kg * unit**2))
+    gyration = (axes / np.sqrt(moments)) @ axes.T
+    local_units = np.einsum("nji,nkj->nki", rotations, units)  # R^T n_i
+    weighted = np.concatenate([units, np.cross(local - com, local_units) @ gyration], axis=2)
+    sigma = np.linalg.svd(weighted, compute_uv=False)[:, -1]
+    return forces, np.sqrt(physics.leg_stiffness_N_per_m / physics.mass_kg) * sigma / (2 * np.pi)
+
+
 #: cost -> (pose value from the singular values (N, 9), sense); the epigraph works on its log
 _WORKSPACE_VALUES = {
     "worst_condition_number": (lambda s: s[:, 0] / np.maximum(s[:, -1], 1e-300), "minimise"),
     "worst_min_singular_value": (lambda s: s[:, -1], "maximise"),
     "conditioning_index": (lambda s: s[:, -1] / s[:, 0], "maximise"),
 }
-WORKSPACE_BASELINE_COSTS = tuple(_WORKSPACE_VALUES)
+#: the costs on the physical indices (numpy_physics): worst |f_i| (N) minimised, lowest first frequency (Hz) maximised
+_PHYSICAL_SENSES = {"worst_leg_force": "minimise", "lowest_natural_frequency": "maximise"}
+WORKSPACE_BASELINE_COSTS = tuple(_WORKSPACE_VALUES) + tuple(_PHYSICAL_SENSES)
 
 
 def workspace_value(cost_name: str, sigma: np.ndarray) -> float:
@@ -181,28 +217,51 @@ def workspace_baseline_solve(
     leg_length: tuple[float, float] | None = None,
     joint_angle_deg: tuple[float | None, float | None] | None = None,
     base_radius_max: float | None = None,
+    physics=None,
+    leg_force_max: float | None = None,
+    frequency_min: float | None = None,
 ) -> BaselineResult:
     """SLSQP with finite differences on the workspace cost over `offsets` (N, 6) from `start`
     (5,): an epigraph variable t for the worst-case costs (conditioning_index, a mean, is
     smooth as it is), bounds lower/upper (5,), the gauge equality and the constraints (None:
-    absent). fun: the cost at the returned design over the offsets (by SVD)."""
+    absent); with `physics` (model.physics.Physics) the costs worst_leg_force (t >= +-f_i / F0,
+    F0 a leg's share of the weight) and lowest_natural_frequency (log f_1 >= t) and the limits
+    |f_i| <= leg_force_max (N), f_1 >= frequency_min (Hz) at every pose and load case. fun: the
+    cost at the returned design over the offsets (by SVD, or numpy_physics)."""
     from scipy.optimize import minimize
 
-    value, sense = _WORKSPACE_VALUES[cost_name]
+    physical = cost_name in _PHYSICAL_SENSES
+    value, sense = (None, _PHYSICAL_SENSES[cost_name]) if physical else _WORKSPACE_VALUES[cost_name]
     worst = cost_name != "conditioning_index"
     offsets = np.asarray(offsets, dtype=float)
+    nominal = None if physics is None else physics.mass_kg * physics.gravity_m_s2 / 6
+    with_physics = physical or leg_force_max is not None or frequency_min is not None
 
     def evaluate(design):
         M, legs, normals = numpy_poses(design, offsets)
-        sigma = np.linalg.svd(M, compute_uv=False)
-        return np.nan_to_num(np.log(value(sigma)), nan=-1e3, neginf=-1e3, posinf=1e3), legs, normals
+        forces = frequency = None
+        if with_physics:
+            forces, frequency = numpy_physics(design, offsets, physics)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if cost_name == "worst_leg_force":  # the cost rows' numbers: +-f_i / F0
+                logs = np.concatenate([forces, -forces], axis=1).ravel() / nominal
+            elif physical:
+                logs = np.log(frequency)
+            else:
+                logs = np.log(value(np.linalg.svd(M, compute_uv=False)))
+        return np.nan_to_num(logs, nan=-1e3, neginf=-1e3, posinf=1e3), legs, normals, forces, frequency
 
     def constraints(x):
         design = x[:5]
-        logs, legs, normals = evaluate(design)
+        logs, legs, normals, forces, frequency = evaluate(design)
         rows = []
         if worst:
             rows.append(x[5] - logs if sense == "minimise" else logs - x[5])
+        if leg_force_max is not None:
+            rows.append(np.nan_to_num(1.0 - np.abs(forces).ravel() / leg_force_max, nan=-1e3, neginf=-1e3))
+        if frequency_min is not None:
+            with np.errstate(divide="ignore"):
+                rows.append(np.nan_to_num(np.log(frequency / frequency_min), nan=-1e3, neginf=-1e3))
         lengths = np.linalg.norm(legs, axis=2)
         if stroke_ratio is not None:
             rows.append(stroke_ratio * lengths.min(axis=0) - lengths.max(axis=0))
@@ -250,5 +309,9 @@ def workspace_baseline_solve(
     )
     wall = time.perf_counter() - began
     design = np.clip(result.x[:5], lower, upper)
-    fun = workspace_value(cost_name, np.linalg.svd(numpy_poses(design, offsets)[0], compute_uv=False))
+    if physical:
+        forces, frequency = numpy_physics(design, offsets, physics)
+        fun = float(np.abs(forces).max() if cost_name == "worst_leg_force" else frequency.min())
+    else:
+        fun = workspace_value(cost_name, np.linalg.svd(numpy_poses(design, offsets)[0], compute_uv=False))
     return BaselineResult("SLSQP", fun, design, bool(result.success), int(result.nfev), wall)

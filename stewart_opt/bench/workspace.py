@@ -4,8 +4,15 @@ baselines (finite differences, exact gradients) from the same starts, and how th
 time and memory grow with the number of sample poses.
 
 Both methods are judged alike, at the design each returns: its cost over the config's samples
-by numpy's SVD, and feasible when the largest relative constraint violation over the samples is
-at most FEASIBLE_TOL. Speed is reported, never asserted.
+by numpy's SVD (the physical costs by the model's forces and frequencies), and feasible when the
+largest relative constraint violation over the samples (the physical limits' too) is at most
+FEASIBLE_TOL. Speed is reported, never asserted.
+
+A data sheet (a config with physics): the baseline is the finite-difference one, with the
+physical costs and limits in numpy (baseline.numpy_physics); IPOPT alone and the exact-gradient
+baseline (M's costs only) are left out. With a leg-force limit, the sheet is also solved at a
+force limit it cannot meet (INFEASIBLE_SHARE of the least worst |f_i| found), each start's
+time and failure reported.
 """
 
 from __future__ import annotations
@@ -18,6 +25,7 @@ import sys
 import threading
 import time
 from dataclasses import replace
+from datetime import datetime, timezone
 
 import numpy as np
 
@@ -25,7 +33,10 @@ from ..model.design import DESIGN_NAMES
 from ..model.three_points import ThreePoints
 from ..model.workspace import sample_offsets
 from ..model.workspace_indices import evaluate_over_poses
+from ..model.workspace_physics import physics_over_poses
+from ..nlp.elastic import INFEASIBLE
 from ..nlp.exchange import DEFAULT_SOLVER, WorkspaceSolver, attempts_for
+from ..nlp.physics_constraints import PhysicalLimits
 from ..nlp.pose_constraints import PoseLimits, violations
 from ..nlp.solve import CONVERGED_STATUSES
 from ..nlp.workspace_costs import WORKSPACE_COSTS, get_workspace_cost
@@ -41,14 +52,20 @@ FEASIBLE_TOL = 1e-6
 #: Grid levels of the scaling study after the corners: with all six axes free, 65 (corners),
 #: 729, 4096 and 15625 poses.
 SCALING_GRIDS = (3, 4, 5)
+#: A data sheet's unreachable force limit: this share of the least worst |f_i| the comparison found.
+INFEASIBLE_SHARE = 0.95
 
 
 def _judge(config: RunConfig, cost_name: str, design: np.ndarray, offsets: np.ndarray) -> tuple[float, float]:
-    """(cost over the offsets by SVD, largest relative violation (0 if feasible)) of a design."""
+    """(cost over the offsets by SVD or the physics, largest relative violation (0 if feasible)) of a design."""
     indices = evaluate_over_poses(design, offsets, config.three_points, config.length)
-    limits = PoseLimits.of(config.constraints)
-    design_violation, per_pose = violations(limits, indices)
+    limits = PoseLimits.of(config.constraints, PhysicalLimits.of_config(config))
+    design_violation, per_pose = violations(limits, indices, design=design)
     violation = max(0.0, float(design_violation), float(np.max(per_pose, initial=-np.inf)))
+    if cost_name in ("worst_leg_force", "lowest_natural_frequency"):
+        over = physics_over_poses(design, offsets, config.physics)
+        value = over.pose_max_force.max() if cost_name == "worst_leg_force" else over.first_frequency.min()
+        return float(value), violation
     value = {
         "worst_condition_number": indices.worst_cond_M,
         "worst_min_singular_value": indices.worst_min_sigma_M,
@@ -63,9 +80,19 @@ def _baseline_unsupported(config: RunConfig, cost_name: str) -> str:
         return f"no baseline for {cost_name}"
     if config.jacobian != "M" or config.three_points != ThreePoints():
         return "the baseline knows M with T = B1, B3, B5 only"
-    if getattr(config.constraints, "leg_clearance", None) is not None:
+    if getattr(config.constraints, "leg_clearance", None) is not None and config.physics is None:
         return "the baseline has no leg clearance constraint"
     return ""
+
+
+def _baseline_notes(config: RunConfig) -> list[str]:
+    """What the baselines leave out of a data sheet's problem (judged with it all the same)."""
+    if config.physics is None:
+        return []
+    notes = ["IPOPT alone and the exact-gradient baseline (M's costs) not run on a data sheet"]
+    if getattr(config.constraints, "leg_clearance", None) is not None:
+        notes.append("the baseline has no leg clearance rows: its designs are judged with the clearance")
+    return notes
 
 
 FD_METHOD = "SLSQP-FD epigraph (scipy, numpy SVD)"
@@ -81,6 +108,14 @@ def _baseline(config: RunConfig, cost_name: str, start: np.ndarray, offsets: np.
     gauge = None if config.gauge.kind == "none" else (config.gauge.kind, config.gauge.value)
     constraints = config.constraints
     solve = workspace_exact_baseline_solve if exact else workspace_baseline_solve
+    physical = {}
+    if config.physics is not None:
+        limits = config.physics_limits
+        physical = {
+            "physics": config.physics,
+            "leg_force_max": getattr(limits, "leg_force_max_N", None),
+            "frequency_min": getattr(limits, "natural_frequency_min_hz", None),
+        }
     return solve(
         cost_name,
         start,
@@ -92,6 +127,7 @@ def _baseline(config: RunConfig, cost_name: str, start: np.ndarray, offsets: np.
         constraints.leg_length,
         constraints.joint_angle_deg,
         constraints.base_radius_max,
+        **physical,
     )
 
 
@@ -134,6 +170,8 @@ def workspace_comparison(
         for solver_name, method in SOLVER_METHODS.items():
             if solver_name != "ipopt" and all(a[1] != solver_name for a in attempts_for(cost_name, form, solver_name)):
                 continue  # this form or cost is IPOPT's alone: the IPOPT row says it all
+            if solver_name == "ipopt" and config.physics is not None:
+                continue  # seconds to minutes per solve on a data sheet (docs/performance.md)
             began = time.perf_counter()
             solver = WorkspaceSolver.from_config(replace(config, workspace_solver=solver_name), cost_name, form)
             build = time.perf_counter() - began
@@ -158,6 +196,7 @@ def workspace_comparison(
         if not unsupported:
             theirs = [_least_time(repeat, _baseline, config, cost_name, s, offsets) for s in starts]
             theirs_judged = [_judge(config, cost_name, r.x, offsets) for r in theirs]
+        if not unsupported and config.physics is None:
             exact = [_least_time(repeat, _baseline, config, cost_name, s, offsets, exact=True) for s in starts]
             exact_judged = [_judge(config, cost_name, r.x, offsets) for r in exact]
         judged = [j for _, run in runs.values() for j in run] + theirs_judged + exact_judged
@@ -169,7 +208,7 @@ def workspace_comparison(
             values, violations_ = [v for v, _ in run_judged], [g for _, g in run_judged]
             entry[method] |= _method_stats(times, values, violations_, best, cost.sense)
         ours_time = entry[ours_method]["median_time_s"]
-        if ours_method != SOLVER_METHODS["ipopt"]:
+        if ours_method != SOLVER_METHODS["ipopt"] and SOLVER_METHODS["ipopt"] in entry:
             entry["median_time_ratio_ipopt_over_ours"] = entry[SOLVER_METHODS["ipopt"]]["median_time_s"] / ours_time
         if unsupported:
             entry["baseline"] = unsupported
@@ -181,6 +220,8 @@ def workspace_comparison(
                 best,
                 cost.sense,
             ) | {"median_evaluations": float(np.median([r.nfev for r in theirs]))}
+            entry["median_time_ratio_baseline_over_ours"] = entry[FD_METHOD]["median_time_s"] / ours_time
+        if exact:
             entry[EXACT_METHOD] = _method_stats(
                 [r.wall_time_s for r in exact],
                 [v for v, _ in exact_judged],
@@ -188,10 +229,44 @@ def workspace_comparison(
                 best,
                 cost.sense,
             ) | {"median_evaluations": float(np.median([r.nfev for r in exact]))}
-            entry["median_time_ratio_baseline_over_ours"] = entry[FD_METHOD]["median_time_s"] / ours_time
             entry["median_time_ratio_exact_baseline_over_ours"] = entry[EXACT_METHOD]["median_time_s"] / ours_time
+        if _baseline_notes(config):
+            entry["baseline_notes"] = _baseline_notes(config)
         report[cost_name] = entry
     return report
+
+
+def infeasible_probe(config: RunConfig, comparison: dict, starts, names) -> dict | None:
+    """A data sheet at a force limit it cannot meet: INFEASIBLE_SHARE of the least worst |f_i| the
+    comparison found. Per cost and start: wall time (s), status and failure; whether every
+    failure names leg_force_N with a reach within 1 % of that least value. None without a
+    leg-force limit or a worst_leg_force optimum."""
+    limits = getattr(config, "physics_limits", None)
+    least = comparison.get("worst_leg_force", {}).get("best_value")
+    if limits is None or limits.leg_force_max_N is None or least is None:
+        return None
+    bound = float(f"{INFEASIBLE_SHARE * least:.4g}")
+    sheet = replace(config, physics_limits=replace(limits, leg_force_max_N=bound))
+    probe = {"leg_force_max_N": bound, "least_worst_force_N": least, "costs": {}}
+    for cost_name in config.costs:
+        solver = WorkspaceSolver.from_config(sheet, cost_name)
+        runs = []
+        for start, name in zip(starts, names):
+            began = time.perf_counter()
+            result = solver.solve(start, name)
+            seconds = time.perf_counter() - began
+            failure = result.failure or ""
+            reach = None
+            if failure.startswith("leg_force_N max"):
+                reach = float(failure.split(" is ", 1)[1].split(" N", 1)[0])
+            named = result.status == INFEASIBLE and reach is not None and abs(reach - least) <= 0.01 * least
+            runs.append({"start": name, "wall_s": seconds, "status": result.status, "named": named, "failure": failure})
+        probe["costs"][cost_name] = {
+            "max_wall_s": max(r["wall_s"] for r in runs),
+            "named_share": float(np.mean([r["named"] for r in runs])),
+            "runs": runs,
+        }
+    return probe
 
 
 def _starts(config: RunConfig, count: int | None, seed: int) -> tuple[list[np.ndarray], list[str]]:
@@ -286,12 +361,22 @@ def workspace_benchmark(
     start_designs, names = _starts(config, starts, seed)
     report = {
         "config": str(config_path),
+        "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "starts": len(start_designs),
         "constraints": config.constraints.to_config(),
         "form": form,
         "repeat": repeat,
         "comparison": workspace_comparison(config, start_designs, names, form, repeat),
     }
+    if config.physics is not None:
+        limits = config.physics_limits
+        report["physics_limits"] = {
+            "leg_force_max_N": getattr(limits, "leg_force_max_N", None),
+            "natural_frequency_min_hz": getattr(limits, "natural_frequency_min_hz", None),
+        }
+        probe = infeasible_probe(config, report["comparison"], start_designs, names)
+        if probe is not None:
+            report["infeasible"] = probe
     if scaling:
         report["scaling"] = scaling_study(str(config_path), starts, seed, grids, time_limit_s)
     return report
@@ -323,13 +408,27 @@ def format_workspace(report: dict) -> str:
             )
         if "median_time_ratio_baseline_over_ours" in entry:
             ipopt = entry.get("median_time_ratio_ipopt_over_ours")
+            exact = entry.get("median_time_ratio_exact_baseline_over_ours")
             lines.append(
-                f"  median-time ratio SLSQP-FD / ours: {entry['median_time_ratio_baseline_over_ours']:.2f}x, "
-                f"SLSQP exact / ours: {entry['median_time_ratio_exact_baseline_over_ours']:.2f}x"
+                f"  median-time ratio SLSQP-FD / ours: {entry['median_time_ratio_baseline_over_ours']:.2f}x"
+                + ("" if exact is None else f", SLSQP exact / ours: {exact:.2f}x")
                 + ("" if ipopt is None else f", IPOPT alone / ours: {ipopt:.2f}x")
             )
         else:
             lines.append(f"  baseline: {entry['baseline']}")
+        lines += [f"  note: {note}" for note in entry.get("baseline_notes", [])]
+        lines.append("")
+    probe = report.get("infeasible")
+    if probe is not None:
+        lines.append(
+            f"at leg_force_N max {probe['leg_force_max_N']:g} N (the least worst |f_i| found: "
+            f"{probe['least_worst_force_N']:.6g} N):"
+        )
+        for cost, entry in probe["costs"].items():
+            lines.append(
+                f"  {cost}: slowest start {entry['max_wall_s']:.3f} s, {entry['named_share']:.0%} named leg_force_N "
+                f"within 1 %; {entry['runs'][0]['failure']}"
+            )
         lines.append("")
     for row in report.get("scaling", []):
         if not row["finished"]:

@@ -34,6 +34,11 @@ from .pose_arrays import PoseBatch, _batch, _over_poses
 
 #: Per-pose physical inputs of the kernels: com (3), W (3, 3) column-major, weight m g (1).
 PARAMETERS = 13
+#: Where G^T G's least eigenvalue is below this share of its largest (sigma(G)'s ratio below
+#: 1e-2), mu and v come from an SVD of G instead: eigh's relative error in mu, eps times that
+#: ratio's inverse, reached 1e-8 on a start near a singularity (configs/datasheet_h840.yaml),
+#: enough for SLSQP's line search to stall there (1e-8 here failed it, 1e-4 does not).
+SVD_RTOL = 1e-4
 
 
 def _symbols():
@@ -71,6 +76,11 @@ def physics_gradients(cases: int) -> ca.Function:
     outputs = [ca.densify(ca.cse(ca.jacobian(residual, design))), ca.densify(eigenvalue)]
     function = ca.Function(f"physics_gradients_{cases}", [design, offset, extra], outputs)
     return compiled_function(function)
+
+
+def _solved(jacobian: np.ndarray, loads: np.ndarray) -> np.ndarray:
+    """f (K, C, 6) with J_k^T f_kc = -w_kc, J (K, 6, 6), loads w (K, C, 6)."""
+    return np.swapaxes(np.linalg.solve(np.swapaxes(jacobian, 1, 2), -np.swapaxes(loads, 1, 2)), 1, 2)
 
 
 def _rate(physics: Physics) -> float:
@@ -122,22 +132,43 @@ class PhysicsArrays:
         """The mu of a first frequency `hz` (Hz) for `physics` (independent of the unit)."""
         return (hz / _rate(physics)) ** 2
 
-    def _solve(self, jacobian: np.ndarray, weighted: np.ndarray, load: np.ndarray):
-        """forces (K, C, 6), mu (K,), the eigenvectors v (K, 6) and which poses are regular."""
+    def _solve(self, jacobian: np.ndarray, weighted: np.ndarray, load: np.ndarray, wanted=None):
+        """forces (K, C, 6), mu (K,), the eigenvectors v (K, 6) and which poses are regular;
+        wanted: (forces (K,), mu (K,)) bool, the poses whose forces and whose mu are computed
+        (the others' stay inf and 0), None for all.
+
+        mu and v from numpy's batched eigh of G^T G (several times faster than an SVD of G on
+        6 x 6 matrices; mu's error eps sigma_max(G)^2, the verification's SVD is the model's).
+        Near a singularity (SVD_RTOL) an SVD of G gives them. G = [J_c,t, J_c,r W] has J's rank
+        (a shift of the twist and an invertible W), so a pose counts as singular where sigma(G)'s
+        ratio is at most SINGULAR_RTOL, or where numpy cannot solve J^T f = -w."""
         count = len(jacobian)
         loads = load[:, None, :] + self.cases[None]  # (K, C, 6)
         forces = np.full(loads.shape, np.inf)
         mu, vectors = np.zeros(count), np.zeros((count, 6))
-        finite = np.isfinite(jacobian).all(axis=(1, 2)) & np.isfinite(weighted).all(axis=(1, 2))
-        regular = finite.copy()
-        if finite.any():
-            sigma_j = np.linalg.svd(jacobian[finite], compute_uv=False)
-            regular[finite] = sigma_j[:, -1] > SINGULAR_RTOL * sigma_j[:, 0]
-        if regular.any():
-            transposed = np.swapaxes(jacobian[regular], 1, 2)
-            forces[regular] = np.swapaxes(np.linalg.solve(transposed, -np.swapaxes(loads[regular], 1, 2)), 1, 2)
-            _, sigma, vt = np.linalg.svd(weighted[regular])
-            mu[regular], vectors[regular] = sigma[:, -1] ** 2, vt[:, -1, :]
+        regular = np.isfinite(jacobian).all(axis=(1, 2)) & np.isfinite(weighted).all(axis=(1, 2))
+        want_forces, want_mu = (regular, regular) if wanted is None else (regular & wanted[0], regular & wanted[1])
+        index = np.flatnonzero(want_mu)
+        if len(index):
+            gram = np.swapaxes(weighted[index], 1, 2) @ weighted[index]
+            eigenvalues, eigenvectors = np.linalg.eigh(gram)
+            mu[index], vectors[index] = eigenvalues[:, 0], eigenvectors[:, :, 0]
+            near = index[eigenvalues[:, 0] < SVD_RTOL * eigenvalues[:, -1]]
+            if len(near):
+                _, sigma, vt = np.linalg.svd(weighted[near])
+                mu[near], vectors[near] = sigma[:, -1] ** 2, vt[:, -1, :]
+                # the model's rule (physics.SINGULAR_RTOL), on G: forces there are rounding
+                regular[near[sigma[:, -1] <= SINGULAR_RTOL * sigma[:, 0]]] = False
+            regular[index] &= mu[index] > 0
+        index = np.flatnonzero(regular & want_forces)
+        try:
+            forces[index] = _solved(jacobian[index], loads[index])
+        except np.linalg.LinAlgError:  # one by one: the exactly singular ones stay inf
+            for k in index:
+                try:
+                    forces[k] = _solved(jacobian[k : k + 1], loads[k : k + 1])[0]
+                except np.linalg.LinAlgError:
+                    regular[k] = False
         return forces, mu, vectors, regular
 
     def _matrices(self, design, batch: PoseBatch, count: int):
@@ -146,16 +177,17 @@ class PhysicsArrays:
         # column-major (6, 6) per pose: reshape gives the transpose
         return np.swapaxes(flat_j.reshape(-1, 6, 6), 1, 2), np.swapaxes(flat_g.reshape(-1, 6, 6), 1, 2), load
 
-    def numbers(self, design, poses, free: list[int]) -> PhysicsNumbers:
-        """Forces, mu and their gradients in the `free` design columns at offsets (K, 6) or a PoseBatch."""
+    def numbers(self, design, poses, free: list[int], wanted=None) -> PhysicsNumbers:
+        """Forces, mu and their gradients in the `free` design columns at offsets (K, 6) or a
+        PoseBatch; wanted: as _solve's (the others' gradients 0)."""
         batch = _batch(poses)
         count, cases = batch.count, len(self.cases)
         if count == 0:
             empty = np.zeros((0, cases, 6))
             return PhysicsNumbers(empty, np.zeros(0), np.zeros((0, cases, 6, len(free))), np.zeros((0, len(free))))
         jacobian, weighted, load = self._matrices(design, batch, count)
-        forces, mu, vectors, regular = self._solve(jacobian, weighted, load)
-        finite_forces = np.where(regular[:, None, None], forces, 0.0)
+        forces, mu, vectors, regular = self._solve(jacobian, weighted, load, wanted)
+        finite_forces = np.where(np.isfinite(forces), forces, 0.0)
         extra = np.concatenate(
             [np.broadcast_to(self.parameters, (count, PARAMETERS)), finite_forces.reshape(count, 6 * cases), vectors],
             axis=1,
@@ -163,11 +195,13 @@ class PhysicsArrays:
         inner, dmu = batch.outputs(self._gradients, design, (6 * cases * 5, 5), extra)
         inner = inner.reshape(count, 5, cases, 6).transpose(0, 2, 3, 1)[..., free]  # (K, C, 6, p)
         dforces = np.zeros((count, cases, 6, len(free)))
-        if regular.any():
-            transposed = np.swapaxes(jacobian[regular], 1, 2)  # J^T (R, 6, 6)
-            stacked = inner[regular].transpose(0, 2, 1, 3).reshape(int(regular.sum()), 6, cases * len(free))
-            solved = -np.linalg.solve(transposed, stacked)
-            dforces[regular] = solved.reshape(-1, 6, cases, len(free)).transpose(0, 2, 1, 3)
+        solved = regular & np.isfinite(forces).all(axis=(1, 2))  # the poses whose forces were solved
+        if solved.any():
+            transposed = np.swapaxes(jacobian[solved], 1, 2)  # J^T (R, 6, 6)
+            stacked = inner[solved].transpose(0, 2, 1, 3).reshape(int(solved.sum()), 6, cases * len(free))
+            dforces[solved] = (
+                -np.linalg.solve(transposed, stacked).reshape(-1, 6, cases, len(free)).transpose(0, 2, 1, 3)
+            )
         dmu = np.where(regular[:, None], dmu[:, free], 0.0)
         return PhysicsNumbers(forces, mu, dforces, dmu)
 

@@ -46,6 +46,13 @@ class PhysicalRows:
         from .physics_costs import _nominal_force  # physics_costs imports the cost registry, which imports this
 
         self.nominal = _nominal_force(arrays.physics)
+        # which poses need forces and which mu: the cost's as its kind, then each limit's own
+        k, f, w = self.counts
+        force_cost = self.cost_name == "worst_leg_force"
+        self.wanted = (
+            np.r_[np.full(k, force_cost), np.ones(f, bool), np.zeros(w, bool)],
+            np.r_[np.full(k, not force_cost), np.zeros(f, bool), np.ones(w, bool)],
+        )
 
     def evaluate(self, design, epigraph, free: list[int]):
         """(cost rows (R,), their design Jacobian (R, p), limit rows (L,), their Jacobian (L, p));
@@ -53,7 +60,7 @@ class PhysicalRows:
         p = len(free)
         if not self.batch.count:
             return np.zeros(0), np.zeros((0, p)), np.zeros(0), np.zeros((0, p))
-        numbers = self.arrays.numbers(design, self.batch, free)
+        numbers = self.arrays.numbers(design, self.batch, free, self.wanted)
         k, f, _ = self.counts
         cost_g, cost_jac = self._cost(numbers, slice(0, k), epigraph, p)
         parts_g, parts_jac = [], []
