@@ -172,24 +172,24 @@ def out_directory(args, config) -> Path:
     return Path(args.out) if args.out else Path("results") / config.name
 
 
-def run_config(args):
-    """Load the config and run its multistart as the arguments say: (config, out_dir, outcome)."""
+def run_config(args, config=None):
+    """Load the config (unless given) and run its multistart as the arguments say: (config,
+    out_dir, outcome)."""
     from ..study.config import load_config
     from ..study.multistart import run
 
-    config = load_config(args.config)
+    config = load_config(args.config) if config is None else config
     out_dir = out_directory(args, config)
-    return (
-        config,
-        out_dir,
-        run(
-            config,
-            out_dir,
-            resume=args.resume or getattr(args, "retry_failed", False),
-            retry_failed=getattr(args, "retry_failed", False),
-            workers=args.workers,
-            progress=not args.quiet,
-            scheduler=getattr(args, "scheduler", None),
-            force=args.force,
-        ),
-    )
+    return config, out_dir, run(config, out_dir, **run_options(args))
+
+
+def run_options(args) -> dict:
+    """multistart.run's options (all but config and out_dir) as the arguments say."""
+    return {
+        "resume": args.resume or getattr(args, "retry_failed", False),
+        "retry_failed": getattr(args, "retry_failed", False),
+        "workers": args.workers,
+        "progress": not args.quiet,
+        "scheduler": getattr(args, "scheduler", None),
+        "force": args.force,
+    }

@@ -4,14 +4,28 @@ from __future__ import annotations
 
 import sys
 
-from .common import EXIT_INTERRUPTED, EXIT_NONE, EXIT_OK, EXIT_PARTIAL, add_multistart_parser, run_config, say
+from .common import (
+    EXIT_INTERRUPTED,
+    EXIT_NONE,
+    EXIT_OK,
+    EXIT_PARTIAL,
+    add_multistart_parser,
+    out_directory,
+    run_config,
+    run_options,
+    say,
+)
 
 
 def cmd_run(args) -> int:
     from ..report.plot import top_views
+    from ..study.config import load_config
     from ..study.summary import format_table, summarise
 
-    config, out_dir, outcome = run_config(args)
+    config = load_config(args.config)
+    if config.catalogue:
+        return cmd_catalogue(args, config)
+    config, out_dir, outcome = run_config(args, config)
     summaries = summarise(outcome.records, list(config.costs))
     say(f"{config.name}: {len(outcome.records)} solves ({resumed_counts(outcome)}) -> {out_dir}")
     say(format_table(summaries))
@@ -40,6 +54,40 @@ def cmd_run(args) -> int:
     if succeeded == len(outcome.records):
         return EXIT_OK
     return EXIT_PARTIAL if succeeded else EXIT_NONE
+
+
+def cmd_catalogue(args, config) -> int:
+    """`run` of a config with an actuators catalogue: one run per actuator, the table, the best."""
+    from ..study.catalogue import CATALOGUE_FILE, run_catalogue
+
+    out_dir = out_directory(args, config)
+    outcome = run_catalogue(config, out_dir, **run_options(args))
+    for row, run in zip(outcome.rows, outcome.outcomes):
+        say(f"{row.actuator}: {len(run.records)} solves ({resumed_counts(run)}) -> {run.out_dir}")
+    say(catalogue_table(outcome))
+    say(f"table: {out_dir / CATALOGUE_FILE}")
+    if outcome.interrupted:
+        print("interrupted: finished solves are saved; rerun with --resume to complete", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return EXIT_OK if outcome.best is not None else EXIT_NONE
+
+
+def catalogue_table(outcome) -> str:
+    """The catalogue's table: per actuator its value of the cost, feasible or not, the limits its
+    best design sits on or the one that fails; then the best feasible actuator."""
+    rows = [("actuator", outcome.cost, "feasible", "binding limits / failure")]
+    for row in outcome.rows:
+        value = "-" if row.value is None else f"{row.value:.6g}"
+        why = ", ".join(row.binding) or "none" if row.feasible else row.failure or "no success"
+        rows.append((row.actuator, value, "yes" if row.feasible else "no", why))
+    widths = [max(len(r[i]) for r in rows) for i in range(3)]
+    lines = ["  ".join(r[i].ljust(widths[i]) for i in range(3)) + "  " + r[3] for r in rows]
+    if outcome.best is None:
+        lines.append("no feasible actuator")
+    else:
+        best = next(r for r in outcome.rows if r.actuator == outcome.best)
+        lines.append(f"best feasible actuator: {best.actuator} ({outcome.cost} = {best.value:.6g})")
+    return "\n".join(lines)
 
 
 def resumed_counts(outcome) -> str:
