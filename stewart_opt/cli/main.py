@@ -18,7 +18,7 @@ import traceback
 from ..study.errors import ConfigError
 from ..study.execution import ClusterLost
 from ..study.records import DirectoryBusy
-from . import bench, compare, evaluate, export, reproduce, run, sweep, view
+from . import bench, compare, datasheet, evaluate, export, reproduce, run, sweep, view
 from .common import (
     EXIT_BUSY,
     EXIT_CLUSTER,
@@ -31,7 +31,7 @@ from .common import (
 )
 
 # One module per command, each registering its own subparser: a new command is a new module here.
-COMMANDS = (evaluate, run, compare, reproduce, bench, sweep, view, export)
+COMMANDS = (evaluate, run, compare, reproduce, bench, sweep, view, export, datasheet)
 
 
 #: Optional dependencies by module: the extra that installs them.

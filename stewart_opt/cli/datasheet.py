@@ -1,0 +1,161 @@
+"""`stewart-opt datasheet`: a design's own data sheet (SI) over its config's workspace.
+
+--design D --config CONFIG, or --from RESULTS [--cost C] (the verified best design of a run and
+its config); --json prints the sheet's JSON; --out sheet.md | sheet.html writes it; --certify adds
+proven bounds of the load capacity and the first natural frequency over the continuous box.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..model.datasheet import TravelLimits, datasheet, leg_window
+from ..model.design import DESIGN_NAMES, design_vector, parse_design
+from ..model.workspace_indices import evaluate_over_poses
+from ..study.architecture_file import _run_config_with
+from ..study.config import TOP_KEYS, parse_config
+from ..study.errors import ConfigError
+from .common import EXIT_CERTIFY_BUDGET, EXIT_NOT_CERTIFIED, EXIT_OK, say
+from .evaluate import CERTIFY_OPTIONS
+from .export import chosen_record
+from .option_checks import check_output_file, given_options, parsed, refused
+
+#: What --out may end with.
+SHEET_SUFFIXES = (".md", ".html")
+
+
+def run_config_of(directory: str, config: dict):
+    """The RunConfig of a results directory's resolved config (its physical limits back under
+    `constraints`, as a config file writes them)."""
+    raw = {key: value for key, value in config.items() if key in TOP_KEYS}
+    raw["constraints"] = dict(config.get("constraints") or {}) | dict(config.get("physics_constraints") or {})
+    return parse_config(raw, directory)
+
+
+def _inputs(args):
+    """(design (5,), RunConfig, record or None, what the design is) from --design/--config or --from."""
+    if (args.design is None) == (args.source is None):
+        raise ConfigError("datasheet", "", "give --design with --config, or --from DIR (one of them)")
+    if args.design is not None:
+        if args.config is None:
+            raise ConfigError("--design", "", "needs --config CONFIG (its workspace and physics)")
+        if args.cost is not None:
+            raise refused("cost", "datasheet --design", "--from")
+        try:
+            design = design_vector(parse_design(args.design))
+        except ValueError as error:
+            raise ConfigError("--design", "", str(error)) from None
+        config = _run_config_with(args.config, "physics", "{unit_m, payload, leg_stiffness_N_per_m, ...}")
+        return design, config, None, args.config
+    if args.config is not None:
+        raise refused("config", "datasheet --from", "--design")
+    raw, record = chosen_record(args.source, args.cost)
+    config = run_config_of(args.source, raw)
+    if config.physics is None:
+        raise ConfigError(args.source, "physics", "the run has no physics; a data sheet needs its payload and legs")
+    return design_vector(record["design"]), config, record, args.source
+
+
+def sheet_of(design, config) -> dict:
+    """The data sheet of `design` (5,) over `config`'s workspace (samples and verify grid)."""
+    source = config.name
+    if config.workspace is None:
+        raise ConfigError(source, "workspace", "missing; a data sheet is over a workspace's poses")
+    offsets = np.vstack([config.workspace.sample_offsets_rad(), config.workspace.verify_offsets_rad()])
+    constraints = config.constraints
+    leg_range = None
+    if constraints.stroke_ratio is not None:
+        lengths = evaluate_over_poses(design, offsets, clearance=False).leg_lengths
+        leg_range = np.column_stack([lengths.min(axis=0), lengths.max(axis=0)])
+    limits = TravelLimits(
+        leg_window(constraints.leg_length, constraints.stroke_ratio, leg_range),
+        constraints.joint_angle_deg,
+        constraints.leg_clearance,
+    )
+    sheet = datasheet(design, offsets, config.physics, config.actuator, limits)
+    return {"design": dict(zip(DESIGN_NAMES, design.tolist()))} | sheet
+
+
+def certified_bounds(design, config, sheet: dict, gap: float, max_boxes: int) -> dict:
+    """Proven bounds beside the sampled worst (stewart_opt.certify over the workspace's box and
+    task poses): the load capacity (weight alone, so the load cases are left out) and the first
+    natural frequency from below."""
+    from ..study.certification import certify_physics_over
+
+    weight_only = dataclasses.replace(config.physics, wrenches=())
+    bounds = certify_physics_over(design, weight_only, config.workspace, config.three_points, gap, max_boxes)
+    record = {
+        "status": bounds.status,
+        "message": bounds.message,
+        "gap": gap,
+        "achieved_gap": bounds.achieved_gap,
+        "boxes": bounds.boxes,
+        "first_frequency_hz": {"lower": bounds.frequency_lower_hz, "found": bounds.frequency_found_hz},
+    }
+    force = None if config.actuator is None else config.actuator.force_N
+    if "load_capacity_kg" in sheet and force is not None:
+        upper = bounds.leg_force_upper_N
+        lower = None if upper is None or upper <= 0 else force * config.physics.mass_kg / upper
+        record["load_capacity_kg"] = {"lower": lower}
+    return record
+
+
+def cmd_datasheet(args) -> int:
+    given = given_options(args, {dest: default for dest, (default, _) in CERTIFY_OPTIONS.items()})
+    for dest in sorted(given):
+        if not args.certify:
+            raise refused(dest, "datasheet without --certify", "--certify")
+        setattr(args, dest, parsed(dest, getattr(args, dest), CERTIFY_OPTIONS[dest][1]))
+    out = None
+    if args.out is not None:
+        if Path(args.out).suffix not in SHEET_SUFFIXES:
+            raise ConfigError("--out", "", f"expected a sheet.md or sheet.html file, got {args.out!r}")
+        out = check_output_file(args.out, "--out")
+    design, config, record, source = _inputs(args)
+    sheet = sheet_of(design, config)
+    status = EXIT_OK
+    if args.certify:
+        sheet["certified"] = certified_bounds(design, config, sheet, args.gap, args.max_boxes)
+        state = sheet["certified"]["status"]
+        status = EXIT_NOT_CERTIFIED if state == "singular" else EXIT_OK if state == "certified" else EXIT_CERTIFY_BUDGET
+    if record is not None:
+        sheet["cost"] = record["cost"]
+        sheet["start"] = record["start"]
+    if out is not None:
+        from ..report.datasheet_sheet import write_sheet
+
+        title = f"Data sheet: {config.name}" + (f", best {record['cost']}" if record is not None else "")
+        written = write_sheet(sheet, out, title)
+        print(f"datasheet: {', '.join(str(p) for p in written)} ({source})", file=sys.stderr)
+    if args.json:
+        say(json.dumps(sheet, indent=1))
+    elif out is None:
+        from ..report.datasheet_sheet import figure_rows
+
+        say(f"data sheet of {source}: " + ", ".join(f"{n}={v:.6g}" for n, v in zip(DESIGN_NAMES, design)))
+        for figure, axis, value, unit in figure_rows(sheet):
+            say(f"  {figure:<44} {axis:<6} {value:>22} {unit}")
+        for key, why in sheet["absent"].items():
+            say(f"  (no {key}: {why})")
+    return status
+
+
+def add_parser(commands) -> None:
+    command = commands.add_parser("datasheet", help="a design's data sheet (SI) over its config's workspace")
+    command.add_argument("--design", help="a1=..,a2=..,b1=..,b2=..,zp=.. (with --config)")
+    command.add_argument("--config", metavar="CONFIG", help="run config with workspace and physics (with --design)")
+    command.add_argument("--from", dest="source", metavar="DIR", help="results directory: its verified best design")
+    command.add_argument("--cost", help="which cost's best (with --from; needed when the run has several)")
+    command.add_argument("--json", action="store_true", help="print the sheet as JSON (SI)")
+    command.add_argument("--out", metavar="SHEET", help="write the sheet: SHEET.md (and its views' PNG) or SHEET.html")
+    command.add_argument(
+        "--certify", action="store_true", help="proven bounds of load capacity and first frequency over the box"
+    )
+    command.add_argument("--gap", help="with --certify: target relative gap, in (0, 1e6] [0.01]")
+    command.add_argument("--max-boxes", help="with --certify: budget of sub-boxes [50000]")
+    command.set_defaults(handler=cmd_datasheet)
