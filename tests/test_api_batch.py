@@ -95,3 +95,13 @@ def test_designs_over_poses_equal_evaluate_over_poses_and_the_reference():
     pose = offset + [0, 0, design[4], 0, 0, 0]
     sigma_M, _ = _reference_pose_sigma(design, pose, 1.2)
     assert many.cond_M[3, -1] == pytest.approx(sigma_M[0] / sigma_M[-1], rel=1e-8)
+
+
+def test_poses_in_degrees_are_the_same_poses_as_in_radians():
+    poses_deg = np.array([[0.1, 0.0, 1.4, 5.0, -3.0, 30.0], [0.0, 0.05, 1.6, 0.0, 10.0, 0.0]])
+    poses_rad = np.column_stack([poses_deg[:, :3], np.radians(poses_deg[:, 3:])])
+    in_degrees = so.evaluate_designs(DESIGNS[:10], poses_deg=poses_deg)
+    np.testing.assert_array_equal(in_degrees.cond_M, so.evaluate_designs(DESIGNS[:10], poses_rad).cond_M)
+    one = so.evaluate_design(DESIGNS[0], pose_deg=poses_deg[0])
+    sigma_M, _ = _reference_pose_sigma(DESIGNS[0], poses_rad[0], 1.0)
+    assert one.cond_M == pytest.approx(sigma_M[0] / sigma_M[-1], rel=1e-9)

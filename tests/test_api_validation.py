@@ -38,6 +38,8 @@ FIG4A = [3.464, 0.0, 1.732, 0.0, 1.732]
             r"'z_p' \(did you mean 'zp'\?\)",
         ),
         (lambda: so.Workspace(rotation_deg={"yew": (0, 1)}), ValueError, r"'yew' \(did you mean 'yaw'\?\)"),
+        (lambda: so.evaluate_design(FIG4A, pose=[0] * 6, pose_deg=[0] * 6), TypeError, r"pose \(radians\) or pose_deg"),
+        (lambda: so.evaluate_designs([FIG4A], poses_deg=[1, 2, 3]), ValueError, r"poses_deg must have 6 entries"),
         (lambda: so.evaluate_over_poses(FIG4A), TypeError, r"exactly one of offsets_rad .* offsets_deg"),
         (lambda: so.evaluate_over_poses(FIG4A, [[0, 0, 0, 0, 0, 1]], length=0.0), ValueError, r"length"),
     ],

@@ -69,6 +69,25 @@ def checked_poses(poses, what: str = "pose") -> np.ndarray:
     return rows
 
 
+def in_radians(poses_deg, what: str) -> np.ndarray:
+    """Poses (N, 6) or (6,) with angles in degrees -> the same with radians (a new array)."""
+    try:
+        array = np.array(poses_deg, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{what} must be numbers [{', '.join(POSE_NAMES)}], got {str(poses_deg)[:80]}") from None
+    if array.ndim not in (1, 2) or array.shape[-1] != 6:
+        raise ValueError(f"{what} must have 6 entries [{', '.join(POSE_NAMES)}] per row, got shape {array.shape}")
+    array[..., 3:] = np.radians(array[..., 3:])
+    return array
+
+
+def one_of(radians, degrees, name: str):
+    """The radians argument, or the degrees one converted; TypeError when both are given."""
+    if radians is not None and degrees is not None:
+        raise TypeError(f"give {name} (radians) or {name}_deg (degrees), not both")
+    return radians if degrees is None else in_radians(degrees, f"{name}_deg")
+
+
 def checked_pose(pose) -> np.ndarray:
     """One pose (6,); several poses are refused with the batched function's name."""
     array = np.asarray(pose, dtype=float) if not isinstance(pose, str) else pose

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .arguments import checked_length, checked_pose, checked_three_points
+from .arguments import checked_length, checked_pose, checked_three_points, one_of
 from .design import DESIGN_NAMES, design_vector, hexagon_radius
 from .functions import general_model, semi_regular_model
 from .three_points import ThreePoints
@@ -102,17 +102,21 @@ def evaluate_design(
     three_points: ThreePoints = ThreePoints(),
     pose=None,
     length: float | None = None,
+    *,
+    pose_deg=None,
 ) -> Indices:
     """Indices of a semi-regular design (mapping or sequence in DESIGN_NAMES order, lengths).
 
-    pose (6,) [x, y, z, roll, pitch, yaw] (length, radians) defaults to the neutral pose
-    (0, 0, zp, 0, 0, 0); length L of J (> 0) defaults to the platform circumradius. Negative
+    pose (6,) [x, y, z, roll, pitch, yaw] (length, radians), or pose_deg with the angles in
+    degrees, defaults to the neutral pose (0, 0, zp, 0, 0, 0); length L of J (> 0) defaults to
+    the platform circumradius. Negative
     lengths, a bad pose shape or length raise ValueError, a three_points that is not a
     ThreePoints TypeError; degenerate designs are reported as singular with a reason, never as
     NaN. For many designs or poses: `evaluate_designs`.
     """
     three_points = checked_three_points(three_points)
     length = checked_length(length)
+    pose = one_of(pose, pose_deg, "pose")
     pose = None if pose is None else checked_pose(pose)
     vector = design_vector(design)
     negative = [name for name, v in zip(DESIGN_NAMES, vector) if v < 0]
