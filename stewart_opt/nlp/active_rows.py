@@ -120,7 +120,10 @@ class ActiveRowsSolver:
 
     # --- the per-pose numbers ------------------------------------------------------------
     def _numbers(self, design, offsets):
-        """(eigenvalues (N, n) of M^T M, leg numbers q (N, 18), PhysicsNumbers or None) at offsets (N, 6)."""
+        """(eigenvalues (N, n) of M^T M (None for a physical cost, which needs no M), leg numbers
+        q (N, 18), PhysicsNumbers or None) at offsets (N, 6)."""
+        if self.physical_cost:
+            return None, self.arrays.leg_numbers(design, offsets), self.physics.values(design, offsets)
         values, q = self.arrays.values(design, offsets)
         return values, q, None if self.physics is None else self.physics.values(design, offsets)
 

@@ -132,10 +132,10 @@ class PhysicsArrays:
         """The mu of a first frequency `hz` (Hz) for `physics` (independent of the unit)."""
         return (hz / _rate(physics)) ** 2
 
-    def _solve(self, jacobian: np.ndarray, weighted: np.ndarray, load: np.ndarray, wanted=None):
+    def _solve(self, jacobian: np.ndarray, weighted: np.ndarray, load: np.ndarray, wanted=None, vectors=True):
         """forces (K, C, 6), mu (K,), the eigenvectors v (K, 6) and which poses are regular;
         wanted: (forces (K,), mu (K,)) bool, the poses whose forces and whose mu are computed
-        (the others' stay inf and 0), None for all.
+        (the others' stay inf and 0), None for all; vectors: False for mu alone (v stays 0).
 
         mu and v from numpy's batched eigh of G^T G (several times faster than an SVD of G on
         6 x 6 matrices; mu's error eps sigma_max(G)^2, the verification's SVD is the model's).
@@ -145,18 +145,26 @@ class PhysicsArrays:
         count = len(jacobian)
         loads = load[:, None, :] + self.cases[None]  # (K, C, 6)
         forces = np.full(loads.shape, np.inf)
-        mu, vectors = np.zeros(count), np.zeros((count, 6))
+        mu, pairs = np.zeros(count), np.zeros((count, 6))
         regular = np.isfinite(jacobian).all(axis=(1, 2)) & np.isfinite(weighted).all(axis=(1, 2))
         want_forces, want_mu = (regular, regular) if wanted is None else (regular & wanted[0], regular & wanted[1])
         index = np.flatnonzero(want_mu)
         if len(index):
             gram = np.swapaxes(weighted[index], 1, 2) @ weighted[index]
-            eigenvalues, eigenvectors = np.linalg.eigh(gram)
-            mu[index], vectors[index] = eigenvalues[:, 0], eigenvectors[:, :, 0]
+            if vectors:
+                eigenvalues, eigenvectors = np.linalg.eigh(gram)
+                pairs[index] = eigenvectors[:, :, 0]
+            else:
+                eigenvalues = np.linalg.eigvalsh(gram)
+            mu[index] = eigenvalues[:, 0]
             near = index[eigenvalues[:, 0] < SVD_RTOL * eigenvalues[:, -1]]
             if len(near):
-                _, sigma, vt = np.linalg.svd(weighted[near])
-                mu[near], vectors[near] = sigma[:, -1] ** 2, vt[:, -1, :]
+                if vectors:
+                    _, sigma, vt = np.linalg.svd(weighted[near])
+                    pairs[near] = vt[:, -1, :]
+                else:
+                    sigma = np.linalg.svd(weighted[near], compute_uv=False)
+                mu[near] = sigma[:, -1] ** 2
                 # the model's rule (physics.SINGULAR_RTOL), on G: forces there are rounding
                 regular[near[sigma[:, -1] <= SINGULAR_RTOL * sigma[:, 0]]] = False
             regular[index] &= mu[index] > 0
@@ -169,7 +177,7 @@ class PhysicsArrays:
                     forces[k] = _solved(jacobian[k : k + 1], loads[k : k + 1])[0]
                 except np.linalg.LinAlgError:
                     regular[k] = False
-        return forces, mu, vectors, regular
+        return forces, mu, pairs, regular
 
     def _matrices(self, design, batch: PoseBatch, count: int):
         extra = np.broadcast_to(self.parameters, (count, PARAMETERS))
@@ -212,5 +220,5 @@ class PhysicsArrays:
         flat_j, flat_g, load = _over_poses(self._values, design, offsets, (36, 36, 6), extra)
         jacobian = np.swapaxes(flat_j.reshape(-1, 6, 6), 1, 2)
         weighted = np.swapaxes(flat_g.reshape(-1, 6, 6), 1, 2)
-        forces, mu, _, _ = self._solve(jacobian, weighted, load)
+        forces, mu, _, _ = self._solve(jacobian, weighted, load, vectors=False)
         return PhysicsNumbers(forces, mu)

@@ -187,6 +187,10 @@ class PoseArrays:
         q, dq = _batch(poses).outputs(self._geometry, design, (PER_POSE, 5 * PER_POSE))
         return q, dq.reshape(-1, 5, PER_POSE).transpose(0, 2, 1)
 
+    def leg_numbers(self, design, offsets) -> np.ndarray:
+        """q (K, 18) alone at offsets (K, 6) (a cost that needs no M)."""
+        return _over_poses(self._geometry_values, design, offsets, (PER_POSE,))[0]
+
     def values(self, design, offsets):
         """(lambda (K, n) of M^T M ascending, nan where not finite; q (K, 18))."""
         n = self.n
