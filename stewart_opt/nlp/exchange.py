@@ -97,11 +97,12 @@ RELAXED_VIOLATION = 0.05
 
 
 def attempts_for(
-    cost_name: str, form: str = "rows", solver: str = DEFAULT_SOLVER, active: bool = True
+    cost_name: str, form: str = "rows", solver: str = DEFAULT_SOLVER, active: bool = True, clearance: bool = False
 ) -> tuple[tuple[str, str], ...]:
     """The (form, solver or Hessian) attempts of a workspace cost, in the order they are tried;
     active: whether the problem has the active-rows form (active_rows.py: the costs of
-    ALL_ACTIVE_COSTS), SLSQP's first attempt where it does."""
+    ALL_ACTIVE_COSTS), SLSQP's first attempt where it does; clearance: a leg clearance, which
+    the active rows verify but do not impose (SLSQP on the form, where it is a row, comes next)."""
     cost = get_workspace_cost(cost_name)
     if not cost.worst_case:
         attempts = (("direct", "exact"),)
@@ -111,7 +112,10 @@ def attempts_for(
         # the chosen form first, then the fallbacks of ATTEMPTS
         attempts = ((form, "exact"),) + tuple(a for a in ATTEMPTS if a != (form, "exact"))
     if solver == "slsqp" and active and cost_name in ALL_ACTIVE_COSTS:
-        attempts = (("active", "slsqp"),) + attempts
+        first = (("active", "slsqp"),)
+        if clearance and attempts[0][0] in ("rows", "direct"):
+            first += ((attempts[0][0], "slsqp"),)
+        attempts = first + attempts
     elif solver == "slsqp" and attempts[0][0] in ("rows", "direct"):
         # SLSQP on the first form; IPOPT's attempts stay as the fallbacks (the eigen form's
         # hundreds of eigenpair variables are IPOPT's: SLSQP's dense steps do not pay there)
@@ -265,10 +269,14 @@ class WorkspaceSolver:
         self._user_options = dict(ipopt_options or {})
         self._solvers: dict[tuple, tuple[WorkspaceProblem, ca.Function]] = {}
         self._lock = threading.RLock()
-        # a leg clearance is not among the active rows: the verification checks it, and a design
-        # that breaks it goes on to IPOPT's attempts, where it is a row
-        active = jacobian == "M" or self.cost.pose_values is not None
-        self.attempts = attempts_for(cost_name, form, solver, active)
+        # a leg clearance is not among the active rows: with physics (whose other forms take
+        # seconds) the verification checks it, a design that breaks it going on to the forms
+        # where it is a row; without, those forms come first, as they did
+        clearance = bool(self.limits.leg_clearance)
+        active = (jacobian == "M" or self.cost.pose_values is not None) and (
+            not clearance or self.limits.physical is not None
+        )
+        self.attempts = attempts_for(cost_name, form, solver, active, clearance)
         # built now, so that bad input fails here and not in the middle of a run (the active
         # rows have no CasADi NLP: the next attempt's gives the variables, gauge and scale)
         first = self.attempts[1] if self.attempts[0][0] == "active" else self.attempts[0]
