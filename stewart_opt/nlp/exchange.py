@@ -111,7 +111,10 @@ def attempts_for(
     else:
         # the chosen form first, then the fallbacks of ATTEMPTS
         attempts = ((form, "exact"),) + tuple(a for a in ATTEMPTS if a != (form, "exact"))
-    if solver == "slsqp" and active and cost_name in ALL_ACTIVE_COSTS:
+    # the active rows replace the default forms ("rows", "direct"; a physical cost's "slack"), not
+    # a form the caller chose by name ("eigen", "slack" of a kinematic cost)
+    chosen = attempts[0][0] in ("rows", "direct") or cost.rows is None
+    if solver == "slsqp" and active and cost_name in ALL_ACTIVE_COSTS and chosen:
         first = (("active", "slsqp"),)
         if clearance and attempts[0][0] in ("rows", "direct"):
             first += ((attempts[0][0], "slsqp"),)
@@ -376,11 +379,13 @@ class WorkspaceSolver:
         start = np.asarray(start_design, dtype=float)
         problem = self._first
         design = problem.gauged_start(start)
-        result = self._active_attempt(start, start_name, design)
+        result, run = self._active_attempt(start, start_name, design)
         if result.success or self._elastic is None or not np.all(np.isfinite(design)):
             return result
         began = time.perf_counter()
-        reaches = self._elastic.reach(design / problem.scale, self.max_rounds)
+        # a physical cost's own problem is its limit's reach: the attempt just made
+        own = {limit: run for limit, (cost, *_) in LIMITS.items() if cost == self.cost.name and run is not None}
+        reaches = self._elastic.reach(design / problem.scale, self.max_rounds, own)
         elastic_s = time.perf_counter() - began
         unmet = [reach for reach in reaches if not reach.met]
         if unmet or not reaches:
@@ -390,13 +395,14 @@ class WorkspaceSolver:
                 statuses = [*result.round_statuses, INFEASIBLE]
                 fields = {"status": INFEASIBLE, "failure": failure, "round_statuses": statuses}
             return replace(result, wall_time_s=result.wall_time_s + elastic_s, **fields)
-        retry = self._active_attempt(start, start_name, reaches[0].design)
+        retry, _ = self._active_attempt(start, start_name, reaches[0].design)
         summed = self._summed(retry, [result, retry])
         return replace(summed, wall_time_s=summed.wall_time_s + elastic_s)
 
-    def _active_attempt(self, start, start_name: str, design) -> WorkspaceSolveResult:
+    def _active_attempt(self, start, start_name: str, design):
         """SLSQP and its exchange (active_rows.py) from a full design (5,) in the gauge, then the
-        verification of every attempt. The exchange's last pool check, which found no worse
+        verification of every attempt: (WorkspaceSolveResult, the ActiveResult or None where
+        the start could not be used). The exchange's last pool check, which found no worse
         pose, is a verification too: its time goes to verify_time_s, every other to wall_time_s."""
         problem = self._first
         began = time.perf_counter()
@@ -408,7 +414,7 @@ class WorkspaceSolver:
             message = str(error).splitlines()[0] if str(error) else type(error).__name__
             wall = time.perf_counter() - began
             return self._result(start, start_name, design, "Invalid_Start", message, 0, wall, None, {}, 0.0, 0,
-                                np.zeros((0, 6)), ["Invalid_Start"])  # fmt: skip
+                                np.zeros((0, 6)), ["Invalid_Start"]), None  # fmt: skip
         wall = time.perf_counter() - began - run.final_check_s
         design = self._clip(problem.full_design(run.x[: problem.n_design]))
         added = run.added.copy()
@@ -417,7 +423,7 @@ class WorkspaceSolver:
         return self._result(
             start, start_name, design, run.status, "", run.nit, wall, run.nlp_value, counts,
             run.evaluation_time_s, run.rounds, added, run.statuses, checked_s=run.final_check_s,
-        )  # fmt: skip
+        ), run  # fmt: skip
 
     def _initial_sizes(self) -> tuple[int, int]:
         count = len(self.samples)
