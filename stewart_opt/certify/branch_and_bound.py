@@ -124,7 +124,8 @@ def _vertex_bounds(boxes, mid_radii) -> list:
     if not vertex_bound.USE_VERTEX_BOUNDS or not boxes or not boxes[0].deviations:
         return [None] * len(boxes)
     return box_vertex_bounds(
-        [vertex_inputs(box.centre.M, box.dM, box.deviations, mr) for box, mr in zip(boxes, mid_radii)]
+        [vertex_inputs(box.centre.M, box.dM, box.deviations, mr) for box, mr in zip(boxes, mid_radii)],
+        [getattr(box, "taylor", None) for box in boxes],
     )
 
 

@@ -104,7 +104,9 @@ class PointArrays:
 class BoxArrays:
     """Enclosures over a box: M (mid, rad) (9, 9); legs, cos_base, cos_platform Intervals (6,); the
     centre's PointArrays and offset (6,); displacement (6,) >= |v_i(p) - v_i(c)|; split_weight (6,);
-    deviations: arb balls of P_k - c_k per active axis; dM: (mid, rad) (axes, 9, 9)."""
+    deviations: arb balls of P_k - c_k per active axis; dM: (mid, rad) (axes, 9, 9); taylor: dM/dp_k
+    at the centre as (mid, rad) (axes, 9, 9) and |d2M/dp_j dp_k| over the box (axes, axes, 9, 9),
+    the Taylor form's inputs of the vertex bounds (None without centred derivatives)."""
 
     centre: PointArrays
     centre_offset: np.ndarray
@@ -116,6 +118,7 @@ class BoxArrays:
     split_weight: np.ndarray
     deviations: list
     dM: tuple
+    taylor: tuple | None = None
 
 
 class FloatIntervalModel:
@@ -297,6 +300,10 @@ class FloatIntervalModel:
             _, centre_d_units = unit_derivatives(centre_units, centre.legs, centre_moves)
             centre_dM = self._assemble(centre_d_units, self._rotated_edges(centre_rotations))
             dM = dM.intersect(centre_dM + (hessian * steps[:, None, :, None, None]).sum(axis=2))
+            centre_mid, centre_rad = centre_dM.mid_rad()
+            taylor = [(centre_mid[b], centre_rad[b], hessian[b].magnitude()) for b in range(count)]
+        else:
+            taylor = [None] * count
         M_mid, M_rad = M.mid_rad()
         dM_mid, dM_rad = dM.mid_rad()
         # split where the vertex bounds' remainder grows most: rad(dM/dp_k over P) times the half
@@ -315,6 +322,7 @@ class FloatIntervalModel:
                 split_weight[b],
                 deviations[b],
                 (dM_mid[b], dM_rad[b]),
+                taylor[b],
             )
             for b in range(count)
         ]

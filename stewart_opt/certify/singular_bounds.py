@@ -233,10 +233,14 @@ def vertex_inputs(centre_matrix, derivatives, deviations, mid_radius=None) -> tu
     return M0, centre_radius, d_mid, d_rad, deviation_ends(deviations)
 
 
-def box_vertex_bounds(inputs: list) -> list[tuple[float, float, float]]:
+def box_vertex_bounds(inputs: list, taylors: list | None = None) -> list[tuple[float, float, float]]:
     """Per box its vertex bounds (sigma_max upper, sigma_min lower, cond upper) from its
-    vertex_inputs, all boxes in one batch of vertex_bound.vertex_bounds."""
-    results = vertex_bound.vertex_bounds(*(np.stack(arrays) for arrays in zip(*inputs)))
+    vertex_inputs, all boxes in one batch of vertex_bound.vertex_bounds; taylors: each box's
+    Taylor-form inputs (vertex_bound.linear_part), used when every box has them."""
+    taylor = None
+    if taylors is not None and all(t is not None for t in taylors):
+        taylor = tuple(np.stack(parts) for parts in zip(*taylors))
+    results = vertex_bound.vertex_bounds(*(np.stack(arrays) for arrays in zip(*inputs)), taylor=taylor)
     return [tuple(float(r[b]) for r in results) for b in range(len(inputs))]
 
 

@@ -135,13 +135,37 @@ def _rotated(U, X, V) -> tuple[np.ndarray, np.ndarray]:
 def remainder(centre_radius, d_rad, ends) -> np.ndarray:
     """rho (B,) >= ||M(c + d) - M0 - L(d)||_2 over each box (arguments as vertex_values): per entry
     |M(c) - M0| + sum_k rad(dM/dp_k over P) |d_k| by the mean value theorem, then its spectral norm."""
+    return linear_part(centre_radius, None, d_rad, ends)[1]
+
+
+def linear_part(centre_radius, d_mid, d_rad, ends, taylor=None) -> tuple[np.ndarray, np.ndarray]:
+    """(G (B, A, n, n), rho (B,)): L(d) = sum_k G_k d_k and rho >= ||M(c + d) - M0 - L(d)||_2 over
+    each box (arguments as vertex_values).
+
+    Mean value form: G_k = mid dM_k(P), per entry |M(c) - M0| + sum_k rad(dM_k(P)) |d_k| (first
+    order in the box times its width). taylor = (g_mid, g_rad, h_mag) (B, A, n, n), (B, A, n, n),
+    (B, A, A, n, n): dM_k(c) in g_mid +- g_rad and |d2M/dp_j dp_k| <= h_mag over P, giving the
+    Taylor form G_k = g_mid_k, per entry |M(c) - M0| + sum_k g_rad_k |d_k| + 1/2 sum_jk h_mag_jk
+    |d_j| |d_k| (Lagrange's remainder of t -> M_ij(c + t d) on [0, 1]): half the mean value form's
+    second-order part where the centred dM_k(P) = dM_k(c) + sum_j H_kj(P) (P_j - c_j) is its
+    tighter enclosure. Each entry takes the smaller of the two, with its own G (an entry's linear
+    part may be chosen per entry); then the spectral norm of the entries."""
     reach = np.max(np.abs(ends), axis=2)  # (B, A)
     axes = d_rad.shape[1]
     entries = (centre_radius + np.einsum("ba,baij->bij", reach, d_rad)) * (1 + _gamma(axes + 1)) * (1 + 2 * UNIT)
-    return spectral_norm_upper_many(entries)
+    G = d_mid
+    if taylor is not None:
+        g_mid, g_rad, h_mag = taylor
+        second = 0.5 * np.einsum("bj,bk,bjkmn->bmn", reach, reach, h_mag)
+        grown = (1 + _gamma(axes * axes + axes + 4)) * (1 + 2 * UNIT)
+        taylor_entries = (centre_radius + np.einsum("ba,baij->bij", reach, g_rad) + second) * grown
+        pick = taylor_entries < entries
+        G = np.where(pick[:, None], g_mid, d_mid)
+        entries = np.minimum(entries, taylor_entries)
+    return G, spectral_norm_upper_many(entries)
 
 
-def vertex_values(M0, centre_radius, d_mid, d_rad, ends) -> tuple[np.ndarray, np.ndarray]:
+def vertex_values(M0, centre_radius, d_mid, d_rad, ends, taylor=None) -> tuple[np.ndarray, np.ndarray]:
     """(top, bottom) (B, V) per box and vertex (vertices_of(ends)): top >= the convex bound
     N(d) = sigma_max(M0 + L(d)) + rho and bottom <= the concave one D(d) = lambda_min(sym W(d)) /
     (||U|| ||V||) - rho at that vertex, so sigma_max(M(c + d)) <= N(d) and sigma_min(M(c + d)) >=
@@ -149,7 +173,7 @@ def vertex_values(M0, centre_radius, d_mid, d_rad, ends) -> tuple[np.ndarray, np
 
     M0 (B, n, n): the centre's float matrix; centre_radius (B, n, n) >= |M(c) - M0|; d_mid,
     d_rad (B, A, n, n): dM/dp_k over the box in d_mid +- d_rad; ends (B, A, 2): floats with
-    lower <= p_k - c_k <= upper over the box.
+    lower <= p_k - c_k <= upper over the box; taylor: the Taylor form's inputs (linear_part) or None.
 
     In the basis of M0's float SVD, W(d) = U^T (M0 + L(d)) V is affine in d and near diag(S):
     sigma_max(M0 + L) <= ||W|| / (sigma_min(U) sigma_min(V)), sigma_min(M0 + L) >=
@@ -161,27 +185,39 @@ def vertex_values(M0, centre_radius, d_mid, d_rad, ends) -> tuple[np.ndarray, np
     finite = np.isfinite(M0).all(axis=(1, 2)) & np.isfinite(centre_radius).all(axis=(1, 2))
     finite &= np.isfinite(d_mid).all(axis=(1, 2, 3)) & np.isfinite(d_rad).all(axis=(1, 2, 3))
     finite &= np.isfinite(ends).all(axis=(1, 2))
+    if taylor is not None:
+        taylor = tuple(np.asarray(part, dtype=float) for part in taylor)
+        finite &= np.all([np.isfinite(part).all(axis=tuple(range(1, part.ndim))) for part in taylor], axis=0)
     if not finite.all():
         keep = finite[:, None, None]
         M0, centre_radius = np.where(keep, M0, np.eye(M0.shape[-1])), np.where(keep, centre_radius, 0.0)
         d_mid, d_rad = np.where(keep[..., None], d_mid, 0.0), np.where(keep[..., None], d_rad, 0.0)
         ends = np.where(keep, ends, 0.0)
+        if taylor is not None:
+            taylor = tuple(np.where(keep.reshape((-1,) + (1,) * (p.ndim - 1)), p, 0.0) for p in taylor)
     # scaled by 2^e to max |M0| ~ 1: exact but where a result is subnormal, which the radii cover
     largest = np.max(np.abs(M0), axis=(1, 2))
     e = -np.frexp(np.where(largest > 0, largest, 1.0))[1]
     M0, d_mid = np.ldexp(M0, e[:, None, None]), np.ldexp(d_mid, e[:, None, None, None])
     centre_radius = np.ldexp(centre_radius, e[:, None, None]) + 2 * TINY
     d_rad = np.ldexp(d_rad, e[:, None, None, None]) + 2 * TINY
-    top, bottom = _scaled_values(M0, centre_radius, d_mid, d_rad, ends)
+    if taylor is not None:
+        g_mid, g_rad, h_mag = taylor
+        taylor = (
+            np.ldexp(g_mid, e[:, None, None, None]),
+            np.ldexp(g_rad, e[:, None, None, None]) + 2 * TINY,
+            np.ldexp(h_mag, e[:, None, None, None, None]) + 2 * TINY,
+        )
+    top, bottom = _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor)
     top = np.where(finite[:, None], np.nextafter(np.ldexp(top, -e[:, None]), np.inf), np.inf)
     bottom = np.where(finite[:, None], np.nextafter(np.ldexp(bottom, -e[:, None]), -np.inf), -np.inf)
     return top, bottom
 
 
-def _scaled_values(M0, centre_radius, d_mid, d_rad, ends) -> tuple[np.ndarray, np.ndarray]:
+def _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor) -> tuple[np.ndarray, np.ndarray]:
     """vertex_values for finite inputs with max |M0| ~ 1."""
     axes = d_mid.shape[1]
-    rho = remainder(centre_radius, d_rad, ends)
+    d_mid, rho = linear_part(centre_radius, d_mid, d_rad, ends, taylor)
     U, _, Vt = np.linalg.svd(M0)
     V = np.swapaxes(Vt, -1, -2)
     alpha_u, alpha_v = _orthogonality(U), _orthogonality(V)
@@ -222,12 +258,12 @@ def _scaled_values(M0, centre_radius, d_mid, d_rad, ends) -> tuple[np.ndarray, n
     return np.where(np.isfinite(top), top, np.inf), bottom
 
 
-def vertex_bounds(M0, centre_radius, d_mid, d_rad, ends) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def vertex_bounds(M0, centre_radius, d_mid, d_rad, ends, taylor=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(sigma_max upper, sigma_min lower, cond upper) (B,) over boxes, every matrix of each box
     (arguments as vertex_values): the largest top, the least bottom and the largest ratio
     top / bottom over the vertices (N convex, D concave, N / D quasi-convex). sigma_min lower is 0
     and cond inf where a bottom is not positive, sigma_max upper inf where a top fails."""
-    top, bottom = vertex_values(M0, centre_radius, d_mid, d_rad, ends)
+    top, bottom = vertex_values(M0, centre_radius, d_mid, d_rad, ends, taylor)
     sigma_max = np.max(top, axis=1)
     positive = np.all(bottom > 0, axis=1)
     sigma_min = np.where(positive, np.min(bottom, axis=1), 0.0)
