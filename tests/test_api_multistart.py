@@ -95,3 +95,15 @@ def test_workspace_solve_many_equals_a_solve_per_start():
     many = solver.solve_many(starts, workers=2)
     assert all(_same(a, b) for a, b in zip(serial, many))
     assert many.to_frame()["workspace.worst_cond_M"].notna().all()
+
+
+def test_best_follows_the_costs_sense(solver):
+    from dataclasses import replace
+
+    result = solver.solve(STARTS[0])
+    low, high = replace(result, objective=1.0), replace(result, objective=2.0)
+    assert so.SolveResults([high, low]).best().objective == 1.0  # cond(M): minimised
+    maximised = [replace(r, cost="min_singular_value") for r in (low, high)]
+    assert so.SolveResults(maximised).best().objective == 2.0
+    assert so.SolveResults(maximised).best("minimise").objective == 1.0
+    assert so.SolveResults([replace(low, success=False)]).best() is None

@@ -79,11 +79,16 @@ class SolveResults(list):
         """The verified successes, in the starts' order."""
         return [result for result in self if result.success]
 
-    def best(self, sense: str = "minimise"):
-        """The verified success of least (sense 'minimise') or greatest ('maximise') objective, or None."""
-        if sense not in ("minimise", "maximise"):
-            raise ValueError(f"sense must be 'minimise' or 'maximise', got {sense!r}")
+    def best(self, sense: str | None = None):
+        """The verified success of least (sense 'minimise') or greatest ('maximise') objective, or
+        None; sense defaults to the cost's own (cond minimised, sigma_min maximised, ...)."""
         good = [r for r in self.successes if r.objective is not None and math.isfinite(r.objective)]
+        if sense is None and good:
+            from .workspace_costs import lookup_cost  # here: the cost registries import the solvers' modules
+
+            sense = lookup_cost(good[0].cost).sense
+        if sense not in ("minimise", "maximise", None):
+            raise ValueError(f"sense must be 'minimise' or 'maximise', got {sense!r}")
         if not good:
             return None
         return (min if sense == "minimise" else max)(good, key=lambda r: r.objective)
