@@ -44,7 +44,7 @@ SINGULAR_COND = 1.0 / SINGULAR_RTOL
 #: workspace's widths) is not split further: a singular pose is there to this resolution.
 MIN_RELATIVE_WIDTH = 1e-9
 #: Boxes split per round of the branch and bound (their children evaluated in one call).
-BATCH = 8
+BATCH = 32
 #: Interval models: numpy intervals (float_model.py, cond(M) only) or arb (interval_model.py).
 BACKENDS = ("auto", "float", "arb")
 
