@@ -118,7 +118,6 @@ def test_progress_off_a_terminal_prints_one_summary_line(capsys):
 _FAULTS_CHILD = """
 import resource, sys
 import numpy as np
-from stewart_opt.study.execution import tune_allocator
 
 def faults():
     before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
@@ -128,7 +127,8 @@ def faults():
     return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
 
 faults()
-untuned = faults()
+untuned = faults()  # before the package is imported: what importing it may set is not the tuning
+from stewart_opt.study.execution import tune_allocator
 assert tune_allocator() and tune_allocator()
 faults()
 print(untuned, faults())
