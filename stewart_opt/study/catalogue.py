@@ -4,12 +4,14 @@ best feasible actuator.
 Each actuator's run is an ordinary run (study/multistart.py) into its own folder out_dir/<name>/;
 the table lands in out_dir/catalogue.json. The table judges the config's first cost: an actuator
 is feasible when that cost has a verified success (study/summary.py), and the best feasible one
-has the best verified value of those (ties: the first in the catalogue).
+has the best verified value of those (ties: the first in the catalogue). Of an actuator without
+one, the limit that fails is found by running it again (in memory) without each of its limits in
+turn: the leg lengths, then its force; the first whose absence gives a verified success is named.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -103,12 +105,37 @@ def binding_limits(variant: RunConfig, design) -> tuple[str, ...]:
     return tuple(binding)
 
 
-def catalogue_row(variant: RunConfig, cost: str, records: list[dict]) -> CatalogueRow:
-    """The row of one actuator's run from its records."""
+def _relaxed(variant: RunConfig):
+    """(what, the variant without it) for each of the actuator's limits it imposes."""
+    actuator = variant.actuator
+    lengths = f"the actuator's leg lengths [{actuator.length_m[0]:g}, {actuator.length_m[1]:g}] m"
+    yield lengths, replace(variant, constraints=replace(variant.constraints, leg_length=None))
+    limits = variant.physics_limits
+    if actuator.force_N is not None and limits.leg_force_max_N == actuator.force_N:
+        yield (
+            f"the actuator's force {actuator.force_N:g} N",
+            replace(variant, physics_limits=replace(limits, leg_force_max_N=None)),
+        )
+
+
+def failing_limit(variant: RunConfig, cost: str, **options) -> str | None:
+    """The actuator's limit without which `variant` has a verified success of `cost` (runs in
+    memory; options: multistart.run's workers, scheduler), None when no single one is."""
+    for what, relaxed in _relaxed(variant):
+        (summary,) = summarise(run(relaxed, None, progress=False, **options).records, [cost])
+        if summary.best is not None:
+            return f"{what} cannot hold (without this limit a start succeeds)"
+    return None
+
+
+def catalogue_row(variant: RunConfig, cost: str, records: list[dict], probe: bool = True, **options) -> CatalogueRow:
+    """The row of one actuator's run from its records (probe: look for the failing limit,
+    options: for `failing_limit`)."""
     (summary,) = summarise(records, [cost])
     name = variant.actuator.name
     if summary.best is None:
-        failure = next(iter(summary.failures), None)
+        found = failing_limit(variant, cost, **options) if probe else None
+        failure = found or next(iter(summary.failures), None)
         return CatalogueRow(name, None, (), failure, summary.solves, summary.succeeded)
     value = summary.verified if summary.verified is not None else summary.best["objective"]
     binding = binding_limits(variant, summary.best["design"])
@@ -136,10 +163,12 @@ def run_catalogue(config: RunConfig, out_dir: Path | None = None, **options) -> 
         folder = None if out_dir is None else Path(out_dir) / variant.actuator.name
         outcome = run(variant, folder, **options)
         outcomes.append(outcome)
-        rows.append(catalogue_row(variant, cost, outcome.records))
         if outcome.interrupted:
             interrupted = True
+            rows.append(catalogue_row(variant, cost, outcome.records, probe=False))
             break
+        probe = {key: options[key] for key in ("workers", "scheduler") if key in options}
+        rows.append(catalogue_row(variant, cost, outcome.records, **probe))
     result = CatalogueOutcome(cost, tuple(rows), best_actuator(rows, cost), interrupted, tuple(outcomes))
     if out_dir is not None:
         write_json_atomic(Path(out_dir) / CATALOGUE_FILE, result.to_dict())

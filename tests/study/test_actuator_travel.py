@@ -138,6 +138,7 @@ def _document(**extra) -> dict:
 CATALOGUE = [
     {"name": "tiny", "length_m": [0.05, 0.06], "force_N": 250, "stiffness_N_per_m": 1e7},
     {"name": "short", "length_m": [0.10, 0.16], "force_N": 250, "stiffness_N_per_m": 1e7},
+    {"name": "weak", "length_m": [0.17, 0.27], "force_N": 52, "stiffness_N_per_m": 1e7},
     {"name": "medium", "length_m": [0.13, 0.21], "force_N": 250, "stiffness_N_per_m": 1e7},
     {"name": "long", "length_m": [0.17, 0.27], "force_N": 400, "stiffness_N_per_m": 2e7},
 ]
@@ -156,14 +157,16 @@ def test_the_catalogue_chooses_what_a_loop_over_its_actuators_chooses(tmp_path):
         values[block["name"]] = None if summary.best is None else summary.verified
         if summary.best is not None and (best_value is None or summary.verified < best_value):
             best_name, best_value = block["name"], summary.verified
-    assert values["tiny"] is None and best_name is not None  # one actuator cannot hold, others can
+    assert values["tiny"] is None and values["weak"] is None and best_name is not None
     assert outcome.best == best_name
     assert {row.actuator: row.value for row in outcome.rows} == pytest.approx(values)
     table = json.loads((tmp_path / "catalogue.json").read_text())
     assert table["best"] == best_name and [a["actuator"] for a in table["actuators"]] == [b["name"] for b in CATALOGUE]
     assert all((tmp_path / block["name"] / "results.json").is_file() for block in CATALOGUE)
-    tiny = next(row for row in outcome.rows if row.actuator == "tiny")
-    assert not tiny.feasible and tiny.failure
+    failures = {row.actuator: row.failure for row in outcome.rows if not row.feasible}
+    assert set(failures) == {"tiny", "weak"}
+    assert failures["tiny"].startswith("the actuator's leg lengths [0.05, 0.06] m cannot hold")
+    assert failures["weak"].startswith("the actuator's force 52 N cannot hold")
 
 
 def test_the_actuator_sets_the_force_limit_and_the_stiffness_unless_given():
