@@ -267,7 +267,10 @@ def parse_sweep(raw, source: str = "<sweep>", base_dir: Path | None = None, defa
         values = dict(zip(keys, (value for value, _ in combination)))
         point_raw = _point_document(base_raw, values, source)
         where = f"{base_source} at grid point {index} ({', '.join(text for _, text in combination)})"
-        points.append(GridPoint(index, values, parse_config(point_raw, where, default_base_name, memo)))
+        config = parse_config(point_raw, where, default_base_name, memo)
+        if config.catalogue:  # a point is one run: its catalogue's runs would be left out
+            raise ConfigError(where, "actuators", "a sweep's point is one run: give physics.actuator, not a catalogue")
+        points.append(GridPoint(index, values, config))
     return Sweep(
         name.strip(),
         source,
