@@ -51,7 +51,7 @@ def test_every_pair_equals_evaluate_design_including_degenerate_designs():
     pose = [0.05, 0.0, 1.2, 0.0, 0.1, 0.0]
     for batch, poses in ((so.evaluate_designs(designs), None), (so.evaluate_designs(designs, pose), pose)):
         for row, design in enumerate(designs):
-            one = so.evaluate_design(design, pose=poses)
+            one = so.evaluate_design(design, pose_rad=poses)
             assert (batch.singular[row], batch.reason[row]) == (one.singular, one.reason), row
             for name in ("cond_M", "cond_J"):
                 value, expected = getattr(batch, name)[row], getattr(one, name)

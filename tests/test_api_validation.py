@@ -12,9 +12,9 @@ FIG4A = [3.464, 0.0, 1.732, 0.0, 1.732]
 @pytest.mark.parametrize(
     ("call", "error", "message"),
     [
-        (lambda: so.evaluate_design(FIG4A, pose=[0, 0, 1.7, 0, 0]), ValueError, r"pose must have 6 entries .* \(5,\)"),
-        (lambda: so.evaluate_design(FIG4A, pose=np.zeros((3, 6))), ValueError, r"one pose .* evaluate_designs"),
-        (lambda: so.evaluate_design(FIG4A, pose=[0, 0, 1.7, 10, 0, 0]), ValueError, r"roll = 10 rad .* radians"),
+        (lambda: so.evaluate_design(FIG4A, pose_rad=[0, 0, 1.7, 0, 0]), ValueError, r"pose must have 6 entries .* \(5,\)"),
+        (lambda: so.evaluate_design(FIG4A, pose_rad=np.zeros((3, 6))), ValueError, r"one pose .* evaluate_designs"),
+        (lambda: so.evaluate_design(FIG4A, pose_rad=[0, 0, 1.7, 10, 0, 0]), ValueError, r"roll = 10 rad .* radians"),
         (lambda: so.evaluate_design(FIG4A, three_points=(2, 4, 6)), TypeError, r"ThreePoints\(joints=\(2, 4, 6\)\)"),
         (lambda: so.evaluate_design(FIG4A, length=0), ValueError, r"length \(L of J\) must be a finite number > 0"),
         (lambda: so.evaluate_design(FIG4A, length="1"), TypeError, r"length \(L of J\) must be a number"),
@@ -38,7 +38,7 @@ FIG4A = [3.464, 0.0, 1.732, 0.0, 1.732]
             r"'z_p' \(did you mean 'zp'\?\)",
         ),
         (lambda: so.Workspace(rotation_deg={"yew": (0, 1)}), ValueError, r"'yew' \(did you mean 'yaw'\?\)"),
-        (lambda: so.evaluate_design(FIG4A, pose=[0] * 6, pose_deg=[0] * 6), TypeError, r"pose \(radians\) or pose_deg"),
+        (lambda: so.evaluate_design(FIG4A, pose_rad=[0] * 6, pose_deg=[0] * 6), TypeError, r"pose_rad \(radians\) or pose_deg"),
         (lambda: so.evaluate_designs([FIG4A], poses_deg=[1, 2, 3]), ValueError, r"poses_deg must have 6 entries"),
         (lambda: so.evaluate_over_poses(FIG4A), TypeError, r"exactly one of offsets_rad .* offsets_deg"),
         (lambda: so.evaluate_over_poses(FIG4A, [[0, 0, 0, 0, 0, 1]], length=0.0), ValueError, r"length"),
@@ -80,3 +80,16 @@ def test_solvers_and_results_have_a_readable_repr(solver):
     box = so.Workspace(rotation_deg={"yaw": (0, 10)})
     workspace_solver = so.WorkspaceSolver("worst_condition_number", box)
     assert repr(workspace_solver).startswith("WorkspaceSolver(cost='worst_condition_number', jacobian='M', samples=")
+
+
+def test_the_former_pose_argument_is_radians_and_warns():
+    """`pose=` (radians, its former name) still gives pose_rad's values, with a DeprecationWarning
+    naming both new names; pose_deg gives the same in degrees."""
+    pose_rad = [0.05, 0, 1.7, 0.1, -0.05, 0.2]
+    pose_deg = [*pose_rad[:3], *np.degrees(pose_rad[3:])]
+    with pytest.warns(DeprecationWarning, match=r"pose_rad=.*pose_deg="):
+        legacy = so.evaluate_design(FIG4A, pose=pose_rad)
+    assert legacy.cond_M == so.evaluate_design(FIG4A, pose_rad=pose_rad).cond_M
+    assert abs(so.evaluate_design(FIG4A, pose_deg=pose_deg).cond_M - legacy.cond_M) <= 1e-12 * legacy.cond_M
+    with pytest.raises(TypeError, match=r"not both"), pytest.warns(DeprecationWarning):
+        so.evaluate_design(FIG4A, pose=pose_rad, pose_rad=pose_rad)

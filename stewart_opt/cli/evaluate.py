@@ -106,7 +106,7 @@ def _evaluate_design(args) -> int:
     pose = _design_pose(args, design["zp"])
     physics = _physics(args)
     try:
-        indices = evaluate_design(design, pose=pose, length=length)
+        indices = evaluate_design(design, pose_rad=pose, length=length)
     except ValueError as error:
         raise ConfigError("--design", "", str(error)) from None
     vector = np.array([design[n] for n in DESIGN_NAMES])

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import warnings
 from collections.abc import Iterable
 
 import numpy as np
@@ -81,11 +82,22 @@ def in_radians(poses_deg, what: str) -> np.ndarray:
     return array
 
 
-def one_of(radians, degrees, name: str):
-    """The radians argument, or the degrees one converted; TypeError when both are given."""
-    if radians is not None and degrees is not None:
-        raise TypeError(f"give {name} (radians) or {name}_deg (degrees), not both")
-    return radians if degrees is None else in_radians(degrees, f"{name}_deg")
+def one_of(radians, degrees, name: str, legacy=None):
+    """The `{name}_rad` argument, or the `{name}_deg` one converted to radians; TypeError when more
+    than one is given. legacy: the former unsuffixed `{name}` (radians), accepted with a
+    DeprecationWarning for one release."""
+    if legacy is not None:
+        warnings.warn(
+            f"{name}= is in radians and is renamed {name}_rad= (or give {name}_deg= in degrees)",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+    given = [value for value in (radians, degrees, legacy) if value is not None]
+    if len(given) > 1:
+        raise TypeError(f"give {name}_rad (radians) or {name}_deg (degrees), not both")
+    if degrees is not None:
+        return in_radians(degrees, f"{name}_deg")
+    return radians if radians is not None else legacy
 
 
 def checked_pose(pose) -> np.ndarray:

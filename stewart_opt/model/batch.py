@@ -199,20 +199,19 @@ def _block(model, designs: np.ndarray, poses: np.ndarray, lengths: np.ndarray) -
 
 
 def evaluate_designs(
-    designs, poses=None, three_points: ThreePoints = ThreePoints(), length: float | None = None, *, poses_deg=None
+    designs, poses_rad=None, three_points: ThreePoints = ThreePoints(), length: float | None = None, *, poses_deg=None
 ) -> BatchIndices:
     """Indices of N designs (see `design_rows`: array (N, 5), list or DataFrame) at once.
 
-    poses: None (each design at its neutral pose (0, 0, zp, 0, 0, 0)), one pose (6,) for every
+    poses_deg: None (each design at its neutral pose (0, 0, zp, 0, 0, 0)), one pose (6,) for every
     design, or P poses (P, 6), every design at every pose; absolute poses [x, y, z, roll,
-    pitch, yaw] (length, radians), as `evaluate_design`'s pose; poses_deg: the same with the
-    angles in degrees. length: L of J (> 0), default
+    pitch, yaw] (length, degrees); poses_rad: the same with the angles in radians. length: L of J (> 0), default
     each design's platform circumradius. Evaluated in blocks of BLOCK pairs, so memory stays
     bounded (some 2 kB per pair in a block, 150 bytes per pair kept). The values equal
     `evaluate_design`'s for each pair.
     """
     three_points, length = checked_three_points(three_points), checked_length(length)
-    poses = one_of(poses, poses_deg, "poses")
+    poses = one_of(poses_rad, poses_deg, "poses")
     matrix = design_rows(designs)
     many = poses is not None and np.ndim(poses) == 2
     pose_rows = None if poses is None else checked_poses(poses, "poses")

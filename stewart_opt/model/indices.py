@@ -104,11 +104,12 @@ def evaluate_design(
     length: float | None = None,
     *,
     pose_deg=None,
+    pose_rad=None,
 ) -> Indices:
     """Indices of a semi-regular design (mapping or sequence in DESIGN_NAMES order, lengths).
 
-    pose (6,) [x, y, z, roll, pitch, yaw] (length, radians), or pose_deg with the angles in
-    degrees, defaults to the neutral pose (0, 0, zp, 0, 0, 0); length L of J (> 0) defaults to
+    pose_deg (6,) [x, y, z, roll, pitch, yaw] (length, degrees), or pose_rad with the angles in
+    radians (`pose`, its former name, is pose_rad and warns), defaults to the neutral pose (0, 0, zp, 0, 0, 0); length L of J (> 0) defaults to
     the platform circumradius. Negative
     lengths, a bad pose shape or length raise ValueError, a three_points that is not a
     ThreePoints TypeError; degenerate designs are reported as singular with a reason, never as
@@ -116,7 +117,7 @@ def evaluate_design(
     """
     three_points = checked_three_points(three_points)
     length = checked_length(length)
-    pose = one_of(pose, pose_deg, "pose")
+    pose = one_of(pose_rad, pose_deg, "pose", legacy=pose)
     pose = None if pose is None else checked_pose(pose)
     vector = design_vector(design)
     negative = [name for name, v in zip(DESIGN_NAMES, vector) if v < 0]
