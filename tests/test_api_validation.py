@@ -12,7 +12,11 @@ FIG4A = [3.464, 0.0, 1.732, 0.0, 1.732]
 @pytest.mark.parametrize(
     ("call", "error", "message"),
     [
-        (lambda: so.evaluate_design(FIG4A, pose_rad=[0, 0, 1.7, 0, 0]), ValueError, r"pose must have 6 entries .* \(5,\)"),
+        (
+            lambda: so.evaluate_design(FIG4A, pose_rad=[0, 0, 1.7, 0, 0]),
+            ValueError,
+            r"pose must have 6 entries .* \(5,\)",
+        ),
         (lambda: so.evaluate_design(FIG4A, pose_rad=np.zeros((3, 6))), ValueError, r"one pose .* evaluate_designs"),
         (lambda: so.evaluate_design(FIG4A, pose_rad=[0, 0, 1.7, 10, 0, 0]), ValueError, r"roll = 10 rad .* radians"),
         (lambda: so.evaluate_design(FIG4A, three_points=(2, 4, 6)), TypeError, r"ThreePoints\(joints=\(2, 4, 6\)\)"),
@@ -38,7 +42,11 @@ FIG4A = [3.464, 0.0, 1.732, 0.0, 1.732]
             r"'z_p' \(did you mean 'zp'\?\)",
         ),
         (lambda: so.Workspace(rotation_deg={"yew": (0, 1)}), ValueError, r"'yew' \(did you mean 'yaw'\?\)"),
-        (lambda: so.evaluate_design(FIG4A, pose_rad=[0] * 6, pose_deg=[0] * 6), TypeError, r"pose_rad \(radians\) or pose_deg"),
+        (
+            lambda: so.evaluate_design(FIG4A, pose_rad=[0] * 6, pose_deg=[0] * 6),
+            TypeError,
+            r"pose_rad \(radians\) or pose_deg",
+        ),
         (lambda: so.evaluate_designs([FIG4A], poses_deg=[1, 2, 3]), ValueError, r"poses_deg must have 6 entries"),
         (lambda: so.evaluate_over_poses(FIG4A), TypeError, r"exactly one of offsets_rad .* offsets_deg"),
         (lambda: so.evaluate_over_poses(FIG4A, [[0, 0, 0, 0, 0, 1]], length=0.0), ValueError, r"length"),

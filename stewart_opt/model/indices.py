@@ -109,8 +109,8 @@ def evaluate_design(
     """Indices of a semi-regular design (mapping or sequence in DESIGN_NAMES order, lengths).
 
     pose_deg (6,) [x, y, z, roll, pitch, yaw] (length, degrees), or pose_rad with the angles in
-    radians (`pose`, its former name, is pose_rad and warns), defaults to the neutral pose (0, 0, zp, 0, 0, 0); length L of J (> 0) defaults to
-    the platform circumradius. Negative
+    radians (`pose`, its former name, is pose_rad and warns), defaults to the neutral pose
+    (0, 0, zp, 0, 0, 0); length L of J (> 0) defaults to the platform circumradius. Negative
     lengths, a bad pose shape or length raise ValueError, a three_points that is not a
     ThreePoints TypeError; degenerate designs are reported as singular with a reason, never as
     NaN. For many designs or poses: `evaluate_designs`.
