@@ -45,7 +45,7 @@ SINGULAR_COND = 1.0 / SINGULAR_RTOL
 MIN_RELATIVE_WIDTH = 1e-9
 #: Boxes split per round of the branch and bound (their children evaluated in one call).
 BATCH = 32
-#: Interval models: numpy intervals (float_model.py, cond(M) only) or arb (interval_model.py).
+#: Interval models: numpy intervals (float_model.py) or arb (interval_model.py).
 BACKENDS = ("auto", "float", "arb")
 
 
@@ -98,13 +98,14 @@ def _found(point: PointValues, jacobian: str, clearance: bool, base, centre=None
     return values, sigma
 
 
-def _bounds(box, jacobian: str, clearance: bool, base, centre=None, vertex=None) -> np.ndarray:
-    """Upper bounds over a box (BoxValues), in the quantity rows; centre and vertex as in extreme_bounds (of M)."""
+def _bounds(box, jacobian: str, clearance: bool, base, centre=None, vertex=None, vertex_J=None) -> np.ndarray:
+    """Upper bounds over a box (BoxValues), in the quantity rows; centre and vertex as in extreme_bounds
+    (of M), vertex_J: J's vertex bounds likewise."""
     bounds = np.full(QUANTITIES, -np.inf)
     _, sigma_min, cond, _ = extreme_bounds(box.M, box.centre.M, box.dM, box.deviations, centre, vertex)
     bounds[SIGMA] = -sigma_min
     if jacobian == "J":
-        _, _, cond, _ = extreme_bounds(box.J, box.centre.J, box.dJ, box.deviations)
+        _, _, cond, _ = extreme_bounds(box.J, box.centre.J, box.dJ, box.deviations, vertex=vertex_J)
     bounds[COND] = cond
     leg_low, leg_high = _ends(box.legs)
     bounds[LEG_LOW : LEG_LOW + 6] = -leg_low
@@ -117,15 +118,19 @@ def _bounds(box, jacobian: str, clearance: bool, base, centre=None, vertex=None)
     return bounds
 
 
-def _vertex_bounds(boxes, mid_radii) -> list:
-    """Per box (BoxValues) its vertex bounds of M (sigma_max, sigma_min, cond), computed for all
-    boxes in one batch (vertex_bound.py), or None each when there is nothing to batch;
-    mid_radii: midpoint_and_radius of each box's centre M."""
+def _vertex_bounds(boxes, mid_radii, matrix: str = "M") -> list:
+    """Per box (BoxValues) its vertex bounds of M (matrix 'M') or J ('J') (sigma_max, sigma_min,
+    cond), computed for all boxes in one batch (vertex_bound.py), or None each when there is
+    nothing to batch; mid_radii: midpoint_and_radius of each box's centre matrix."""
     if not vertex_bound.USE_VERTEX_BOUNDS or not boxes or not boxes[0].deviations:
         return [None] * len(boxes)
+    derivative, taylor = ("dM", "taylor") if matrix == "M" else ("dJ", "taylor_J")
     return box_vertex_bounds(
-        [vertex_inputs(box.centre.M, box.dM, box.deviations, mr) for box, mr in zip(boxes, mid_radii)],
-        [getattr(box, "taylor", None) for box in boxes],
+        [
+            vertex_inputs(getattr(box.centre, matrix), getattr(box, derivative), box.deviations, mr)
+            for box, mr in zip(boxes, mid_radii)
+        ],
+        [getattr(box, taylor, None) for box in boxes],
     )
 
 
@@ -177,8 +182,8 @@ def certify_boxes(
     geometry.length); clearance: also bound the leg clearance (linear convergence, costly);
     progress: a tqdm bar on stderr (a terminal only) for runs over a second; max_seconds: a time budget (None:
     none), which ends the run like the box budget. split: a function (box) -> children,
-    for tests only (None: bisection). backend: the interval model, 'float' (numpy intervals,
-    cond(M) only), 'arb' or 'auto' (float for cond(M), arb for cond(J)); the bounds are rigorous
+    for tests only (None: bisection). backend: the interval model, 'float' or 'auto' (numpy
+    intervals, M and J) or 'arb' (python-flint balls); the bounds are rigorous
     either way and nearly equal (the float model rounds each operation outward by one ulp).
     stop: a function () -> bool asked every round (True: end now, status "interrupted", the bounds
     still proven over every box); covers: what the roots are, in the messages ("over the box",
@@ -195,8 +200,6 @@ def certify_boxes(
         raise ValueError(f"gap must be > 0, got {gap!r}")
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
-    if backend == "float" and jacobian == "J":
-        raise ValueError("the float interval model has no J: use backend 'arb' or 'auto' for jacobian 'J'")
     if not roots:
         raise ValueError("no box to certify: the workspace has neither ranges nor task poses")
     started = time.perf_counter()
@@ -204,7 +207,7 @@ def certify_boxes(
     spans = np.max([hi - lo for lo, hi in roots], axis=0)
     widths = np.where(spans > 0, spans, 1.0)
     searcher = FloatIntervalModel(geometry)  # float M for the singular search, whatever the backend
-    model = IntervalModel(geometry) if backend == "arb" or jacobian == "J" else searcher
+    model = IntervalModel(geometry) if backend == "arb" else searcher
     base = [[arb(float(v)) for v in row] for row in geometry.base]
 
     found = np.full(QUANTITIES, -np.inf)
@@ -273,10 +276,15 @@ def certify_boxes(
                 all_values = [model.over(lo, hi) for lo, hi in group]
             mid_radii = [midpoint_and_radius(values.centre.M) for values in all_values]
             vertices = _vertex_bounds(all_values, mid_radii)
-            for i, (lo, hi), values, mid_radius, vertex in zip(indices, group, all_values, mid_radii, vertices):
+            vertices_J = [None] * len(group)
+            if jacobian == "J":
+                vertices_J = _vertex_bounds(all_values, [midpoint_and_radius(v.centre.J) for v in all_values], "J")
+            for i, (lo, hi), values, mid_radius, vertex, vertex_J in zip(
+                indices, group, all_values, mid_radii, vertices, vertices_J
+            ):
                 centre = (mid_radius, _svd(mid_radius[0]))  # shared by the value found and the bounds
                 record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
-                bounds = _bounds(values, jacobian, clearance, base, centre, vertex)
+                bounds = _bounds(values, jacobian, clearance, base, centre, vertex, vertex_J)
                 out[i] = _Box(lo, hi, bounds, values.split_weight, values.centre_offset)
         return out
 

@@ -1,10 +1,12 @@
-"""The interval model of M over a box of poses in outward-rounded numpy intervals (float_intervals.py).
+"""The interval model of M and J over a box of poses in outward-rounded numpy intervals (float_intervals.py).
 
 The same enclosures as IntervalModel (interval_model.py: natural extension and centred form,
 intersected; dM/dp_k from the tighter unit vectors and lengths), computed a whole array at a
 time and returned as numpy (mid, rad) arrays, which the singular-value bounds take directly.
-sin and cos of the three angles come from arb (python-flint). J is not modelled here (the arb
-model serves cond(J) and the physical indices).
+sin and cos of the three angles come from arb (python-flint). J (rows [n_i, (R b_i x n_i) / L],
+when the geometry has L) the same way, with dJ/dp_k = [dn_i, (dR_k b_i x n_i + R b_i x dn_i) / L]
+and its second derivatives for the centred dJ and the Taylor form (the arb model still serves
+the physical indices).
 """
 
 from __future__ import annotations
@@ -23,6 +25,26 @@ from .interval_model import Geometry, IntervalModel
 def _from_ball(ball) -> tuple[float, float]:
     """Float ends (one float outward) of an arb ball."""
     return float(np.nextafter(float(ball.lower()), -np.inf)), float(np.nextafter(float(ball.upper()), np.inf))
+
+
+def _cross(a: Intervals, b) -> Intervals:
+    """a x b over the xyz axis -2 of Intervals (.., 3, 6) (b Intervals or floats of that shape)."""
+    b = b if isinstance(b, Intervals) else Intervals(b)
+    parts = [a[..., (r + 1) % 3, :] * b[..., (r + 2) % 3, :] - a[..., (r + 2) % 3, :] * b[..., (r + 1) % 3, :]
+             for r in range(3)]  # fmt: skip
+    return _stack_axis(parts, -2)
+
+
+def _stack_axis(parts, axis) -> Intervals:
+    return Intervals(np.stack([p.lo for p in parts], axis=axis), np.stack([p.hi for p in parts], axis=axis))
+
+
+def _rows(units: Intervals, crosses: Intervals, length: float) -> Intervals:
+    """J-like rows (.., 6, 6) [n_i, c_i / L] from units and crosses (.., 3, 6)."""
+    scaled = crosses / length
+    lo = np.concatenate([np.swapaxes(units.lo, -1, -2), np.swapaxes(scaled.lo, -1, -2)], axis=-1)
+    hi = np.concatenate([np.swapaxes(units.hi, -1, -2), np.swapaxes(scaled.hi, -1, -2)], axis=-1)
+    return Intervals(lo, hi)
 
 
 def _angle_terms(balls):
@@ -91,13 +113,14 @@ def _rotations(cos: Intervals, sin: Intervals):
 @dataclass
 class PointArrays:
     """Enclosures at one pose: M as (mid, rad) float arrays (9, 9); legs (6,), cos_base, cos_platform
-    (6,) and leg vectors (6, 3) as Intervals."""
+    (6,) and leg vectors (6, 3) as Intervals; J as (mid, rad) (6, 6), or None without L."""
 
     M: tuple
     legs: Intervals
     vectors: Intervals
     cos_base: Intervals
     cos_platform: Intervals
+    J: tuple | None = None
 
 
 @dataclass
@@ -106,7 +129,8 @@ class BoxArrays:
     centre's PointArrays and offset (6,); displacement (6,) >= |v_i(p) - v_i(c)|; split_weight (6,);
     deviations: arb balls of P_k - c_k per active axis; dM: (mid, rad) (axes, 9, 9); taylor: dM/dp_k
     at the centre as (mid, rad) (axes, 9, 9) and |d2M/dp_j dp_k| over the box (axes, axes, 9, 9),
-    the Taylor form's inputs of the vertex bounds (None without centred derivatives)."""
+    the Taylor form's inputs of the vertex bounds (None without centred derivatives); J, dJ and
+    taylor_J likewise for J (None without L)."""
 
     centre: PointArrays
     centre_offset: np.ndarray
@@ -119,6 +143,9 @@ class BoxArrays:
     deviations: list
     dM: tuple
     taylor: tuple | None = None
+    J: tuple | None = None
+    dJ: tuple | None = None
+    taylor_J: tuple | None = None
 
 
 class FloatIntervalModel:
@@ -138,16 +165,21 @@ class FloatIntervalModel:
         self._base = np.array(geometry.base, dtype=float)
         self._platform = np.array(geometry.platform[:, :2], dtype=float).T  # (2, 6): z = 0
         self._zp = float(geometry.zp)
+        self._length = None if geometry.length is None else float(geometry.length)
 
     def _pose_terms(self, cos: Intervals, sin: Intervals, position: Intervals):
-        """R (B, 3, 3), dR (B, 3, 3, 3), leg vectors (B, 3, 6), legs (B, 6), units (B, 3, 6) for the
-        angles' cos, sin (B, 3) and positions (B, 3)."""
+        """R (B, 3, 3), dR (B, 3, 3, 3), leg vectors (B, 3, 6), legs (B, 6), units (B, 3, 6) and
+        the rotated joints R b_i (B, 3, 6) for the angles' cos, sin (B, 3) and positions (B, 3)."""
         R, dR = _rotations(cos, sin)
         joints = matmul(R[..., :2], self._platform)  # (B, 3, 6)
         vectors = position[:, :, None] + joints - self._base.T
         legs = vectors.square().sum(axis=1).sqrt()
         units = vectors / legs[:, None, :]
-        return R, dR, vectors, legs, units
+        return R, dR, vectors, legs, units, joints
+
+    def _J(self, units: Intervals, joints: Intervals) -> Intervals | None:
+        """J (.., 6, 6) from units and rotated joints (.., 3, 6); None without L."""
+        return None if self._length is None else _rows(units, _cross(joints, units), self._length)
 
     def _assemble(self, units: Intervals, R_edges: Intervals) -> Intervals:
         """M (.., 9, 9) from units (.., 3, 6) and the rotated edges (.., 3, 3) [xyz, edge]: rows
@@ -172,10 +204,11 @@ class FloatIntervalModel:
         """(PointArrays (B,), dR (B, 3, 3, 3), units (B, 3, 6)) at offsets (B, 6)."""
         position = Intervals(offsets[:, :3]) + np.array([0.0, 0.0, self._zp])
         cos, sin = _angle_terms([[arb(float(v)) for v in row[3:]] for row in offsets])
-        R, dR, vectors, legs, units = self._pose_terms(cos, sin, position)
+        R, dR, vectors, legs, units, joints = self._pose_terms(cos, sin, position)
         M = self._assemble(units, self._rotated_edges(R))
         cos_platform = (units * R[:, :, 2][:, :, None]).sum(axis=1)
-        return PointValuesBatch(M, legs, vectors, units[:, 2], cos_platform), dR, units
+        J = self._J(units, joints)
+        return PointValuesBatch(M, legs, vectors, units[:, 2], cos_platform, J), dR, units, joints
 
     def matrices(self, offsets) -> np.ndarray:
         """M (B, 9, 9) in floats at offsets (B, 6) (length, radians), sin and cos by numpy: for searches,
@@ -183,13 +216,40 @@ class FloatIntervalModel:
         offsets = np.atleast_2d(np.asarray(offsets, dtype=float))
         angles = offsets[:, 3:]
         position = Intervals(offsets[:, :3]) + np.array([0.0, 0.0, self._zp])
-        R, _, _, _, units = self._pose_terms(Intervals(np.cos(angles)), Intervals(np.sin(angles)), position)
+        R, _, _, _, units, _ = self._pose_terms(Intervals(np.cos(angles)), Intervals(np.sin(angles)), position)
         mid, _ = self._assemble(units, self._rotated_edges(R)).mid_rad()
         return mid
 
     def at(self, offset) -> PointArrays:
         """Enclosures at one offset (6,) (length, radians)."""
         return self._points(np.asarray(offset, dtype=float)[None])[0].point(0)
+
+    def _J_over_box(self, centre, centre_units, centre_joints, units, joints, d_units, moves, active, steps, second):
+        """Per box ((J mid, rad), (dJ mid, rad) (A, 6, 6), Taylor inputs or None) over the boxes, as
+        for M: J's natural enclosure met with its centred form J(c) + sum_k dJ_k(P) (P_k - c_k); with
+        second = (d2v, d2n (B, A, A, 3, 6), dn at c, dv at c (B, A, 3, 6)) also dJ's centred form
+        from d2J_kj = [d2n, (d2j x n + dj_k x dn_j + dj_j x dn_k + j x d2n) / L] and the Taylor inputs."""
+        length = self._length
+        d_joints = _joint_moves(moves, active)
+        dJ = _J_derivatives(units, joints, d_units, d_joints, length)
+        J = self._J(units, joints).intersect(centre.J + (dJ * steps[:, :, None, None]).sum(axis=1))
+        taylor = [None] * len(steps.lo)
+        if second is not None:
+            second_joints, second_units, centre_d_units, centre_moves = second
+            centre_dJ = _J_derivatives(
+                centre_units, centre_joints, centre_d_units, _joint_moves(centre_moves, active), length
+            )
+            n, j = units[:, None, None], joints[:, None, None]
+            dj_k, dj_j = d_joints[:, :, None], d_joints[:, None, :]
+            dn_k, dn_j = d_units[:, :, None], d_units[:, None, :]
+            crosses = _cross(second_joints, n) + _cross(dj_k, dn_j) + _cross(dj_j, dn_k) + _cross(j, second_units)
+            hessian = _rows(second_units, crosses, length)  # (B, A, A, 6, 6)
+            dJ = dJ.intersect(centre_dJ + (hessian * steps[:, None, :, None, None]).sum(axis=2))
+            centre_mid, centre_rad = centre_dJ.mid_rad()
+            taylor = [(centre_mid[b], centre_rad[b], hessian[b].magnitude()) for b in range(len(taylor))]
+        J_mid, J_rad = J.mid_rad()
+        dJ_mid, dJ_rad = dJ.mid_rad()
+        return [((J_mid[b], J_rad[b]), (dJ_mid[b], dJ_rad[b]), taylor[b]) for b in range(len(taylor))]
 
     def _moves(self, dR: Intervals, active):
         """dv_i/dp_k (B, A, 3, 6) and dR/dp_k (B, A, 3, 3) for the active axes: translations move p
@@ -242,14 +302,16 @@ class FloatIntervalModel:
             for k in active:
                 centres[b, k] = float(balls[b][k].mid())
         deviations = [[balls[b][k] - centres[b, k] for k in active] for b in range(count)]
-        centre, centre_dR, centre_units = self._points(centres)
+        centre, centre_dR, centre_units, centre_joints = self._points(centres)
         position = Intervals(lows[:, :3], highs[:, :3]) + np.array([0.0, 0.0, self._zp])
         cos, sin = _angle_terms([row[3:] for row in balls])
-        R, dR, vectors, legs, units = self._pose_terms(cos, sin, position)
+        R, dR, vectors, legs, units, joints = self._pose_terms(cos, sin, position)
         if not active:
             return [
                 BoxArrays(centre.point(b), centres[b], centre.M[b].mid_rad(), legs[b], units[b, 2],
-                          centre.cos_platform[b], np.zeros(6), np.zeros(6), [], (np.zeros((0, 9, 9)),) * 2)
+                          centre.cos_platform[b], np.zeros(6), np.zeros(6), [], (np.zeros((0, 9, 9)),) * 2,
+                          None, None if centre.J is None else centre.J[b].mid_rad(),
+                          None if centre.J is None else (np.zeros((0, 6, 6)),) * 2)
                 for b in range(count)
             ]  # fmt: skip
         ends = np.array([[_from_ball(d) for d in row] for row in deviations])  # (B, A, 2)
@@ -295,7 +357,8 @@ class FloatIntervalModel:
                 term - d_units[:, None] * along[:, :, None, None, :] - d_units[:, :, None] * along[:, None, :, None, :]
             )
             term = term - n * (d_units[:, None] * moves[:, :, None]).sum(axis=3)[:, :, :, None, :]
-            hessian = self._assemble(term / leg_box[:, None, None, None, :], self._rotated_edges(second_rotations))
+            second_units = term / leg_box[:, None, None, None, :]
+            hessian = self._assemble(second_units, self._rotated_edges(second_rotations))
             centre_moves, centre_rotations = self._moves(centre_dR, active)
             _, centre_d_units = unit_derivatives(centre_units, centre.legs, centre_moves)
             centre_dM = self._assemble(centre_d_units, self._rotated_edges(centre_rotations))
@@ -304,6 +367,13 @@ class FloatIntervalModel:
             taylor = [(centre_mid[b], centre_rad[b], hessian[b].magnitude()) for b in range(count)]
         else:
             taylor = [None] * count
+        J_parts = [(None, None, None)] * count
+        if self._length is not None:
+            J_parts = self._J_over_box(
+                centre, centre_units, centre_joints, units_box, joints, d_units, moves, active, steps,
+                (second, second_units, centre_d_units, centre_moves)
+                if centred_derivatives else None,
+            )  # fmt: skip
         M_mid, M_rad = M.mid_rad()
         dM_mid, dM_rad = dM.mid_rad()
         # split where the vertex bounds' remainder grows most: rad(dM/dp_k over P) times the half
@@ -323,26 +393,41 @@ class FloatIntervalModel:
                 deviations[b],
                 (dM_mid[b], dM_rad[b]),
                 taylor[b],
+                *J_parts[b],
             )
             for b in range(count)
         ]
 
 
+def _joint_moves(moves: Intervals, active) -> Intervals:
+    """d(R b_i)/dp_k (.., A, 3, 6) from dv_i/dp_k: zero along translations (they move p only)."""
+    rotation = (np.array(active) >= 3)[:, None, None]
+    return Intervals(np.where(rotation, moves.lo, 0.0), np.where(rotation, moves.hi, 0.0))
+
+
+def _J_derivatives(units, joints, d_units, d_joints, length) -> Intervals:
+    """dJ/dp_k (B, A, 6, 6): rows [dn_i, (dj_i x n_i + j_i x dn_i) / L] (j_i = R b_i)."""
+    n, j = units[:, None], joints[:, None]
+    return _rows(d_units, _cross(d_joints, n) + _cross(j, d_units), length)
+
+
 @dataclass
 class PointValuesBatch:
     """Enclosures at B poses as Intervals: M (B, 9, 9), legs (B, 6), vectors (B, 3, 6), cos_base,
-    cos_platform (B, 6)."""
+    cos_platform (B, 6), J (B, 6, 6) or None."""
 
     M: Intervals
     legs: Intervals
     vectors: Intervals
     cos_base: Intervals
     cos_platform: Intervals
+    J: Intervals | None = None
 
     def point(self, b: int) -> PointArrays:
-        """The b-th pose's PointArrays (M as (mid, rad) arrays)."""
+        """The b-th pose's PointArrays (M and J as (mid, rad) arrays)."""
         mid, rad = self.M[b].mid_rad()
-        return PointArrays((mid, rad), self.legs[b], self.vectors[b], self.cos_base[b], self.cos_platform[b])
+        J = None if self.J is None else self.J[b].mid_rad()
+        return PointArrays((mid, rad), self.legs[b], self.vectors[b], self.cos_base[b], self.cos_platform[b], J)
 
 
 #: The factors Rx, Ry, Rz and their first and second derivatives, entry by entry (row-major):

@@ -125,8 +125,6 @@ def test_backend_is_checked():
     design, low, high = CASES[0]
     with pytest.raises(ValueError, match="backend"):
         certify_box(design_geometry(design), low, high, backend="codac")
-    with pytest.raises(ValueError, match="no J"):
-        certify_box(design_geometry(design, length=1.0), low, high, jacobian="J", backend="float")
 
 
 def test_cond_J_is_bounded_too():
