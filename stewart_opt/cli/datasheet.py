@@ -105,6 +105,40 @@ def certified_bounds(design, config, sheet: dict, gap: float, max_boxes: int) ->
     return record
 
 
+#: A limit's unit on the sheet by its kind (nlp/sensitivity.py); lengths in mm.
+LIMIT_UNITS = {"length": "mm", "deg": "deg", "N": "N", "Hz": "Hz", "1": "1"}
+
+
+def binding_record(design, config, cost: str) -> dict:
+    """The optimum's binding limits with d best / d limit in the limit's own unit (per mm, per
+    deg, per N, per Hz), and the KKT residual they leave; {} for a cost without per-pose rows."""
+    from ..nlp.sensitivity import COSTS, binding_limits
+
+    if cost not in COSTS:
+        return {}
+    offsets = np.vstack([config.workspace.sample_offsets_rad(), config.workspace.verify_offsets_rad()])
+    limits = config.physics_limits
+    physical = {"leg_force_N": limits.leg_force_max_N, "natural_frequency_hz": limits.natural_frequency_min_hz}
+    bindings, residual = binding_limits(
+        cost, design, offsets, config.variables, config.gauge, config.constraints, physical, config.physics
+    )
+    mm = config.physics.unit_m * 1e3  # mm per design unit
+    rows = []
+    for item in bindings:
+        per = mm if item.kind == "length" else 1.0
+        rows.append(
+            {
+                "limit": item.limit,
+                "value": item.value * per,
+                "unit": LIMIT_UNITS[item.kind],
+                "d_best_d_limit": item.d_best_d_limit / per,
+                "multiplier": item.multiplier,
+                "active_rows": item.rows,
+            }
+        )
+    return {"binding_limits": rows, "sensitivity_kkt_residual": residual}
+
+
 def cmd_datasheet(args) -> int:
     given = given_options(args, {dest: default for dest, (default, _) in CERTIFY_OPTIONS.items()})
     for dest in sorted(given):
@@ -126,6 +160,7 @@ def cmd_datasheet(args) -> int:
     if record is not None:
         sheet["cost"] = record["cost"]
         sheet["start"] = record["start"]
+        sheet |= binding_record(design, config, record["cost"])
     if out is not None:
         from ..report.datasheet_sheet import write_sheet
 

@@ -77,6 +77,14 @@ def _design_lines(sheet: dict) -> list[str]:
     return [values, radii]
 
 
+def _binding_title(sheet: dict) -> str:
+    return (
+        f"Binding limits of the {sheet.get('cost', '')} optimum: d best / d limit, the multipliers of the "
+        "optimality (KKT) conditions at the optimum, in the limit's own unit (a negative value: relaxing the "
+        "limit lowers the best value)"
+    )
+
+
 def _binding_rows(sheet: dict) -> list[tuple[str, str, str, str]]:
     return [
         (item["limit"], _number(item["value"]), item["unit"], f"{item['d_best_d_limit']:.4g} per {item['unit']}")
@@ -156,7 +164,7 @@ def markdown(sheet: dict, title: str, figure_name: str | None = None) -> str:
         lines += ["", "Not on this sheet:", ""] + [f"- {line}" for line in absent]
     binding = _binding_rows(sheet)
     if binding:
-        lines += ["", "Binding limits of the optimum (d best / d limit from the solver's multipliers):", ""]
+        lines += ["", _binding_title(sheet) + ":", ""]
         lines += ["| limit | value | unit | d best / d limit |", "|---|---|---|---|"]
         lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in binding]
     return "\n".join(lines) + "\n"
@@ -182,7 +190,7 @@ def html_page(sheet: dict, title: str) -> str:
         parts.append("<p>Not on this sheet:</p><ul>" + "".join(f"<li>{html.escape(a)}</li>" for a in absent) + "</ul>")
     binding = _binding_rows(sheet)
     if binding:
-        parts.append("<p>Binding limits of the optimum (d best / d limit from the solver's multipliers):</p>")
+        parts.append(f"<p>{html.escape(_binding_title(sheet))}:</p>")
         parts.append(_html_table(("limit", "value", "unit", "d best / d limit"), binding))
     style = (
         "body{font-family:sans-serif;max-width:60em}td,th{border:1px solid #ccc;padding:2px 8px}"
