@@ -40,4 +40,5 @@ nav:
   - Findings:
       - The paper's claims, checked: reproduction.md
       - The data sheet's limits, tightened: datasheet.md
+      - A design's own data sheet (H-840-like, mm): datasheet_h840.md
       - Performance: performance.md

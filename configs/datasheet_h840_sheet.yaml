@@ -1,8 +1,8 @@
 # configs/datasheet_h840.yaml with the legs' actuator on its data sheet: joint centre to joint
 # centre 235..440 mm, rated 250 N (the leg-force limit), 50 mm/s, 1 um steps, 1e7 N/m (the legs'
-# stiffness). One design unit is 1 mm; the actuator is in SI. The data sheet of its optimum:
+# stiffness). One design unit is 1 mm; the actuator is in SI. The data sheet of its cond(M) optimum:
 #   stewart-opt run configs/datasheet_h840_sheet.yaml --out results/datasheet_h840
-#   stewart-opt datasheet --from results/datasheet_h840 --cost worst_condition_number --out docs/datasheet_h840.md
+#   stewart-opt datasheet --from results/datasheet_h840 --out docs/datasheet_h840.md
 name: datasheet_h840_sheet
 variables:
   a1: {lower: 20, upper: 400}
@@ -28,7 +28,7 @@ constraints:
   base_radius: {max: 175}
   leg_clearance: 5
   natural_frequency_hz: {min: 40}
-costs: [worst_condition_number, worst_leg_force, lowest_natural_frequency]
+costs: [worst_condition_number]
 initial_guesses:
   - {name: wide_base, a1: 150, a2: 40, b1: 150, b2: 50, zp: 120}
   - {name: tall, a1: 150, a2: 30, b1: 160, b2: 30, zp: 150}

@@ -165,7 +165,12 @@ def cmd_datasheet(args) -> int:
         from ..report.datasheet_sheet import write_sheet
 
         title = f"Data sheet: {config.name}" + (f", best {record['cost']}" if record is not None else "")
-        written = write_sheet(sheet, out, title)
+        if record is not None:
+            given = f"--from {args.source}" + (f" --cost {args.cost}" if args.cost else "")
+        else:
+            given = f"--design {args.design} --config {args.config}"
+        origin = f"stewart-opt datasheet {given}" + (" --certify" if args.certify else "")
+        written = write_sheet(sheet, out, title, origin)
         print(f"datasheet: {', '.join(str(p) for p in written)} ({source})", file=sys.stderr)
     if args.json:
         say(json.dumps(sheet, indent=1))

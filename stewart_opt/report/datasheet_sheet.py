@@ -145,12 +145,17 @@ def _absent_lines(sheet: dict) -> list[str]:
     return [f"{key}: {why}" for key, why in (sheet.get("absent") or {}).items()]
 
 
-def markdown(sheet: dict, title: str, figure_name: str | None = None) -> str:
-    """The sheet as Markdown; figure_name: the views' PNG next to it (None: no figure)."""
+def _origin_line(origin: str) -> str:
+    return f"Computed by `{origin}`: every figure in SI, shown in data-sheet units."
+
+
+def markdown(sheet: dict, title: str, figure_name: str | None = None, origin: str = "stewart-opt datasheet") -> str:
+    """The sheet as Markdown; figure_name: the views' PNG next to it (None: no figure); origin:
+    the command that computed it."""
     lines = [
         f"# {title}",
         "",
-        "Computed by `stewart-opt datasheet`; every figure in SI, shown in data-sheet units.",
+        _origin_line(origin),
         "",
     ]
     lines += [f"- {line}" for line in _design_lines(sheet)]
@@ -176,9 +181,9 @@ def _html_table(header: tuple[str, ...], rows) -> str:
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
-def html_page(sheet: dict, title: str) -> str:
+def html_page(sheet: dict, title: str, origin: str = "stewart-opt datasheet") -> str:
     """The sheet as one HTML file: the views inlined as a PNG data URI (no other file, no network)."""
-    parts = [f"<h1>{html.escape(title)}</h1>"]
+    parts = [f"<h1>{html.escape(title)}</h1>", f"<p>{html.escape(_origin_line(origin))}</p>"]
     parts += [f"<p>{html.escape(line)}</p>" for line in _design_lines(sheet)]
     parts.append(f"<p>worst over {sheet['poses']} poses (the workspace's samples and verify grid)</p>")
     if sheet.get("design"):
@@ -202,7 +207,7 @@ def html_page(sheet: dict, title: str) -> str:
     )
 
 
-def write_sheet(sheet: dict, path: str | Path, title: str) -> list[Path]:
+def write_sheet(sheet: dict, path: str | Path, title: str, origin: str = "stewart-opt datasheet") -> list[Path]:
     """Write the sheet to `path` (.md: Markdown and its views as PATH_STEM_views.png beside it;
     .html: one self-contained file), atomically; the paths written."""
     from ..study.records import write_text_atomic
@@ -210,7 +215,7 @@ def write_sheet(sheet: dict, path: str | Path, title: str) -> list[Path]:
     path = Path(path)
     written = []
     if path.suffix == ".html":
-        write_text_atomic(path, html_page(sheet, title))
+        write_text_atomic(path, html_page(sheet, title, origin))
     else:
         figure_name = None
         if sheet.get("design"):
@@ -219,5 +224,5 @@ def write_sheet(sheet: dict, path: str | Path, title: str) -> list[Path]:
             figure_path.chmod(FILE_MODE)
             figure_name = figure_path.name
             written.append(figure_path)
-        write_text_atomic(path, markdown(sheet, title, figure_name))
+        write_text_atomic(path, markdown(sheet, title, figure_name, origin))
     return [path] + written
