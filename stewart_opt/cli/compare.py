@@ -61,7 +61,10 @@ def cmd_compare(args) -> int:
                 titles.append(f"{cost} optimum {index}{family}")
                 values.append(f"{cost} = {group['value']:.6g} ({group['count']} starts)")
     if designs:
-        path = top_views(designs, titles, out_dir / "comparison.png", values=values, three_points=config.three_points)
+        unit_m = None if config.physics is None else config.physics.unit_m  # axes in mm when known
+        path = top_views(
+            designs, titles, out_dir / "comparison.png", values=values, three_points=config.three_points, unit_m=unit_m
+        )
         say(f"top views: {path}")
     say(f"comparison: {out_dir / 'comparison.json'}")
     if outcome.interrupted:
