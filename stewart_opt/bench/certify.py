@@ -4,18 +4,23 @@ The designs are the constrained optima of a workspace config (one solve per cost
 start); each is certified over the config's own box and over a six-axis box of +-0.2 platform
 radii and +-10 deg, at target gaps 5 %, 1 % and 0.1 %, each run within a time budget. The
 reference beside each bound is the worst cond(M) over the config's samples and verify grid
-(what an uncertified result reports). Times are of one run on a shared machine: compare them
+(what an uncertified result reports). Then the targets (TARGETS): one certification each, with
+its time limit, and whether it was met. Times are of one run on a shared machine: compare them
 within the report (as ratios), not across machines.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
 
 from ..certify import certify_workspace
+from ..certify.branch_and_bound import workspace_roots
+from ..certify.physics_bound import certify_physics_box
 from ..model.design import DESIGN_NAMES
+from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace, sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
 from ..study.config import load_config
@@ -33,6 +38,112 @@ SMALL_BOXES = {
     "z_roll": Workspace(translation={"z": (-0.2, 0.2)}, rotation_deg={"roll": (-10.0, 10.0)}),
     "roll_pitch": Workspace(rotation_deg={"roll": (-10.0, 10.0), "pitch": (-10.0, 10.0)}),
 }
+
+
+#: The +-0.1 R / +-5 deg six-axis box of the cond(J) target.
+HALF_SIX_AXES = Workspace(
+    translation={axis: (-0.1, 0.1) for axis in ("x", "y", "z")},
+    rotation_deg={axis: (-5.0, 5.0) for axis in ("roll", "pitch", "yaw")},
+)
+#: Fig. 4 (b) of the paper, singular at yaw 90 deg: a box with the singular pose inside, none at its corners.
+FIG4_B = [2.0, 0.7321, 1.7321, 0.0, 1.0]
+SINGULAR_INSIDE = Workspace(rotation_deg={"yaw": (80.0, 95.0)})
+#: The data sheet whose best worst_condition_number design is certified with its physics.
+DATASHEET = "configs/datasheet_h840.yaml"
+#: label: (what, time limit in seconds, the status that meets it).
+TARGETS = {
+    "six_axes_cond_M": ("cond(M) over +-0.2 R / +-10 deg to 1 %", 3.0, "certified"),
+    "half_six_axes_cond_J": ("cond(J) over +-0.1 R / +-5 deg to 1 %", 30.0, "certified"),
+    "singular_inside": ("Fig. 4 (b) over yaw 80..95 deg: the singular pose found (exit 7)", 10.0, "singular"),
+    "datasheet": ("datasheet_h840's best worst_condition_number design: every index to 1 %", 60.0, "certified"),
+}
+
+
+def _finite(value):
+    """A float, or None where it is not finite (strict JSON); lists and dicts entry by entry."""
+    if isinstance(value, dict):
+        return {key: _finite(v) for key, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _target_run(label: str, boxes: int, seconds: float, status: str, message: str, extra: dict) -> dict:
+    what, limit, wanted = TARGETS[label]
+    extra = _finite(extra)
+    return {
+        "target": what,
+        "limit_s": limit,
+        "status": status,
+        "boxes": boxes,
+        "seconds": round(seconds, 2),
+        "message": message,
+        "met": status == wanted and seconds <= limit,
+        **extra,
+    }
+
+
+def _certify_target(label, design, workspace, three_points, max_seconds, **options) -> dict:
+    result = certify_workspace(
+        design, workspace, three_points, gap=0.01, max_boxes=10**7, max_seconds=max_seconds, **options
+    )
+    extra = {"cond_upper": result.cond_upper, "cond_found": result.cond_lower, "achieved_gap": result.achieved_gap}
+    if result.status == "singular":
+        extra["singular_pose"] = [float(v) for v in result.singular_pose]
+        extra["singular_found"] = bool(result.singular_found)
+    return _target_run(label, result.boxes, result.seconds, result.status, result.message, extra)
+
+
+def _datasheet_target(config_path: str, max_seconds: float) -> dict:
+    """The data sheet's best worst_condition_number design (from its first start) over its box:
+    cond(M), legs, joint angles, stroke ratio and leg clearance, then the leg forces and the first
+    frequency, each within max_seconds; met when all reach 1 % within the limit together."""
+    config = load_config(config_path)
+    record = solve_task(config, "worst_condition_number", config.starts[0])
+    if not record.get("success"):
+        return {"target": TARGETS["datasheet"][0], "status": "solve failed", "met": False,
+                "failure": record.get("failure")}  # fmt: skip
+    design = [record["design"][name] for name in DESIGN_NAMES]
+    clearance = bool(config.constraints is not None and config.constraints.leg_clearance)
+    result = certify_workspace(
+        design, config.workspace, config.three_points, gap=0.01, max_boxes=10**7, clearance=clearance,
+        max_seconds=max_seconds,
+    )  # fmt: skip
+    low, high = workspace_roots(config.workspace)[0][0]
+    physics = certify_physics_box(design, config.physics, low, high, config.three_points, 0.01, 10**7, max_seconds)
+    statuses = {result.status, physics.status}
+    status = "certified" if statuses == {"certified"} else "/".join(sorted(statuses))
+    extra = {
+        "design": record["design"],
+        "cond_upper": result.cond_upper,
+        "cond_found": result.cond_lower,
+        "achieved_gap": result.achieved_gap,
+        "platform_angle_deg": list(result.platform_angle_deg),
+        "stroke_ratio_upper": result.stroke_ratio_upper,
+        "clearance": [result.clearance_lower, result.clearance_found],
+        "leg_force_N": [physics.leg_force_upper_N, physics.leg_force_found_N],
+        "frequency_hz": [physics.frequency_lower_hz, physics.frequency_found_hz],
+        "physics_gap": physics.achieved_gap,
+        "physics_boxes": physics.boxes,
+        "physics_seconds": round(physics.seconds, 2),
+    }
+    message = f"{result.message}; physics: {physics.message}"
+    return _target_run("datasheet", result.boxes, result.seconds + physics.seconds, status, message, extra)
+
+
+def target_runs(design, three_points, max_seconds: float = 60.0, datasheet: str = DATASHEET) -> dict:
+    """Per target (TARGETS) its run: status, boxes, seconds, whether it was met; design: the demo's
+    worst_condition_number optimum (the six-axis and cond(J) targets)."""
+    return {
+        "six_axes_cond_M": _certify_target("six_axes_cond_M", design, SIX_AXES, three_points, max_seconds),
+        "half_six_axes_cond_J": _certify_target(
+            "half_six_axes_cond_J", design, HALF_SIX_AXES, three_points, max_seconds, jacobian="J"
+        ),
+        "singular_inside": _certify_target("singular_inside", FIG4_B, SINGULAR_INSIDE, ThreePoints(), max_seconds),
+        "datasheet": _datasheet_target(datasheet, max_seconds),
+    }
 
 
 def _sampled_worst(design, workspace: Workspace, three_points) -> float:
@@ -110,11 +221,18 @@ def certify_benchmark(config_path: str, max_seconds: float = 60.0, gaps=GAPS, pr
             }
         entries.append(entry)
     first = next((e for e in entries if e["success"]), None)
-    scaling = None
+    scaling = targets = None
     if first is not None:
         design = [first["design"][name] for name in DESIGN_NAMES]
         scaling = {"cost": first["cost"], "boxes": gap_scaling(design, config.three_points, max_seconds)}
-    return {"config": str(config_path), "max_seconds_per_run": max_seconds, "designs": entries, "gap_scaling": scaling}
+        targets = target_runs(design, config.three_points, max_seconds)
+    return {
+        "config": str(config_path),
+        "max_seconds_per_run": max_seconds,
+        "designs": entries,
+        "gap_scaling": scaling,
+        "targets": targets,
+    }
 
 
 def format_certify(report: dict) -> str:
@@ -148,6 +266,11 @@ def format_certify(report: dict) -> str:
                     f"{run['cond_found']:.6g}  {run['boxes']:>7} boxes  {run['seconds']:>7.2f} s "
                     f"({run['time_ratio_to_first_gap']:g}x)  {run['status']}"
                 )
+    for label, run in (report.get("targets") or {}).items():
+        lines.append(
+            f"target {label}: {run['target']} in <= {run.get('limit_s', 0):g} s: {run['status']}, "
+            f"{run.get('boxes', 0)} boxes, {run.get('seconds', 0):g} s ({'met' if run['met'] else 'not met'})"
+        )
     lines.append("sampled: worst cond(M) over the samples and verify grid; bound: proven upper bound over the box;")
     lines.append("found: the worst value at a pose found by the search; gap = bound / found - 1")
     return "\n".join(lines)
