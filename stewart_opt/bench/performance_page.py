@@ -182,7 +182,23 @@ def certify_table(report: dict) -> str:
                     f"| {label} | {100 * run['target_gap']:g} % | {bound} | {run['cond_found']:.6g} | {run['boxes']} "
                     f"| {run['seconds']:.2f} | {run['time_ratio_to_first_gap']:g}x | {run['status']} |"
                 )
+    if report.get("targets"):
+        lines += ["", *_target_lines(report["targets"])]
     return "\n".join(lines)
+
+
+def _target_lines(targets: dict) -> list[str]:
+    """The certification targets: each one's time limit, status, boxes, seconds, whether it was met,
+    and what it proved (its message)."""
+    lines = ["| target | limit | status | boxes | s | met | result |", "|---|---|---|---|---|---|---|"]
+    for run in targets.values():
+        met = "**met**" if run["met"] else "not met"
+        message = run.get("message", run.get("failure", "")).replace("|", "\\|")
+        lines.append(
+            f"| {run['target']} | {run.get('limit_s', 0):g} s | {run['status']} | {run.get('boxes', '')} "
+            f"| {run.get('seconds', '')} | {met} | {message} |"
+        )
+    return lines
 
 
 def front_line(report: dict) -> str:
@@ -202,23 +218,7 @@ def front_line(report: dict) -> str:
 
 def render(file: str, report: dict) -> str:
     """The generated text for one benchmark report file."""
-    if report.get("targets"):
-        lines += ["", *_target_lines(report["targets"])]
     if "solvers" in report:
-
-
-def _target_lines(targets: dict) -> list[str]:
-    """The certification targets: each one's time limit, status, boxes, seconds, whether it was met,
-    and what it proved (its message)."""
-    lines = ["| target | limit | status | boxes | s | met | result |", "|---|---|---|---|---|---|---|"]
-    for run in targets.values():
-        met = "**met**" if run["met"] else "not met"
-        message = run.get("message", run.get("failure", "")).replace("|", "\\|")
-        lines.append(
-            f"| {run['target']} | {run.get('limit_s', 0):g} s | {run['status']} | {run.get('boxes', '')} "
-            f"| {run.get('seconds', '')} | {met} | {message} |"
-        )
-    return lines
         return neutral_table(report)
     if "comparison" in report:
         return workspace_table(report)
