@@ -165,3 +165,33 @@ def test_a_config_without_physics_is_refused(tmp_path, capsys):
     assert main(["datasheet", "--design", "a1=150,a2=40,b1=150,b2=50,zp=120", "--config", str(path)]) == 2
     error = capsys.readouterr().err.strip()
     assert "physics" in error and str(path) in error and "\n" not in error
+
+
+#: `evaluate --certify` of the designer's six-axis box: a certification of some seconds, long
+#: enough for its progress bar (shown after 1 s).
+CERTIFY_EVALUATE = (
+    "from stewart_opt.cli.main import main; raise SystemExit(main(['evaluate', '--design', "
+    "'a1=3.17,a2=0.2,b1=1.62,b2=0.2,zp=2.0', '--workspace', 'configs/workspace_designer.yaml', '--certify', "
+    "'--json', '--max-boxes', '3000']))"
+)
+#: The same with stderr claiming to be a terminal (what a user at one sees).
+AT_A_TERMINAL = (
+    "import sys\n"
+    "class Terminal:\n"
+    "    def __init__(self, stream): self.stream = stream\n"
+    "    def isatty(self): return True\n"
+    "    def __getattr__(self, name): return getattr(self.stream, name)\n"
+    "sys.stderr = Terminal(sys.stderr)\n"
+)
+
+
+@pytest.mark.slow
+def test_the_certification_progress_bar_is_drawn_only_on_a_terminal():
+    root = __import__("pathlib").Path(__file__).parents[2]
+    quiet = subprocess.run([sys.executable, "-c", CERTIFY_EVALUATE], capture_output=True, text=True, cwd=root)
+    assert quiet.returncode == 0 and json.loads(quiet.stdout)["certified"]
+    assert quiet.stderr == ""  # redirected: no bar (it was some 60 kB of carriage returns)
+    shown = subprocess.run(
+        [sys.executable, "-c", AT_A_TERMINAL + CERTIFY_EVALUATE], capture_output=True, text=True, cwd=root
+    )
+    assert shown.returncode == 0 and "certify" in shown.stderr and "box" in shown.stderr
