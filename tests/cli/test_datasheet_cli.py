@@ -53,7 +53,8 @@ def _run(tmp_path, config: dict, tag: str) -> tuple:
     out = tmp_path / tag
     assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
     runs = json.loads((out / "results.json").read_text())["runs"]
-    return out, min((r for r in runs if r["success"]), key=lambda r: r["objective"])
+    [record] = [r for r in runs if r["success"]]  # one start
+    return out, record
 
 
 @pytest.fixture(scope="module")
@@ -111,11 +112,17 @@ def test_certify_bounds_each_figure_from_its_safe_side_and_draws_no_bar_off_a_te
     assert certified["first_frequency_hz"]["found"] <= sheet["first_frequency_hz"] * (1 + 1e-9)
 
 
-def test_binding_limits_agree_with_re_solves_moved_by_one_percent(solved, capsys):
+@pytest.mark.parametrize(
+    "cost, expected", [("worst_condition_number", {"joint_angle_deg.platform", "a2 lower"}),
+                      ("lowest_natural_frequency", {"joint_angle_deg.platform", "base_radius.max", "a2 lower"})]
+)  # fmt: skip
+def test_binding_limits_agree_with_re_solves_moved_by_one_percent(solved, capsys, cost, expected):
     tmp_path, out, record = solved
+    if cost != CONFIG["costs"][0]:  # a maximised cost: its best rises as a limit is relaxed
+        out, record = _run(tmp_path, CONFIG | {"costs": [cost]}, cost)
     sheet = _sheet(capsys, ["--from", str(out)])
     bindings = sheet["binding_limits"]
-    assert {b["limit"] for b in bindings} >= {"joint_angle_deg.platform"}
+    assert {b["limit"] for b in bindings} == expected
     assert sheet["sensitivity_kkt_residual"] < 1e-6
     # re-solve from the optimum (the same local optimum) with the limit moved by +-1 %
     start = {"name": "optimum", **record["design"]}
@@ -123,7 +130,7 @@ def test_binding_limits_agree_with_re_solves_moved_by_one_percent(solved, capsys
         keys = LIMIT_KEYS[binding["limit"]]
         best = []
         for sign, tag in ((1, "up"), (-1, "down")):
-            config = copy.deepcopy(CONFIG)
+            config = copy.deepcopy(CONFIG) | {"costs": [cost]}
             node = config
             for key in keys[:-1]:
                 node = node[key]
@@ -132,7 +139,7 @@ def test_binding_limits_agree_with_re_solves_moved_by_one_percent(solved, capsys
             bounds = config["variables"]
             inside = {n: min(max(v, bounds[n]["lower"]), bounds[n]["upper"]) for n, v in start.items() if n != "name"}
             config["initial_guesses"] = [{"name": "optimum", **inside}]
-            best.append(_run(tmp_path, config, f"{binding['limit'].replace(' ', '_')}_{tag}")[1]["objective"])
+            best.append(_run(tmp_path, config, f"{cost}_{binding['limit'].replace(' ', '_')}_{tag}")[1]["objective"])
         slope = (best[0] - best[1]) / (0.02 * value)  # design unit 1 mm: per mm, per deg
         assert binding["value"] == pytest.approx(value)
         assert binding["d_best_d_limit"] == pytest.approx(slope, rel=0.05), (binding, slope)
