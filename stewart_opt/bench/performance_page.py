@@ -81,7 +81,27 @@ def workspace_table(report: dict) -> str:
     scaling = report.get("scaling") or []
     if scaling:
         lines += ["", *_scaling_lines(scaling)]
+    if report.get("infeasible"):
+        lines += ["", *_infeasible_lines(report["infeasible"])]
+    if report.get("date"):
+        lines += ["", f"Measured {report['date']}."]
     return "\n".join(lines)
+
+
+def _infeasible_lines(probe: dict) -> list[str]:
+    """A data sheet at a force limit it cannot meet: per cost the slowest start, the share of
+    starts whose failure names leg_force_N within 1 % of the least worst |f_i|, and one failure."""
+    lines = [
+        f"At `leg_force_N: {{max: {probe['leg_force_max_N']:g}}}` (the least worst |f_i| found: "
+        f"{probe['least_worst_force_N']:.6g} N):",
+        "",
+        "| cost | slowest start | named within 1 % | failure (first start) |",
+        "|---|---|---|---|",
+    ]
+    for cost, entry in probe["costs"].items():
+        failure = entry["runs"][0]["failure"].replace("|", "\\|")
+        lines.append(f"| {cost} | {entry['max_wall_s']:.3f} s | {_share(entry['named_share'])} | {failure} |")
+    return lines
 
 
 def _scaling_lines(rows: list[dict]) -> list[str]:

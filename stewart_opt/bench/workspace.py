@@ -11,8 +11,8 @@ FEASIBLE_TOL. Speed is reported, never asserted.
 A data sheet (a config with physics): the baseline is the finite-difference one, with the
 physical costs and limits in numpy (baseline.numpy_physics); IPOPT alone and the exact-gradient
 baseline (M's costs only) are left out. With a leg-force limit, the sheet is also solved at a
-force limit it cannot meet (INFEASIBLE_SHARE of the least worst |f_i| found), each start's
-time and failure reported.
+force limit it cannot meet (INFEASIBLE_SHARE of the least worst |f_i| found, in tens of N),
+each start's time and failure reported.
 """
 
 from __future__ import annotations
@@ -52,8 +52,9 @@ FEASIBLE_TOL = 1e-6
 #: Grid levels of the scaling study after the corners: with all six axes free, 65 (corners),
 #: 729, 4096 and 15625 poses.
 SCALING_GRIDS = (3, 4, 5)
-#: A data sheet's unreachable force limit: this share of the least worst |f_i| the comparison found.
-INFEASIBLE_SHARE = 0.95
+#: A data sheet's unreachable force limit: the largest multiple of 10 N at most this share of
+#: the least worst |f_i| the comparison found (150 N on both data-sheet configs).
+INFEASIBLE_SHARE = 0.96
 
 
 def _judge(config: RunConfig, cost_name: str, design: np.ndarray, offsets: np.ndarray) -> tuple[float, float]:
@@ -237,15 +238,15 @@ def workspace_comparison(
 
 
 def infeasible_probe(config: RunConfig, comparison: dict, starts, names) -> dict | None:
-    """A data sheet at a force limit it cannot meet: INFEASIBLE_SHARE of the least worst |f_i| the
-    comparison found. Per cost and start: wall time (s), status and failure; whether every
+    """A data sheet at a force limit it cannot meet (INFEASIBLE_SHARE of the least worst |f_i| the
+    comparison found, rounded down to 10 N). Per cost and start: wall time (s), status and failure; whether every
     failure names leg_force_N with a reach within 1 % of that least value. None without a
     leg-force limit or a worst_leg_force optimum."""
     limits = getattr(config, "physics_limits", None)
     least = comparison.get("worst_leg_force", {}).get("best_value")
     if limits is None or limits.leg_force_max_N is None or least is None:
         return None
-    bound = float(f"{INFEASIBLE_SHARE * least:.4g}")
+    bound = 10.0 * math.floor(INFEASIBLE_SHARE * least / 10.0)
     sheet = replace(config, physics_limits=replace(limits, leg_force_max_N=bound))
     probe = {"leg_force_max_N": bound, "least_worst_force_N": least, "costs": {}}
     for cost_name in config.costs:

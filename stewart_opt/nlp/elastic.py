@@ -5,7 +5,10 @@ cost (worst_leg_force, lowest_natural_frequency) is solved on the active rows un
 limit, from the start: the least worst |f_i| (the highest lowest frequency) reachable there. A
 limit that this value breaks cannot be met near the start, and the failure names it with that
 value, its pose and leg; when every limit can be met, the first such solve's design meets them
-all and is the start the failed solve is tried again from.
+all and is the start the failed solve is tried again from. A limit's solve that fails from the
+start (one near a singularity: forces hundreds of times the limit) is made again from the best
+conditioned design under the kinematic limits alone (worst cond(M), no physics), where the
+forces are of the order of the payload's.
 """
 
 from __future__ import annotations
@@ -66,19 +69,29 @@ class ElasticPhase:
     cost under the other limits, those limits)}, `physical` the run's PhysicalLimits, `pool`
     (N, 6) the samples and verify grid (user's unit), `full_design` maps an NLP's scaled free
     values to a full design (5,, the user's unit), `violation(design, limits)` the largest
-    relative violation of `limits` over the pool (0 when they hold)."""
+    relative violation of `limits` over the pool (0 when they hold), `conditioner` the
+    ActiveRowsSolver of worst cond(M) under the kinematic limits alone."""
 
-    def __init__(self, solvers: dict, physical, pool: np.ndarray, full_design, violation, tolerance: float):
+    def __init__(
+        self, solvers: dict, physical, pool: np.ndarray, full_design, violation, tolerance: float, conditioner
+    ):
         self.solvers, self.physical, self.pool = solvers, physical, pool
         self.full_design, self.violation, self.tolerance = full_design, violation, tolerance
+        self.conditioner = conditioner
 
-    def reach(self, design: np.ndarray, max_rounds: int) -> list[Reach]:
+    def reach(self, design: np.ndarray, max_rounds: int, known: dict | None = None) -> list[Reach]:
         """Each limit's reach from a full scaled design (5,) in the gauge (limits whose cost's
-        solve did not converge, or ended where the other limits do not hold, are left out)."""
-        found = []
+        solve did not converge, or ended where the other limits do not hold, are left out);
+        known: {limit: ActiveResult} of solves of a limit's problem already made from there."""
+        found, known, conditioned = [], known or {}, None
         for limit, (solver, others) in self.solvers.items():
             began = time.perf_counter()
-            run = solver.solve(design, max_rounds)
+            run = known[limit] if limit in known else solver.solve(design, max_rounds)
+            if run.status != SUCCEEDED or run.nlp_value is None:
+                if conditioned is None:
+                    conditioned = self._conditioned(design, max_rounds)
+                if conditioned is not False:
+                    run = solver.solve(conditioned, max_rounds)
             if run.status != SUCCEEDED or run.nlp_value is None:
                 continue
             reached = self.full_design(run.x[: len(solver.free)])
@@ -97,6 +110,16 @@ class ElasticPhase:
             wall = time.perf_counter() - began
             found.append(Reach(limit, bound, value, bool(met), reached, offset_record(self.pool[pose]), leg, wall))
         return found
+
+    def _conditioned(self, design: np.ndarray, max_rounds: int):
+        """The full scaled design (5,) of worst cond(M) under the kinematic limits from `design`,
+        or False when that solve does not converge."""
+        run = self.conditioner.solve(design, max_rounds)
+        if run.status != SUCCEEDED:
+            return False
+        conditioned = np.array(design, dtype=float)
+        conditioned[self.conditioner.free] = run.x[: len(self.conditioner.free)]
+        return conditioned
 
 
 def _first_of_worst(values: np.ndarray) -> tuple[int, int]:

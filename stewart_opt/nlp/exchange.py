@@ -345,7 +345,8 @@ class WorkspaceSolver:
             return max(0.0, design_violation, float(np.max(pose_violation, initial=-np.inf)))
 
         full = lambda x: self._clip(problem.full_design(x))  # noqa: E731
-        return ElasticPhase(solvers, physical, pool, full, violation, VIOLATION_TOL)
+        kinematic = self._active_rows(get_workspace_cost("worst_condition_number"), replace(self.limits, physical=None))
+        return ElasticPhase(solvers, physical, pool, full, violation, VIOLATION_TOL, kinematic)
 
     def _active_rows(self, cost=None, limits: PoseLimits | None = None) -> ActiveRowsSolver:
         """The active-rows SLSQP solver of this problem (or of `cost` under `limits`), in the

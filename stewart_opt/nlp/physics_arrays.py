@@ -135,7 +135,9 @@ class PhysicsArrays:
     def _solve(self, jacobian: np.ndarray, weighted: np.ndarray, load: np.ndarray, wanted=None, vectors=True):
         """forces (K, C, 6), mu (K,), the eigenvectors v (K, 6) and which poses are regular;
         wanted: (forces (K,), mu (K,)) bool, the poses whose forces and whose mu are computed
-        (the others' stay inf and 0), None for all; vectors: False for mu alone (v stays 0).
+        (the others' forces stay inf; mu is computed wherever forces are, as the singularity
+        test of those poses: without it a near-singular J gave forces of rounding, and SLSQP
+        stalled), None for all; vectors: False for mu alone (v stays 0).
 
         mu and v from numpy's batched eigh of G^T G (several times faster than an SVD of G on
         6 x 6 matrices; mu's error eps sigma_max(G)^2, the verification's SVD is the model's).
@@ -147,8 +149,8 @@ class PhysicsArrays:
         forces = np.full(loads.shape, np.inf)
         mu, pairs = np.zeros(count), np.zeros((count, 6))
         regular = np.isfinite(jacobian).all(axis=(1, 2)) & np.isfinite(weighted).all(axis=(1, 2))
-        want_forces, want_mu = (regular, regular) if wanted is None else (regular & wanted[0], regular & wanted[1])
-        index = np.flatnonzero(want_mu)
+        want_forces = regular if wanted is None else regular & wanted[0]
+        index = np.flatnonzero(regular if wanted is None else regular & (wanted[0] | wanted[1]))
         if len(index):
             gram = np.swapaxes(weighted[index], 1, 2) @ weighted[index]
             if vectors:

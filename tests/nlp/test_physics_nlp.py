@@ -187,9 +187,12 @@ def test_from_objective_inverts_the_log_forms():
 
 def test_a_start_singular_at_a_pose_is_a_result_not_a_crash():
     # two regular hexagons (a1 = a2, b1 = b2): an architecturally singular platform, J_SI^T has no inverse
-    result = _solver("worst_leg_force", leg_force_max_N=40.0).solve([0.2, 0.2, 0.2, 0.2, 0.5], "flat")
+    result = _solver("worst_leg_force", "ipopt", leg_force_max_N=40.0).solve([0.2, 0.2, 0.2, 0.2, 0.5], "flat")
     assert not result.success and result.status == "Invalid_Start"
     assert "singular" in result.message.lower()
+    # the active rows start there (the singular poses' rows far violated) and leave it, verified
+    active = _solver("worst_leg_force", leg_force_max_N=40.0).solve([0.2, 0.2, 0.2, 0.2, 0.5], "flat")
+    assert active.success and active.attempts == 1
 
 
 def test_relaxed_first_reaches_the_direct_optimum_and_keeps_the_start(monkeypatch):
