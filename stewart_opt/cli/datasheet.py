@@ -61,9 +61,9 @@ def _inputs(args):
     return design_vector(record["design"]), config, record, args.source
 
 
-def sheet_of(design, config) -> dict:
-    """The data sheet of `design` (5,) over `config`'s workspace (samples and verify grid)."""
-    source = config.name
+def sheet_of(design, config, source: str) -> dict:
+    """The data sheet of `design` (5,) over `config`'s workspace (samples and verify grid); source:
+    the config's file or results folder, for the error of a config without a workspace."""
     if config.workspace is None:
         raise ConfigError(source, "workspace", "missing; a data sheet is over a workspace's poses")
     offsets = np.vstack([config.workspace.sample_offsets_rad(), config.workspace.verify_offsets_rad()])
@@ -151,7 +151,7 @@ def cmd_datasheet(args) -> int:
             raise ConfigError("--out", "", f"expected a sheet.md or sheet.html file, got {args.out!r}")
         out = check_output_file(args.out, "--out")
     design, config, record, source = _inputs(args)
-    sheet = sheet_of(design, config)
+    sheet = sheet_of(design, config, source)
     status = EXIT_OK
     if args.certify:
         sheet["certified"] = certified_bounds(design, config, sheet, args.gap, args.max_boxes)

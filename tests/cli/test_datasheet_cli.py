@@ -112,6 +112,7 @@ def test_certify_bounds_each_figure_from_its_safe_side_and_draws_no_bar_off_a_te
     assert certified["first_frequency_hz"]["found"] <= sheet["first_frequency_hz"] * (1 + 1e-9)
 
 
+@pytest.mark.slow  # a run per limit and side
 @pytest.mark.parametrize(
     "cost, expected", [("worst_condition_number", {"joint_angle_deg.platform", "a2 lower"}),
                       ("lowest_natural_frequency", {"joint_angle_deg.platform", "base_radius.max", "a2 lower"})]
@@ -165,13 +166,18 @@ def test_bad_input_is_one_line_naming_the_option(solved, capsys, argv, option):
     assert option in error and "\n" not in error
 
 
-def test_a_config_without_physics_is_refused(tmp_path, capsys):
-    config = {k: v for k, v in CONFIG.items() if k != "physics"}
+@pytest.mark.parametrize("key", ["physics", "workspace"])
+def test_a_config_without_physics_or_workspace_is_refused(tmp_path, capsys, key):
+    config = {k: v for k, v in CONFIG.items() if k != key}
+    if key == "workspace":  # an actuator needs a workspace (its lengths bound the legs over it)
+        physics = {k: v for k, v in CONFIG["physics"].items() if k != "actuator"}
+        config["physics"] = physics | {"leg_stiffness_N_per_m": 1e7}
+        config["costs"], config["constraints"] = ["condition_number"], {}  # a neutral-pose config
     path = tmp_path / "bare.yaml"
     path.write_text(yaml.safe_dump(config))
     assert main(["datasheet", "--design", "a1=150,a2=40,b1=150,b2=50,zp=120", "--config", str(path)]) == 2
     error = capsys.readouterr().err.strip()
-    assert "physics" in error and str(path) in error and "\n" not in error
+    assert f"{path}: {key}" in error and "\n" not in error
 
 
 #: `evaluate --certify` of the designer's six-axis box: a certification of some seconds, long
