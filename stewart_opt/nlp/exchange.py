@@ -283,7 +283,9 @@ class WorkspaceSolver:
         # built now, so that bad input fails here and not in the middle of a run (the active
         # rows have no CasADi NLP: the next attempt's gives the variables, gauge and scale)
         first = self.attempts[1] if self.attempts[0][0] == "active" else self.attempts[0]
-        self._first = self._problem(*self._initial_sizes(), first)[0]
+        # its solver only when an attempt needs it: behind the active rows, IPOPT's instance of a
+        # data sheet took 1.1 s of the demo run's 3.5 s to build, and is rarely used
+        self._first = self._problem(*self._initial_sizes(), first, solver=self.attempts[0][0] != "active")[0]
         self._active = self._active_rows() if self.attempts[0][0] == "active" else None
         self._elastic = self._elastic_phase() if self._active is not None else None
         self._relaxed = None
@@ -457,9 +459,10 @@ class WorkspaceSolver:
             return self.ipopt_options
         return DEFAULT_IPOPT | LIMITED_MEMORY_IPOPT | self._user_options
 
-    def _problem(self, cost_poses: int, constraint_poses: int, attempt=ATTEMPTS[0]):
+    def _problem(self, cost_poses: int, constraint_poses: int, attempt=ATTEMPTS[0], solver: bool = True):
         """The NLP and its IPOPT instance for these numbers of poses and attempt (form, Hessian),
-        built once: (WorkspaceProblem, casadi nlpsol Function)."""
+        built once: (WorkspaceProblem, casadi nlpsol Function); solver=False: the instance is
+        left for the first call that needs it (None until then)."""
         form, hessian = attempt
         key = (form, hessian, cost_poses, constraint_poses)
         if key not in self._solvers:
@@ -479,6 +482,9 @@ class WorkspaceSolver:
                 form=form if form in ("slack", "eigen") else "rows",
                 derivative_order=1 if hessian == "slsqp" else 2,
             )
+            self._solvers[key] = (problem, None)
+        problem, built = self._solvers[key]
+        if solver and built is None:
             ipopt = self._options(hessian)
             if attempt != self.attempts[-1]:
                 ipopt = ipopt | {"max_iter": min(int(ipopt.get("max_iter", EARLY_MAX_ITER)), EARLY_MAX_ITER)}
@@ -490,13 +496,13 @@ class WorkspaceSolver:
             }
             name = f"workspace_{self.cost.name}_{form}_{cost_poses}_{constraint_poses}"
             if hessian == "slsqp":
-                solver = SlsqpSolver(problem.nlp, name=name)
+                built = SlsqpSolver(problem.nlp, name=name)
             elif form == "eigen":
                 # all SX: its functions compiled to C once per structure and cached on disk
-                solver = compiled_nlpsol(name, problem.nlp, options, compiled=self.compiled)[0]
+                built = compiled_nlpsol(name, problem.nlp, options, compiled=self.compiled)[0]
             else:
-                solver = ca.nlpsol(name, "ipopt", problem.nlp, options)
-            self._solvers[key] = (problem, solver)
+                built = ca.nlpsol(name, "ipopt", problem.nlp, options)
+            self._solvers[key] = (problem, built)
         return self._solvers[key]
 
     def _indices(self, design, offsets, full: bool = False) -> WorkspaceIndices:
