@@ -171,7 +171,12 @@ def cmd_datasheet(args) -> int:
             given = f"--design {args.design} --config {args.config}"
         origin = f"stewart-opt datasheet {given}" + (" --certify" if args.certify else "")
         written = write_sheet(sheet, out, title, origin)
-        print(f"datasheet: {', '.join(str(p) for p in written)} ({source})", file=sys.stderr)
+        line = f"datasheet: {', '.join(str(p) for p in written)} ({source})"
+        # on stdout, as `export` says what it wrote; on stderr beside --json, which stdout carries alone
+        if args.json:
+            print(line, file=sys.stderr)
+        else:
+            say(line)
     if args.json:
         say(json.dumps(sheet, indent=1))
     elif out is None:
