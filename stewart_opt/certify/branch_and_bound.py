@@ -26,12 +26,12 @@ from ..model.workspace import Workspace, sample_offsets, travel_segments
 from . import arb as arb_support
 from . import vertex_bound
 from .arb import arb, interval
-from .clearance_bound import clearance_lower
+from .clearance_bound import clearance_lower, pair_lower_second_order
 from .float_intervals import Intervals
 from .float_model import FloatIntervalModel
 from .interval_model import Geometry, IntervalModel, PointValues, design_geometry
 from .result import CertifiedBounds
-from .singular_bounds import box_vertex_bounds, extreme_bounds, midpoint_and_radius, vertex_inputs
+from .singular_bounds import box_vertex_bounds, deviation_ends, extreme_bounds, midpoint_and_radius, vertex_inputs
 from .singular_search import find_singular, relative_sigma_min
 
 #: Quantity rows: 0 cond, 1 -sigma_min(M), 2..7 -leg length, 8..13 leg length, 14 base angle,
@@ -98,9 +98,10 @@ def _found(point: PointValues, jacobian: str, clearance: bool, base, centre=None
     return values, sigma
 
 
-def _bounds(box, jacobian: str, clearance: bool, base, centre=None, vertex=None, vertex_J=None) -> np.ndarray:
-    """Upper bounds over a box (BoxValues), in the quantity rows; centre and vertex as in extreme_bounds
-    (of M), vertex_J: J's vertex bounds likewise."""
+def _bounds(box, jacobian: str, clearance: bool, base, centre=None, vertex=None, vertex_J=None, platform=None):
+    """Upper bounds (QUANTITIES,) over a box (BoxValues), in the quantity rows; centre and vertex as in
+    extreme_bounds (of M), vertex_J: J's vertex bounds likewise; platform: the platform joints (6, 3)
+    floats (the second-order clearance bound; None: not used)."""
     bounds = np.full(QUANTITIES, -np.inf)
     _, sigma_min, cond, _ = extreme_bounds(box.M, box.centre.M, box.dM, box.deviations, centre, vertex)
     bounds[SIGMA] = -sigma_min
@@ -113,7 +114,12 @@ def _bounds(box, jacobian: str, clearance: bool, base, centre=None, vertex=None,
     bounds[BASE] = _angle_upper(box.cos_base)
     bounds[PLATFORM] = _angle_upper(box.cos_platform)
     if clearance:
-        bounds[CLEARANCE] = -clearance_lower(base, _arb_vectors(box.centre.vectors), box.displacement)
+        pairs = None
+        if getattr(box, "moves", None) is not None and box.deviations and platform is not None:
+            reach = np.abs(deviation_ends(box.deviations)).max(axis=1)
+            joints = np.array([[float(v.mid()) for v in row] for row in base])  # exact: arb of floats
+            pairs = pair_lower_second_order(joints, platform, box.centre.vectors, box.vectors, box.moves, reach)
+        bounds[CLEARANCE] = -clearance_lower(base, _arb_vectors(box.centre.vectors), box.displacement, pairs)
     bounds[np.isnan(bounds)] = np.inf  # an enclosure that is not finite (a leg reaching zero length) bounds nothing
     return bounds
 
@@ -284,7 +290,7 @@ def certify_boxes(
             ):
                 centre = (mid_radius, _svd(mid_radius[0]))  # shared by the value found and the bounds
                 record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
-                bounds = _bounds(values, jacobian, clearance, base, centre, vertex, vertex_J)
+                bounds = _bounds(values, jacobian, clearance, base, centre, vertex, vertex_J, geometry.platform)
                 out[i] = _Box(lo, hi, bounds, values.split_weight, values.centre_offset)
         return out
 

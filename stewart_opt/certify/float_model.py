@@ -130,7 +130,8 @@ class BoxArrays:
     deviations: arb balls of P_k - c_k per active axis; dM: (mid, rad) (axes, 9, 9); taylor: dM/dp_k
     at the centre as (mid, rad) (axes, 9, 9) and |d2M/dp_j dp_k| over the box (axes, axes, 9, 9),
     the Taylor form's inputs of the vertex bounds (None without centred derivatives); J, dJ and
-    taylor_J likewise for J (None without L)."""
+    taylor_J likewise for J (None without L); vectors (3, 6) and moves (axes, 3, 6): the leg
+    vectors and dv_i/dp_k over the box (the second-order clearance bound)."""
 
     centre: PointArrays
     centre_offset: np.ndarray
@@ -146,6 +147,8 @@ class BoxArrays:
     J: tuple | None = None
     dJ: tuple | None = None
     taylor_J: tuple | None = None
+    vectors: Intervals | None = None
+    moves: Intervals | None = None
 
 
 class FloatIntervalModel:
@@ -344,6 +347,7 @@ class FloatIntervalModel:
         cos_base = units_box[:, 2]
         cos_platform = (units_box * normal).sum(axis=1).intersect(centre.cos_platform + shift_platform)
         parts = (vectors - centre.vectors).intersect(shift_vectors)
+        vectors = vectors.intersect(centre.vectors + shift_vectors)
         squares = _up(parts.magnitude() ** 2).sum(axis=1) * (1 + 4 * np.finfo(float).eps)
         displacement = _up(np.sqrt(_up(squares)))  # (B, 6)
         dM = self._assemble(d_units, self._rotated_edges(d_rotations))  # (B, A, 9, 9)
@@ -394,6 +398,8 @@ class FloatIntervalModel:
                 (dM_mid[b], dM_rad[b]),
                 taylor[b],
                 *J_parts[b],
+                vectors[b],
+                moves[b],
             )
             for b in range(count)
         ]
