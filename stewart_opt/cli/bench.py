@@ -139,9 +139,9 @@ def _cmd_page(args) -> int:
 
 def _workspace_config(path: str, option: str):
     """The RunConfig at `path`, which a benchmark needs with a workspace (ConfigError otherwise)."""
-    from ..study.config import load_config
+    from ..study.config import load_config, one_run
 
-    config = load_config(path)
+    config = one_run(load_config(path), "bench")
     if config.workspace is None:
         raise ConfigError(path, "workspace", f"missing; {option} needs a config with a workspace")
     return config

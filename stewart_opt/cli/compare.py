@@ -22,11 +22,11 @@ from .common import (
 def cmd_compare(args) -> int:
     from ..report.plot import top_views
     from ..study.compare import compare, format_comparison
-    from ..study.config import load_config
+    from ..study.config import load_config, one_run
     from ..study.multistart import run, tasks
     from ..study.records import config_fingerprint, read_runs_checked, write_json_atomic
 
-    config = load_config(args.config)
+    config = one_run(load_config(args.config), "compare")
     out_dir = out_directory(args, config)
     total = len(tasks(config))
     found, _ = read_runs_checked(out_dir, config_fingerprint(config.to_dict())) if out_dir.is_dir() else ([], 0)

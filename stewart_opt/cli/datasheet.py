@@ -17,8 +17,8 @@ import numpy as np
 from ..model.datasheet import TravelLimits, datasheet, leg_window
 from ..model.design import DESIGN_NAMES, design_vector, parse_design
 from ..model.workspace_indices import evaluate_over_poses
-from ..study.architecture_file import _run_config_with
-from ..study.config import TOP_KEYS, parse_config
+from ..study.architecture_file import run_config_with
+from ..study.config import TOP_KEYS, one_run, parse_config
 from ..study.errors import ConfigError
 from .common import EXIT_CERTIFY_BUDGET, EXIT_NOT_CERTIFIED, EXIT_OK, say
 from .evaluate import CERTIFY_OPTIONS
@@ -34,7 +34,7 @@ def run_config_of(directory: str, config: dict):
     `constraints`, as a config file writes them)."""
     raw = {key: value for key, value in config.items() if key in TOP_KEYS}
     raw["constraints"] = dict(config.get("constraints") or {}) | dict(config.get("physics_constraints") or {})
-    return parse_config(raw, directory)
+    return one_run(parse_config(raw, directory), "datasheet")
 
 
 def _inputs(args):
@@ -50,7 +50,7 @@ def _inputs(args):
             design = design_vector(parse_design(args.design))
         except ValueError as error:
             raise ConfigError("--design", "", str(error)) from None
-        config = _run_config_with(args.config, "physics", "{unit_m, payload, leg_stiffness_N_per_m, ...}")
+        config = run_config_with(args.config, "physics", "{unit_m, payload, leg_stiffness_N_per_m, ...}", "datasheet")
         return design, config, None, args.config
     if args.config is not None:
         raise refused("config", "datasheet --from", "--design")

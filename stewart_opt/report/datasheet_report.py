@@ -22,7 +22,7 @@ from ..model.design import DESIGN_NAMES, design_vector
 from ..model.workspace import sample_offsets, verify_offsets
 from ..model.workspace_indices import WorkspaceIndices, evaluate_over_poses
 from ..model.workspace_physics import WorkspacePhysics, physics_over_poses
-from ..study.config import RunConfig, Start, load_config
+from ..study.config import RunConfig, Start, load_config, one_run
 from ..study.errors import ConfigError
 from ..study.physics_config import PhysicsLimits
 
@@ -235,7 +235,7 @@ def write_section(
 ) -> tuple[Path, list[LimitPoint]]:
     """Solve every pair of limits of the config at `config_path` (default_levels when None), write
     out_dir/datasheet.md and its figure; return the section's path and the points."""
-    config = load_config(config_path)
+    config = one_run(load_config(config_path), "reproduce --datasheet")
     default_forces, default_frequencies = default_levels(config)
     forces = default_forces if forces is None else list(forces)
     frequencies = default_frequencies if frequencies is None else list(frequencies)

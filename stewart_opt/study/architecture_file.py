@@ -23,7 +23,7 @@ from ..model.physics import Physics
 from ..model.pose import POSE_NAMES
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
-from .config import parse_config
+from .config import one_run, parse_config
 from .errors import ConfigError
 from .workspace_config import MAX_ROTATION_DEG
 from .yaml_file import read_yaml
@@ -151,15 +151,16 @@ def load_workspace_file(path: str | Path) -> WorkspaceFile:
 
     Validated by the run config's own schema; ConfigError if it has no workspace key.
     """
-    config = _run_config_with(path, "workspace", "{translation, rotation_deg, samples, verify}")
+    config = run_config_with(path, "workspace", "{translation, rotation_deg, samples, verify}")
     return WorkspaceFile(
         config.workspace, config.three_points, config.length, config.jacobian, config.constraints, config.physics
     )
 
 
-def _run_config_with(path: str | Path, key: str, expected: str):
+def run_config_with(path: str | Path, key: str, expected: str, command: str = "evaluate"):
     """The run config of a file that must hold `key`, validated by the run config's own schema
-    (a file of some keys only gets a start to satisfy it); ConfigError naming the file and key."""
+    (a file of some keys only gets a start to satisfy it); ConfigError naming the file and key,
+    and for an actuators catalogue (`command` takes one run)."""
     source = str(path)
     raw = read_yaml(path)
     if not isinstance(raw, dict):
@@ -169,7 +170,7 @@ def _run_config_with(path: str | Path, key: str, expected: str):
     document = dict(raw)
     if "initial_guesses" not in document and "random_starts" not in document:
         document["random_starts"] = {"count": 1}  # a file of some keys only: a start only to satisfy the schema
-    return parse_config(document, str(path), default_name=Path(path).stem)
+    return one_run(parse_config(document, str(path), default_name=Path(path).stem), command)
 
 
 def load_physics_file(path: str | Path) -> Physics:
@@ -177,4 +178,4 @@ def load_physics_file(path: str | Path) -> Physics:
 
     Validated by the run config's own schema; ConfigError if it has no physics key.
     """
-    return _run_config_with(path, "physics", "{unit_m, payload, leg_stiffness_N_per_m, ...}").physics
+    return run_config_with(path, "physics", "{unit_m, payload, leg_stiffness_N_per_m, ...}").physics

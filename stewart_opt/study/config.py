@@ -708,6 +708,18 @@ def _catalogue(reader: _Reader, raw: dict, default_name: str, memo: dict | None)
 _WORKSPACE_PART = ("workspace", "constraints", "physics", "jacobian", "length", "certify", "workspace_solver")
 
 
+def one_run(config: RunConfig, command: str) -> RunConfig:
+    """The config itself when it is one run; a ConfigError for an `actuators` catalogue, which only
+    `stewart-opt run` designs (one run per actuator): `command` is named in the error."""
+    if config.catalogue:
+        raise ConfigError(
+            config.source or config.name,
+            "actuators",
+            f"{command} takes one actuator (physics.actuator); a catalogue is designed by `stewart-opt run`",
+        )
+    return config
+
+
 def load_config(path: str | Path) -> RunConfig:
     """Read and validate a YAML config file; ConfigError (one line: file, key, expectation)."""
     path = Path(path)

@@ -207,3 +207,21 @@ def test_bad_travel_pivot_actuator_and_catalogue_are_one_line_naming_the_key(tmp
         assert status == 2, (key, out, err)
         assert len(err.strip().splitlines()) == 1 and f"{key}:" in err, err
     assert not any((tmp_path / f"out{index}").exists() for index in range(len(BAD_INPUT)))
+
+
+def test_commands_that_take_one_run_refuse_a_catalogue_in_one_line(tmp_path):
+    """Only `run` designs a catalogue; every other command reading the config says so instead of
+    quietly taking its first actuator."""
+    path = tmp_path / "catalogue.yaml"
+    path.write_text(json.dumps(_document(actuators=CATALOGUE)))
+    design = "a1=150,a2=40,b1=150,b2=50,zp=120"
+    commands = {
+        "evaluate": ["evaluate", "--design", design, "--workspace", str(path)],
+        "compare": ["compare", str(path), "--out", str(tmp_path / "compare")],
+        "bench": ["bench", "--workspace", str(path)],
+        "datasheet": ["datasheet", "--design", design, "--config", str(path)],
+        "reproduce --datasheet": ["reproduce", "--datasheet", str(path), "--out", str(tmp_path / "docs")],
+    }
+    for command, (status, out, err) in zip(commands, cli_many(list(commands.values()))):
+        assert status == 2, (command, out, err)
+        assert len(err.strip().splitlines()) == 1 and f"actuators: {command} takes one actuator" in err, err
