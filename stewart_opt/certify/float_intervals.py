@@ -47,6 +47,13 @@ def step_down(x) -> np.ndarray:
 _down, _up = step_down, step_up
 
 
+def _outward(lo, hi):
+    """Intervals [step_down(lo), step_up(hi)] of fresh float arrays, stepped in place (no copies)."""
+    lo -= _step(lo)
+    hi += _step(hi)
+    return _make(lo, hi)
+
+
 def _make(lo, hi):
     """Intervals from two float arrays, unchecked (the operators' fast path)."""
     out = object.__new__(Intervals)
@@ -77,28 +84,28 @@ class Intervals:
 
     def __add__(self, other):
         if isinstance(other, Intervals):
-            return _make(_down(self.lo + other.lo), _up(self.hi + other.hi))
-        return _make(_down(self.lo + other), _up(self.hi + other))
+            return _outward(self.lo + other.lo, self.hi + other.hi)
+        return _outward(self.lo + other, self.hi + other)
 
     __radd__ = __add__
 
     def __sub__(self, other):
         if isinstance(other, Intervals):
-            return _make(_down(self.lo - other.hi), _up(self.hi - other.lo))
-        return _make(_down(self.lo - other), _up(self.hi - other))
+            return _outward(self.lo - other.hi, self.hi - other.lo)
+        return _outward(self.lo - other, self.hi - other)
 
     def __rsub__(self, other):
-        return _make(_down(other - self.hi), _up(other - self.lo))
+        return _outward(other - self.hi, other - self.lo)
 
     def __mul__(self, other):
         if not isinstance(other, Intervals):
             a, b = self.lo * other, self.hi * other
-            return _make(_down(np.minimum(a, b)), _up(np.maximum(a, b)))
+            return _outward(np.minimum(a, b), np.maximum(a, b))
         a, b = self.lo * other.lo, self.lo * other.hi
         c, d = self.hi * other.lo, self.hi * other.hi
         lo = np.minimum(np.minimum(a, b), np.minimum(c, d))
         hi = np.maximum(np.maximum(a, b), np.maximum(c, d))
-        return _make(_down(lo), _up(hi))
+        return _outward(lo, hi)
 
     __rmul__ = __mul__
 

@@ -243,12 +243,15 @@ def _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor) -> tuple[np.nd
     bottom = np.where(usable, low, 0.0) / scale_low - rho[:, None]
     bottom = np.where(usable, bottom - 4 * UNIT * np.abs(bottom) - 1e-300, -np.inf)  # (B, V)
     # top: ||W|| = sqrt(lambda_max(W^T W)) at each vertex, then the exact W's excess
-    gram, gram_err = _product(np.swapaxes(W, -1, -2), W)
-    # exactly symmetric (the block bound needs it): the upper triangle mirrored, each entry still
-    # within its error bound of the exact, symmetric W^T W
+    gram = np.swapaxes(W, -1, -2) @ W
+    # |fl(W^T W) - W^T W| <= gamma_n |W|^T |W| entrywise (Higham), of Frobenius norm at most
+    # gamma_n ||W||_F^2; made exactly symmetric (the block bound needs it) by mirroring the upper
+    # triangle, each entry then within an entry's bound of the exact, symmetric W^T W: at most twice
+    n = W.shape[-1]
+    squares = np.sum(W * W, axis=(-2, -1)) * (1 + _gamma(n * n + 1))
+    gram_err = 2 * _gamma(n) * squares * (1 + 4 * UNIT) + FLOOR
     gram = np.triu(gram) + np.swapaxes(np.triu(gram, 1), -1, -2)
-    gram_err = np.maximum(gram_err, np.swapaxes(gram_err, -1, -2))
-    high = np.minimum(_block_bound(gram, 1, "top"), _block_bound(gram, 2, "top")) + _frobenius_rows(gram_err)
+    high = np.minimum(_block_bound(gram, 1, "top"), _block_bound(gram, 2, "top")) + gram_err
     norm = np.sqrt(np.maximum(high, 0.0)) * (1 + 2 * UNIT) + spread
     with np.errstate(divide="ignore", invalid="ignore"):
         scale_high = np.where(
