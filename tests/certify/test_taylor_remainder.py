@@ -2,8 +2,8 @@
 
 References are independent of the code under test: M(p) from the numpy model of tests/reference.py
 at random poses and the box's vertices, numpy's SVD, and scipy's bounded local maximisation of
-cond. A bound below a reference value is a bug; so is a mutation (the second-order term dropped)
-that passes.
+cond (test_vertex_bound._sampled). A bound below a reference value is a bug; so is a mutation
+(the second-order term dropped) that passes.
 """
 
 import itertools
@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import reference
-from scipy.optimize import minimize
+from test_vertex_bound import _sampled  # the reference extremes: 1500 poses and local maxima
 
 from stewart_opt.certify import vertex_bound
 from stewart_opt.certify.float_model import FloatIntervalModel
@@ -104,31 +104,11 @@ def test_the_taylor_form_halves_the_remainder_on_small_boxes():
         assert taylor[0] <= 0.6 * plain[0], (taylor, plain)
 
 
-def _sampled_worst(design, low, high) -> dict:
-    poses = _poses(low, high, 1500, 11)
-    sigma = np.array([np.linalg.svd(_M(design, p), compute_uv=False) for p in poses])
-    cond = sigma[:, 0] / sigma[:, -1]
-    low, high = np.asarray(low, float), np.asarray(high, float)
-    active = high > low
-
-    def negative_cond(x):
-        offset = low.copy()
-        offset[active] = x
-        s = np.linalg.svd(_M(design, offset), compute_uv=False)
-        return -s[0] / s[-1]
-
-    worst = cond.max()
-    for start in poses[np.argsort(cond)[-2:]]:
-        found = minimize(negative_cond, start[active], method="L-BFGS-B", bounds=list(zip(low[active], high[active])))
-        worst = max(worst, -found.fun)
-    return {"sigma_max": sigma[:, 0].max(), "sigma_min": sigma[:, -1].min(), "cond": worst}
-
-
 def test_vertex_bounds_with_the_taylor_form_hold_and_are_sharper():
     for design, low, high in CASES:
         box, arrays = _box(design, low, high)
         plain = [float(v[0]) for v in vertex_bound.vertex_bounds(*(a[None] for a in arrays))]
         sharp = [float(v[0]) for v in vertex_bound.vertex_bounds(*(a[None] for a in arrays), taylor=_batched(box))]
-        worst = _sampled_worst(design, low, high)
+        worst = _sampled(design, low, high)
         assert sharp[0] >= worst["sigma_max"] and sharp[1] <= worst["sigma_min"] and sharp[2] >= worst["cond"]
         assert sharp[2] <= plain[2] * (1 + 1e-12)
