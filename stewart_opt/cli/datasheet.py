@@ -2,19 +2,20 @@
 
 --design D --config CONFIG, or --from RESULTS [--cost C] (the verified best design of a run and
 its config); --json prints the sheet's JSON; --out sheet.md | sheet.html writes it; --certify adds
-proven bounds of the load capacity and the first natural frequency over the continuous box.
+proven bounds of every figure over the workspace's box, task poses and travel segments.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from ..model.datasheet import TravelLimits, datasheet, leg_window
+from ..model.datasheet import AXES, TravelLimits, datasheet, leg_window
 from ..model.design import DESIGN_NAMES, design_vector, parse_design
 from ..model.workspace_indices import evaluate_over_poses
 from ..study.architecture_file import run_config_with
@@ -61,47 +62,100 @@ def _inputs(args):
     return design_vector(record["design"]), config, record, args.source
 
 
+def travel_limits(design, config, offsets) -> TravelLimits:
+    """What bounds the travel of `design` (5,): `config`'s limits, the stroke ratio's window from
+    the legs' range over offsets (N, 6)."""
+    constraints = config.constraints
+    leg_range = None
+    if constraints.stroke_ratio is not None:
+        lengths = evaluate_over_poses(design, offsets, clearance=False).leg_lengths
+        leg_range = np.column_stack([lengths.min(axis=0), lengths.max(axis=0)])
+    return TravelLimits(
+        leg_window(constraints.leg_length, constraints.stroke_ratio, leg_range),
+        constraints.joint_angle_deg,
+        constraints.leg_clearance,
+    )
+
+
 def sheet_of(design, config, source: str) -> dict:
     """The data sheet of `design` (5,) over `config`'s workspace (samples and verify grid); source:
     the config's file or results folder, for the error of a config without a workspace."""
     if config.workspace is None:
         raise ConfigError(source, "workspace", "missing; a data sheet is over a workspace's poses")
     offsets = np.vstack([config.workspace.sample_offsets_rad(), config.workspace.verify_offsets_rad()])
-    constraints = config.constraints
-    leg_range = None
-    if constraints.stroke_ratio is not None:
-        lengths = evaluate_over_poses(design, offsets, clearance=False).leg_lengths
-        leg_range = np.column_stack([lengths.min(axis=0), lengths.max(axis=0)])
-    limits = TravelLimits(
-        leg_window(constraints.leg_length, constraints.stroke_ratio, leg_range),
-        constraints.joint_angle_deg,
-        constraints.leg_clearance,
-    )
+    limits = travel_limits(design, config, offsets)
     sheet = datasheet(design, offsets, config.physics, config.actuator, limits)
     return {"design": dict(zip(DESIGN_NAMES, design.tolist()))} | sheet
 
 
 def certified_bounds(design, config, sheet: dict, gap: float, max_boxes: int) -> dict:
-    """Proven bounds beside the sampled worst (stewart_opt.certify over the workspace's box and
-    task poses): the load capacity (weight alone, so the load cases are left out) and the first
-    natural frequency from below."""
+    """Proven bounds beside the sampled worst (stewart_opt.certify over the workspace's box, task
+    poses and travel segments): the load capacity (weight alone, so the load cases are left out)
+    and the first natural frequency from below (physics_bound), then stiffness, resolution, speed
+    and travel (datasheet_bound), each {worst, lower | upper | proven}; status: the worst of the two."""
+    from ..certify.branch_and_bound import workspace_roots
+    from ..certify.datasheet_bound import certify_datasheet
     from ..study.certification import certify_physics_over
 
     weight_only = dataclasses.replace(config.physics, wrenches=())
     bounds = certify_physics_over(design, weight_only, config.workspace, config.three_points, gap, max_boxes)
+    roots, _ = workspace_roots(config.workspace)
+    figures = certify_datasheet(design, config.physics, roots, config.three_points, gap, max_boxes)
+    statuses = ("certified", "budget", "singular")
     record = {
-        "status": bounds.status,
+        "status": max(bounds.status, figures.status, key=statuses.index),
         "message": bounds.message,
         "gap": gap,
         "achieved_gap": bounds.achieved_gap,
         "boxes": bounds.boxes,
         "first_frequency_hz": {"lower": bounds.frequency_lower_hz, "found": bounds.frequency_found_hz},
+        "figures": {
+            "status": figures.status,
+            "achieved_gap": figures.achieved_gap if math.isfinite(figures.achieved_gap) else None,
+            "boxes": figures.boxes,
+        },
     }
     force = None if config.actuator is None else config.actuator.force_N
     if "load_capacity_kg" in sheet and force is not None:
         upper = bounds.leg_force_upper_N
         lower = None if upper is None or upper <= 0 else force * config.physics.mass_kg / upper
         record["load_capacity_kg"] = {"lower": lower}
+    record |= _figure_bounds(sheet, figures, config.physics.leg_stiffness_N_per_m, config.actuator)
+    record |= _travel_bounds(design, config, sheet, gap)
+    return record
+
+
+def _figure_bounds(sheet: dict, figures, stiffness: float, actuator) -> dict:
+    """{key: {axis: {worst, lower | upper}}} of stiffness, resolution and speed on the sheet."""
+    proven = {"stiffness_N_per_m": ("lower", AXES[:3], figures.stiffness_lower_N_per_m(stiffness))}
+    if "resolution_m" in sheet:
+        values = figures.resolution_upper(actuator.resolution_m)
+        proven |= {"resolution_m": ("upper", AXES[:3], values[:3]), "resolution_rad": ("upper", AXES[3:], values[3:])}
+    if "velocity_m_s" in sheet:
+        values = figures.velocity_lower(actuator.speed_m_s)
+        proven |= {"velocity_m_s": ("lower", AXES[:3], values[:3]), "velocity_rad_s": ("lower", AXES[3:], values[3:])}
+    return {
+        key: {axis: {"worst": sheet[key].get(axis), side: value} for axis, value in zip(axes, values)}
+        for key, (side, axes, values) in proven.items()
+    }
+
+
+def _travel_bounds(design, config, sheet: dict, gap: float) -> dict:
+    """travel_m / travel_deg {axis: {sampled: [lo, hi], proven: [lo', hi'] or None}} (SI, degrees)."""
+    from ..certify.datasheet_bound import proven_travel
+
+    offsets = np.vstack([config.workspace.sample_offsets_rad(), config.workspace.verify_offsets_rad()])
+    limits = travel_limits(design, config, offsets)
+    unit = config.physics.unit_m
+    record = {"travel_m": {}, "travel_deg": {}}
+    for axis, name in enumerate(AXES):
+        key, scale = ("travel_m", unit) if axis < 3 else ("travel_deg", 180.0 / math.pi)
+        worst = sheet[key][name]
+        proven = None
+        if worst is not None:
+            inner = proven_travel(design, axis, (worst[0] / scale, worst[1] / scale), limits, config.three_points, gap)
+            proven = None if inner is None else [inner[0] * scale, inner[1] * scale]
+        record[key][name] = {"sampled": worst, "proven": proven}
     return record
 
 
@@ -199,7 +253,7 @@ def add_parser(commands) -> None:
     command.add_argument("--json", action="store_true", help="print the sheet as JSON (SI)")
     command.add_argument("--out", metavar="SHEET", help="write the sheet: SHEET.md (and its views' PNG) or SHEET.html")
     command.add_argument(
-        "--certify", action="store_true", help="proven bounds of load capacity and first frequency over the box"
+        "--certify", action="store_true", help="proven bounds of every figure over the workspace's box"
     )
     command.add_argument("--gap", help="with --certify: target relative gap, in (0, 1e6] [0.01]")
     command.add_argument("--max-boxes", help="with --certify: budget of sub-boxes [50000]")
