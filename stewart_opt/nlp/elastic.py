@@ -7,8 +7,9 @@ limit that this value breaks cannot be met near the start, and the failure names
 value, its pose and leg; when every limit can be met, the first such solve's design meets them
 all and is the start the failed solve is tried again from. A limit's solve that fails from the
 start (one near a singularity: forces hundreds of times the limit) is made again from the best
-conditioned design under the kinematic limits alone (worst cond(M), no physics), where the
-forces are of the order of the payload's.
+conditioned design under the kinematic limits alone (worst cond(M), no physics; on the active
+rows, else by IPOPT, which leaves starts near an architectural singularity that SLSQP does not),
+where the forces are of the order of the payload's.
 """
 
 from __future__ import annotations
@@ -70,14 +71,16 @@ class ElasticPhase:
     (N, 6) the samples and verify grid (user's unit), `full_design` maps an NLP's scaled free
     values to a full design (5,, the user's unit), `violation(design, limits)` the largest
     relative violation of `limits` over the pool (0 when they hold), `conditioner` the
-    ActiveRowsSolver of worst cond(M) under the kinematic limits alone."""
+    ActiveRowsSolver of worst cond(M) under the kinematic limits alone, `fallback(design)` the
+    same cost's optimum by IPOPT from a full scaled design (5,), None where it fails."""
 
     def __init__(
-        self, solvers: dict, physical, pool: np.ndarray, full_design, violation, tolerance: float, conditioner
-    ):
+        self, solvers: dict, physical, pool: np.ndarray, full_design, violation, tolerance: float, conditioner,
+        fallback=None,
+    ):  # fmt: skip
         self.solvers, self.physical, self.pool = solvers, physical, pool
         self.full_design, self.violation, self.tolerance = full_design, violation, tolerance
-        self.conditioner = conditioner
+        self.conditioner, self.fallback = conditioner, fallback
 
     def reach(self, design: np.ndarray, max_rounds: int, known: dict | None = None) -> list[Reach]:
         """Each limit's reach from a full scaled design (5,) in the gauge (limits whose cost's
@@ -113,10 +116,11 @@ class ElasticPhase:
 
     def _conditioned(self, design: np.ndarray, max_rounds: int):
         """The full scaled design (5,) of worst cond(M) under the kinematic limits from `design`,
-        or False when that solve does not converge."""
+        or False when neither solve converges."""
         run = self.conditioner.solve(design, max_rounds)
         if run.status != SUCCEEDED:
-            return False
+            found = None if self.fallback is None else self.fallback(design)
+            return False if found is None else found
         conditioned = np.array(design, dtype=float)
         conditioned[self.conditioner.free] = run.x[: len(self.conditioner.free)]
         return conditioned

@@ -287,6 +287,7 @@ class WorkspaceSolver:
         # data sheet took 1.1 s of the demo run's 3.5 s to build, and is rarely used
         self._first = self._problem(*self._initial_sizes(), first, solver=self.attempts[0][0] != "active")[0]
         self._active = self._active_rows() if self.attempts[0][0] == "active" else None
+        self._kinematic = None  # _conditioned's solver, built at its first use
         self._elastic = self._elastic_phase() if self._active is not None else None
         self._relaxed = None
         physical = self._nlp_limits.physical
@@ -347,8 +348,23 @@ class WorkspaceSolver:
             return max(0.0, design_violation, float(np.max(pose_violation, initial=-np.inf)))
 
         full = lambda x: self._clip(problem.full_design(x))  # noqa: E731
-        kinematic = self._active_rows(get_workspace_cost("worst_condition_number"), replace(self.limits, physical=None))
-        return ElasticPhase(solvers, physical, pool, full, violation, VIOLATION_TOL, kinematic)
+        kinematic = replace(self.limits, physical=None)
+        conditioner = self._active_rows(get_workspace_cost("worst_condition_number"), kinematic)
+        return ElasticPhase(solvers, physical, pool, full, violation, VIOLATION_TOL, conditioner, self._conditioned)
+
+    def _conditioned(self, design: np.ndarray) -> np.ndarray | None:
+        """The elastic phase's last resort: worst cond(M) under the kinematic limits (no leg
+        clearance) by IPOPT from a full scaled design (5,); its optimum scaled, or None. Built
+        at its first use (IPOPT's NLP takes a second to build)."""
+        if self._kinematic is None:
+            limits = replace(self.limits, physical=None, leg_clearance=None)
+            self._kinematic = WorkspaceSolver(
+                "worst_condition_number", None, self.variables, self.three_points, self.gauge, limits,
+                ipopt_options=self._user_options, samples=self.samples, verify=self.verify,
+                max_rounds=self.max_rounds, solver="ipopt",
+            )  # fmt: skip
+        result = self._kinematic.solve(design * self._first.scale, "conditioned")
+        return result.design_vector / self._first.scale if result.success else None
 
     def _active_rows(self, cost=None, limits: PoseLimits | None = None) -> ActiveRowsSolver:
         """The active-rows SLSQP solver of this problem (or of `cost` under `limits`), in the
