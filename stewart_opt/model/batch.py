@@ -16,9 +16,7 @@ from .indices import SINGULAR_RTOL
 from .pose import POSE_NAMES
 from .three_points import ThreePoints
 from .workspace import absolute_pose
-from .workspace_indices import BLOCK, _evaluate_mapped
-from .workspace_indices import _condition as _workspace_condition
-from .workspace_indices import _singular_values as _workspace_sigma
+from .workspace_indices import BLOCK, condition_numbers, evaluate_mapped, singular_values
 
 #: The reasons of `indices.degeneracy` and `evaluate_design`, by the test that finds them.
 _ZERO_PLATFORM = "zero-size platform (b1 = b2 = 0): the three points T coincide"
@@ -171,7 +169,7 @@ def _condition(sigma: np.ndarray, singular: np.ndarray) -> np.ndarray:
 
 def _block(model, designs: np.ndarray, poses: np.ndarray, lengths: np.ndarray) -> dict:
     """Indices of K (design, pose, length) rows, as evaluate_design forms them one at a time."""
-    out = _evaluate_mapped(model, {"design": designs, "pose": poses, "length": lengths}, len(designs))
+    out = evaluate_mapped(model, {"design": designs, "pose": poses, "length": lengths}, len(designs))
     reason = _reasons(designs, out["leg_lengths"][:, :, 0])
     M, J = out["M"], out["J"]
     sigma_M, sigma_J = _singular_values(M), _singular_values(J)
@@ -302,11 +300,11 @@ def evaluate_designs_over_poses(
         rows = matrix[pairs // per_design]
         poses = offsets[pairs % per_design] + rows[:, 4, None] * np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
         arguments = {"design": rows, "pose": poses, "length": np.full((len(rows), 1, 1), length or 1.0)}
-        out = _evaluate_mapped(model, arguments, len(rows))
-        sigma = _workspace_sigma(out["M"])
-        cond_M[pairs], min_sigma_M[pairs] = _workspace_condition(sigma), sigma[:, -1]
+        out = evaluate_mapped(model, arguments, len(rows))
+        sigma = singular_values(out["M"])
+        cond_M[pairs], min_sigma_M[pairs] = condition_numbers(sigma), sigma[:, -1]
         if cond_J is not None:
-            cond_J[pairs] = _workspace_condition(_workspace_sigma(out["J"]))
+            cond_J[pairs] = condition_numbers(singular_values(out["J"]))
         leg_lengths[pairs] = out["leg_lengths"][:, :, 0]
     shape = (len(matrix), per_design)
     return BatchWorkspace(

@@ -29,8 +29,8 @@ import numpy as np
 from .design import hexagon_radius
 from .physics import SINGULAR_RTOL, Physics, semi_regular_physics
 from .workspace import absolute_pose
-from .workspace_indices import _evaluate_mapped, evaluate_over_poses
-from .workspace_physics import _finite_values, physics_over_poses
+from .workspace_indices import evaluate_mapped, evaluate_over_poses
+from .workspace_physics import finite_values, physics_over_poses
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 #: Steps of the outward scan of each travel direction, and the bisection's tolerance (platform
@@ -123,7 +123,7 @@ def jacobians_SI(design, offsets_rad: np.ndarray, physics: Physics) -> np.ndarra
     poses = absolute_pose(design[4], offsets_rad)
     arguments = {"design": design, "pose": poses[:, :, None], "wrench": np.zeros(6)} | physics.parameters()
     arguments = {name: np.asarray(value, dtype=float) for name, value in arguments.items()}
-    return np.asarray(_evaluate_mapped(semi_regular_physics(), arguments, len(poses))["J_SI"])
+    return np.asarray(evaluate_mapped(semi_regular_physics(), arguments, len(poses))["J_SI"])
 
 
 def resolution(jacobians: np.ndarray, step_m: float) -> np.ndarray:
@@ -188,4 +188,4 @@ def datasheet(design, offsets_rad, physics: Physics, actuator=None, limits: Trav
             speeds = velocity(jacobians, value)
             sheet[key] = _pairs(speeds[:3], AXES[:3]) if key == "velocity_m_s" else _pairs(speeds[3:], AXES[3:])
     sheet["absent"] = absent
-    return _finite_values(sheet)
+    return finite_values(sheet)

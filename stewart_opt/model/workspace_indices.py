@@ -46,7 +46,7 @@ def _mapped(function: ca.Function, count: int) -> ca.Function:
     return function.map(count, "serial")
 
 
-def _evaluate_mapped(function: ca.Function, arguments: dict[str, np.ndarray], count: int) -> dict[str, np.ndarray]:
+def evaluate_mapped(function: ca.Function, arguments: dict[str, np.ndarray], count: int) -> dict[str, np.ndarray]:
     """Evaluate `function` at `count` points, numpy in and out.
 
     arguments: name -> array (count, rows, columns) (one value per point) or (rows, columns)
@@ -79,7 +79,7 @@ def _evaluate_mapped(function: ca.Function, arguments: dict[str, np.ndarray], co
     return {function.name_out(i): value.transpose(0, 2, 1) for i, value in enumerate(outputs)}
 
 
-def _singular_values(matrices: np.ndarray) -> np.ndarray:
+def singular_values(matrices: np.ndarray) -> np.ndarray:
     """Descending singular values (N, n) of a stack (N, n, n); rows with non-finite entries are 0."""
     finite = np.all(np.isfinite(matrices), axis=(1, 2))
     sigma = np.zeros(matrices.shape[:2])
@@ -88,7 +88,7 @@ def _singular_values(matrices: np.ndarray) -> np.ndarray:
     return sigma
 
 
-def _condition(sigma: np.ndarray) -> np.ndarray:
+def condition_numbers(sigma: np.ndarray) -> np.ndarray:
     """sigma_max / sigma_min per row; inf where singular (sigma_min <= SINGULAR_RTOL sigma_max)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         cond = sigma[:, 0] / sigma[:, -1]
@@ -240,13 +240,13 @@ def _over_poses(
     """Per-pose arrays from the outputs (name -> (N, rows, columns)) of a model Function
     (clearance inf at every pose unless `clearance`)."""
     count = len(poses)
-    sigma_M = _singular_values(outputs["M"])
-    cond_J = None if length is None else _condition(_singular_values(outputs["J"]))
-    geometry = _evaluate_mapped(_platform_geometry(), {"platform": platform, "pose": poses}, count)
+    sigma_M = singular_values(outputs["M"])
+    cond_J = None if length is None else condition_numbers(singular_values(outputs["J"]))
+    geometry = evaluate_mapped(_platform_geometry(), {"platform": platform, "pose": poses}, count)
     joints, normals = geometry["joints"], geometry["normal"][:, :, 0]
     legs = joints - base
     return {
-        "cond_M": _condition(sigma_M),
+        "cond_M": condition_numbers(sigma_M),
         "min_sigma_M": sigma_M[:, -1],
         "cond_J": cond_J,
         "leg_lengths": outputs["leg_lengths"][:, :, 0],
@@ -321,7 +321,7 @@ def evaluate_over_poses(
     def block(rows: np.ndarray) -> dict:
         poses = absolute_pose(vector[4], rows)
         arguments = {"design": vector, "pose": poses, "length": 1.0 if length is None else length}
-        outputs = _evaluate_mapped(model, arguments, len(poses))
+        outputs = evaluate_mapped(model, arguments, len(poses))
         return _over_poses(outputs, outputs["base"][0], outputs["platform"][0], poses, length, clearance)
 
     arrays = _blockwise(block, offsets)
@@ -363,15 +363,15 @@ def _general_outputs(base, platform, points, poses, length) -> dict:
         raise ValueError("platform joints must lie in one plane z = const of the platform frame (M needs T among them)")
     count = len(poses)
     arguments = {"base": base, "platform": platform, "points": points, "pose": poses, "length": length}
-    outputs = _evaluate_mapped(general_model(), arguments, count)
+    outputs = evaluate_mapped(general_model(), arguments, count)
     height = float(heights[0])
     if height != 0.0:
-        normals = _evaluate_mapped(_platform_geometry(), {"platform": platform, "pose": poses}, count)["normal"]
+        normals = evaluate_mapped(_platform_geometry(), {"platform": platform, "pose": poses}, count)["normal"]
         shifted = poses.copy()
         shifted[:, :3] += height * normals[:, :, 0]
         planar = platform - np.array([0.0, 0.0, height])
         arguments.update(platform=planar, pose=shifted)
-        outputs["M"] = _evaluate_mapped(general_model(), arguments, count)["M"]
+        outputs["M"] = evaluate_mapped(general_model(), arguments, count)["M"]
     return outputs
 
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from .physics import Physics, indices_from_outputs, semi_regular_physics
 from .workspace import absolute_pose, offset_record
-from .workspace_indices import _evaluate_mapped
+from .workspace_indices import evaluate_mapped
 
 
 @dataclass(frozen=True)
@@ -88,12 +88,13 @@ class WorkspacePhysics:
 
     def to_json(self) -> dict:
         """`summary` as a JSON-safe dict: infinite values (a singular pose) as null."""
-        return _finite_values(self.summary())
+        return finite_values(self.summary())
 
 
-def _finite_values(item):
+def finite_values(item):
+    """`item` (a number or nested dicts of them) with every non-finite float as None, for strict JSON."""
     if isinstance(item, dict):
-        return {key: _finite_values(value) for key, value in item.items()}
+        return {key: finite_values(value) for key, value in item.items()}
     if isinstance(item, float) and not math.isfinite(item):
         return None
     return item
@@ -106,7 +107,7 @@ def physics_over_poses(design, offsets, physics: Physics) -> WorkspacePhysics:
     poses = absolute_pose(design[4], offsets)
     arguments = {"design": design, "pose": poses[:, :, None], "wrench": np.zeros(6)} | physics.parameters()
     arguments = {name: np.asarray(value, dtype=float) for name, value in arguments.items()}
-    out = _evaluate_mapped(semi_regular_physics(), arguments, len(offsets))
+    out = evaluate_mapped(semi_regular_physics(), arguments, len(offsets))
     stacks = indices_from_outputs(out, physics)
     return WorkspacePhysics(
         offsets, stacks["leg_forces"], stacks["frequencies"], stacks["translational_stiffness"], stacks["singular"]

@@ -52,7 +52,7 @@ QUIET_IPOPT = {"print_level": 0, "sb": "yes"}
 
 
 @contextlib.contextmanager
-def _silenced_stdout():
+def silenced_stdout():
     # IPOPT writes its option errors from C to file descriptor 1; keep them off the terminal.
     sys.stdout.flush()
     saved = os.dup(1)
@@ -70,7 +70,7 @@ def rejected_option(options: dict) -> tuple[str, str] | None:
     x = ca.SX.sym("x")
     for key, value in options.items():
         try:
-            with _silenced_stdout():
+            with silenced_stdout():
                 ca.nlpsol(
                     "check", "ipopt", {"x": x, "f": x**2}, {"ipopt": {key: value} | QUIET_IPOPT, "print_time": False}
                 )

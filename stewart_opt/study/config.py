@@ -504,12 +504,12 @@ def _unusable_option(key: str, value) -> str | None:
     checks, e.g. print_level 0..12 or a linear solver that is not installed), or None."""
     import casadi as ca
 
-    from ..nlp.ipopt_options import _silenced_stdout
+    from ..nlp.ipopt_options import silenced_stdout
 
     x = ca.SX.sym("x")
     quiet = {"sb": "yes"} | ({} if key == "print_level" else {"print_level": 0})
     try:
-        with _silenced_stdout():
+        with silenced_stdout():
             solver = ca.nlpsol(
                 "check", "ipopt", {"x": x, "f": (x - 1) ** 2}, {"ipopt": quiet | {key: value}, "print_time": False}
             )

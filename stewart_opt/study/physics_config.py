@@ -36,7 +36,7 @@ import numpy as np
 from ..model.actuator import Actuator
 from ..model.physics import Physics
 from .errors import ConfigError
-from .workspace_config import _mapping, _number
+from .workspace_config import checked_mapping, checked_number
 
 PHYSICS_KEYS = ("unit_m", "gravity_m_s2", "payload", "wrenches", "leg_stiffness_N_per_m", "actuator")
 ACTUATOR_KEYS = ("name", "length_m", "force_N", "speed_m_s", "resolution_m", "stiffness_N_per_m")
@@ -81,7 +81,7 @@ class PhysicsLimits:
 
 
 def _value(source, value, key, minimum=None, strict=False) -> float:
-    number = _number(source, value, key, minimum, strict)
+    number = checked_number(source, value, key, minimum, strict)
     if abs(number) > MAX_VALUE:
         raise ConfigError(source, key, f"expected a number of magnitude at most {MAX_VALUE:g}, got {value!r}")
     return number
@@ -89,7 +89,7 @@ def _value(source, value, key, minimum=None, strict=False) -> float:
 
 def _in_range(source: str, value, key: str, bounds: tuple[float, float], what: str) -> float:
     """A finite number within [low, high] (the key's admitted range, named in the error)."""
-    number = _number(source, value, key)
+    number = checked_number(source, value, key)
     low, high = bounds
     if not low <= number <= high:
         raise ConfigError(source, key, f"expected {what} in [{low:g}, {high:g}], got {value!r}")
@@ -148,7 +148,7 @@ def parse_physics(raw, source: str) -> Physics | None:
     """Validate the `physics` mapping (None: absent) into a Physics; ConfigError on any problem."""
     if raw is None:
         return None
-    raw = _mapping(source, raw, "physics", PHYSICS_KEYS)
+    raw = checked_mapping(source, raw, "physics", PHYSICS_KEYS)
     actuator = parse_actuator(raw.get("actuator"), "physics.actuator", source)
     for name in ("unit_m", "payload", "leg_stiffness_N_per_m"):
         if raw.get(name) is None and not (name == "leg_stiffness_N_per_m" and _actuator_stiffness(actuator)):
@@ -157,7 +157,7 @@ def parse_physics(raw, source: str) -> Physics | None:
     gravity = _in_range(
         source, raw.get("gravity_m_s2", 9.81), "physics.gravity_m_s2", GRAVITY_RANGE_M_S2, "an acceleration (m/s^2)"
     )
-    payload = _mapping(source, raw["payload"], "physics.payload", PAYLOAD_KEYS)
+    payload = checked_mapping(source, raw["payload"], "physics.payload", PAYLOAD_KEYS)
     for name in ("mass_kg", "inertia_kgm2"):
         if payload.get(name) is None:
             raise ConfigError(source, f"physics.payload.{name}", f"missing; expected {_EXPECTED[name]}")
@@ -199,7 +199,7 @@ def parse_actuator(raw, key: str, source: str, default_name: str = "actuator") -
     """Validate one actuator block (None: absent) at `key` (physics.actuator, actuators[i]); ConfigError."""
     if raw is None:
         return None
-    raw = _mapping(source, raw, key, ACTUATOR_KEYS)
+    raw = checked_mapping(source, raw, key, ACTUATOR_KEYS)
     lengths = raw.get("length_m")
     if lengths is None:
         raise ConfigError(source, f"{key}.length_m", "missing; expected [retracted, extended] (m)")
@@ -261,7 +261,7 @@ def parse_physics_limits(
         key = f"constraints.{name}"
         if physics is None:
             raise ConfigError(source, key, "needs a physics key (unit_m, payload, leg_stiffness_N_per_m)")
-        spec = _mapping(source, raw[name], key, (bound,))
+        spec = checked_mapping(source, raw[name], key, (bound,))
         if spec.get(bound) is None:
             raise ConfigError(source, f"{key}.{bound}", "missing; expected a number > 0")
         values[field] = _value(source, spec[bound], f"{key}.{bound}", 0.0, strict=True)

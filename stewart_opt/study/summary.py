@@ -126,7 +126,8 @@ def certified_line(best: dict) -> str:
     bound = "not certified (singular pose not excluded)" if upper is None else f"<= {upper:.6g}"
     feasible = {True: "all constraints proven", False: "constraints not all proven", None: "no constraints"}
     return (
-        f"certified {certified.get('covers', 'over the box')}: {name.replace('_', '(')}) {bound}, sampled worst {best.get('sampled_worst')}, "
+        f"certified {certified.get('covers', 'over the box')}: {name.replace('_', '(')}) {bound}, "
+        f"sampled worst {best.get('sampled_worst')}, "
         f"{feasible[best.get('certified_feasible')]} ({certified['boxes']} boxes, {certified['status']})"
     )
 

@@ -85,7 +85,7 @@ def _kind(value) -> str:
     return {dict: "a mapping", list: "a list", str: "a string", type(None): "nothing"}.get(type(value), repr(value))
 
 
-def _mapping(source: str, value, key: str, allowed: tuple[str, ...]) -> dict:
+def checked_mapping(source: str, value, key: str, allowed: tuple[str, ...]) -> dict:
     if not isinstance(value, dict):
         raise ConfigError(source, key, f"expected a mapping with keys from {', '.join(allowed)}, got {_kind(value)}")
     for name in value:
@@ -96,7 +96,7 @@ def _mapping(source: str, value, key: str, allowed: tuple[str, ...]) -> dict:
     return value
 
 
-def _number(source: str, value, key: str, minimum: float | None = None, strict: bool = False) -> float:
+def checked_number(source: str, value, key: str, minimum: float | None = None, strict: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ConfigError(source, key, f"expected a finite number, got {value!r}")
     if minimum is not None and (value <= minimum if strict else value < minimum):
@@ -123,7 +123,7 @@ def _ranges(
 ) -> dict[str, tuple[float, float]]:
     if raw is None:
         return {}
-    raw = _mapping(source, raw, key, axes)
+    raw = checked_mapping(source, raw, key, axes)
     ranges = {}
     for axis in axes:
         if axis not in raw:
@@ -131,8 +131,8 @@ def _ranges(
         bounds = raw[axis]
         if not isinstance(bounds, list) or len(bounds) != 2:
             raise ConfigError(source, f"{key}.{axis}", f"expected a range [low, high] ({unit}), got {bounds!r}")
-        low = _number(source, bounds[0], f"{key}.{axis}[0]")
-        high = _number(source, bounds[1], f"{key}.{axis}[1]")
+        low = checked_number(source, bounds[0], f"{key}.{axis}[0]")
+        high = checked_number(source, bounds[1], f"{key}.{axis}[1]")
         _within(source, (low, high), f"{key}.{axis}", limit, unit)
         if low > high:
             raise ConfigError(source, f"{key}.{axis}", f"expected low <= high, got [{low}, {high}]")
@@ -162,7 +162,7 @@ def _grid_levels(source: str, value, key: str) -> int:
 
 
 def _grid(source: str, raw, key: str) -> int:
-    raw = _mapping(source, raw, key, ("grid",))
+    raw = checked_mapping(source, raw, key, ("grid",))
     if "grid" not in raw:
         raise ConfigError(source, f"{key}.grid", "missing; expected an integer >= 2 (levels per axis)")
     return _grid_levels(source, raw["grid"], f"{key}.grid")
@@ -174,7 +174,7 @@ def _samples(source: str, raw, key: str):
     expected = "expected corners, {grid: N} or {poses: [[x, y, z, roll, pitch, yaw], ...]}"
     if not isinstance(raw, dict):
         raise ConfigError(source, key, f"{expected}, got {raw!r}")
-    raw = _mapping(source, raw, key, ("grid", "poses"))
+    raw = checked_mapping(source, raw, key, ("grid", "poses"))
     if len(raw) != 1:
         raise ConfigError(source, key, f"{expected} (exactly one of grid, poses)")
     if "grid" in raw:
@@ -189,7 +189,7 @@ def _samples(source: str, raw, key: str):
         pose_key = f"{key}.poses[{index}]"
         if not isinstance(pose, list) or len(pose) != 6:
             raise ConfigError(source, pose_key, f"expected [x, y, z, roll, pitch, yaw] (length, degrees), got {pose!r}")
-        row = tuple(_number(source, value, f"{pose_key}[{axis}]") for axis, value in enumerate(pose))
+        row = tuple(checked_number(source, value, f"{pose_key}[{axis}]") for axis, value in enumerate(pose))
         _within(source, row[:3], pose_key, MAX_TRANSLATION, "(length)")
         _within(source, row[3:], pose_key, MAX_ROTATION_DEG, "degrees")
         rows.append(row)
@@ -198,7 +198,7 @@ def _samples(source: str, raw, key: str):
 
 def parse_workspace(raw, source: str) -> Workspace:
     """Validate the `workspace` mapping of a config file into a Workspace; ConfigError on any problem."""
-    raw = _mapping(source, raw, "workspace", WORKSPACE_KEYS)
+    raw = checked_mapping(source, raw, "workspace", WORKSPACE_KEYS)
     translation = _ranges(
         source, raw.get("translation"), "workspace.translation", TRANSLATION_AXES, "length", MAX_TRANSLATION
     )
@@ -209,7 +209,7 @@ def parse_workspace(raw, source: str) -> Workspace:
     pivot = _pivot(source, raw.get("pivot"))
     samples = _samples(source, raw.get("samples"), "workspace.samples")
     verify = 5 if raw.get("verify") is None else _grid(source, raw["verify"], "workspace.verify")
-    scale = _number(source, raw.get("scale", 1.0), "workspace.scale", 0.0)
+    scale = checked_number(source, raw.get("scale", 1.0), "workspace.scale", 0.0)
     if scale > MAX_SCALE:
         raise ConfigError(source, "workspace.scale", f"expected a factor in [0, {MAX_SCALE:g}], got {scale:g}")
     try:
@@ -246,7 +246,7 @@ def parse_workspace(raw, source: str) -> Workspace:
 
 def _travel(source: str, raw) -> dict[str, tuple[float, float]]:
     """workspace.travel: per axis a range [low, high] holding 0 (length or degrees)."""
-    raw = {} if raw is None else _mapping(source, raw, "workspace.travel", OFFSET_AXES)
+    raw = {} if raw is None else checked_mapping(source, raw, "workspace.travel", OFFSET_AXES)
     travel = {}
     for axes, unit, limit in (
         (TRANSLATION_AXES, "length", MAX_TRANSLATION),
@@ -270,7 +270,7 @@ def _pivot(source: str, raw) -> tuple[float, float, float]:
         return (0.0, 0.0, 0.0)
     if not isinstance(raw, list) or len(raw) != 3:
         raise ConfigError(source, "workspace.pivot", f"expected [px, py, pz] (platform frame, length), got {raw!r}")
-    pivot = tuple(_number(source, value, f"workspace.pivot[{i}]") for i, value in enumerate(raw))
+    pivot = tuple(checked_number(source, value, f"workspace.pivot[{i}]") for i, value in enumerate(raw))
     _within(source, pivot, "workspace.pivot", MAX_TRANSLATION, "(length)")
     return pivot
 
@@ -279,37 +279,37 @@ def parse_constraints(raw, source: str) -> Constraints:
     """Validate the `constraints` mapping of a config file (None: no constraints); ConfigError on any problem."""
     if raw is None:
         return Constraints()
-    raw = _mapping(source, raw, "constraints", CONSTRAINT_KEYS)
+    raw = checked_mapping(source, raw, "constraints", CONSTRAINT_KEYS)
     stroke_ratio = leg_length = joint_angle = base_radius = clearance = None
     if raw.get("stroke_ratio") is not None:
-        stroke_ratio = _number(source, raw["stroke_ratio"], "constraints.stroke_ratio", 1.0)
+        stroke_ratio = checked_number(source, raw["stroke_ratio"], "constraints.stroke_ratio", 1.0)
     if raw.get("leg_length") is not None:
-        spec = _mapping(source, raw["leg_length"], "constraints.leg_length", ("min", "max"))
+        spec = checked_mapping(source, raw["leg_length"], "constraints.leg_length", ("min", "max"))
         for name in ("min", "max"):
             if spec.get(name) is None:
                 raise ConfigError(source, f"constraints.leg_length.{name}", "missing; expected a length > 0")
-        low = _number(source, spec["min"], "constraints.leg_length.min", 0.0, strict=True)
-        high = _number(source, spec["max"], "constraints.leg_length.max", 0.0, strict=True)
+        low = checked_number(source, spec["min"], "constraints.leg_length.min", 0.0, strict=True)
+        high = checked_number(source, spec["max"], "constraints.leg_length.max", 0.0, strict=True)
         if low > high:
             raise ConfigError(source, "constraints.leg_length", f"expected min <= max, got min {low} > max {high}")
         leg_length = (low, high)
     if raw.get("joint_angle_deg") is not None:
-        spec = _mapping(source, raw["joint_angle_deg"], "constraints.joint_angle_deg", ("base", "platform"))
+        spec = checked_mapping(source, raw["joint_angle_deg"], "constraints.joint_angle_deg", ("base", "platform"))
         if not spec:
             raise ConfigError(source, "constraints.joint_angle_deg", "expected at least one of base, platform")
         angles = []
         for name in ("base", "platform"):
             key = f"constraints.joint_angle_deg.{name}"
-            angle = None if spec.get(name) is None else _number(source, spec[name], key, 0.0, strict=True)
+            angle = None if spec.get(name) is None else checked_number(source, spec[name], key, 0.0, strict=True)
             if angle is not None and angle > 180.0:
                 raise ConfigError(source, key, f"expected an angle in (0, 180] degrees, got {angle}")
             angles.append(angle)
         joint_angle = tuple(angles)
     if raw.get("base_radius") is not None:
-        spec = _mapping(source, raw["base_radius"], "constraints.base_radius", ("max",))
+        spec = checked_mapping(source, raw["base_radius"], "constraints.base_radius", ("max",))
         if "max" not in spec:
             raise ConfigError(source, "constraints.base_radius.max", "missing; expected a radius > 0")
-        base_radius = _number(source, spec["max"], "constraints.base_radius.max", 0.0, strict=True)
+        base_radius = checked_number(source, spec["max"], "constraints.base_radius.max", 0.0, strict=True)
     if raw.get("leg_clearance") is not None:
-        clearance = _number(source, raw["leg_clearance"], "constraints.leg_clearance", 0.0)
+        clearance = checked_number(source, raw["leg_clearance"], "constraints.leg_clearance", 0.0)
     return Constraints(stroke_ratio, leg_length, joint_angle, base_radius, clearance)

@@ -17,7 +17,7 @@ from stewart_opt.certify import singular_bounds
 from stewart_opt.certify.interval_model import IntervalModel, design_geometry
 from stewart_opt.certify.singular_bounds import point_singular_values, spectral_norm_upper, weyl_bounds
 from stewart_opt.model.functions import semi_regular_model
-from stewart_opt.model.workspace_indices import _evaluate_mapped
+from stewart_opt.model.workspace_indices import evaluate_mapped
 
 DEG = math.pi / 180
 
@@ -47,7 +47,7 @@ def test_box_enclosures_contain_random_poses(case):
     count = 25_000  # 10^5 poses over the four boxes
     offsets = np.random.default_rng(case).uniform(low, high, size=(count, 6))
     poses = offsets + [0, 0, design[4], 0, 0, 0]
-    out = _evaluate_mapped(semi_regular_model(), {"design": np.array(design), "pose": poses, "length": 1.3}, count)
+    out = evaluate_mapped(semi_regular_model(), {"design": np.array(design), "pose": poses, "length": 1.3}, count)
     slack = 1e-12  # the float model's own rounding
     for name, enclosure in (("M", box.M), ("J", box.J)):
         lo, hi = _ball_matrix(enclosure)
@@ -74,7 +74,7 @@ def test_centred_form_tightens_quadratically():
         # the 64 vertices (where near-linear entries peak) and random points
         vertices = centre + width * np.array(list(itertools.product((-1, 1), repeat=6)))
         offsets = np.vstack([vertices, np.random.default_rng(1).uniform(centre - width, centre + width, (3936, 6))])
-        out = _evaluate_mapped(
+        out = evaluate_mapped(
             semi_regular_model(),
             {"design": np.array(design), "pose": offsets + [0, 0, design[4], 0, 0, 0], "length": 1.0},
             4000,

@@ -21,7 +21,7 @@ from stewart_opt.certify.float_model import FloatIntervalModel, _second_rotation
 from stewart_opt.certify.interval_model import IntervalModel, design_geometry
 from stewart_opt.certify.pose_expressions import Constants, pose_terms, rotation_terms
 from stewart_opt.model.functions import semi_regular_model
-from stewart_opt.model.workspace_indices import _evaluate_mapped
+from stewart_opt.model.workspace_indices import evaluate_mapped
 
 DEG = math.pi / 180
 OPTIMUM = [3.1700877522525452, 0.2, 1.6233687998205393, 0.2, 2.0015812482130695]
@@ -73,7 +73,7 @@ def _poses(low, high, seed):
 
 def _casadi_M(design, offsets):
     poses = offsets + [0, 0, design[4], 0, 0, 0]
-    out = _evaluate_mapped(semi_regular_model(), {"design": np.array(design), "pose": poses, "length": 1.0}, len(poses))
+    out = evaluate_mapped(semi_regular_model(), {"design": np.array(design), "pose": poses, "length": 1.0}, len(poses))
     return np.asarray(out["M"]), np.asarray(out["leg_lengths"])[:, :, 0]
 
 
