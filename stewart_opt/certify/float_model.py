@@ -27,6 +27,22 @@ def _from_ball(ball) -> tuple[float, float]:
     return float(np.nextafter(float(ball.lower()), -np.inf)), float(np.nextafter(float(ball.upper()), np.inf))
 
 
+#: The spacing of doubles at 1 (twice the unit roundoff).
+_EPS = np.finfo(float).eps
+
+
+def _centred_derivative(centre: Intervals, hessian: Intervals, steps: Intervals) -> tuple[Intervals, np.ndarray]:
+    """(the centred form of dF/dp_k over boxes, |d2F/dp_k dp_j| over them) from dF/dp_k at the
+    centres (B, A, r, c), the Hessian enclosure (B, A, A, r, c) and the deviations P_j - c_j (B, A).
+
+    sum_j [d2F/dp_k dp_j](P) (P_j - c_j) lies in +-sum_j |d2F/dp_k dp_j|(P) reach_j (the deviations'
+    hull [-reach, reach] holds them): a sum of non-negative products, rounded up."""
+    magnitude = hessian.magnitude()
+    terms = magnitude.shape[2] + 2
+    spread = _up(np.einsum("bkjmn,bj->bkmn", magnitude, steps.magnitude()) * (1 + 4 * terms * _EPS))
+    return centre + Intervals(-spread, spread), magnitude
+
+
 def _cross(a: Intervals, b) -> Intervals:
     """a x b over the xyz axis -2 of Intervals (.., 3, 6) (b Intervals or floats of that shape)."""
     b = b if isinstance(b, Intervals) else Intervals(b)
@@ -247,9 +263,10 @@ class FloatIntervalModel:
             dn_k, dn_j = d_units[:, :, None], d_units[:, None, :]
             crosses = _cross(second_joints, n) + _cross(dj_k, dn_j) + _cross(dj_j, dn_k) + _cross(j, second_units)
             hessian = _rows(second_units, crosses, length)  # (B, A, A, 6, 6)
-            dJ = dJ.intersect(centre_dJ + (hessian * steps[:, None, :, None, None]).sum(axis=2))
+            centred, h_mag = _centred_derivative(centre_dJ, hessian, steps)
+            dJ = dJ.intersect(centred)
             centre_mid, centre_rad = centre_dJ.mid_rad()
-            taylor = [(centre_mid[b], centre_rad[b], hessian[b].magnitude()) for b in range(len(taylor))]
+            taylor = [(centre_mid[b], centre_rad[b], h_mag[b]) for b in range(len(taylor))]
         J_mid, J_rad = J.mid_rad()
         dJ_mid, dJ_rad = dJ.mid_rad()
         return [((J_mid[b], J_rad[b]), (dJ_mid[b], dJ_rad[b]), taylor[b]) for b in range(len(taylor))]
@@ -366,9 +383,10 @@ class FloatIntervalModel:
             centre_moves, centre_rotations = self._moves(centre_dR, active)
             _, centre_d_units = unit_derivatives(centre_units, centre.legs, centre_moves)
             centre_dM = self._assemble(centre_d_units, self._rotated_edges(centre_rotations))
-            dM = dM.intersect(centre_dM + (hessian * steps[:, None, :, None, None]).sum(axis=2))
+            centred, h_mag = _centred_derivative(centre_dM, hessian, steps)
+            dM = dM.intersect(centred)
             centre_mid, centre_rad = centre_dM.mid_rad()
-            taylor = [(centre_mid[b], centre_rad[b], hessian[b].magnitude()) for b in range(count)]
+            taylor = [(centre_mid[b], centre_rad[b], h_mag[b]) for b in range(count)]
         else:
             taylor = [None] * count
         J_parts = [(None, None, None)] * count
