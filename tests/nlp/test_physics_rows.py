@@ -231,3 +231,23 @@ def test_the_summary_names_a_limit_once_per_cost():
     ]  # fmt: skip
     (summary,) = summarise(records, ["worst_leg_force"])
     assert summary.failures == {text: 3}
+
+
+def test_a_start_that_fails_is_solved_again_from_the_elastic_design():
+    """On the H-840 sheet, a start near two regular hexagons (a1 ~ a2, b1 ~ b2: an architectural
+    singularity): SLSQP on the active rows stops there; the elastic phase's design meets every
+    limit and the same attempt from it is the optimum of the sheet's own starts, verified, with
+    no IPOPT attempt."""
+    from pathlib import Path
+
+    from stewart_opt.study.config import load_config
+
+    config = load_config(Path(__file__).resolve().parents[2] / "configs" / "datasheet_h840.yaml")
+    solver = WorkspaceSolver.from_config(config, "worst_condition_number")
+    start = np.array([176.184162, 152.07131, 155.591847, 174.810605, 120.000207])
+    first, _ = solver._active_attempt(start, "near", solver._first.gauged_start(start))
+    assert not first.success and first.status.startswith("SLSQP_Failed")
+    result = solver.solve(start, "near")
+    assert result.success and result.attempts == 1 and result.status == "SLSQP_Succeeded"
+    optima = [solver.solve(s.design, s.name) for s in config.starts]
+    assert result.objective == pytest.approx(min(r.objective for r in optima if r.success), rel=1e-6)
