@@ -33,8 +33,8 @@ ROWS = (
     ("velocity_m_s", "speed along one axis, least", 1e3, "mm/s", ("x", "y", "z")),
     ("velocity_rad_s", "speed about one axis, least", math.degrees(1.0), "deg/s", ("roll", "pitch", "yaw")),
 )
-#: What a certified bound is called beside its sampled value.
-CERTIFIED = {"load_capacity_kg": "proven >=", "first_frequency_hz": "proven >="}
+#: What a certified bound is called beside its sampled value, by the side it bounds.
+CERTIFIED = {"lower": "proven >=", "upper": "proven <=", "proven": "proven"}
 
 
 def _number(value, factor: float = 1.0) -> str:
@@ -43,6 +43,17 @@ def _number(value, factor: float = 1.0) -> str:
     if isinstance(value, list):
         return f"{_number(value[0], factor)} .. {_number(value[1], factor)}"
     return f"{value * factor:.4g}"
+
+
+def _with_bound(value, bound, factor: float) -> str:
+    """The sampled value, and beside it the proven bound of a certified sheet's record
+    {lower | upper | proven: ...} (n/a: none proven, e.g. a singular pose)."""
+    text = _number(value, factor)
+    if isinstance(bound, dict):
+        for side, name in CERTIFIED.items():
+            if side in bound:
+                text += f" ({name} {_number(bound[side], factor)})"
+    return text
 
 
 def figure_rows(sheet: dict) -> list[tuple[str, str, str, str]]:
@@ -54,13 +65,12 @@ def figure_rows(sheet: dict) -> list[tuple[str, str, str, str]]:
         if key not in sheet:
             continue
         if axes is None:
-            text = _number(sheet[key], factor)
-            bound = certified.get(key)
-            if isinstance(bound, dict) and "lower" in bound:
-                text += f" ({CERTIFIED[key]} {_number(bound['lower'], factor)})"
-            rows.append((label, "", text, unit))
+            rows.append((label, "", _with_bound(sheet[key], certified.get(key), factor), unit))
         else:
-            rows.extend((label, axis, _number(sheet[key].get(axis), factor), unit) for axis in axes)
+            bounds = certified.get(key) or {}
+            rows.extend(
+                (label, axis, _with_bound(sheet[key].get(axis), bounds.get(axis), factor), unit) for axis in axes
+            )
     return rows
 
 

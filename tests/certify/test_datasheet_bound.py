@@ -186,3 +186,27 @@ def test_datasheet_certify_puts_each_figure_beside_its_proven_bound(capsys):
         for name in names:
             lo, hi = certified[key][name]["proven"]
             assert sheet[key][name][0] <= lo <= 0 <= hi <= sheet[key][name][1]
+
+
+def test_the_sheet_shows_each_proven_bound_beside_its_sampled_value():
+    from stewart_opt.report.datasheet_sheet import figure_rows
+
+    sheet = {
+        "unit_m": 0.1,
+        "travel_m": {"x": [-0.02, 0.03], "y": None, "z": [-0.01, 0.01]},
+        "resolution_m": {"x": 2e-6, "y": 3e-6, "z": 1e-6},
+        "velocity_rad_s": {"roll": 0.5, "pitch": 0.5, "yaw": 0.9},
+        "certified": {
+            "travel_m": {
+                "x": {"sampled": [-0.02, 0.03], "proven": [-0.019, 0.03]},
+                "y": {"sampled": None, "proven": None},
+            },
+            "resolution_m": {"x": {"worst": 2e-6, "upper": 2.5e-6}, "y": {"worst": 3e-6, "upper": None}},
+            "velocity_rad_s": {"yaw": {"worst": 0.9, "lower": 0.8}},
+        },
+    }
+    rows = {(figure.split(",")[0], axis): value for figure, axis, value, _ in figure_rows(sheet)}
+    assert rows["travel", "x"] == "-20 .. 30 (proven -19 .. 30)"
+    assert rows["resolution", "x"] == "2 (proven <= 2.5)" and rows["resolution", "y"] == "3 (proven <= n/a)"
+    assert rows["speed about one axis", "yaw"] == f"{math.degrees(0.9):.4g} (proven >= {math.degrees(0.8):.4g})"
+    assert rows["speed about one axis", "roll"] == f"{math.degrees(0.5):.4g}"
