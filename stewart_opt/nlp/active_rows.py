@@ -141,7 +141,8 @@ class ActiveRowsSolver:
 
     @property
     def physics_nominal(self) -> float:
-        from .physics_costs import _nominal_force
+        """F0 (N), a leg's share of the weight: the unit of worst_leg_force's epigraph."""
+        from .physics_costs import _nominal_force  # physics_costs imports the cost registry, which imports this
 
         return _nominal_force(self.physics.physics)
 
