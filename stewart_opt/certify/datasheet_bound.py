@@ -91,24 +91,29 @@ class DatasheetBoxModel:
     def _si(self, jacobian):
         return arb_mat([[jacobian[r, c] * (self._unit if c >= 3 else 1) for c in range(6)] for r in range(6)])
 
-    def over(self, low, high) -> tuple[np.ndarray, np.ndarray]:
+    def over(self, low, high) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(upper bounds (15,) over the box low <= p <= high (inf where B is not shown regular),
-        centre offset (6,))."""
-        values = self.model.over(np.asarray(low, dtype=float), np.asarray(high, dtype=float))
+        centre offset (6,), split weight (6,): each axis's first-order share of B's relative spread)."""
+        low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
+        values = self.model.over(low, high)
         J = self._si(values.J)
         upper = np.full(QUANTITIES, math.inf)
         upper[COLUMN:INVERSE_ABS] = [max(_upper(J[i, j]) for i in range(6)) for j in range(6)]
-        inverse = self._inverse_upper(J.transpose(), self._si(values.centre.J).transpose(),
-                                      [self._si(d).transpose() for d in values.dJ], values.deviations)  # fmt: skip
+        shares = np.zeros(int(np.sum(high > low)))
+        derivatives = [self._si(d).transpose() for d in values.dJ]
+        centre = self._si(values.centre.J).transpose()
+        inverse = self._inverse_upper(J.transpose(), centre, derivatives, values.deviations, shares)
         if inverse is not None:
             upper[INVERSE_ABS:INVERSE_SQUARE] = [float(sum(column, arb(0)).upper()) for column in inverse]
             upper[INVERSE_SQUARE:] = [float(sum((v * v for v in column), arb(0)).upper()) for column in inverse[:3]]
-        return upper, values.centre_offset
+        weight = np.zeros(6)
+        weight[high > low] = shares
+        return upper, values.centre_offset, weight
 
     @staticmethod
-    def _inverse_upper(B, centre_B, d_B, deviations) -> list | None:
+    def _inverse_upper(B, centre_B, d_B, deviations, shares) -> list | None:
         """Per column j of B^-1 over the box, the 6 arb upper bounds of |(B^-1)_ij| (None: B not
-        shown regular)."""
+        shown regular); fills shares (len(deviations),) with each axis's ||X dB_k||_max |p_k - c_k|."""
         try:
             approximate = np.linalg.inv(_centre(centre_B))
         except np.linalg.LinAlgError:
@@ -123,8 +128,9 @@ class DatasheetBoxModel:
         E, centred_E = identity - X * B, identity - X * centre_B
         # R = X (I - B Y~): natural, and centred X (I - B(c) Y~) - sum_k X dB_k Y~ (p_k - c_k)
         R, centred_R = X * (identity - B * X), X * (identity - centre_B * X)
-        for d, step in zip(d_B, deviations):
+        for k, (d, step) in enumerate(zip(d_B, deviations)):
             shift = X * d
+            shares[k] = max(_upper(shift[r, c]) for r in range(6) for c in range(6)) * _upper(step)
             centred_E -= shift * step
             centred_R -= (shift * X) * step
         E, R = _meet(E, centred_E), _meet(R, centred_R)
@@ -212,8 +218,7 @@ def certify_datasheet(
         boxes += 1
         box = Box()
         box.low, box.high = low, high
-        box.upper, box.centre = model.over(low, high)
-        box.weight = np.zeros(6)  # bisect the widest axis, relative to the roots' widths
+        box.upper, box.centre, box.weight = model.over(low, high)
         at, at_singular = _found(jacobians_SI(model.design, box.centre[None], physics))
         if at_singular[0] and met is None:
             met = box.centre.copy()

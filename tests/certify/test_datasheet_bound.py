@@ -115,7 +115,7 @@ def test_each_proven_bound_is_on_the_safe_side_of_random_poses_and_a_local_searc
 def test_the_float_inverse_at_the_centre_is_not_a_bound(config, worst, monkeypatch):
     """The mutation: (J^-1)_ji taken at each box's centre, no enclosure, breaks the safe side."""
 
-    def centre_only(B, centre_B, d_B, deviations):
+    def centre_only(B, centre_B, d_B, deviations, shares):
         inverse = np.linalg.inv(datasheet_bound._centre(centre_B))
         return [[datasheet_bound.arb(abs(float(v))) for v in inverse[:, j]] for j in range(6)]
 
