@@ -32,10 +32,10 @@ import numpy as np
 from ..model.datasheet import TravelLimits, jacobians_SI
 from ..model.physics import SINGULAR_RTOL, Physics
 from ..model.three_points import ThreePoints
-from . import arb as arb_support
 from .arb import arb, arb_mat
 from .branch_and_bound import bisect_box, certify_boxes
-from .interval_model import IntervalModel, design_geometry
+from .interval_model import design_geometry
+from .physics_bound import PhysicsBoxModel
 
 #: Quantity rows: max_i |J_ij| (6), sum_i |(J^-1)_ji| (6), sum_i (J^-1)_ji^2 for x, y, z (3).
 COLUMN, INVERSE_ABS, INVERSE_SQUARE = 0, 6, 12
@@ -77,21 +77,11 @@ def _found(jacobians: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return values, singular
 
 
-class DatasheetBoxModel:
-    """Upper bounds of the 15 quantities of one semi-regular design over boxes of offsets."""
+class DatasheetBoxModel(PhysicsBoxModel):
+    """Upper bounds of the 15 quantities of one semi-regular design over boxes of offsets (J_SI
+    from physics_bound's enclosures of the interval model)."""
 
-    def __init__(self, design, physics: Physics, three_points: ThreePoints = ThreePoints()):
-        arb_support.require()
-        self.design = np.asarray(design, dtype=float)
-        self.physics = physics
-        # length 1: the interval model's J has rows [n_i, (R b_i) x n_i] in design units
-        self.model = IntervalModel(design_geometry(self.design, three_points, 1.0))
-        self._unit = arb(float(physics.unit_m))
-
-    def _si(self, jacobian):
-        return arb_mat([[jacobian[r, c] * (self._unit if c >= 3 else 1) for c in range(6)] for r in range(6)])
-
-    def over(self, low, high) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def figures_over(self, low, high) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(upper bounds (15,) over the box low <= p <= high (inf where B is not shown regular),
         centre offset (6,), split weight (6,): each axis's first-order share of B's relative spread)."""
         low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
@@ -218,7 +208,7 @@ def certify_datasheet(
         boxes += 1
         box = Box()
         box.low, box.high = low, high
-        box.upper, box.centre, box.weight = model.over(low, high)
+        box.upper, box.centre, box.weight = model.figures_over(low, high)
         at, at_singular = _found(jacobians_SI(model.design, box.centre[None], physics))
         if at_singular[0] and met is None:
             met = box.centre.copy()
