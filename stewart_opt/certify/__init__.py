@@ -1,7 +1,7 @@
 """Certified bounds over a continuous workspace box: interval models, singular-value bounds, branch and bound.
 
-Two interval models: numpy intervals for M (float_model.py, the default for cond(M)) and arb
-balls (interval_model.py: M, J, legs, for cond(J) and the physical indices). Depends on `model`
+Two interval models: numpy intervals for M and J (float_model.py, the default for cond(M) and
+cond(J)) and arb balls (interval_model.py: M, J, legs, for the physical indices). Depends on `model`
 only; needs python-flint (the `certify` extra) for arb, used by both.
 """
 

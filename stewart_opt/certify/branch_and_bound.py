@@ -190,7 +190,7 @@ def certify_boxes(
     none), which ends the run like the box budget. split: a function (box) -> children,
     for tests only (None: bisection). backend: the interval model, 'float' or 'auto' (numpy
     intervals, M and J) or 'arb' (python-flint balls); the bounds are rigorous
-    either way and nearly equal (the float model rounds each operation outward by one ulp).
+    either way and nearly equal (the float model rounds each operation outward by a few ulps).
     stop: a function () -> bool asked every round (True: end now, status "interrupted", the bounds
     still proven over every box); covers: what the roots are, in the messages ("over the box",
     "at the 3 task poses"). Where a box's bound cannot exclude sigma_min = 0, a local search
