@@ -248,7 +248,7 @@ def certify_datasheet(
     leaves = kept + [entry[2] for entry in heap]
     upper = np.max([leaf.upper for leaf in leaves], axis=0)
     if met is not None or not np.all(np.isfinite(upper)):
-        status = "singular" if met is not None or status == "budget" else status
+        status = "singular"  # a singular pose met, or J_SI^-1 not shown finite on a box left
     with np.errstate(invalid="ignore"):
         achieved = float(np.max((upper - found) / np.maximum(found, 1e-300)))
     if status == "certified" and not achieved <= gap:
