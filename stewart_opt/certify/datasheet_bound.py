@@ -124,16 +124,43 @@ class DatasheetBoxModel(PhysicsBoxModel):
             centred_E -= shift * step
             centred_R -= (shift * X) * step
         E, R = _meet(E, centred_E), _meet(R, centred_R)
-        row_sums = [sum((arb(_upper(E[i, c])) for c in range(6)), arb(0)) for i in range(6)]
+        magnitude = np.array([[_upper(E[i, c]) for c in range(6)] for i in range(6)])  # >= |E| entrywise
+        row_sums = [sum((arb(v) for v in row), arb(0)) for row in magnitude]
         beta = max(float(total.upper()) for total in row_sums)
-        if not beta < 1.0:
-            return None
         columns = []
         for j in range(6):
-            delta = arb(max(_upper(R[i, j]) for i in range(6))) / (1 - arb(beta))
-            bound = [abs(arb(float(approximate[i, j]))) + arb(_upper(R[i, j])) + row_sums[i] * delta for i in range(6)]
-            columns.append([arb(float(b.upper())) for b in bound])
+            residual = np.array([_upper(R[i, j]) for i in range(6)])  # >= |R_j|
+            spread = _componentwise(magnitude, residual)
+            if beta < 1.0:
+                delta = arb(float(residual.max())) / (1 - arb(beta))
+                norm_wise = [float((arb(residual[i]) + row_sums[i] * delta).upper()) for i in range(6)]
+                spread = norm_wise if spread is None else np.minimum(spread, norm_wise)
+            if spread is None:
+                return None
+            columns.append(
+                [arb(float((abs(arb(float(approximate[i, j]))) + arb(spread[i])).upper())) for i in range(6)]
+            )
         return columns
+
+
+def _componentwise(magnitude: np.ndarray, residual: np.ndarray) -> np.ndarray | None:
+    """v (6,) >= |Y_j - Y~_j| from z <= r + |E| z (z = |Y_j - Y~_j|, r = residual, |E| <= magnitude),
+    or None. v ~ (I - |E|)^-1 r in floats, accepted when r + |E| v <= v and |E| v < v hold in ball
+    arithmetic: then w = z - v has w+ <= |E| w+ and |E| v <= t v, t < 1, so w+ = 0 (and rho(|E|) < 1,
+    so every B(p) of the box is regular). Tighter than the norm-wise bound where E's rows differ,
+    and it holds where ||E||_inf >= 1."""
+    try:
+        v = np.linalg.solve(np.eye(6) - magnitude, residual)
+    except np.linalg.LinAlgError:
+        return None
+    v = np.maximum(v, 0.0) * (1 + 1e-9) + 1e-300
+    if not np.all(np.isfinite(v)):
+        return None
+    for i in range(6):
+        pushed = sum((arb(float(magnitude[i, c])) * arb(float(v[c])) for c in range(6)), arb(0))
+        if not (float((pushed + arb(float(residual[i]))).upper()) <= v[i] and float(pushed.upper()) < v[i]):
+            return None
+    return v
 
 
 #: Why a bound ended, as physics_bound.STATUSES.
