@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 from scipy.optimize import minimize
 
 from stewart_opt.certify import datasheet_bound
@@ -173,15 +174,24 @@ def test_the_proven_travel_is_inside_the_sampled_one_and_every_pose_on_it_keeps_
         assert np.degrees(np.arccos(units @ normal)).max() <= platform_limit
 
 
-def test_datasheet_certify_puts_each_figure_beside_its_proven_bound(capsys):
+def test_datasheet_certify_puts_each_figure_beside_its_proven_bound(capsys, tmp_path):
+    config = yaml.safe_load(open(CONFIG))  # with an actuator: every figure on the sheet
+    leg = {"name": "test_leg", "length_m": [0.08, 0.2], "force_N": 200, "speed_m_s": SPEED_M_S}
+    config["physics"]["actuator"] = leg | {"resolution_m": STEP_M, "stiffness_N_per_m": 2.0e7}
+    path = tmp_path / "config.yaml"
+    path.write_text(yaml.safe_dump(config))
     design = ",".join(f"{n}={v}" for n, v in zip(("a1", "a2", "b1", "b2", "zp"), DESIGN))
-    argv = ["datasheet", "--design", design, "--config", CONFIG, "--json", "--certify", "--max-boxes", "300"]
+    argv = ["datasheet", "--design", design, "--config", str(path), "--json", "--certify", "--max-boxes", "300"]
     assert main(argv) in (0, 8)
     sheet = json.loads(capsys.readouterr().out)
     certified = sheet["certified"]
-    for axis, value in sheet["stiffness_N_per_m"].items():
-        assert certified["stiffness_N_per_m"][axis]["worst"] == value
-        assert 0 < certified["stiffness_N_per_m"][axis]["lower"] <= value
+    sides = {"stiffness_N_per_m": "lower", "velocity_m_s": "lower", "velocity_rad_s": "lower",
+             "resolution_m": "upper", "resolution_rad": "upper"}  # fmt: skip
+    for key, side in sides.items():
+        for axis, value in sheet[key].items():
+            bound = certified[key][axis]
+            assert bound["worst"] == value
+            assert 0 < bound[side] <= value if side == "lower" else bound[side] >= value
     for key, names in (("travel_m", "xyz"), ("travel_deg", ("roll", "pitch", "yaw"))):
         for name in names:
             lo, hi = certified[key][name]["proven"]
