@@ -32,6 +32,7 @@ import numpy as np
 from ..model.datasheet import TravelLimits, jacobians_SI
 from ..model.physics import SINGULAR_RTOL, Physics
 from ..model.three_points import ThreePoints
+from ..model.workspace import offset_record
 from .arb import arb, arb_mat
 from .branch_and_bound import bisect_box, certify_boxes
 from .interval_model import design_geometry
@@ -182,6 +183,17 @@ class DatasheetBounds:
     seconds: float
     status: str
     singular_pose: np.ndarray | None = None
+
+    @property
+    def message(self) -> str:
+        """One line saying what holds."""
+        if self.singular_pose is not None:
+            where = ", ".join(f"{name}={value:g}" for name, value in offset_record(self.singular_pose).items())
+            return f"not certified: J_SI is singular at offset {where} (length, degrees): no stiffness, no resolution"
+        if self.status == "singular":
+            return f"not certified: J_SI^-1 not proven finite on every box after {self.boxes} boxes"
+        head = "certified" if self.status == "certified" else "budget reached"
+        return f"{head}: stiffness, resolution and speed to a relative gap {self.achieved_gap:.3g} ({self.boxes} boxes)"
 
     def _proven(self, row: int) -> arb | None:
         value = self.upper[row]

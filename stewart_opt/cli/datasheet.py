@@ -111,6 +111,7 @@ def certified_bounds(design, config, sheet: dict, gap: float, max_boxes: int) ->
         "first_frequency_hz": {"lower": bounds.frequency_lower_hz, "found": bounds.frequency_found_hz},
         "figures": {
             "status": figures.status,
+            "message": figures.message,
             "achieved_gap": figures.achieved_gap if math.isfinite(figures.achieved_gap) else None,
             "boxes": figures.boxes,
         },

@@ -139,6 +139,7 @@ def test_a_singular_box_gives_no_number():
     bounds = certify_datasheet(design, config.physics, [(low, high)], gap=0.02, max_boxes=100)
     assert bounds.status == "singular"
     assert bounds.stiffness_lower_N_per_m(1e7) == [None] * 3 and bounds.resolution_upper(STEP_M) == [None] * 6
+    assert "singular at offset" in bounds.message and "yaw=" in bounds.message
 
 
 def _jacobian_of(design, yaw):
