@@ -285,10 +285,11 @@ def certify_boxes(
             vertices_J = [None] * len(group)
             if jacobian == "J":
                 vertices_J = _vertex_bounds(all_values, [midpoint_and_radius(v.centre.J) for v in all_values], "J")
-            for i, (lo, hi), values, mid_radius, vertex, vertex_J in zip(
-                indices, group, all_values, mid_radii, vertices, vertices_J
+            svds = _svds([mid_radius[0] for mid_radius in mid_radii])
+            for i, (lo, hi), values, mid_radius, vertex, vertex_J, svd in zip(
+                indices, group, all_values, mid_radii, vertices, vertices_J, svds
             ):
-                centre = (mid_radius, _svd(mid_radius[0]))  # shared by the value found and the bounds
+                centre = (mid_radius, svd)  # shared by the value found and the bounds
                 record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
                 bounds = _bounds(values, jacobian, clearance, base, centre, vertex, vertex_J, geometry.platform)
                 out[i] = _Box(lo, hi, bounds, values.split_weight, values.centre_offset)
@@ -391,6 +392,16 @@ def certify_boxes(
         bound, found, found_pose, geometry, jacobian, clearance, gap, boxes, started, status, singular_pose,
         singular_found, covers, searcher,
     )  # fmt: skip
+
+
+def _svds(matrices: list) -> list:
+    """_svd of each float matrix, the finite ones in one batched call."""
+    stack = np.array(matrices)
+    finite = np.all(np.isfinite(stack), axis=(1, 2))
+    if not finite.all():
+        return [_svd(matrix) for matrix in matrices]
+    U, S, Vt = np.linalg.svd(stack)
+    return [(U[b], S[b], Vt[b]) for b in range(len(matrices))]
 
 
 def _svd(matrix: np.ndarray):

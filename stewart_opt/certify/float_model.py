@@ -11,6 +11,7 @@ the physical indices).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +25,7 @@ from .interval_model import Geometry, IntervalModel
 
 def _from_ball(ball) -> tuple[float, float]:
     """Float ends (one float outward) of an arb ball."""
-    return float(np.nextafter(float(ball.lower()), -np.inf)), float(np.nextafter(float(ball.upper()), np.inf))
+    return math.nextafter(float(ball.lower()), -math.inf), math.nextafter(float(ball.upper()), math.inf)
 
 
 #: The spacing of doubles at 1 (twice the unit roundoff).

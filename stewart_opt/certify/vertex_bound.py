@@ -250,7 +250,8 @@ def _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor) -> tuple[np.nd
     n = W.shape[-1]
     squares = np.sum(W * W, axis=(-2, -1)) * (1 + _gamma(n * n + 1))
     gram_err = 2 * _gamma(n) * squares * (1 + 4 * UNIT) + FLOOR
-    gram = np.triu(gram) + np.swapaxes(np.triu(gram, 1), -1, -2)
+    below = np.tril_indices(n, -1)
+    gram[..., below[0], below[1]] = gram[..., below[1], below[0]]
     high = np.minimum(_block_bound(gram, 1, "top"), _block_bound(gram, 2, "top")) + gram_err
     norm = np.sqrt(np.maximum(high, 0.0)) * (1 + 2 * UNIT) + spread
     with np.errstate(divide="ignore", invalid="ignore"):
