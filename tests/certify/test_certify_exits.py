@@ -105,7 +105,8 @@ def _interrupt(arguments, cwd, signum, after_s) -> tuple[int, str, str, float]:
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_signal_ends_evaluate_certify_within_a_second_with_its_bounds(tmp_path, signum):
     path = _file(tmp_path, "w.yaml", {"workspace": LONG_BOX})
-    arguments = ["evaluate", "--design", OPTIMUM, "--workspace", path, "--certify", "--gap", "1e-6", "--json"]
+    # 1e-12: far below what the six-axis box reaches in a minute (1e-6 takes about 8 s)
+    arguments = ["evaluate", "--design", OPTIMUM, "--workspace", path, "--certify", "--gap", "1e-12", "--json"]
     code, out, err, seconds = _interrupt(arguments, tmp_path, signum, after_s=6)
     assert code == 130, err
     assert seconds < 1.5
@@ -123,7 +124,7 @@ def test_a_signal_during_a_runs_certification_ends_it_and_keeps_the_solve(tmp_pa
         workspace=LONG_BOX,
         costs=["worst_condition_number"],
         initial_guesses=[config["initial_guesses"][1]],
-        certify={"gap": 1e-6, "max_boxes": 2000000},
+        certify={"gap": 1e-12, "max_boxes": 2000000},
     )
     config.pop("random_starts")
     path = _file(tmp_path, "run.yaml", config)
