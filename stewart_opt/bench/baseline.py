@@ -14,7 +14,7 @@ from ..nlp.costs import get_cost
 SIXTY = np.pi / 3
 
 
-def _hexagon(long_side: float, short_side: float) -> tuple[float, float]:
+def hexagon(long_side: float, short_side: float) -> tuple[float, float]:
     radius = np.sqrt((long_side**2 + long_side * short_side + short_side**2) / 3.0)
     theta_long = 2 * np.arctan2(long_side * np.sin(SIXTY), short_side + long_side * np.cos(SIXTY))
     return radius, 2 * np.pi / 3 - theta_long
@@ -23,8 +23,8 @@ def _hexagon(long_side: float, short_side: float) -> tuple[float, float]:
 def numpy_M(design: np.ndarray) -> np.ndarray:
     """M (9, 9) at the neutral pose, T = B1, B3, B5, in plain numpy."""
     a1, a2, b1, b2, zp = design
-    ra, tha2 = _hexagon(a1, a2)
-    rb, thb2 = _hexagon(b1, b2)
+    ra, tha2 = hexagon(a1, a2)
+    rb, thb2 = hexagon(b1, b2)
     k = np.arange(3) * 2 * np.pi / 3
     base_angles = np.ravel(np.column_stack([k - tha2 / 2, k + tha2 / 2]))
     platform_angles = np.ravel(np.column_stack([k - SIXTY + thb2 / 2, k + SIXTY - thb2 / 2]))
@@ -69,7 +69,7 @@ def baseline_solve(cost_name: str, start, method: str, upper: float = 10.0) -> B
         return sign * cost.value(sigma)
 
     start = np.asarray(start, dtype=float)
-    start = start / _hexagon(start[2], start[3])[0]  # the same gauge as the toolbox's default
+    start = start / hexagon(start[2], start[3])[0]  # the same gauge as the toolbox's default
     bounds = [(0.0, upper)] * 5
     began = time.perf_counter()
     if method == "SLSQP":
@@ -92,7 +92,7 @@ def baseline_solve(cost_name: str, start, method: str, upper: float = 10.0) -> B
             bounds=bounds,
             options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 5000, "maxfev": 10000, "adaptive": True},
         )
-        radius = _hexagon(result.x[2], result.x[3])[0]
+        radius = hexagon(result.x[2], result.x[3])[0]
         x = result.x / radius if radius > 0 else result.x
     else:
         raise ValueError(f"unknown baseline method '{method}'; valid: SLSQP, Nelder-Mead")
@@ -124,8 +124,8 @@ def _joints(design: np.ndarray, offsets: np.ndarray):
     """base joints (6, 3), platform joints in the platform frame (6, 3), rotations (N, 3, 3) and
     the platform joints in the base frame (N, 6, 3) at the poses [0, 0, zp, 0, 0, 0] + offsets."""
     a1, a2, b1, b2, zp = design
-    ra, tha2 = _hexagon(a1, a2)
-    rb, thb2 = _hexagon(b1, b2)
+    ra, tha2 = hexagon(a1, a2)
+    rb, thb2 = hexagon(b1, b2)
     k = np.arange(3) * 2 * np.pi / 3
     base_angles = np.ravel(np.column_stack([k - tha2 / 2, k + tha2 / 2]))
     platform_angles = np.ravel(np.column_stack([k - SIXTY + thb2 / 2, k + SIXTY - thb2 / 2]))
@@ -186,20 +186,20 @@ def numpy_physics(design: np.ndarray, offsets: np.ndarray, physics) -> tuple[np.
 
 
 #: cost -> (pose value from the singular values (N, 9), sense); the epigraph works on its log
-_WORKSPACE_VALUES = {
+WORKSPACE_VALUES = {
     "worst_condition_number": (lambda s: s[:, 0] / np.maximum(s[:, -1], 1e-300), "minimise"),
     "worst_min_singular_value": (lambda s: s[:, -1], "maximise"),
     "conditioning_index": (lambda s: s[:, -1] / s[:, 0], "maximise"),
 }
 #: the costs on the physical indices (numpy_physics): worst |f_i| (N) minimised, lowest first frequency (Hz) maximised
 _PHYSICAL_SENSES = {"worst_leg_force": "minimise", "lowest_natural_frequency": "maximise"}
-WORKSPACE_BASELINE_COSTS = tuple(_WORKSPACE_VALUES) + tuple(_PHYSICAL_SENSES)
+WORKSPACE_BASELINE_COSTS = tuple(WORKSPACE_VALUES) + tuple(_PHYSICAL_SENSES)
 
 
 def workspace_value(cost_name: str, sigma: np.ndarray) -> float:
     """The workspace cost from the singular values (N, 9) of M at its poses: the worst pose's
     value for a worst-case cost, the mean for the conditioning index."""
-    value, sense = _WORKSPACE_VALUES[cost_name]
+    value, sense = WORKSPACE_VALUES[cost_name]
     per_pose = value(sigma)
     if cost_name == "conditioning_index":
         return float(np.mean(per_pose))
@@ -231,7 +231,7 @@ def workspace_baseline_solve(
     from scipy.optimize import minimize
 
     physical = cost_name in _PHYSICAL_SENSES
-    value, sense = (None, _PHYSICAL_SENSES[cost_name]) if physical else _WORKSPACE_VALUES[cost_name]
+    value, sense = (None, _PHYSICAL_SENSES[cost_name]) if physical else WORKSPACE_VALUES[cost_name]
     worst = cost_name != "conditioning_index"
     offsets = np.asarray(offsets, dtype=float)
     nominal = None if physics is None else physics.mass_kg * physics.gravity_m_s2 / 6
@@ -275,7 +275,7 @@ def workspace_baseline_solve(
                 cosine = np.einsum("nki,ni->nk", legs, normals) / lengths
                 rows.append((cosine - np.cos(np.radians(platform))).ravel())
         if base_radius_max is not None:
-            rows.append([base_radius_max - _hexagon(design[0], design[1])[0]])
+            rows.append([base_radius_max - hexagon(design[0], design[1])[0]])
         return np.concatenate(rows) if rows else np.zeros(0)
 
     def objective(x):
@@ -289,9 +289,9 @@ def workspace_baseline_solve(
     if gauge is not None:
         kind, radius = gauge
         sides = (2, 3) if kind == "platform_radius" else (0, 1)
-        start = np.clip(start * radius / _hexagon(start[sides[0]], start[sides[1]])[0], lower, upper)
+        start = np.clip(start * radius / hexagon(start[sides[0]], start[sides[1]])[0], lower, upper)
         problem_constraints.append(
-            {"type": "eq", "fun": lambda x: _hexagon(x[sides[0]], x[sides[1]])[0] ** 2 - radius**2}
+            {"type": "eq", "fun": lambda x: hexagon(x[sides[0]], x[sides[1]])[0] ** 2 - radius**2}
         )
     x0 = start
     if worst:

@@ -20,7 +20,7 @@ from ..model.three_points import ThreePoints
 from ..nlp.extreme_rows import matrix_derivatives, read_buffers
 from ..nlp.pose_rows import PER_POSE, geometry_derivatives
 from ..nlp.workspace_problem import pose_matrix
-from .baseline import _WORKSPACE_VALUES, BaselineResult, _hexagon, workspace_value
+from .baseline import WORKSPACE_VALUES, BaselineResult, hexagon, workspace_value
 
 METHOD = "SLSQP exact gradients (scipy, numpy SVD)"
 
@@ -70,7 +70,7 @@ def workspace_exact_baseline_solve(
     arguments and result as baseline.workspace_baseline_solve."""
     from scipy.optimize import minimize
 
-    sense = _WORKSPACE_VALUES[cost_name][1]
+    sense = WORKSPACE_VALUES[cost_name][1]
     worst = cost_name != "conditioning_index"
     poses = _Poses(np.asarray(offsets, dtype=float))
     count = poses.count
@@ -129,7 +129,7 @@ def workspace_exact_baseline_solve(
                 add(platform_cos - math.cos(math.radians(platform)), d_platform)
         if base_radius_max is not None:
             a1, a2 = design[0], design[1]
-            radius = _hexagon(a1, a2)[0]
+            radius = hexagon(a1, a2)[0]
             gradient = np.zeros(5)
             gradient[:2] = [(2 * a1 + a2) / (6 * radius), (a1 + 2 * a2) / (6 * radius)]
             add(np.array([base_radius_max - radius]), -gradient[None, :])
@@ -157,7 +157,7 @@ def workspace_exact_baseline_solve(
     if gauge is not None:
         kind, radius = gauge
         i, j = (2, 3) if kind == "platform_radius" else (0, 1)
-        scale = radius / _hexagon(start[i], start[j])[0]
+        scale = radius / hexagon(start[i], start[j])[0]
         start = np.clip(start * scale, lower, upper)
 
         def gauge_row(x):

@@ -142,9 +142,9 @@ class ActiveRowsSolver:
     @property
     def physics_nominal(self) -> float:
         """F0 (N), a leg's share of the weight: the unit of worst_leg_force's epigraph."""
-        from .physics_costs import _nominal_force  # physics_costs imports the cost registry, which imports this
+        from .physics_costs import nominal_force  # physics_costs imports the cost registry, which imports this
 
-        return _nominal_force(self.physics.physics)
+        return nominal_force(self.physics.physics)
 
     def _pose_logs(self, values: np.ndarray) -> np.ndarray:
         """The per-pose row value (K,) from eigenvalues (K, n): log(l_max / l_min) or log(l_min)."""

@@ -44,9 +44,9 @@ from .solve import (
     EVALUATIONS,
     MISMATCH_RTOL,
     SolveResult,
-    _json_number,
     check_start,
     failure_reason,
+    json_number,
 )
 from .workspace_costs import get_workspace_cost
 from .workspace_problem import FORMS, WorkspaceProblem, build_workspace_problem, pose_matrix, scaled_offsets
@@ -169,10 +169,10 @@ class WorkspaceSolveResult(SolveResult):
     def to_json(self) -> dict:
         """The results.json record: every key of SolveResult.to_json(), then the workspace keys."""
         return super().to_json() | {
-            "verified_objective": _json_number(self.verified_objective),
+            "verified_objective": json_number(self.verified_objective),
             "worst_pose": self.worst_pose,
             "exchange_rounds": self.exchange_rounds,
-            "constraint_violation": _json_number(self.constraint_violation),
+            "constraint_violation": json_number(self.constraint_violation),
             "verify_time_s": self.verify_time_s,
             "workspace": self.workspace,
             "exchange_poses": self.exchange_poses,

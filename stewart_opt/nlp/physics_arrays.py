@@ -30,7 +30,7 @@ import numpy as np
 
 from ..model.physics import SINGULAR_RTOL, Physics, inverse_gyration, semi_regular_physics
 from .compiled import compiled_function
-from .pose_arrays import PoseBatch, _batch, _over_poses
+from .pose_arrays import PoseBatch, over_poses, pose_batch
 
 #: Per-pose physical inputs of the kernels: com (3), W (3, 3) column-major, weight m g (1).
 PARAMETERS = 13
@@ -190,7 +190,7 @@ class PhysicsArrays:
     def numbers(self, design, poses, free: list[int], wanted=None) -> PhysicsNumbers:
         """Forces, mu and their gradients in the `free` design columns at offsets (K, 6) or a
         PoseBatch; wanted: as _solve's (the others' gradients 0)."""
-        batch = _batch(poses)
+        batch = pose_batch(poses)
         count, cases = batch.count, len(self.cases)
         if count == 0:
             empty = np.zeros((0, cases, 6))
@@ -219,7 +219,7 @@ class PhysicsArrays:
         """Forces and mu alone at offsets (N, 6), any N (a pool check)."""
         offsets = np.asarray(offsets, dtype=float).reshape(-1, 6)
         extra = np.broadcast_to(self.parameters, (len(offsets), PARAMETERS))
-        flat_j, flat_g, load = _over_poses(self._values, design, offsets, (36, 36, 6), extra)
+        flat_j, flat_g, load = over_poses(self._values, design, offsets, (36, 36, 6), extra)
         jacobian = np.swapaxes(flat_j.reshape(-1, 6, 6), 1, 2)
         weighted = np.swapaxes(flat_g.reshape(-1, 6, 6), 1, 2)
         forces, mu, _, _ = self._solve(jacobian, weighted, load, vectors=False)

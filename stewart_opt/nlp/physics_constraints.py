@@ -69,7 +69,7 @@ def frequency_matrix(physics: Physics, stiffness, mass_matrix, inverse_t, eigenv
     return inverse_t @ (stiffness / k - eigenvalue * mass_matrix / k) @ inverse_t
 
 
-def _psd_start(matrix: np.ndarray) -> np.ndarray:
+def psd_start(matrix: np.ndarray) -> np.ndarray:
     """Cholesky slack values of a symmetric matrix made positive definite (a start outside the
     limit is projected: the equality rows are then violated there, IPOPT restores them)."""
     eigenvalues, vectors = np.linalg.eigh(0.5 * (matrix + matrix.T))
@@ -127,7 +127,7 @@ def physical_rows(limits: PhysicalLimits, design, offsets, scale: float):
                 values.append(np.clip(forces.T, -1.0, 1.0).ravel(order="F"))  # (6, C) column-major
             if numeric is not None:
                 stiffness, mass_matrix, inverse_t = numeric[k]
-                values.append(_psd_start(frequency_matrix(physics, stiffness, mass_matrix, inverse_t, eigenvalue)))
+                values.append(psd_start(frequency_matrix(physics, stiffness, mass_matrix, inverse_t, eigenvalue)))
         return np.concatenate(values) if values else np.zeros(0)
 
     def cat(parts):

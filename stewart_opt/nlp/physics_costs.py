@@ -20,15 +20,15 @@ import numpy as np
 
 from ..model.workspace_physics import physics_over_poses
 from .costs import SymbolicBlock
-from .physics_constraints import _psd_start, pose_physics
-from .workspace_costs import _MARGIN, WorkspaceCost, _Collector, _exp_or_inf
+from .physics_constraints import pose_physics, psd_start
+from .workspace_costs import MARGIN, Collector, WorkspaceCost, exp_or_inf, register_workspace_costs
 
 
 def force_blocks(physics, design, offset, scale):
     """Per pose [J_SI^T (6, 6), loads / F0 (6, C), log F0 (1, 1)] as SymbolicBlocks (real), F0 the
     share of the weight on one leg (N): the force slacks and rows are then of order one."""
     jacobian, loads, _, _ = pose_physics(physics, design, offset, scale)
-    nominal = _nominal_force(physics)
+    nominal = nominal_force(physics)
     return [
         SymbolicBlock(jacobian.T, None, 1),
         SymbolicBlock(loads / nominal, None, 1),
@@ -36,7 +36,7 @@ def force_blocks(physics, design, offset, scale):
     ]
 
 
-def _nominal_force(physics) -> float:
+def nominal_force(physics) -> float:
     weight = physics.mass_kg * physics.gravity_m_s2 / 6
     wrenches = np.abs(physics.load_cases[:, :3]).max() / 6
     return max(weight, wrenches, 1e-6)
@@ -51,7 +51,7 @@ def frequency_blocks(physics, design, offset, scale):
 
 
 def _formulate_worst_force(pose_blocks):
-    collector = _Collector()
+    collector = Collector()
     s = ca.SX.sym("log_force")
     collector.variable(s, -np.inf, np.inf)
     forces = []
@@ -69,14 +69,14 @@ def _formulate_worst_force(pose_blocks):
     def initial(numeric):
         values = [np.linalg.solve(transposed, -loads) for transposed, loads, _ in numeric]
         largest = max(float(np.abs(v).max()) for v in values)  # in units of F0
-        return np.concatenate([[math.log((1 + _MARGIN) * max(largest, 1e-300))], *[v.ravel(order="F") for v in values]])
+        return np.concatenate([[math.log((1 + MARGIN) * max(largest, 1e-300))], *[v.ravel(order="F") for v in values]])
 
     # t = F0 exp(s): the objective log t (N) is s + log F0
     return collector.build(s + log_nominal, initial)
 
 
 def _formulate_lowest_frequency(pose_blocks):
-    collector = _Collector()
+    collector = Collector()
     s = ca.SX.sym("log_eigenvalue")
     collector.variable(s, -np.inf, np.inf)
     factors = [
@@ -86,9 +86,9 @@ def _formulate_lowest_frequency(pose_blocks):
 
     def initial(numeric):
         least = min(_least_eigenvalue(stiffness, mass) for stiffness, mass in numeric)
-        eigenvalue = (1 - _MARGIN) * max(least, 1e-300)
+        eigenvalue = (1 - MARGIN) * max(least, 1e-300)
         starts = [
-            _psd_start(stiffness - eigenvalue * mass) for (stiffness, mass), _ in zip(numeric, factors, strict=True)
+            psd_start(stiffness - eigenvalue * mass) for (stiffness, mass), _ in zip(numeric, factors, strict=True)
         ]
         return np.concatenate([[math.log(eigenvalue)], *starts])
 
@@ -121,7 +121,7 @@ PHYSICAL_COST_FORMS: dict[str, WorkspaceCost] = {
             lambda force, frequency: float(np.max(force)),
             lambda force, frequency: np.asarray(force, dtype=float),
             _formulate_worst_force,
-            _exp_or_inf,  # f = log t
+            exp_or_inf,  # f = log t
             pose_blocks=force_blocks,
             pose_values=physical_pose_values,
         ),
@@ -132,9 +132,11 @@ PHYSICAL_COST_FORMS: dict[str, WorkspaceCost] = {
             lambda force, frequency: float(np.min(frequency)),
             lambda force, frequency: np.asarray(frequency, dtype=float),
             _formulate_lowest_frequency,
-            lambda f: math.sqrt(_exp_or_inf(-f)) / (2 * math.pi),  # f = -log lambda
+            lambda f: math.sqrt(exp_or_inf(-f)) / (2 * math.pi),  # f = -log lambda
             pose_blocks=frequency_blocks,
             pose_values=physical_pose_values,
         ),
     )
 }
+
+register_workspace_costs(PHYSICAL_COST_FORMS)

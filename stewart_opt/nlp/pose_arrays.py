@@ -79,7 +79,7 @@ def _kernel(function: ca.Function, count: int, per_pose: tuple[int, ...], inputs
     return kernel
 
 
-def _over_poses(function: ca.Function, design: np.ndarray, offsets: np.ndarray, per_pose: tuple[int, ...], *more):
+def over_poses(function: ca.Function, design: np.ndarray, offsets: np.ndarray, per_pose: tuple[int, ...], *more):
     """The outputs of Function(design (5), offset (6), more ...) at each offset (K, 6) (and the
     rows (K, m) of each array of `more`), flat per pose: a list of arrays (K, size) in CasADi's
     column-major order, evaluated in padded blocks."""
@@ -112,10 +112,10 @@ class PoseBatch:
         self.count = len(self.offsets)
 
     def outputs(self, function: ca.Function, design, per_pose: tuple[int, ...], extra=None) -> list[np.ndarray]:
-        """As _over_poses(function, design, offsets, per_pose[, extra]), copies of the outputs."""
+        """As over_poses(function, design, offsets, per_pose[, extra]), copies of the outputs."""
         count = self.count
         if count == 0 or count > BLOCK:
-            return _over_poses(function, design, self.offsets, per_pose, *(() if extra is None else (extra,)))
+            return over_poses(function, design, self.offsets, per_pose, *(() if extra is None else (extra,)))
         size = _bucket(count)
         kernel = _kernel(function, size, per_pose, (6,) if extra is None else (6, extra.shape[1]))
         if kernel.owner is not self:
@@ -129,7 +129,7 @@ class PoseBatch:
         return [output.reshape(size, s)[:count].copy() for output, s in zip(kernel.outputs, per_pose)]
 
 
-def _batch(poses) -> PoseBatch:
+def pose_batch(poses) -> PoseBatch:
     return poses if isinstance(poses, PoseBatch) else PoseBatch(poses)
 
 
@@ -163,7 +163,7 @@ class PoseArrays:
         the `free` design columns: numpy's batched eigh, then d lambda = 2 (A v)^T (dA v) for
         each end's eigenvector v from a compiled Function of (design, offset, v) (extreme_gradients:
         no dA/dx leaves C); nan for a pose with non-finite entries. poses: offsets (K, 6) or a PoseBatch."""
-        batch = _batch(poses)
+        batch = pose_batch(poses)
         n, count = self.n, batch.count
         (flat,) = batch.outputs(self._values, design, (n * n,))
         at = flat.reshape(-1, n, n)  # A^T per pose (column-major)
@@ -184,18 +184,18 @@ class PoseArrays:
 
     def geometry(self, design, poses):
         """q (K, 18) and dq/dx (K, 18, 5) at offsets (K, 6) or a PoseBatch."""
-        q, dq = _batch(poses).outputs(self._geometry, design, (PER_POSE, 5 * PER_POSE))
+        q, dq = pose_batch(poses).outputs(self._geometry, design, (PER_POSE, 5 * PER_POSE))
         return q, dq.reshape(-1, 5, PER_POSE).transpose(0, 2, 1)
 
     def leg_numbers(self, design, offsets) -> np.ndarray:
         """q (K, 18) alone at offsets (K, 6) (a cost that needs no M)."""
-        return _over_poses(self._geometry_values, design, offsets, (PER_POSE,))[0]
+        return over_poses(self._geometry_values, design, offsets, (PER_POSE,))[0]
 
     def values(self, design, offsets):
         """(lambda (K, n) of M^T M ascending, nan where not finite; q (K, 18))."""
         n = self.n
-        (a,) = _over_poses(self._values, design, offsets, (n * n,))
-        (q,) = _over_poses(self._geometry_values, design, offsets, (PER_POSE,))
+        (a,) = over_poses(self._values, design, offsets, (n * n,))
+        (q,) = over_poses(self._geometry_values, design, offsets, (PER_POSE,))
         at = a.reshape(-1, n, n)  # A^T per pose (column-major)
         gram = at @ np.swapaxes(at, 1, 2)  # A^T A (a batched matmul: faster than einsum)
         finite = np.all(np.isfinite(gram), axis=(1, 2))

@@ -28,7 +28,7 @@ from .physics_constraints import physical_rows, physical_violations
 
 LEG_PAIRS: tuple[tuple[int, int], ...] = tuple((i, j) for i in range(6) for j in range(i + 1, 6))
 #: Smallest squared leg length the stroke variables admit (keeps the ratio defined).
-_FLOOR = 1e-12
+LENGTH_FLOOR = 1e-12
 
 
 @dataclass(frozen=True)
@@ -150,7 +150,7 @@ def constraint_rows(limits: PoseLimits, design, offsets, scale: float) -> Constr
     if limits.stroke_ratio is not None and count:
         shortest, longest = ca.SX.sym("leg_min_sq", 6), ca.SX.sym("leg_max_sq", 6)
         slacks += [shortest, longest]
-        slack_lower += [np.full(12, _FLOOR)]
+        slack_lower += [np.full(12, LENGTH_FLOOR)]
         slack_upper += [np.full(12, np.inf)]
         for square in squares:
             rows(square - shortest, 0.0, np.inf)

@@ -17,7 +17,7 @@ import numpy as np
 
 from .compiled import compiled_function
 from .extreme_rows import RowsCallback, read_buffers
-from .pose_constraints import _FLOOR, PoseLimits, pose_geometry
+from .pose_constraints import LENGTH_FLOOR, PoseLimits, pose_geometry
 
 #: per pose: squared leg lengths (6), cos of the leg vs the base normal (6), vs the platform normal (6)
 PER_POSE = 18
@@ -125,7 +125,7 @@ def mx_constraint_rows(
         if limits.stroke_ratio is not None:
             shortest, longest = ca.MX.sym("leg_min_sq", 6), ca.MX.sym("leg_max_sq", 6)
             slack = ca.vertcat(shortest, longest)
-            slack_lower, slack_upper = np.full(12, _FLOOR), np.full(12, np.inf)
+            slack_lower, slack_upper = np.full(12, LENGTH_FLOOR), np.full(12, np.inf)
             for k in range(poses):
                 rows(squares[:, k] - shortest, 0.0, np.inf)
                 rows(longest - squares[:, k], 0.0, np.inf)

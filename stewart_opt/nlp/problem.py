@@ -182,7 +182,7 @@ def reference_length(variables: dict[str, Variable], free: list[str], gauge: Gau
     return max(finite) if finite else 1.0
 
 
-def _design_expression(free: list[str], p_design):
+def design_expression(free: list[str], p_design):
     symbols = {name: ca.SX.sym(name) for name in free}
     design = ca.vertcat(*[symbols[name] if name in symbols else p_design[i] for i, name in enumerate(DESIGN_NAMES)])
     return design, ca.vertcat(*[symbols[name] for name in free])
@@ -245,7 +245,7 @@ def build_problem(
     scaled_length = None if length is None else length / scale
     p_design = ca.SX.sym("design_values", 5)
     p_gauge = ca.SX.sym("gauge_value")
-    design, x_design = _design_expression(free, p_design)
+    design, x_design = design_expression(free, p_design)
     block_function, structure = _block_function(three_points, jacobian, scaled_length)
     symbolic = _symbolic_blocks(block_function, structure, design)
     formulation = cost.formulate(symbolic) if psd_method is None else cost.formulate(symbolic, psd_method)

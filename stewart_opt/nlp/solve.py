@@ -135,7 +135,7 @@ class SolveResult:
                 "iterations": self.iterations,
                 "wall_time_s": self.wall_time_s,
                 "design": self.design,
-                "objective": _json_number(self.objective),
+                "objective": json_number(self.objective),
                 "cond_M": indices["cond_M"],
                 "cond_J": indices["cond_J"],
                 "sigma_M": indices["sigma_M"],
@@ -144,7 +144,7 @@ class SolveResult:
                 "min_sigma_M": indices["min_sigma_M"],
                 "singular": indices["singular"],
                 "reason": indices["reason"],
-                "nlp_objective": _json_number(self.nlp_objective),
+                "nlp_objective": json_number(self.nlp_objective),
                 "objective_mismatch": self.objective_mismatch,
                 "message": self.message,
                 "design_start_scale": self.design_start_scale,
@@ -158,7 +158,7 @@ class SolveResult:
         )
 
 
-def _json_number(value):
+def json_number(value):
     return float(value) if value is not None and math.isfinite(value) else None
 
 

@@ -32,7 +32,7 @@ WORKSPACE_COSTS = {
 }
 
 # Starts of the eigenvalue bounds sit strictly inside, so that the slack factors exist there.
-_MARGIN = 0.05
+MARGIN = 0.05
 
 
 @dataclass(frozen=True)
@@ -76,7 +76,7 @@ class WorkspaceCost:
         return self.pose_value is not None
 
 
-class _Collector:
+class Collector:
     """Slack variables with bounds and constraints with bounds, in order."""
 
     def __init__(self):
@@ -146,7 +146,7 @@ def _formulate_worst_condition(pose_blocks):
     # max_k cond(M_k)^2 = min exp(g)  s.t.  t_k I <= X_k <= s_k I and log s_k - log t_k <= g for
     # every pose k: per pose the eigenvalue bounds of the neutral-pose NLP, and one epigraph
     # variable g for the largest log ratio (the ratio's log keeps the rows scale free).
-    collector = _Collector()
+    collector = Collector()
     g = ca.SX.sym("log_cond_squared")
     collector.variable(g, 0.0, np.inf)
     n = len(pose_blocks)
@@ -166,8 +166,8 @@ def _formulate_worst_condition(pose_blocks):
 
     def initial(numeric):
         ranges = [_eigen_range(blocks) for blocks in numeric]
-        t0 = np.array([(1 - _MARGIN) * low for low, _ in ranges])
-        s0 = np.array([(1 + _MARGIN) * high for _, high in ranges])
+        t0 = np.array([(1 - MARGIN) * low for low, _ in ranges])
+        s0 = np.array([(1 + MARGIN) * high for _, high in ranges])
         g0 = float(np.max(np.log(s0) - np.log(t0)))
         low_m = [h - t0[k] * _eye_like(h) for k, blocks in enumerate(numeric) for h in blocks]
         up_m = [s0[k] * _eye_like(h) - h for k, blocks in enumerate(numeric) for h in blocks]
@@ -185,7 +185,7 @@ def _interleave(first, second):
 
 def _formulate_worst_min_sigma(pose_blocks):
     # min_k sigma_min(M_k)^2 = max t  s.t.  X_k - t I >= 0 for every pose k.
-    collector = _Collector()
+    collector = Collector()
     t = ca.SX.sym("t")
     collector.variable(t, POSITIVE_FLOOR, np.inf)
     lower = [
@@ -195,14 +195,14 @@ def _formulate_worst_min_sigma(pose_blocks):
     ]
 
     def initial(numeric):
-        t0 = (1 - _MARGIN) * min(_eigen_range(blocks)[0] for blocks in numeric)
+        t0 = (1 - MARGIN) * min(_eigen_range(blocks)[0] for blocks in numeric)
         matrices = [h - t0 * _eye_like(h) for blocks in numeric for h in blocks]
         return np.concatenate([[t0], *_factor_start(lower, matrices)])
 
     return collector.build(-ca.log(t), initial)
 
 
-def _exp_or_inf(value: float) -> float:
+def exp_or_inf(value: float) -> float:
     """exp(value), inf where it overflows: a diverged iterate is a result to record, not a crash."""
     try:
         return math.exp(value)
@@ -224,7 +224,7 @@ WORKSPACE_COST_FORMS: dict[str, WorkspaceCost] = {
             lambda cond, sigma: float(np.max(cond)),
             lambda cond, sigma: np.asarray(cond, dtype=float),
             _formulate_worst_condition,
-            lambda f: _exp_or_inf(f / 2),  # f = log cond^2
+            lambda f: exp_or_inf(f / 2),  # f = log cond^2
             rows=(1.0, -1.0, True),  # log cond^2: scale free
         ),
         WorkspaceCost(
@@ -234,7 +234,7 @@ WORKSPACE_COST_FORMS: dict[str, WorkspaceCost] = {
             lambda cond, sigma: float(np.min(sigma)),
             lambda cond, sigma: np.asarray(sigma, dtype=float),
             _formulate_worst_min_sigma,
-            lambda f: _exp_or_inf(-f / 2),  # f = -log sigma_min^2
+            lambda f: exp_or_inf(-f / 2),  # f = -log sigma_min^2
             # sigma_min^2 itself, as the eigenvalue bound of the slack form: its log drove IPOPT into
             # near-singular designs from a start of the tests (sigma_min 0.077 against 0.593)
             rows=(0.0, 1.0, False),
@@ -270,8 +270,8 @@ def lookup_cost(name: str):
     return get_cost(name)
 
 
-# Costs on the physical indices (leg forces, natural frequencies) register under their YAML names.
-from .physics_costs import PHYSICAL_COST_FORMS  # noqa: E402
-
-WORKSPACE_COST_FORMS.update(PHYSICAL_COST_FORMS)
-WORKSPACE_COSTS.update({name: "min" if c.sense == "minimise" else "max" for name, c in PHYSICAL_COST_FORMS.items()})
+def register_workspace_costs(forms: dict[str, WorkspaceCost]) -> None:
+    """Add costs to the workspace registry under their YAML names; a module of costs calls it once
+    at import (nlp/physics_costs.py, imported by the package's __init__)."""
+    WORKSPACE_COST_FORMS.update(forms)
+    WORKSPACE_COSTS.update({name: "min" if c.sense == "minimise" else "max" for name, c in forms.items()})

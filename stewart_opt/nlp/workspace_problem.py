@@ -28,7 +28,7 @@ from .eigen_pairs import eigen_pair_rows, initial_pairs
 from .extreme_rows import ExtremeRows
 from .pose_constraints import PoseLimits, constraint_rows
 from .pose_rows import mx_constraint_rows
-from .problem import JACOBIANS, DesignProblem, Gauge, Variable, _design_expression, reference_length, resolve_variables
+from .problem import JACOBIANS, DesignProblem, Gauge, Variable, design_expression, reference_length, resolve_variables
 from .singular_vectors import mean_over_matrices
 from .workspace_costs import WorkspaceCost, get_workspace_cost
 
@@ -289,7 +289,7 @@ def build_workspace_problem(
     scaled_length = None if length is None else length / scale
     p_design = ca.SX.sym("design_values", 5)
     p_gauge = ca.SX.sym("gauge_value")
-    design, x_design = _design_expression(free, p_design)
+    design, x_design = design_expression(free, p_design)
     fixed_poses = len(offsets) if fixed_poses is None else int(fixed_poses)
     if not 0 <= fixed_poses <= len(offsets):
         raise ValueError(f"fixed_poses must be in 0..{len(offsets)}, got {fixed_poses}")
