@@ -41,22 +41,22 @@ def ball_arrays(matrix) -> tuple[np.ndarray, np.ndarray]:
     return mid.reshape(shape), (rad * (1 + 4 * UNIT) + 2 * UNIT * np.abs(mid)).reshape(shape)
 
 
-def _gamma(terms: int) -> float:
+def gamma_bound(terms: int) -> float:
     """A float >= gamma_m = m u / (1 - m u) (Higham, Lemma 3.1), for an inner product of `terms` terms."""
     return (terms + 2) * UNIT * 1.01
 
 
-def _frobenius(*parts: np.ndarray) -> float:
+def frobenius_upper(*parts: np.ndarray) -> float:
     """A float >= the Frobenius norm of the stacked non-negative arrays (rounding inflated)."""
     total = sum(float(np.sum(part * part)) for part in parts)
     count = sum(part.size for part in parts)
-    return math.sqrt(total * (1 + _gamma(count))) * (1 + 2 * UNIT)
+    return math.sqrt(total * (1 + gamma_bound(count))) * (1 + 2 * UNIT)
 
 
-def _product(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def product_with_error(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(fl(A B), error bound >= |fl(A B) - A B| entrywise) for float matrices (last axes)."""
     inner = A.shape[-1]
-    return A @ B, _gamma(inner) * (np.abs(A) @ np.abs(B)) * (1 + 2 * UNIT)
+    return A @ B, gamma_bound(inner) * (np.abs(A) @ np.abs(B)) * (1 + 2 * UNIT)
 
 
 def _eigen_extremes(a: np.ndarray, b: np.ndarray, c: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -121,7 +121,7 @@ class ClusterBounds:
         self.vertices = np.array(list(itertools.product(*ends))) if ends else np.zeros((1, 0))
         self.reach = np.array([max(abs(lo), abs(hi)) for lo, hi in ends])
         self.n = len(S)
-        self.centre_shift = _frobenius(centre_radius)  # >= ||M(c) - M0||_F
+        self.centre_shift = frobenius_upper(centre_radius)  # >= ||M(c) - M0||_F
 
     def _projected_residual(self, Uk, Vk, B_mid, B_err, alpha: float, spread: float) -> float:
         """A float >= ||P (H(p) - H(c)) Q|| over the box, P the exact projector off span(Q').
@@ -133,17 +133,17 @@ class ClusterBounds:
         """
         n = self.n
         stacked = np.vstack([Uk, Vk])  # sqrt 2 Q
-        inner, inner_err = _product(stacked.T, B_mid)
-        outer, outer_err = _product(stacked, inner)
+        inner, inner_err = product_with_error(stacked.T, B_mid)
+        outer, outer_err = product_with_error(stacked, inner)
         W = B_mid - 0.5 * outer
-        W_err = 0.5 * (outer_err + np.abs(stacked) @ inner_err) * (1 + _gamma(2 * n)) + UNIT * np.abs(W)
+        W_err = 0.5 * (outer_err + np.abs(stacked) @ inner_err) * (1 + gamma_bound(2 * n)) + UNIT * np.abs(W)
         sums = np.einsum("va,arc->vrc", self.vertices, W)
-        sums_err = np.einsum("va,arc->vrc", np.abs(self.vertices), _gamma(len(W)) * np.abs(W) + W_err)
-        norms = np.sqrt(np.sum(sums * sums, axis=(1, 2)) * (1 + _gamma(sums[0].size)))
+        sums_err = np.einsum("va,arc->vrc", np.abs(self.vertices), gamma_bound(len(W)) * np.abs(W) + W_err)
+        norms = np.sqrt(np.sum(sums * sums, axis=(1, 2)) * (1 + gamma_bound(sums[0].size)))
         norms += np.sqrt(np.sum(sums_err * sums_err, axis=(1, 2)))
         first = float(np.max(norms)) * (1 + 4 * UNIT)
-        radii = float(np.sqrt(np.sum(B_err * B_err, axis=(1, 2)) * (1 + _gamma(B_err[0].size))) @ self.reach)
-        radii *= 1 + _gamma(len(B_err))
+        radii = float(np.sqrt(np.sum(B_err * B_err, axis=(1, 2)) * (1 + gamma_bound(B_err[0].size))) @ self.reach)
+        radii *= 1 + gamma_bound(len(B_err))
         # The float I - Q Q^T differs from the exact projector by <= (1 + alpha) alpha / (1 - alpha).
         skew = (1 + alpha) * alpha / (1 - alpha) * spread
         return ((first + radii) / math.sqrt(2) * (1 + 4 * UNIT) + skew) * (1 + 8 * UNIT)
@@ -165,23 +165,26 @@ class ClusterBounds:
         Uk, Vk = self.U[:, indices], self.V[:, indices]
         S = self.S[indices]
         # Orthonormality of Q: Q^T Q = (Uk^T Uk + Vk^T Vk) / 2, alpha >= ||Q^T Q - I||_F.
-        gu, gu_err = _product(Uk.T, Uk)
-        gv, gv_err = _product(Vk.T, Vk)
+        gu, gu_err = product_with_error(Uk.T, Uk)
+        gv, gv_err = product_with_error(Vk.T, Vk)
         gram = 0.5 * (gu + gv) - np.eye(k)
-        alpha = _frobenius(np.abs(gram) + 0.5 * (gu_err + gv_err) + 2 * UNIT * (np.abs(gram) + 1))
+        alpha = frobenius_upper(np.abs(gram) + 0.5 * (gu_err + gv_err) + 2 * UNIT * (np.abs(gram) + 1))
         if not alpha < 0.5:
             return None
         # Centre residual r0 >= ||H0 Q - Q Lambda||_F about the exact float matrix M0.
-        mv, mv_err = _product(self.M0, Vk)
-        mu, mu_err = _product(self.M0.T, Uk)
+        mv, mv_err = product_with_error(self.M0, Vk)
+        mu, mu_err = product_with_error(self.M0.T, Uk)
         left, right = mv - Uk * S, mu - Vk * S
         left_err = mv_err + UNIT * np.abs(Uk * S) + UNIT * np.abs(left)
         right_err = mu_err + UNIT * np.abs(Vk * S) + UNIT * np.abs(right)
-        r0 = _frobenius(np.abs(left) + left_err, np.abs(right) + right_err) / math.sqrt(2) * (1 + 4 * UNIT)
+        r0 = frobenius_upper(np.abs(left) + left_err, np.abs(right) + right_err) / math.sqrt(2) * (1 + 4 * UNIT)
         # ||(H(p) - H0) Q|| over the box: |M(p) - M0| <= box_radius entrywise.
         spread = (
-            _frobenius(
-                *(part + _gamma(n) * part for part in (self.box_radius @ np.abs(Vk), self.box_radius.T @ np.abs(Uk)))
+            frobenius_upper(
+                *(
+                    part + gamma_bound(n) * part
+                    for part in (self.box_radius @ np.abs(Vk), self.box_radius.T @ np.abs(Uk))
+                )
             )
             / math.sqrt(2)
             * (1 + 4 * UNIT)
@@ -196,36 +199,36 @@ class ClusterBounds:
         tau = max(delta0, centre_residual)
 
         # A(c) = sym(Uk^T M(c) Vk): M(c) in M0 +- centre_radius.
-        uc, uc_err = _product(Uk.T, self.M0)
-        X, X_err = _product(uc, Vk)
+        uc, uc_err = product_with_error(Uk.T, self.M0)
+        X, X_err = product_with_error(uc, Vk)
         X_rad = (
             X_err
-            + uc_err @ np.abs(Vk) * (1 + _gamma(n))
-            + np.abs(Uk).T @ self.centre_radius @ np.abs(Vk) * (1 + _gamma(2 * n))
+            + uc_err @ np.abs(Vk) * (1 + gamma_bound(n))
+            + np.abs(Uk).T @ self.centre_radius @ np.abs(Vk) * (1 + gamma_bound(2 * n))
         )
         mid = 0.5 * (X + X.T)
         rho = 0.5 * (X_rad + X_rad.T) + 2 * UNIT * np.abs(mid)
         # Slopes G_k = mid sym(Uk^T dM_k Vk) and the remainder's radii; B_k = [dM_k Vk; dM_k^T Uk].
         axes = len(self.d_mid)
         D, D_rad = self.d_mid, self.d_rad
-        Y, Y_err = _product(D, Vk)
-        Z, Z_err = _product(np.swapaxes(D, 1, 2), Uk)
-        Y_rad = Y_err + D_rad @ np.abs(Vk) * (1 + _gamma(n))
-        Z_rad = Z_err + np.swapaxes(D_rad, 1, 2) @ np.abs(Uk) * (1 + _gamma(n))
+        Y, Y_err = product_with_error(D, Vk)
+        Z, Z_err = product_with_error(np.swapaxes(D, 1, 2), Uk)
+        Y_rad = Y_err + D_rad @ np.abs(Vk) * (1 + gamma_bound(n))
+        Z_rad = Z_err + np.swapaxes(D_rad, 1, 2) @ np.abs(Uk) * (1 + gamma_bound(n))
         B_mid, B_err = np.concatenate([Y, Z], axis=1), np.concatenate([Y_rad, Z_rad], axis=1)
-        T, T_err = _product(Uk.T, Y)
-        T_rad = T_err + np.abs(Uk).T @ Y_rad * (1 + _gamma(n))
+        T, T_err = product_with_error(Uk.T, Y)
+        T_rad = T_err + np.abs(Uk).T @ Y_rad * (1 + gamma_bound(n))
         slopes = 0.5 * (T + np.swapaxes(T, 1, 2))
         radius = 0.5 * (T_rad + np.swapaxes(T_rad, 1, 2)) + 2 * UNIT * np.abs(slopes)
-        rho += np.einsum("aij,a->ij", radius, self.reach) * (1 + _gamma(axes))
-        rho *= 1 + _gamma(axes + 1)
+        rho += np.einsum("aij,a->ij", radius, self.reach) * (1 + gamma_bound(axes))
+        rho *= 1 + gamma_bound(axes + 1)
         projected = self._projected_residual(Uk, Vk, B_mid, B_err, alpha, spread)
         if projected < spread:
             residual = (r0 + self.centre_shift * math.sqrt(1 + alpha) + projected) * shrink * (1 + 4 * UNIT)
         # Entries of the linear part at every vertex, in floats: a_ij(v) = mid_ij + sum_k G_k,ij v_k.
         entries = mid[None] + np.einsum("va,aij->vij", self.vertices, slopes)
         size = np.abs(mid)[None] + np.einsum("va,aij->vij", np.abs(self.vertices), np.abs(slopes))
-        entry_error = _gamma(axes + 1) * size  # floating-point sums (Higham 3.5)
+        entry_error = gamma_bound(axes + 1) * size  # floating-point sums (Higham 3.5)
         if k == 1:
             a = entries[:, 0, 0]
             lo_eig, hi_eig = a, a
@@ -272,7 +275,7 @@ class ClusterBounds:
 
 def remainder_norm(rho: np.ndarray) -> float:
     """A float >= ||r||_2 for every k x k matrix r with |r| <= rho entrywise (its Frobenius norm)."""
-    return _frobenius(rho)
+    return frobenius_upper(rho)
 
 
 def quadratic_residual(residual: float, eta: float) -> float:

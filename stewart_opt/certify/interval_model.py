@@ -56,7 +56,7 @@ def design_geometry(design, three_points: ThreePoints = ThreePoints(), length: f
     )
 
 
-def _rotations(roll, pitch, yaw, derivatives: bool):
+def rotation_balls(roll, pitch, yaw, derivatives: bool):
     """R = Rz Ry Rx as arb_mat (3, 3), and with derivatives [dR/droll, dR/dpitch, dR/dyaw]."""
     cr, sr, cp, sp, cy, sy = roll.cos(), roll.sin(), pitch.cos(), pitch.sin(), yaw.cos(), yaw.sin()
     rx = arb_mat([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
@@ -176,7 +176,7 @@ class IntervalModel:
     def at(self, offset) -> PointValues:
         """Enclosures at one offset (6,) (length, radians)."""
         pose = self._pose([arb(float(v)) for v in offset])
-        rotation, _ = _rotations(pose[3], pose[4], pose[5], derivatives=False)
+        rotation, _ = rotation_balls(pose[3], pose[4], pose[5], derivatives=False)
         joints, vectors = self._legs(pose, rotation)
         legs = [_dot(v, v).sqrt() for v in vectors]
         units = [[v[r] / legs[i] for r in range(3)] for i, v in enumerate(vectors)]
@@ -196,7 +196,7 @@ class IntervalModel:
         centre = self.at(centre_offset)
 
         pose = self._pose(balls)
-        rotation, d_rotation = _rotations(pose[3], pose[4], pose[5], derivatives=True)
+        rotation, d_rotation = rotation_balls(pose[3], pose[4], pose[5], derivatives=True)
         joints, vectors = self._legs(pose, rotation)
         legs = [_dot(v, v).sqrt() for v in vectors]
         units = [[v[r] / legs[i] for r in range(3)] for i, v in enumerate(vectors)]

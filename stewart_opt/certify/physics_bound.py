@@ -36,7 +36,7 @@ from ..model.workspace_physics import physics_over_poses
 from . import arb as arb_support
 from .arb import arb, arb_mat, interval
 from .branch_and_bound import bisect_box
-from .interval_model import IntervalModel, _rotations, design_geometry
+from .interval_model import IntervalModel, design_geometry, rotation_balls
 from .singular_bounds import (
     extreme_bounds,
     midpoint_and_radius,
@@ -202,8 +202,8 @@ class PhysicsBoxModel:
         centre = values.centre_offset
         active = [k for k in range(6) if high[k] > low[k]]
         angles = [interval(float(lo), float(hi)) for lo, hi in zip(low[3:], high[3:])]
-        rotation, d_rotation = _rotations(*angles, derivatives=True)
-        centre_rotation = _rotations(*[arb(float(v)) for v in centre[3:]], derivatives=False)[0]
+        rotation, d_rotation = rotation_balls(*angles, derivatives=True)
+        centre_rotation = rotation_balls(*[arb(float(v)) for v in centre[3:]], derivatives=False)[0]
         box = _Enclosure(
             jacobian=self._si(values.J),
             centre_jacobian=self._si(values.centre.J),

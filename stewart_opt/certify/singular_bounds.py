@@ -20,7 +20,15 @@ import numpy as np
 
 from . import vertex_bound
 from .arb import arb, arb_mat
-from .cluster_bound import UNIT, ClusterBounds, _frobenius, _gamma, _product, ball_arrays, cluster_bounds
+from .cluster_bound import (
+    UNIT,
+    ClusterBounds,
+    ball_arrays,
+    cluster_bounds,
+    frobenius_upper,
+    gamma_bound,
+    product_with_error,
+)
 
 #: Switch for the second-order cluster bounds (tests compare with Weyl's and the first-order forms alone).
 USE_CLUSTER_BOUNDS = True
@@ -62,9 +70,9 @@ def spectral_norm_upper(radius: np.ndarray) -> float:
     # Non-negative products in floats: each entry within a factor (1 + gamma) of the exact one.
     rows, cols = radius.shape
     y = radius.T @ (radius @ x)
-    ratio = float(np.max(y / x)) * (1 + 2 * _gamma(rows + cols)) * (1 + 2 * UNIT)
+    ratio = float(np.max(y / x)) * (1 + 2 * gamma_bound(rows + cols)) * (1 + 2 * UNIT)
     collatz = math.sqrt(ratio) * (1 + 2 * UNIT)
-    return min(collatz, _frobenius(radius))
+    return min(collatz, frobenius_upper(radius))
 
 
 def point_singular_values(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -82,16 +90,16 @@ def _point_bounds(matrix: np.ndarray, svd) -> tuple[np.ndarray, np.ndarray, np.n
     n = matrix.shape[0]
     U, S, Vt = svd
     V = Vt.T
-    UM, UM_err = _product(U.T, matrix)
-    G, G_err = _product(UM, V)
-    G_err = G_err + UM_err @ np.abs(V) * (1 + _gamma(n))
+    UM, UM_err = product_with_error(U.T, matrix)
+    G, G_err = product_with_error(UM, V)
+    G_err = G_err + UM_err @ np.abs(V) * (1 + gamma_bound(n))
     F = G - np.diag(S)
-    beta = _frobenius(np.abs(F) * (1 + 2 * UNIT) + G_err)
+    beta = frobenius_upper(np.abs(F) * (1 + 2 * UNIT) + G_err)
     alphas = []
     for Q in (U, V):
-        gram, gram_err = _product(Q.T, Q)
+        gram, gram_err = product_with_error(Q.T, Q)
         off = gram - np.eye(n)
-        alphas.append(_frobenius(np.abs(off) * (1 + 2 * UNIT) + gram_err))
+        alphas.append(frobenius_upper(np.abs(off) * (1 + 2 * UNIT) + gram_err))
     alpha_u, alpha_v = alphas
     if not max(alphas) < 1:
         return np.zeros(n), np.full(n, math.inf), S

@@ -30,7 +30,7 @@ import itertools
 
 import numpy as np
 
-from .cluster_bound import UNIT, _gamma, _product
+from .cluster_bound import UNIT, gamma_bound, product_with_error
 
 #: Switch for the vertex bounds (tests compare the branch and bound with and without them).
 USE_VERTEX_BOUNDS = True
@@ -44,7 +44,7 @@ TINY = np.nextafter(0.0, 1.0)
 def _frobenius_rows(parts: np.ndarray) -> np.ndarray:
     """Floats >= the Frobenius norms of the non-negative matrices (..., r, c), rounding inflated."""
     count = parts.shape[-1] * parts.shape[-2]
-    return np.sqrt(np.sum(parts * parts, axis=(-2, -1)) * (1 + _gamma(count))) * (1 + 2 * UNIT) + FLOOR
+    return np.sqrt(np.sum(parts * parts, axis=(-2, -1)) * (1 + gamma_bound(count))) * (1 + 2 * UNIT) + FLOOR
 
 
 def spectral_norm_upper_many(R: np.ndarray) -> np.ndarray:
@@ -58,7 +58,7 @@ def spectral_norm_upper_many(R: np.ndarray) -> np.ndarray:
         x = x / np.maximum(np.max(x, axis=-2, keepdims=True), 1e-300)
     x = np.maximum(x, 1e-3)
     y = Rt @ (R @ x)
-    ratio = np.max(y / x, axis=(-2, -1)) * (1 + 2 * _gamma(rows + cols)) * (1 + 2 * UNIT)
+    ratio = np.max(y / x, axis=(-2, -1)) * (1 + 2 * gamma_bound(rows + cols)) * (1 + 2 * UNIT)
     collatz = np.sqrt(ratio) * (1 + 2 * UNIT) + FLOOR
     return np.minimum(collatz, _frobenius_rows(R))
 
@@ -99,8 +99,8 @@ def _block_bound(Y: np.ndarray, k: int, side: str) -> np.ndarray:
         low, high = _pair_extremes(A[..., 0, 0], A[..., 0, 1], A[..., 1, 1])
     diagonal = np.diagonal(C, axis1=-2, axis2=-1)
     off = np.sum(np.abs(C), axis=-1) - np.abs(diagonal)
-    slack = _gamma(n) * (np.abs(diagonal) + off) * 2 + 1e-300  # the sums' and differences' rounding
-    r2 = np.sum(R * R, axis=(-2, -1)) * (1 + _gamma(R.shape[-1] * R.shape[-2] + 1)) * (1 + 2 * UNIT) + FLOOR**2
+    slack = gamma_bound(n) * (np.abs(diagonal) + off) * 2 + 1e-300  # the sums' and differences' rounding
+    r2 = np.sum(R * R, axis=(-2, -1)) * (1 + gamma_bound(R.shape[-1] * R.shape[-2] + 1)) * (1 + 2 * UNIT) + FLOOR**2
     with np.errstate(divide="ignore", invalid="ignore"):
         if side == "bottom":
             edge = np.min(diagonal - off - slack, axis=-1)  # <= lambda_min(C)
@@ -117,7 +117,7 @@ def _block_bound(Y: np.ndarray, k: int, side: str) -> np.ndarray:
 
 def _orthogonality(Q: np.ndarray) -> np.ndarray:
     """Floats alpha >= ||Q^T Q - I||_F (B,) for float matrices Q (B, n, n): sigma(Q)^2 in [1 - alpha, 1 + alpha]."""
-    gram, gram_err = _product(np.swapaxes(Q, -1, -2), Q)
+    gram, gram_err = product_with_error(np.swapaxes(Q, -1, -2), Q)
     return _frobenius_rows(np.abs(gram - np.eye(Q.shape[-1])) * (1 + 2 * UNIT) + gram_err)
 
 
@@ -127,9 +127,9 @@ def _rotated(U, X, V) -> tuple[np.ndarray, np.ndarray]:
     extra = X.ndim - U.ndim
     Ut = np.swapaxes(U, -1, -2).reshape(U.shape[:1] + (1,) * extra + U.shape[1:])
     Vb = V.reshape(V.shape[:1] + (1,) * extra + V.shape[1:])
-    UX, UX_err = _product(Ut, X)
-    W, W_err = _product(UX, Vb)
-    return W, (W_err + UX_err @ np.abs(Vb)) * (1 + _gamma(n))
+    UX, UX_err = product_with_error(Ut, X)
+    W, W_err = product_with_error(UX, Vb)
+    return W, (W_err + UX_err @ np.abs(Vb)) * (1 + gamma_bound(n))
 
 
 def remainder(centre_radius, d_rad, ends) -> np.ndarray:
@@ -152,12 +152,12 @@ def linear_part(centre_radius, d_mid, d_rad, ends, taylor=None) -> tuple[np.ndar
     part may be chosen per entry); then the spectral norm of the entries."""
     reach = np.max(np.abs(ends), axis=2)  # (B, A)
     axes = d_rad.shape[1]
-    entries = (centre_radius + np.einsum("ba,baij->bij", reach, d_rad)) * (1 + _gamma(axes + 1)) * (1 + 2 * UNIT)
+    entries = (centre_radius + np.einsum("ba,baij->bij", reach, d_rad)) * (1 + gamma_bound(axes + 1)) * (1 + 2 * UNIT)
     G = d_mid
     if taylor is not None:
         g_mid, g_rad, h_mag = taylor
         second = 0.5 * np.einsum("bj,bk,bjkmn->bmn", reach, reach, h_mag)
-        grown = (1 + _gamma(axes * axes + axes + 4)) * (1 + 2 * UNIT)
+        grown = (1 + gamma_bound(axes * axes + axes + 4)) * (1 + 2 * UNIT)
         taylor_entries = (centre_radius + np.einsum("ba,baij->bij", reach, g_rad) + second) * grown
         pick = taylor_entries < entries
         G = np.where(pick[:, None], g_mid, d_mid)
@@ -226,7 +226,7 @@ def _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor) -> tuple[np.nd
     vertices = vertices_of(ends)  # (B, V, A)
     W = W0[:, None] + np.einsum("bva,baij->bvij", vertices, Wk)
     W_err = (
-        _gamma(axes + 1) * (np.abs(W0)[:, None] + np.einsum("bva,baij->bvij", np.abs(vertices), np.abs(Wk)))
+        gamma_bound(axes + 1) * (np.abs(W0)[:, None] + np.einsum("bva,baij->bvij", np.abs(vertices), np.abs(Wk)))
         + W0_err[:, None]
         + np.einsum("bva,baij->bvij", np.abs(vertices), Wk_err)
     ) * (1 + 2 * UNIT)
@@ -248,8 +248,8 @@ def _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor) -> tuple[np.nd
     # gamma_n ||W||_F^2; made exactly symmetric (the block bound needs it) by mirroring the upper
     # triangle, each entry then within an entry's bound of the exact, symmetric W^T W: at most twice
     n = W.shape[-1]
-    squares = np.sum(W * W, axis=(-2, -1)) * (1 + _gamma(n * n + 1))
-    gram_err = 2 * _gamma(n) * squares * (1 + 4 * UNIT) + FLOOR
+    squares = np.sum(W * W, axis=(-2, -1)) * (1 + gamma_bound(n * n + 1))
+    gram_err = 2 * gamma_bound(n) * squares * (1 + 4 * UNIT) + FLOOR
     below = np.tril_indices(n, -1)
     gram[..., below[0], below[1]] = gram[..., below[1], below[0]]
     high = np.minimum(_block_bound(gram, 1, "top"), _block_bound(gram, 2, "top")) + gram_err

@@ -14,6 +14,7 @@ from ..study.results_file import optional_module, read_records
 #: A sweep's table of solves (already flat), read as it is.
 SWEEP_SOLVES_FILE = "solves.parquet"
 
+
 def load_results(directory: str | Path):
     """pandas DataFrame of a results directory, one row per solve, flat columns.
 

@@ -149,7 +149,8 @@ def test_bad_physics_file_as_a_user_sees_it(tmp_path):
         text=True,
     )
     assert result.returncode == 2 and result.stdout == ""
-    assert result.stderr.strip() == f"error: {path}: physics.unit_m: expected metres per design unit in [1e-06, 1000], got 0"
+    expected = "physics.unit_m: expected metres per design unit in [1e-06, 1000], got 0"
+    assert result.stderr.strip() == f"error: {path}: {expected}"
 
 
 def test_cubic_architecture_frequencies_in_closed_form(tmp_path, stewart_opt):
