@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 MISSING = "certification needs python-flint: pip install -e '.[certify]' (or pip install python-flint)"
 
 try:
@@ -39,3 +41,18 @@ def lower(value) -> float:
 def magnitude(value) -> float:
     """A float >= |x| for every x in the ball `value`."""
     return float(value.abs_upper())
+
+
+def ball_matrix(values):
+    """The arb_mat of a float array (rows, cols), each entry exact (a zero-radius ball)."""
+    return arb_mat([[float(v) for v in row] for row in values])
+
+
+def midpoints(matrix):
+    """The centres of an arb_mat's balls as a float array (rows, cols)."""
+    return np.array([[float(matrix[r, c].mid()) for c in range(matrix.ncols())] for r in range(matrix.nrows())])
+
+
+def intersection(a, b):
+    """Entrywise intersection of two arb_mat of one shape (both enclose the same set)."""
+    return arb_mat([[a[r, c].intersection(b[r, c]) for c in range(a.ncols())] for r in range(a.nrows())])

@@ -33,7 +33,7 @@ from ..model.datasheet import TravelLimits, jacobians_SI
 from ..model.physics import SINGULAR_RTOL, Physics
 from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record
-from .arb import arb, arb_mat
+from .arb import arb, arb_mat, ball_matrix, intersection, magnitude, midpoints
 from .branch_and_bound import bisect_box, certify_boxes
 from .interval_model import design_geometry
 from .physics_bound import PhysicsBoxModel
@@ -44,23 +44,6 @@ QUANTITIES = 15
 #: Rounds of the bisection on each travel side's shrink factor, and each round's box budget.
 TRAVEL_ROUNDS = 8
 TRAVEL_BOXES = 200
-
-
-def _ball_matrix(values: np.ndarray):
-    return arb_mat([[float(v) for v in row] for row in values])
-
-
-def _centre(matrix) -> np.ndarray:
-    return np.array([[float(matrix[r, c].mid()) for c in range(6)] for r in range(6)])
-
-
-def _meet(a, b):
-    """Entrywise intersection of two ball matrices (6, 6) enclosing the same set."""
-    return arb_mat([[a[r, c].intersection(b[r, c]) for c in range(6)] for r in range(6)])
-
-
-def _upper(ball) -> float:
-    return float(ball.abs_upper())
 
 
 def _found(jacobians: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -89,7 +72,7 @@ class DatasheetBoxModel(PhysicsBoxModel):
         values = self.model.over(low, high)
         J = self._si(values.J)
         upper = np.full(QUANTITIES, math.inf)
-        upper[COLUMN:INVERSE_ABS] = [max(_upper(J[i, j]) for i in range(6)) for j in range(6)]
+        upper[COLUMN:INVERSE_ABS] = [max(magnitude(J[i, j]) for i in range(6)) for j in range(6)]
         shares = np.zeros(int(np.sum(high > low)))
         derivatives = [self._si(d).transpose() for d in values.dJ]
         centre = self._si(values.centre.J).transpose()
@@ -106,12 +89,12 @@ class DatasheetBoxModel(PhysicsBoxModel):
         """Per column j of B^-1 over the box, the 6 arb upper bounds of |(B^-1)_ij| (None: B not
         shown regular); fills shares (len(deviations),) with each axis's ||X dB_k||_max |p_k - c_k|."""
         try:
-            approximate = np.linalg.inv(_centre(centre_B))
+            approximate = np.linalg.inv(midpoints(centre_B))
         except np.linalg.LinAlgError:
             return None
         if not np.all(np.isfinite(approximate)):
             return None
-        X = _ball_matrix(approximate)
+        X = ball_matrix(approximate)
         identity = arb_mat(6, 6)
         for i in range(6):
             identity[i, i] = arb(1)
@@ -121,17 +104,17 @@ class DatasheetBoxModel(PhysicsBoxModel):
         R, centred_R = X * (identity - B * X), X * (identity - centre_B * X)
         for k, (d, step) in enumerate(zip(d_B, deviations)):
             shift = X * d
-            shares[k] = max(_upper(shift[r, c]) for r in range(6) for c in range(6)) * _upper(step)
+            shares[k] = max(magnitude(shift[r, c]) for r in range(6) for c in range(6)) * magnitude(step)
             centred_E -= shift * step
             centred_R -= (shift * X) * step
-        E, R = _meet(E, centred_E), _meet(R, centred_R)
-        magnitude = np.array([[_upper(E[i, c]) for c in range(6)] for i in range(6)])  # >= |E| entrywise
-        row_sums = [sum((arb(v) for v in row), arb(0)) for row in magnitude]
+        E, R = intersection(E, centred_E), intersection(R, centred_R)
+        E_abs = np.array([[magnitude(E[i, c]) for c in range(6)] for i in range(6)])  # >= |E| entrywise
+        row_sums = [sum((arb(v) for v in row), arb(0)) for row in E_abs]
         beta = max(float(total.upper()) for total in row_sums)
         columns = []
         for j in range(6):
-            residual = np.array([_upper(R[i, j]) for i in range(6)])  # >= |R_j|
-            spread = _componentwise(magnitude, residual)
+            residual = np.array([magnitude(R[i, j]) for i in range(6)])  # >= |R_j|
+            spread = _componentwise(E_abs, residual)
             if beta < 1.0:
                 delta = arb(float(residual.max())) / (1 - arb(beta))
                 norm_wise = [float((arb(residual[i]) + row_sums[i] * delta).upper()) for i in range(6)]

@@ -22,7 +22,7 @@ from ..model.design import design_vector, hexagon_radius
 from ..model.functions import semi_regular_model
 from ..model.three_points import ThreePoints
 from . import arb as arb_support
-from .arb import arb, arb_mat, interval
+from .arb import arb, arb_mat, intersection, interval
 
 #: Pose columns: x, y, z (length), roll, pitch, yaw (radians); translations first.
 TRANSLATIONS = (0, 1, 2)
@@ -245,12 +245,12 @@ class IntervalModel:
         ]
         units_box = [[a.intersection(b) for a, b in zip(u, c)] for u, c in zip(units, centred_units)]
         M_box, J_box = self._assemble(units_box, rotation, joints)
-        M = _intersect(M_box, centre.M + self._rigid_shift(d_rotation, deviation, active, shift_units))
+        M = intersection(M_box, centre.M + self._rigid_shift(d_rotation, deviation, active, shift_units))
         J = None
         if self._length is not None:
             centre_J = centre.J
             rows = [shift_units[i] + [v / self._length for v in shift_cross[i]] for i in range(6)]
-            J = _intersect(J_box, centre_J + arb_mat(rows))
+            J = intersection(J_box, centre_J + arb_mat(rows))
         leg_box = [a.intersection(c + s) for a, c, s in zip(legs, centre.legs, shift_legs)]
         # dM/dp_k again from the tighter unit vectors and lengths (both enclosures hold; keep their meet).
         for i in range(6):
@@ -319,8 +319,3 @@ class IntervalModel:
         rows.append(empty + edges[1] + [-v for v in edges[1]])
         rows.append([-v for v in edges[2]] + empty + edges[2])
         return arb_mat(rows)
-
-
-def _intersect(a, b):
-    """Entrywise intersection of two arb_mat of one shape (both enclose the same set)."""
-    return arb_mat([[a[r, c].intersection(b[r, c]) for c in range(a.ncols())] for r in range(a.nrows())])

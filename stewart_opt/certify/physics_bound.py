@@ -34,7 +34,7 @@ from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace, offset_record
 from ..model.workspace_physics import physics_over_poses
 from . import arb as arb_support
-from .arb import arb, arb_mat, interval
+from .arb import arb, arb_mat, ball_matrix, intersection, interval, midpoints
 from .branch_and_bound import bisect_box
 from .interval_model import IntervalModel, design_geometry, rotation_balls
 from .singular_bounds import (
@@ -124,10 +124,6 @@ def _vector(values) -> object:
     return arb_mat([[v] for v in values])
 
 
-def _float_matrix(values: np.ndarray):
-    return arb_mat([[float(v) for v in row] for row in values])
-
-
 def _inf_norm_upper(matrix) -> float:
     """A float >= the largest absolute row sum of every matrix in the ball matrix."""
     rows = []
@@ -153,7 +149,7 @@ class PhysicsBoxModel:
         self._mass = mass
         self._weight = [arb(0), arb(0), -(mass * gravity)]
         self._com = [arb(float(v)) * self._unit for v in physics.com]  # metres, platform frame
-        self._inertia = _float_matrix(np.asarray(physics.inertia_kgm2, dtype=float))
+        self._inertia = ball_matrix(np.asarray(physics.inertia_kgm2, dtype=float))
         self._wrenches = [[arb(float(v)) for v in row] for row in physics.load_cases]
         self._k = arb(float(physics.leg_stiffness_N_per_m))
 
@@ -223,21 +219,21 @@ class PhysicsBoxModel:
         """Upper bound of |f_i| over the box and the load cases (inf when B = J_SI^T is not shown regular)."""
         B, centre_B = box.jacobian.transpose(), box.centre_jacobian.transpose()
         d_B = [d.transpose() for d in box.d_jacobian]
-        centre_float = _midpoint(centre_B)
+        centre_float = midpoints(centre_B)
         try:
             inverse = np.linalg.inv(centre_float)
         except np.linalg.LinAlgError:
             return math.inf
         if not np.all(np.isfinite(inverse)):
             return math.inf
-        X = _float_matrix(inverse)
+        X = ball_matrix(inverse)
         identity = _identity(6)
         # E = I - X B over the box: natural form, and centred (I - X B(c)) - sum_k X dB_k (p_k - c_k)
         E = identity - X * B
         centred_E = identity - X * centre_B
         for d, step in zip(d_B, box.deviations):
             centred_E -= (X * d) * step
-        E = _intersect(E, centred_E)
+        E = intersection(E, centred_E)
         beta = _inf_norm_upper(E)
         if not beta < 1.0:
             return math.inf
@@ -246,7 +242,7 @@ class PhysicsBoxModel:
         d_load = [None if d is None else self._load_derivative(d) for d in box.rotations]
         largest = 0.0
         for load, centre_load in zip(loads, centre_loads):
-            approximate = -(inverse @ _midpoint(centre_load)[:, 0])  # f~ = -X w(c), floats
+            approximate = -(inverse @ midpoints(centre_load)[:, 0])  # f~ = -X w(c), floats
             f0 = _vector([arb(float(v)) for v in approximate])
             # X (-w - B f~): natural, and centred X (-w(c) - B(c) f~) - sum_k X (dw_k + dB_k f~) (p_k - c_k)
             residual = X * (-load - B * f0)
@@ -256,7 +252,7 @@ class PhysicsBoxModel:
                 centred -= shift * step
                 share = max(float(shift[i, 0].abs_upper()) for i in range(6)) * float(step.abs_upper())
                 box.force_weight[k] = max(box.force_weight[k], share)
-            residual = _intersect(residual, centred)
+            residual = intersection(residual, centred)
             delta = arb(max(float(residual[i, 0].abs_upper()) for i in range(6))) / (1 - arb(beta))
             for i in range(6):
                 bound = abs(arb(float(approximate[i]))) + arb(float(residual[i, 0].abs_upper())) + row_sums[i] * delta
@@ -266,12 +262,12 @@ class PhysicsBoxModel:
     def _frequency_lower(self, box: _Enclosure) -> float:
         """Lower bound (Hz) of the first natural frequency over the box (0 when none positive is proven)."""
         centre_mass_ball = self._mass_matrix(box.centre_rotation)
-        centre_mass = _midpoint(centre_mass_ball)
+        centre_mass = midpoints(centre_mass_ball)
         try:
             Y = np.linalg.inv(np.linalg.cholesky(0.5 * (centre_mass + centre_mass.T)))
         except np.linalg.LinAlgError:
             return 0.0
-        Ya = _float_matrix(Y)
+        Ya = ball_matrix(Y)
         Yt = Ya.transpose()
         # sigma_min(J_SI Y^T) over the box, by the centred forms of singular_bounds.extreme_bounds
         scaled = box.jacobian * Yt
@@ -286,8 +282,8 @@ class PhysicsBoxModel:
         for d_rotation, step in zip(box.rotations, box.deviations):
             if d_rotation is not None:
                 centred += (Ya * self._mass_matrix(box.rotation, d_rotation) * Yt) * step
-        reduced = _intersect(reduced, centred)
-        _, largest, _ = weyl_bounds(reduced, _midpoint(Ya * centre_mass_ball * Yt))
+        reduced = intersection(reduced, centred)
+        _, largest, _ = weyl_bounds(reduced, midpoints(Ya * centre_mass_ball * Yt))
         if not sigma > 0.0 or not math.isfinite(largest[0]):
             return 0.0
         eigenvalue = self._k * arb(float(sigma)) ** 2 / arb(float(largest[0]))
@@ -336,11 +332,11 @@ def _cluster_sigma_min_lower(box_matrix, centre_matrix, derivatives, deviations)
     n = len(S)
     gaps = [S[m - 1] - S[m] for m in range(1, n)]
     split = int(np.argmax(gaps[n // 2 - 1 :])) + n // 2  # the cluster: the singular values from `split` on
-    Ua, Va = _float_matrix(U), _float_matrix(Vt.T)
+    Ua, Va = ball_matrix(U), ball_matrix(Vt.T)
     rotated = Ua.transpose() * centre_matrix * Va
     for derivative, step in zip(derivatives, deviations):
         rotated += (Ua.transpose() * derivative * Va) * step
-    rotated = _intersect(rotated, Ua.transpose() * box_matrix * Va)
+    rotated = intersection(rotated, Ua.transpose() * box_matrix * Va)
     top, rest = range(split), range(split, n)
 
     def block(rows, cols):
@@ -401,15 +397,6 @@ def _identity(n: int):
     for i in range(n):
         identity[i, i] = arb(1)
     return identity
-
-
-def _midpoint(matrix) -> np.ndarray:
-    return np.array([[float(matrix[r, c].mid()) for c in range(matrix.ncols())] for r in range(matrix.nrows())])
-
-
-def _intersect(a, b):
-    """Entrywise intersection of two ball matrices enclosing the same set."""
-    return arb_mat([[a[r, c].intersection(b[r, c]) for c in range(a.ncols())] for r in range(a.nrows())])
 
 
 def _found(design, physics: Physics, offsets) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

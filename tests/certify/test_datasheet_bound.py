@@ -117,7 +117,7 @@ def test_the_float_inverse_at_the_centre_is_not_a_bound(config, worst, monkeypat
     """The mutation: (J^-1)_ji taken at each box's centre, no enclosure, breaks the safe side."""
 
     def centre_only(B, centre_B, d_B, deviations, shares):
-        inverse = np.linalg.inv(datasheet_bound._centre(centre_B))
+        inverse = np.linalg.inv(datasheet_bound.midpoints(centre_B))
         return [[datasheet_bound.arb(abs(float(v))) for v in inverse[:, j]] for j in range(6)]
 
     monkeypatch.setattr(DatasheetBoxModel, "_inverse_upper", staticmethod(centre_only))
