@@ -10,6 +10,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+from test_layers import absolute_module
+
 PACKAGE = Path(__file__).parents[1] / "stewart_opt"
 
 
@@ -31,11 +33,7 @@ def _imports(name: str, path: Path, is_package: bool, modules, root: Path) -> tu
         if isinstance(node, ast.Import):
             targets |= {alias.name for alias in node.names if alias.name in modules}
         elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")[: len(package.split(".")) - node.level + 1]
-                module = ".".join(base + ([node.module] if node.module else []))
-            else:
-                module = node.module or ""
+            module = absolute_module(node, package)
             if module.split(".")[0] != "stewart_opt":
                 continue
             for alias in node.names:

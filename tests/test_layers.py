@@ -23,6 +23,14 @@ def layer_of(module: str) -> str | None:
     return parts[1] if len(parts) > 1 and parts[1] in LAYERS else "top"
 
 
+def absolute_module(node: ast.ImportFrom, package: str) -> str:
+    """The absolute module a `from ... import` in a module of `package` reads from."""
+    if not node.level:
+        return node.module or ""
+    base = package.split(".")[: len(package.split(".")) - node.level + 1]
+    return ".".join(base + ([node.module] if node.module else []))
+
+
 def imported_modules(path: Path, package: str) -> list[tuple[int, str]]:
     """(line, absolute module) of every import in the file at `path`, a module of `package`."""
     found = []
@@ -30,11 +38,7 @@ def imported_modules(path: Path, package: str) -> list[tuple[int, str]]:
         if isinstance(node, ast.Import):
             found += [(node.lineno, alias.name) for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")[: len(package.split(".")) - node.level + 1]
-                module = ".".join(base + ([node.module] if node.module else []))
-            else:
-                module = node.module or ""
+            module = absolute_module(node, package)
             # `from . import costs` imports a module too: count each name as one
             names = [f"{module}.{alias.name}" for alias in node.names] if not node.module else [module]
             found += [(node.lineno, name) for name in names]
