@@ -14,7 +14,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ..model.indices import SINGULAR_RTOL
 
@@ -55,6 +54,8 @@ def find_singular(
             return start
     if active.size == 0:
         return None
+    from scipy.optimize import minimize  # only where a bound cannot leave zero: not at every import
+
     width = high[active] - low[active]
 
     def pose(u: np.ndarray) -> np.ndarray:
