@@ -9,13 +9,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.design import hexagon_radius_squared
 from ..nlp.costs import get_cost
 
 SIXTY = np.pi / 3
 
 
 def hexagon(long_side: float, short_side: float) -> tuple[float, float]:
-    radius = np.sqrt((long_side**2 + long_side * short_side + short_side**2) / 3.0)
+    radius = np.sqrt(hexagon_radius_squared(long_side, short_side))
     theta_long = 2 * np.arctan2(long_side * np.sin(SIXTY), short_side + long_side * np.cos(SIXTY))
     return radius, 2 * np.pi / 3 - theta_long
 
@@ -73,7 +74,7 @@ def baseline_solve(cost_name: str, start, method: str, upper: float = 10.0) -> B
     bounds = [(0.0, upper)] * 5
     began = time.perf_counter()
     if method == "SLSQP":
-        gauge = {"type": "eq", "fun": lambda x: (x[2] ** 2 + x[2] * x[3] + x[3] ** 2) / 3 - 1.0}
+        gauge = {"type": "eq", "fun": lambda x: hexagon_radius_squared(x[2], x[3]) - 1.0}
         result = minimize(
             objective,
             np.clip(start, 0, upper),

@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 
+from ..model.design import hexagon_radius_squared, hexagon_radius_squared_gradient
 from ..model.three_points import ThreePoints
 from ..nlp.extreme_rows import matrix_derivatives, read_buffers
 from ..nlp.pose_rows import PER_POSE, geometry_derivatives
@@ -161,11 +162,11 @@ def workspace_exact_baseline_solve(
         start = np.clip(start * scale, lower, upper)
 
         def gauge_row(x):
-            return np.array([(x[i] ** 2 + x[i] * x[j] + x[j] ** 2) / 3 - radius**2])
+            return np.array([hexagon_radius_squared(x[i], x[j]) - radius**2])
 
         def gauge_jacobian(x):
             row = np.zeros((1, len(x)))
-            row[0, i], row[0, j] = (2 * x[i] + x[j]) / 3, (x[i] + 2 * x[j]) / 3
+            row[0, i], row[0, j] = hexagon_radius_squared_gradient(x[i], x[j])
             return row
 
         problem_constraints.append({"type": "eq", "fun": gauge_row, "jac": gauge_jacobian})

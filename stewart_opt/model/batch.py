@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .arguments import checked_length, checked_poses, checked_three_points, one_of
-from .design import DESIGN_NAMES, design_vector
+from .design import DESIGN_NAMES, design_vector, hexagon_radius_squared
 from .functions import semi_regular_model
 from .indices import SINGULAR_RTOL
 from .pose import POSE_NAMES
@@ -139,17 +139,12 @@ def _reasons(designs: np.ndarray, leg_lengths: np.ndarray) -> np.ndarray:
     reason = np.full(len(designs), None, dtype=object)
     # in evaluate_design's order of precedence, lowest first: each later one overwrites
     reason[designs[:, 4] == 0.0] = _COPLANAR
-    reason[_radius(designs[:, 0], designs[:, 1]) == 0.0] = _ZERO_BASE
+    reason[hexagon_radius_squared(designs[:, 0], designs[:, 1]) == 0.0] = _ZERO_BASE
     short = leg_lengths <= 1e-12 * designs.max(axis=1, keepdims=True)
     for row in np.flatnonzero(short.any(axis=1)):
         reason[row] = f"leg {int(np.argmax(short[row])) + 1} has zero length (its base and platform joints meet)"
-    reason[_radius(designs[:, 2], designs[:, 3]) == 0.0] = _ZERO_PLATFORM
+    reason[hexagon_radius_squared(designs[:, 2], designs[:, 3]) == 0.0] = _ZERO_PLATFORM
     return reason
-
-
-def _radius(long: np.ndarray, short: np.ndarray) -> np.ndarray:
-    """Circumradius of semi-regular hexagons, elementwise (model.design.hexagon_radius)."""
-    return np.sqrt((long**2 + long * short + short**2) / 3.0)
 
 
 def _singular_values(matrices: np.ndarray) -> np.ndarray:
@@ -233,7 +228,9 @@ def evaluate_designs(
             block_poses[:, 2] = rows[:, 4]
         else:
             block_poses = pose_rows[pairs % per_design]
-        lengths = _radius(rows[:, 2], rows[:, 3]) if length is None else np.full(len(rows), length)
+        lengths = (
+            np.sqrt(hexagon_radius_squared(rows[:, 2], rows[:, 3])) if length is None else np.full(len(rows), length)
+        )
         for name, value in _block(model, rows, block_poses, lengths[:, None, None]).items():
             result[name][pairs] = value
     return BatchIndices(

@@ -15,9 +15,20 @@ from .arguments import did_you_mean
 DESIGN_NAMES: tuple[str, ...] = ("a1", "a2", "b1", "b2", "zp")
 
 
+def hexagon_radius_squared(long_side, short_side):
+    """Squared circumradius (a^2 + a b + b^2) / 3 of the semi-regular hexagon with sides (long a,
+    short b), unit squared; plain arithmetic, so floats, numpy arrays and CasADi symbols alike."""
+    return (long_side**2 + long_side * short_side + short_side**2) / 3.0
+
+
+def hexagon_radius_squared_gradient(long_side, short_side):
+    """(d/da, d/db) of hexagon_radius_squared: ((2 a + b) / 3, (a + 2 b) / 3), unit."""
+    return (2 * long_side + short_side) / 3.0, (long_side + 2 * short_side) / 3.0
+
+
 def hexagon_radius(long_side: float, short_side: float) -> float:
-    """Circumradius of the semi-regular hexagon with sides (long, short), same unit."""
-    return math.sqrt((long_side**2 + long_side * short_side + short_side**2) / 3.0)
+    """Circumradius of the semi-regular hexagon with sides (long, short), same unit (floats)."""
+    return math.sqrt(hexagon_radius_squared(long_side, short_side))
 
 
 def design_vector(design: Mapping[str, float] | Sequence[float]) -> np.ndarray:

@@ -10,6 +10,8 @@ import math
 
 import casadi as ca
 
+from .design import hexagon_radius_squared
+
 SIXTY_DEG = math.pi / 3.0
 TWO_THIRDS_PI = 2.0 * math.pi / 3.0
 
@@ -22,8 +24,8 @@ def hexagon_angles(long_side, short_side):
 
 
 def hexagon_radius_expr(long_side, short_side):
-    """Circumradius of the semi-regular hexagon (same unit as the sides)."""
-    return ca.sqrt((long_side**2 + long_side * short_side + short_side**2) / 3.0)
+    """Circumradius of the semi-regular hexagon (same unit as the sides), a CasADi expression."""
+    return ca.sqrt(hexagon_radius_squared(long_side, short_side))
 
 
 def _circle_points(radius, azimuths, z=0.0):

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.design import hexagon_radius_squared, hexagon_radius_squared_gradient
 from .physics_arrays import PhysicsArrays
 from .physics_rows import PHYSICAL_COSTS, PhysicalRows
 from .pose_arrays import PoseArrays, PoseBatch
@@ -184,10 +185,10 @@ class ActiveNLP:
             g[row : row + self.n_physical], jacobian[row : row + self.n_physical, :n_free] = limit_g, limit_jac
             row += self.n_physical
         if self.radius:
-            a1, a2 = design[0], design[1]
-            g[row] = self.limits.base_radius_squared - (a1**2 + a1 * a2 + a2**2) / 3
+            g[row] = self.limits.base_radius_squared - hexagon_radius_squared(design[0], design[1])
+            gradient_a = hexagon_radius_squared_gradient(design[0], design[1])
             for column, c in self._radius_columns:
-                jacobian[row, column] = -((2 * a1 + a2) if c == 0 else (a1 + 2 * a2)) / 3
+                jacobian[row, column] = -gradient_a[c]
         g[~np.isfinite(g)] = VIOLATED
         # copies (nan_to_num's), finite: the arrays handed to SLSQP stay as they were when a
         # later point is evaluated
@@ -245,15 +246,15 @@ class ActiveNLP:
         """(1,): the gauge's mean radius squared minus its value squared."""
         long, short, value = self.gauge
         design = self.design(x)
-        return np.array([(design[long] ** 2 + design[long] * design[short] + design[short] ** 2) / 3 - value**2])
+        return np.array([hexagon_radius_squared(design[long], design[short]) - value**2])
 
     def gauge_jacobian(self, x) -> np.ndarray:
         long, short, _ = self.gauge
         design = self.design(x)
         row = np.zeros((1, self.width))
-        for index, other in ((long, short), (short, long)):
+        for index, derivative in zip((long, short), hexagon_radius_squared_gradient(design[long], design[short])):
             if index in self.free:
-                row[0, self.free.index(index)] = (2 * design[index] + design[other]) / 3
+                row[0, self.free.index(index)] = derivative
         return row
 
     def constraints(self) -> list[dict]:

@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from ..model.arguments import checked_length, checked_three_points
-from ..model.design import DESIGN_NAMES, design_dict
+from ..model.design import DESIGN_NAMES, design_dict, hexagon_radius
 from ..model.functions import semi_regular_model
 from ..model.indices import SINGULAR_RTOL, evaluate_design
 from ..model.three_points import ThreePoints
@@ -190,7 +190,7 @@ def pose_values(design, offsets, three_points: ThreePoints, jacobian: str, lengt
         indices = evaluate_over_poses(design, offsets, three_points)
         return indices.cond_M, indices.min_sigma_M
     if length is None:
-        length = math.sqrt((design[2] ** 2 + design[2] * design[3] + design[3] ** 2) / 3)
+        length = hexagon_radius(design[2], design[3])
     poses = np.asarray(offsets, dtype=float) + np.array([0, 0, design[4], 0, 0, 0])
     sigma = np.zeros((len(poses), 6))
     # block by block, as evaluate_over_poses: memory bounded whatever the number of poses

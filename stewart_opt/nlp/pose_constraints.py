@@ -21,6 +21,7 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
+from ..model.design import hexagon_radius_squared
 from ..model.geometry import semi_regular_joints
 from ..model.kinematics import platform_joints_in_base
 from ..model.pose import split_pose
@@ -127,7 +128,7 @@ def constraint_rows(limits: PoseLimits, design, offsets, scale: float) -> Constr
 
     if limits.base_radius_max is not None:
         radius = limits.base_radius_max / scale
-        rows((design[0] ** 2 + design[0] * design[1] + design[1] ** 2) / 3, -np.inf, radius**2)
+        rows(hexagon_radius_squared(design[0], design[1]), -np.inf, radius**2)
     squares, base_cos, platform_cos = [], [], []
     per_pose_geometry = []
     count = offsets.shape[1]

@@ -15,6 +15,7 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
+from ..model.design import hexagon_radius_squared
 from .compiled import compiled_function
 from .extreme_rows import RowsCallback, read_buffers
 from .pose_constraints import LENGTH_FLOOR, PoseLimits, pose_geometry
@@ -106,7 +107,7 @@ def mx_constraint_rows(
 
     if limits.base_radius_max is not None:
         radius = limits.base_radius_max / scale
-        rows((design[0] ** 2 + design[0] * design[1] + design[1] ** 2) / 3, -np.inf, radius**2)
+        rows(hexagon_radius_squared(design[0], design[1]), -np.inf, radius**2)
     geometry = None
     slack = ca.MX(0, 1)
     slack_lower, slack_upper = np.zeros(0), np.zeros(0)

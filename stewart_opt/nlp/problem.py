@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from ..model.arguments import checked_length, checked_three_points, did_you_mean
-from ..model.design import DESIGN_NAMES, hexagon_radius
+from ..model.design import DESIGN_NAMES, hexagon_radius, hexagon_radius_squared
 from ..model.functions import neutral_classical_jacobian, neutral_jacobian
 from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
 from ..model.three_points import ThreePoints
@@ -254,7 +254,7 @@ def build_problem(
     if gauge.kind != "none":
         long, short = (design[2], design[3]) if gauge.kind == "platform_radius" else (design[0], design[1])
         # squared circumradius, polynomial, so the gauge is a smooth equality
-        constraints.append((long**2 + long * short + short**2) / 3 - p_gauge**2)
+        constraints.append(hexagon_radius_squared(long, short) - p_gauge**2)
     g = ca.vertcat(*constraints)
 
     nlp = {

@@ -18,7 +18,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from ..model.design import DESIGN_NAMES
+from ..model.design import DESIGN_NAMES, hexagon_radius_squared
 from ..model.functions import semi_regular_model
 from ..model.geometry import hexagon_radius_expr
 from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
@@ -300,7 +300,7 @@ def build_workspace_problem(
     gauge_rows = []
     if gauge.kind != "none":
         long, short = (design[2], design[3]) if gauge.kind == "platform_radius" else (design[0], design[1])
-        gauge_rows.append((long**2 + long * short + short**2) / 3 - p_gauge**2)
+        gauge_rows.append(hexagon_radius_squared(long, short) - p_gauge**2)
     p = ca.vertcat(p_design, p_gauge, p_offsets)
     scaled_fixed = scaled_offsets(offsets[:fixed_poses], scale)
     matrix = pose_matrix(three_points, jacobian, scaled_length)
