@@ -43,8 +43,10 @@ SINGULAR_COND = 1.0 / SINGULAR_RTOL
 #: A box that cannot exclude sigma_min = 0 and is narrower than this (relative to the
 #: workspace's widths) is not split further: a singular pose is there to this resolution.
 MIN_RELATIVE_WIDTH = 1e-9
-#: Boxes split per round of the branch and bound (their children evaluated in one call).
-BATCH = 32
+#: Boxes split per round of the branch and bound (their children evaluated in one call): 128
+#: took 2.7 s of CPU where 32 took 3.1 s on the six-axis benchmark box, the same 4979 boxes
+#: (numpy's per-call cost shared by more boxes; every box above the gap is split either way).
+BATCH = 128
 #: Interval models: numpy intervals (float_model.py) or arb (interval_model.py).
 BACKENDS = ("auto", "float", "arb")
 

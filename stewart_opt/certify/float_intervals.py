@@ -103,9 +103,18 @@ class Intervals:
             return _outward(np.minimum(a, b), np.maximum(a, b))
         a, b = self.lo * other.lo, self.lo * other.hi
         c, d = self.hi * other.lo, self.hi * other.hi
-        lo = np.minimum(np.minimum(a, b), np.minimum(c, d))
-        hi = np.maximum(np.maximum(a, b), np.maximum(c, d))
-        return _outward(lo, hi)
+        if not a.shape == b.shape == c.shape == d.shape:  # ends of different shapes
+            return _outward(
+                np.minimum(np.minimum(a, b), np.minimum(c, d)), np.maximum(np.maximum(a, b), np.maximum(c, d))
+            )
+        # in place: the four products are fresh arrays of the result's shape
+        hi = np.maximum(a, b)
+        np.maximum(hi, c, out=hi)
+        np.maximum(hi, d, out=hi)
+        np.minimum(a, b, out=a)
+        np.minimum(a, c, out=a)
+        np.minimum(a, d, out=a)
+        return _outward(a, hi)
 
     __rmul__ = __mul__
 
@@ -151,9 +160,9 @@ class Intervals:
             return _make(np.take(self.lo, 0, axis), np.take(self.hi, 0, axis))
         factor = 2 * (count + 1) * _UNIT
         lo_sum, hi_sum = self.lo.sum(axis=axis), self.hi.sum(axis=axis)
-        lo_err = np.abs(self.lo).sum(axis=axis) * factor
-        hi_err = np.abs(self.hi).sum(axis=axis) * factor
-        return _make(_down(lo_sum - lo_err), _up(hi_sum + hi_err))
+        # one bound for both ends: sum max(|lo_i|, |hi_i|) is at least either's sum of |x_i|
+        error = np.maximum(np.abs(self.lo), np.abs(self.hi)).sum(axis=axis) * factor
+        return _make(_down(lo_sum - error), _up(hi_sum + error))
 
     def mid_rad(self) -> tuple[np.ndarray, np.ndarray]:
         """(mid, rad) float arrays with [lo, hi] inside [mid - rad, mid + rad] exactly."""

@@ -41,10 +41,24 @@ FLOOR = 2.0**-530
 TINY = np.nextafter(0.0, 1.0)
 
 
+def _combined(weights: np.ndarray, mats: np.ndarray) -> np.ndarray:
+    """sum_a weights[b, v, a] mats[b, a] (B, V, n, m) from weights (B, V, A), mats (B, A, n, m):
+    one batched matmul (several times faster than the einsum); any order of the A + 1 terms'
+    sums, fused or not, errs within the gamma_(A+1) the callers allow."""
+    count, axes = mats.shape[:2]
+    return (weights @ mats.reshape(count, axes, -1)).reshape(weights.shape[:2] + mats.shape[2:])
+
+
+def _squares(parts: np.ndarray) -> np.ndarray:
+    """sum of parts^2 over the last two axes (...), in float (the callers bound its rounding)."""
+    flat = parts.reshape(parts.shape[:-2] + (1, -1))
+    return (flat @ np.swapaxes(flat, -1, -2))[..., 0, 0]
+
+
 def _frobenius_rows(parts: np.ndarray) -> np.ndarray:
     """Floats >= the Frobenius norms of the non-negative matrices (..., r, c), rounding inflated."""
     count = parts.shape[-1] * parts.shape[-2]
-    return np.sqrt(np.sum(parts * parts, axis=(-2, -1)) * (1 + gamma_bound(count))) * (1 + 2 * UNIT) + FLOOR
+    return np.sqrt(_squares(parts) * (1 + gamma_bound(count))) * (1 + 2 * UNIT) + FLOOR
 
 
 def spectral_norm_upper_many(R: np.ndarray) -> np.ndarray:
@@ -100,7 +114,7 @@ def _block_bound(Y: np.ndarray, k: int, side: str) -> np.ndarray:
     diagonal = np.diagonal(C, axis1=-2, axis2=-1)
     off = np.sum(np.abs(C), axis=-1) - np.abs(diagonal)
     slack = gamma_bound(n) * (np.abs(diagonal) + off) * 2 + 1e-300  # the sums' and differences' rounding
-    r2 = np.sum(R * R, axis=(-2, -1)) * (1 + gamma_bound(R.shape[-1] * R.shape[-2] + 1)) * (1 + 2 * UNIT) + FLOOR**2
+    r2 = _squares(R) * (1 + gamma_bound(R.shape[-1] * R.shape[-2] + 1)) * (1 + 2 * UNIT) + FLOOR**2
     with np.errstate(divide="ignore", invalid="ignore"):
         if side == "bottom":
             edge = np.min(diagonal - off - slack, axis=-1)  # <= lambda_min(C)
@@ -152,13 +166,19 @@ def linear_part(centre_radius, d_mid, d_rad, ends, taylor=None) -> tuple[np.ndar
     part may be chosen per entry); then the spectral norm of the entries."""
     reach = np.max(np.abs(ends), axis=2)  # (B, A)
     axes = d_rad.shape[1]
-    entries = (centre_radius + np.einsum("ba,baij->bij", reach, d_rad)) * (1 + gamma_bound(axes + 1)) * (1 + 2 * UNIT)
+    entries = (centre_radius + _combined(reach[:, None], d_rad)[:, 0]) * (1 + gamma_bound(axes + 1)) * (1 + 2 * UNIT)
     G = d_mid
     if taylor is not None:
         g_mid, g_rad, h_mag = taylor
-        second = 0.5 * np.einsum("bj,bk,bjkmn->bmn", reach, reach, h_mag)
+        second = (
+            0.5
+            * _combined(
+                (reach[:, :, None] * reach[:, None, :]).reshape(len(reach), 1, -1),
+                h_mag.reshape(h_mag.shape[0], -1, *h_mag.shape[3:]),
+            )[:, 0]
+        )
         grown = (1 + gamma_bound(axes * axes + axes + 4)) * (1 + 2 * UNIT)
-        taylor_entries = (centre_radius + np.einsum("ba,baij->bij", reach, g_rad) + second) * grown
+        taylor_entries = (centre_radius + _combined(reach[:, None], g_rad)[:, 0] + second) * grown
         pick = taylor_entries < entries
         G = np.where(pick[:, None], g_mid, d_mid)
         entries = np.minimum(entries, taylor_entries)
@@ -224,11 +244,11 @@ def _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor) -> tuple[np.nd
     W0, W0_err = _rotated(U, M0, V)
     Wk, Wk_err = _rotated(U, d_mid, V)  # (B, A, n, n)
     vertices = vertices_of(ends)  # (B, V, A)
-    W = W0[:, None] + np.einsum("bva,baij->bvij", vertices, Wk)
+    W = W0[:, None] + _combined(vertices, Wk)
     W_err = (
-        gamma_bound(axes + 1) * (np.abs(W0)[:, None] + np.einsum("bva,baij->bvij", np.abs(vertices), np.abs(Wk)))
+        gamma_bound(axes + 1) * (np.abs(W0)[:, None] + _combined(np.abs(vertices), np.abs(Wk)))
         + W0_err[:, None]
-        + np.einsum("bva,baij->bvij", np.abs(vertices), Wk_err)
+        + _combined(np.abs(vertices), Wk_err)
     ) * (1 + 2 * UNIT)
     spread = _frobenius_rows(W_err)  # (B, V) >= ||W_exact - fl(W)||_2
     # bottom: lambda_min(sym W) at each vertex
@@ -248,7 +268,7 @@ def _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor) -> tuple[np.nd
     # gamma_n ||W||_F^2; made exactly symmetric (the block bound needs it) by mirroring the upper
     # triangle, each entry then within an entry's bound of the exact, symmetric W^T W: at most twice
     n = W.shape[-1]
-    squares = np.sum(W * W, axis=(-2, -1)) * (1 + gamma_bound(n * n + 1))
+    squares = _squares(W) * (1 + gamma_bound(n * n + 1))
     gram_err = 2 * gamma_bound(n) * squares * (1 + 4 * UNIT) + FLOOR
     below = np.tril_indices(n, -1)
     gram[..., below[0], below[1]] = gram[..., below[1], below[0]]

@@ -184,6 +184,20 @@ def test_interval_operations_hold_the_exact_results():
     for i in range(400):
         lo, hi = Fraction((a * b).lo[i]), Fraction((a * b).hi[i])
         assert Fraction(mid[i]) - Fraction(rad[i]) <= lo and hi <= Fraction(mid[i]) + Fraction(rad[i])
+    # ends of different shapes (a degenerate lower end broadcast against a wide upper one)
+    mixed = Intervals(np.full((3, 1), -0.25), rng.normal(size=(3, 4)) ** 2)
+    other = Intervals(rng.normal(size=(3, 4)), rng.normal(size=(3, 4)) ** 2 + 2.0)
+    product = mixed * other
+    for r, c in itertools.product(range(3), range(4)):
+        ends = [Fraction(x) * Fraction(y) for x in (-0.25, mixed.hi[r, c]) for y in (other.lo[r, c], other.hi[r, c])]
+        assert Fraction(product.lo[r, c]) <= min(ends) and max(ends) <= Fraction(product.hi[r, c])
+    # a sum along an axis: the exact sums of either end inside, each end's own error bound
+    terms = Intervals(rng.normal(size=(5, 7)) * 1e3, None)
+    terms = Intervals(terms.lo, terms.lo + rng.uniform(0, 1.0, (5, 7)))
+    total = terms.sum(axis=1)
+    for r in range(5):
+        assert Fraction(total.lo[r]) <= sum(Fraction(v) for v in terms.lo[r])
+        assert sum(Fraction(v) for v in terms.hi[r]) <= Fraction(total.hi[r])
     # a product summed by matmul: the exact sum of the exact products is inside
     A = Intervals(rng.normal(size=(3, 4)))
     B = rng.normal(size=(4, 2))
