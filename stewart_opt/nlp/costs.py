@@ -85,53 +85,77 @@ def _is_real(block) -> bool:
     return not np.iscomplexobj(block)
 
 
-class _Assembly:
-    """Collects slack variables and constraints of one formulation, with their start values."""
+class Assembly:
+    """The slack variables (with bounds and start values) and constraint rows lbg <= g <= ubg of
+    one formulation, in order: every cost's NLP form, neutral, workspace and physical, collects here.
+
+    A start value is given per slack (`scalar`, `variable`'s or `psd`'s start, composed by `build`)
+    or for all of them at once (`build`'s `initial`).
+    """
 
     def __init__(self):
         self.slacks, self.lower, self.upper = [], [], []
         self.g, self.lbg, self.ubg = [], [], []
-        self.starts = []  # per slack block: (numeric blocks, earlier start values) -> start values
+        self.starts = []  # per slack: (numeric blocks, earlier start values) -> its start values, or None
 
     def _add_slack(self, symbol, lower, upper, start):
+        size = symbol.numel()
         self.slacks.append(symbol)
-        self.lower.append(np.asarray(lower, dtype=float))
-        self.upper.append(np.asarray(upper, dtype=float))
+        self.lower.append(np.broadcast_to(np.asarray(lower, dtype=float), (size,)))
+        self.upper.append(np.broadcast_to(np.asarray(upper, dtype=float), (size,)))
         self.starts.append(start)
 
     def scalar(self, name, lower, start):
+        """A scalar slack >= lower; start(numeric blocks) -> its start value."""
         symbol = ca.SX.sym(name)
-        self._add_slack(symbol, [lower], [np.inf], lambda numeric, scalars: [start(numeric)])
+        self._add_slack(symbol, lower, np.inf, lambda numeric, scalars: [start(numeric)])
         return symbol
 
-    def slack(self, symbol, lower, upper, start):
-        self._add_slack(symbol, lower, upper, lambda numeric, scalars: start(numeric))
+    def variable(self, symbol, lower, upper, start=None):
+        """The slacks `symbol` (n SX) within [lower, upper] (numbers or (n,)); start(numeric blocks)
+        -> their start values (n,), or None when `build` is given the whole start."""
+        self._add_slack(symbol, lower, upper, None if start is None else lambda numeric, scalars: start(numeric))
 
-    def psd(self, re, im, name, method, start_matrix, slack_lower=None) -> PsdConstraint:
+    def psd(self, re, im, name, method, start_matrix=None, slack_lower=None, unique_factor=False) -> PsdConstraint:
         """Require re + i im >= 0 written by `method`; start_matrix(numeric blocks, earlier start
-        values) -> its value at the start. slack_lower: bounds on the slack factor, if any."""
+        values) -> its value at the start (None: `build`'s initial). slack_lower: bounds on the
+        slack factor, if any; unique_factor: a factor's diagonal bounded >= 0 instead."""
         constraint = psd_constraint(re, im, name, method)
         self.constrain(constraint.g, constraint.lbg, constraint.ubg)
         size = constraint.slack.numel()
-        self._add_slack(
-            constraint.slack,
-            np.full(size, -np.inf) if slack_lower is None else slack_lower,
-            np.full(size, np.inf),
-            lambda numeric, scalars: constraint.initial(start_matrix(numeric, scalars)),
-        )
+        if slack_lower is None:
+            slack_lower = np.full(size, -np.inf)
+            if unique_factor and constraint.diagonal:
+                # a factor with a non-negative diagonal is unique: without the bound every sign
+                # pattern of the diagonal is another solution, and IPOPT can wander between them
+                # (workspace_demo, 23 starts: 21, 20, 21 successes of the three costs against 14, 6, 14)
+                slack_lower[fz.diagonal_indices(re.shape[0])] = 0.0
+        start = None
+        if start_matrix is not None:
+
+            def start(numeric, scalars):
+                return constraint.initial(start_matrix(numeric, scalars))
+
+        self._add_slack(constraint.slack, slack_lower, np.inf, start)
         return constraint
 
     def constrain(self, g, lbg, ubg):
+        """Rows lbg <= g <= ubg (g SX or MX (n,), bounds numbers or (n,))."""
         self.g.append(g)
-        self.lbg.append(np.asarray(lbg, dtype=float))
-        self.ubg.append(np.asarray(ubg, dtype=float))
+        self.lbg.append(np.broadcast_to(np.asarray(lbg, dtype=float), (g.numel(),)))
+        self.ubg.append(np.broadcast_to(np.asarray(ubg, dtype=float), (g.numel(),)))
 
-    def build(self, objective) -> Formulation:
-        def initial(numeric):
+    def build(self, objective, initial=None) -> Formulation:
+        """The Formulation; initial(numeric blocks) -> every slack's start, default the per-slack starts."""
+
+        def composed(numeric):
             values = []
             for start in self.starts:
                 values.append(np.atleast_1d(np.asarray(start(numeric, values), dtype=float)))
             return np.concatenate(values) if values else np.zeros(0)
+
+        if initial is None and None in self.starts:
+            raise ValueError("a slack without a start value: give build its initial")
 
         def cat(parts):
             return np.concatenate(parts) if parts else np.zeros(0)
@@ -144,14 +168,14 @@ class _Assembly:
             cat(self.ubg),
             cat(self.lower),
             cat(self.upper),
-            initial,
+            composed if initial is None else initial,
         )
 
 
 def _eigenvalue_bounds(blocks, lower: str | None, upper: str | None):
     """Slacks t (lambda_min(X) >= t) and/or s (lambda_max(X) <= s), with X_k - tI >= 0, sI - X_k >= 0;
     `lower` / `upper` name the psd method of each bound (None: no such bound)."""
-    assembly = _Assembly()
+    assembly = Assembly()
     t = s = None
     if lower:
         t = assembly.scalar("t", POSITIVE_FLOOR, lambda numeric: (1 - _MARGIN) * _eigen_range(numeric)[0])
@@ -198,7 +222,7 @@ def _formulate_min_sigma(blocks, psd_method="minors"):
 
 def _formulate_determinant(blocks, psd_method="minors"):
     # log |det M| = 1/2 log det X = 1/2 sum_k multiplicity_k log det X_k.
-    assembly = _Assembly()
+    assembly = Assembly()
     log_det = 0
     for k, block in enumerate(blocks):
         if psd_method == "minors" and block.size <= MINOR_LIMIT:
@@ -218,13 +242,13 @@ def _formulate_determinant(blocks, psd_method="minors"):
 def _formulate_mean_sigma(blocks, psd_method="minors"):
     # sum sigma_i = tr sqrt(X) = sum_k multiplicity_k tr S_k, S_k the positive root of X_k:
     # S_k S_k = X_k with S_k >= 0 (the sign condition rules out the other square roots).
-    assembly = _Assembly()
+    assembly = Assembly()
     trace = 0
     for k, block in enumerate(blocks):
         vector, sr, si = fz.root_symbols(f"root{k}", block.size, block.real)
         residual = fz.gram_residual(block.re, block.im, sr, si)  # S S^H = S S for Hermitian S
         assembly.constrain(residual, np.zeros(residual.numel()), np.zeros(residual.numel()))
-        assembly.slack(
+        assembly.variable(
             vector,
             np.full(vector.numel(), -np.inf),
             np.full(vector.numel(), np.inf),

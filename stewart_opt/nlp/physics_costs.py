@@ -19,9 +19,9 @@ import casadi as ca
 import numpy as np
 
 from ..model.workspace_physics import physics_over_poses
-from .costs import SymbolicBlock
+from .costs import Assembly, SymbolicBlock
 from .physics_constraints import pose_physics, psd_start
-from .workspace_costs import MARGIN, Collector, WorkspaceCost, exp_or_inf, register_workspace_costs
+from .workspace_costs import MARGIN, WorkspaceCost, exp_or_inf, register_workspace_costs
 
 
 def force_blocks(physics, design, offset, scale):
@@ -51,7 +51,7 @@ def frequency_blocks(physics, design, offset, scale):
 
 
 def _formulate_worst_force(pose_blocks):
-    collector = Collector()
+    collector = Assembly()
     s = ca.SX.sym("log_force")
     collector.variable(s, -np.inf, np.inf)
     forces = []
@@ -61,10 +61,9 @@ def _formulate_worst_force(pose_blocks):
         collector.variable(ca.vec(f), -np.inf, np.inf)
         forces.append(f)
         residual = ca.vec(transposed.re @ f + loads.re)
-        collector.g += [residual, ca.vec(f) - ca.exp(s), ca.vec(f) + ca.exp(s)]
-        n = residual.numel()
-        collector.lbg += [np.zeros(n), np.full(n, -np.inf), np.zeros(n)]
-        collector.ubg += [np.zeros(n), np.zeros(n), np.full(n, np.inf)]
+        collector.constrain(residual, 0.0, 0.0)
+        collector.constrain(ca.vec(f) - ca.exp(s), -np.inf, 0.0)
+        collector.constrain(ca.vec(f) + ca.exp(s), 0.0, np.inf)
 
     def initial(numeric):
         values = [np.linalg.solve(transposed, -loads) for transposed, loads, _ in numeric]
@@ -76,11 +75,11 @@ def _formulate_worst_force(pose_blocks):
 
 
 def _formulate_lowest_frequency(pose_blocks):
-    collector = Collector()
+    collector = Assembly()
     s = ca.SX.sym("log_eigenvalue")
     collector.variable(s, -np.inf, np.inf)
     factors = [
-        collector.psd(stiffness.re - ca.exp(s) * mass.re, None, f"frequency{k}", "cholesky")
+        collector.psd(stiffness.re - ca.exp(s) * mass.re, None, f"frequency{k}", "cholesky", unique_factor=True)
         for k, (stiffness, mass) in enumerate(pose_blocks)
     ]
 

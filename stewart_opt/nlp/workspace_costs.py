@@ -20,9 +20,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from . import factorisation as fz
-from .costs import POSITIVE_FLOOR, Formulation, SymbolicBlock, get_cost
-from .psd import psd_constraint
+from .costs import POSITIVE_FLOOR, Assembly, Formulation, SymbolicBlock, get_cost
 
 #: name -> "min" or "max"
 WORKSPACE_COSTS = {
@@ -76,50 +74,6 @@ class WorkspaceCost:
         return self.pose_value is not None
 
 
-class Collector:
-    """Slack variables with bounds and constraints with bounds, in order."""
-
-    def __init__(self):
-        self.slacks, self.lower, self.upper = [], [], []
-        self.g, self.lbg, self.ubg = [], [], []
-
-    def variable(self, symbol, lower, upper):
-        self.slacks.append(symbol)
-        size = symbol.numel()
-        self.lower.append(np.broadcast_to(np.asarray(lower, dtype=float), (size,)))
-        self.upper.append(np.broadcast_to(np.asarray(upper, dtype=float), (size,)))
-
-    def psd(self, re, im, name, method):
-        """re + i im >= 0; returns the PsdConstraint (its slack is registered here)."""
-        constraint = psd_constraint(re, im, name, method)
-        self.g.append(constraint.g)
-        self.lbg.append(constraint.lbg)
-        self.ubg.append(constraint.ubg)
-        lower = np.full(constraint.slack.numel(), -np.inf)
-        if constraint.diagonal:
-            # a factor with a non-negative diagonal is unique: without the bound every sign
-            # pattern of the diagonal is another solution, and IPOPT can wander between them
-            # (workspace_demo, 23 starts: 21, 20, 21 successes of the three costs against 14, 6, 14)
-            lower[fz.diagonal_indices(re.shape[0])] = 0.0
-        self.variable(constraint.slack, lower, np.inf)
-        return constraint
-
-    def build(self, objective, initial) -> Formulation:
-        def cat(parts):
-            return np.concatenate(parts) if parts else np.zeros(0)
-
-        return Formulation(
-            ca.vertcat(*self.slacks),
-            objective,
-            ca.vertcat(*self.g),
-            cat(self.lbg),
-            cat(self.ubg),
-            cat(self.lower),
-            cat(self.upper),
-            initial,
-        )
-
-
 def _eigen_range(numeric_blocks) -> tuple[float, float]:
     eigenvalues = np.concatenate([np.linalg.eigvalsh(h) for h in numeric_blocks])
     return float(eigenvalues.min()), float(eigenvalues.max())
@@ -135,7 +89,7 @@ def _eye_like(h: np.ndarray) -> np.ndarray:
 
 def _lower_bound(collector, block, t, name):
     # lambda_min(X_k) >= t  <=>  X_k - t I >= 0 (principal minors for a 3x3 block, else a slack factor)
-    return collector.psd(block.re - t * ca.SX.eye(block.size), block.im, name, "minors")
+    return collector.psd(block.re - t * ca.SX.eye(block.size), block.im, name, "minors", unique_factor=True)
 
 
 def _factor_start(constraints, matrices) -> list[np.ndarray]:
@@ -146,7 +100,7 @@ def _formulate_worst_condition(pose_blocks):
     # max_k cond(M_k)^2 = min exp(g)  s.t.  t_k I <= X_k <= s_k I and log s_k - log t_k <= g for
     # every pose k: per pose the eigenvalue bounds of the neutral-pose NLP, and one epigraph
     # variable g for the largest log ratio (the ratio's log keeps the rows scale free).
-    collector = Collector()
+    collector = Assembly()
     g = ca.SX.sym("log_cond_squared")
     collector.variable(g, 0.0, np.inf)
     n = len(pose_blocks)
@@ -157,12 +111,9 @@ def _formulate_worst_condition(pose_blocks):
     for k, blocks in enumerate(pose_blocks):
         for b, block in enumerate(blocks):
             lower.append(_lower_bound(collector, block, ts[k], f"lower{k}_{b}"))
-            eye = ca.SX.eye(block.size)
-            upper.append(collector.psd(ss[k] * eye - block.re, _negated(block.im), f"upper{k}_{b}", "cholesky"))
-    epigraph = g - (ca.log(ss) - ca.log(ts))
-    collector.g.append(epigraph)
-    collector.lbg.append(np.zeros(n))
-    collector.ubg.append(np.full(n, np.inf))
+            above = ss[k] * ca.SX.eye(block.size) - block.re
+            upper.append(collector.psd(above, _negated(block.im), f"upper{k}_{b}", "cholesky", unique_factor=True))
+    collector.constrain(g - (ca.log(ss) - ca.log(ts)), 0.0, np.inf)  # the epigraph rows
 
     def initial(numeric):
         ranges = [_eigen_range(blocks) for blocks in numeric]
@@ -185,7 +136,7 @@ def _interleave(first, second):
 
 def _formulate_worst_min_sigma(pose_blocks):
     # min_k sigma_min(M_k)^2 = max t  s.t.  X_k - t I >= 0 for every pose k.
-    collector = Collector()
+    collector = Assembly()
     t = ca.SX.sym("t")
     collector.variable(t, POSITIVE_FLOOR, np.inf)
     lower = [
