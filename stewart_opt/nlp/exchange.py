@@ -127,17 +127,31 @@ def attempts_for(
 
 
 def workspace_failure(
-    status: str, message: str, fun, nlp_value, mismatch: bool, violation: float, verified_by: str = "the SVD value"
-) -> str | None:
+    status: str, message: str, fun, nlp_value, mismatch: bool, violation: float, verified_by: str = "the SVD value",
+    singular: str | None = None,
+) -> str | None:  # fmt: skip
     """Why an exchange-method solve is not a verified success, or None when it is one: the
-    neutral solve's reasons (solve.failure_reason; a singular pose makes the cost infinite), then
-    a constraint violated on the samples or the verify grid."""
+    neutral solve's reasons (solve.failure_reason; a singular pose makes cond(M) infinite), a
+    design singular at a verified pose (singular: where, or None), which a cost finite there
+    (the conditioning index, sigma_min, a frequency) would otherwise count as an optimum, then a
+    constraint violated on the samples or the verify grid."""
     if status == "Invalid_Start":
         return f"the NLP cannot start here: {message or 'no reason given'}"
+    if singular is not None and status in CONVERGED_STATUSES:
+        return f"singular design: {singular}"
     reason = failure_reason(status, fun, nlp_value, mismatch, verified_by=verified_by)
     if reason is None and not violation <= VIOLATION_TOL:
         return f"a constraint is violated by {violation:.3g} (relative) on the samples or the verify grid"
     return reason
+
+
+def _singular_at(indices) -> str | None:
+    """Where M is singular among the verified poses (WorkspaceIndices: cond inf), or None."""
+    rows = np.flatnonzero(~np.isfinite(indices.cond_M))
+    if not len(rows):
+        return None
+    pose = ", ".join(f"{name} {value:.6g}" for name, value in offset_record(indices.offsets_rad[rows[0]]).items())
+    return f"M is singular at {len(rows)} of the {len(indices.cond_M)} verified poses, first at ({pose})"
 
 
 @dataclass(frozen=True)
@@ -838,7 +852,9 @@ class WorkspaceSolver:
             message = neutral.reason or ""
         # a physical cost is re-evaluated by the physics model (model/workspace_physics.py), not by an SVD of M
         verified_by = "the physics model's value" if cost.pose_values is not None else "the SVD value"
-        failure = workspace_failure(status, message, fun, nlp_value, bool(mismatch), violation, verified_by)
+        failure = workspace_failure(
+            status, message, fun, nlp_value, bool(mismatch), violation, verified_by, _singular_at(indices)
+        )
         gauge = self._first.gauge
         start_radius = gauge.radius(start)
         scale = start_radius / gauge.value if gauge.kind != "none" and start_radius > 0 else 1.0
