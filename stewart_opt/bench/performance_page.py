@@ -1,8 +1,9 @@
-"""docs/performance.md's tables, rendered from the benchmark reports next to it (docs/bench_*.json).
+"""docs/performance.md's tables, rendered from the benchmark reports next to it (docs/bench_*.json),
+and README.md's example outputs, from their commands' JSON (docs/front_*.json, front_page.py).
 
-The page's prose is written by hand; each table sits between `<!-- generated from FILE -->` and
-`<!-- end generated -->` and is rendered here from FILE, so that no figure on the page can drift
-from the run that measured it (`stewart-opt bench --page docs/performance.md` rewrites them).
+A page's prose is written by hand; each table sits between `<!-- generated from FILE -->` and
+`<!-- end generated -->` and is rendered here from FILE (relative to the page), so that no figure
+on the page can drift from the run that measured it (`stewart-opt bench --page PAGE` rewrites them).
 """
 
 from __future__ import annotations
@@ -11,7 +12,9 @@ import json
 import re
 from pathlib import Path
 
-BLOCK = re.compile(r"(<!-- generated from (?P<file>[\w.-]+) -->\n)(?P<body>.*?)(<!-- end generated -->)", re.S)
+from .front_page import render_example
+
+BLOCK = re.compile(r"(<!-- generated from (?P<file>[\w./-]+) -->\n)(?P<body>.*?)(<!-- end generated -->)", re.S)
 
 
 def _ms(seconds) -> str:
@@ -237,7 +240,9 @@ def front_line(report: dict) -> str:
 
 
 def render(file: str, report: dict) -> str:
-    """The generated text for one benchmark report file."""
+    """The generated text for one benchmark report file (or an example's, front_page.py)."""
+    if "example" in report:
+        return render_example(report)
     if "solvers" in report:
         return neutral_table(report)
     if "comparison" in report:
