@@ -11,7 +11,6 @@ within the report (as ratios), not across machines.
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 import numpy as np
@@ -20,6 +19,7 @@ from ..certify import certify_workspace
 from ..certify.branch_and_bound import workspace_roots
 from ..certify.physics_bound import certify_physics_box
 from ..model.design import DESIGN_NAMES
+from ..model.json_numbers import strict
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace, sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
@@ -59,30 +59,20 @@ TARGETS = {
 }
 
 
-def _finite(value):
-    """A float, or None where it is not finite (strict JSON); lists and dicts entry by entry."""
-    if isinstance(value, dict):
-        return {key: _finite(v) for key, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def _target_run(label: str, boxes: int, seconds: float, status: str, message: str, extra: dict) -> dict:
     what, limit, wanted = TARGETS[label]
-    extra = _finite(extra)
-    return {
-        "target": what,
-        "limit_s": limit,
-        "status": status,
-        "boxes": boxes,
-        "seconds": round(seconds, 2),
-        "message": message,
-        "met": status == wanted and seconds <= limit,
-        **extra,
-    }
+    return strict(
+        {
+            "target": what,
+            "limit_s": limit,
+            "status": status,
+            "boxes": boxes,
+            "seconds": round(seconds, 2),
+            "message": message,
+            "met": status == wanted and seconds <= limit,
+            **extra,
+        }
+    )
 
 
 def _certify_target(label, design, workspace, three_points, max_seconds, **options) -> dict:

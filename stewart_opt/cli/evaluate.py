@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
-import math
 import sys
 
 import numpy as np
 
 from ..model.design import DESIGN_NAMES, hexagon_radius, parse_design
 from ..model.indices import evaluate_design
+from ..model.json_numbers import strict_json
 from ..model.physics import evaluate_design_physics, evaluate_physics
 from ..model.pose import POSE_NAMES
 from ..model.workspace import absolute_pose, offset_record, sample_offsets, verify_offsets
@@ -31,27 +30,6 @@ from ..study.errors import ConfigError
 from .common import EXIT_CERTIFY_BUDGET, EXIT_INTERRUPTED, EXIT_NOT_CERTIFIED, EXIT_OK, bounded_float, bounded_int
 from .option_checks import given_options, parsed, refused
 from .physics_output import offset_lines, physics_lines, pose_lines, workspace_physics_lines, workspace_physics_record
-
-
-def strict_json(record: dict) -> str:
-    """JSON text of `record` without NaN or Infinity (which JSON does not have): each non-finite
-    number is written null and listed under "non_finite" (its path: "inf" or "nan")."""
-    reasons: dict[str, str] = {}
-
-    def clean(value, path: str):
-        if isinstance(value, float) and not math.isfinite(value):
-            reasons[path] = "nan" if math.isnan(value) else "inf"
-            return None
-        if isinstance(value, dict):
-            return {key: clean(item, f"{path}.{key}" if path else str(key)) for key, item in value.items()}
-        if isinstance(value, (list, tuple)):
-            return [clean(item, f"{path}[{index}]") for index, item in enumerate(value)]
-        return value
-
-    cleaned = clean(record, "")
-    if reasons:
-        cleaned["non_finite"] = reasons
-    return json.dumps(cleaned, indent=1, allow_nan=False)
 
 
 def _number(value) -> str:

@@ -27,10 +27,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import hexagon_radius
+from .json_numbers import strict
 from .physics import SINGULAR_RTOL, Physics, semi_regular_physics
 from .workspace import absolute_pose
 from .workspace_indices import evaluate_mapped, evaluate_over_poses
-from .workspace_physics import finite_values, physics_over_poses
+from .workspace_physics import physics_over_poses
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 #: Steps of the outward scan of each travel direction, and the bisection's tolerance (platform
@@ -152,7 +153,8 @@ def datasheet(design, offsets_rad, physics: Physics, actuator=None, limits: Trav
     `physics` and `actuator` (model/actuator.py, or None): travel_m, travel_deg, stiffness_N_per_m,
     first_frequency_hz, and with an actuator load_capacity_kg, resolution_m, resolution_rad,
     velocity_m_s, velocity_rad_s (each only when the actuator gives what it needs); `absent`
-    names each figure left out and why. Infinite values (a singular pose) are None."""
+    names each figure left out and why. Infinite values (a singular pose) are None, named under
+    non_finite (json_numbers.strict)."""
     design = np.asarray(design, dtype=float)
     offsets_rad = np.asarray(offsets_rad, dtype=float).reshape(-1, 6)
     unit = physics.unit_m
@@ -188,4 +190,4 @@ def datasheet(design, offsets_rad, physics: Physics, actuator=None, limits: Trav
             speeds = velocity(jacobians, value)
             sheet[key] = _pairs(speeds[:3], AXES[:3]) if key == "velocity_m_s" else _pairs(speeds[3:], AXES[3:])
     sheet["absent"] = absent
-    return finite_values(sheet)
+    return strict(sheet)

@@ -14,6 +14,7 @@ import numpy as np
 from .arguments import checked_length, checked_pose, checked_three_points, one_of
 from .design import DESIGN_NAMES, design_vector, hexagon_radius
 from .functions import general_model, semi_regular_model
+from .json_numbers import strict
 from .three_points import ThreePoints
 
 #: sigma_min / sigma_max at or below this counts as singular (a few ulps of a 9x9 SVD).
@@ -49,22 +50,21 @@ class Indices:
         return None if self.sigma_M is None else float(self.sigma_M[-1])
 
     def to_json(self) -> dict:
-        """JSON-safe dict; an infinite condition number is written as null with `reason`."""
-        return {
-            "cond_M": _finite_or_none(self.cond_M),
-            "cond_J": _finite_or_none(self.cond_J),
-            "sigma_M": None if self.sigma_M is None else [float(s) for s in self.sigma_M],
-            "sigma_J": None if self.sigma_J is None else [float(s) for s in self.sigma_J],
-            "det_M": self.det_M,
-            "mean_sigma_M": self.mean_sigma_M,
-            "min_sigma_M": self.min_sigma_M,
-            "singular": self.singular,
-            "reason": self.reason,
-        }
-
-
-def _finite_or_none(value: float) -> float | None:
-    return float(value) if math.isfinite(value) else None
+        """JSON-safe dict (json_numbers.strict); an infinite condition number is null, named under
+        non_finite, with `reason`."""
+        return strict(
+            {
+                "cond_M": self.cond_M,
+                "cond_J": self.cond_J,
+                "sigma_M": self.sigma_M,
+                "sigma_J": self.sigma_J,
+                "det_M": self.det_M,
+                "mean_sigma_M": self.mean_sigma_M,
+                "min_sigma_M": self.min_sigma_M,
+                "singular": self.singular,
+                "reason": self.reason,
+            }
+        )
 
 
 def _condition(sigma: np.ndarray | None, singular: bool) -> float:

@@ -18,6 +18,7 @@ from .clearance import leg_clearance
 from .design import DESIGN_NAMES, design_vector, hexagon_radius
 from .functions import general_model, semi_regular_model
 from .indices import SINGULAR_RTOL, Indices, indices_from_matrices
+from .json_numbers import strict
 from .kinematics import platform_joints_in_base
 from .pose import split_pose
 from .three_points import ThreePoints
@@ -100,10 +101,6 @@ def _angles_deg(legs: np.ndarray, axes: np.ndarray) -> np.ndarray:
     axes = np.broadcast_to(axes[:, None, :] if axes.ndim == 2 else axes, legs.shape)
     # atan2 of |cross| and dot is accurate near 0 and 180 deg, where arccos is not.
     return np.degrees(np.arctan2(np.linalg.norm(np.cross(legs, axes), axis=-1), np.einsum("...i,...i", legs, axes)))
-
-
-def _finite(value) -> float | None:
-    return float(value) if value is not None and math.isfinite(value) else None
 
 
 @dataclass(frozen=True)
@@ -200,38 +197,39 @@ class WorkspaceIndices:
         return float(np.min(self.clearance))
 
     def to_json(self, per_pose: bool = False) -> dict:
-        """Summary as a JSON-safe dict (infinite or undefined values as null); angles in degrees.
+        """Summary as a JSON-safe dict (json_numbers.strict: infinite or undefined values null, named
+        under non_finite); angles in degrees.
 
-        per_pose adds the per-pose arrays under "poses".
+        per_pose adds the per-pose arrays under "per_pose".
         """
         record = {
             "poses": int(len(self.offsets_rad)),
-            "worst_cond_M": _finite(self.worst_cond_M),
-            "mean_cond_M": _finite(self.mean_cond_M),
-            "conditioning_index": _finite(self.conditioning_index),
-            "worst_min_sigma_M": _finite(self.worst_min_sigma_M),
-            "worst_cond_J": _finite(self.worst_cond_J),
-            "mean_cond_J": _finite(self.mean_cond_J),
+            "worst_cond_M": self.worst_cond_M,
+            "mean_cond_M": self.mean_cond_M,
+            "conditioning_index": self.conditioning_index,
+            "worst_min_sigma_M": self.worst_min_sigma_M,
+            "worst_cond_J": self.worst_cond_J,
+            "mean_cond_J": self.mean_cond_J,
             "length": self.length,
             "worst_pose": offset_record(self.worst_pose_rad),
-            "leg_range": [[_finite(v) for v in row] for row in self.leg_range],
-            "stroke_ratio": [_finite(v) for v in self.stroke_ratio],
-            "max_stroke_ratio": _finite(float(np.max(self.stroke_ratio))),
-            "max_base_angle_deg": _finite(self.max_base_angle_deg),
-            "max_platform_angle_deg": _finite(self.max_platform_angle_deg),
-            "min_clearance": _finite(self.min_clearance),
-            "base_radius": _finite(self.base_radius),
+            "leg_range": self.leg_range,
+            "stroke_ratio": self.stroke_ratio,
+            "max_stroke_ratio": float(np.max(self.stroke_ratio)),
+            "max_base_angle_deg": self.max_base_angle_deg,
+            "max_platform_angle_deg": self.max_platform_angle_deg,
+            "min_clearance": self.min_clearance,
+            "base_radius": self.base_radius,
         }
         if per_pose:
             record["per_pose"] = {
                 "offsets": [offset_record(offset) for offset in self.offsets_rad],
-                "cond_M": [_finite(v) for v in self.cond_M],
-                "min_sigma_M": [_finite(v) for v in self.min_sigma_M],
-                "cond_J": None if self.cond_J is None else [_finite(v) for v in self.cond_J],
-                "leg_lengths": [[_finite(v) for v in row] for row in self.leg_lengths],
-                "clearance": [_finite(v) for v in self.clearance],
+                "cond_M": self.cond_M,
+                "min_sigma_M": self.min_sigma_M,
+                "cond_J": self.cond_J,
+                "leg_lengths": self.leg_lengths,
+                "clearance": self.clearance,
             }
-        return record
+        return strict(record)
 
 
 def _over_poses(

@@ -6,11 +6,11 @@ the poses, then numpy (batched solves and eigenvalues), independently of any NLP
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from .json_numbers import strict
 from .physics import Physics, indices_from_outputs, semi_regular_physics
 from .workspace import absolute_pose, offset_record
 from .workspace_indices import evaluate_mapped
@@ -87,17 +87,9 @@ class WorkspacePhysics:
         }
 
     def to_json(self) -> dict:
-        """`summary` as a JSON-safe dict: infinite values (a singular pose) as null."""
-        return finite_values(self.summary())
-
-
-def finite_values(item):
-    """`item` (a number or nested dicts of them) with every non-finite float as None, for strict JSON."""
-    if isinstance(item, dict):
-        return {key: finite_values(value) for key, value in item.items()}
-    if isinstance(item, float) and not math.isfinite(item):
-        return None
-    return item
+        """`summary` as a JSON-safe dict (json_numbers.strict): infinite values (a singular pose)
+        null, named under non_finite."""
+        return strict(self.summary())
 
 
 def physics_over_poses(design, offsets, physics: Physics) -> WorkspacePhysics:

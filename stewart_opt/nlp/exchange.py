@@ -24,6 +24,7 @@ from ..model.arguments import checked_length, checked_three_points
 from ..model.design import DESIGN_NAMES, design_dict, hexagon_radius
 from ..model.functions import semi_regular_model
 from ..model.indices import SINGULAR_RTOL, evaluate_design
+from ..model.json_numbers import strict
 from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
@@ -46,7 +47,6 @@ from .solve import (
     SolveResult,
     check_start,
     failure_reason,
-    json_number,
 )
 from .workspace_costs import get_workspace_cost
 from .workspace_problem import FORMS, WorkspaceProblem, build_workspace_problem, pose_matrix, scaled_offsets
@@ -182,16 +182,19 @@ class WorkspaceSolveResult(SolveResult):
 
     def to_json(self) -> dict:
         """The results.json record: every key of SolveResult.to_json(), then the workspace keys."""
-        return super().to_json() | {
-            "verified_objective": json_number(self.verified_objective),
-            "worst_pose": self.worst_pose,
-            "exchange_rounds": self.exchange_rounds,
-            "constraint_violation": json_number(self.constraint_violation),
-            "verify_time_s": self.verify_time_s,
-            "workspace": self.workspace,
-            "exchange_poses": self.exchange_poses,
-            "round_statuses": self.round_statuses,
-        }
+        return strict(
+            super().to_json()
+            | {
+                "verified_objective": self.verified_objective,
+                "worst_pose": self.worst_pose,
+                "exchange_rounds": self.exchange_rounds,
+                "constraint_violation": self.constraint_violation,
+                "verify_time_s": self.verify_time_s,
+                "workspace": self.workspace,
+                "exchange_poses": self.exchange_poses,
+                "round_statuses": self.round_statuses,
+            }
+        )
 
 
 def pose_values(design, offsets, three_points: ThreePoints, jacobian: str, length: float | None):

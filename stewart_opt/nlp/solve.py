@@ -20,6 +20,7 @@ import numpy as np
 
 from ..model.design import DESIGN_NAMES, design_dict, design_vector
 from ..model.indices import Indices, evaluate_design
+from ..model.json_numbers import strict
 from ..model.three_points import ThreePoints
 from .compiled import nlpsol as compiled_nlpsol
 from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT, TIGHT_FEASIBILITY, TIGHT_RELAXATION, tuned_ipopt
@@ -125,8 +126,8 @@ class SolveResult:
 
     def to_json(self) -> dict:
         """The results.json record (contract keys first, then extensions)."""
-        indices = self.indices.to_json()
-        return _json_safe(
+        indices = self.indices
+        return strict(
             {
                 "cost": self.cost,
                 "start": self.start,
@@ -135,16 +136,16 @@ class SolveResult:
                 "iterations": self.iterations,
                 "wall_time_s": self.wall_time_s,
                 "design": self.design,
-                "objective": json_number(self.objective),
-                "cond_M": indices["cond_M"],
-                "cond_J": indices["cond_J"],
-                "sigma_M": indices["sigma_M"],
-                "det_M": indices["det_M"],
-                "mean_sigma_M": indices["mean_sigma_M"],
-                "min_sigma_M": indices["min_sigma_M"],
-                "singular": indices["singular"],
-                "reason": indices["reason"],
-                "nlp_objective": json_number(self.nlp_objective),
+                "objective": self.objective,
+                "cond_M": indices.cond_M,
+                "cond_J": indices.cond_J,
+                "sigma_M": indices.sigma_M,
+                "det_M": indices.det_M,
+                "mean_sigma_M": indices.mean_sigma_M,
+                "min_sigma_M": indices.min_sigma_M,
+                "singular": indices.singular,
+                "reason": indices.reason,
+                "nlp_objective": self.nlp_objective,
                 "objective_mismatch": self.objective_mismatch,
                 "message": self.message,
                 "design_start_scale": self.design_start_scale,
@@ -156,21 +157,6 @@ class SolveResult:
                 "jacobian": self.jacobian,
             }
         )
-
-
-def json_number(value):
-    return float(value) if value is not None and math.isfinite(value) else None
-
-
-def _json_safe(value):
-    """The same JSON structure with every non-finite float replaced by None (JSON has no NaN)."""
-    if isinstance(value, dict):
-        return {key: _json_safe(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(item) for item in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def not_converged(status: str) -> str:

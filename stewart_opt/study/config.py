@@ -56,6 +56,7 @@ import numpy as np
 
 from ..model.actuator import Actuator
 from ..model.design import DESIGN_NAMES, hexagon_radius
+from ..model.json_numbers import strict
 from ..model.physics import Physics
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
@@ -140,7 +141,7 @@ class RunConfig:
         resolved = {
             "name": self.name,
             "variables": {
-                n: ({"value": v.lower} if v.fixed else {"lower": v.lower, "upper": _json_bound(v.upper)})
+                n: ({"value": v.lower} if v.fixed else {"lower": v.lower, "upper": v.upper})
                 for n, v in self.variables.items()
             },
             "three_points": self.three_points.to_config(),
@@ -162,7 +163,7 @@ class RunConfig:
             resolved["workspace_solver"] = self.workspace_solver  # likewise
         if self.catalogue:
             resolved["actuators"] = [variant.actuator.to_config() for variant in self.catalogue]
-        return resolved
+        return strict(resolved)  # an unbounded variable's upper: null, named under non_finite
 
     def _physics_dict(self) -> dict:
         # only configs with physics carry the key, so the records of the others are unchanged
@@ -172,10 +173,6 @@ class RunConfig:
         if self.actuator is not None:
             physics["actuator"] = self.actuator.to_config()
         return {"physics": physics, "physics_constraints": self.physics_limits.to_config()}
-
-
-def _json_bound(value: float):
-    return None if math.isinf(value) else value
 
 
 class _Reader:
