@@ -1,9 +1,12 @@
 """docs/performance.md's tables, rendered from the benchmark reports next to it (docs/bench_*.json),
 and README.md's example outputs, from their commands' JSON (docs/front_*.json, front_page.py).
 
-A page's prose is written by hand; each table sits between `<!-- generated from FILE -->` and
-`<!-- end generated -->` and is rendered here from FILE (relative to the page), so that no figure
-on the page can drift from the run that measured it (`stewart-opt bench --page PAGE` rewrites them).
+A page's prose is written by hand; each table sits between `<!-- generated from FILE -->` (or
+`<!-- generated from FILE VIEW -->`, one of VIEWS, when a page shows several views of one report)
+and `<!-- end generated -->` and is rendered here from FILE (relative to the page), so that no
+figure on the page can drift from the run that measured it (`stewart-opt bench --page PAGE`
+rewrites them). Past figures come from docs/bench_history.json (history.py): every committed
+version of the reports.
 """
 
 from __future__ import annotations
@@ -13,8 +16,13 @@ import re
 from pathlib import Path
 
 from .front_page import render_example
+from .history import COMMAND as HISTORY_COMMAND
 
-BLOCK = re.compile(r"(<!-- generated from (?P<file>[\w./-]+) -->\n)(?P<body>.*?)(<!-- end generated -->)", re.S)
+BLOCK = re.compile(
+    r"(<!-- generated from (?P<source>(?P<file>[\w./-]+)(?: (?P<view>[\w-]+))?) -->\n)"
+    r"(?P<body>.*?)(<!-- end generated -->)",
+    re.S,
+)
 
 
 def _ms(seconds) -> str:
@@ -43,7 +51,7 @@ def neutral_table(report: dict) -> str:
         ]
         cells += [_ratio(entry["median_time_ratio_baseline_over_ours"][name]) for name in ratios]
         lines.append("| " + " | ".join([cost, *cells]) + " |")
-    return "\n".join(lines)
+    return "\n".join([*lines, "", _neutral_measured(report)])
 
 
 def _methods(entry: dict) -> list[str]:
@@ -86,8 +94,7 @@ def workspace_table(report: dict) -> str:
         lines += ["", *_scaling_lines(scaling)]
     if report.get("infeasible"):
         lines += ["", *_infeasible_lines(report["infeasible"])]
-    if report.get("date"):
-        lines += ["", f"Measured {report['date']}."]
+    lines += ["", measured(report, f"stewart-opt bench --workspace {report['config']}")]
     return "\n".join(lines)
 
 
@@ -134,7 +141,8 @@ def _scaling_lines(rows: list[dict]) -> list[str]:
 
 def scaling_table(report: dict) -> str:
     """A scaling study rerun on its own (its rows, with the note on how it was run)."""
-    return "\n".join([f"`{report['config']}`: {report.get('note', '')}", "", *_scaling_lines(report["rows"])])
+    lines = [f"`{report['config']}`: {report.get('note', '')}", "", *_scaling_lines(report["rows"])]
+    return "\n".join([*lines, "", measured(report, f"stewart-opt bench --workspace {report['config']} --scaling")])
 
 
 def cluster_line(report: dict) -> str:
@@ -153,6 +161,8 @@ def cluster_line(report: dict) -> str:
         f"least {_ms(c['min_solve_s'])}): serial {c['serial_s']:.1f} s, {c['workers']} one-thread Dask workers "
         f"{c['cluster_s']:.1f} s: **{c['speedup']:.2f}x**; identical tables: {c['identical_results']}{under}."
         + _short_tasks_line(c)
+        + " "
+        + measured(report, "stewart-opt bench --cluster")
     )
 
 
@@ -207,6 +217,7 @@ def certify_table(report: dict) -> str:
                 )
     if report.get("targets"):
         lines += ["", *_target_lines(report["targets"])]
+    lines += ["", measured(report, f"stewart-opt bench --certify --workspace {_command_path(report['config'])}")]
     return "\n".join(lines)
 
 
@@ -235,12 +246,276 @@ def front_line(report: dict) -> str:
     return (
         f"Hypervolume against {tuple(f['reference_point'])}: epsilon-constraint {eps['hypervolume']:.3f}, "
         f"NSGA-II (population {nsga['population']}) {nsga['hypervolume']:.3f}, in {f['wall_time_s']:.1f} s each; "
-        f"99% of the better one reached {when(eps)} (epsilon-constraint) and {when(nsga)} (NSGA-II)."
+        f"99% of the better one reached {when(eps)} (epsilon-constraint) and {when(nsga)} (NSGA-II). "
+    ) + measured(report, "stewart-opt bench --front")
+
+
+def _command_path(config: str) -> str:
+    """A report's config as the command was given it: from `configs/` on (the certify benchmark
+    keeps the absolute path of the machine it ran on)."""
+    return config[config.index("configs/") :] if "configs/" in config else config
+
+
+def measured(report: dict, command: str, where: str = "") -> str:
+    """The line that says when and by which command a report was measured (its "date", when the
+    report holds one; the history tables say when each version was committed)."""
+    when = f" {report['date']}" if report.get("date") else ""
+    return f"Measured{when} by `{command}`{where}."
+
+
+def _neutral_measured(report: dict) -> str:
+    """The neutral benchmark's measured line, with the machine it ran on."""
+    m = report.get("machine") or {}
+    machine = f" on {m['cpu_count']} cores, {m['platform']}, Python {m['python']}, casadi {m['casadi']}" if m else ""
+    return measured(report, "stewart-opt bench --jit", machine)
+
+
+def compiled_table(report: dict) -> str:
+    """bench.json's compiled functions per cost: compile time, build and median solve time
+    interpreted and compiled, the solves a compile pays back after, identical results."""
+    lines = [
+        "| cost | compile | build: interpreted, compiled | solve: interpreted, compiled | pays back after "
+        "| identical |",
+        "|---|---|---|---|---|---|",
+    ]
+    for cost, c in report["compiled"].items():
+        lines.append(
+            f"| {cost} | {c['compile_s']:.1f} s | {_ms(c['interpreted_build_s'])}, {_ms(c['warm_build_s'])} "
+            f"| {_ms(c['interpreted_median_time_s'])}, {_ms(c['compiled_median_time_s'])} "
+            f"| {c['payback_solves']:.0f} solves | {c['identical_results']} |"
+        )
+    return "\n".join([*lines, "", _neutral_measured(report)])
+
+
+def process_lines(report: dict) -> str:
+    """bench.json's whole-process, parallel, memory and throughput parts, one line each."""
+    w, p, m, t = report["whole_process"], report["parallel"], report["memory"], report["throughput"]
+    rate = t["designs_per_second"]
+    return "\n".join(
+        [
+            f"- Whole process (`stewart-opt run`: import, build, solves), {w['starts']} starts of cond(M): "
+            f"{w['stewart_opt_run_s']:.2f} s against {w['slsqp_script_s']:.2f} s for an SLSQP script: "
+            f"{_ratio(w['ratio_slsqp_over_ours'])}.",
+            f"- Parallel multistart, {p['starts']} starts on {p['cores']} cores: serial {p['serial_s']:.2f} s, "
+            f"two workers {p['two_workers_s']:.2f} s: {_ratio(p['speedup'])}; identical results: "
+            f"{p['identical_results']}.",
+            f"- Peak memory of a {m['starts']}-start run of all four costs ({m['solves']} solves): "
+            f"{m['peak_rss_mb']:.0f} MB.",
+            f"- Numeric M over {t['designs']} designs: {rate['casadi_map']:,.0f} designs/s with the mapped CasADi "
+            f"Function, {rate['casadi_per_call']:,.0f} one call at a time, {rate['numpy_loop']:,.0f} for a numpy loop.",
+            "",
+            _neutral_measured(report),
+        ]
     )
 
 
-def render(file: str, report: dict) -> str:
-    """The generated text for one benchmark report file (or an example's, front_page.py)."""
+def batch_table(report: dict) -> str:
+    """bench_batch.json: each batch function against the loop of its one-at-a-time call."""
+    b = report["batch"]
+    e, w, s = b["evaluate"], b["workspace_evaluate"], b["solve_many"]
+
+    def values(entry):
+        diff = entry["max_relative_difference"]
+        return "identical" if diff == 0 else f"largest relative difference {diff:.1e}"
+
+    def seconds(value):
+        return f"{value:.2f} s" if value >= 1 else _ms(value)
+
+    same = "every record equal but its times"
+    lines = [
+        "| part | batch | loop of the one-design call | batch / loop | values |",
+        "|---|---|---|---|---|",
+        f"| `evaluate_designs`, {e['designs']} designs at the neutral pose | {seconds(e['batch_s'])} "
+        f"({e['batch_us_per_design']:.1f} us per design) | `evaluate_design`: {seconds(e['loop_s'])} "
+        f"({e['loop_us_per_design']:.1f} us) | **{_ratio(e['speedup'])}** | {values(e)} |",
+        f"| `evaluate_designs_over_poses`, {w['designs']} designs x {w['poses']} poses | {seconds(w['batch_s'])} "
+        f"| `evaluate_over_poses`: {seconds(w['loop_s'])} | {_ratio(w['speedup'])} | {values(w)} |",
+        f"| `Solver.solve_many`, {s['starts']} {s['cost']} starts, serial | {seconds(s['solve_many_s'])} "
+        f"| `solve` per start: {seconds(s['loop_s'])} | {_ratio(s['serial_ratio'])} "
+        f"| {same if s['same_results_serial'] else 'records differ'} |",
+        f"| `Solver.solve_many`, {s['workers']} forked workers | {seconds(s['solve_many_2_workers_s'])} "
+        f"| {seconds(s['loop_s'])} | **{_ratio(s['workers_speedup'])}** "
+        f"| {same if s['same_results_workers'] else 'records differ'}; {s['verified_successes']} of {s['starts']} "
+        "verified |",
+    ]
+    return "\n".join([*lines, "", measured(report, "stewart-opt bench --batch")])
+
+
+def datasheet_best(report: dict) -> str:
+    """A data-sheet benchmark's best value per cost under its physical limits, and the least
+    worst |f_i| at the infeasible force limit."""
+    limits = report["physics_limits"]
+    lines = [
+        f"Under `leg_force_N: {{max: {limits['leg_force_max_N']:g}}}` and "
+        f"`natural_frequency_hz: {{min: {limits['natural_frequency_min_hz']:g}}}`, {report['starts']} starts per cost:",
+        "",
+        "| cost | best | verified |",
+        "|---|---|---|",
+    ]
+    for cost, entry in report["comparison"].items():
+        ours = entry[_methods(entry)[0]]
+        lines.append(f"| {cost} | {entry['best_value']:.6g} | {_share(ours['verified_success_share'])} |")
+    probe = report.get("infeasible")
+    if probe:
+        lines += [
+            "",
+            f"At `leg_force_N: {{max: {probe['leg_force_max_N']:g}}}` every start fails naming the limit "
+            f"and the least worst |f_i| under the others, {probe['least_worst_force_N']:.6g} N.",
+        ]
+    return "\n".join([*lines, "", measured(report, f"stewart-opt bench --workspace {report['config']}")])
+
+
+def gap_growth(report: dict) -> str:
+    """The certification benchmark's growth of the box count as the target gap shrinks, per
+    optimum and box: each gap's boxes over the next larger gap's."""
+    lines = ["| cost | box | boxes per gap | growth as the gap shrinks |", "|---|---|---|---|"]
+    for entry in report["designs"]:
+        for label, box in (entry.get("boxes") or {}).items():
+            runs = box["runs"]
+            counts = ", ".join(f"{100 * r['target_gap']:g} %: {r['boxes']}" for r in runs)
+            growth = ", ".join(
+                f"{_ratio(b['boxes'] / a['boxes'])} ({100 * a['target_gap']:g} -> {100 * b['target_gap']:g} %)"
+                for a, b in zip(runs, runs[1:])
+            )
+            lines.append(f"| {entry['cost']} | {label} | {counts} | {growth} |")
+    return "\n".join(lines)
+
+
+def _subject(text: str) -> str:
+    """A commit subject up to its first parenthesis (the figures the page shows follow it)."""
+    head = text.split(" (", 1)[0].rstrip(" ;,:")
+    return (head[:117] + "...") if len(head) > 120 else head
+
+
+def _cell(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.3g}"
+    return str(value)
+
+
+def history_table(report: dict, benchmark: str, columns: list[tuple[str, object]]) -> str:
+    """One benchmark's figures over its committed versions (docs/bench_history.json): a row per
+    commit, oldest first; `columns` are (header, cell) with cell a function of the version's
+    {key: value}, blank when the version lacks a key."""
+    versions: dict[str, dict] = {}
+    for entry in report["entries"]:
+        if entry["benchmark"] == benchmark:
+            version = versions.setdefault(entry["commit"], {"date": entry["date"], "subject": entry["subject"]})
+            version[entry["key"]] = entry["value"]
+    header = ["committed", "change", *(name for name, _ in columns)]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for version in versions.values():
+        cells = []
+        for _, cell in columns:
+            try:
+                cells.append(cell(version))
+            except (KeyError, TypeError):
+                cells.append("")
+        lines.append(f"| {version['date']} | {_subject(version['subject'])} | " + " | ".join(cells) + " |")
+    return "\n".join([*lines, "", f"From every committed version of docs/{benchmark} (`{HISTORY_COMMAND}`)."])
+
+
+def _key(key: str, form=_cell):
+    return lambda version: form(version[key])
+
+
+def _boxes(run: str):
+    """A certification run's cell: boxes and seconds, and its status when it is not certified."""
+
+    def cell(version):
+        status = version.get(f"{run} status", "certified")
+        mark = "" if status == "certified" else f" ({status})"
+        return f"{version[f'{run} boxes']}, {version[f'{run} s']:g} s{mark}"
+
+    return cell
+
+
+def _time(key: str):
+    return _key(key, _ms)
+
+
+def _times(key: str):
+    return _key(key, _ratio)
+
+
+_WORST_COND = "worst_condition_number"
+HISTORY_VIEWS = {
+    "certify": (
+        "bench_certify.json",
+        [
+            (f"{box} {gap}", _boxes(f"{_WORST_COND} {key} {gap}"))
+            for box, key in (("six-axis", "six_axes"), ("five-axis", "config"))
+            for gap in ("5 %", "1 %", "0.1 %")
+        ],
+    ),
+    "neutral": (
+        "bench.json",
+        [
+            (
+                f"{cost}: ours, SLSQP-FD / ours",
+                lambda v, c=cost: (
+                    f"{_ms(v[f'{c} stewart_opt (IPOPT) median_time_s'])}, {_ratio(v[f'{c} SLSQP / ours'])}"
+                ),
+            )
+            for cost in ("condition_number", "min_singular_value")
+        ],
+    ),
+    "workspace": (
+        "bench_workspace_demo.json",
+        [
+            (name, _time(f"{_WORST_COND} {method} median_time_s"))
+            for name, method in (
+                ("IPOPT", "stewart_opt (IPOPT, exchange)"),
+                ("SLSQP (default)", "stewart_opt (SLSQP, exchange)"),
+                ("FD script", "SLSQP-FD epigraph (scipy, numpy SVD)"),
+                ("exact-gradient SLSQP", "SLSQP exact gradients (scipy, numpy SVD)"),
+            )
+        ],
+    ),
+    "cluster": (
+        "bench_cluster.json",
+        [
+            ("solves", _key("solves")),
+            ("median solve", _time("median_solve_s")),
+            ("serial", _key("serial_s", lambda s: f"{s:.1f} s")),
+            ("2 workers", _key("cluster_s", lambda s: f"{s:.1f} s")),
+            ("speedup", _times("speedup")),
+        ],
+    ),
+    "front": (
+        "bench_front.json",
+        [
+            ("epsilon-constraint hypervolume", _key("epsilon_constraint hypervolume", lambda h: f"{h:.4g}")),
+            ("its 99 % after", _key("epsilon_constraint time_to_99_percent_s", lambda s: f"{s:.2f} s")),
+            ("NSGA-II hypervolume", _key("nsga2 hypervolume", lambda h: f"{h:.4g}")),
+            ("its 99 % after", _key("nsga2 time_to_99_percent_s", lambda s: f"{s:.2f} s")),
+            ("wall time each", _key("wall_time_s", lambda s: f"{s:.1f} s")),
+        ],
+    ),
+}
+
+#: Views a block may name after its file (`<!-- generated from FILE VIEW -->`).
+VIEWS = {
+    "compiled": compiled_table,
+    "process": process_lines,
+    "best": datasheet_best,
+    "growth": gap_growth,
+    **{
+        name: (lambda report, b=benchmark, c=columns: history_table(report, b, c))
+        for name, (benchmark, columns) in HISTORY_VIEWS.items()
+    },
+}
+
+
+def render(file: str, report: dict, view: str | None = None) -> str:
+    """The generated text for one benchmark report file (or an example's, front_page.py); `view`
+    names one of VIEWS when the block shows a view of the report other than its default."""
+    if view is not None:
+        if view not in VIEWS:
+            raise ValueError(f"{file}: no view {view!r} (views: {', '.join(sorted(VIEWS))})")
+        return VIEWS[view](report)
     if "example" in report:
         return render_example(report)
     if "solvers" in report:
@@ -255,18 +530,30 @@ def render(file: str, report: dict) -> str:
         return front_line(report)
     if "gap_scaling" in report:
         return certify_table(report)
+    if "batch" in report:
+        return batch_table(report)
+    if "entries" in report:
+        raise ValueError(f"{file}: a history shows one view of it (views: {', '.join(sorted(HISTORY_VIEWS))})")
     raise ValueError(f"{file}: not a benchmark report this page knows (keys {sorted(report)[:6]})")
 
 
 def generated_blocks(page: Path) -> list[tuple[str, str]]:
-    """(file, body) of every generated block of the page, in order."""
-    return [(m.group("file"), m.group("body")) for m in BLOCK.finditer(Path(page).read_text())]
+    """(source, body) of every generated block of the page, in order; the source is the marker's
+    "FILE" or "FILE VIEW"."""
+    return [(m.group("source"), m.group("body")) for m in BLOCK.finditer(Path(page).read_text())]
 
 
-def rendered(page: Path, file: str) -> str:
-    """The body a block of `page` generated from `file` (beside the page) should hold."""
+def source_file(source: str) -> str:
+    """The file a block's source names (its view left out)."""
+    return source.split(" ", 1)[0]
+
+
+def rendered(page: Path, source: str) -> str:
+    """The body a block of `page` generated from `source` ("FILE" or "FILE VIEW", FILE beside the
+    page) should hold."""
+    file, _, view = source.partition(" ")
     report = json.loads((Path(page).parent / file).read_text())
-    return render(file, report).rstrip("\n") + "\n"
+    return render(file, report, view or None).rstrip("\n") + "\n"
 
 
 def update_page(page: Path) -> int:
@@ -278,7 +565,7 @@ def update_page(page: Path) -> int:
     def replace(match):
         nonlocal count
         count += 1
-        return match.group(1) + rendered(page, match.group("file")) + match.group(4)
+        return match.group(1) + rendered(page, match.group("source")) + "<!-- end generated -->"
 
     page.write_text(BLOCK.sub(replace, text))
     return count

@@ -5,7 +5,7 @@ import json
 import shutil
 from pathlib import Path
 
-from stewart_opt.bench.performance_page import generated_blocks, rendered
+from stewart_opt.bench.performance_page import generated_blocks, rendered, source_file
 from stewart_opt.cli import main
 
 PAGE = Path(__file__).parents[2] / "docs" / "performance.md"
@@ -13,7 +13,12 @@ PAGE = Path(__file__).parents[2] / "docs" / "performance.md"
 
 def test_every_generated_table_is_the_rendering_of_its_report():
     blocks = generated_blocks(PAGE)
-    assert {file for file, _ in blocks} >= {"bench.json", "bench_workspace.json", "bench_cluster.json"}
+    assert {file for file, _ in blocks} >= {
+        "bench.json",
+        "bench_workspace.json",
+        "bench_cluster.json",
+        "bench_history.json certify",
+    }
     for file, body in blocks:
         assert body == rendered(PAGE, file), f"run `stewart-opt bench --page docs/performance.md` ({file})"
 
@@ -21,8 +26,8 @@ def test_every_generated_table_is_the_rendering_of_its_report():
 def test_the_page_command_rewrites_a_table_from_its_report(tmp_path):
     page = tmp_path / "performance.md"
     shutil.copy(PAGE, page)
-    for file, _ in generated_blocks(PAGE):
-        shutil.copy(PAGE.parent / file, tmp_path / file)
+    for source, _ in generated_blocks(PAGE):
+        shutil.copy(PAGE.parent / source_file(source), tmp_path / source_file(source))
     report = json.loads((tmp_path / "bench.json").read_text())
     ours = report["solvers"]["condition_number"]["methods"]["stewart_opt (IPOPT)"]
     ours["median_time_s"] = 0.123456
