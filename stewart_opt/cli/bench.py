@@ -1,17 +1,18 @@
 """`stewart-opt bench`: speed and robustness against the scipy baseline, in one run.
 
 One benchmark per run: the default (neutral designs), `--workspace CONFIG` (with `--scaling`),
-`--front`, `--cluster`, `--certify`, `--batch` or `--page MD`. Every option is checked before anything is
+`--front`, `--cluster`, `--certify`, `--batch`, `--fallbacks` or `--page MD`. Every option is checked before anything is
 measured: an option the chosen benchmark does not read, two benchmarks at once, a config without
 a workspace where one is needed or a `--json` that could not be written is refused in one line.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
-from ..nlp.workspace_problem import FORMS
+from ..nlp.workspace_problem import FORMS, check_form
 from ..study.errors import ConfigError
 from ..study.workspace_config import MAX_GRID_LEVELS
 from .common import EXIT_OK, bounded_float, bounded_int, grid_levels
@@ -28,9 +29,13 @@ _DEFAULT_BENCH = "the default benchmark"
 #: Per option: its default (filled in once the benchmark is known: no argparse default, so that one
 #: given is told from one left out), the benchmarks that read it and how a refusal names them.
 OPTIONS = {
-    "starts": (None, {"neutral", "workspace"}, f"{_DEFAULT_BENCH} or --workspace CONFIG"),
+    "starts": (None, {"neutral", "workspace", "fallbacks"}, f"{_DEFAULT_BENCH}, --workspace CONFIG or --fallbacks"),
     "seed": (0, {"neutral", "workspace", "front"}, f"{_DEFAULT_BENCH}, --workspace CONFIG or --front"),
-    "json": (None, {"neutral", "workspace", "front", "cluster", "certify", "batch"}, "every benchmark but --page"),
+    "json": (
+        None,
+        {"neutral", "workspace", "front", "cluster", "certify", "batch", "fallbacks"},
+        "every benchmark but --page",
+    ),
     "repeat": (3, {"workspace"}, "--workspace CONFIG"),
     "form": ("rows", {"workspace"}, "--workspace CONFIG"),
     "scaling": (False, {"workspace"}, "--workspace CONFIG"),
@@ -44,8 +49,17 @@ OPTIONS = {
     "workspace": (None, {"workspace", "certify"}, "its own benchmark or --certify"),
 }
 #: The benchmarks that run alone, by their flag.
-ALONE = ("page", "certify", "cluster", "front", "batch")
+ALONE = ("page", "certify", "cluster", "front", "batch", "fallbacks")
 _NAMES = {"neutral": _DEFAULT_BENCH, "workspace": "--workspace CONFIG", "page": "--page MD"}
+
+
+def _form(value: str) -> str:
+    """--form's value, one of FORMS; a removed form is refused with the reason (one line, exit 2)."""
+    try:
+        check_form(value)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+    return value
 
 
 def chosen_benchmark(args) -> set[str]:
@@ -80,6 +94,8 @@ def cmd_bench(args) -> int:
         return _cmd_front(args)
     if "batch" in reading:
         return _cmd_batch(args)
+    if "fallbacks" in reading:
+        return _cmd_fallbacks(args)
     if "workspace" in reading:
         return _cmd_workspace(args)
     from ..bench.neutral import benchmark, format_report
@@ -200,6 +216,18 @@ def _cmd_batch(args) -> int:
     return _write_json(args, report)
 
 
+def _cmd_fallbacks(args) -> int:
+    # which attempt ended each solve of the benchmark configs, from their starts and wide ones, alone
+    from ..bench.fallbacks import CONFIGS, ROOT, WIDE_STARTS, fallbacks, format_fallbacks
+
+    missing = [path for path in CONFIGS if not (ROOT / path).is_file()]
+    if missing:
+        raise ConfigError("--fallbacks", "", f"no {missing[0]} under {ROOT} (it measures the source tree's configs)")
+    report = fallbacks(wide=WIDE_STARTS if args.starts is None else args.starts)
+    print(format_fallbacks(report))
+    return _write_json(args, report)
+
+
 def add_parser(commands) -> None:
     # options a benchmark reads have no argparse default (OPTIONS fills them in): one given to a
     # benchmark that does not read it is refused instead of ignored
@@ -235,7 +263,8 @@ def add_parser(commands) -> None:
     )
     bench_cmd.add_argument(
         "--form",
-        choices=FORMS,
+        type=_form,
+        metavar="{" + ",".join(FORMS) + "}",
         help="with --workspace: the worst-case costs' NLP form tried first (docs/formulation.md) [rows]",
     )
     bench_cmd.add_argument(
@@ -274,5 +303,11 @@ def add_parser(commands) -> None:
         "--batch",
         action="store_true",
         help="only: evaluate_designs on 10^4 designs and solve_many on 100 starts against their loops",
+    )
+    bench_cmd.add_argument(
+        "--fallbacks",
+        action="store_true",
+        help="only: which attempt (form, solver) ended each solve of the benchmark configs, from their "
+        "starts and --starts wide ones [20] (docs/formulation.md, 'Fallbacks: measured')",
     )
     bench_cmd.set_defaults(handler=cmd_bench)

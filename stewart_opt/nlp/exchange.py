@@ -30,9 +30,8 @@ from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
 from .active_rows import ALL_ACTIVE_COSTS, ActiveRowsSolver, Limits
-from .compiled import nlpsol as compiled_nlpsol
 from .elastic import INFEASIBLE, LIMITS, ElasticPhase
-from .ipopt_options import DEFAULT_IPOPT, LIMITED_MEMORY_IPOPT, QUIET_IPOPT
+from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
 from .multistart_memory import SolveResults, solve_many
 from .physics_arrays import PhysicsArrays
 from .physics_constraints import PhysicalLimits, physical_violations
@@ -49,7 +48,7 @@ from .solve import (
     failure_reason,
 )
 from .workspace_costs import get_workspace_cost
-from .workspace_problem import FORMS, WorkspaceProblem, build_workspace_problem, pose_matrix, scaled_offsets
+from .workspace_problem import WorkspaceProblem, build_workspace_problem, check_form, pose_matrix, scaled_offsets
 
 #: A pose is worse than the NLP's poses when its cost or violation exceeds them by this (relative).
 EXCHANGE_RTOL = 1e-6
@@ -65,11 +64,13 @@ INITIAL_POSES = 8
 INITIAL_CONSTRAINT_POSES = 12
 #: Poses added to the cost set and to the constraint set in each round.
 POSES_PER_ROUND = 4
-#: How a worst-case cost is solved, in order, until a result is verified: the rows form with
-#: its exact Hessian (the fewest iterations), the same with a limited-memory Hessian (the exact
-#: one can wander into near-singular designs where the perturbation terms change fast), then
-#: the slack-factor form (workspace_problem.FORMS). A mean cost has the one direct form.
-ATTEMPTS = (("rows", "exact"), ("rows", "limited-memory"), ("slack", "exact"))
+#: How IPOPT solves a worst-case cost, in order, until a result is verified: the rows form with
+#: its exact Hessian (the fewest iterations), then the slack-factor form (workspace_problem.FORMS;
+#: where the rows form's exact Hessian wanders into near-singular designs, the slack form reaches
+#: the optimum). A mean cost has the one direct form. The rows form with a limited-memory Hessian,
+#: once between them, never gave a verified result the slack form did not give too
+#: (docs/formulation.md, "Fallbacks: measured").
+ATTEMPTS = (("rows", "exact"), ("slack", "exact"))
 #: The solvers of a workspace NLP: "slsqp" tries SLSQP first, on the active rows (active_rows.py)
 #: where the problem has them, else on the chosen form through CasADi (slsqp.py), then IPOPT's
 #: ATTEMPTS; "ipopt" only the latter. Costs on the physical indices have the active rows and,
@@ -112,7 +113,7 @@ def attempts_for(
         # the chosen form first, then the fallbacks of ATTEMPTS
         attempts = ((form, "exact"),) + tuple(a for a in ATTEMPTS if a != (form, "exact"))
     # the active rows replace the default forms ("rows", "direct"; a physical cost's "slack"), not
-    # a form the caller chose by name ("eigen", "slack" of a kinematic cost)
+    # a form the caller chose by name ("slack" of a kinematic cost)
     chosen = attempts[0][0] in ("rows", "direct") or cost.rows is None
     if solver == "slsqp" and active and cost_name in ALL_ACTIVE_COSTS and chosen:
         first = (("active", "slsqp"),)
@@ -120,8 +121,7 @@ def attempts_for(
             first += ((attempts[0][0], "slsqp"),)
         attempts = first + attempts
     elif solver == "slsqp" and attempts[0][0] in ("rows", "direct"):
-        # SLSQP on the first form; IPOPT's attempts stay as the fallbacks (the eigen form's
-        # hundreds of eigenpair variables are IPOPT's: SLSQP's dense steps do not pay there)
+        # SLSQP on the first form; IPOPT's attempts stay as the fallbacks
         attempts = ((attempts[0][0], "slsqp"),) + attempts
     return attempts
 
@@ -244,7 +244,7 @@ class WorkspaceSolver:
     samples (N, 6) and verify (n, 6) are offsets; by default those of `workspace`
     (model.workspace.sample_offsets / verify_offsets). constraints: PoseLimits or any object
     with its attribute names. form: the NLP form a worst-case cost tries first (FORMS; the
-    others of ATTEMPTS follow); compiled: the "eigen" form's NLPs on C code (else interpreted).
+    others of ATTEMPTS follow).
     One WorkspaceSolver may be shared by threads: its solves then run one at a time (a lock, as
     `Solver`); give each thread its own for solves in parallel.
     """
@@ -264,15 +264,13 @@ class WorkspaceSolver:
         verify=None,
         max_rounds: int = MAX_ROUNDS,
         form: str = "rows",
-        compiled: bool = True,
         solver: str = DEFAULT_SOLVER,
     ):
         three_points, gauge = checked_three_points(three_points), checked_gauge(gauge)
         length = checked_length(length)
         self.cost = get_workspace_cost(cost_name)
-        self.compiled, self._solver_name = compiled, solver
-        if form not in FORMS:
-            raise ValueError(f"unknown form '{form}'; valid: {', '.join(FORMS)}")
+        self._solver_name = solver
+        check_form(form)
         if solver not in SOLVERS:
             raise ValueError(f"unknown workspace solver '{solver}'; valid: {', '.join(SOLVERS)}")
         if samples is None and workspace is None:
@@ -327,10 +325,9 @@ class WorkspaceSolver:
             )
 
     @classmethod
-    def from_config(cls, config, cost_name: str, form: str = "rows", compiled: bool = True) -> WorkspaceSolver:
+    def from_config(cls, config, cost_name: str, form: str = "rows") -> WorkspaceSolver:
         """From a run configuration (fields workspace, constraints, jacobian, length, variables, ...);
-        form: the first attempt's form of a worst-case cost (workspace_problem.FORMS); compiled:
-        the all-SX "eigen" NLPs on C code (compiled once per structure, cached on disk)."""
+        form: the first attempt's form of a worst-case cost (workspace_problem.FORMS)."""
         return cls(
             cost_name,
             workspace=config.workspace,
@@ -342,7 +339,6 @@ class WorkspaceSolver:
             length=getattr(config, "length", None),
             ipopt_options=config.ipopt,
             form=form,
-            compiled=compiled,
             solver=getattr(config, "workspace_solver", DEFAULT_SOLVER),
         )
 
@@ -487,11 +483,6 @@ class WorkspaceSolver:
         """The `count` rows of largest badness, in their order."""
         return rows[np.sort(np.argsort(-badness, kind="stable")[:count])]
 
-    def _options(self, hessian: str) -> dict:
-        if hessian == "exact":
-            return self.ipopt_options
-        return DEFAULT_IPOPT | LIMITED_MEMORY_IPOPT | self._user_options
-
     def _problem(self, cost_poses: int, constraint_poses: int, attempt=ATTEMPTS[0], solver: bool = True):
         """The NLP and its IPOPT instance for these numbers of poses and attempt (form, Hessian),
         built once: (WorkspaceProblem, casadi nlpsol Function); solver=False: the instance is
@@ -512,13 +503,13 @@ class WorkspaceSolver:
                 self.length,
                 constraint_offsets=np.zeros((constraint_poses, 6)),
                 fixed_poses=0 if self.cost.worst_case else cost_poses,
-                form=form if form in ("slack", "eigen") else "rows",
+                form="slack" if form == "slack" else "rows",
                 derivative_order=1 if hessian == "slsqp" else 2,
             )
             self._solvers[key] = (problem, None)
         problem, built = self._solvers[key]
         if solver and built is None:
-            ipopt = self._options(hessian)
+            ipopt = self.ipopt_options
             if attempt != self.attempts[-1]:
                 ipopt = ipopt | {"max_iter": min(int(ipopt.get("max_iter", EARLY_MAX_ITER)), EARLY_MAX_ITER)}
             options = {
@@ -530,9 +521,6 @@ class WorkspaceSolver:
             name = f"workspace_{self.cost.name}_{form}_{cost_poses}_{constraint_poses}"
             if hessian == "slsqp":
                 built = SlsqpSolver(problem.nlp, name=name)
-            elif form == "eigen":
-                # all SX: its functions compiled to C once per structure and cached on disk
-                built = compiled_nlpsol(name, problem.nlp, options, compiled=self.compiled)[0]
             else:
                 built = ca.nlpsol(name, "ipopt", problem.nlp, options)
             self._solvers[key] = (problem, built)
@@ -700,10 +688,8 @@ class WorkspaceSolver:
             if failed or rounds >= self.max_rounds:
                 wall += time.perf_counter() - began
                 break
-            # eigenpair variables may have followed an eigenvalue that is no longer extreme: then
-            # a cost pose itself is worse than the NLP's value, and the next round starts afresh
             checking = time.perf_counter()
-            exchange = self._exchange(design, nlp_value, pool, cost_set, constraint_set, rounds, attempt[0] == "eigen")
+            exchange = self._exchange(design, nlp_value, pool, cost_set, constraint_set, rounds)
             if exchange is None:
                 # the check that finds no worse pose is a verification, as on the active rows
                 checked_s = time.perf_counter() - checking
@@ -748,10 +734,9 @@ class WorkspaceSolver:
             design[i] = min(max(design[i], variable.lower), variable.upper)
         return design
 
-    def _exchange(self, design, nlp_value, pool, cost_set, constraint_set, finished_rounds, check_set=False):
+    def _exchange(self, design, nlp_value, pool, cost_set, constraint_set, finished_rounds):
         """The next round's poses, or None when no pose of `pool` is worse than the NLP's poses
-        by more than EXCHANGE_RTOL (cost or constraint violation; with check_set the cost poses
-        of the NLP count too, for an NLP whose value may miss one of them).
+        by more than EXCHANGE_RTOL (cost or constraint violation).
 
         Returns (kept cost poses, new cost poses, constraint poses, new constraint poses). A
         worst-case cost keeps its INITIAL_POSES + POSES_PER_ROUND * finished_rounds worst poses
@@ -768,8 +753,7 @@ class WorkspaceSolver:
             constraint_excess = violations(limits, indices, reference, design=design)[1]
         outside_cost = ~members(pool, cost_set)
         outside_constraint = ~members(pool, constraint_set)
-        candidates = np.ones(len(pool), dtype=bool) if check_set else outside_cost
-        worse = (cost_excess is not None and np.any(candidates & (cost_excess > EXCHANGE_RTOL))) or (
+        worse = (cost_excess is not None and np.any(outside_cost & (cost_excess > EXCHANGE_RTOL))) or (
             constraint_excess is not None and np.any(outside_constraint & (constraint_excess > EXCHANGE_RTOL))
         )
         if not worse:

@@ -24,7 +24,6 @@ from ..model.geometry import hexagon_radius_expr
 from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
 from ..model.three_points import ThreePoints
 from .costs import POSITIVE_FLOOR, SymbolicBlock
-from .eigen_pairs import eigen_pair_rows, initial_pairs
 from .extreme_rows import ExtremeRows
 from .pose_constraints import PoseLimits, constraint_rows
 from .pose_rows import mx_constraint_rows
@@ -34,13 +33,22 @@ from .workspace_costs import WorkspaceCost, get_workspace_cost
 
 #: NLP forms of a worst-case cost: "rows", the design, one epigraph variable and a row per pose on
 #: the extreme singular values (extreme_rows.py); "slack", eigenvalue bounds per pose written as
-#: slack factors (workspace_costs.py, psd.py); "eigen", the extreme eigenpairs per pose as NLP
-#: variables with their equality rows, all SX (eigen_pairs.py).
-FORMS = ("rows", "slack", "eigen")
+#: slack factors (workspace_costs.py, psd.py), the fallback. The eigenpairs as NLP variables
+#: ("eigen") were removed: no default path reached them (docs/formulation.md, "Fallbacks: measured").
+FORMS = ("rows", "slack")
+#: Former forms, refused with the reason.
+REMOVED_FORMS = {"eigen": "the eigenpair form was removed (docs/formulation.md, 'Fallbacks: measured')"}
 
 #: Offsets below this (length or radian) count as zero when deciding whether a pose keeps the
 #: three-fold symmetry (pure z and yaw offsets do).
 _SYMMETRY_ATOL = 1e-15
+
+
+def check_form(form: str) -> None:
+    """ValueError naming the valid forms (and why a removed one is gone) unless `form` is one of FORMS."""
+    if form not in FORMS:
+        removed = f": {REMOVED_FORMS[form]}" if form in REMOVED_FORMS else ""
+        raise ValueError(f"unknown form '{form}'{removed}; valid: {', '.join(FORMS)}")
 
 
 def symmetric_offset(offset) -> bool:
@@ -134,9 +142,7 @@ class WorkspaceProblem:
         """NLP start x0 at a full design (5,, user unit): scaled free values, cost slacks, constraint slacks."""
         free_index = [DESIGN_NAMES.index(n) for n in self.free]
         scaled = np.asarray(design, dtype=float) / self.scale
-        if self.form == "eigen":
-            cost_start = self.cost_initial(scaled, self.cost_offsets())
-        elif self.extreme_rows is not None:
+        if self.extreme_rows is not None:
             cost_start = self.cost_initial(self.extreme_rows.values(scaled, self.cost_offsets()))
         else:
             cost_start = self.cost_initial(self.numeric_blocks(design))
@@ -273,8 +279,7 @@ def build_workspace_problem(
     bad input.
     """
     cost = get_workspace_cost(cost_name)
-    if form not in FORMS:
-        raise ValueError(f"unknown form '{form}'; valid: {', '.join(FORMS)}")
+    check_form(form)
     if jacobian not in JACOBIANS:
         raise ValueError(f"unknown jacobian '{jacobian}'; valid: {', '.join(JACOBIANS)}")
     offsets = np.array(offsets, dtype=float).reshape(-1, 6)
@@ -324,35 +329,6 @@ def build_workspace_problem(
             if not np.all(np.isfinite(values)) or (not cost.rows[2] and np.min(values) <= POSITIVE_FLOOR):
                 return np.array([np.nan])
             return np.array([np.max(values) if minimised else np.min(values)])
-
-        block_outputs, structure = [], []
-    elif cost.direct is None and cost.rows is not None and form == "eigen":
-        pose_offsets = [ca.DM(o) for o in scaled_fixed] + [slot_symbols[:, k] for k in range(slot_symbols.shape[1])]
-        pairs = eigen_pair_rows(matrix, design, pose_offsets, cost.rows)
-        minimised = cost.sense == "minimise"
-        epigraph = ca.SX.sym("epigraph")
-        cost_slack = ca.vertcat(epigraph, pairs.variables)
-        epigraph_lower = 0.0 if minimised and cost.rows[2] else -np.inf if cost.rows[2] else POSITIVE_FLOOR
-        cost_lower = np.r_[epigraph_lower, pairs.lower]
-        cost_upper = np.r_[np.inf, pairs.upper]
-        cost_rows = epigraph - pairs.extremes if minimised else pairs.extremes - epigraph
-        cost_lbg = np.zeros(len(offsets) + pairs.rows.numel())
-        cost_ubg = np.r_[np.full(len(offsets), np.inf), np.zeros(pairs.rows.numel())]
-        objective = (1 if minimised else -1) * (epigraph if cost.rows[2] else ca.log(epigraph))
-        nlp = {
-            "x": ca.vertcat(x_design, cost_slack, rows.slack),
-            "f": objective,
-            "g": ca.cse(ca.vertcat(cost_rows, pairs.rows, rows.g, *gauge_rows)),
-            "p": p,
-        }
-        matrices = matrix.map(len(offsets))
-
-        def cost_initial(scaled_design, cost_offsets):
-            # the pairs of eigh at the extremes, the epigraph at the worst row (nan: singular pose)
-            start, values = initial_pairs(pairs, matrices, scaled_design, cost_offsets)
-            if not np.all(np.isfinite(values)) or (not cost.rows[2] and np.min(values) <= POSITIVE_FLOOR):
-                return np.full(1 + len(start), np.nan)
-            return np.r_[np.max(values) if minimised else np.min(values), start]
 
         block_outputs, structure = [], []
     elif cost.direct is None:

@@ -128,20 +128,27 @@ def test_a_dropped_active_pose_fails_the_check(solvers, monkeypatch):
         _check(config, solver, result, PREVIOUS[key])
 
 
-def test_the_limited_memory_fallback_is_still_needed():
+def test_the_slack_fallback_is_still_needed(monkeypatch):
     # an unconstrained box (x, y, z +-0.15, roll +-8 deg): from this start the exact Hessian of
     # the rows form wanders to a near-singular design (sigma_min 0.068, unverified after the
-    # last round); the limited-memory attempt reaches the slack form's optimum
+    # last round); the slack form reaches the optimum (the limited-memory rows attempt that once
+    # came between them reached it too, and was removed: docs/formulation.md, "Fallbacks: measured")
     from stewart_opt.model.workspace import Workspace
+    from stewart_opt.nlp import exchange
 
     box = Workspace(
         translation={"x": (-0.15, 0.15), "y": (-0.15, 0.15), "z": (-0.15, 0.15)},
         rotation_deg={"roll": (-8, 8)},
         verify_grid=3,
     )
-    solver = WorkspaceSolver("worst_min_singular_value", box, solver="ipopt")
     start = [2.0, 0.5, 1.5, 0.5, 1.2]
-    assert not solver._solve_attempt(start, "s0", solver.attempts[0]).success
+    with monkeypatch.context() as patch:
+        patch.setattr(exchange, "ATTEMPTS", exchange.ATTEMPTS[:1])  # the rows form alone
+        alone = WorkspaceSolver("worst_min_singular_value", box, solver="ipopt")
+        assert alone.attempts == (("rows", "exact"),)
+        assert not alone.solve(start, "s0").success
+    solver = WorkspaceSolver("worst_min_singular_value", box, solver="ipopt")
+    assert solver.attempts == (("rows", "exact"), ("slack", "exact"))
     result = solver.solve(start, "s0")
     assert result.success and result.attempts == 2
     # the slack form's value from this start (df0f701): 0.5934108125616252
