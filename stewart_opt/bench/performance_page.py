@@ -217,7 +217,7 @@ def certify_table(report: dict) -> str:
                 )
     if report.get("targets"):
         lines += ["", *_target_lines(report["targets"])]
-    lines += ["", measured(report, f"stewart-opt bench --certify --workspace {_command_path(report['config'])}")]
+    lines += ["", measured(report, _certify_command(report))]
     return "\n".join(lines)
 
 
@@ -254,6 +254,10 @@ def _command_path(config: str) -> str:
     """A report's config as the command was given it: from `configs/` on (the certify benchmark
     keeps the absolute path of the machine it ran on)."""
     return config[config.index("configs/") :] if "configs/" in config else config
+
+
+def _certify_command(report: dict) -> str:
+    return f"stewart-opt bench --certify --workspace {_command_path(report['config'])}"
 
 
 def measured(report: dict, command: str, where: str = "") -> str:
@@ -349,18 +353,23 @@ def datasheet_best(report: dict) -> str:
         f"Under `leg_force_N: {{max: {limits['leg_force_max_N']:g}}}` and "
         f"`natural_frequency_hz: {{min: {limits['natural_frequency_min_hz']:g}}}`, {report['starts']} starts per cost:",
         "",
-        "| cost | best | verified |",
-        "|---|---|---|",
+        "| cost | best | verified | at the best |",
+        "|---|---|---|---|",
     ]
     for cost, entry in report["comparison"].items():
         ours = entry[_methods(entry)[0]]
-        lines.append(f"| {cost} | {entry['best_value']:.6g} | {_share(ours['verified_success_share'])} |")
+        lines.append(
+            f"| {cost} | {entry['best_value']:.6g} | {_share(ours['verified_success_share'])} "
+            f"| {_share(ours['reached_best_share'])} |"
+        )
     probe = report.get("infeasible")
     if probe:
+        named = min(entry["named_share"] for entry in probe["costs"].values())
         lines += [
             "",
-            f"At `leg_force_N: {{max: {probe['leg_force_max_N']:g}}}` every start fails naming the limit "
-            f"and the least worst |f_i| under the others, {probe['least_worst_force_N']:.6g} N.",
+            f"At `leg_force_N: {{max: {probe['leg_force_max_N']:g}}}` the least worst |f_i| under the other limits "
+            f"is {probe['least_worst_force_N']:.6g} N; at least {_share(named)} of each cost's starts fail naming "
+            "the limit and that value within 1 %.",
         ]
     return "\n".join([*lines, "", measured(report, f"stewart-opt bench --workspace {report['config']}")])
 
@@ -379,6 +388,11 @@ def gap_growth(report: dict) -> str:
             )
             lines.append(f"| {entry['cost']} | {label} | {counts} | {growth} |")
     return "\n".join(lines)
+
+
+def targets_table(report: dict) -> str:
+    """The certification benchmark's targets alone, with the command that measured them."""
+    return "\n".join([*_target_lines(report["targets"]), "", measured(report, _certify_command(report))])
 
 
 def _subject(text: str) -> str:
@@ -502,6 +516,7 @@ VIEWS = {
     "process": process_lines,
     "best": datasheet_best,
     "growth": gap_growth,
+    "targets": targets_table,
     **{
         name: (lambda report, b=benchmark, c=columns: history_table(report, b, c))
         for name, (benchmark, columns) in HISTORY_VIEWS.items()

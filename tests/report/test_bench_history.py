@@ -54,12 +54,13 @@ def test_the_certify_history_shows_a_changed_box_count(tmp_path):
         ("bench.json compiled", ["compiled", "determinant", "compile_s"], 12.34, "| determinant | 12.3 s |"),
         ("bench.json process", ["memory", "peak_rss_mb"], 321.4, "(800 solves): 321 MB."),
         ("bench_batch.json", ["batch", "evaluate", "speedup"], 42.0, "| **42.00x** |"),
+        ("bench_certify.json targets", ["targets", "singular_inside", "seconds"], 0.42, "| 1 | 0.42 | **met** |"),
         ("bench_certify.json growth", ["designs", 0, "boxes", "six_axes", "runs", 1, "boxes"], 3918, "1 %: 3918"),
         (
             "bench_datasheet_demo.json best",
             ["comparison", "worst_leg_force", "best_value"],
             151.25,
-            "| worst_leg_force | 151.25 | 100% |",
+            "| worst_leg_force | 151.25 | 100% | 100% |",
         ),
         (
             "bench_workspace_demo.json",
