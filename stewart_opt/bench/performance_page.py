@@ -15,6 +15,7 @@ import json
 import re
 from pathlib import Path
 
+from ..study.errors import ConfigError
 from .front_page import render_example
 from .history import COMMAND as HISTORY_COMMAND
 
@@ -529,7 +530,7 @@ def render(file: str, report: dict, view: str | None = None) -> str:
     names one of VIEWS when the block shows a view of the report other than its default."""
     if view is not None:
         if view not in VIEWS:
-            raise ValueError(f"{file}: no view {view!r} (views: {', '.join(sorted(VIEWS))})")
+            raise ConfigError(file, "", f"no view {view!r} (views: {', '.join(sorted(VIEWS))})")
         return VIEWS[view](report)
     if "example" in report:
         return render_example(report)
@@ -548,8 +549,8 @@ def render(file: str, report: dict, view: str | None = None) -> str:
     if "batch" in report:
         return batch_table(report)
     if "entries" in report:
-        raise ValueError(f"{file}: a history shows one view of it (views: {', '.join(sorted(HISTORY_VIEWS))})")
-    raise ValueError(f"{file}: not a benchmark report this page knows (keys {sorted(report)[:6]})")
+        raise ConfigError(file, "", f"a history shows one view of it (views: {', '.join(sorted(HISTORY_VIEWS))})")
+    raise ConfigError(file, "", f"not a benchmark report this page knows (keys {sorted(report)[:6]})")
 
 
 def generated_blocks(page: Path) -> list[tuple[str, str]]:
@@ -567,8 +568,17 @@ def rendered(page: Path, source: str) -> str:
     """The body a block of `page` generated from `source` ("FILE" or "FILE VIEW", FILE beside the
     page) should hold."""
     file, _, view = source.partition(" ")
-    report = json.loads((Path(page).parent / file).read_text())
-    return render(file, report, view or None).rstrip("\n") + "\n"
+    marker = f"<!-- generated from {source} -->"
+    try:
+        report = json.loads((Path(page).parent / file).read_text())
+        return render(file, report, view or None).rstrip("\n") + "\n"
+    except json.JSONDecodeError as error:
+        raise ConfigError(str(page), marker, f"{file} is not JSON ({error})") from None
+    except ConfigError as error:
+        raise ConfigError(str(page), marker, f"{file}: {error.expected}") from None
+    except (KeyError, TypeError, IndexError) as error:
+        # a report of another version or kind: the key its renderer looked for
+        raise ConfigError(str(page), marker, f"{file} lacks {error} where its renderer reads it") from None
 
 
 def update_page(page: Path) -> int:

@@ -9,6 +9,8 @@ import pytest
 
 from stewart_opt.bench.history import figures
 from stewart_opt.bench.performance_page import generated_blocks, render, rendered, update_page
+from stewart_opt.cli import main
+from stewart_opt.study.errors import ConfigError
 
 DOCS = Path(__file__).parents[2] / "docs"
 
@@ -95,11 +97,24 @@ def test_the_growth_view_divides_each_gap_by_the_larger_one():
     assert "| c | b | 5 %: 100, 1 %: 250 | 2.50x (5 -> 1 %) |" in render("x", report, "growth")
 
 
-def test_an_unknown_view_is_named_with_the_views_there_are():
-    with pytest.raises(ValueError, match=r"bench\.json: no view 'speed' \(views: best, certify, cluster, compiled"):
-        render("bench.json", {}, "speed")
-    with pytest.raises(ValueError, match="a history shows one view of it"):
-        render("bench_history.json", {"entries": []})
+def test_a_bad_block_is_one_line_naming_the_page_the_marker_and_what_is_expected(tmp_path, capsys):
+    cases = {
+        "bench.json speed": ({}, r"no view 'speed' \(views: best, certify, cluster, compiled"),
+        "bench_history.json": ({"entries": []}, "a history shows one view of it"),
+        "bench_cluster.json": ({"cluster": {"solves": 1}}, "bench_cluster.json lacks 'grid_points'"),
+        "bench_batch.json": ("{", "bench_batch.json is not JSON"),
+    }
+    for source, (report, expected) in cases.items():
+        page = _page(tmp_path, source, report)
+        if isinstance(report, str):
+            (tmp_path / source).write_text(report)
+        with pytest.raises(ConfigError, match=expected):
+            rendered(page, source)
+        before = page.read_text()
+        assert main(["bench", "--page", str(page)]) == 2
+        line = capsys.readouterr().err
+        assert line.count("\n") == 1 and f"page.md: <!-- generated from {source} -->: " in line
+        assert page.read_text() == before  # nothing rewritten
 
 
 def test_the_certification_figures_are_each_runs_boxes_seconds_and_status():
