@@ -18,6 +18,7 @@ from pathlib import Path
 from ..study.errors import ConfigError
 from .front_page import render_example
 from .history import COMMAND as HISTORY_COMMAND
+from .history import HISTORY
 
 BLOCK = re.compile(
     r"(<!-- generated from (?P<source>(?P<file>[\w./-]+)(?: (?P<view>[\w-]+))?) -->\n)"
@@ -262,10 +263,12 @@ def _certify_command(report: dict) -> str:
 
 
 def measured(report: dict, command: str, where: str = "") -> str:
-    """The line that says when and by which command a report was measured (its "date", when the
-    report holds one; the history tables say when each version was committed)."""
-    when = f" {report['date']}" if report.get("date") else ""
-    return f"Measured{when} by `{command}`{where}."
+    """The line that says when and by which command a report was measured: its "date", or when
+    the report was committed (`committed`, from the history) when it holds no date."""
+    if report.get("date"):
+        return f"Measured {report['date']} by `{command}`{where}."
+    committed = f", the report committed {report['committed']}" if report.get("committed") else ""
+    return f"Measured by `{command}`{where}{committed}."
 
 
 def _neutral_measured(report: dict) -> str:
@@ -564,6 +567,16 @@ def source_file(source: str) -> str:
     return source.split(" ", 1)[0]
 
 
+def _committed(folder: Path, file: str) -> str | None:
+    """When the last version of a report without a date of its own was committed, from the history
+    beside it (its test checks that this version is the report kept today); None without one."""
+    history = folder / HISTORY
+    if file == HISTORY or not history.is_file():
+        return None
+    dates = [e["date"] for e in json.loads(history.read_text())["entries"] if e["benchmark"] == file]
+    return dates[-1] if dates else None
+
+
 def rendered(page: Path, source: str) -> str:
     """The body a block of `page` generated from `source` ("FILE" or "FILE VIEW", FILE beside the
     page) should hold."""
@@ -571,6 +584,8 @@ def rendered(page: Path, source: str) -> str:
     marker = f"<!-- generated from {source} -->"
     try:
         report = json.loads((Path(page).parent / file).read_text())
+        if isinstance(report, dict) and "date" not in report:
+            report = {**report, "committed": _committed(Path(page).parent, file)}
         return render(file, report, view or None).rstrip("\n") + "\n"
     except json.JSONDecodeError as error:
         raise ConfigError(str(page), marker, f"{file} is not JSON ({error})") from None

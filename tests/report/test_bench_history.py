@@ -159,3 +159,22 @@ def test_the_page_shows_the_certification_before_and_after():
     six_axes = report["designs"][0]["boxes"]["six_axes"]["runs"][1]
     assert six_axes["target_gap"] == 0.01
     assert f"| {six_axes['boxes']}, {six_axes['seconds']:g} s |" in rows[-1]
+
+
+def test_a_report_without_a_date_is_said_committed_when_the_history_says(tmp_path):
+    report = json.loads((DOCS / "bench_batch.json").read_text())
+    assert "date" not in report
+    page = _page(tmp_path, "bench_batch.json", report)
+    update_page(page)
+    assert "Measured by `stewart-opt bench --batch`.\n" in page.read_text()
+    entry = {"date": "2030-01-02 03:04 UTC", "commit": "0", "subject": "s", "benchmark": "bench_batch.json"}
+    other = dict(entry, date="2031-01-01 00:00 UTC", benchmark="bench_cluster.json")
+    (tmp_path / "bench_history.json").write_text(
+        json.dumps({"entries": [dict(entry, key="k", value=1), dict(other, key="k", value=2)]})
+    )
+    update_page(page)
+    assert "Measured by `stewart-opt bench --batch`, the report committed 2030-01-02 03:04 UTC.\n" in page.read_text()
+    report["date"] = "2029-12-31"
+    (tmp_path / "bench_batch.json").write_text(json.dumps(report))
+    update_page(page)
+    assert "Measured 2029-12-31 by `stewart-opt bench --batch`.\n" in page.read_text()
