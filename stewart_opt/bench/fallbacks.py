@@ -136,7 +136,10 @@ def summary(records: list[dict], key: str = "attempt") -> dict:
     """Counts of one cost's solves: starts, verified, ended on each attempt (verified ones), the
     failures' reasons."""
     solved = [r for r in records if "rejected" not in r]
-    verified = Counter(str(r[key]) for r in solved if r["success"])
+    # a neutral solve's (form, setting) as "form setting"
+    verified = Counter(
+        " ".join(map(str, r[key])) if isinstance(r[key], list) else str(r[key]) for r in solved if r["success"]
+    )
     return {
         "starts": len(solved),
         "rejected": len(records) - len(solved),
@@ -192,3 +195,42 @@ def format_fallbacks(report: dict) -> str:
                     f"ended on {ended}" + (f"; {failed} failed" if failed else "")
                 )
     return "\n".join(lines)
+
+
+def _label(attempt) -> str:
+    """An attempt's name in the table: a workspace (form, solver) or a neutral (form, setting)."""
+    form, how = attempt
+    if form == "minors":
+        return "IPOPT" if how == 0 else f"IPOPT retry {how}"
+    if form == "alternative":
+        return "slack factors" if how == 0 else f"slack factors, retry {how}"
+    return f"{form}, {'SLSQP' if how == 'slsqp' else 'IPOPT'}"
+
+
+def fallbacks_table(report: dict) -> str:
+    """docs/formulation.md's table of the measurement (Markdown): per config, solver and cost, the
+    starts, the verified solves and the attempt each ended on, and the attempts in order."""
+    lines = [
+        f"Measured {report['date']}, {report['cpu_s']:.0f} s of CPU (`stewart-opt bench --fallbacks --json "
+        "docs/bench_fallbacks.json`):",
+        "",
+        "| config | solver | cost | starts | verified | verified on | attempts in order |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for path, entries in report["configs"].items():
+        for solver_name, costs in entries.items():
+            for cost_name, entry in costs.items():
+                counts = entry["summary"]
+                if "attempts" in entry:
+                    order = [_label(a) for a in entry["attempts"]]
+                    ended = [f"{n} ({order[int(n) - 1]}): {c}" for n, c in counts["verified_on"].items()]
+                else:
+                    order = [f"IPOPT ({entry['settings']} settings)", "slack factors where refuted"]
+                    pairs = [(n.split(), c) for n, c in counts["verified_on"].items()]
+                    ended = [f"{_label((form, int(setting)))}: {c}" for (form, setting), c in pairs]
+                name = path.removeprefix("configs/")
+                lines.append(
+                    f"| {name} | {solver_name} | {cost_name} | {counts['starts']} | {counts['verified']} | "
+                    f"{', '.join(ended)} | {' > '.join(order)} |"
+                )
+    return "\n".join(lines) + "\n"

@@ -2,7 +2,9 @@
 start that needs it: with the fallback left out the solve fails, with it the solve is verified;
 the measurement's records and counts; the removed eigenpair form refused in one line."""
 
+import json
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -128,3 +130,16 @@ def test_the_counting_solver_changes_no_result():
     counted = counting.solve(DEMO_START, "wide13")
     assert counted.design == plain.design and counted.attempts == plain.attempts
     assert evaluate_design(counted.design_vector).cond_M == evaluate_design(plain.design_vector).cond_M
+
+
+def test_the_formulation_page_shows_the_measurement_as_measured():
+    # the table of docs/formulation.md is the committed report's, rendered (no figure typed by hand)
+    root = Path(__file__).parents[2]
+    page = (root / "docs" / "formulation.md").read_text()
+    report = json.loads((root / "docs" / "bench_fallbacks.json").read_text())
+    start = "<!-- table from bench_fallbacks.json (bench.fallbacks.fallbacks_table) -->\n"
+    block = page.split(start, 1)[1].split("<!-- end table -->", 1)[0]
+    assert block == fallbacks.fallbacks_table(report)
+    records = [r for entries in report["configs"].values() for costs in entries.values() for e in costs.values()
+               for r in e["solves"]]  # fmt: skip
+    assert all(r["success"] for r in records) and len(records) == int(page.split("none of\n  the ")[1].split()[0])
