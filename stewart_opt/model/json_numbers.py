@@ -17,7 +17,7 @@ NON_FINITE = "non_finite"
 
 
 def _kind(value: float) -> str:
-    """ "nan", "inf" or "-inf" of a non-finite float."""
+    """The kind of a non-finite float: "nan", "inf" or "-inf"."""
     return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
 
 
