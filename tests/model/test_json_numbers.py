@@ -120,3 +120,44 @@ def test_a_config_with_an_unbounded_variable_names_its_upper_bound():
     resolved = _strict_load(json.dumps(unbounded.to_dict(), allow_nan=False))
     assert resolved["variables"]["zp"] == {"lower": 0.5, "upper": None}
     assert resolved["non_finite"] == {"variables.zp.upper": "inf"}
+
+
+def test_a_solve_record_names_what_is_not_finite_and_stays_readable():
+    from stewart_opt.nlp.exchange import WorkspaceSolveResult
+    from stewart_opt.study.results_file import readable_record
+
+    design = dict(zip(("a1", "a2", "b1", "b2", "zp"), (0.0, 0.0, 0.0, 0.0, 1.0)))
+    over = evaluate_over_poses([2.0, 0.5, 1.0, 1.0, 1.2], np.zeros((1, 6)), clearance=False)
+    result = WorkspaceSolveResult(
+        cost="worst_condition_number",
+        start="s0",
+        design=design,
+        objective=math.inf,
+        success=False,
+        status="Maximum_Iterations_Exceeded",
+        message="",
+        iterations=3,
+        wall_time_s=0.1,
+        nlp_objective=-math.inf,
+        objective_mismatch=True,
+        indices=evaluate_design(list(design.values())),
+        start_design=design,
+        failure="IPOPT did not converge",
+        verified_objective=math.nan,
+        workspace=over.to_json(),
+    )
+    record = _strict_load(json.dumps(result.to_json(), allow_nan=False))
+    assert {k: record[k] for k in ("objective", "nlp_objective", "verified_objective", "cond_M")} == dict.fromkeys(
+        ("objective", "nlp_objective", "verified_objective", "cond_M")
+    )
+    assert record["non_finite"] == {
+        "objective": "inf",
+        "cond_M": "inf",
+        "cond_J": "inf",
+        "nlp_objective": "-inf",
+        "verified_objective": "nan",
+        "workspace.min_clearance": "inf",
+    }
+    assert record["workspace"]["min_clearance"] is None and "non_finite" not in record["workspace"]
+    assert readable_record(record)  # the reader of results.json takes it, as a record without the list
+    assert readable_record({k: v for k, v in record.items() if k != "non_finite"})
