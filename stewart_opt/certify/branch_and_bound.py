@@ -336,7 +336,7 @@ def certify_boxes(
             break
         # Up to BATCH boxes are split per round and their children evaluated together (the float
         # model's per-call cost is shared); every popped box is split, set aside or pushed back, never lost.
-        batch, end = [], None
+        batch, end, last = [], None, []
         while heap and len(batch) < BATCH:
             _, _, box = heapq.heappop(heap)
             current = excess(box)
@@ -347,9 +347,11 @@ def certify_boxes(
                 push(box)  # its priority went stale as better values were found
                 continue
             out_of_time = max_seconds is not None and time.perf_counter() - started > max_seconds
-            if boxes + 2 * len(batch) >= max_boxes or out_of_time:
+            if boxes + 2 * (len(batch) + 1) > max_boxes or out_of_time:
                 heapq.heappush(heap, (-current, next(counter), box))
                 end = ("budget", None)
+                last = [] if out_of_time else batch  # the boxes split within the budget are still split
+                batch = []
                 break
             singular_bound = math.isinf(box.bounds[COND])
             active = np.flatnonzero(box.high > box.low)
@@ -371,6 +373,9 @@ def certify_boxes(
         for box in batch if end is not None or math.isinf(found[COND]) else []:
             push(box)
         if end is not None:
+            if end[0] == "budget" and last:
+                for child in evaluate([child for box in last for child in (split or bisect_box)(box, widths)]):
+                    push(child)
             status, singular_pose = end
             break
         if math.isinf(found[COND]) or not batch:

@@ -151,10 +151,12 @@ def test_yaw_80_95_is_refused_as_singular_where_samples_miss_it():
 
 def test_budget_reached_gives_the_bounds_so_far():
     design, low, high = CASES[2]
-    result = certify_box(design_geometry(design), low, high, gap=1e-4, max_boxes=40)
-    assert result.status == "budget" and "budget" in result.message
-    assert result.cond_upper is None or result.cond_upper >= result.cond_lower
-    assert result.boxes <= 41
+    for budget in (20, 35, 50):
+        result = certify_box(design_geometry(design), low, high, gap=1e-4, max_boxes=budget)
+        assert result.status == "budget" and "budget" in result.message
+        assert result.cond_upper is None or result.cond_upper >= result.cond_lower
+        # the budget is a maximum, and used up to the last pair of children it has room for
+        assert budget - 2 < result.boxes <= budget, (budget, result.boxes)
 
 
 def test_mutation_a_sub_box_skipped_is_caught(dense):
