@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import reference
 from cli_driver import cli_many
 
 from stewart_opt.bench import fallbacks
@@ -15,6 +16,7 @@ from stewart_opt.model.indices import evaluate_design
 from stewart_opt.model.workspace import sample_offsets, verify_offsets
 from stewart_opt.model.workspace_indices import evaluate_over_poses
 from stewart_opt.nlp.exchange import WorkspaceSolver
+from stewart_opt.nlp.problem import build_problem
 from stewart_opt.nlp.workspace_problem import build_workspace_problem
 from stewart_opt.study.config import load_config
 
@@ -100,15 +102,26 @@ def test_the_summary_counts_verified_solves_by_attempt_and_failures_by_reason():
     }
 
 
-def test_the_neutral_measurement_names_the_slack_factor_retry():
-    # the paper's example, condition_number, its start random033: IPOPT converges to values the
-    # SVD refutes on every setting, and the slack-factor NLP (not Sylvester's minors) is verified
+def test_the_neutral_slack_factor_retry_is_needed(monkeypatch):
+    # the paper's example, condition_number, its start random033: IPOPT on Sylvester's minors
+    # fails or converges to values the SVD refutes on every setting; the slack-factor NLP, tried
+    # after a refuted value, is verified at the SVD's value
+    import stewart_opt.nlp.solve as solve
+
     config = load_config("configs/paper_fig4.yaml")
     config = replace(config, costs=["condition_number"], starts=[s for s in config.starts if s.name == "random033"])
     record = fallbacks.neutral_fallbacks(config, wide=0)["condition_number"]["solves"][0]
     assert record["success"] and record["ended_on"] == ["alternative", 0]
     assert [form for form, _ in record["tried"][:-1]] == ["minors"] * (len(record["tried"]) - 1)
     assert record["attempts"] == len(record["tried"]) >= 2
+    start = config.starts[0].design
+    problem = build_problem("condition_number", config.variables, config.three_points, config.gauge)
+    with monkeypatch.context() as patch:
+        patch.setattr(solve, "_refuted", lambda result: False)  # the slack-factor retry never starts
+        assert not solve.Solver(problem, config.ipopt).solve(start, "random033").success
+    result = solve.Solver(problem, config.ipopt).solve(start, "random033")
+    sigma = reference.singular_values(result.design_vector)  # the tests' own model of M, not the toolbox's
+    assert result.success and result.objective == pytest.approx(sigma[0] / sigma[-1], rel=1e-9)
 
 
 def test_the_removed_eigen_form_is_refused_in_one_line():
