@@ -18,8 +18,7 @@ import numpy as np
 
 from ..model.design import hexagon_radius_squared, hexagon_radius_squared_gradient
 from ..model.three_points import ThreePoints
-from ..nlp.extreme_rows import matrix_derivatives, read_buffers
-from ..nlp.pose_rows import PER_POSE, geometry_derivatives
+from ..nlp.formulations import PER_POSE, geometry_derivatives, matrix_derivatives, read_buffers
 from ..nlp.workspace_problem import pose_matrix
 from .baseline import WORKSPACE_VALUES, BaselineResult, hexagon, workspace_value
 

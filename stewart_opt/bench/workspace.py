@@ -36,8 +36,7 @@ from ..model.workspace_indices import evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
 from ..nlp.elastic import INFEASIBLE
 from ..nlp.exchange import DEFAULT_SOLVER, WorkspaceSolver, attempts_for
-from ..nlp.physics_constraints import PhysicalLimits
-from ..nlp.pose_constraints import PoseLimits, violations
+from ..nlp.formulations import PhysicalLimits, PoseLimits, violations
 from ..nlp.solve import CONVERGED_STATUSES
 from ..nlp.workspace_costs import WORKSPACE_COSTS, get_workspace_cost
 from ..study.config import RunConfig, load_config

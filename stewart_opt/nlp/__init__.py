@@ -6,7 +6,7 @@ Imports only from `stewart_opt.model`.
 from . import physics_costs  # noqa: F401  (registers the costs on the physical indices)
 from .costs import COSTS, get_cost
 from .exchange import WorkspaceSolver, WorkspaceSolveResult
-from .pose_constraints import PoseLimits
+from .formulations.pose_constraints import PoseLimits
 from .problem import DesignProblem, Gauge, Variable, build_problem
 from .solve import Solver, SolveResult
 from .workspace_costs import WORKSPACE_COSTS

@@ -42,10 +42,10 @@ import numpy as np
 
 from . import slsqp
 from .active_nlp import ActiveNLP, Limits, RowSet
+from .formulations.pose_sets import members
 from .physics_arrays import PhysicsArrays, PhysicsNumbers
 from .physics_rows import PHYSICAL_COSTS
 from .pose_arrays import PoseArrays
-from .pose_sets import members
 from .slsqp import SUCCEEDED, status_name
 
 __all__ = ["ACTIVE_COSTS", "ALL_ACTIVE_COSTS", "ActiveResult", "ActiveRowsSolver", "Limits", "RowSet"]

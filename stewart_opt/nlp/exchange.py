@@ -31,12 +31,12 @@ from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_pos
 from ..model.workspace_physics import physics_over_poses
 from .active_rows import ALL_ACTIVE_COSTS, ActiveRowsSolver, Limits
 from .elastic import INFEASIBLE, LIMITS, ElasticPhase
+from .formulations.physics_constraints import PhysicalLimits, physical_violations
+from .formulations.pose_constraints import PoseLimits, violations
+from .formulations.pose_sets import contains, members, unique_rows
 from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
 from .multistart_memory import SolveResults, solve_many
 from .physics_arrays import PhysicsArrays
-from .physics_constraints import PhysicalLimits, physical_violations
-from .pose_constraints import PoseLimits, violations
-from .pose_sets import contains, members, unique_rows
 from .problem import Gauge, Variable, checked_gauge
 from .slsqp import SlsqpSolver
 from .solve import (

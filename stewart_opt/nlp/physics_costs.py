@@ -20,7 +20,7 @@ import numpy as np
 
 from ..model.workspace_physics import physics_over_poses
 from .costs import Assembly, SymbolicBlock
-from .physics_constraints import pose_physics, psd_start
+from .formulations.physics_constraints import pose_physics, psd_start
 from .workspace_costs import MARGIN, WorkspaceCost, exp_or_inf, register_workspace_costs
 
 

@@ -19,8 +19,8 @@ import casadi as ca
 import numpy as np
 
 from .compiled import compiled_function
-from .extreme_rows import matrix_derivatives
-from .pose_rows import PER_POSE, geometry_derivatives
+from .formulations.extreme_rows import matrix_derivatives
+from .formulations.pose_rows import PER_POSE, geometry_derivatives
 
 #: Poses are evaluated in blocks of this many (a mapped Function per block size, built once).
 BLOCK = 1024

@@ -24,11 +24,11 @@ from ..model.geometry import hexagon_radius_expr
 from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
 from ..model.three_points import ThreePoints
 from .costs import POSITIVE_FLOOR, SymbolicBlock
-from .extreme_rows import ExtremeRows
-from .pose_constraints import PoseLimits, constraint_rows
-from .pose_rows import mx_constraint_rows
+from .formulations.extreme_rows import ExtremeRows
+from .formulations.pose_constraints import PoseLimits, constraint_rows
+from .formulations.pose_rows import mx_constraint_rows
+from .formulations.singular_vectors import mean_over_matrices
 from .problem import JACOBIANS, DesignProblem, Gauge, Variable, design_expression, reference_length, resolve_variables
-from .singular_vectors import mean_over_matrices
 from .workspace_costs import WorkspaceCost, get_workspace_cost
 
 #: NLP forms of a worst-case cost: "rows", the design, one epigraph variable and a row per pose on

@@ -399,7 +399,7 @@ CERTIFY_BOXES = 3000
 
 def constrained_limits():
     """The PoseLimits of the constrained optimum."""
-    from ..nlp.pose_constraints import PoseLimits
+    from ..nlp.formulations import PoseLimits
 
     return PoseLimits(stroke_ratio=STROKE_RATIO, joint_angle_deg=JOINT_ANGLE_DEG, base_radius_max=BASE_RADIUS_MAX)
 
@@ -438,7 +438,7 @@ def constrained_optimum(size: float, start, start_label: str, bounded: bool = Tr
     """Minimise the worst cond(M) over `constrained_workspace(size)` under the limits from `start`
     (5,) by the exchange method, then evaluate the result on the GRID_LEVELS grid."""
     from ..nlp.exchange import WorkspaceSolver
-    from ..nlp.pose_constraints import total_violation
+    from ..nlp.formulations import total_violation
     from ..nlp.problem import Variable
 
     workspace = constrained_workspace(size)

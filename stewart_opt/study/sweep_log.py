@@ -26,8 +26,7 @@ from ..model.workspace import sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
 from ..nlp.costs import COSTS
 from ..nlp.exchange import VIOLATION_TOL, pose_values
-from ..nlp.pose_constraints import PoseLimits, violations
-from ..nlp.pose_sets import unique_rows
+from ..nlp.formulations import PoseLimits, unique_rows, violations
 from ..nlp.workspace_costs import get_workspace_cost
 from .records import FILE_MODE, repair_torn_line, valid_record
 

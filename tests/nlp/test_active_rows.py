@@ -17,8 +17,8 @@ from stewart_opt.model.workspace import Workspace
 from stewart_opt.nlp.active_nlp import RowSet
 from stewart_opt.nlp.active_rows import ACTIVE_COSTS, INITIAL_COST_POSES, INITIAL_PER_LEG
 from stewart_opt.nlp.exchange import WorkspaceSolver
+from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
 from stewart_opt.nlp.pose_arrays import PoseArrays
-from stewart_opt.nlp.pose_constraints import PoseLimits
 from stewart_opt.nlp.workspace_problem import pose_matrix
 
 DEG = math.pi / 180

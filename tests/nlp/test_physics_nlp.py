@@ -12,8 +12,8 @@ from stewart_opt.model.design import DESIGN_NAMES
 from stewart_opt.model.physics import Physics
 from stewart_opt.model.workspace import Workspace, sample_offsets, verify_offsets
 from stewart_opt.nlp.exchange import WorkspaceSolver
-from stewart_opt.nlp.physics_constraints import PhysicalLimits
-from stewart_opt.nlp.pose_constraints import PoseLimits
+from stewart_opt.nlp.formulations.physics_constraints import PhysicalLimits
+from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
 from stewart_opt.nlp.problem import Variable
 from stewart_opt.nlp.solve import CONVERGED_STATUSES
 

@@ -12,7 +12,7 @@ import reference
 
 from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.model.workspace import Workspace, sample_offsets
-from stewart_opt.nlp.singular_vectors import mean_over_matrices, second_order_weights
+from stewart_opt.nlp.formulations.singular_vectors import mean_over_matrices, second_order_weights
 from stewart_opt.nlp.workspace_problem import build_workspace_problem, pose_matrix
 
 DEG = math.pi / 180
@@ -127,7 +127,7 @@ def test_the_conditioning_index_nlp_has_the_same_size_for_any_sample_count():
 
 @pytest.mark.slow  # compiles C
 def test_the_compiled_mean_equals_the_interpreted_one(monkeypatch):
-    import stewart_opt.nlp.singular_vectors as module
+    import stewart_opt.nlp.formulations.singular_vectors as module
 
     offsets, design = _offsets(6, 5), np.array(DESIGNS[1])
     interpreted = [np.array(v) for v in _functions(offsets)(design)]
@@ -139,7 +139,7 @@ def test_the_compiled_mean_equals_the_interpreted_one(monkeypatch):
 
 def test_without_a_compiler_the_mean_stays_interpreted_after_a_notice(monkeypatch, capsys):
     import stewart_opt.nlp.compiled as compiled
-    import stewart_opt.nlp.singular_vectors as module
+    import stewart_opt.nlp.formulations.singular_vectors as module
 
     monkeypatch.setattr(module, "COMPILE_COUNT", 1)
     monkeypatch.setattr(compiled, "_noticed", set())

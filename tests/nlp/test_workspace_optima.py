@@ -12,8 +12,8 @@ import pytest
 
 from stewart_opt.model.design import DESIGN_NAMES
 from stewart_opt.model.workspace_indices import evaluate_over_poses
-from stewart_opt.nlp import extreme_rows
 from stewart_opt.nlp.exchange import WorkspaceSolver
+from stewart_opt.nlp.formulations import extreme_rows
 from stewart_opt.study.config import load_config
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
@@ -80,7 +80,7 @@ def test_a_dropped_active_pose_fails_the_check_of_the_active_rows(solvers, monke
     # the mutation: the NLP leaves out the rows of the poses that decide the cost at the
     # optimum while the exchange counts them as in its set (so it does not add them again)
     from stewart_opt.nlp import active_rows
-    from stewart_opt.nlp.pose_sets import members
+    from stewart_opt.nlp.formulations.pose_sets import members
 
     key = ("workspace_box", "worst_condition_number", "wide_base")
     config, solver = solvers[key[:2]]

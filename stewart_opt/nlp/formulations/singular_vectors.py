@@ -22,7 +22,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .compiled import compiled_function, find_compiler, notice
+from ..compiled import compiled_function, find_compiler, notice
 
 #: Eigenvalues closer than this (relative to the largest) form one cluster.
 CLUSTER_RTOL = 1e-9

@@ -15,8 +15,8 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from ..model.design import hexagon_radius_squared
-from .compiled import compiled_function
+from ...model.design import hexagon_radius_squared
+from ..compiled import compiled_function
 from .extreme_rows import RowsCallback, read_buffers
 from .pose_constraints import LENGTH_FLOOR, PoseLimits, pose_geometry
 

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..model.physics import Physics, semi_regular_physics
-from ..model.workspace_physics import physics_over_poses
+from ...model.physics import Physics, semi_regular_physics
+from ...model.workspace_physics import physics_over_poses
 from . import factorisation as fz
 from .psd import psd_constraint
 

@@ -26,7 +26,7 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from .compiled import compiled_function
+from ..compiled import compiled_function
 from .singular_vectors import second_order_weights
 
 

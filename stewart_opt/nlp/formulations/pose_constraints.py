@@ -21,10 +21,10 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from ..model.design import hexagon_radius_squared
-from ..model.geometry import semi_regular_joints
-from ..model.kinematics import platform_joints_in_base
-from ..model.pose import split_pose
+from ...model.design import hexagon_radius_squared
+from ...model.geometry import semi_regular_joints
+from ...model.kinematics import platform_joints_in_base
+from ...model.pose import split_pose
 from .physics_constraints import physical_rows, physical_violations
 
 LEG_PAIRS: tuple[tuple[int, int], ...] = tuple((i, j) for i in range(6) for j in range(i + 1, 6))

@@ -1,0 +1,29 @@
+"""How the NLPs' rows are written, from the model's expressions; nothing here builds or solves an NLP.
+
+- `psd.py`: "H >= 0" for a Hermitian block as smooth rows (leading minors or a slack factor).
+- `factorisation.py`: slack Cholesky and LDL factors that make matrix inequalities equalities.
+- `singular_vectors.py`: a mean over poses of a function of the extreme singular values, one expression.
+- `extreme_rows.py`: per-pose rows on the extreme eigenvalues of M^T M, exact Jacobian and Hessian.
+- `pose_constraints.py`: `PoseLimits` (stroke, legs, joints, base radius, clearance) as rows; violations.
+- `pose_rows.py`: the same pose constraints as rows on compiled per-pose leg geometry.
+- `physics_constraints.py`: `PhysicalLimits`, the leg-force and natural-frequency rows.
+- `pose_sets.py`: sets of poses as arrays (unique rows, membership).
+"""
+
+from .extreme_rows import matrix_derivatives, read_buffers
+from .physics_constraints import PhysicalLimits
+from .pose_constraints import PoseLimits, total_violation, violations
+from .pose_rows import PER_POSE, geometry_derivatives
+from .pose_sets import unique_rows
+
+__all__ = [
+    "PER_POSE",
+    "PhysicalLimits",
+    "PoseLimits",
+    "geometry_derivatives",
+    "matrix_derivatives",
+    "read_buffers",
+    "total_violation",
+    "unique_rows",
+    "violations",
+]
