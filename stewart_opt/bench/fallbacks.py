@@ -19,11 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..nlp.costs import COSTS
+from ..nlp.costs import COSTS, WORKSPACE_COSTS
 from ..nlp.exchange import DEFAULT_SOLVER, SOLVERS, WorkspaceSolver
 from ..nlp.problem import build_problem
 from ..nlp.solve import Solver
-from ..nlp.workspace_costs import WORKSPACE_COSTS
 from ..study.config import RunConfig, load_config
 from .neutral import bench_starts
 

@@ -34,11 +34,11 @@ from ..model.three_points import ThreePoints
 from ..model.workspace import sample_offsets
 from ..model.workspace_indices import evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
+from ..nlp.costs import WORKSPACE_COSTS, get_workspace_cost
 from ..nlp.elastic import INFEASIBLE
 from ..nlp.exchange import DEFAULT_SOLVER, WorkspaceSolver, attempts_for
 from ..nlp.formulations import PhysicalLimits, PoseLimits, violations
 from ..nlp.solve import CONVERGED_STATUSES
-from ..nlp.workspace_costs import WORKSPACE_COSTS, get_workspace_cost
 from ..study.config import RunConfig, load_config
 from ..study.summary import same_value
 from .baseline import WORKSPACE_BASELINE_COSTS, workspace_baseline_solve

@@ -3,13 +3,13 @@
 Imports only from `stewart_opt.model`.
 """
 
-from . import physics_costs  # noqa: F401  (registers the costs on the physical indices)
-from .costs import COSTS, get_cost
+from .costs import physics_costs  # noqa: F401  (registers the costs on the physical indices)
+from .costs.neutral_costs import COSTS, get_cost
+from .costs.workspace_costs import WORKSPACE_COSTS
 from .exchange import WorkspaceSolver, WorkspaceSolveResult
 from .formulations.pose_constraints import PoseLimits
 from .problem import DesignProblem, Gauge, Variable, build_problem
 from .solve import Solver, SolveResult
-from .workspace_costs import WORKSPACE_COSTS
 from .workspace_problem import WorkspaceProblem, build_workspace_problem
 
 __all__ = [

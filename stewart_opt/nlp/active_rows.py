@@ -142,7 +142,7 @@ class ActiveRowsSolver:
     @property
     def physics_nominal(self) -> float:
         """F0 (N), a leg's share of the weight: the unit of worst_leg_force's epigraph."""
-        from .physics_costs import nominal_force  # physics_costs imports the cost registry, which imports this
+        from .costs.physics_costs import nominal_force  # physics_costs imports the cost registry, which imports this
 
         return nominal_force(self.physics.physics)
 

@@ -30,6 +30,7 @@ from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
 from .active_rows import ALL_ACTIVE_COSTS, ActiveRowsSolver, Limits
+from .costs.workspace_costs import get_workspace_cost
 from .elastic import INFEASIBLE, LIMITS, ElasticPhase
 from .formulations.physics_constraints import PhysicalLimits, physical_violations
 from .formulations.pose_constraints import PoseLimits, violations
@@ -47,7 +48,6 @@ from .solve import (
     check_start,
     failure_reason,
 )
-from .workspace_costs import get_workspace_cost
 from .workspace_problem import WorkspaceProblem, build_workspace_problem, check_form, pose_matrix, scaled_offsets
 
 #: A pose is worse than the NLP's poses when its cost or violation exceeds them by this (relative).

@@ -22,7 +22,7 @@ from ..model.design import DESIGN_NAMES, hexagon_radius, hexagon_radius_squared
 from ..model.functions import neutral_classical_jacobian, neutral_jacobian
 from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
 from ..model.three_points import ThreePoints
-from .costs import Cost, SymbolicBlock, get_cost
+from .costs.neutral_costs import Cost, SymbolicBlock, get_cost
 
 GAUGES = ("platform_radius", "base_radius", "none")
 JACOBIANS = ("M", "J")

@@ -60,12 +60,10 @@ from ..model.json_numbers import strict
 from ..model.physics import Physics
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
-from ..nlp.costs import COSTS
+from ..nlp.costs import COSTS, PHYSICAL_COST_FORMS, WORKSPACE_COSTS
 from ..nlp.exchange import DEFAULT_SOLVER, SOLVERS
 from ..nlp.ipopt_options import rejected_option
-from ..nlp.physics_costs import PHYSICAL_COST_FORMS
 from ..nlp.problem import DEFAULT_UPPER, Gauge, Variable
-from ..nlp.workspace_costs import WORKSPACE_COSTS
 from .errors import ConfigError
 from .physics_config import PhysicsLimits, parse_actuator, parse_physics, parse_physics_limits, split_constraints
 from .workspace_config import Constraints, parse_constraints, parse_workspace

@@ -317,8 +317,7 @@ class RunDirectory:
 
 def minimised(cost: str) -> bool:
     """Whether a cost (neutral-pose or workspace) is minimised (else maximised)."""
-    from ..nlp import workspace_costs
-    from ..nlp.costs import COSTS
+    from ..nlp.costs import COSTS, workspace_costs
 
     entry = COSTS[cost] if cost in COSTS else workspace_costs.WORKSPACE_COSTS[cost]
     return str(getattr(entry, "sense", entry)).startswith("min")

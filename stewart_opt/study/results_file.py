@@ -132,15 +132,13 @@ def read_records(directory: str | Path) -> tuple[dict, list[dict]]:
 
 
 def _known_costs() -> set[str]:
-    from ..nlp.costs import COSTS
-    from ..nlp.workspace_costs import WORKSPACE_COSTS
+    from ..nlp.costs import COSTS, WORKSPACE_COSTS
 
     return {*COSTS, *WORKSPACE_COSTS}
 
 
 def _minimises(cost: str) -> bool:
-    from ..nlp.costs import COSTS
-    from ..nlp.workspace_costs import WORKSPACE_COSTS
+    from ..nlp.costs import COSTS, WORKSPACE_COSTS
 
     if cost in COSTS:
         return COSTS[cost].sense == "minimise"

@@ -75,7 +75,7 @@ def _without_timing(value):
 
 def _recertified(record: dict, config: RunConfig) -> bool:
     """Certify a resumed success again (as the run did); True when its stored block differed."""
-    from ..nlp.workspace_costs import WORKSPACE_COSTS
+    from ..nlp.costs import WORKSPACE_COSTS
     from .certification import certify_record
 
     if not record["success"] or record["cost"] not in WORKSPACE_COSTS:

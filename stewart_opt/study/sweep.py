@@ -187,7 +187,7 @@ WORKSPACE_RECORD_COLUMNS = ("exchange_rounds", "constraint_violation", "verify_t
 
 def front_columns(keys: list[str], costs) -> tuple[str, ...]:
     """The numeric columns of points.parquet a front may name, known before any solve."""
-    from ..nlp.workspace_costs import WORKSPACE_COSTS
+    from ..nlp.costs import WORKSPACE_COSTS
 
     columns = ("best", "point", "solves", "succeeded", *keys, *DESIGN_NAMES, *RECORD_COLUMNS)
     if any(cost in WORKSPACE_COSTS for cost in costs):
@@ -433,8 +433,7 @@ def _column_value(value):
 
 
 def _sense(cost: str) -> str:
-    from ..nlp.costs import COSTS
-    from ..nlp.workspace_costs import WORKSPACE_COSTS
+    from ..nlp.costs import COSTS, WORKSPACE_COSTS
 
     if cost in COSTS:
         return "min" if COSTS[cost].sense == "minimise" else "max"

@@ -24,10 +24,9 @@ from ..model.design import DESIGN_NAMES
 from ..model.indices import evaluate_design
 from ..model.workspace import sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
-from ..nlp.costs import COSTS
+from ..nlp.costs import COSTS, get_workspace_cost
 from ..nlp.exchange import VIOLATION_TOL, pose_values
 from ..nlp.formulations import PoseLimits, unique_rows, violations
-from ..nlp.workspace_costs import get_workspace_cost
 from .records import FILE_MODE, repair_torn_line, valid_record
 
 SOLVES_LOG = "solves.jsonl"

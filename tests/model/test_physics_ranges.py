@@ -221,7 +221,7 @@ def test_a_frequency_cost_mismatch_names_the_physics_model_not_an_svd(monkeypatc
     from dataclasses import replace
 
     from stewart_opt.model.workspace import Workspace
-    from stewart_opt.nlp import physics_costs
+    from stewart_opt.nlp.costs import physics_costs
     from stewart_opt.nlp.exchange import WorkspaceSolver
     from stewart_opt.nlp.formulations.physics_constraints import PhysicalLimits
     from stewart_opt.nlp.formulations.pose_constraints import PoseLimits

@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from stewart_opt.nlp.costs import Assembly
+from stewart_opt.nlp.costs.neutral_costs import Assembly
 
 H = np.array([[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]])
 

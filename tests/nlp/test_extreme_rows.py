@@ -9,9 +9,9 @@ import pytest
 import reference
 
 from stewart_opt.model.three_points import ThreePoints
+from stewart_opt.nlp.costs.workspace_costs import get_workspace_cost
 from stewart_opt.nlp.formulations import extreme_rows
 from stewart_opt.nlp.formulations.extreme_rows import ExtremeRows
-from stewart_opt.nlp.workspace_costs import get_workspace_cost
 from stewart_opt.nlp.workspace_problem import pose_matrix
 
 DEG = math.pi / 180

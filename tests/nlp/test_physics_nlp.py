@@ -177,7 +177,7 @@ def test_leg_force_and_frequency_limits_hold_on_the_grid_and_are_active():
 
 
 def test_from_objective_inverts_the_log_forms():
-    from stewart_opt.nlp.workspace_costs import WORKSPACE_COST_FORMS
+    from stewart_opt.nlp.costs.workspace_costs import WORKSPACE_COST_FORMS
 
     assert WORKSPACE_COST_FORMS["worst_leg_force"].from_objective(math.log(42.0)) == pytest.approx(42.0)
     omega = 2 * math.pi * 150.0

@@ -278,7 +278,7 @@ def test_leg_clearance_is_an_exact_constraint():
 
 def test_a_diverged_objective_maps_to_inf_not_an_overflow():
     # the NLP objective is log cond^2 (or -log sigma^2): a diverged iterate can be far past exp's range
-    from stewart_opt.nlp.workspace_costs import WORKSPACE_COST_FORMS
+    from stewart_opt.nlp.costs.workspace_costs import WORKSPACE_COST_FORMS
 
     assert WORKSPACE_COST_FORMS["worst_condition_number"].from_objective(1e6) == math.inf
     assert WORKSPACE_COST_FORMS["worst_min_singular_value"].from_objective(-1e6) == math.inf

@@ -18,9 +18,9 @@ import math
 import casadi as ca
 import numpy as np
 
-from ..model.workspace_physics import physics_over_poses
-from .costs import Assembly, SymbolicBlock
-from .formulations.physics_constraints import pose_physics, psd_start
+from ...model.workspace_physics import physics_over_poses
+from ..formulations.physics_constraints import pose_physics, psd_start
+from .neutral_costs import Assembly, SymbolicBlock
 from .workspace_costs import MARGIN, WorkspaceCost, exp_or_inf, register_workspace_costs
 
 

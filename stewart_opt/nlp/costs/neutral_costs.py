@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .formulations import factorisation as fz
-from .formulations.psd import MINOR_LIMIT, PsdConstraint, hermitian_det, psd_constraint
+from ..formulations import factorisation as fz
+from ..formulations.psd import MINOR_LIMIT, PsdConstraint, hermitian_det, psd_constraint
 
 #: Smallest eigenvalue bound t and Cholesky pivot the NLPs admit: keeps log() defined.
 POSITIVE_FLOOR = 1e-12

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .costs import POSITIVE_FLOOR, Assembly, Formulation, SymbolicBlock, get_cost
+from .neutral_costs import POSITIVE_FLOOR, Assembly, Formulation, SymbolicBlock, get_cost
 
 #: name -> "min" or "max"
 WORKSPACE_COSTS = {

@@ -1,0 +1,22 @@
+"""The cost registries: each cost's value (from an SVD or the physics model) and its NLP forms.
+
+- `neutral_costs.py`: the four neutral-pose costs, registry `COSTS`, and `Assembly`, the slacks and rows every
+  cost's NLP form collects.
+- `workspace_costs.py`: the workspace costs (`WORKSPACE_COSTS`): SVD values and smooth NLP forms per pose.
+- `physics_costs.py`: `worst_leg_force` and `lowest_natural_frequency`, registered among the workspace costs.
+"""
+
+from . import workspace_costs
+from .neutral_costs import COSTS, get_cost
+from .physics_costs import PHYSICAL_COST_FORMS
+from .workspace_costs import WORKSPACE_COSTS, get_workspace_cost, lookup_cost
+
+__all__ = [
+    "COSTS",
+    "PHYSICAL_COST_FORMS",
+    "WORKSPACE_COSTS",
+    "get_cost",
+    "get_workspace_cost",
+    "lookup_cost",
+    "workspace_costs",
+]
