@@ -19,7 +19,7 @@ import numpy as np
 from ..model.design import hexagon_radius_squared, hexagon_radius_squared_gradient
 from ..model.three_points import ThreePoints
 from ..nlp.formulations import PER_POSE, geometry_derivatives, matrix_derivatives, read_buffers
-from ..nlp.workspace_problem import pose_matrix
+from ..nlp.problems import pose_matrix
 from .baseline import WORKSPACE_VALUES, BaselineResult, hexagon, workspace_value
 
 METHOD = "SLSQP exact gradients (scipy, numpy SVD)"

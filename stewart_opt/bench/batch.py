@@ -19,7 +19,7 @@ from ..model.batch import evaluate_designs, evaluate_designs_over_poses
 from ..model.indices import evaluate_design
 from ..model.workspace import Workspace, sample_offsets
 from ..model.workspace_indices import evaluate_over_poses
-from ..nlp.problem import build_problem
+from ..nlp.problems import build_problem
 from ..nlp.solve import Solver
 
 #: Design ranges of the random designs (lengths), wide enough to hold singular designs too.

@@ -22,7 +22,7 @@ import numpy as np
 from ..model.functions import neutral_jacobian
 from ..nlp.compiled import CACHE_ENV
 from ..nlp.costs import COSTS, get_cost
-from ..nlp.problem import build_problem
+from ..nlp.problems import build_problem
 from ..nlp.solve import Solver
 from ..study.config import parse_config, random_designs
 from ..study.execution import Progress

@@ -12,7 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
-from ..nlp.workspace_problem import FORMS, check_form
+from ..nlp.problems import FORMS, check_form
 from ..study.errors import ConfigError
 from ..study.workspace_config import MAX_GRID_LEVELS
 from .common import EXIT_OK, bounded_float, bounded_int, grid_levels

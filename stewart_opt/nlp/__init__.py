@@ -8,9 +8,9 @@ from .costs.neutral_costs import COSTS, get_cost
 from .costs.workspace_costs import WORKSPACE_COSTS
 from .exchange import WorkspaceSolver, WorkspaceSolveResult
 from .formulations.pose_constraints import PoseLimits
-from .problem import DesignProblem, Gauge, Variable, build_problem
+from .problems.problem import DesignProblem, Gauge, Variable, build_problem
+from .problems.workspace_problem import WorkspaceProblem, build_workspace_problem
 from .solve import Solver, SolveResult
-from .workspace_problem import WorkspaceProblem, build_workspace_problem
 
 __all__ = [
     "COSTS",

@@ -38,7 +38,14 @@ from .formulations.pose_sets import contains, members, unique_rows
 from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
 from .multistart_memory import SolveResults, solve_many
 from .physics_arrays import PhysicsArrays
-from .problem import Gauge, Variable, checked_gauge
+from .problems.problem import Gauge, Variable, checked_gauge
+from .problems.workspace_problem import (
+    WorkspaceProblem,
+    build_workspace_problem,
+    check_form,
+    pose_matrix,
+    scaled_offsets,
+)
 from .slsqp import SlsqpSolver
 from .solve import (
     CONVERGED_STATUSES,
@@ -48,7 +55,6 @@ from .solve import (
     check_start,
     failure_reason,
 )
-from .workspace_problem import WorkspaceProblem, build_workspace_problem, check_form, pose_matrix, scaled_offsets
 
 #: A pose is worse than the NLP's poses when its cost or violation exceeds them by this (relative).
 EXCHANGE_RTOL = 1e-6

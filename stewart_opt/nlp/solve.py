@@ -25,7 +25,7 @@ from ..model.three_points import ThreePoints
 from .compiled import nlpsol as compiled_nlpsol
 from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT, TIGHT_FEASIBILITY, TIGHT_RELAXATION, tuned_ipopt
 from .multistart_memory import SolveResults, solve_many
-from .problem import DesignProblem, build_problem
+from .problems.problem import DesignProblem, build_problem
 from .slsqp import SUCCEEDED as SLSQP_SUCCEEDED
 
 #: Relative gap between the NLP's objective and the SVD recomputation that is flagged.

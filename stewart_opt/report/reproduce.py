@@ -18,7 +18,7 @@ from ..model.design import DESIGN_NAMES, design_vector, hexagon_radius
 from ..model.indices import evaluate_design
 from ..model.three_points import ThreePoints
 from ..nlp.costs import COSTS, get_cost
-from ..nlp.problem import Gauge, Variable, build_problem
+from ..nlp.problems import Gauge, Variable, build_problem
 from ..nlp.solve import Solver
 from ..study.compare import SHORT, compare
 from ..study.config import load_config

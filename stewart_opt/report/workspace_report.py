@@ -439,7 +439,7 @@ def constrained_optimum(size: float, start, start_label: str, bounded: bool = Tr
     (5,) by the exchange method, then evaluate the result on the GRID_LEVELS grid."""
     from ..nlp.exchange import WorkspaceSolver
     from ..nlp.formulations import total_violation
-    from ..nlp.problem import Variable
+    from ..nlp.problems import Variable
 
     workspace = constrained_workspace(size)
     lower = {name: SHORT_SIDE_MIN if bounded and name in ("a2", "b2") else 0.0 for name in DESIGN_NAMES}

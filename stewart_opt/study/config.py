@@ -63,7 +63,7 @@ from ..model.workspace import Workspace
 from ..nlp.costs import COSTS, PHYSICAL_COST_FORMS, WORKSPACE_COSTS
 from ..nlp.exchange import DEFAULT_SOLVER, SOLVERS
 from ..nlp.ipopt_options import rejected_option
-from ..nlp.problem import DEFAULT_UPPER, Gauge, Variable
+from ..nlp.problems import DEFAULT_UPPER, Gauge, Variable
 from .errors import ConfigError
 from .physics_config import PhysicsLimits, parse_actuator, parse_physics, parse_physics_limits, split_constraints
 from .workspace_config import Constraints, parse_constraints, parse_workspace

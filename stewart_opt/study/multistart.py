@@ -19,7 +19,7 @@ from pathlib import Path
 
 from ..nlp.costs import WORKSPACE_COSTS
 from ..nlp.exchange import WorkspaceSolver
-from ..nlp.problem import build_problem
+from ..nlp.problems import build_problem
 from ..nlp.solve import Solver
 from .config import RunConfig, Start
 from .execution import ClusterLost, Progress, check_scheduler, map_tasks, stop_on_signals

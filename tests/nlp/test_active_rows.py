@@ -19,7 +19,7 @@ from stewart_opt.nlp.active_rows import ACTIVE_COSTS, INITIAL_COST_POSES, INITIA
 from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
 from stewart_opt.nlp.pose_arrays import PoseArrays
-from stewart_opt.nlp.workspace_problem import pose_matrix
+from stewart_opt.nlp.problems.workspace_problem import pose_matrix
 
 DEG = math.pi / 180
 DESIGN = np.array([2.0, 0.5, 1.5, 0.5, 1.2])

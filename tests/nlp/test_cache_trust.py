@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from stewart_opt.nlp import cache_trust, compiled
-from stewart_opt.nlp.problem import build_problem
+from stewart_opt.nlp.problems.problem import build_problem
 from stewart_opt.nlp.solve import Solver
 
 pytestmark = pytest.mark.skipif(compiled.find_compiler() is None, reason="no C compiler")

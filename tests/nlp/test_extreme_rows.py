@@ -12,7 +12,7 @@ from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.nlp.costs.workspace_costs import get_workspace_cost
 from stewart_opt.nlp.formulations import extreme_rows
 from stewart_opt.nlp.formulations.extreme_rows import ExtremeRows
-from stewart_opt.nlp.workspace_problem import pose_matrix
+from stewart_opt.nlp.problems.workspace_problem import pose_matrix
 
 DEG = math.pi / 180
 DESIGN = np.array([2.0, 0.5, 1.5, 0.5, 1.2])

@@ -11,7 +11,7 @@ from stewart_opt import COSTS, Gauge, Variable, build_problem, load_config, pars
 from stewart_opt.model.design import DESIGN_NAMES, hexagon_radius
 from stewart_opt.model.symmetry import block_parts, spectral_blocks
 from stewart_opt.model.three_points import ThreePoints
-from stewart_opt.nlp.problem import DesignProblem
+from stewart_opt.nlp.problems.problem import DesignProblem
 from stewart_opt.nlp.solve import Solver
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop

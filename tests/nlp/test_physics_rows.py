@@ -19,7 +19,7 @@ from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.formulations.physics_constraints import PhysicalLimits
 from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
 from stewart_opt.nlp.physics_arrays import PhysicsArrays
-from stewart_opt.nlp.problem import Variable
+from stewart_opt.nlp.problems.problem import Variable
 
 PHYSICS = Physics(
     unit_m=0.1,

@@ -13,7 +13,7 @@ import reference
 from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.model.workspace import Workspace, sample_offsets
 from stewart_opt.nlp.formulations.singular_vectors import mean_over_matrices, second_order_weights
-from stewart_opt.nlp.workspace_problem import build_workspace_problem, pose_matrix
+from stewart_opt.nlp.problems.workspace_problem import build_workspace_problem, pose_matrix
 
 DEG = math.pi / 180
 DESIGNS = ([2.0, 0.5, 1.5, 0.5, 1.2], [0.9, 2.1, 1.3, 0.3, 0.8])

@@ -13,7 +13,7 @@ from stewart_opt.model.design import DESIGN_NAMES
 from stewart_opt.model.workspace import Workspace
 from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
-from stewart_opt.nlp.problem import Variable
+from stewart_opt.nlp.problems.problem import Variable
 from stewart_opt.nlp.solve import CONVERGED_STATUSES
 
 DEG = math.pi / 180

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import reference
 
-from stewart_opt.nlp.problem import build_problem
+from stewart_opt.nlp.problems.problem import build_problem
 from stewart_opt.nlp.solve import Solver
 from stewart_opt.report import reproduce as rp
 from stewart_opt.report import workspace_report as wr

@@ -18,17 +18,17 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from ..model.design import DESIGN_NAMES, hexagon_radius_squared
-from ..model.functions import semi_regular_model
-from ..model.geometry import hexagon_radius_expr
-from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
-from ..model.three_points import ThreePoints
-from .costs.neutral_costs import POSITIVE_FLOOR, SymbolicBlock
-from .costs.workspace_costs import WorkspaceCost, get_workspace_cost
-from .formulations.extreme_rows import ExtremeRows
-from .formulations.pose_constraints import PoseLimits, constraint_rows
-from .formulations.pose_rows import mx_constraint_rows
-from .formulations.singular_vectors import mean_over_matrices
+from ...model.design import DESIGN_NAMES, hexagon_radius_squared
+from ...model.functions import semi_regular_model
+from ...model.geometry import hexagon_radius_expr
+from ...model.symmetry import block_parts, spectral_blocks, twist_blocks
+from ...model.three_points import ThreePoints
+from ..costs.neutral_costs import POSITIVE_FLOOR, SymbolicBlock
+from ..costs.workspace_costs import WorkspaceCost, get_workspace_cost
+from ..formulations.extreme_rows import ExtremeRows
+from ..formulations.pose_constraints import PoseLimits, constraint_rows
+from ..formulations.pose_rows import mx_constraint_rows
+from ..formulations.singular_vectors import mean_over_matrices
 from .problem import JACOBIANS, DesignProblem, Gauge, Variable, design_expression, reference_length, resolve_variables
 
 #: NLP forms of a worst-case cost: "rows", the design, one epigraph variable and a row per pose on

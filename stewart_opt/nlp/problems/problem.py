@@ -17,12 +17,12 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..model.arguments import checked_length, checked_three_points, did_you_mean
-from ..model.design import DESIGN_NAMES, hexagon_radius, hexagon_radius_squared
-from ..model.functions import neutral_classical_jacobian, neutral_jacobian
-from ..model.symmetry import block_parts, spectral_blocks, twist_blocks
-from ..model.three_points import ThreePoints
-from .costs.neutral_costs import Cost, SymbolicBlock, get_cost
+from ...model.arguments import checked_length, checked_three_points, did_you_mean
+from ...model.design import DESIGN_NAMES, hexagon_radius, hexagon_radius_squared
+from ...model.functions import neutral_classical_jacobian, neutral_jacobian
+from ...model.symmetry import block_parts, spectral_blocks, twist_blocks
+from ...model.three_points import ThreePoints
+from ..costs.neutral_costs import Cost, SymbolicBlock, get_cost
 
 GAUGES = ("platform_radius", "base_radius", "none")
 JACOBIANS = ("M", "J")
