@@ -66,7 +66,7 @@ from .nlp import (
     build_problem,
     get_cost,
 )
-from .nlp.multistart_memory import SolveResults
+from .nlp.solvers import SolveResults
 from .report import draw_top_view, top_views
 from .study import ConfigError, RunConfig, load_config, parse_config, run
 from .study.multistart import RunOutcome

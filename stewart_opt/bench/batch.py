@@ -20,7 +20,7 @@ from ..model.indices import evaluate_design
 from ..model.workspace import Workspace, sample_offsets
 from ..model.workspace_indices import evaluate_over_poses
 from ..nlp.problems import build_problem
-from ..nlp.solve import Solver
+from ..nlp.solvers import Solver
 
 #: Design ranges of the random designs (lengths), wide enough to hold singular designs too.
 LOW, HIGH = 0.2, 3.0

@@ -22,7 +22,7 @@ import numpy as np
 from ..nlp.costs import COSTS, WORKSPACE_COSTS
 from ..nlp.exchange import DEFAULT_SOLVER, SOLVERS, WorkspaceSolver
 from ..nlp.problems import build_problem
-from ..nlp.solve import Solver
+from ..nlp.solvers import Solver
 from ..study.config import RunConfig, load_config
 from .neutral import bench_starts
 

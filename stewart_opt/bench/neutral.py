@@ -23,7 +23,7 @@ from ..model.functions import neutral_jacobian
 from ..nlp.compiled import CACHE_ENV
 from ..nlp.costs import COSTS, get_cost
 from ..nlp.problems import build_problem
-from ..nlp.solve import Solver
+from ..nlp.solvers import Solver
 from ..study.config import parse_config, random_designs
 from ..study.execution import Progress
 from ..study.multistart import run

@@ -38,7 +38,7 @@ from ..nlp.costs import WORKSPACE_COSTS, get_workspace_cost
 from ..nlp.elastic import INFEASIBLE
 from ..nlp.exchange import DEFAULT_SOLVER, WorkspaceSolver, attempts_for
 from ..nlp.formulations import PhysicalLimits, PoseLimits, violations
-from ..nlp.solve import CONVERGED_STATUSES
+from ..nlp.solvers import CONVERGED_STATUSES
 from ..study.config import RunConfig, load_config
 from ..study.summary import same_value
 from .baseline import WORKSPACE_BASELINE_COSTS, workspace_baseline_solve

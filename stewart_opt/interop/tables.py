@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..nlp.multistart_memory import records_frame
+from ..nlp.solvers import records_frame
 from ..study.results_file import optional_module, read_records
 
 #: A sweep's table of solves (already flat), read as it is.

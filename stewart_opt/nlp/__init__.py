@@ -10,7 +10,7 @@ from .exchange import WorkspaceSolver, WorkspaceSolveResult
 from .formulations.pose_constraints import PoseLimits
 from .problems.problem import DesignProblem, Gauge, Variable, build_problem
 from .problems.workspace_problem import WorkspaceProblem, build_workspace_problem
-from .solve import Solver, SolveResult
+from .solvers.solve import Solver, SolveResult
 
 __all__ = [
     "COSTS",

@@ -40,13 +40,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import slsqp
 from .active_nlp import ActiveNLP, Limits, RowSet
 from .formulations.pose_sets import members
 from .physics_arrays import PhysicsArrays, PhysicsNumbers
 from .physics_rows import PHYSICAL_COSTS
 from .pose_arrays import PoseArrays
-from .slsqp import SUCCEEDED, status_name
+from .solvers import slsqp
+from .solvers.slsqp import SUCCEEDED, status_name
 
 __all__ = ["ACTIVE_COSTS", "ALL_ACTIVE_COSTS", "ActiveResult", "ActiveRowsSolver", "Limits", "RowSet"]
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..model.workspace import offset_record
 from ..model.workspace_physics import physics_over_poses
-from .slsqp import SUCCEEDED
+from .solvers.slsqp import SUCCEEDED
 
 #: Per limit of PhysicalLimits: its cost and how the failure names it.
 LIMITS = {

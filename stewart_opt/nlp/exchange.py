@@ -35,8 +35,6 @@ from .elastic import INFEASIBLE, LIMITS, ElasticPhase
 from .formulations.physics_constraints import PhysicalLimits, physical_violations
 from .formulations.pose_constraints import PoseLimits, violations
 from .formulations.pose_sets import contains, members, unique_rows
-from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
-from .multistart_memory import SolveResults, solve_many
 from .physics_arrays import PhysicsArrays
 from .problems.problem import Gauge, Variable, checked_gauge
 from .problems.workspace_problem import (
@@ -46,8 +44,10 @@ from .problems.workspace_problem import (
     pose_matrix,
     scaled_offsets,
 )
-from .slsqp import SlsqpSolver
-from .solve import (
+from .solvers.ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
+from .solvers.multistart_memory import SolveResults, solve_many
+from .solvers.slsqp import SlsqpSolver
+from .solvers.solve import (
     CONVERGED_STATUSES,
     EVALUATIONS,
     MISMATCH_RTOL,

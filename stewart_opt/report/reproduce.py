@@ -19,7 +19,7 @@ from ..model.indices import evaluate_design
 from ..model.three_points import ThreePoints
 from ..nlp.costs import COSTS, get_cost
 from ..nlp.problems import Gauge, Variable, build_problem
-from ..nlp.solve import Solver
+from ..nlp.solvers import Solver
 from ..study.compare import SHORT, compare
 from ..study.config import load_config
 from ..study.local_check import check_local_optimum

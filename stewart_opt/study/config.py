@@ -62,8 +62,8 @@ from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
 from ..nlp.costs import COSTS, PHYSICAL_COST_FORMS, WORKSPACE_COSTS
 from ..nlp.exchange import DEFAULT_SOLVER, SOLVERS
-from ..nlp.ipopt_options import rejected_option
 from ..nlp.problems import DEFAULT_UPPER, Gauge, Variable
+from ..nlp.solvers import rejected_option
 from .errors import ConfigError
 from .physics_config import PhysicsLimits, parse_actuator, parse_physics, parse_physics_limits, split_constraints
 from .workspace_config import Constraints, parse_constraints, parse_workspace
@@ -499,7 +499,7 @@ def _unusable_option(key: str, value) -> str | None:
     checks, e.g. print_level 0..12 or a linear solver that is not installed), or None."""
     import casadi as ca
 
-    from ..nlp.ipopt_options import silenced_stdout
+    from ..nlp.solvers import silenced_stdout
 
     x = ca.SX.sym("x")
     quiet = {"sb": "yes"} | ({} if key == "print_level" else {"print_level": 0})

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from ..model.design import DESIGN_NAMES
 from ..nlp.elastic import INFEASIBLE
-from ..nlp.solve import not_converged
+from ..nlp.solvers import not_converged
 from .records import best_records, minimised
 
 #: Two objectives within this relative gap count as the same optimum.

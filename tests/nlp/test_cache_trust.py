@@ -14,7 +14,7 @@ import pytest
 
 from stewart_opt.nlp import cache_trust, compiled
 from stewart_opt.nlp.problems.problem import build_problem
-from stewart_opt.nlp.solve import Solver
+from stewart_opt.nlp.solvers.solve import Solver
 
 pytestmark = pytest.mark.skipif(compiled.find_compiler() is None, reason="no C compiler")
 

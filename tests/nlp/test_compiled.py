@@ -13,7 +13,7 @@ from stewart_opt.model.design import DESIGN_NAMES
 from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.nlp import compiled
 from stewart_opt.nlp.problems.problem import Gauge, Variable, build_problem
-from stewart_opt.nlp.solve import Solver
+from stewart_opt.nlp.solvers.solve import Solver
 
 STARTS = [np.array(s) for s in ((2.0, 0.7, 1.7, 0.1, 1.0), (3.464, 0.0, 1.732, 0.0, 1.732), (1.3, 0.4, 0.7, 0.9, 1.1))]
 needs_compiler = pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None, reason="no C compiler")
@@ -68,7 +68,7 @@ def test_a_second_build_and_another_process_hit_the_cache(compiled_solver, cache
     # jit=None (the default) uses the cached library too
     assert Solver(build_problem("condition_number")).build.library == library
     script = (
-        "from stewart_opt.nlp.problems.problem import build_problem; from stewart_opt.nlp.solve import Solver; "
+        "from stewart_opt.nlp.problems.problem import build_problem; from stewart_opt.nlp.solvers.solve import Solver; "
         "s = Solver(build_problem('condition_number'), jit=True); "
         "print(s.build.cached, s.build.library, s.solve([2.0, 0.7, 1.7, 0.1, 1.0]).objective)"
     )

@@ -106,7 +106,7 @@ def test_the_neutral_slack_factor_retry_is_needed(monkeypatch):
     # the paper's example, condition_number, its start random033: IPOPT on Sylvester's minors
     # fails or converges to values the SVD refutes on every setting; the slack-factor NLP, tried
     # after a refuted value, is verified at the SVD's value
-    import stewart_opt.nlp.solve as solve
+    import stewart_opt.nlp.solvers.solve as solve
 
     config = load_config("configs/paper_fig4.yaml")
     config = replace(config, costs=["condition_number"], starts=[s for s in config.starts if s.name == "random033"])

@@ -12,7 +12,7 @@ from stewart_opt.model.design import DESIGN_NAMES, hexagon_radius
 from stewart_opt.model.symmetry import block_parts, spectral_blocks
 from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.nlp.problems.problem import DesignProblem
-from stewart_opt.nlp.solve import Solver
+from stewart_opt.nlp.solvers.solve import Solver
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

@@ -15,7 +15,7 @@ from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.formulations.physics_constraints import PhysicalLimits
 from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
 from stewart_opt.nlp.problems.problem import Variable
-from stewart_opt.nlp.solve import CONVERGED_STATUSES
+from stewart_opt.nlp.solvers.solve import CONVERGED_STATUSES
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from stewart_opt.nlp.slsqp import SUCCEEDED, SlsqpSolver
+from stewart_opt.nlp.solvers.slsqp import SUCCEEDED, SlsqpSolver
 
 x = ca.MX.sym("x", 2)
 p = ca.MX.sym("p")

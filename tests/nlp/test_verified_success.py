@@ -10,7 +10,7 @@ import reference
 
 from stewart_opt import COSTS, Gauge, Variable, build_problem, evaluate_design
 from stewart_opt.model.design import DESIGN_NAMES
-from stewart_opt.nlp.solve import CONVERGED, Solver, failure_reason
+from stewart_opt.nlp.solvers.solve import CONVERGED, Solver, failure_reason
 
 FIG4A = [3.464, 0.0, 1.732, 0.0, 1.732]
 START = [2.0, 0.7, 1.7, 0.1, 1.0]

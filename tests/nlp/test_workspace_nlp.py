@@ -14,7 +14,7 @@ from stewart_opt.model.workspace import Workspace
 from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
 from stewart_opt.nlp.problems.problem import Variable
-from stewart_opt.nlp.solve import CONVERGED_STATUSES
+from stewart_opt.nlp.solvers.solve import CONVERGED_STATUSES
 
 DEG = math.pi / 180
 #: A small box: translations of 0.15 platform radii, tilts of 8 deg (corners: 17 poses).
@@ -189,7 +189,7 @@ def test_every_unsuccessful_workspace_solve_says_why():
 
 
 def test_an_slsqp_failure_says_why_and_ipopt_takes_over(monkeypatch):
-    import stewart_opt.nlp.slsqp as slsqp
+    import stewart_opt.nlp.solvers.slsqp as slsqp
 
     monkeypatch.setattr(slsqp, "DEFAULT_SLSQP", slsqp.DEFAULT_SLSQP | {"maxiter": 2})
     solver = WorkspaceSolver("worst_min_singular_value", samples=TASK, max_rounds=0)

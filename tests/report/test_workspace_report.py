@@ -10,7 +10,7 @@ import pytest
 import reference
 
 from stewart_opt.nlp.problems.problem import build_problem
-from stewart_opt.nlp.solve import Solver
+from stewart_opt.nlp.solvers.solve import Solver
 from stewart_opt.report import reproduce as rp
 from stewart_opt.report import workspace_report as wr
 

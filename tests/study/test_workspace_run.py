@@ -10,7 +10,7 @@ import reference
 
 from stewart_opt import load_config, run
 from stewart_opt.model.design import DESIGN_NAMES
-from stewart_opt.nlp.solve import CONVERGED_STATUSES
+from stewart_opt.nlp.solvers.solve import CONVERGED_STATUSES
 from stewart_opt.study.compare import compare
 from stewart_opt.study.summary import format_table, summarise
 

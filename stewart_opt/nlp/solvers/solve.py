@@ -18,14 +18,14 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..model.design import DESIGN_NAMES, design_dict, design_vector
-from ..model.indices import Indices, evaluate_design
-from ..model.json_numbers import strict
-from ..model.three_points import ThreePoints
-from .compiled import nlpsol as compiled_nlpsol
+from ...model.design import DESIGN_NAMES, design_dict, design_vector
+from ...model.indices import Indices, evaluate_design
+from ...model.json_numbers import strict
+from ...model.three_points import ThreePoints
+from ..compiled import nlpsol as compiled_nlpsol
+from ..problems.problem import DesignProblem, build_problem
 from .ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT, TIGHT_FEASIBILITY, TIGHT_RELAXATION, tuned_ipopt
 from .multistart_memory import SolveResults, solve_many
-from .problems.problem import DesignProblem, build_problem
 from .slsqp import SUCCEEDED as SLSQP_SUCCEEDED
 
 #: Relative gap between the NLP's objective and the SVD recomputation that is flagged.

@@ -15,7 +15,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from ..model.design import DESIGN_NAMES
+from ...model.design import DESIGN_NAMES
 
 #: The leading columns of a results table (`SolveResults.to_frame()`, `load_results`), in this order;
 #: every other scalar of a record follows.
@@ -84,7 +84,7 @@ class SolveResults(list):
         None; sense defaults to the cost's own (cond minimised, sigma_min maximised, ...)."""
         good = [r for r in self.successes if r.objective is not None and math.isfinite(r.objective)]
         if sense is None and good:
-            from .costs.workspace_costs import lookup_cost  # here: the cost registries import the solvers' modules
+            from ..costs.workspace_costs import lookup_cost  # here: the cost registries import the solvers' modules
 
             sense = lookup_cost(good[0].cost).sense
         if sense not in ("minimise", "maximise", None):
