@@ -34,8 +34,8 @@ from ..model.three_points import ThreePoints
 from ..model.workspace import sample_offsets
 from ..model.workspace_indices import evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
+from ..nlp.active import INFEASIBLE
 from ..nlp.costs import WORKSPACE_COSTS, get_workspace_cost
-from ..nlp.elastic import INFEASIBLE
 from ..nlp.exchange import DEFAULT_SOLVER, WorkspaceSolver, attempts_for
 from ..nlp.formulations import PhysicalLimits, PoseLimits, violations
 from ..nlp.solvers import CONVERGED_STATUSES

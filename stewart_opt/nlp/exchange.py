@@ -29,13 +29,13 @@ from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
-from .active_rows import ALL_ACTIVE_COSTS, ActiveRowsSolver, Limits
+from .active.active_rows import ALL_ACTIVE_COSTS, ActiveRowsSolver, Limits
+from .active.elastic import INFEASIBLE, LIMITS, ElasticPhase
+from .active.physics_arrays import PhysicsArrays
 from .costs.workspace_costs import get_workspace_cost
-from .elastic import INFEASIBLE, LIMITS, ElasticPhase
 from .formulations.physics_constraints import PhysicalLimits, physical_violations
 from .formulations.pose_constraints import PoseLimits, violations
 from .formulations.pose_sets import contains, members, unique_rows
-from .physics_arrays import PhysicsArrays
 from .problems.problem import Gauge, Variable, checked_gauge
 from .problems.workspace_problem import (
     WorkspaceProblem,

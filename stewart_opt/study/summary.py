@@ -11,7 +11,7 @@ from collections import Counter
 from dataclasses import dataclass
 
 from ..model.design import DESIGN_NAMES
-from ..nlp.elastic import INFEASIBLE
+from ..nlp.active import INFEASIBLE
 from ..nlp.solvers import not_converged
 from .records import best_records, minimised
 

@@ -14,11 +14,11 @@ import reference
 
 from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.model.workspace import Workspace
-from stewart_opt.nlp.active_nlp import RowSet
-from stewart_opt.nlp.active_rows import ACTIVE_COSTS, INITIAL_COST_POSES, INITIAL_PER_LEG
+from stewart_opt.nlp.active.active_nlp import RowSet
+from stewart_opt.nlp.active.active_rows import ACTIVE_COSTS, INITIAL_COST_POSES, INITIAL_PER_LEG
+from stewart_opt.nlp.active.pose_arrays import PoseArrays
 from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
-from stewart_opt.nlp.pose_arrays import PoseArrays
 from stewart_opt.nlp.problems.workspace_problem import pose_matrix
 
 DEG = math.pi / 180
@@ -178,7 +178,7 @@ def test_a_wrong_gradient_fails_the_row_check(cost, monkeypatch):
 
 def test_two_threads_each_get_their_own_numbers():
     # the kernels' buffers are per thread: shared, two threads read each other's poses
-    from stewart_opt.nlp.pose_arrays import PoseBatch
+    from stewart_opt.nlp.active.pose_arrays import PoseBatch
 
     arrays = PoseArrays(pose_matrix(ThreePoints(), "M", None))
     rng = np.random.default_rng(0)

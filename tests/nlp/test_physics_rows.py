@@ -14,11 +14,11 @@ from scipy.linalg import eigh
 from stewart_opt.model.design import DESIGN_NAMES
 from stewart_opt.model.physics import Physics
 from stewart_opt.model.workspace import Workspace, sample_offsets, verify_offsets
-from stewart_opt.nlp.active_nlp import RowSet
+from stewart_opt.nlp.active.active_nlp import RowSet
+from stewart_opt.nlp.active.physics_arrays import PhysicsArrays
 from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.formulations.physics_constraints import PhysicalLimits
 from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
-from stewart_opt.nlp.physics_arrays import PhysicsArrays
 from stewart_opt.nlp.problems.problem import Variable
 
 PHYSICS = Physics(

@@ -79,7 +79,7 @@ def _worst_poses(config, solver, key):
 def test_a_dropped_active_pose_fails_the_check_of_the_active_rows(solvers, monkeypatch):
     # the mutation: the NLP leaves out the rows of the poses that decide the cost at the
     # optimum while the exchange counts them as in its set (so it does not add them again)
-    from stewart_opt.nlp import active_rows
+    from stewart_opt.nlp.active import active_rows
     from stewart_opt.nlp.formulations.pose_sets import members
 
     key = ("workspace_box", "worst_condition_number", "wide_base")

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.workspace import offset_record
-from ..model.workspace_physics import physics_over_poses
-from .solvers.slsqp import SUCCEEDED
+from ...model.workspace import offset_record
+from ...model.workspace_physics import physics_over_poses
+from ..solvers.slsqp import SUCCEEDED
 
 #: Per limit of PhysicalLimits: its cost and how the failure names it.
 LIMITS = {

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.design import hexagon_radius_squared, hexagon_radius_squared_gradient
+from ...model.design import hexagon_radius_squared, hexagon_radius_squared_gradient
 from .physics_arrays import PhysicsArrays
 from .physics_rows import PHYSICAL_COSTS, PhysicalRows
 from .pose_arrays import PoseArrays, PoseBatch

@@ -28,8 +28,8 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from ..model.physics import SINGULAR_RTOL, Physics, inverse_gyration, semi_regular_physics
-from .compiled import compiled_function
+from ...model.physics import SINGULAR_RTOL, Physics, inverse_gyration, semi_regular_physics
+from ..compiled import compiled_function
 from .pose_arrays import PoseBatch, over_poses, pose_batch
 
 #: Per-pose physical inputs of the kernels: com (3), W (3, 3) column-major, weight m g (1).

@@ -43,7 +43,7 @@ class PhysicalRows:
         per_force_pose = 12 * len(arrays.cases)
         self.cost_rows = self.counts[0] * (per_force_pose if self.cost_name == "worst_leg_force" else 1)
         self.limit_rows = self.counts[1] * per_force_pose + self.counts[2]
-        from .costs.physics_costs import nominal_force  # physics_costs imports the cost registry, which imports this
+        from ..costs.physics_costs import nominal_force  # physics_costs imports the cost registry, which imports this
 
         self.nominal = nominal_force(arrays.physics)
         # which poses need forces and which mu: the cost's as its kind, then each limit's own

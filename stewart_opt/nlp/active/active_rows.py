@@ -40,13 +40,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..formulations.pose_sets import members
+from ..solvers import slsqp
+from ..solvers.slsqp import SUCCEEDED, status_name
 from .active_nlp import ActiveNLP, Limits, RowSet
-from .formulations.pose_sets import members
 from .physics_arrays import PhysicsArrays, PhysicsNumbers
 from .physics_rows import PHYSICAL_COSTS
 from .pose_arrays import PoseArrays
-from .solvers import slsqp
-from .solvers.slsqp import SUCCEEDED, status_name
 
 __all__ = ["ACTIVE_COSTS", "ALL_ACTIVE_COSTS", "ActiveResult", "ActiveRowsSolver", "Limits", "RowSet"]
 
@@ -142,7 +142,7 @@ class ActiveRowsSolver:
     @property
     def physics_nominal(self) -> float:
         """F0 (N), a leg's share of the weight: the unit of worst_leg_force's epigraph."""
-        from .costs.physics_costs import nominal_force  # physics_costs imports the cost registry, which imports this
+        from ..costs.physics_costs import nominal_force  # physics_costs imports the cost registry, which imports this
 
         return nominal_force(self.physics.physics)
 

@@ -18,9 +18,9 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from .compiled import compiled_function
-from .formulations.extreme_rows import matrix_derivatives
-from .formulations.pose_rows import PER_POSE, geometry_derivatives
+from ..compiled import compiled_function
+from ..formulations.extreme_rows import matrix_derivatives
+from ..formulations.pose_rows import PER_POSE, geometry_derivatives
 
 #: Poses are evaluated in blocks of this many (a mapped Function per block size, built once).
 BLOCK = 1024
