@@ -1,7 +1,7 @@
 """Which attempt of a solve gives its verified result: the fallbacks of the workspace and the
 neutral solves, counted over the benchmark configs' starts and wide random starts.
 
-A workspace solve tries the attempts of `exchange.attempts_for` in order (the active rows with
+A workspace solve tries the attempts of `workspace.attempts_for` in order (the active rows with
 SLSQP, then IPOPT on the rows form with the exact and with a limited-memory Hessian, then the
 slack-factor form); a neutral solve (`solve.Solver`) retries IPOPT with other settings and, where
 IPOPT converged to a value the SVD refutes, the slack-factor NLP. Each solve is recorded by the
@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from ..nlp.costs import COSTS, WORKSPACE_COSTS
-from ..nlp.exchange import DEFAULT_SOLVER, SOLVERS, WorkspaceSolver
 from ..nlp.problems import build_problem
 from ..nlp.solvers import Solver
+from ..nlp.workspace import DEFAULT_SOLVER, SOLVERS, WorkspaceSolver
 from ..study.config import RunConfig, load_config
 from .neutral import bench_starts
 

@@ -101,7 +101,7 @@ def epsilon_constraint(starts: int, seed: int, progress: bool = True) -> dict:
     Returns points [(cond, stroke)] as judged, the designs, per-bound statuses, the history
     [(elapsed s, hypervolume of the points so far)] and solve_s, the method's wall time.
     """
-    from ..nlp.exchange import WorkspaceSolver
+    from ..nlp.workspace import WorkspaceSolver
 
     began, judging = time.perf_counter(), 0.0  # the judging is the benchmark's, not the method's
     points, designs, history, bounds = [], [], [], []

@@ -36,9 +36,9 @@ from ..model.workspace_indices import evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
 from ..nlp.active import INFEASIBLE
 from ..nlp.costs import WORKSPACE_COSTS, get_workspace_cost
-from ..nlp.exchange import DEFAULT_SOLVER, WorkspaceSolver, attempts_for
 from ..nlp.formulations import PhysicalLimits, PoseLimits, violations
 from ..nlp.solvers import CONVERGED_STATUSES
+from ..nlp.workspace import DEFAULT_SOLVER, WorkspaceSolver, attempts_for
 from ..study.config import RunConfig, load_config
 from ..study.summary import same_value
 from .baseline import WORKSPACE_BASELINE_COSTS, workspace_baseline_solve
@@ -96,7 +96,7 @@ def _baseline_notes(config: RunConfig) -> list[str]:
 
 
 FD_METHOD = "SLSQP-FD epigraph (scipy, numpy SVD)"
-#: The toolbox's rows, by workspace solver (nlp.exchange.SOLVERS); OURS, the default's, is what the ratios divide by.
+#: The toolbox's rows, by workspace solver (nlp.workspace.SOLVERS); OURS, the default's, is what the ratios divide by.
 SOLVER_METHODS = {"slsqp": "stewart_opt (SLSQP, exchange)", "ipopt": "stewart_opt (IPOPT, exchange)"}
 OURS = SOLVER_METHODS[DEFAULT_SOLVER]
 

@@ -167,7 +167,7 @@ LIMIT_UNITS = {"length": "mm", "deg": "deg", "N": "N", "Hz": "Hz", "1": "1"}
 def binding_record(design, config, cost: str) -> dict:
     """The optimum's binding limits with d best / d limit in the limit's own unit (per mm, per
     deg, per N, per Hz), and the KKT residual they leave; {} for a cost without per-pose rows."""
-    from ..nlp.sensitivity import COSTS, binding_limits
+    from ..nlp.workspace.sensitivity import COSTS, binding_limits
 
     if cost not in COSTS:
         return {}

@@ -96,7 +96,7 @@ def _silent(step: str) -> None:
 def solve_point(config: RunConfig, force: float | None, frequency: float | None, extra_starts=()) -> LimitPoint:
     """The best verified optimum of COST at one pair of limits, from the config's named starts
     (all its starts when it names none) and `extra_starts` (Start)."""
-    from ..nlp.exchange import WorkspaceSolver
+    from ..nlp.workspace import WorkspaceSolver
 
     limited = replace(config, costs=(COST,), physics_limits=PhysicsLimits(force, frequency))
     solver = WorkspaceSolver.from_config(limited, COST)

@@ -437,9 +437,9 @@ class ConstrainedOptimum:
 def constrained_optimum(size: float, start, start_label: str, bounded: bool = True) -> ConstrainedOptimum:
     """Minimise the worst cond(M) over `constrained_workspace(size)` under the limits from `start`
     (5,) by the exchange method, then evaluate the result on the GRID_LEVELS grid."""
-    from ..nlp.exchange import WorkspaceSolver
     from ..nlp.formulations import total_violation
     from ..nlp.problems import Variable
+    from ..nlp.workspace import WorkspaceSolver
 
     workspace = constrained_workspace(size)
     lower = {name: SHORT_SIDE_MIN if bounded and name in ("a2", "b2") else 0.0 for name in DESIGN_NAMES}

@@ -61,9 +61,9 @@ from ..model.physics import Physics
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace
 from ..nlp.costs import COSTS, PHYSICAL_COST_FORMS, WORKSPACE_COSTS
-from ..nlp.exchange import DEFAULT_SOLVER, SOLVERS
 from ..nlp.problems import DEFAULT_UPPER, Gauge, Variable
 from ..nlp.solvers import rejected_option
+from ..nlp.workspace import DEFAULT_SOLVER, SOLVERS
 from .errors import ConfigError
 from .physics_config import PhysicsLimits, parse_actuator, parse_physics, parse_physics_limits, split_constraints
 from .workspace_config import Constraints, parse_constraints, parse_workspace
@@ -124,7 +124,7 @@ class RunConfig:
     constraints: Constraints = Constraints()
     jacobian: str = "M"
     length: float | None = None
-    #: the solver tried first on the workspace NLPs (nlp.exchange.SOLVERS)
+    #: the solver tried first on the workspace NLPs (nlp.workspace.SOLVERS)
     workspace_solver: str = DEFAULT_SOLVER
     #: {gap (relative, > 0), max_boxes (>= 1)} or None: certify the workspace optima.
     certify: dict | None = None

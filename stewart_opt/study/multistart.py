@@ -18,9 +18,9 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..nlp.costs import WORKSPACE_COSTS
-from ..nlp.exchange import WorkspaceSolver
 from ..nlp.problems import build_problem
 from ..nlp.solvers import Solver
+from ..nlp.workspace import WorkspaceSolver
 from .config import RunConfig, Start
 from .execution import ClusterLost, Progress, check_scheduler, map_tasks, stop_on_signals
 from .records import RESULTS_FILE, RUNS_FILE, RunDirectory, best_records, config_fingerprint, run_key

@@ -25,8 +25,8 @@ from ..model.indices import evaluate_design
 from ..model.workspace import sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
 from ..nlp.costs import COSTS, get_workspace_cost
-from ..nlp.exchange import VIOLATION_TOL, pose_values
 from ..nlp.formulations import PoseLimits, unique_rows, violations
+from ..nlp.workspace import VIOLATION_TOL, pose_values
 from .records import FILE_MODE, repair_torn_line, valid_record
 
 SOLVES_LOG = "solves.jsonl"

@@ -123,7 +123,7 @@ def test_a_config_with_an_unbounded_variable_names_its_upper_bound():
 
 
 def test_a_solve_record_names_what_is_not_finite_and_stays_readable():
-    from stewart_opt.nlp.exchange import WorkspaceSolveResult
+    from stewart_opt.nlp.workspace.records import WorkspaceSolveResult
     from stewart_opt.study.results_file import readable_record
 
     design = dict(zip(("a1", "a2", "b1", "b2", "zp"), (0.0, 0.0, 0.0, 0.0, 1.0)))

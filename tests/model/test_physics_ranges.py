@@ -222,9 +222,9 @@ def test_a_frequency_cost_mismatch_names_the_physics_model_not_an_svd(monkeypatc
 
     from stewart_opt.model.workspace import Workspace
     from stewart_opt.nlp.costs import physics_costs
-    from stewart_opt.nlp.exchange import WorkspaceSolver
     from stewart_opt.nlp.formulations.physics_constraints import PhysicalLimits
     from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
+    from stewart_opt.nlp.workspace.solver import WorkspaceSolver
 
     def halved(design, offsets, physics):
         over = physics_over_poses(design, offsets, physics)

@@ -7,8 +7,8 @@ import reference
 from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.model.workspace import Workspace, grid_offsets
 from stewart_opt.model.workspace_indices import BLOCK
-from stewart_opt.nlp.exchange import pose_values
 from stewart_opt.nlp.formulations.pose_sets import unique_rows
+from stewart_opt.nlp.workspace.verification import pose_values
 
 DESIGN = [2.0, 0.5, 1.0, 0.2, 1.5]
 

@@ -11,11 +11,11 @@ from scipy.optimize import minimize
 from stewart_opt.model.design import DESIGN_NAMES
 from stewart_opt.model.physics import Physics
 from stewart_opt.model.workspace import Workspace, sample_offsets, verify_offsets
-from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.formulations.physics_constraints import PhysicalLimits
 from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
 from stewart_opt.nlp.problems.problem import Variable
 from stewart_opt.nlp.solvers.solve import CONVERGED_STATUSES
+from stewart_opt.nlp.workspace.solver import WorkspaceSolver
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow
@@ -197,16 +197,16 @@ def test_a_start_singular_at_a_pose_is_a_result_not_a_crash():
 
 def test_relaxed_first_reaches_the_direct_optimum_and_keeps_the_start(monkeypatch):
     """With physical limits each start is solved without them first, then with them from there
-    (exchange.RELAXED_FIRST): the optimum is the one the direct solve reaches, the record names
+    (attempts.RELAXED_FIRST): the optimum is the one the direct solve reaches, the record names
     the user's start and counts both phases' iterations."""
-    from stewart_opt.nlp import exchange
+    from stewart_opt.nlp.workspace import attempts
 
     limits = {"leg_force_max_N": 30.0, "natural_frequency_min_hz": 200.0}
     # the relaxed optimum violates these limits by more than RELAXED_VIOLATION: take it anyway
-    monkeypatch.setattr(exchange, "RELAXED_VIOLATION", math.inf)
+    monkeypatch.setattr(attempts, "RELAXED_VIOLATION", math.inf)
     # on IPOPT: the active rows impose the limits from the start
     two_phase = _solver("worst_condition_number", "ipopt", **limits).solve(STARTS[0], "limited")
-    monkeypatch.setattr(exchange, "RELAXED_FIRST", False)
+    monkeypatch.setattr(attempts, "RELAXED_FIRST", False)
     direct = _solver("worst_condition_number", "ipopt", **limits).solve(STARTS[0], "limited")
     assert two_phase.success and direct.success
     assert two_phase.objective == pytest.approx(direct.objective, rel=1e-6)
@@ -218,7 +218,7 @@ def test_relaxed_first_reaches_the_direct_optimum_and_keeps_the_start(monkeypatc
 
 def test_a_limit_on_the_costs_own_index_is_verified_not_imposed():
     """worst_leg_force with leg_force_N.max (lowest_natural_frequency with natural_frequency_hz.min)
-    is a level set of the cost (exchange.OWN_LIMITS): a loose one leaves the start's optimum as it
+    is a level set of the cost (attempts.OWN_LIMITS): a loose one leaves the start's optimum as it
     is, one past it is reported violated (by the reference) instead of solved."""
     for cost, limit, loose, tight in (
         ("worst_leg_force", "leg_force_max_N", 1.1, 0.95),

@@ -16,10 +16,10 @@ from stewart_opt.model.physics import Physics
 from stewart_opt.model.workspace import Workspace, sample_offsets, verify_offsets
 from stewart_opt.nlp.active.active_nlp import RowSet
 from stewart_opt.nlp.active.physics_arrays import PhysicsArrays
-from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.formulations.physics_constraints import PhysicalLimits
 from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
 from stewart_opt.nlp.problems.problem import Variable
+from stewart_opt.nlp.workspace.solver import WorkspaceSolver
 
 PHYSICS = Physics(
     unit_m=0.1,
@@ -134,7 +134,7 @@ def test_every_physical_row_has_its_exact_jacobian(cost):
     rows = RowSet()
     values, q, physical = active._numbers(base, active.samples)
     active._choose(rows, active.samples, values, q, None, initial=True, physical=physical)
-    # a physical cost's own limit is not a row (exchange.OWN_LIMITS): the other one is
+    # a physical cost's own limit is not a row (attempts.OWN_LIMITS): the other one is
     assert bool(len(rows.force)) == (cost != "worst_leg_force")
     assert bool(len(rows.frequency)) == (cost != "lowest_natural_frequency")
     nlp = active.nlp(rows, base)

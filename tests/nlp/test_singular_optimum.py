@@ -4,8 +4,8 @@ import numpy as np
 
 from stewart_opt.bench.baseline import numpy_poses
 from stewart_opt.model.workspace import Workspace
-from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.problems.problem import Gauge, Variable
+from stewart_opt.nlp.workspace.solver import WorkspaceSolver
 
 #: Fig. 4 (b) of the paper: singular at yaw 90 deg whatever zp (b2 = 0 puts the platform's joints in pairs).
 FIG4_B = [2.0, 0.7321, 1.7321, 0.0, 1.0]

@@ -55,7 +55,7 @@ def test_the_config_key_chooses_the_first_solver():
     from dataclasses import replace
     from pathlib import Path
 
-    from stewart_opt.nlp.exchange import WorkspaceSolver
+    from stewart_opt.nlp.workspace.solver import WorkspaceSolver
     from stewart_opt.study.config import load_config
 
     config = load_config(Path(__file__).resolve().parents[2] / "configs" / "workspace_demo.yaml")

@@ -11,10 +11,10 @@ from scipy.optimize import minimize
 
 from stewart_opt.model.design import DESIGN_NAMES
 from stewart_opt.model.workspace import Workspace
-from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
 from stewart_opt.nlp.problems.problem import Variable
 from stewart_opt.nlp.solvers.solve import CONVERGED_STATUSES
+from stewart_opt.nlp.workspace.solver import WorkspaceSolver
 
 DEG = math.pi / 180
 #: A small box: translations of 0.15 platform radii, tilts of 8 deg (corners: 17 poses).

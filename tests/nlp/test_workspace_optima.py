@@ -12,8 +12,8 @@ import pytest
 
 from stewart_opt.model.design import DESIGN_NAMES
 from stewart_opt.model.workspace_indices import evaluate_over_poses
-from stewart_opt.nlp.exchange import WorkspaceSolver
 from stewart_opt.nlp.formulations import extreme_rows
+from stewart_opt.nlp.workspace.solver import WorkspaceSolver
 from stewart_opt.study.config import load_config
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
@@ -134,7 +134,7 @@ def test_the_slack_fallback_is_still_needed(monkeypatch):
     # last round); the slack form reaches the optimum (the limited-memory rows attempt that once
     # came between them reached it too, and was removed: docs/formulation.md, "Fallbacks: measured")
     from stewart_opt.model.workspace import Workspace
-    from stewart_opt.nlp import exchange
+    from stewart_opt.nlp.workspace import attempts
 
     box = Workspace(
         translation={"x": (-0.15, 0.15), "y": (-0.15, 0.15), "z": (-0.15, 0.15)},
@@ -143,7 +143,7 @@ def test_the_slack_fallback_is_still_needed(monkeypatch):
     )
     start = [2.0, 0.5, 1.5, 0.5, 1.2]
     with monkeypatch.context() as patch:
-        patch.setattr(exchange, "ATTEMPTS", exchange.ATTEMPTS[:1])  # the rows form alone
+        patch.setattr(attempts, "ATTEMPTS", attempts.ATTEMPTS[:1])  # the rows form alone
         alone = WorkspaceSolver("worst_min_singular_value", box, solver="ipopt")
         assert alone.attempts == (("rows", "exact"),)
         assert not alone.solve(start, "s0").success

@@ -1,6 +1,6 @@
 """A workspace NLP on its active rows only, as numpy arrays, solved by scipy's SLSQP.
 
-The exchange method (exchange.py) with its rows chosen one by one instead of pose by pose: a
+The exchange method (workspace/solver.py) with its rows chosen one by one instead of pose by pose: a
 worst-case cost keeps the rows of the poses where it is worst, each pose constraint the rows
 nearest to their bounds (a leg's tilt at the poses tilting it most, its stroke on the pairs of
 poses where it is shortest and longest), so an NLP has the free design variables, one epigraph
@@ -29,7 +29,7 @@ After each solve the design is evaluated over the samples and, when they add not
 pool (samples and verify grid; values only): a cost pose worse than the NLP's value, or a
 constraint row violated, by more than the exchange tolerance adds its rows, and SLSQP starts
 again from the last design. `ActiveRowsSolver.solve`
-returns the design and statuses; exchange.WorkspaceSolver verifies it as every other attempt.
+returns the design and statuses; workspace.WorkspaceSolver verifies it as every other attempt.
 """
 
 from __future__ import annotations

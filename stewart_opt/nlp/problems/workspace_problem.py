@@ -78,7 +78,7 @@ def _pose_blocks(matrix: ca.Function, design, offset, three_points, jacobian, sy
 
 @dataclass(frozen=True)
 class WorkspaceProblem:
-    """One NLP of a workspace cost at given poses, with bounds and names; solve with exchange.WorkspaceSolver."""
+    """One NLP of a workspace cost at given poses, with bounds and names; solve with workspace.WorkspaceSolver."""
 
     cost: WorkspaceCost
     nlp: dict

@@ -20,10 +20,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.design import DESIGN_NAMES, hexagon_radius
-from ..model.physics import Physics
-from ..model.workspace_indices import evaluate_over_poses
-from ..model.workspace_physics import physics_over_poses
+from ...model.design import DESIGN_NAMES, hexagon_radius
+from ...model.physics import Physics
+from ...model.workspace_indices import evaluate_over_poses
+from ...model.workspace_physics import physics_over_poses
 
 #: A row is active within this relative distance of its limit (or of the worst cost value).
 ACTIVE_RTOL = 1e-5

@@ -8,6 +8,9 @@ EXCHANGE_RTOL (relative) enter the NLP for the next round. The NLP keeps only th
 matter: a worst-case cost starts from the samples worst at the start design, and each round
 adds a few poses, so the NLPs stay small and, having the same sizes across starts, are built
 once per process. `WorkspaceSolver.solve` never raises on non-convergence.
+
+Which attempts run, and when they end, is attempts.py's policy; the verification of each
+attempt's design is verification.py's; its record is records.py's.
 """
 
 from __future__ import annotations
@@ -15,51 +18,50 @@ from __future__ import annotations
 import math
 import threading
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 
-from ..model.arguments import checked_length, checked_three_points
-from ..model.design import DESIGN_NAMES, design_dict, hexagon_radius
-from ..model.functions import semi_regular_model
-from ..model.indices import SINGULAR_RTOL, evaluate_design
-from ..model.json_numbers import strict
-from ..model.three_points import ThreePoints
-from ..model.workspace import offset_record, sample_offsets, verify_offsets
-from ..model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
-from ..model.workspace_physics import physics_over_poses
-from .active.active_rows import ALL_ACTIVE_COSTS, ActiveRowsSolver, Limits
-from .active.elastic import INFEASIBLE, LIMITS, ElasticPhase
-from .active.physics_arrays import PhysicsArrays
-from .costs.workspace_costs import get_workspace_cost
-from .formulations.physics_constraints import PhysicalLimits, physical_violations
-from .formulations.pose_constraints import PoseLimits, violations
-from .formulations.pose_sets import contains, members, unique_rows
-from .problems.problem import Gauge, Variable, checked_gauge
-from .problems.workspace_problem import (
+from ...model.arguments import checked_length, checked_three_points
+from ...model.design import DESIGN_NAMES
+from ...model.three_points import ThreePoints
+from ...model.workspace import sample_offsets, verify_offsets
+from ..active.active_rows import ActiveRowsSolver, Limits
+from ..active.elastic import INFEASIBLE, LIMITS, ElasticPhase
+from ..active.physics_arrays import PhysicsArrays
+from ..costs.workspace_costs import get_workspace_cost
+from ..formulations.physics_constraints import PhysicalLimits
+from ..formulations.pose_constraints import PoseLimits, violations
+from ..formulations.pose_sets import contains, members, unique_rows
+from ..problems.problem import Gauge, Variable, checked_gauge
+from ..problems.workspace_problem import (
     WorkspaceProblem,
     build_workspace_problem,
     check_form,
     pose_matrix,
     scaled_offsets,
 )
-from .solvers.ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
-from .solvers.multistart_memory import SolveResults, solve_many
-from .solvers.slsqp import SlsqpSolver
-from .solvers.solve import (
-    CONVERGED_STATUSES,
-    EVALUATIONS,
-    MISMATCH_RTOL,
-    SolveResult,
-    check_start,
-    failure_reason,
+from ..solvers.ipopt_options import DEFAULT_IPOPT, QUIET_IPOPT
+from ..solvers.multistart_memory import SolveResults, solve_many
+from ..solvers.slsqp import SlsqpSolver
+from ..solvers.solve import CONVERGED_STATUSES, EVALUATIONS, check_start
+from .attempts import (
+    ATTEMPTS,
+    DEFAULT_SOLVER,
+    SOLVERS,
+    attempts_for,
+    early_ipopt,
+    ends_attempts,
+    near_limits,
+    relaxed_limits,
+    without_own_limit,
 )
+from .records import WorkspaceSolveResult, counted, summed, workspace_record
+from .verification import VIOLATION_TOL, Verifier
 
 #: A pose is worse than the NLP's poses when its cost or violation exceeds them by this (relative).
 EXCHANGE_RTOL = 1e-6
-#: Largest verified constraint violation of a successful result.
-VIOLATION_TOL = 1e-6
 #: Re-solves after the first solve, at most.
 MAX_ROUNDS = 6
 #: Poses of a worst-case cost in the first round: the samples worst at the start design (and
@@ -70,177 +72,6 @@ INITIAL_POSES = 8
 INITIAL_CONSTRAINT_POSES = 12
 #: Poses added to the cost set and to the constraint set in each round.
 POSES_PER_ROUND = 4
-#: How IPOPT solves a worst-case cost, in order, until a result is verified: the rows form with
-#: its exact Hessian (the fewest iterations), then the slack-factor form (workspace_problem.FORMS;
-#: where the rows form's exact Hessian wanders into near-singular designs, the slack form reaches
-#: the optimum). A mean cost has the one direct form. The rows form with a limited-memory Hessian,
-#: once between them, never gave a verified result the slack form did not give too
-#: (docs/formulation.md, "Fallbacks: measured").
-ATTEMPTS = (("rows", "exact"), ("slack", "exact"))
-#: The solvers of a workspace NLP: "slsqp" tries SLSQP first, on the active rows (active_rows.py)
-#: where the problem has them, else on the chosen form through CasADi (slsqp.py), then IPOPT's
-#: ATTEMPTS; "ipopt" only the latter. Costs on the physical indices have the active rows and,
-#: as fallback, IPOPT on the slack form (hundreds of factor variables, where SLSQP's dense steps
-#: do not pay).
-SOLVERS = ("ipopt", "slsqp")
-DEFAULT_SOLVER = "slsqp"
-#: Iterations per round of every attempt but the last, at most: a start that needs more goes to
-#: the next attempt sooner (on the front benchmark's stroke bound 1.1 the rows form with the
-#: exact Hessian ran 2 x 1000 iterations, 27 s, before failing)
-EARLY_MAX_ITER = 300
-#: IPOPT statuses that end the attempts: the constraints have no feasible point near the start,
-#: which the other forms do not change (all three forms ended so at that bound)
-FINAL_STATUSES = ("Infeasible_Problem_Detected", INFEASIBLE)
-#: With leg-force or frequency limits, each start is first solved without them (every other
-#: limit kept, a cheap NLP), then with them from that optimum when it violates them by at most
-#: RELAXED_VIOLATION (relative) on the samples, else from the start; from the start too if the
-#: warm solve fails. Far from the optimum the limits' rows (bilinear force rows, slack Cholesky
-#: factors) make IPOPT regularise heavily (docs/datasheet-design.md has the measured times).
-RELAXED_FIRST = True
-#: A relaxed optimum further from the limits than this is a worse start than the start itself
-#: (worst_leg_force without the frequency limit ends 15 % below it: 2.0-7.5 s from there, 0.8-2.6 s
-#: from the starts, on configs/datasheet_demo.yaml); cond(M) and the lowest frequency end within 3.3 %.
-RELAXED_VIOLATION = 0.05
-
-
-def attempts_for(
-    cost_name: str, form: str = "rows", solver: str = DEFAULT_SOLVER, active: bool = True, clearance: bool = False
-) -> tuple[tuple[str, str], ...]:
-    """The (form, solver or Hessian) attempts of a workspace cost, in the order they are tried;
-    active: whether the problem has the active-rows form (active_rows.py: the costs of
-    ALL_ACTIVE_COSTS), SLSQP's first attempt where it does; clearance: a leg clearance, which
-    the active rows verify but do not impose (SLSQP on the form, where it is a row, comes next)."""
-    cost = get_workspace_cost(cost_name)
-    if not cost.worst_case:
-        attempts = (("direct", "exact"),)
-    elif cost.rows is None:
-        attempts = (("slack", "exact"),)  # IPOPT on a cost on the physical indices: the slack form only
-    else:
-        # the chosen form first, then the fallbacks of ATTEMPTS
-        attempts = ((form, "exact"),) + tuple(a for a in ATTEMPTS if a != (form, "exact"))
-    # the active rows replace the default forms ("rows", "direct"; a physical cost's "slack"), not
-    # a form the caller chose by name ("slack" of a kinematic cost)
-    chosen = attempts[0][0] in ("rows", "direct") or cost.rows is None
-    if solver == "slsqp" and active and cost_name in ALL_ACTIVE_COSTS and chosen:
-        first = (("active", "slsqp"),)
-        if clearance and attempts[0][0] in ("rows", "direct"):
-            first += ((attempts[0][0], "slsqp"),)
-        attempts = first + attempts
-    elif solver == "slsqp" and attempts[0][0] in ("rows", "direct"):
-        # SLSQP on the first form; IPOPT's attempts stay as the fallbacks
-        attempts = ((attempts[0][0], "slsqp"),) + attempts
-    return attempts
-
-
-def workspace_failure(
-    status: str, message: str, fun, nlp_value, mismatch: bool, violation: float, verified_by: str = "the SVD value",
-    singular: str | None = None,
-) -> str | None:  # fmt: skip
-    """Why an exchange-method solve is not a verified success, or None when it is one: the
-    neutral solve's reasons (solve.failure_reason; a singular pose makes cond(M) infinite), a
-    design singular at a verified pose (singular: where, or None), which a cost finite there
-    (the conditioning index, sigma_min, a frequency) would otherwise count as an optimum, then a
-    constraint violated on the samples or the verify grid."""
-    if status == "Invalid_Start":
-        return f"the NLP cannot start here: {message or 'no reason given'}"
-    if singular is not None and status in CONVERGED_STATUSES:
-        return f"singular design: {singular}"
-    reason = failure_reason(status, fun, nlp_value, mismatch, verified_by=verified_by)
-    if reason is None and not violation <= VIOLATION_TOL:
-        return f"a constraint is violated by {violation:.3g} (relative) on the samples or the verify grid"
-    return reason
-
-
-def _singular_at(indices) -> str | None:
-    """Where M is singular among the verified poses (WorkspaceIndices: cond inf), or None."""
-    rows = np.flatnonzero(~np.isfinite(indices.cond_M))
-    if not len(rows):
-        return None
-    pose = ", ".join(f"{name} {value:.6g}" for name, value in offset_record(indices.offsets_rad[rows[0]]).items())
-    return f"M is singular at {len(rows)} of the {len(indices.cond_M)} verified poses, first at ({pose})"
-
-
-@dataclass(frozen=True)
-class WorkspaceSolveResult(SolveResult):
-    """One exchange-method solve of a workspace cost from one start.
-
-    fun / objective: the cost over the samples and the poses added by the exchange, by SVD;
-    verified_objective: over the samples and the verify grid; constraint_violation: largest
-    relative violation over samples and verify grid (0 when feasible); wall_time_s: every
-    solve round and the pool checks that added poses; verify_time_s: the verification of every
-    attempt, with the exchange's last pool check (the one that found no worse pose).
-    """
-
-    verified_objective: float | None = None
-    worst_pose: dict[str, float] = field(default_factory=dict)
-    exchange_rounds: int = 0
-    constraint_violation: float | None = None
-    verify_time_s: float = 0.0
-    workspace: dict = field(default_factory=dict)
-    exchange_poses: list[dict[str, float]] = field(default_factory=list)
-    round_statuses: list[str] = field(default_factory=list)
-
-    def __str__(self) -> str:
-        return (
-            f"{super().__str__()}; verified {self.verified_objective}, violation {self.constraint_violation}, "
-            f"{self.exchange_rounds} exchange rounds"
-        )
-
-    def to_json(self) -> dict:
-        """The results.json record: every key of SolveResult.to_json(), then the workspace keys."""
-        return strict(
-            super().to_json()
-            | {
-                "verified_objective": self.verified_objective,
-                "worst_pose": self.worst_pose,
-                "exchange_rounds": self.exchange_rounds,
-                "constraint_violation": self.constraint_violation,
-                "verify_time_s": self.verify_time_s,
-                "workspace": self.workspace,
-                "exchange_poses": self.exchange_poses,
-                "round_statuses": self.round_statuses,
-            }
-        )
-
-
-def pose_values(design, offsets, three_points: ThreePoints, jacobian: str, length: float | None):
-    """(cond (N,), sigma_min (N,)) of M (or J) by SVD at offsets (N, 6); cond inf where singular.
-
-    J uses the characteristic length `length`, default the platform circumradius.
-    """
-    design = np.asarray(design, dtype=float)
-    if jacobian == "M":
-        indices = evaluate_over_poses(design, offsets, three_points)
-        return indices.cond_M, indices.min_sigma_M
-    if length is None:
-        length = hexagon_radius(design[2], design[3])
-    poses = np.asarray(offsets, dtype=float) + np.array([0, 0, design[4], 0, 0, 0])
-    sigma = np.zeros((len(poses), 6))
-    # block by block, as evaluate_over_poses: memory bounded whatever the number of poses
-    for start in range(0, len(poses), BLOCK):
-        block = poses[start : start + BLOCK]
-        out = semi_regular_model(three_points).map(len(block))(design=design, pose=block.T, length=length)
-        matrices = np.array(out["J"]).reshape(6, len(block), 6).transpose(1, 0, 2)
-        finite = np.all(np.isfinite(matrices), axis=(1, 2))
-        sigma[start : start + len(block)][finite] = np.linalg.svd(matrices[finite], compute_uv=False)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cond = np.where(sigma[:, -1] > SINGULAR_RTOL * sigma[:, 0], sigma[:, 0] / sigma[:, -1], math.inf)
-    return cond, sigma[:, -1]
-
-
-#: A limit on a physical cost's own index, by cost: the limit is a level set of the cost
-#: (worst_leg_force <= F at every pose is max |f_i| <= F), so the NLP leaves its rows out (the
-#: optimum without them meets it, or no design near the start does) and only the verification
-#: checks it; the cost's exchange adds any pose that breaks it (its force is above the NLP's value).
-OWN_LIMITS = {"worst_leg_force": "leg_force_max_N", "lowest_natural_frequency": "natural_frequency_min_hz"}
-
-
-def _without_own_limit(limits: PoseLimits, cost_name: str) -> PoseLimits:
-    """The limits the NLP imposes as rows: `limits` less the cost's own limit (OWN_LIMITS)."""
-    physical, own = limits.physical, OWN_LIMITS.get(cost_name)
-    if physical is None or own is None or getattr(physical, own) is None:
-        return limits
-    return replace(limits, physical=replace(physical, **{own: None}))
 
 
 class WorkspaceSolver:
@@ -286,9 +117,12 @@ class WorkspaceSolver:
             verify = verify_offsets(workspace) if workspace is not None else np.zeros((0, 6))
         self.verify = np.asarray(verify, dtype=float).reshape(-1, 6)
         self.limits = constraints if isinstance(constraints, PoseLimits) else PoseLimits.of(constraints)
-        self._nlp_limits = _without_own_limit(self.limits, self.cost.name)
+        self._nlp_limits = without_own_limit(self.limits, self.cost.name)
         self.variables, self.three_points, self.gauge = variables, three_points, gauge
         self.jacobian, self.length, self.max_rounds = jacobian, length, max_rounds
+        self._verifier = Verifier(
+            self.cost, self.limits, self._nlp_limits, self.samples, self.verify, three_points, jacobian, length
+        )
         self.ipopt_options = DEFAULT_IPOPT | dict(ipopt_options or {})
         self._user_options = dict(ipopt_options or {})
         self._solvers: dict[tuple, tuple[WorkspaceProblem, ca.Function]] = {}
@@ -311,16 +145,15 @@ class WorkspaceSolver:
         self._kinematic = None  # _conditioned's solver, built at its first use
         self._elastic = self._elastic_phase() if self._active is not None else None
         self._relaxed = None
-        physical = self._nlp_limits.physical
-        if RELAXED_FIRST and physical is not None and physical.per_pose and self._active is None:
-            unlimited = replace(physical, leg_force_max_N=None, natural_frequency_min_hz=None)
+        relaxed = relaxed_limits(self.limits, self._nlp_limits, active=self._active is not None)
+        if relaxed is not None:
             self._relaxed = WorkspaceSolver(
                 cost_name,
                 None,
                 variables,
                 three_points,
                 gauge,
-                replace(self.limits, physical=unlimited),
+                relaxed,
                 jacobian,
                 length,
                 ipopt_options,
@@ -363,7 +196,7 @@ class WorkspaceSolver:
         pool = unique_rows(self.samples, self.verify)
 
         def violation(design, limits):
-            design_violation, pose_violation = violations(limits, self._indices(design, pool), design=design)
+            design_violation, pose_violation = violations(limits, self._verifier.indices(design, pool), design=design)
             return max(0.0, design_violation, float(np.max(pose_violation, initial=-np.inf)))
 
         full = lambda x: self._clip(problem.full_design(x))  # noqa: E731
@@ -434,8 +267,8 @@ class WorkspaceSolver:
                 fields = {"status": INFEASIBLE, "failure": failure, "round_statuses": statuses}
             return replace(result, wall_time_s=result.wall_time_s + elastic_s, **fields)
         retry, _ = self._active_attempt(start, start_name, reaches[0].design)
-        summed = self._summed(retry, [result, retry])
-        return replace(summed, wall_time_s=summed.wall_time_s + elastic_s)
+        total = summed(retry, [result, retry])
+        return replace(total, wall_time_s=total.wall_time_s + elastic_s)
 
     def _active_attempt(self, start, start_name: str, design):
         """SLSQP and its exchange (active_rows.py) from a full design (5,) in the gauge, then the
@@ -473,7 +306,7 @@ class WorkspaceSolver:
         the first round holds, else the samples worst at `design` (in sample order)."""
         cost_poses, constraint_poses = self._initial_sizes()
         cost_set = self.samples
-        values, indices = self._evaluate(design, self.samples)
+        values, indices = self._verifier.evaluate(design, self.samples)
         if cost_poses < len(self.samples):
             cost_set = self._worst_rows(self.samples, self._badness_of(values), cost_poses)
         constraint_set = np.zeros((0, 6))
@@ -515,9 +348,7 @@ class WorkspaceSolver:
             self._solvers[key] = (problem, None)
         problem, built = self._solvers[key]
         if solver and built is None:
-            ipopt = self.ipopt_options
-            if attempt != self.attempts[-1]:
-                ipopt = ipopt | {"max_iter": min(int(ipopt.get("max_iter", EARLY_MAX_ITER)), EARLY_MAX_ITER)}
+            ipopt = early_ipopt(self.ipopt_options, last=attempt == self.attempts[-1])
             options = {
                 "ipopt": QUIET_IPOPT | ipopt,
                 "print_time": False,
@@ -531,25 +362,6 @@ class WorkspaceSolver:
                 built = ca.nlpsol(name, "ipopt", problem.nlp, options)
             self._solvers[key] = (problem, built)
         return self._solvers[key]
-
-    def _indices(self, design, offsets, full: bool = False) -> WorkspaceIndices:
-        # the rounds need the leg clearance only when it is imposed (it is most of the cost)
-        clearance = full or bool(self.limits.leg_clearance)
-        return evaluate_over_poses(design, offsets, self.three_points, self.length, clearance)
-
-    def _cost_values(self, design, offsets) -> tuple[np.ndarray, np.ndarray]:
-        if self.cost.pose_values is not None:  # a cost on the physical indices
-            return self.cost.pose_values(design, offsets, self.limits.physical.physics)
-        return pose_values(design, offsets, self.three_points, self.jacobian, self.length)
-
-    def _evaluate(self, design, offsets) -> tuple[tuple[np.ndarray, np.ndarray], WorkspaceIndices | None]:
-        """(cond, sigma_min) per pose and the constraints' indices (None without pose
-        constraints) at offsets (N, 6), from one SVD of M over them where it serves both."""
-        from_svd = self.jacobian == "M" and self.cost.pose_values is None  # not a cost on the physical indices
-        indices = self._indices(design, offsets) if self._nlp_limits.per_pose or from_svd else None
-        if from_svd:
-            return (indices.cond_M, indices.min_sigma_M), indices if self._nlp_limits.per_pose else None
-        return self._cost_values(design, offsets), indices
 
     def solve(self, start_design, start_name: str = "start") -> WorkspaceSolveResult:
         """Solve from a full design start (5,) in any scale (a sequence, a design mapping or a
@@ -590,52 +402,28 @@ class WorkspaceSolver:
         relaxed = self._relaxed._solve_attempts(start, start_name)
         design = relaxed.design_vector
         runs = [relaxed]
-        near = False
-        if np.all(np.isfinite(design)):
-            violation = physical_violations(self._nlp_limits.physical, design, self.samples)
-            near = bool(len(violation)) and float(np.max(violation)) <= RELAXED_VIOLATION
-        if near:
+        if near_limits(self._nlp_limits, design, self.samples):
             # the relaxed optimum at the start's scale, so the record's scale is the start's
-            gauge = self._first.gauge
-            radius = gauge.radius(start)
-            scale = radius / gauge.value if gauge.kind != "none" and radius > 0 else 1.0
-            result = replace(self._solve_attempts(design * scale, start_name), warm_start=True)
+            result = replace(self._solve_attempts(design * self._start_scale(start), start_name), warm_start=True)
             runs.append(result)
             if result.success:
-                return self._counted(result, runs, start)
+                return counted(result, runs, start)
         result = self._solve_attempts(start, start_name)
-        return self._counted(result, runs + [result], start)
+        return counted(result, runs + [result], start)
 
-    @staticmethod
-    def _summed(result: WorkspaceSolveResult, runs, **fields) -> WorkspaceSolveResult:
-        """`result` with the iterations, wall, verify and evaluation times and evaluations of all
-        `runs` (every solve made for it), and `fields`."""
-        evaluations: dict[str, int] = {}
-        for run in runs:
-            for name, value in run.evaluations.items():
-                evaluations[name] = evaluations.get(name, 0) + value
-        return replace(
-            result,
-            iterations=sum(run.iterations for run in runs),
-            wall_time_s=sum(run.wall_time_s for run in runs),
-            verify_time_s=sum(run.verify_time_s for run in runs),  # the failed runs' too
-            evaluation_time_s=sum(run.evaluation_time_s for run in runs),
-            evaluations=evaluations,
-            **fields,
-        )
-
-    @classmethod
-    def _counted(cls, result: WorkspaceSolveResult, runs, start) -> WorkspaceSolveResult:
-        """`result` with the sums of all `runs`, their attempts, and the start's design."""
-        return cls._summed(result, runs, attempts=sum(run.attempts for run in runs), start_design=design_dict(start))
+    def _start_scale(self, start) -> float:
+        """The factor from the gauge's scale to the start's (1 without a gauge)."""
+        gauge = self._first.gauge
+        radius = gauge.radius(start)
+        return radius / gauge.value if gauge.kind != "none" and radius > 0 else 1.0
 
     def _solve_attempts(self, start_design, start_name: str) -> WorkspaceSolveResult:
         runs = []
         for attempt in self.attempts:
             runs.append(self._solve_attempt(start_design, start_name, attempt))
-            if runs[-1].success or runs[-1].status in FINAL_STATUSES:
+            if ends_attempts(runs[-1]):
                 break
-        return self._summed(runs[-1], runs, attempts=len(runs))
+        return summed(runs[-1], runs, attempts=len(runs))
 
     def _solve_attempt(self, start_design, start_name: str, attempt) -> WorkspaceSolveResult:
         """One attempt (form, Hessian) of the exchange method from a start."""
@@ -726,12 +514,6 @@ class WorkspaceSolver:
             checked_s=checked_s,
         )
 
-    def _physics_summary(self, design, offsets) -> dict:
-        """{"physics": the physical indices over the poses} when the run has physics, else {}."""
-        if self.limits.physical is None or not np.all(np.isfinite(design)):
-            return {}
-        return {"physics": physics_over_poses(design, offsets, self.limits.physical.physics).to_json()}
-
     def _clip(self, design: np.ndarray) -> np.ndarray:
         # IPOPT may step outside the bounds by its bound_relax_factor; report the clipped point
         problem = self._first
@@ -751,11 +533,11 @@ class WorkspaceSolver:
         """
         cost, limits = self.cost, self._nlp_limits
         cost_excess = constraint_excess = None
-        values, indices = self._evaluate(design, pool)  # one pass over the pool per round
+        values, indices = self._verifier.evaluate(design, pool)  # one pass over the pool per round
         if cost.worst_case and nlp_value is not None:
             cost_excess = self._excess_of(values, nlp_value)
         if limits.per_pose:
-            reference = self._indices(design, constraint_set)
+            reference = self._verifier.indices(design, constraint_set)
             constraint_excess = violations(limits, indices, reference, design=design)[1]
         outside_cost = ~members(pool, cost_set)
         outside_constraint = ~members(pool, constraint_set)
@@ -788,7 +570,7 @@ class WorkspaceSolver:
         return (self._badness_of(values) - signed) / max(abs(nlp_value), 1e-300)
 
     def _excess(self, design, offsets, nlp_value) -> np.ndarray:
-        return self._excess_of(self._cost_values(design, offsets), nlp_value)
+        return self._excess_of(self._verifier.cost_values(design, offsets), nlp_value)
 
     @staticmethod
     def _worst(pool: np.ndarray, excess: np.ndarray, outside: np.ndarray) -> np.ndarray:
@@ -814,68 +596,11 @@ class WorkspaceSolver:
         statuses,
         checked_s: float = 0.0,
     ) -> WorkspaceSolveResult:
-        """The verified result at `design`; checked_s: time of a verification already made (the
-        exchange's last pool check), added to verify_time_s."""
-        cost, limits = self.cost, self.limits
-        began = time.perf_counter()
-        objective_set = unique_rows(self.samples, added) if cost.worst_case else self.samples
-        fun = cost.value(*self._cost_values(design, objective_set))
-        everything = unique_rows(self.samples, added, self.verify)
-        indices = self._indices(design, everything, full=True)
-        if self.jacobian == "M" and self.cost.pose_values is None:
-            verified_values = indices.cond_M, indices.min_sigma_M
-        else:
-            verified_values = self._cost_values(design, everything)
-        verified = cost.value(*verified_values)
-        design_violation, pose_violation = violations(limits, indices, design=design)
-        violation = max(0.0, design_violation, float(np.max(pose_violation)))
-        if cost.worst_case:
-            per_pose = cost.pose_value(*verified_values)
-            worst = int(np.argmax(per_pose) if cost.sense == "minimise" else np.argmin(per_pose))
-        else:
-            worst = int(np.argmax(verified_values[0]))
-        verify_time = time.perf_counter() - began + checked_s
-        neutral = evaluate_design(design, self.three_points, length=self.length)
-        mismatch = (
-            nlp_value is not None
-            and math.isfinite(fun)
-            and abs(nlp_value - fun) > MISMATCH_RTOL * max(abs(fun), 1e-300)
-        )
-        if not message:
-            message = neutral.reason or ""
-        # a physical cost is re-evaluated by the physics model (model/workspace_physics.py), not by an SVD of M
-        verified_by = "the physics model's value" if cost.pose_values is not None else "the SVD value"
-        failure = workspace_failure(
-            status, message, fun, nlp_value, bool(mismatch), violation, verified_by, _singular_at(indices)
-        )
-        gauge = self._first.gauge
-        start_radius = gauge.radius(start)
-        scale = start_radius / gauge.value if gauge.kind != "none" and start_radius > 0 else 1.0
-        return WorkspaceSolveResult(
-            cost=cost.name,
-            start=start_name,
-            design=design_dict(design),
-            objective=fun if math.isfinite(fun) else None,
-            success=failure is None,
-            failure=failure,
-            status=status,
-            message=message,
-            iterations=nit,
-            wall_time_s=wall,
-            nlp_objective=nlp_value,
-            objective_mismatch=bool(mismatch),
-            indices=neutral,
-            start_design=design_dict(start),
-            design_start_scale=design_dict(design * scale),
-            evaluations=evaluations,
-            evaluation_time_s=evaluation_time,
-            jacobian=self.jacobian,
-            verified_objective=verified if math.isfinite(verified) else None,
-            worst_pose=offset_record(everything[worst]),
-            exchange_rounds=rounds,
-            constraint_violation=violation,
-            verify_time_s=verify_time,
-            workspace=indices.to_json() | self._physics_summary(design, everything),
-            exchange_poses=[offset_record(row) for row in added],
-            round_statuses=statuses,
-        )
+        """The verified result at `design` (verification.Verifier.check); checked_s: time of a
+        verification already made (the exchange's last pool check), added to verify_time_s."""
+        check = self._verifier.check(design, added, status, message, nlp_value, checked_s)
+        return workspace_record(
+            check, self.cost.name, start, start_name, design, self._start_scale(start), self.limits.physical,
+            self.jacobian, status=status, iterations=nit, wall_time_s=wall, nlp_value=nlp_value,
+            evaluations=evaluations, evaluation_time_s=evaluation_time, rounds=rounds, added=added, statuses=statuses,
+        )  # fmt: skip
