@@ -11,9 +11,9 @@ import yaml
 
 from stewart_opt.cli import main
 from stewart_opt.cli.main import build_parser
-from stewart_opt.study.config import parse_config
+from stewart_opt.study.config.run_config import parse_config
+from stewart_opt.study.config.yaml_file import parse_yaml
 from stewart_opt.study.errors import ConfigError
-from stewart_opt.study.yaml_file import parse_yaml
 
 ROOT = Path(__file__).parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]

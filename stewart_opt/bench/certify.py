@@ -23,7 +23,7 @@ from ..model.json_numbers import strict
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace, sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
-from ..study.config import load_config
+from ..study.config.run_config import load_config
 from ..study.multistart import solve_task
 
 SIX_AXES = Workspace(

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..study.sweep import Sweep, parse_sweep, run_sweep
+from ..study.config.sweep_file import Sweep, parse_sweep
+from ..study.sweep import run_sweep
 
 #: The benchmark sweep: the worst cond(M) over a small workspace (its 9 corners, verified on a
 #: 27-pose grid) at 4 scales x 300 starts = 1200 solves of about 7 ms each (active rows), about

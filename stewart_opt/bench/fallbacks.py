@@ -23,7 +23,7 @@ from ..nlp.costs import COSTS, WORKSPACE_COSTS
 from ..nlp.problems import build_problem
 from ..nlp.solvers import Solver
 from ..nlp.workspace import DEFAULT_SOLVER, SOLVERS, WorkspaceSolver
-from ..study.config import RunConfig, load_config
+from ..study.config.run_config import RunConfig, load_config
 from .neutral import bench_starts
 
 #: The source tree, whose configs are measured (as `bench --certify`'s default config).

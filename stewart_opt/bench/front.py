@@ -23,7 +23,7 @@ import numpy as np
 from ..model.design import DESIGN_NAMES, hexagon_radius
 from ..model.workspace import sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
-from ..study.config import RunConfig, parse_config
+from ..study.config.run_config import RunConfig, parse_config
 from ..study.execution import Progress
 from ..study.sweep import non_dominated
 

@@ -24,7 +24,7 @@ from ..nlp.compiled import CACHE_ENV
 from ..nlp.costs import COSTS, get_cost
 from ..nlp.problems import build_problem
 from ..nlp.solvers import Solver
-from ..study.config import parse_config, random_designs
+from ..study.config.run_config import parse_config, random_designs
 from ..study.execution import Progress
 from ..study.multistart import run
 from ..study.summary import same_value
@@ -183,7 +183,7 @@ def whole_process(count: int, seed: int, folder: Path) -> dict:
     """`stewart-opt run` (import + build + solves) against a scipy SLSQP script, each a fresh process."""
     ours, _ = _timed_run(folder, count, seed, ["condition_number"])
     script = (
-        "import numpy as np; from stewart_opt.study.config import random_designs; "
+        "import numpy as np; from stewart_opt.study.config.run_config import random_designs; "
         "from stewart_opt.bench.baseline import baseline_solve; "
         f"[baseline_solve('condition_number', s, 'SLSQP') for s in random_designs({count}, {seed}, 0.2, 3.0)]"
     )

@@ -39,7 +39,7 @@ from ..nlp.costs import WORKSPACE_COSTS, get_workspace_cost
 from ..nlp.formulations import PhysicalLimits, PoseLimits, violations
 from ..nlp.solvers import CONVERGED_STATUSES
 from ..nlp.workspace import DEFAULT_SOLVER, WorkspaceSolver, attempts_for
-from ..study.config import RunConfig, load_config
+from ..study.config.run_config import RunConfig, load_config
 from ..study.summary import same_value
 from .baseline import WORKSPACE_BASELINE_COSTS, workspace_baseline_solve
 from .baseline_exact import METHOD as EXACT_METHOD

@@ -13,8 +13,8 @@ import json
 from pathlib import Path
 
 from ..nlp.problems import FORMS, check_form
+from ..study.config.workspace_config import MAX_GRID_LEVELS
 from ..study.errors import ConfigError
-from ..study.workspace_config import MAX_GRID_LEVELS
 from .common import EXIT_OK, bounded_float, bounded_int, grid_levels
 from .option_checks import check_output_file, given_options, refused
 
@@ -155,7 +155,7 @@ def _cmd_page(args) -> int:
 
 def _workspace_config(path: str, option: str):
     """The RunConfig at `path`, which a benchmark needs with a workspace (ConfigError otherwise)."""
-    from ..study.config import load_config, one_run
+    from ..study.config.run_config import load_config, one_run
 
     config = one_run(load_config(path), "bench")
     if config.workspace is None:
@@ -167,7 +167,7 @@ def _check_scaling_grids(config_path: str, workspace, grids: tuple[int, ...]) ->
     """Each grid of --scaling-grids gives at most MAX_SAMPLE_POSES sample poses on the config's
     workspace (what a run of that config would accept)."""
     from ..model.workspace import grid_pose_count
-    from ..study.workspace_config import MAX_SAMPLE_POSES
+    from ..study.config.workspace_config import MAX_SAMPLE_POSES
 
     for levels in grids:
         count = grid_pose_count(workspace, levels)

@@ -175,7 +175,7 @@ def out_directory(args, config) -> Path:
 def run_config(args, config=None):
     """Load the config (unless given) and run its multistart as the arguments say: (config,
     out_dir, outcome)."""
-    from ..study.config import load_config
+    from ..study.config.run_config import load_config
     from ..study.multistart import run
 
     config = load_config(args.config) if config is None else config

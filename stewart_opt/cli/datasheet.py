@@ -18,8 +18,8 @@ import numpy as np
 from ..model.datasheet import AXES, TravelLimits, datasheet, leg_window
 from ..model.design import DESIGN_NAMES, design_vector, parse_design
 from ..model.workspace_indices import evaluate_over_poses
-from ..study.architecture_file import run_config_with
-from ..study.config import TOP_KEYS, one_run, parse_config
+from ..study.config.architecture_file import run_config_with
+from ..study.config.run_config import TOP_KEYS, one_run, parse_config
 from ..study.errors import ConfigError
 from .common import EXIT_CERTIFY_BUDGET, EXIT_NOT_CERTIFIED, EXIT_OK, say
 from .evaluate import CERTIFY_OPTIONS

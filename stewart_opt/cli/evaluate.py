@@ -19,7 +19,7 @@ from ..model.workspace_indices import (
     evaluate_over_poses,
 )
 from ..model.workspace_physics import physics_over_poses
-from ..study.architecture_file import (
+from ..study.config.architecture_file import (
     load_architecture,
     load_physics_file,
     load_workspace_file,

@@ -7,9 +7,9 @@ from pathlib import Path
 
 from ..interop.mjcf import UNIT_M_RANGE
 from ..model.design import DESIGN_NAMES, design_vector, parse_design
-from ..study.architecture_file import load_physics_file
+from ..study.config.architecture_file import load_physics_file
+from ..study.config.physics_config import parse_physics
 from ..study.errors import ConfigError
-from ..study.physics_config import parse_physics
 from ..study.results_file import best_record, read_records
 from .common import EXIT_OK, bounded_float
 
@@ -42,7 +42,7 @@ def workspace_leg_range(config: dict, record: dict, source: str):
     if not config.get("workspace"):
         return None
     from ..interop.view import workspace_leg_range as over_workspace
-    from ..study.workspace_config import parse_workspace
+    from ..study.config.workspace_config import parse_workspace
 
     return over_workspace(record["design"], parse_workspace(config["workspace"], source))
 

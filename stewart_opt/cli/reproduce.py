@@ -8,8 +8,8 @@ import time
 from pathlib import Path
 
 from ..model.design import parse_number
+from ..study.config.physics_config import MAX_VALUE
 from ..study.errors import ConfigError
-from ..study.physics_config import MAX_VALUE
 from .common import EXIT_NONE, EXIT_OK, EXIT_PARTIAL
 from .option_checks import check_output_folder, refused
 

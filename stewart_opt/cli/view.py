@@ -33,7 +33,7 @@ def cmd_view(args) -> int:
                     raise ConfigError("--design", "", str(error)) from None
             workspace, three_points = None, None
             if args.workspace:
-                from ..study.architecture_file import load_workspace_file
+                from ..study.config.architecture_file import load_workspace_file
 
                 spec = load_workspace_file(args.workspace)
                 workspace, three_points = spec.workspace, spec.three_points

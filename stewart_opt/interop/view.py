@@ -134,7 +134,7 @@ def _config_workspace(config: dict, source: str) -> Workspace | None:
     raw = config.get("workspace")
     if not raw:
         return None
-    from ..study.workspace_config import parse_workspace
+    from ..study.config.workspace_config import parse_workspace
 
     return parse_workspace(raw, source)
 

@@ -22,9 +22,9 @@ from ..model.design import DESIGN_NAMES, design_vector
 from ..model.workspace import sample_offsets, verify_offsets
 from ..model.workspace_indices import WorkspaceIndices, evaluate_over_poses
 from ..model.workspace_physics import WorkspacePhysics, physics_over_poses
-from ..study.config import RunConfig, Start, load_config, one_run
+from ..study.config.physics_config import PhysicsLimits
+from ..study.config.run_config import RunConfig, Start, load_config, one_run
 from ..study.errors import ConfigError
-from ..study.physics_config import PhysicsLimits
 
 #: The cost whose optimum the section follows.
 COST = "worst_condition_number"

@@ -21,7 +21,7 @@ from ..nlp.costs import COSTS, get_cost
 from ..nlp.problems import Gauge, Variable, build_problem
 from ..nlp.solvers import Solver
 from ..study.compare import SHORT, compare
-from ..study.config import load_config
+from ..study.config.run_config import load_config
 from ..study.local_check import check_local_optimum
 from ..study.multistart import run
 from ..study.summary import same_value

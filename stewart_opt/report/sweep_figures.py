@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure  # no pyplot: saving figures never touches the user's backend
 
+from ..study.config.sweep_file import Front, Sweep
 from ..study.errors import ConfigError
-from ..study.sweep import Front, Sweep, non_dominated
+from ..study.sweep import non_dominated
 
 BEST_FIGURE, FRONT_FIGURE = "sweep_best.png", "sweep_front.png"
 

@@ -3,7 +3,7 @@
 Imports from `stewart_opt.model` and `stewart_opt.nlp`.
 """
 
-from .config import RunConfig, load_config, parse_config
+from .config.run_config import RunConfig, load_config, parse_config
 from .errors import ConfigError
 from .multistart import run
 

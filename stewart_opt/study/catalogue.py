@@ -20,7 +20,7 @@ from ..model.design import design_vector
 from ..model.workspace import sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
-from .config import RunConfig
+from .config.run_config import RunConfig
 from .multistart import RunOutcome, run
 from .records import better, write_json_atomic
 from .summary import summarise

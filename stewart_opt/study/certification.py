@@ -8,8 +8,8 @@ from dataclasses import replace
 from ..certify import CertifiedBounds, certify_workspace
 from ..certify.interruption import SignalStop
 from ..model.design import DESIGN_NAMES, hexagon_radius
+from .config.workspace_config import Constraints
 from .execution import stop_requested
-from .workspace_config import Constraints
 
 
 def constraint_excess(bounds: CertifiedBounds, constraints: Constraints, design) -> dict[str, float]:

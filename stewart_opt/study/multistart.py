@@ -21,7 +21,7 @@ from ..nlp.costs import WORKSPACE_COSTS
 from ..nlp.problems import build_problem
 from ..nlp.solvers import Solver
 from ..nlp.workspace import WorkspaceSolver
-from .config import RunConfig, Start
+from .config.run_config import RunConfig, Start
 from .execution import ClusterLost, Progress, check_scheduler, map_tasks, stop_on_signals
 from .records import RESULTS_FILE, RUNS_FILE, RunDirectory, best_records, config_fingerprint, run_key
 from .resume_check import Resumed, resumed_records

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .config import RunConfig
+from .config.run_config import RunConfig
 from .records import valid_record
 from .results_file import readable_record
 from .sweep_log import confirmed, within_bounds

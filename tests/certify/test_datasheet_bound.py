@@ -19,7 +19,7 @@ from stewart_opt.cli import main
 from stewart_opt.cli.datasheet import travel_limits
 from stewart_opt.model.datasheet import axis_travel
 from stewart_opt.model.design import hexagon_radius
-from stewart_opt.study.architecture_file import run_config_with
+from stewart_opt.study.config.architecture_file import run_config_with
 
 CONFIG = "configs/datasheet_demo.yaml"
 DESIGN = np.array([2.0, 0.5, 1.5, 0.5, 1.2])

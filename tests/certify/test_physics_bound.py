@@ -20,7 +20,7 @@ from stewart_opt.certify.physics_bound import certify_physics_box
 from stewart_opt.cli import main
 from stewart_opt.model.physics import Physics
 from stewart_opt.study.certification import certify_record
-from stewart_opt.study.config import parse_config
+from stewart_opt.study.config.run_config import parse_config
 
 DEG = math.pi / 180
 DEMO = Physics(

@@ -5,7 +5,7 @@ import pytest
 import reference
 import yaml
 
-from stewart_opt.study.config import load_config
+from stewart_opt.study.config.run_config import load_config
 from stewart_opt.study.errors import ConfigError
 from stewart_opt.study.multistart import run
 from stewart_opt.study.summary import format_table, summarise
@@ -91,7 +91,7 @@ def test_constraint_excess_is_positive_where_a_bound_passes_a_limit():
     from stewart_opt.certify import certify_workspace
     from stewart_opt.model.workspace import Workspace
     from stewart_opt.study.certification import constraint_excess
-    from stewart_opt.study.workspace_config import Constraints
+    from stewart_opt.study.config.workspace_config import Constraints
 
     design = [2.0, 0.5, 1.5, 0.5, 1.2]
     bounds = certify_workspace(design, Workspace(rotation_deg={"yaw": (0, 15)}), gap=0.02, max_boxes=500)

@@ -177,7 +177,7 @@ def test_cubic_architecture_frequencies_in_closed_form(tmp_path, stewart_opt):
 
 
 def test_physical_costs_and_limits_need_physics():
-    from stewart_opt.study.config import parse_config
+    from stewart_opt.study.config.run_config import parse_config
     from stewart_opt.study.errors import ConfigError
 
     base = {"random_starts": {"count": 1}, "workspace": {"translation": {"x": [-0.1, 0.1]}}}

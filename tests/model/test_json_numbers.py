@@ -111,7 +111,7 @@ def test_workspace_indices_name_what_is_not_finite():
 
 def test_a_config_with_an_unbounded_variable_names_its_upper_bound():
     from stewart_opt.nlp.problems.problem import Variable
-    from stewart_opt.study.config import load_config
+    from stewart_opt.study.config.run_config import load_config
 
     config = load_config("configs/workspace_demo.yaml")
     assert "non_finite" not in config.to_dict()

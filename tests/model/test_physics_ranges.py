@@ -11,7 +11,7 @@ import reference
 
 from stewart_opt.model.physics import evaluate_design_physics
 from stewart_opt.model.workspace_physics import physics_over_poses
-from stewart_opt.study import physics_config as pc
+from stewart_opt.study.config import physics_config as pc
 from stewart_opt.study.errors import ConfigError
 
 FIG4B = [2.0, 0.7321, 1.7321, 0.0, 1.0]

@@ -233,7 +233,7 @@ def test_the_round_limit_never_ends_the_exchange_before_a_pool_check():
     # rounds found on the samples alone do not count toward the limit
     from stewart_opt.bench.neutral import bench_starts
     from stewart_opt.nlp.solvers.slsqp import SUCCEEDED
-    from stewart_opt.study.config import load_config
+    from stewart_opt.study.config.run_config import load_config
 
     config = load_config(str(Path(__file__).parents[2] / "configs" / "workspace_designer.yaml"))
     solver = WorkspaceSolver.from_config(config, "worst_condition_number")

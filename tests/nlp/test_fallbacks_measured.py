@@ -18,7 +18,7 @@ from stewart_opt.model.workspace_indices import evaluate_over_poses
 from stewart_opt.nlp.problems.problem import build_problem
 from stewart_opt.nlp.problems.workspace_problem import build_workspace_problem
 from stewart_opt.nlp.workspace.solver import WorkspaceSolver
-from stewart_opt.study.config import load_config
+from stewart_opt.study.config.run_config import load_config
 
 #: bench.neutral.bench_starts(20, 0)'s 14th random start: on configs/workspace_demo.yaml SLSQP on
 #: the active rows stops short for worst cond(M) and the conditioning index.

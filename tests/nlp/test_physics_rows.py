@@ -240,7 +240,7 @@ def test_a_start_that_fails_is_solved_again_from_the_elastic_design():
     no IPOPT attempt."""
     from pathlib import Path
 
-    from stewart_opt.study.config import load_config
+    from stewart_opt.study.config.run_config import load_config
 
     config = load_config(Path(__file__).resolve().parents[2] / "configs" / "datasheet_h840.yaml")
     solver = WorkspaceSolver.from_config(config, "worst_condition_number")

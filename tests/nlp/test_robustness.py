@@ -13,7 +13,7 @@ from stewart_opt import COSTS, build_problem, load_config
 from stewart_opt.model.design import DESIGN_NAMES
 from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.nlp.solvers.solve import Solver
-from stewart_opt.study.config import random_designs
+from stewart_opt.study.config.run_config import random_designs
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

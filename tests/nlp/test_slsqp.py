@@ -56,7 +56,7 @@ def test_the_config_key_chooses_the_first_solver():
     from pathlib import Path
 
     from stewart_opt.nlp.workspace.solver import WorkspaceSolver
-    from stewart_opt.study.config import load_config
+    from stewart_opt.study.config.run_config import load_config
 
     config = load_config(Path(__file__).resolve().parents[2] / "configs" / "workspace_demo.yaml")
     assert config.workspace_solver == "slsqp" and "workspace_solver" not in config.to_dict()

@@ -153,7 +153,7 @@ def test_a_value_refuted_in_any_attempt_brings_the_slack_factor_form(index):
     # from these starts the first, tight attempt ends unconverged and the retries converge to a
     # sigma_min the SVD refutes (the minors admit a bound past a near-double eigenvalue): the
     # slack factorisation, tried only after a refuted value, then reaches the optimum
-    from stewart_opt.study.config import random_designs
+    from stewart_opt.study.config.run_config import random_designs
 
     start = random_designs(200, 1, 0.2, 3.0)[index]
     solver = Solver(build_problem("min_singular_value"))

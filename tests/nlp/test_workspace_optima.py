@@ -14,7 +14,7 @@ from stewart_opt.model.design import DESIGN_NAMES
 from stewart_opt.model.workspace_indices import evaluate_over_poses
 from stewart_opt.nlp.formulations import extreme_rows
 from stewart_opt.nlp.workspace.solver import WorkspaceSolver
-from stewart_opt.study.config import load_config
+from stewart_opt.study.config.run_config import load_config
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 #: (config, cost, a start that reached the best there) -> the slack form's best value

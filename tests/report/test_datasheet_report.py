@@ -16,7 +16,7 @@ import yaml
 from stewart_opt.cli import main
 from stewart_opt.model.workspace import sample_offsets, verify_offsets
 from stewart_opt.report import datasheet_report
-from stewart_opt.study.config import load_config
+from stewart_opt.study.config.run_config import load_config
 
 PHYSICS = reference.PHYSICS_BLOCK
 CONFIG = {

@@ -16,7 +16,7 @@ from stewart_opt.certify.branch_and_bound import workspace_roots
 from stewart_opt.model.workspace import Workspace, about_pivot, sample_offsets, verify_offsets
 from stewart_opt.model.workspace_indices import evaluate_over_poses
 from stewart_opt.study.catalogue import run_catalogue
-from stewart_opt.study.config import parse_config
+from stewart_opt.study.config.run_config import parse_config
 from stewart_opt.study.errors import ConfigError
 from stewart_opt.study.multistart import run
 from stewart_opt.study.summary import summarise

@@ -12,7 +12,7 @@ import yaml
 
 from stewart_opt import ConfigError, load_config, parse_config
 from stewart_opt.cli import main
-from stewart_opt.study.config import MAX_DEPTH
+from stewart_opt.study.config.yaml_file import MAX_DEPTH, HardenedLoader
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow
@@ -124,7 +124,7 @@ def test_what_users_write_is_accepted():
         yaml.load(
             "variables: {a1: {upper: 1e3}, zp: {upper: 2E1}}\ngauge: {platform_radius: 1e0}\n"
             "random_starts: {count: 2, high: 2.5e0}\nipopt: {tol: 1e-7, max_iter: 200}\n",
-            Loader=__import__("stewart_opt.study.config", fromlist=["_Loader"])._Loader,
+            Loader=HardenedLoader,
         )
     )
     assert config.variables["a1"].upper == 1000.0 and config.variables["zp"].upper == 20.0
@@ -160,7 +160,7 @@ def test_alias_bomb_is_refused_within_a_second_under_a_memory_limit(tmp_path):
         "import resource, sys, time\n"
         "limit = 1 << 31\n"  # 2 GB of address space: casadi and numpy fit, an expanded bomb does not
         "resource.setrlimit(resource.RLIMIT_AS, (limit, limit))\n"
-        "from stewart_opt.study.config import load_config\n"
+        "from stewart_opt.study.config.run_config import load_config\n"
         "began = time.perf_counter()\n"
         "try:\n"
         f"    load_config({str(path)!r})\n"

@@ -13,8 +13,10 @@ import reference
 import yaml
 
 from stewart_opt.cli import main
+from stewart_opt.study.config.sweep_file import load_sweep, parse_sweep
 from stewart_opt.study.errors import ConfigError
-from stewart_opt.study.sweep import SOLVES_LOG, load_sweep, non_dominated, parse_sweep, run_sweep
+from stewart_opt.study.sweep import non_dominated, run_sweep
+from stewart_opt.study.sweep_log import SOLVES_LOG
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

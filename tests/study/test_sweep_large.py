@@ -15,7 +15,8 @@ import pandas as pd
 import pytest
 import yaml
 
-from stewart_opt.study.sweep import parse_sweep, points_frame, solves_frame
+from stewart_opt.study.config.sweep_file import parse_sweep
+from stewart_opt.study.sweep import points_frame, solves_frame
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

@@ -12,10 +12,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from stewart_opt.study import config as config_module
-from stewart_opt.study.config import parse_config
+from stewart_opt.study.config import run_config as config_module
+from stewart_opt.study.config.run_config import parse_config
+from stewart_opt.study.config.sweep_file import load_sweep, parse_sweep
 from stewart_opt.study.errors import ConfigError
-from stewart_opt.study.sweep import load_sweep, parse_sweep
 
 BASE = {"costs": ["condition_number", "determinant"], "random_starts": {"count": 3, "seed": 2}, "ipopt": {"tol": 1e-7}}
 

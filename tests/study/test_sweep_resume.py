@@ -13,7 +13,8 @@ import pandas as pd
 import pytest
 import reference
 
-from stewart_opt.study.sweep import load_sweep, run_sweep
+from stewart_opt.study.config.sweep_file import load_sweep
+from stewart_opt.study.sweep import run_sweep
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow
@@ -144,7 +145,7 @@ grid: {workspace.scale: [1.0]}
 def test_a_workspace_success_is_confirmed_over_its_verify_grid_and_constraints(tmp_path):
     import yaml
 
-    from stewart_opt.study.sweep import parse_sweep
+    from stewart_opt.study.config.sweep_file import parse_sweep
     from stewart_opt.study.sweep_log import confirmed
 
     sweep = parse_sweep(yaml.safe_load(WORKSPACE_SWEEP), "workspace sweep")

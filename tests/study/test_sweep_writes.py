@@ -10,8 +10,9 @@ import pandas as pd
 import pytest
 import yaml
 
+from stewart_opt.study.config.sweep_file import front_columns, load_sweep, parse_sweep
 from stewart_opt.study.errors import ConfigError
-from stewart_opt.study.sweep import front_columns, load_sweep, parse_sweep, run_sweep
+from stewart_opt.study.sweep import run_sweep
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

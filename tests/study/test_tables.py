@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from stewart_opt.interop.tables import load_results
-from stewart_opt.study.config import parse_config
+from stewart_opt.study.config.run_config import parse_config
 from stewart_opt.study.errors import ConfigError
 from stewart_opt.study.multistart import run
 from stewart_opt.study.results_file import MissingExtra, best_record, optional_module

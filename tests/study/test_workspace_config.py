@@ -8,8 +8,8 @@ import pytest
 
 from stewart_opt.cli import main
 from stewart_opt.model.workspace import sample_offsets
-from stewart_opt.study.config import load_config
-from stewart_opt.study.workspace_config import Constraints, parse_constraints, parse_workspace
+from stewart_opt.study.config.run_config import load_config
+from stewart_opt.study.config.workspace_config import Constraints, parse_constraints, parse_workspace
 
 GOOD = """
 name: tiny

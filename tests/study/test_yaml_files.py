@@ -11,9 +11,9 @@ import time
 import pytest
 
 from stewart_opt.cli import main
-from stewart_opt.study.architecture_file import load_architecture, load_workspace_file
+from stewart_opt.study.config.architecture_file import load_architecture, load_workspace_file
+from stewart_opt.study.config.sweep_file import load_sweep
 from stewart_opt.study.errors import ConfigError
-from stewart_opt.study.sweep import load_sweep
 
 BASE = "costs: [determinant]\nrandom_starts: {count: 1}\n"
 # a general 6-6 architecture, non-singular at the pose z = 1

@@ -54,21 +54,20 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.actuator import Actuator
-from ..model.design import DESIGN_NAMES, hexagon_radius
-from ..model.json_numbers import strict
-from ..model.physics import Physics
-from ..model.three_points import ThreePoints
-from ..model.workspace import Workspace
-from ..nlp.costs import COSTS, PHYSICAL_COST_FORMS, WORKSPACE_COSTS
-from ..nlp.problems import DEFAULT_UPPER, Gauge, Variable
-from ..nlp.solvers import rejected_option
-from ..nlp.workspace import DEFAULT_SOLVER, SOLVERS
-from .errors import ConfigError
+from ...model.actuator import Actuator
+from ...model.design import DESIGN_NAMES, hexagon_radius
+from ...model.json_numbers import strict
+from ...model.physics import Physics
+from ...model.three_points import ThreePoints
+from ...model.workspace import Workspace
+from ...nlp.costs import COSTS, PHYSICAL_COST_FORMS, WORKSPACE_COSTS
+from ...nlp.problems import DEFAULT_UPPER, Gauge, Variable
+from ...nlp.solvers import rejected_option
+from ...nlp.workspace import DEFAULT_SOLVER, SOLVERS
+from ..errors import ConfigError
 from .physics_config import PhysicsLimits, parse_actuator, parse_physics, parse_physics_limits, split_constraints
 from .workspace_config import Constraints, parse_constraints, parse_workspace
-from .yaml_file import MAX_DEPTH, read_yaml  # noqa: F401 (MAX_DEPTH: kept importable here)
-from .yaml_file import HardenedLoader as _Loader  # noqa: F401 (kept importable here)
+from .yaml_file import read_yaml
 
 TOP_KEYS = (
     "name",
@@ -499,7 +498,7 @@ def _unusable_option(key: str, value) -> str | None:
     checks, e.g. print_level 0..12 or a linear solver that is not installed), or None."""
     import casadi as ca
 
-    from ..nlp.solvers import silenced_stdout
+    from ...nlp.solvers import silenced_stdout
 
     x = ca.SX.sym("x")
     quiet = {"sb": "yes"} | ({} if key == "print_level" else {"print_level": 0})

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import yaml
 
-from .errors import ConfigError
+from ..errors import ConfigError
 
 #: Limits of a YAML file: bytes, nesting depth, and nodes once every alias is expanded.
 MAX_FILE_BYTES = 1_000_000

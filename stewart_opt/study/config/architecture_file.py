@@ -18,13 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.design import MAX_LENGTH, parse_number
-from ..model.physics import Physics
-from ..model.pose import POSE_NAMES
-from ..model.three_points import ThreePoints
-from ..model.workspace import Workspace
-from .config import one_run, parse_config
-from .errors import ConfigError
+from ...model.design import MAX_LENGTH, parse_number
+from ...model.physics import Physics
+from ...model.pose import POSE_NAMES
+from ...model.three_points import ThreePoints
+from ...model.workspace import Workspace
+from ..errors import ConfigError
+from .run_config import one_run, parse_config
 from .workspace_config import MAX_ROTATION_DEG
 from .yaml_file import read_yaml
 

@@ -32,9 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.design import MAX_LENGTH
-from ..model.workspace import OFFSET_AXES, ROTATION_AXES, TRANSLATION_AXES, Workspace, sample_count, travel_segments
-from .errors import ConfigError
+from ...model.design import MAX_LENGTH
+from ...model.workspace import OFFSET_AXES, ROTATION_AXES, TRANSLATION_AXES, Workspace, sample_count, travel_segments
+from ..errors import ConfigError
 
 WORKSPACE_KEYS = ("translation", "rotation_deg", "samples", "verify", "scale", "travel", "pivot")
 CONSTRAINT_KEYS = ("stroke_ratio", "leg_length", "joint_angle_deg", "base_radius", "leg_clearance")

@@ -33,9 +33,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.actuator import Actuator
-from ..model.physics import Physics
-from .errors import ConfigError
+from ...model.actuator import Actuator
+from ...model.physics import Physics
+from ..errors import ConfigError
 from .workspace_config import checked_mapping, checked_number
 
 PHYSICS_KEYS = ("unit_m", "gravity_m_s2", "payload", "wrenches", "leg_stiffness_N_per_m", "actuator")
