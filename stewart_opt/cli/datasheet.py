@@ -160,7 +160,7 @@ def _travel_bounds(design, config, sheet: dict, gap: float) -> dict:
     return record
 
 
-#: A limit's unit on the sheet by its kind (nlp/sensitivity.py); lengths in mm.
+#: A limit's unit on the sheet by its kind (nlp/workspace/sensitivity.py); lengths in mm.
 LIMIT_UNITS = {"length": "mm", "deg": "deg", "N": "N", "Hz": "Hz", "1": "1"}
 
 

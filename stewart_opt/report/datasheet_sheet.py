@@ -4,7 +4,7 @@ urad, mm/s, deg/s, N/um, kg and Hz.
 
 The sheet dict may also hold `design` (name -> design units), `certified` (proven bounds beside
 the sampled worst, `stewart-opt datasheet --certify`) and `binding_limits` (the optimum's active
-limits with d best / d limit, nlp/sensitivity.py).
+limits with d best / d limit, nlp/workspace/sensitivity.py).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""costs.Assembly, the one collector of every cost's slacks and rows: bounds in order, the per-slack
+"""neutral_costs.Assembly, the one collector of every cost's slacks and rows: bounds in order, the per-slack
 starts composed in order (each may read the earlier ones) and satisfying the rows they start, the
 factor diagonal bounded only when asked, and no start left silently unset."""
 

@@ -105,7 +105,7 @@ def physical_rows(limits: PhysicalLimits, design, offsets, scale: float):
             constraint = psd_constraint(matrix, None, f"frequency{k}", "cholesky")
             slacks.append(constraint.slack)
             diagonal_lower = np.full(constraint.slack.numel(), -np.inf)
-            diagonal_lower[fz.diagonal_indices(6)] = 0.0  # a unique factor (see costs.Assembly.psd)
+            diagonal_lower[fz.diagonal_indices(6)] = 0.0  # a unique factor (see neutral_costs.Assembly.psd)
             lower.append(diagonal_lower)
             upper.append(np.full(constraint.slack.numel(), np.inf))
             g.append(constraint.g)
