@@ -24,7 +24,7 @@ def cmd_compare(args) -> int:
     from ..study.compare import compare, format_comparison
     from ..study.config.run_config import load_config, one_run
     from ..study.multistart import run, tasks
-    from ..study.records import config_fingerprint, read_runs_checked, write_json_atomic
+    from ..study.records.run_records import config_fingerprint, read_runs_checked, write_json_atomic
 
     config = one_run(load_config(args.config), "compare")
     out_dir = out_directory(args, config)

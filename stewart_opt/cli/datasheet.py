@@ -95,7 +95,7 @@ def certified_bounds(design, config, sheet: dict, gap: float, max_boxes: int) ->
     and travel (datasheet_bound), each {worst, lower | upper | proven}; status: the worst of the two."""
     from ..certify.branch_and_bound import workspace_roots
     from ..certify.datasheet_bound import certify_datasheet
-    from ..study.certification import certify_physics_over
+    from ..study.records.certification import certify_physics_over
 
     weight_only = dataclasses.replace(config.physics, wrenches=())
     bounds = certify_physics_over(design, weight_only, config.workspace, config.three_points, gap, max_boxes)

@@ -224,11 +224,11 @@ def _evaluate_workspace(args) -> int:
         if certified is not None:
             record["certified"] = certified.to_json()
         if physical_certified is not None:
-            from ..study.certification import physics_record
+            from ..study.records.certification import physics_record
 
             record["certified"] |= physics_record(physical_certified, certified.covers)
         elif certified is not None and physics is not None:
-            from ..study.certification import physics_not_run
+            from ..study.records.certification import physics_not_run
 
             record["certified"]["physics_certification"] = physics_not_run(stop())
         print(strict_json(record))
@@ -241,7 +241,7 @@ def _evaluate_workspace(args) -> int:
         if physical_certified is not None:
             lines.append(_certified_physics_lines(physical_certified, certified.covers))
         elif physics is not None and certified is not None:
-            from ..study.certification import physics_not_run
+            from ..study.records.certification import physics_not_run
 
             lines.append(f"certified physics {certified.covers}: {physics_not_run(stop())['message']}")
         print("\n".join(lines))
@@ -275,7 +275,7 @@ def _certify(args, vector, spec, length, physics):
     there is a physics; the first SIGINT or SIGTERM ends them at once, keeping what was proven."""
     from ..certify import certify_workspace
     from ..certify.interruption import SignalStop
-    from ..study.certification import certify_physics_over
+    from ..study.records.certification import certify_physics_over
 
     if not args.gap > 0:
         raise ConfigError("--gap", "", f"expected a relative gap > 0, got {args.gap:g}")

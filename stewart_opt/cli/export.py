@@ -10,7 +10,7 @@ from ..model.design import DESIGN_NAMES, design_vector, parse_design
 from ..study.config.architecture_file import load_physics_file
 from ..study.config.physics_config import parse_physics
 from ..study.errors import ConfigError
-from ..study.results_file import best_record, read_records
+from ..study.records.results_file import best_record, read_records
 from .common import EXIT_OK, bounded_float
 
 

@@ -17,7 +17,7 @@ import traceback
 
 from ..study.errors import ConfigError
 from ..study.execution import ClusterLost
-from ..study.records import DirectoryBusy
+from ..study.records.run_records import DirectoryBusy
 from . import bench, compare, datasheet, evaluate, export, reproduce, run, sweep, view
 from .common import (
     EXIT_BUSY,

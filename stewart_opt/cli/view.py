@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..model.design import parse_design
 from ..study.errors import ConfigError
-from ..study.results_file import MissingExtra
+from ..study.records.results_file import MissingExtra
 from .common import EXIT_INPUT, EXIT_OK
 
 

@@ -302,7 +302,7 @@ def write_mjcf(design, path: str | Path, leg_range=None, dynamics: Dynamics = Dy
     """Write `mjcf(design, leg_range, dynamics, physics=physics)` to `path` (a .xml file MuJoCo loads), atomically:
     the model is checked first (MuJoCo loads it, when installed), then written to a temporary
     file renamed to `path`, so a refused model or a full disk leaves any previous file intact."""
-    from ..study.records import write_text_atomic
+    from ..study.records.run_records import write_text_atomic
 
     text = mjcf(design, leg_range, dynamics, physics=physics)
     check_loads(text)

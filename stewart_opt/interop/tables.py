@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..nlp.solvers import records_frame
-from ..study.results_file import optional_module, read_records
+from ..study.records.results_file import optional_module, read_records
 
 #: A sweep's table of solves (already flat), read as it is.
 SWEEP_SOLVES_FILE = "solves.parquet"

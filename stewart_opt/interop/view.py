@@ -22,7 +22,7 @@ from ..model.indices import evaluate_design
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace, absolute_pose, offset_record, sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
-from ..study.results_file import best_record, optional_module, read_records
+from ..study.records.results_file import best_record, optional_module, read_records
 
 #: Most poses one slider carries (each is a frame holding every moving trace).
 MAX_SLIDER_POSES = 200
@@ -453,7 +453,7 @@ def view(
 def write_view(figure, path: str | Path) -> Path:
     """Write `figure` as one self-contained HTML file (plotly.js inlined: opens with no network),
     atomically (temporary file, then rename): a full disk leaves any previous view intact."""
-    from ..study.records import write_text_atomic
+    from ..study.records.run_records import write_text_atomic
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -220,7 +220,7 @@ def html_page(sheet: dict, title: str, origin: str = "stewart-opt datasheet") ->
 def write_sheet(sheet: dict, path: str | Path, title: str, origin: str = "stewart-opt datasheet") -> list[Path]:
     """Write the sheet to `path` (.md: Markdown and its views as PATH_STEM_views.png beside it;
     .html: one self-contained file), atomically; the paths written."""
-    from ..study.records import write_text_atomic
+    from ..study.records.run_records import write_text_atomic
 
     path = Path(path)
     written = []

@@ -11,7 +11,7 @@ from matplotlib.figure import Figure  # no pyplot: saving figures never touches 
 
 from ..study.config.sweep_file import Front, Sweep
 from ..study.errors import ConfigError
-from ..study.sweep import non_dominated
+from ..study.records.sweep_tables import non_dominated
 
 BEST_FIGURE, FRONT_FIGURE = "sweep_best.png", "sweep_front.png"
 

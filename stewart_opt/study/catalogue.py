@@ -22,7 +22,7 @@ from ..model.workspace_indices import evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
 from .config.run_config import RunConfig
 from .multistart import RunOutcome, run
-from .records import better, write_json_atomic
+from .records.run_records import better, write_json_atomic
 from .summary import summarise
 
 CATALOGUE_FILE = "catalogue.json"

@@ -16,7 +16,7 @@ import numpy as np
 from ..model.design import DESIGN_NAMES
 from ..model.indices import evaluate_design
 from ..nlp.costs import COSTS, lookup_cost
-from .records import best_records
+from .records.run_records import best_records
 from .summary import SAME_VALUE_RTOL, same_value
 
 SPECTRUM_RTOL = 1e-5

@@ -291,7 +291,7 @@ def check_scheduler(scheduler: str | None) -> None:
 
 
 def _connect(scheduler: str):
-    from .results_file import optional_module
+    from .records.results_file import optional_module
 
     distributed = optional_module("distributed", "cluster")
     if not _ADDRESS.fullmatch(scheduler):
@@ -350,7 +350,7 @@ def _quiet_distributed():
 
 
 def _dask(function, tasks, scheduler, stop, task_s=TASK_S) -> Iterator[tuple[int, object]]:
-    from .results_file import optional_module
+    from .records.results_file import optional_module
 
     optional_module("distributed", "cluster")  # its loggers exist before they are quieted
     yielded = 0

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from ..model.design import DESIGN_NAMES
 from ..nlp.active import INFEASIBLE
 from ..nlp.solvers import not_converged
-from .records import best_records, minimised
+from .records.run_records import best_records, minimised
 
 #: Two objectives within this relative gap count as the same optimum.
 SAME_VALUE_RTOL = 1e-6

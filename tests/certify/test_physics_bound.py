@@ -19,8 +19,8 @@ from stewart_opt.certify import physics_bound
 from stewart_opt.certify.physics_bound import certify_physics_box
 from stewart_opt.cli import main
 from stewart_opt.model.physics import Physics
-from stewart_opt.study.certification import certify_record
 from stewart_opt.study.config.run_config import parse_config
+from stewart_opt.study.records.certification import certify_record
 
 DEG = math.pi / 180
 DEMO = Physics(

@@ -90,8 +90,8 @@ def test_certify_needs_a_workspace(tmp_path):
 def test_constraint_excess_is_positive_where_a_bound_passes_a_limit():
     from stewart_opt.certify import certify_workspace
     from stewart_opt.model.workspace import Workspace
-    from stewart_opt.study.certification import constraint_excess
     from stewart_opt.study.config.workspace_config import Constraints
+    from stewart_opt.study.records.certification import constraint_excess
 
     design = [2.0, 0.5, 1.5, 0.5, 1.2]
     bounds = certify_workspace(design, Workspace(rotation_deg={"yaw": (0, 15)}), gap=0.02, max_boxes=500)

@@ -141,7 +141,7 @@ def test_a_full_disk_names_the_real_folder(tmp_path):
     # /dev/full takes no byte: every write to the log fails with ENOSPC, as on a full disk
     script = (
         "import sys\n"
-        "import stewart_opt.study.records as records\n"
+        "import stewart_opt.study.records.run_records as records\n"
         "real = records.RunLog.__init__\n"
         "def full(self, *args, **kwargs):\n"
         "    real(self, *args, **kwargs)\n"

@@ -124,7 +124,7 @@ def test_a_config_with_an_unbounded_variable_names_its_upper_bound():
 
 def test_a_solve_record_names_what_is_not_finite_and_stays_readable():
     from stewart_opt.nlp.workspace.records import WorkspaceSolveResult
-    from stewart_opt.study.results_file import readable_record
+    from stewart_opt.study.records.results_file import readable_record
 
     design = dict(zip(("a1", "a2", "b1", "b2", "zp"), (0.0, 0.0, 0.0, 0.0, 1.0)))
     over = evaluate_over_poses([2.0, 0.5, 1.0, 1.0, 1.2], np.zeros((1, 6)), clearance=False)

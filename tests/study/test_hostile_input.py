@@ -231,7 +231,7 @@ def test_disk_full_is_an_io_error(tmp_path):
     # /dev/full takes no byte: every write fails with ENOSPC, as on a full disk
     script = (
         "import os, sys\n"
-        "import stewart_opt.study.records as records\n"
+        "import stewart_opt.study.records.run_records as records\n"
         "real = records.RunLog.__init__\n"
         "def full(self, directory, fresh, fingerprint=None):\n"
         "    real(self, directory, fresh, fingerprint)\n"

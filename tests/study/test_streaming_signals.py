@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from stewart_opt import parse_config, run
-from stewart_opt.study.records import RUNS_FILE
+from stewart_opt.study.records.run_records import RUNS_FILE
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

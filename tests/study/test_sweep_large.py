@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 from stewart_opt.study.config.sweep_file import parse_sweep
-from stewart_opt.study.sweep import points_frame, solves_frame
+from stewart_opt.study.records.sweep_tables import points_frame, solves_frame
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

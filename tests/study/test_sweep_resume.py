@@ -146,7 +146,7 @@ def test_a_workspace_success_is_confirmed_over_its_verify_grid_and_constraints(t
     import yaml
 
     from stewart_opt.study.config.sweep_file import parse_sweep
-    from stewart_opt.study.sweep_log import confirmed
+    from stewart_opt.study.records.sweep_log import confirmed
 
     sweep = parse_sweep(yaml.safe_load(WORKSPACE_SWEEP), "workspace sweep")
     outcome = run_sweep(sweep, tmp_path / "out", progress=False)

@@ -15,7 +15,7 @@ import yaml
 
 from stewart_opt import ConfigError, parse_config, run
 from stewart_opt.cli import main
-from stewart_opt.study.records import config_fingerprint, repair_torn_line
+from stewart_opt.study.records.run_records import config_fingerprint, repair_torn_line
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from .errors import ConfigError
+from ..errors import ConfigError
 
 RUNS_FILE = "runs.jsonl"
 RESULTS_FILE = "results.json"
@@ -317,7 +317,7 @@ class RunDirectory:
 
 def minimised(cost: str) -> bool:
     """Whether a cost (neutral-pose or workspace) is minimised (else maximised)."""
-    from ..nlp.costs import COSTS, workspace_costs
+    from ...nlp.costs import COSTS, workspace_costs
 
     entry = COSTS[cost] if cost in COSTS else workspace_costs.WORKSPACE_COSTS[cost]
     return str(getattr(entry, "sense", entry)).startswith("min")

@@ -9,9 +9,9 @@ import json
 import sys
 from pathlib import Path
 
-from ..model.design import MAX_LENGTH
-from .errors import ConfigError
-from .records import RESULTS_FILE, RUNS_FILE, finite_number, read_runs, valid_record
+from ...model.design import MAX_LENGTH
+from ..errors import ConfigError
+from .run_records import RESULTS_FILE, RUNS_FILE, finite_number, read_runs, valid_record
 
 
 class MissingExtra(ModuleNotFoundError):
@@ -132,13 +132,13 @@ def read_records(directory: str | Path) -> tuple[dict, list[dict]]:
 
 
 def _known_costs() -> set[str]:
-    from ..nlp.costs import COSTS, WORKSPACE_COSTS
+    from ...nlp.costs import COSTS, WORKSPACE_COSTS
 
     return {*COSTS, *WORKSPACE_COSTS}
 
 
 def _minimises(cost: str) -> bool:
-    from ..nlp.costs import COSTS, WORKSPACE_COSTS
+    from ...nlp.costs import COSTS, WORKSPACE_COSTS
 
     if cost in COSTS:
         return COSTS[cost].sense == "minimise"

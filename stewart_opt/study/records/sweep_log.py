@@ -20,19 +20,24 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.design import DESIGN_NAMES
-from ..model.indices import evaluate_design
-from ..model.workspace import sample_offsets, verify_offsets
-from ..model.workspace_indices import evaluate_over_poses
-from ..nlp.costs import COSTS, get_workspace_cost
-from ..nlp.formulations import PoseLimits, unique_rows, violations
-from ..nlp.workspace import VIOLATION_TOL, pose_values
-from .records import FILE_MODE, repair_torn_line, valid_record
+from ...model.design import DESIGN_NAMES
+from ...model.indices import evaluate_design
+from ...model.workspace import sample_offsets, verify_offsets
+from ...model.workspace_indices import evaluate_over_poses
+from ...nlp.costs import COSTS, get_workspace_cost
+from ...nlp.formulations import PoseLimits, unique_rows, violations
+from ...nlp.workspace import VIOLATION_TOL, pose_values
+from .run_records import FILE_MODE, repair_torn_line, valid_record
 
 SOLVES_LOG = "solves.jsonl"
 #: Relative agreement asked of a resumed success's value with its SVD recomputation (the same
 #: computation gives the same value up to the order of a mean over poses).
 RECHECK_RTOL = 1e-9
+
+
+def solve_key(record: dict) -> tuple[int, str, str]:
+    """Identity of a solve in a sweep: (grid point, cost, start name)."""
+    return int(record["point"]), record["cost"], record["start"]
 
 
 class SolvesLog:

@@ -5,11 +5,11 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from ..certify import CertifiedBounds, certify_workspace
-from ..certify.interruption import SignalStop
-from ..model.design import DESIGN_NAMES, hexagon_radius
-from .config.workspace_config import Constraints
-from .execution import stop_requested
+from ...certify import CertifiedBounds, certify_workspace
+from ...certify.interruption import SignalStop
+from ...model.design import DESIGN_NAMES, hexagon_radius
+from ..config.workspace_config import Constraints
+from ..execution import stop_requested
 
 
 def constraint_excess(bounds: CertifiedBounds, constraints: Constraints, design) -> dict[str, float]:
@@ -98,8 +98,8 @@ def merge_physics(parts: list):
 def certify_physics_over(vector, physics, workspace, three_points, gap: float, max_boxes: int):
     """Proven bounds of the physical indices over what `workspace` asks for (its box and its task
     poses, as certify_workspace); raises KeyboardInterrupt when a signal stops it (interruption.py)."""
-    from ..certify.branch_and_bound import workspace_roots
-    from ..certify.physics_bound import certify_physics_box
+    from ...certify.branch_and_bound import workspace_roots
+    from ...certify.physics_bound import certify_physics_box
 
     roots, _ = workspace_roots(workspace)
     return merge_physics(

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .config.run_config import RunConfig
-from .records import valid_record
+from ..config.run_config import RunConfig
 from .results_file import readable_record
+from .run_records import valid_record
 from .sweep_log import confirmed, within_bounds
 
 #: Keys of a `certified` block that say how long the certification took, not what it proved.
@@ -75,7 +75,7 @@ def _without_timing(value):
 
 def _recertified(record: dict, config: RunConfig) -> bool:
     """Certify a resumed success again (as the run did); True when its stored block differed."""
-    from ..nlp.costs import WORKSPACE_COSTS
+    from ...nlp.costs import WORKSPACE_COSTS
     from .certification import certify_record
 
     if not record["success"] or record["cost"] not in WORKSPACE_COSTS:
