@@ -24,10 +24,10 @@ from ..nlp.compiled import CACHE_ENV
 from ..nlp.costs import COSTS, get_cost
 from ..nlp.problems import build_problem
 from ..nlp.solvers import Solver
+from ..study.analysis.summary import same_value
 from ..study.config.run_config import parse_config, random_designs
 from ..study.execution import Progress
 from ..study.multistart import run
-from ..study.summary import same_value
 from .baseline import baseline_solve, numpy_M
 
 PAPER_GUESSES = {

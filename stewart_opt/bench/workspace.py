@@ -39,8 +39,8 @@ from ..nlp.costs import WORKSPACE_COSTS, get_workspace_cost
 from ..nlp.formulations import PhysicalLimits, PoseLimits, violations
 from ..nlp.solvers import CONVERGED_STATUSES
 from ..nlp.workspace import DEFAULT_SOLVER, WorkspaceSolver, attempts_for
+from ..study.analysis.summary import same_value
 from ..study.config.run_config import RunConfig, load_config
-from ..study.summary import same_value
 from .baseline import WORKSPACE_BASELINE_COSTS, workspace_baseline_solve
 from .baseline_exact import METHOD as EXACT_METHOD
 from .baseline_exact import workspace_exact_baseline_solve

@@ -19,8 +19,8 @@ from .common import (
 
 def cmd_run(args) -> int:
     from ..report.plot import top_views
+    from ..study.analysis.summary import format_table, summarise
     from ..study.config.run_config import load_config
-    from ..study.summary import format_table, summarise
 
     config = load_config(args.config)
     if config.catalogue:

@@ -20,11 +20,11 @@ from ..model.three_points import ThreePoints
 from ..nlp.costs import COSTS, get_cost
 from ..nlp.problems import Gauge, Variable, build_problem
 from ..nlp.solvers import Solver
-from ..study.compare import SHORT, compare
+from ..study.analysis.compare import SHORT, compare
+from ..study.analysis.local_check import check_local_optimum
+from ..study.analysis.summary import same_value
 from ..study.config.run_config import load_config
-from ..study.local_check import check_local_optimum
 from ..study.multistart import run
-from ..study.summary import same_value
 from . import workspace_report as wr
 
 #: The three optimal designs of the paper's Fig. 4, as printed there (rounded).

@@ -4,7 +4,7 @@ fails when nothing succeeded; the run table says min/max, what "reached" means a
 import json
 
 from stewart_opt.cli import main
-from stewart_opt.study.summary import format_table, summarise
+from stewart_opt.study.analysis.summary import format_table, summarise
 
 CONFIG = """
 name: pair

@@ -221,7 +221,7 @@ def test_the_exchange_brings_in_the_limits_active_poses():
 
 def test_the_summary_names_a_limit_once_per_cost():
     """Starts that reach one value at mirrored poses: one summary line, each record its pose."""
-    from stewart_opt.study.summary import summarise
+    from stewart_opt.study.analysis.summary import summarise
 
     text = "leg_force_N max 150 N cannot be met: the least worst |f_i| under the other limits is 165.7 N"
     records = [

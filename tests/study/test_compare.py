@@ -61,7 +61,7 @@ def test_groups_are_best_first_with_svd_values(comparison):
 
 
 def test_the_table_counts_geometries_and_spectra_apart_and_shows_the_costs_own_value():
-    from stewart_opt.study.compare import compare, format_comparison
+    from stewart_opt.study.analysis.compare import compare, format_comparison
 
     sigma = [2.0, 1.5, 1.2, 1.0, 1.0, 0.9, 0.8, 0.7, 0.6]  # one spectrum for both members of a family
     family = [

@@ -1,7 +1,7 @@
 """The run's summary table: which value is which for workspace costs, and the warnings a best
 design's success could hide (joints of a pair that coincide, legs that touch)."""
 
-from stewart_opt.study.summary import format_table, summarise
+from stewart_opt.study.analysis.summary import format_table, summarise
 
 
 def _record(cost, start, objective, design, **extra):

@@ -11,8 +11,8 @@ import reference
 from stewart_opt import load_config, run
 from stewart_opt.model.design import DESIGN_NAMES
 from stewart_opt.nlp.solvers.solve import CONVERGED_STATUSES
-from stewart_opt.study.compare import compare
-from stewart_opt.study.summary import format_table, summarise
+from stewart_opt.study.analysis.compare import compare
+from stewart_opt.study.analysis.summary import format_table, summarise
 
 CONFIG = Path(__file__).parents[2] / "configs" / "workspace_demo.yaml"
 NEUTRAL_KEYS = (

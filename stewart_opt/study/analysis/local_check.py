@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.design import DESIGN_NAMES
-from ..model.indices import evaluate_design
-from ..nlp.costs import get_cost
+from ...model.design import DESIGN_NAMES
+from ...model.indices import evaluate_design
+from ...nlp.costs import get_cost
 
 STEP = 1e-6
 

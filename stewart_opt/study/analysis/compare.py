@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.design import DESIGN_NAMES
-from ..model.indices import evaluate_design
-from ..nlp.costs import COSTS, lookup_cost
-from .records.run_records import best_records
+from ...model.design import DESIGN_NAMES
+from ...model.indices import evaluate_design
+from ...nlp.costs import COSTS, lookup_cost
+from ..records.run_records import best_records
 from .summary import SAME_VALUE_RTOL, same_value
 
 SPECTRUM_RTOL = 1e-5

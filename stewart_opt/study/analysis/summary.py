@@ -10,10 +10,10 @@ import re
 from collections import Counter
 from dataclasses import dataclass
 
-from ..model.design import DESIGN_NAMES
-from ..nlp.active import INFEASIBLE
-from ..nlp.solvers import not_converged
-from .records.run_records import best_records, minimised
+from ...model.design import DESIGN_NAMES
+from ...nlp.active import INFEASIBLE
+from ...nlp.solvers import not_converged
+from ..records.run_records import best_records, minimised
 
 #: Two objectives within this relative gap count as the same optimum.
 SAME_VALUE_RTOL = 1e-6
