@@ -69,7 +69,7 @@ from .nlp import (
 from .nlp.solvers import SolveResults
 from .report import draw_top_view, top_views
 from .study import ConfigError, RunConfig, load_config, parse_config, run
-from .study.multistart import RunOutcome
+from .study.execution.multistart import RunOutcome
 
 __all__ = [
     "COSTS",

@@ -24,7 +24,7 @@ from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace, sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
 from ..study.config.run_config import load_config
-from ..study.multistart import solve_task
+from ..study.execution.multistart import solve_task
 
 SIX_AXES = Workspace(
     translation={axis: (-0.2, 0.2) for axis in ("x", "y", "z")},

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..study.config.sweep_file import Sweep, parse_sweep
-from ..study.sweep import run_sweep
+from ..study.execution.sweep import run_sweep
 
 #: The benchmark sweep: the worst cond(M) over a small workspace (its 9 corners, verified on a
 #: 27-pose grid) at 4 scales x 300 starts = 1200 solves of about 7 ms each (active rows), about
@@ -62,7 +62,7 @@ def _sleep(seconds: float) -> float:
 def short_tasks(scheduler: str, count: int = SHORT_TASKS, seconds: float = SHORT_TASK_S) -> dict:
     """Wall time (s) of `count` sleeps of `seconds` on the cluster at `scheduler`, one per Dask
     task (execution task_s 0) and in batches (the default TASK_S)."""
-    from ..study.execution import TASK_S, map_tasks
+    from ..study.execution.backends import TASK_S, map_tasks
 
     tasks = [(seconds,)] * count
     out = {"tasks": count, "task_s": seconds, "batch_s": TASK_S}

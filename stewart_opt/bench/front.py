@@ -24,7 +24,7 @@ from ..model.design import DESIGN_NAMES, hexagon_radius
 from ..model.workspace import sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
 from ..study.config.run_config import RunConfig, parse_config
-from ..study.execution import Progress
+from ..study.execution.backends import Progress
 from ..study.records.sweep_tables import non_dominated
 
 #: The fixed workspace: offsets from the neutral pose (platform radius 1), its corners sampled.

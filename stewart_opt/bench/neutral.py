@@ -26,8 +26,8 @@ from ..nlp.problems import build_problem
 from ..nlp.solvers import Solver
 from ..study.analysis.summary import same_value
 from ..study.config.run_config import parse_config, random_designs
-from ..study.execution import Progress
-from ..study.multistart import run
+from ..study.execution.backends import Progress
+from ..study.execution.multistart import run
 from .baseline import baseline_solve, numpy_M
 
 PAPER_GUESSES = {

@@ -176,7 +176,7 @@ def run_config(args, config=None):
     """Load the config (unless given) and run its multistart as the arguments say: (config,
     out_dir, outcome)."""
     from ..study.config.run_config import load_config
-    from ..study.multistart import run
+    from ..study.execution.multistart import run
 
     config = load_config(args.config) if config is None else config
     out_dir = out_directory(args, config)

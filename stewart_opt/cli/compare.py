@@ -23,7 +23,7 @@ def cmd_compare(args) -> int:
     from ..report.plot import top_views
     from ..study.analysis.compare import compare, format_comparison
     from ..study.config.run_config import load_config, one_run
-    from ..study.multistart import run, tasks
+    from ..study.execution.multistart import run, tasks
     from ..study.records.run_records import config_fingerprint, read_runs_checked, write_json_atomic
 
     config = one_run(load_config(args.config), "compare")

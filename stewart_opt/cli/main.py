@@ -16,7 +16,7 @@ import sys
 import traceback
 
 from ..study.errors import ConfigError
-from ..study.execution import ClusterLost
+from ..study.execution.backends import ClusterLost
 from ..study.records.run_records import DirectoryBusy
 from . import bench, compare, datasheet, evaluate, export, reproduce, run, sweep, view
 from .common import (

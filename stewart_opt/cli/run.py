@@ -58,7 +58,7 @@ def cmd_run(args) -> int:
 
 def cmd_catalogue(args, config) -> int:
     """`run` of a config with an actuators catalogue: one run per actuator, the table, the best."""
-    from ..study.catalogue import CATALOGUE_FILE, run_catalogue
+    from ..study.execution.catalogue import CATALOGUE_FILE, run_catalogue
 
     out_dir = out_directory(args, config)
     outcome = run_catalogue(config, out_dir, **run_options(args))

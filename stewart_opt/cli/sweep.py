@@ -11,9 +11,9 @@ from .common import EXIT_INTERRUPTED, EXIT_NONE, EXIT_OK, EXIT_PARTIAL, worker_c
 def cmd_sweep(args) -> int:
     from ..report.sweep_figures import sweep_figures
     from ..study.config.sweep_file import load_sweep
+    from ..study.execution.sweep import run_sweep
     from ..study.records.sweep_log import SOLVES_LOG
     from ..study.records.sweep_tables import naming_the_file
-    from ..study.sweep import run_sweep
 
     sweep = load_sweep(args.sweep)
     out_dir = Path(args.out)

@@ -24,7 +24,7 @@ from ..study.analysis.compare import SHORT, compare
 from ..study.analysis.local_check import check_local_optimum
 from ..study.analysis.summary import same_value
 from ..study.config.run_config import load_config
-from ..study.multistart import run
+from ..study.execution.multistart import run
 from . import workspace_report as wr
 
 #: The three optimal designs of the paper's Fig. 4, as printed there (rounded).

@@ -143,7 +143,7 @@ def test_a_stop_asked_of_the_run_before_its_certification_ends_it_at_once(tmp_pa
     """A signal during the solve (the run's stop request set) leaves the certification that follows
     nothing to wait for: it ends at its first round, interrupted, with bounds over its one box."""
     from stewart_opt.study.config.run_config import load_config
-    from stewart_opt.study.execution import stop_on_signals
+    from stewart_opt.study.execution.backends import stop_on_signals
     from stewart_opt.study.records.certification import certify_record
 
     config = yaml.safe_load((ROOT / "configs" / "workspace_demo.yaml").read_text())

@@ -8,7 +8,7 @@ import yaml
 from stewart_opt.study.analysis.summary import format_table, summarise
 from stewart_opt.study.config.run_config import load_config
 from stewart_opt.study.errors import ConfigError
-from stewart_opt.study.multistart import run
+from stewart_opt.study.execution.multistart import run
 
 CONFIG = {
     "name": "certify_demo",

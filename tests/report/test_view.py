@@ -17,7 +17,7 @@ from stewart_opt.cli.main import main
 from stewart_opt.interop.view import view, write_view
 from stewart_opt.model.workspace import Workspace, sample_offsets, verify_offsets
 from stewart_opt.study.config.run_config import parse_config
-from stewart_opt.study.multistart import run
+from stewart_opt.study.execution.multistart import run
 
 pytest.importorskip("plotly", reason="plotly is not installed (pip install -e '.[view]')")
 

@@ -16,10 +16,10 @@ from stewart_opt.certify.branch_and_bound import workspace_roots
 from stewart_opt.model.workspace import Workspace, about_pivot, sample_offsets, verify_offsets
 from stewart_opt.model.workspace_indices import evaluate_over_poses
 from stewart_opt.study.analysis.summary import summarise
-from stewart_opt.study.catalogue import run_catalogue
 from stewart_opt.study.config.run_config import parse_config
 from stewart_opt.study.errors import ConfigError
-from stewart_opt.study.multistart import run
+from stewart_opt.study.execution.catalogue import run_catalogue
+from stewart_opt.study.execution.multistart import run
 
 PIVOT = (10.0, -20.0, 50.0)
 TRAVEL = {"x": [-50, 50], "z": [-20, 30], "roll": [-15, 15], "yaw": [-30, 20]}

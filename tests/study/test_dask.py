@@ -152,7 +152,7 @@ def test_sweep_on_the_cluster_equals_the_local_sweep(cluster, tmp_path):
 
 
 def test_quick_tasks_travel_in_batches_and_each_lands_once(cluster):
-    from stewart_opt.study.execution import map_tasks
+    from stewart_opt.study.execution.backends import map_tasks
 
     address, client = cluster
     tasks = [(0.005, i * i) for i in range(300)]  # 1.5 s of work, 300 tasks
@@ -178,7 +178,7 @@ def test_quick_tasks_travel_in_batches_and_each_lands_once(cluster):
 
 @pytest.mark.parametrize("address", ["nonsense://", "tcp://127.0.0.1:1"])
 def test_a_bad_or_unreachable_scheduler_is_a_one_line_error(tmp_path, capsys, monkeypatch, address):
-    from stewart_opt.study import execution
+    from stewart_opt.study.execution import backends as execution
 
     monkeypatch.setattr(execution, "CONNECT_TIMEOUT_S", 1)
     config = tmp_path / "on_dask.yaml"

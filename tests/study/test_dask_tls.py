@@ -24,7 +24,7 @@ from cryptography.x509.oid import NameOID  # noqa: E402
 from test_scheduler_errors import _dask, _lines, _Listener  # noqa: E402
 
 from stewart_opt.cli import main  # noqa: E402
-from stewart_opt.study import scheduler_probe  # noqa: E402
+from stewart_opt.study.execution import scheduler_probe  # noqa: E402
 
 #: processes and a cluster: left out of the quick loop
 pytestmark = pytest.mark.slow

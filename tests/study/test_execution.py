@@ -10,8 +10,8 @@ import pytest
 import yaml
 
 from stewart_opt import parse_config
-from stewart_opt.study.execution import MAX_BATCH, BatchSizer, Progress, StopRequest, _dask_batch, map_tasks
-from stewart_opt.study.multistart import _solver, solve_task
+from stewart_opt.study.execution.backends import MAX_BATCH, BatchSizer, Progress, StopRequest, _dask_batch, map_tasks
+from stewart_opt.study.execution.multistart import _solver, solve_task
 
 CONFIG = """
 costs: [condition_number, determinant]
@@ -128,7 +128,7 @@ def faults():
 
 faults()
 untuned = faults()  # before the package is imported: what importing it may set is not the tuning
-from stewart_opt.study.execution import tune_allocator
+from stewart_opt.study.execution.backends import tune_allocator
 assert tune_allocator() and tune_allocator()
 faults()
 print(untuned, faults())

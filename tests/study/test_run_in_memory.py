@@ -4,7 +4,7 @@ records as a run into a folder; `RunOutcome` says what it holds in one short lin
 import pytest
 
 import stewart_opt as so
-from stewart_opt.study.multistart import RunOutcome
+from stewart_opt.study.execution.multistart import RunOutcome
 
 CONFIG = {"name": "memory", "costs": ["condition_number", "determinant"], "random_starts": {"count": 2, "seed": 7}}
 

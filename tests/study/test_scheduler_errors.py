@@ -18,8 +18,8 @@ import pytest
 pytest.importorskip("distributed")
 
 from stewart_opt.cli import main  # noqa: E402
-from stewart_opt.study import scheduler_probe  # noqa: E402
 from stewart_opt.study.errors import ConfigError  # noqa: E402
+from stewart_opt.study.execution import scheduler_probe  # noqa: E402
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

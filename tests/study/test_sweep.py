@@ -15,9 +15,9 @@ import yaml
 from stewart_opt.cli import main
 from stewart_opt.study.config.sweep_file import load_sweep, parse_sweep
 from stewart_opt.study.errors import ConfigError
+from stewart_opt.study.execution.sweep import run_sweep
 from stewart_opt.study.records.sweep_log import SOLVES_LOG
 from stewart_opt.study.records.sweep_tables import non_dominated
-from stewart_opt.study.sweep import run_sweep
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

@@ -14,7 +14,7 @@ import pytest
 import reference
 
 from stewart_opt.study.config.sweep_file import load_sweep
-from stewart_opt.study.sweep import run_sweep
+from stewart_opt.study.execution.sweep import run_sweep
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

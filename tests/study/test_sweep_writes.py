@@ -12,7 +12,7 @@ import yaml
 
 from stewart_opt.study.config.sweep_file import front_columns, load_sweep, parse_sweep
 from stewart_opt.study.errors import ConfigError
-from stewart_opt.study.sweep import run_sweep
+from stewart_opt.study.execution.sweep import run_sweep
 
 #: end-to-end multistarts, processes, signals or clusters: left out of the quick loop
 pytestmark = pytest.mark.slow

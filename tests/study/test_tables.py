@@ -10,7 +10,7 @@ import pytest
 from stewart_opt.interop.tables import load_results
 from stewart_opt.study.config.run_config import parse_config
 from stewart_opt.study.errors import ConfigError
-from stewart_opt.study.multistart import run
+from stewart_opt.study.execution.multistart import run
 from stewart_opt.study.records.results_file import MissingExtra, best_record, optional_module
 
 pd = pytest.importorskip("pandas", reason="pandas is not installed (pip install -e '.[tables]')")

@@ -9,7 +9,7 @@ from ...certify import CertifiedBounds, certify_workspace
 from ...certify.interruption import SignalStop
 from ...model.design import DESIGN_NAMES, hexagon_radius
 from ..config.workspace_config import Constraints
-from ..execution import stop_requested
+from ..execution.backends import stop_requested
 
 
 def constraint_excess(bounds: CertifiedBounds, constraints: Constraints, design) -> dict[str, float]:

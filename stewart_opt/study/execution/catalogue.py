@@ -16,14 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.design import design_vector
-from ..model.workspace import sample_offsets, verify_offsets
-from ..model.workspace_indices import evaluate_over_poses
-from ..model.workspace_physics import physics_over_poses
-from .analysis.summary import summarise
-from .config.run_config import RunConfig
+from ...model.design import design_vector
+from ...model.workspace import sample_offsets, verify_offsets
+from ...model.workspace_indices import evaluate_over_poses
+from ...model.workspace_physics import physics_over_poses
+from ..analysis.summary import summarise
+from ..config.run_config import RunConfig
+from ..records.run_records import better, write_json_atomic
 from .multistart import RunOutcome, run
-from .records.run_records import better, write_json_atomic
 
 CATALOGUE_FILE = "catalogue.json"
 #: A limit binds when the best design's index over the samples and the verify grid is within

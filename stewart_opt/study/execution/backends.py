@@ -31,7 +31,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-from .errors import ConfigError
+from ..errors import ConfigError
 from .scheduler_probe import probe_scheduler
 
 #: How often (s) a waiting loop looks at the stop request.
@@ -291,7 +291,7 @@ def check_scheduler(scheduler: str | None) -> None:
 
 
 def _connect(scheduler: str):
-    from .records.results_file import optional_module
+    from ..records.results_file import optional_module
 
     distributed = optional_module("distributed", "cluster")
     if not _ADDRESS.fullmatch(scheduler):
@@ -350,7 +350,7 @@ def _quiet_distributed():
 
 
 def _dask(function, tasks, scheduler, stop, task_s=TASK_S) -> Iterator[tuple[int, object]]:
-    from .records.results_file import optional_module
+    from ..records.results_file import optional_module
 
     optional_module("distributed", "cluster")  # its loggers exist before they are quieted
     yielded = 0

@@ -22,7 +22,7 @@ import socket
 import ssl
 import struct
 
-from .errors import ConfigError
+from ..errors import ConfigError
 
 #: Seconds for the TCP connection, and for the listener's first bytes once connected.
 CONNECT_S = 5.0
@@ -74,7 +74,7 @@ def probe_scheduler(address: str) -> None:
 def client_tls_context(address: str) -> ssl.SSLContext:
     """The client's SSL context from Dask's security configuration; ConfigError (one line) when
     it names no certificates, a file it names is missing, or they cannot be loaded."""
-    from .records.results_file import optional_module
+    from ..records.results_file import optional_module
 
     dask = optional_module("dask", "cluster")
     security = optional_module("distributed.security", "cluster")

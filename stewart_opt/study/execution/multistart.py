@@ -17,14 +17,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..nlp.costs import WORKSPACE_COSTS
-from ..nlp.problems import build_problem
-from ..nlp.solvers import Solver
-from ..nlp.workspace import WorkspaceSolver
-from .config.run_config import RunConfig, Start
-from .execution import ClusterLost, Progress, check_scheduler, map_tasks, stop_on_signals
-from .records.resume_check import Resumed, resumed_records
-from .records.run_records import RESULTS_FILE, RUNS_FILE, RunDirectory, best_records, config_fingerprint, run_key
+from ...nlp.costs import WORKSPACE_COSTS
+from ...nlp.problems import build_problem
+from ...nlp.solvers import Solver
+from ...nlp.workspace import WorkspaceSolver
+from ..config.run_config import RunConfig, Start
+from ..records.resume_check import Resumed, resumed_records
+from ..records.run_records import RESULTS_FILE, RUNS_FILE, RunDirectory, best_records, config_fingerprint, run_key
+from .backends import ClusterLost, Progress, check_scheduler, map_tasks, stop_on_signals
 
 #: Use a process pool from this many solves on (below it the pool start-up is not worth it).
 PARALLEL_FROM = 40
@@ -115,7 +115,7 @@ def solve_task(config: RunConfig, cost: str, start: Start) -> dict:
     """One solve as its results.json record (solvers are built once per process and cost)."""
     record = _solver(config, cost).solve(start.design, start.name).to_json()
     if config.certify is not None and cost in WORKSPACE_COSTS and record.get("success"):
-        from .records.certification import certify_record
+        from ..records.certification import certify_record
 
         record.update(certify_record(config, record["design"]))
     return record

@@ -19,13 +19,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from .config.sweep_file import Sweep
-from .errors import ConfigError
-from .execution import ClusterLost, Progress, check_scheduler, map_tasks, stop_on_signals
+from ..config.sweep_file import Sweep
+from ..errors import ConfigError
+from ..records.run_records import LOCK_FILE, DirectoryBusy, write_json_atomic
+from ..records.sweep_log import SOLVES_LOG, Resumed, SolvesLog, logged_fingerprint, resumable, solve_key
+from ..records.sweep_tables import naming_the_file, write_tables
+from .backends import ClusterLost, Progress, check_scheduler, map_tasks, stop_on_signals
 from .multistart import default_workers, solve_task
-from .records.run_records import LOCK_FILE, DirectoryBusy, write_json_atomic
-from .records.sweep_log import SOLVES_LOG, Resumed, SolvesLog, logged_fingerprint, resumable, solve_key
-from .records.sweep_tables import naming_the_file, write_tables
 
 SWEEP_FILE = "sweep.json"
 
