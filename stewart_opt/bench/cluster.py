@@ -1,6 +1,6 @@
 """Benchmark: a sweep run serially against the same sweep on a local 2-worker Dask cluster.
 
-Speed is reported, never asserted. Both runs go through `study.sweep.run_sweep`, so the cluster
+Speed is reported, never asserted. Both runs go through `study.execution.sweep.run_sweep`, so the cluster
 time includes what a user pays: task submission, each worker building its NLPs, streaming back.
 """
 

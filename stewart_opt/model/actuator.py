@@ -1,7 +1,7 @@
 """One leg's linear actuator as a data sheet gives it, in SI units.
 
 Its lengths (joint centre to joint centre, metres) bound every leg over the workspace; its force
-is the default limit on |leg force|, its stiffness the legs' axial stiffness (study/physics_config.py).
+is the default limit on |leg force|, its stiffness the legs' axial stiffness (study/config/physics_config.py).
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ YAML keys (unknown keys are errors), defaults in brackets:
   random_starts     {count, seed [0], low [0.2], high [3.0]}: seeded uniform starts in [low, high]^5
   ipopt             IPOPT options passed through [tol 1e-8, max_iter 1000, mu_strategy adaptive]
   workspace         {translation, rotation_deg, samples, verify, scale}: poses the workspace costs
-                    and the constraints are imposed on [none] (schema: study/workspace_config.py)
+                    and the constraints are imposed on [none] (schema: study/config/workspace_config.py)
   constraints       {stroke_ratio, leg_length, joint_angle_deg, base_radius, leg_clearance} at every
                     sampled pose [none]; needs workspace
   jacobian          M [default] or J: the matrix of the workspace costs
@@ -24,18 +24,18 @@ YAML keys (unknown keys are errors), defaults in brackets:
                     with physics also of the largest |leg force| and the lowest first frequency
   physics           {unit_m, gravity_m_s2, payload, wrenches, leg_stiffness_N_per_m}: SI data for leg
                     forces, stiffness and natural frequencies [none]; with it the constraints may
-                    also hold leg_force_N and natural_frequency_hz (schema: study/physics_config.py);
+                    also hold leg_force_N and natural_frequency_hz (schema: study/config/physics_config.py);
                     physics.actuator {length_m, force_N, speed_m_s, resolution_m, stiffness_N_per_m}
                     bounds every leg length over the workspace (with constraints.leg_length: both hold)
   actuators         a catalogue [{name, length_m, ...}, ...] of physics.actuator blocks, names distinct;
-                    `run` designs for each one (study/catalogue.py) [none]; needs physics, not
+                    `run` designs for each one (study/execution/catalogue.py) [none]; needs physics, not
                     physics.actuator
 Costs may be the neutral-pose ones or worst_condition_number, worst_min_singular_value,
 conditioning_index, worst_leg_force, lowest_natural_frequency (these need workspace; the last
 two need physics).
 At least one start (an initial guess or random starts) is required; start names are unique.
 The file is UTF-8 YAML with YAML 1.2 numbers (1e3 is a number); duplicate keys are errors and
-its size, nesting and expanded aliases are bounded (study/yaml_file.py, the reader of every
+its size, nesting and expanded aliases are bounded (study/config/yaml_file.py, the reader of every
 YAML file). Lengths are at most MAX_LENGTH in magnitude; random starts are clipped into
 the bounds; joints as T that coincide for a design within the bounds are refused.
 """

@@ -1,9 +1,9 @@
 """An actuator catalogue (the `actuators` key): the config designed once per actuator, and the
 best feasible actuator.
 
-Each actuator's run is an ordinary run (study/multistart.py) into its own folder out_dir/<name>/;
+Each actuator's run is an ordinary run (study/execution/multistart.py) into its own folder out_dir/<name>/;
 the table lands in out_dir/catalogue.json. The table judges the config's first cost: an actuator
-is feasible when that cost has a verified success (study/summary.py), and the best feasible one
+is feasible when that cost has a verified success (study/analysis/summary.py), and the best feasible one
 has the best verified value of those (ties: the first in the catalogue). Of an actuator without
 one, the limit that fails is found by running it again (in memory) without each of its limits in
 turn: the leg lengths, then its force; the first whose absence gives a verified success is named.
