@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cache, lru_cache
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -19,23 +19,9 @@ from .design import DESIGN_NAMES, design_vector, hexagon_radius
 from .functions import general_model, semi_regular_model
 from .indices import SINGULAR_RTOL, Indices, indices_from_matrices
 from .json_numbers import strict
-from .kinematics import platform_joints_in_base
-from .pose import split_pose
+from .pose_geometry import pose_geometry
 from .three_points import ThreePoints
 from .workspace import absolute_pose, in_degrees, offset_record
-
-
-@cache
-def _platform_geometry() -> ca.Function:
-    """Function(platform (6, 3), pose (6)) -> joints (6, 3) in the base frame, normal (3) = R e_z."""
-    platform = ca.SX.sym("platform", 6, 3)
-    pose = ca.SX.sym("pose", 6)
-    position, rotation = split_pose(pose)
-    joints = platform_joints_in_base(platform, position, rotation)
-    return ca.Function(
-        "platform_geometry", [platform, pose], [joints, rotation[:, 2]], ["platform", "pose"], ["joints", "normal"]
-    )
-
 
 #: Points per call of a mapped Function: building a map costs time linear in its size, so
 #: large sets of poses go through one cached map of this size, chunk by chunk.
@@ -96,11 +82,11 @@ def condition_numbers(sigma: np.ndarray) -> np.ndarray:
     return np.where((sigma[:, -1] <= SINGULAR_RTOL * sigma[:, 0]) | ~np.isfinite(cond), math.inf, cond)
 
 
-def _angles_deg(legs: np.ndarray, axes: np.ndarray) -> np.ndarray:
-    """Angles (degrees) between leg vectors (N, 6, 3) and unit axes (N, 3) or (N, 6, 3)."""
-    axes = np.broadcast_to(axes[:, None, :] if axes.ndim == 2 else axes, legs.shape)
-    # atan2 of |cross| and dot is accurate near 0 and 180 deg, where arccos is not.
-    return np.degrees(np.arctan2(np.linalg.norm(np.cross(legs, axes), axis=-1), np.einsum("...i,...i", legs, axes)))
+def _angles_deg(cosines: np.ndarray) -> np.ndarray:
+    """Angles (degrees) of joint-angle cosines (N, 6, 1) as (N, 6); a leg of zero length (no
+    cosine) has angle 0."""
+    cosines = np.nan_to_num(cosines[:, :, 0], nan=1.0)
+    return np.degrees(np.arccos(np.clip(cosines, -1.0, 1.0)))
 
 
 @dataclass(frozen=True)
@@ -240,16 +226,15 @@ def _over_poses(
     count = len(poses)
     sigma_M = singular_values(outputs["M"])
     cond_J = None if length is None else condition_numbers(singular_values(outputs["J"]))
-    geometry = evaluate_mapped(_platform_geometry(), {"platform": platform, "pose": poses}, count)
-    joints, normals = geometry["joints"], geometry["normal"][:, :, 0]
-    legs = joints - base
+    geometry = evaluate_mapped(pose_geometry(), {"base": base, "platform": platform, "pose": poses}, count)
+    joints = geometry["joints"]
     return {
         "cond_M": condition_numbers(sigma_M),
         "min_sigma_M": sigma_M[:, -1],
         "cond_J": cond_J,
         "leg_lengths": outputs["leg_lengths"][:, :, 0],
-        "base_angle_deg": _angles_deg(legs, np.broadcast_to([0.0, 0.0, 1.0], (count, 3))),
-        "platform_angle_deg": _angles_deg(legs, normals),
+        "base_angle_deg": _angles_deg(geometry["base_cos"]),
+        "platform_angle_deg": _angles_deg(geometry["platform_cos"]),
         "clearance": (
             leg_clearance(np.broadcast_to(base, joints.shape), joints) if clearance else np.full(count, np.inf)
         ),
@@ -364,7 +349,8 @@ def _general_outputs(base, platform, points, poses, length) -> dict:
     outputs = evaluate_mapped(general_model(), arguments, count)
     height = float(heights[0])
     if height != 0.0:
-        normals = evaluate_mapped(_platform_geometry(), {"platform": platform, "pose": poses}, count)["normal"]
+        geometry = {"base": base, "platform": platform, "pose": poses}
+        normals = evaluate_mapped(pose_geometry(), geometry, count)["normal"]
         shifted = poses.copy()
         shifted[:, :3] += height * normals[:, :, 0]
         planar = platform - np.array([0.0, 0.0, height])

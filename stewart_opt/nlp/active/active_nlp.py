@@ -17,7 +17,6 @@ The conditioning index is minus the mean of sqrt(lambda_min / lambda_max) over e
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 
@@ -49,10 +48,6 @@ class Limits:
     @classmethod
     def of(cls, limits, scale: float) -> Limits:
         """From pose_constraints.PoseLimits (lengths in the design's unit) and the NLP's reference length."""
-
-        def cos(deg):
-            return None if deg is None else math.cos(math.radians(deg))
-
         physical = limits.physical
         force = None if physical is None else physical.leg_force_max_N
         mu = None
@@ -60,8 +55,8 @@ class Limits:
             mu = PhysicsArrays.mu_at(physical.physics, physical.natural_frequency_min_hz)
         return cls(
             None if limits.leg_length is None else tuple((v / scale) ** 2 for v in limits.leg_length),
-            cos(limits.base_angle),
-            cos(limits.platform_angle),
+            limits.base_cos,
+            limits.platform_cos,
             None if limits.stroke_ratio is None else limits.stroke_ratio**2,
             None if limits.base_radius_max is None else (limits.base_radius_max / scale) ** 2,
             force,

@@ -6,7 +6,8 @@ their exact gradients d lambda_i = 2 (A v_i)^T (dA/dx v_i) from a second compile
 design, the pose and the eigenvectors v_i (extreme_gradients: dA/dx never leaves C). A cluster of
 equal eigenvalues gives the gradient of one member, which the three-fold symmetry of a pose makes
 the gradient of all (extreme_rows.eigen_derivatives). The legs' squared lengths and joint-angle
-cosines with their gradients come the same way (pose_rows.geometry_derivatives).
+cosines with their gradients come the same way (pose_rows.geometry_derivatives, on
+model.pose_geometry's numbers).
 """
 
 from __future__ import annotations

@@ -14,17 +14,16 @@ All rows are exact and smooth (docs/formulation.md, "Workspace NLPs"):
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from functools import cache
 
 import casadi as ca
 import numpy as np
 
 from ...model.design import hexagon_radius_squared
 from ...model.geometry import semi_regular_joints
-from ...model.kinematics import platform_joints_in_base
-from ...model.pose import split_pose
+from ...model.pose_geometry import cos_limit, pose_geometry, semi_regular_pose_geometry
+from ...model.workspace import absolute_pose
+from ...model.workspace_indices import evaluate_mapped
 from .physics_constraints import physical_rows, physical_violations
 
 LEG_PAIRS: tuple[tuple[int, int], ...] = tuple((i, j) for i in range(6) for j in range(i + 1, 6))
@@ -62,6 +61,16 @@ class PoseLimits:
         return None if self.joint_angle_deg is None else self.joint_angle_deg[1]
 
     @property
+    def base_cos(self) -> float | None:
+        """cos of the base joint's angle limit (a leg keeps it iff its cosine is >= it), or None."""
+        return cos_limit(self.base_angle)
+
+    @property
+    def platform_cos(self) -> float | None:
+        """cos of the platform joint's angle limit, or None."""
+        return cos_limit(self.platform_angle)
+
+    @property
     def per_pose(self) -> bool:
         """Whether any constraint needs rows at the poses (base radius does not)."""
         return (
@@ -72,26 +81,6 @@ class PoseLimits:
 
     def active(self) -> bool:
         return self.per_pose or self.base_radius_max is not None
-
-
-@cache
-def pose_geometry() -> ca.Function:
-    """Function(design (5), offset (6)) -> base (6, 3), joints (6, 3) in the base frame, normal (3) = R e_z.
-
-    offset from the neutral pose [0, 0, zp, 0, 0, 0] (length, radians); all lengths in one unit.
-    """
-    design = ca.SX.sym("design", 5)
-    offset = ca.SX.sym("offset", 6)
-    base, platform = semi_regular_joints(design)
-    position, rotation = split_pose(offset + ca.vertcat(0, 0, design[4], 0, 0, 0))
-    joints = platform_joints_in_base(platform, position, rotation)
-    return ca.Function(
-        "pose_geometry",
-        [design, offset],
-        [base, joints, rotation[:, 2]],
-        ["design", "offset"],
-        ["base", "joints", "normal"],
-    )
 
 
 @dataclass(frozen=True)
@@ -115,7 +104,6 @@ def _cat(parts) -> np.ndarray:
 def constraint_rows(limits: PoseLimits, design, offsets, scale: float) -> ConstraintRows:
     """The rows of `limits` for the symbolic design (5,) at offsets (6, N) (SX parameters or numbers,
     one column per pose, lengths in the NLP's unit), the limits' lengths divided by `scale`."""
-    geometry = pose_geometry()
     g, lbg, ubg = [], [], []
     slacks, slack_lower, slack_upper = [], [], []
     starts = []  # (design, offsets) -> values, in slack order
@@ -133,21 +121,18 @@ def constraint_rows(limits: PoseLimits, design, offsets, scale: float) -> Constr
     per_pose_geometry = []
     count = offsets.shape[1]
     for k in range(count):
-        base, joints, normal = geometry(design, offsets[:, k])
-        legs = joints - base
-        square = ca.sum2(legs**2)
-        length = ca.sqrt(square)
-        squares.append(square)
-        base_cos.append(legs[:, 2] / length)
-        platform_cos.append((legs @ normal) / length)
-        per_pose_geometry.append((base, joints))
+        base, geometry = semi_regular_pose_geometry(design, offsets[:, k])
+        squares.append(geometry["squares"])
+        base_cos.append(geometry["base_cos"])
+        platform_cos.append(geometry["platform_cos"])
+        per_pose_geometry.append((base, geometry["joints"]))
     if limits.leg_length is not None and count:
         low, high = (v / scale for v in limits.leg_length)
         rows(ca.vertcat(*squares), low**2, high**2)
     if limits.base_angle is not None and count:
-        rows(ca.vertcat(*base_cos), math.cos(math.radians(limits.base_angle)), np.inf)
+        rows(ca.vertcat(*base_cos), limits.base_cos, np.inf)
     if limits.platform_angle is not None and count:
-        rows(ca.vertcat(*platform_cos), math.cos(math.radians(limits.platform_angle)), np.inf)
+        rows(ca.vertcat(*platform_cos), limits.platform_cos, np.inf)
     if limits.stroke_ratio is not None and count:
         shortest, longest = ca.SX.sym("leg_min_sq", 6), ca.SX.sym("leg_max_sq", 6)
         slacks += [shortest, longest]
@@ -203,10 +188,10 @@ def constraint_rows(limits: PoseLimits, design, offsets, scale: float) -> Constr
 def numeric_geometry(design, offsets) -> tuple[np.ndarray, np.ndarray]:
     """(base (6, 3), joints (N, 6, 3)) of a numeric design (5,) at offsets (N, 6), one unit of length."""
     offsets = np.atleast_2d(np.asarray(offsets, dtype=float))
-    out = pose_geometry().map(len(offsets))(design=np.asarray(design, dtype=float), offset=offsets.T)
-    base = np.array(out["base"])[:, :3]
-    joints = np.array(out["joints"]).reshape(6, len(offsets), 3).transpose(1, 0, 2)
-    return base, joints
+    design = np.asarray(design, dtype=float)
+    base, platform = (np.array(joints, dtype=float) for joints in semi_regular_joints(design))
+    arguments = {"base": base, "platform": platform, "pose": absolute_pose(design[4], offsets)}
+    return base, evaluate_mapped(pose_geometry(), arguments, len(offsets))["joints"]
 
 
 def _stroke_start(design, offsets):
@@ -254,11 +239,11 @@ def violations(limits: PoseLimits, indices, reference=None, design=None) -> tupl
         low, high = limits.leg_length
         per_pose = np.maximum(per_pose, np.max(np.maximum((low - lengths) / low, (lengths - high) / high), axis=1))
     for bound, angles in (
-        (limits.base_angle, indices.base_angle_deg),
-        (limits.platform_angle, indices.platform_angle_deg),
+        (limits.base_cos, indices.base_angle_deg),
+        (limits.platform_cos, indices.platform_angle_deg),
     ):
         if bound is not None:
-            per_pose = np.maximum(per_pose, np.max(math.cos(math.radians(bound)) - np.cos(np.radians(angles)), axis=1))
+            per_pose = np.maximum(per_pose, np.max(bound - np.cos(np.radians(angles)), axis=1))
     if limits.stroke_ratio is not None:
         source = indices if reference is None else reference
         low, high = source.leg_lengths.min(axis=0), source.leg_lengths.max(axis=0)

@@ -8,7 +8,6 @@ stroke's leg ranges) enter linearly. Leg clearance keeps the SX rows (pose_const
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cache
 
@@ -16,9 +15,10 @@ import casadi as ca
 import numpy as np
 
 from ...model.design import hexagon_radius_squared
+from ...model.pose_geometry import semi_regular_pose_geometry
 from ..compiled import compiled_function
 from .extreme_rows import RowsCallback, read_buffers
-from .pose_constraints import LENGTH_FLOOR, PoseLimits, pose_geometry
+from .pose_constraints import LENGTH_FLOOR, PoseLimits
 
 #: per pose: squared leg lengths (6), cos of the leg vs the base normal (6), vs the platform normal (6)
 PER_POSE = 18
@@ -27,13 +27,11 @@ PER_POSE = 18
 @cache
 def geometry_derivatives(order: int = 2) -> ca.Function:
     """Function(design (5), offset (6)) -> q (18), (order >= 1) dq/d design (18, 5) and (order 2)
-    d vec(dq/d design) / d design (90, 5), dense; compiled and cached when possible."""
+    d vec(dq/d design) / d design (90, 5), dense; compiled and cached when possible. q is
+    model.pose_geometry's squares, base_cos and platform_cos, inlined."""
     design, offset = ca.SX.sym("design", 5), ca.SX.sym("offset", 6)
-    base, joints, normal = pose_geometry()(design, offset)
-    legs = joints - base
-    square = ca.sum2(legs**2)
-    length = ca.sqrt(square)
-    q = ca.vertcat(square, legs[:, 2] / length, (legs @ normal) / length)
+    _, geometry = semi_regular_pose_geometry(design, offset)
+    q = ca.vertcat(geometry["squares"], geometry["base_cos"], geometry["platform_cos"])
     outputs = [q, ca.jacobian(q, design)][: order + 1]
     if order == 2:
         outputs.append(ca.jacobian(ca.vec(outputs[1]), design))
@@ -120,9 +118,9 @@ def mx_constraint_rows(
             low, high = (v / scale for v in limits.leg_length)
             rows(ca.vec(squares), low**2, high**2)
         if limits.base_angle is not None:
-            rows(ca.vec(base_cos), math.cos(math.radians(limits.base_angle)), np.inf)
+            rows(ca.vec(base_cos), limits.base_cos, np.inf)
         if limits.platform_angle is not None:
-            rows(ca.vec(platform_cos), math.cos(math.radians(limits.platform_angle)), np.inf)
+            rows(ca.vec(platform_cos), limits.platform_cos, np.inf)
         if limits.stroke_ratio is not None:
             shortest, longest = ca.MX.sym("leg_min_sq", 6), ca.MX.sym("leg_max_sq", 6)
             slack = ca.vertcat(shortest, longest)
