@@ -82,11 +82,12 @@ def condition_numbers(sigma: np.ndarray) -> np.ndarray:
     return np.where((sigma[:, -1] <= SINGULAR_RTOL * sigma[:, 0]) | ~np.isfinite(cond), math.inf, cond)
 
 
-def _angles_deg(cosines: np.ndarray) -> np.ndarray:
-    """Angles (degrees) of joint-angle cosines (N, 6, 1) as (N, 6); a leg of zero length (no
-    cosine) has angle 0."""
-    cosines = np.nan_to_num(cosines[:, :, 0], nan=1.0)
-    return np.degrees(np.arccos(np.clip(cosines, -1.0, 1.0)))
+def _angles_deg(legs: np.ndarray, axes: np.ndarray) -> np.ndarray:
+    """Angles (degrees) between leg vectors (N, 6, 3) and axes (N, 3) as (N, 6); a leg of zero
+    length has angle 0. atan2 of |cross| and dot is accurate to rounding near 0 and 180 deg,
+    where arccos of the rows' cosines (pose_geometry) errs by up to sqrt(eps) radians."""
+    axes = np.broadcast_to(axes[:, None, :], legs.shape)
+    return np.degrees(np.arctan2(np.linalg.norm(np.cross(legs, axes), axis=-1), np.einsum("...i,...i", legs, axes)))
 
 
 @dataclass(frozen=True)
@@ -233,8 +234,8 @@ def _over_poses(
         "min_sigma_M": sigma_M[:, -1],
         "cond_J": cond_J,
         "leg_lengths": outputs["leg_lengths"][:, :, 0],
-        "base_angle_deg": _angles_deg(geometry["base_cos"]),
-        "platform_angle_deg": _angles_deg(geometry["platform_cos"]),
+        "base_angle_deg": _angles_deg(joints - base, np.broadcast_to([0.0, 0.0, 1.0], (count, 3))),
+        "platform_angle_deg": _angles_deg(joints - base, geometry["normal"].reshape(count, 3)),
         "clearance": (
             leg_clearance(np.broadcast_to(base, joints.shape), joints) if clearance else np.full(count, np.inf)
         ),

@@ -129,3 +129,19 @@ def test_a_leg_of_zero_length_has_angle_zero():
     result = evaluate_architecture_over_poses(base, platform, architecture_points(platform), [[0, 0, 1.0, 0, 0, 0]])
     assert result.base_angle_deg[0, 0] == 0.0 and result.platform_angle_deg[0, 0] == 0.0
     assert np.all(np.isfinite(result.base_angle_deg)) and math.isfinite(result.max_platform_angle_deg)
+
+
+def test_angles_near_a_vertical_leg_are_accurate_to_rounding():
+    """The verification's angles near 0 deg: base joints under the platform joints, the platform
+    at height h shifted by t tilts every leg by atan(t / h) (closed form); arccos of the cosine
+    would err by up to sqrt(eps) rad there."""
+    angles = np.radians([0.0, 50.0, 120.0, 170.0, 240.0, 290.0])
+    platform = np.c_[np.cos(angles), np.sin(angles), np.zeros(6)]
+    base = platform.copy()  # vertical legs at pose z = h
+    for shift in (1e-9, 1e-6, 1e-3):
+        pose = [[shift, 0.0, 1.5, 0.0, 0.0, 0.0]]
+        result = evaluate_architecture_over_poses(base, platform, architecture_points(platform), pose)
+        exact = math.degrees(math.atan(shift / 1.5))
+        # the leg vectors themselves carry eps |joint| of rounding: 1e-14 deg; arccos errs 1e-6 deg
+        assert np.allclose(result.base_angle_deg, exact, rtol=0.0, atol=1e-12), (shift, result.base_angle_deg)
+        assert np.allclose(result.platform_angle_deg, exact, rtol=0.0, atol=1e-12)
