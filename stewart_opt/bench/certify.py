@@ -25,6 +25,7 @@ from ..model.workspace import Workspace, sample_offsets, verify_offsets
 from ..model.workspace_indices import evaluate_over_poses
 from ..study.config.run_config import load_config
 from ..study.execution.multistart import solve_task
+from .stamp import measured_now
 
 SIX_AXES = Workspace(
     translation={axis: (-0.2, 0.2) for axis in ("x", "y", "z")},
@@ -218,6 +219,7 @@ def certify_benchmark(config_path: str, max_seconds: float = 60.0, gaps=GAPS, pr
         targets = target_runs(design, config.three_points, max_seconds)
     return {
         "config": str(config_path),
+        "date": measured_now(),
         "max_seconds_per_run": max_seconds,
         "designs": entries,
         "gap_scaling": scaling,

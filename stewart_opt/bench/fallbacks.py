@@ -14,7 +14,6 @@ from __future__ import annotations
 import time
 from collections import Counter
 from dataclasses import replace
-from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +24,7 @@ from ..nlp.solvers import Solver
 from ..nlp.workspace import DEFAULT_SOLVER, SOLVERS, WorkspaceSolver
 from ..study.config.run_config import RunConfig, load_config
 from .neutral import bench_starts
+from .stamp import measured_now
 
 #: The source tree, whose configs are measured (as `bench --certify`'s default config).
 ROOT = Path(__file__).resolve().parents[2]
@@ -153,7 +153,7 @@ def fallbacks(configs=CONFIGS, wide: int = WIDE_STARTS, seed: int = WIDE_SEED, c
     and cost, the records and their summary; `clearance` (CLEARANCE_CASE, or None) from its
     config's own starts; with the date and the time it took."""
     began, cpu = time.perf_counter(), time.process_time()
-    report = {"date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "wide_starts": wide, "seed": seed}
+    report = {"date": measured_now(), "wide_starts": wide, "seed": seed}
     results = {}
     for path in configs:
         config = load_config(ROOT / path)

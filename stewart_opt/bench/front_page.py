@@ -14,8 +14,9 @@ import json
 import subprocess
 import sys
 import tempfile
-from datetime import datetime, timezone
 from pathlib import Path
+
+from .stamp import measured_now
 
 #: JSON file (beside the page's docs) -> the example's command line after `stewart-opt`; "{out}"
 #: is a fresh results folder.
@@ -45,7 +46,7 @@ def example_report(file: str, cwd: Path | None = None) -> dict:
     """The JSON of one example (EXAMPLES): its command, date and standard output."""
     argv = EXAMPLES[file]
     command = "stewart-opt " + " ".join(a.replace("{out}", OUT) for a in argv)
-    date = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    date = measured_now()
     return {"example": command, "argv": argv, "date": date, "stdout": printed(argv, cwd)}
 
 

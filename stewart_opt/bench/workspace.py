@@ -25,7 +25,6 @@ import sys
 import threading
 import time
 from dataclasses import replace
-from datetime import datetime, timezone
 
 import numpy as np
 
@@ -45,6 +44,7 @@ from .baseline import WORKSPACE_BASELINE_COSTS, workspace_baseline_solve
 from .baseline_exact import METHOD as EXACT_METHOD
 from .baseline_exact import workspace_exact_baseline_solve
 from .neutral import bench_starts
+from .stamp import measured_now
 
 #: Largest relative constraint violation (over the samples) of a design counted as feasible.
 FEASIBLE_TOL = 1e-6
@@ -361,7 +361,7 @@ def workspace_benchmark(
     start_designs, names = _starts(config, starts, seed)
     report = {
         "config": str(config_path),
-        "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "date": measured_now(),
         "starts": len(start_designs),
         "constraints": config.constraints.to_config(),
         "form": form,
