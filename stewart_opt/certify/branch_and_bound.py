@@ -43,10 +43,13 @@ SINGULAR_COND = 1.0 / SINGULAR_RTOL
 #: A box that cannot exclude sigma_min = 0 and is narrower than this (relative to the
 #: workspace's widths) is not split further: a singular pose is there to this resolution.
 MIN_RELATIVE_WIDTH = 1e-9
-#: Boxes split per round of the branch and bound (their children evaluated in one call): 128
-#: took 2.7 s of CPU where 32 took 3.1 s on the six-axis benchmark box, the same 4979 boxes
-#: (numpy's per-call cost shared by more boxes; every box above the gap is split either way).
-BATCH = 128
+#: Boxes split per round of the branch and bound (their children evaluated in one call). Larger
+#: rounds share numpy's per-call cost but split boxes that a value found in the round would
+#: have discarded; on the certification benchmark's demo optimum (CPU s / boxes: config box to
+#: 0.1 %, six axes to 1 %, six axes to 0.1 %): 32: 1.27 / 2747, 2.73 / 4979, 5.0 / 9039;
+#: 64: 1.53 / 3879, 2.54 / 4979, 5.09 / 10279; 128: 2.07 / 5543, 2.54 / 4979, 5.8 / 11847. 64
+#: keeps the six-axis box to 1 % within its 3 s with a margin, at 0.26 s more at 0.1 %.
+BATCH = 64
 #: Interval models: numpy intervals (float_model.py) or arb (interval_model.py).
 BACKENDS = ("auto", "float", "arb")
 
