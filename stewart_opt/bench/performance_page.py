@@ -317,6 +317,25 @@ def process_lines(report: dict) -> str:
     )
 
 
+def ipopt_settings(report: dict) -> str:
+    """bench.json's first attempt per neutral-pose cost: its Hessian, median iterations and time
+    per solve, share of the solve time in the NLP's functions, share of starts retried, share
+    ending in Solve_Succeeded and the best value."""
+    lines = [
+        "| cost | Hessian | iterations (median) | solve (median) | in the functions | retried "
+        "| Solve_Succeeded | best |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for cost, entry in report["solvers"].items():
+        ours = entry["methods"][next(iter(entry["methods"]))]
+        lines.append(
+            f"| {cost} | {ours['hessian']} | {ours['median_iterations']:g} | {_ms(ours['median_time_s'])} "
+            f"| {_share(ours.get('evaluation_share_of_solve_time'))} | {_share(ours['retried_share'])} "
+            f"| {_share(ours['solve_succeeded_share'])} | {entry['best_value']:.10g} |"
+        )
+    return "\n".join([*lines, "", _neutral_measured(report)])
+
+
 def batch_table(report: dict) -> str:
     """bench_batch.json: each batch function against the loop of its one-at-a-time call."""
     b = report["batch"]
@@ -517,6 +536,7 @@ HISTORY_VIEWS = {
 #: Views a block may name after its file (`<!-- generated from FILE VIEW -->`).
 VIEWS = {
     "compiled": compiled_table,
+    "ipopt": ipopt_settings,
     "process": process_lines,
     "best": datasheet_best,
     "growth": gap_growth,
