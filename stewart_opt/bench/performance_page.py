@@ -141,6 +141,27 @@ def _scaling_lines(rows: list[dict]) -> list[str]:
     return lines
 
 
+def workspace_solvers(report: dict) -> str:
+    """A workspace report's first two methods (SLSQP, then IPOPT, on the exchange) per cost: median
+    iterations and time per solve, that time over the first method's, verified share and share at
+    the best."""
+    lines = [
+        "| cost (poses) | method | iterations (median) | solve (median) | time / first's | verified | at the best |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for cost, entry in report["comparison"].items():
+        methods = _methods(entry)[:2]
+        first = entry[methods[0]]["median_time_s"]
+        for method in methods:
+            stats = entry[method]
+            lines.append(
+                f"| {cost} ({entry['poses']}) | {method} | {stats['median_iterations']:g} | "
+                f"{_ms(stats['median_time_s'])} | {_ratio(stats['median_time_s'] / first)} | "
+                f"{_share(stats['verified_success_share'])} | {_share(stats['reached_best_share'])} |"
+            )
+    return "\n".join([*lines, "", measured(report, f"stewart-opt bench --workspace {report['config']}")])
+
+
 def scaling_table(report: dict) -> str:
     """A scaling study rerun on its own (its rows, with the note on how it was run)."""
     lines = [f"`{report['config']}`: {report.get('note', '')}", "", *_scaling_lines(report["rows"])]
@@ -537,6 +558,7 @@ HISTORY_VIEWS = {
 VIEWS = {
     "compiled": compiled_table,
     "ipopt": ipopt_settings,
+    "solvers": workspace_solvers,
     "process": process_lines,
     "best": datasheet_best,
     "growth": gap_growth,
