@@ -142,22 +142,26 @@ def _scaling_lines(rows: list[dict]) -> list[str]:
 
 
 def workspace_solvers(report: dict) -> str:
-    """A workspace report's first two methods (SLSQP, then IPOPT, on the exchange) per cost: median
-    iterations and time per solve, that time over the first method's, verified share and share at
-    the best."""
+    """A workspace report's methods per cost (ours on the exchange, SLSQP first, then the
+    baselines): median iterations (evaluations for a baseline) and time per solve, that time over
+    the first method's, verified (or feasible) share and share at the best."""
     lines = [
-        "| cost (poses) | method | iterations (median) | solve (median) | time / first's | verified | at the best |",
+        "| cost (poses) | method | iterations (evaluations) | solve (median) | time / first's | verified "
+        "| at the best |",
         "|---|---|---|---|---|---|---|",
     ]
     for cost, entry in report["comparison"].items():
-        methods = _methods(entry)[:2]
+        methods = _methods(entry)
         first = entry[methods[0]]["median_time_s"]
         for method in methods:
             stats = entry[method]
+            steps = stats.get("median_iterations")
+            steps = f"({stats['median_evaluations']:g})" if steps is None else f"{steps:g}"
             lines.append(
-                f"| {cost} ({entry['poses']}) | {method} | {stats['median_iterations']:g} | "
-                f"{_ms(stats['median_time_s'])} | {_ratio(stats['median_time_s'] / first)} | "
-                f"{_share(stats['verified_success_share'])} | {_share(stats['reached_best_share'])} |"
+                f"| {cost} ({entry['poses']}) | {method} | {steps} | {_ms(stats['median_time_s'])} "
+                f"| {_ratio(stats['median_time_s'] / first)} "
+                f"| {_share(stats.get('verified_success_share', stats.get('feasible_share')))} "
+                f"| {_share(stats['reached_best_share'])} |"
             )
     return "\n".join([*lines, "", measured(report, f"stewart-opt bench --workspace {report['config']}")])
 
