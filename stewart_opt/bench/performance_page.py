@@ -16,6 +16,7 @@ import re
 from pathlib import Path
 
 from ..study.errors import ConfigError
+from .fallbacks import fallbacks_table
 from .front_page import render_example
 from .history import COMMAND as HISTORY_COMMAND
 from .history import HISTORY
@@ -597,6 +598,8 @@ def render(file: str, report: dict, view: str | None = None) -> str:
         return certify_table(report)
     if "batch" in report:
         return batch_table(report)
+    if "wide_starts" in report:
+        return fallbacks_table(report)
     if "entries" in report:
         raise ConfigError(file, "", f"a history shows one view of it (views: {', '.join(sorted(HISTORY_VIEWS))})")
     raise ConfigError(file, "", f"not a benchmark report this page knows (keys {sorted(report)[:6]})")

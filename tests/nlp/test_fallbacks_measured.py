@@ -150,8 +150,8 @@ def test_the_formulation_page_shows_the_measurement_as_measured():
     root = Path(__file__).parents[2]
     page = (root / "docs" / "formulation.md").read_text()
     report = json.loads((root / "docs" / "bench_fallbacks.json").read_text())
-    start = "<!-- table from bench_fallbacks.json (bench.fallbacks.fallbacks_table) -->\n"
-    block = page.split(start, 1)[1].split("<!-- end table -->", 1)[0]
+    start = "<!-- generated from bench_fallbacks.json -->\n"
+    block = page.split(start, 1)[1].split("<!-- end generated -->", 1)[0]
     assert block == fallbacks.fallbacks_table(report)
     records = [r for entries in report["configs"].values() for costs in entries.values() for e in costs.values()
                for r in e["solves"]]  # fmt: skip
