@@ -423,6 +423,14 @@ def datasheet_best(report: dict) -> str:
     return "\n".join([*lines, "", measured(report, f"stewart-opt bench --workspace {report['config']}")])
 
 
+def infeasible_failure(report: dict) -> str:
+    """A data-sheet benchmark's failure at the force limit it cannot meet, as its first start's
+    record names it."""
+    probe = report["infeasible"]
+    failure = probe["costs"][next(iter(probe["costs"]))]["runs"][0]["failure"]
+    return f"`{failure}`\n\n" + measured(report, f"stewart-opt bench --workspace {report['config']}")
+
+
 def gap_growth(report: dict) -> str:
     """The certification benchmark's growth of the box count as the target gap shrinks, per
     optimum and box: each gap's boxes over the next larger gap's."""
@@ -566,6 +574,7 @@ VIEWS = {
     "solvers": workspace_solvers,
     "process": process_lines,
     "best": datasheet_best,
+    "failure": infeasible_failure,
     "growth": gap_growth,
     "targets": targets_table,
     **{
