@@ -122,7 +122,9 @@ import numpy as np
 def faults():
     before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
     for _ in range(100):
-        block = np.ones(1 << 19)  # 4 MiB, freed at once
+        # 1 MiB, freed at once: below numpy's 4 MiB madvise(MADV_HUGEPAGE), where a block that
+        # happened to be 2 MiB aligned faulted in as two huge pages (300 faults, not 51,400)
+        block = np.ones(1 << 17)
         del block
     return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
 
@@ -144,5 +146,5 @@ def test_allocator_tuning_stops_the_page_faults_of_a_dask_workers_environment():
         [sys.executable, "-c", _FAULTS_CHILD], env=environment, capture_output=True, text=True, check=True
     ).stdout
     untuned, tuned = map(int, out.split())
-    assert untuned > 100 * 256  # 100 blocks of 1024 pages (the kernel maps a few at a time)
+    assert untuned > 100 * 128  # 100 blocks of 256 pages (25,700 measured)
     assert tuned < untuned / 50
