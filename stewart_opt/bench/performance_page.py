@@ -567,6 +567,28 @@ HISTORY_VIEWS = {
     ),
 }
 
+
+def _target(name: str):
+    """A certification target's cell: its boxes and seconds."""
+    return lambda version: f"{version[f'target {name} boxes']}, {version[f'target {name} s']:g} s"
+
+
+CERTIFY_TARGETS = [
+    ("six-axis cond(M) to 1 %", _target("six_axes_cond_M")),
+    ("cond(J) to 1 %", _target("half_six_axes_cond_J")),
+    ("singular pose inside", _target("singular_inside")),
+    ("data sheet's box", _target("datasheet")),
+]
+
+
+def target_history(report: dict) -> str:
+    """The certification targets' boxes and seconds over the committed versions that hold them
+    (a version from before the targets has no row)."""
+    table = history_table(report, "bench_certify.json", CERTIFY_TARGETS)
+    empty = "| " + " | ".join([""] * len(CERTIFY_TARGETS)) + " |"
+    return "\n".join(line for line in table.split("\n") if not line.endswith(empty))
+
+
 #: Views a block may name after its file (`<!-- generated from FILE VIEW -->`).
 VIEWS = {
     "compiled": compiled_table,
@@ -577,6 +599,7 @@ VIEWS = {
     "failure": infeasible_failure,
     "growth": gap_growth,
     "targets": targets_table,
+    "target-history": target_history,
     **{
         name: (lambda report, b=benchmark, c=columns: history_table(report, b, c))
         for name, (benchmark, columns) in HISTORY_VIEWS.items()

@@ -78,3 +78,15 @@ def test_the_fallbacks_report_renders_as_its_table(copy):
     _change(copy.parent, "bench_fallbacks.json", edit)
     body = _rewritten(copy, "bench_fallbacks.json")
     assert "| workspace_demo.yaml | ipopt | worst_condition_number | 25 | 7 |" in body
+
+
+def test_the_target_history_renders_a_changed_count_and_leaves_out_versions_without_targets(copy):
+    def edit(report):
+        last = [e for e in report["entries"] if e["key"] == "target six_axes_cond_M boxes"][-1]
+        last["value"] = 1234
+
+    _change(copy.parent, "bench_history.json", edit)
+    body = _rewritten(copy, "bench_history.json target-history")
+    assert "| 1234, " in body
+    # the certification's first committed version (2026-12-16) held no targets
+    assert "2026-12-16" not in body and "2026-12-24 04:03 UTC" in body
