@@ -24,7 +24,7 @@ import numpy as np
 
 from ...model.design import hexagon_radius_squared, hexagon_radius_squared_gradient
 from .physics_arrays import PhysicsArrays
-from .physics_rows import PHYSICAL_COSTS, PhysicalRows
+from .physics_rows import PhysicalRows, physical_cost
 from .pose_arrays import PoseArrays, PoseBatch
 
 #: A row's value where it has none (a singular pose, a non-finite number): far violated, so
@@ -129,14 +129,14 @@ class ActiveNLP:
             self.physical = PhysicalRows(
                 physics, cost.name, rows.cost, rows.force, rows.frequency, limits.force_max, limits.mu_min
             )
-        physical_cost = cost.name in PHYSICAL_COSTS
+        on_physics = physical_cost(cost.name)
         single = np.array(list(rows.single), dtype=float).reshape(-1, 4)
         self.single_pose, self.single_column = single[:, 0].astype(int), single[:, 1].astype(int)
         self.single_bound, self.single_sign = single[:, 2], single[:, 3]
         self.pairs = np.array(list(rows.pairs), dtype=int).reshape(-1, 3)
         self.poses = PoseBatch(rows.poses)
-        self.cost_offsets = PoseBatch(np.zeros((0, 6)) if physical_cost else rows.cost if self.worst_case else samples)
-        self.n_cost = self.physical.cost_rows if physical_cost else self.cost_offsets.count if self.worst_case else 0
+        self.cost_offsets = PoseBatch(np.zeros((0, 6)) if on_physics else rows.cost if self.worst_case else samples)
+        self.n_cost = self.physical.cost_rows if on_physics else self.cost_offsets.count if self.worst_case else 0
         self.n_physical = 0 if self.physical is None else self.physical.limit_rows
         self.width = len(self.free) + int(self.worst_case)
         self.radius = limits.base_radius_squared is not None

@@ -40,20 +40,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..costs.registry import REGISTRY
 from ..formulations.pose_sets import members
 from ..solvers import slsqp
 from ..solvers.slsqp import SUCCEEDED, status_name
 from .active_nlp import ActiveNLP, Limits, RowSet
 from .physics_arrays import PhysicsArrays, PhysicsNumbers
-from .physics_rows import PHYSICAL_COSTS
+from .physics_rows import physical_cost
 from .pose_arrays import PoseArrays
 
 __all__ = ["ACTIVE_COSTS", "ALL_ACTIVE_COSTS", "ActiveResult", "ActiveRowsSolver", "Limits", "RowSet"]
 
 #: The costs with an active-rows form on M's extreme eigenvalues.
-ACTIVE_COSTS = ("worst_condition_number", "worst_min_singular_value", "conditioning_index")
+ACTIVE_COSTS = tuple(name for name, c in REGISTRY.items() if c.active and not c.physical)
 #: Every cost with an active-rows form: those on M and those on the physical indices.
-ALL_ACTIVE_COSTS = ACTIVE_COSTS + PHYSICAL_COSTS
+ALL_ACTIVE_COSTS = ACTIVE_COSTS + tuple(name for name, c in REGISTRY.items() if c.active and c.physical)
 #: Poses of the frequency limit in the first round: the samples of lowest first frequency.
 INITIAL_FREQUENCY_POSES = 4
 #: Per leg and bound: the poses of the first round's rows (those nearest to the bound at the
@@ -105,7 +106,7 @@ class ActiveRowsSolver:
         physics: PhysicsArrays | None = None,
     ):  # fmt: skip
         self.cost, self.limits, self.tolerance = cost, limits, tolerance
-        self.physical_cost = cost.name in PHYSICAL_COSTS
+        self.physical_cost = physical_cost(cost.name)
         if (self.physical_cost or limits.physical) and physics is None:
             raise ValueError(f"{cost.name} with physical limits needs the physics")
         self.physics = physics

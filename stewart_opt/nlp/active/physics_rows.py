@@ -15,11 +15,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..costs.registry import REGISTRY
 from .physics_arrays import PhysicsArrays, PhysicsNumbers
 from .pose_arrays import PoseBatch
 
-#: The workspace costs on the physical indices, with an active-rows form.
-PHYSICAL_COSTS = ("worst_leg_force", "lowest_natural_frequency")
+
+def physical_cost(name: str) -> bool:
+    """Whether `name` is a registered cost on the physical indices (registry kind "physical_blocks")."""
+    entry = REGISTRY.get(name)
+    return entry is not None and entry.physical
 
 
 def signed(values: np.ndarray) -> np.ndarray:
@@ -28,12 +32,12 @@ def signed(values: np.ndarray) -> np.ndarray:
 
 
 class PhysicalRows:
-    """The physical rows of one NLP: cost rows at `cost_poses` (K, 6) when `cost_name` is one of
-    PHYSICAL_COSTS, limit rows at `force_poses` (F, 6) (with force_max N) and `frequency_poses`
+    """The physical rows of one NLP: cost rows at `cost_poses` (K, 6) when `cost_name` is a cost on
+    the physical indices, limit rows at `force_poses` (F, 6) (with force_max N) and `frequency_poses`
     (W, 6) (with mu_min), offsets in the NLP's unit."""
 
     def __init__(self, arrays: PhysicsArrays, cost_name, cost_poses, force_poses, frequency_poses, force_max, mu_min):
-        self.arrays, self.cost_name = arrays, cost_name if cost_name in PHYSICAL_COSTS else None
+        self.arrays, self.cost_name = arrays, cost_name if physical_cost(cost_name) else None
         self.force_max, self.mu_min = force_max, mu_min
         cost_poses = np.zeros((0, 6)) if self.cost_name is None else np.asarray(cost_poses).reshape(-1, 6)
         force_poses = np.zeros((0, 6)) if force_max is None else np.asarray(force_poses).reshape(-1, 6)

@@ -18,6 +18,8 @@ import numpy as np
 
 from ..formulations import factorisation as fz
 from ..formulations.psd import MINOR_LIMIT, PsdConstraint, hermitian_det, psd_constraint
+from .registry import COSTS, register
+from .registry import Cost as Registered
 
 #: Smallest eigenvalue bound t and Cholesky pivot the NLPs admit: keeps log() defined.
 POSITIVE_FLOOR = 1e-12
@@ -260,43 +262,42 @@ def _formulate_mean_sigma(blocks, psd_method="minors"):
     return assembly.build(-trace / count)
 
 
-COSTS: dict[str, Cost] = {
-    cost.name: cost
-    for cost in (
-        Cost(
-            "condition_number",
-            "minimise",
-            "cond(M) = sigma_max / sigma_min (Eq. 15)",
-            lambda sigma: float(sigma[0] / sigma[-1]) if sigma[-1] > 0 else math.inf,
-            _formulate_condition,
-            lambda f: math.exp(f / 2),
-        ),
-        Cost(
-            "determinant",
-            "maximise",
-            "|det M| = product of the singular values",
-            lambda sigma: float(np.prod(sigma)),
-            _formulate_determinant,
-            lambda f: math.exp(-f),
-        ),
-        Cost(
-            "mean_singular_value",
-            "maximise",
-            "mean of the singular values",
-            lambda sigma: float(np.mean(sigma)),
-            _formulate_mean_sigma,
-            lambda f: -f,
-        ),
-        Cost(
-            "min_singular_value",
-            "maximise",
-            "smallest singular value sigma_min",
-            lambda sigma: float(sigma[-1]),
-            _formulate_min_sigma,
-            lambda f: math.exp(-f / 2),
-        ),
-    )
-}
+_NEUTRAL_FORMS = (
+    Cost(
+        "condition_number",
+        "minimise",
+        "cond(M) = sigma_max / sigma_min (Eq. 15)",
+        lambda sigma: float(sigma[0] / sigma[-1]) if sigma[-1] > 0 else math.inf,
+        _formulate_condition,
+        lambda f: math.exp(f / 2),
+    ),
+    Cost(
+        "determinant",
+        "maximise",
+        "|det M| = product of the singular values",
+        lambda sigma: float(np.prod(sigma)),
+        _formulate_determinant,
+        lambda f: math.exp(-f),
+    ),
+    Cost(
+        "mean_singular_value",
+        "maximise",
+        "mean of the singular values",
+        lambda sigma: float(np.mean(sigma)),
+        _formulate_mean_sigma,
+        lambda f: -f,
+    ),
+    Cost(
+        "min_singular_value",
+        "maximise",
+        "smallest singular value sigma_min",
+        lambda sigma: float(sigma[-1]),
+        _formulate_min_sigma,
+        lambda f: math.exp(-f / 2),
+    ),
+)
+for _form in _NEUTRAL_FORMS:
+    register(Registered.of(_form, "neutral"))
 
 
 def get_cost(name: str) -> Cost:

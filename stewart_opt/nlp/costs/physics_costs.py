@@ -1,6 +1,6 @@
 """Workspace costs on the physical indices: the worst leg force and the lowest first natural frequency.
 
-Registered in workspace_costs.WORKSPACE_COST_FORMS under their YAML names. Their per-pose
+Registered in the cost registry (registry.py) under their YAML names. Their per-pose
 blocks come from the physics (physics_constraints.pose_physics), not from M or J:
 - worst_leg_force: min t over the poses k and load cases c, t = F0 exp(s), with force slacks
   f_kc (in units of F0, a leg's share of the weight) and rows J_k^T f_kc + load_kc / F0 = 0,
@@ -21,7 +21,8 @@ import numpy as np
 from ...model.workspace_physics import physics_over_poses
 from ..formulations.physics_constraints import pose_physics, psd_start
 from .neutral_costs import Assembly, SymbolicBlock
-from .workspace_costs import MARGIN, WorkspaceCost, exp_or_inf, register_workspace_costs
+from .registry import REGISTRY, Cost, register
+from .workspace_costs import MARGIN, WorkspaceCost, exp_or_inf
 
 
 def force_blocks(physics, design, offset, scale):
@@ -110,32 +111,33 @@ def physical_pose_values(design, offsets, physics) -> tuple[np.ndarray, np.ndarr
     return over.pose_max_force, over.first_frequency
 
 
-PHYSICAL_COST_FORMS: dict[str, WorkspaceCost] = {
-    cost.name: cost
-    for cost in (
-        WorkspaceCost(
-            "worst_leg_force",
-            "minimise",
-            "max over the poses and load cases of |f_i| (N)",
-            lambda force, frequency: float(np.max(force)),
-            lambda force, frequency: np.asarray(force, dtype=float),
-            _formulate_worst_force,
-            exp_or_inf,  # f = log t
-            pose_blocks=force_blocks,
-            pose_values=physical_pose_values,
-        ),
-        WorkspaceCost(
-            "lowest_natural_frequency",
-            "maximise",
-            "min over the poses of the first natural frequency (Hz)",
-            lambda force, frequency: float(np.min(frequency)),
-            lambda force, frequency: np.asarray(frequency, dtype=float),
-            _formulate_lowest_frequency,
-            lambda f: math.sqrt(exp_or_inf(-f)) / (2 * math.pi),  # f = -log lambda
-            pose_blocks=frequency_blocks,
-            pose_values=physical_pose_values,
-        ),
-    )
-}
-
-register_workspace_costs(PHYSICAL_COST_FORMS)
+_WORST_FORCE, _LOWEST_FREQUENCY = (
+    WorkspaceCost(
+        "worst_leg_force",
+        "minimise",
+        "max over the poses and load cases of |f_i| (N)",
+        lambda force, frequency: float(np.max(force)),
+        lambda force, frequency: np.asarray(force, dtype=float),
+        _formulate_worst_force,
+        exp_or_inf,  # f = log t
+        pose_blocks=force_blocks,
+        pose_values=physical_pose_values,
+    ),
+    WorkspaceCost(
+        "lowest_natural_frequency",
+        "maximise",
+        "min over the poses of the first natural frequency (Hz)",
+        lambda force, frequency: float(np.min(frequency)),
+        lambda force, frequency: np.asarray(frequency, dtype=float),
+        _formulate_lowest_frequency,
+        lambda f: math.sqrt(exp_or_inf(-f)) / (2 * math.pi),  # f = -log lambda
+        pose_blocks=frequency_blocks,
+        pose_values=physical_pose_values,
+    ),
+)
+_PHYSICS = frozenset({"workspace", "physics"})
+# their own per-pose blocks; each cost's limit of the same index is a level set of it (attempts.py)
+register(Cost.of(_WORST_FORCE, "physical_blocks", _PHYSICS, own_limit="leg_force_max_N", active=True))
+register(Cost.of(_LOWEST_FREQUENCY, "physical_blocks", _PHYSICS, own_limit="natural_frequency_min_hz", active=True))
+#: name -> WorkspaceCost of the costs on the physical indices
+PHYSICAL_COST_FORMS = {name: c.form for name, c in REGISTRY.items() if c.physical}

@@ -21,13 +21,10 @@ import casadi as ca
 import numpy as np
 
 from .neutral_costs import POSITIVE_FLOOR, Assembly, Formulation, SymbolicBlock, get_cost
+from .registry import REGISTRY, WORKSPACE_COST_FORMS, WORKSPACE_COSTS, Cost, register
 
-#: name -> "min" or "max"
-WORKSPACE_COSTS = {
-    "worst_condition_number": "min",  # max over the poses of cond(M)
-    "worst_min_singular_value": "max",  # min over the poses of sigma_min(M)
-    "conditioning_index": "max",  # mean over the poses of 1 / cond(M)
-}
+#: what a cost over a workspace needs of a config
+WORKSPACE = frozenset({"workspace"})
 
 # Starts of the eigenvalue bounds sit strictly inside, so that the slack factors exist there.
 MARGIN = 0.05
@@ -165,45 +162,46 @@ def _inverse_condition(cond: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(cond), 1.0 / np.asarray(cond, dtype=float), 0.0)
 
 
-WORKSPACE_COST_FORMS: dict[str, WorkspaceCost] = {
-    cost.name: cost
-    for cost in (
-        WorkspaceCost(
-            "worst_condition_number",
-            "minimise",
-            "max over the poses of cond(M) (2-norm)",
-            lambda cond, sigma: float(np.max(cond)),
-            lambda cond, sigma: np.asarray(cond, dtype=float),
-            _formulate_worst_condition,
-            lambda f: exp_or_inf(f / 2),  # f = log cond^2
-            rows=(1.0, -1.0, True),  # log cond^2: scale free
-        ),
-        WorkspaceCost(
-            "worst_min_singular_value",
-            "maximise",
-            "min over the poses of sigma_min(M)",
-            lambda cond, sigma: float(np.min(sigma)),
-            lambda cond, sigma: np.asarray(sigma, dtype=float),
-            _formulate_worst_min_sigma,
-            lambda f: exp_or_inf(-f / 2),  # f = -log sigma_min^2
-            # sigma_min^2 itself, as the eigenvalue bound of the slack form: its log drove IPOPT into
-            # near-singular designs from a start of the tests (sigma_min 0.077 against 0.593)
-            rows=(0.0, 1.0, False),
-        ),
-        WorkspaceCost(
-            "conditioning_index",
-            "maximise",
-            "mean over the poses of 1 / cond(M) (global conditioning index)",
-            lambda cond, sigma: float(np.mean(_inverse_condition(cond))),
-            None,
-            None,
-            lambda f: -f,
-            # a mean over every sample: smooth where the extreme singular values are simple, and
-            # with no slacks the NLP has the design variables alone whatever the sample count
-            lambda sigma_max, sigma_min: sigma_min / sigma_max,
-        ),
-    )
-}
+_WORST_CONDITION, _WORST_MIN_SIGMA, _CONDITIONING_INDEX = (
+    WorkspaceCost(
+        "worst_condition_number",
+        "minimise",
+        "max over the poses of cond(M) (2-norm)",
+        lambda cond, sigma: float(np.max(cond)),
+        lambda cond, sigma: np.asarray(cond, dtype=float),
+        _formulate_worst_condition,
+        lambda f: exp_or_inf(f / 2),  # f = log cond^2
+        rows=(1.0, -1.0, True),  # log cond^2: scale free
+    ),
+    WorkspaceCost(
+        "worst_min_singular_value",
+        "maximise",
+        "min over the poses of sigma_min(M)",
+        lambda cond, sigma: float(np.min(sigma)),
+        lambda cond, sigma: np.asarray(sigma, dtype=float),
+        _formulate_worst_min_sigma,
+        lambda f: exp_or_inf(-f / 2),  # f = -log sigma_min^2
+        # sigma_min^2 itself, as the eigenvalue bound of the slack form: its log drove IPOPT into
+        # near-singular designs from a start of the tests (sigma_min 0.077 against 0.593)
+        rows=(0.0, 1.0, False),
+    ),
+    WorkspaceCost(
+        "conditioning_index",
+        "maximise",
+        "mean over the poses of 1 / cond(M) (global conditioning index)",
+        lambda cond, sigma: float(np.mean(_inverse_condition(cond))),
+        None,
+        None,
+        lambda f: -f,
+        # a mean over every sample: smooth where the extreme singular values are simple, and
+        # with no slacks the NLP has the design variables alone whatever the sample count
+        lambda sigma_max, sigma_min: sigma_min / sigma_max,
+    ),
+)
+# the three costs over the poses of M's singular values, each with its active-rows form
+register(Cost.of(_WORST_CONDITION, "worst_case_extremes", WORKSPACE, active=True))
+register(Cost.of(_WORST_MIN_SIGMA, "worst_case_extremes", WORKSPACE, active=True))
+register(Cost.of(_CONDITIONING_INDEX, "mean_over_poses", WORKSPACE, active=True))
 
 
 def get_workspace_cost(name: str) -> WorkspaceCost:
@@ -215,14 +213,7 @@ def get_workspace_cost(name: str) -> WorkspaceCost:
 
 
 def lookup_cost(name: str):
-    """Any cost by name, neutral-pose (costs.COSTS) or workspace; both answer `sense` and `better`."""
-    if name in WORKSPACE_COST_FORMS:
-        return WORKSPACE_COST_FORMS[name]
+    """Any cost's form by name, neutral-pose (costs.COSTS) or workspace; both answer `sense` and `better`."""
+    if name in REGISTRY:
+        return REGISTRY[name].form
     return get_cost(name)
-
-
-def register_workspace_costs(forms: dict[str, WorkspaceCost]) -> None:
-    """Add costs to the workspace registry under their YAML names; a module of costs calls it once
-    at import (nlp/physics_costs.py, imported by the package's __init__)."""
-    WORKSPACE_COST_FORMS.update(forms)
-    WORKSPACE_COSTS.update({name: "min" if c.sense == "minimise" else "max" for name, c in forms.items()})

@@ -24,6 +24,7 @@ from ...model.geometry import hexagon_radius_expr
 from ...model.symmetry import block_parts, spectral_blocks, twist_blocks
 from ...model.three_points import ThreePoints
 from ..costs.neutral_costs import POSITIVE_FLOOR, SymbolicBlock
+from ..costs.registry import declared
 from ..costs.workspace_costs import WorkspaceCost, get_workspace_cost
 from ..formulations.extreme_rows import ExtremeRows
 from ..formulations.pose_constraints import PoseLimits, constraint_rows
@@ -279,6 +280,7 @@ def build_workspace_problem(
     bad input.
     """
     cost = get_workspace_cost(cost_name)
+    kind = declared(cost_name).kind
     check_form(form)
     if jacobian not in JACOBIANS:
         raise ValueError(f"unknown jacobian '{jacobian}'; valid: {', '.join(JACOBIANS)}")
@@ -310,7 +312,7 @@ def build_workspace_problem(
     scaled_fixed = scaled_offsets(offsets[:fixed_poses], scale)
     matrix = pose_matrix(three_points, jacobian, scaled_length)
     extreme = None
-    if cost.direct is None and cost.rows is not None and form == "rows":
+    if kind == "worst_case_extremes" and form == "rows":
         # leg clearance and the physical limits have no compiled per-pose form: they stay SX rows
         compiled_rows = not limits.leg_clearance and limits.physical is None
         pose_rows = (limits, constraint_symbols, scale) if compiled_rows else None
@@ -331,8 +333,8 @@ def build_workspace_problem(
             return np.array([np.max(values) if minimised else np.min(values)])
 
         block_outputs, structure = [], []
-    elif cost.direct is None:
-        if cost.pose_blocks is not None:
+    elif kind != "mean_over_poses":
+        if kind == "physical_blocks":
             # a cost on the physical indices (physics_costs.py): its own blocks per pose
             if limits.physical is None:
                 raise ValueError(f"{cost.name} needs physics (constraints=PoseLimits(physical=PhysicalLimits(...)))")
@@ -407,6 +409,6 @@ def build_workspace_problem(
         block_structure=tuple(structure),
         cost_initial=cost_initial,
         constraint_initial=rows.initial,
-        form="direct" if cost.direct is not None else "slack" if cost.rows is None else form,
+        form={"mean_over_poses": "direct", "physical_blocks": "slack"}.get(kind, form),
         extreme_rows=extreme,
     )

@@ -7,8 +7,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..active.active_rows import ALL_ACTIVE_COSTS
 from ..active.elastic import INFEASIBLE
+from ..costs.registry import REGISTRY, declared
 from ..costs.workspace_costs import get_workspace_cost
 from ..formulations.physics_constraints import physical_violations
 from ..formulations.pose_constraints import PoseLimits
@@ -48,28 +48,33 @@ RELAXED_VIOLATION = 0.05
 #: (worst_leg_force <= F at every pose is max |f_i| <= F), so the NLP leaves its rows out (the
 #: optimum without them meets it, or no design near the start does) and only the verification
 #: checks it; the cost's exchange adds any pose that breaks it (its force is above the NLP's value).
-OWN_LIMITS = {"worst_leg_force": "leg_force_max_N", "lowest_natural_frequency": "natural_frequency_min_hz"}
+#: The registry's `own_limit` declarations, by cost name.
+OWN_LIMITS = {name: c.own_limit for name, c in REGISTRY.items() if c.own_limit is not None}
 
 
 def attempts_for(
     cost_name: str, form: str = "rows", solver: str = DEFAULT_SOLVER, active: bool = True, clearance: bool = False
 ) -> tuple[tuple[str, str], ...]:
     """The (form, solver or Hessian) attempts of a workspace cost, in the order they are tried;
-    active: whether the problem has the active-rows form (active_rows.py: the costs of
-    ALL_ACTIVE_COSTS), SLSQP's first attempt where it does; clearance: a leg clearance, which
+    active: whether the problem has the active-rows form (active_rows.py: the costs
+    registered `active`), SLSQP's first attempt where it does; clearance: a leg clearance, which
     the active rows verify but do not impose (SLSQP on the form, where it is a row, comes next)."""
-    cost = get_workspace_cost(cost_name)
-    if not cost.worst_case:
+    get_workspace_cost(cost_name)  # a workspace cost, or the error naming them
+    cost = declared(cost_name)
+    if cost.kind == "mean_over_poses":
         attempts = (("direct", "exact"),)
-    elif cost.rows is None:
+    elif cost.physical:
         attempts = (("slack", "exact"),)  # IPOPT on a cost on the physical indices: the slack form only
     else:
-        # the chosen form first, then the fallbacks of ATTEMPTS
-        attempts = ((form, "exact"),) + tuple(a for a in ATTEMPTS if a != (form, "exact"))
+        # the chosen form first, then the fallbacks of ATTEMPTS (the slack form where the cost has one)
+        fallbacks = tuple(
+            a for a in ATTEMPTS if a != (form, "exact") and (a[0] != "slack" or cost.form.formulate is not None)
+        )
+        attempts = ((form, "exact"),) + fallbacks
     # the active rows replace the default forms ("rows", "direct"; a physical cost's "slack"), not
     # a form the caller chose by name ("slack" of a kinematic cost)
-    chosen = attempts[0][0] in ("rows", "direct") or cost.rows is None
-    if solver == "slsqp" and active and cost_name in ALL_ACTIVE_COSTS and chosen:
+    chosen = attempts[0][0] in ("rows", "direct") or cost.physical
+    if solver == "slsqp" and active and cost.active and chosen:
         first = (("active", "slsqp"),)
         if clearance and attempts[0][0] in ("rows", "direct"):
             first += ((attempts[0][0], "slsqp"),)
@@ -94,7 +99,7 @@ def early_ipopt(options: dict, last: bool) -> dict:
 
 def without_own_limit(limits: PoseLimits, cost_name: str) -> PoseLimits:
     """The limits the NLP imposes as rows: `limits` less the cost's own limit (OWN_LIMITS)."""
-    physical, own = limits.physical, OWN_LIMITS.get(cost_name)
+    physical, own = limits.physical, declared(cost_name).own_limit
     if physical is None or own is None or getattr(physical, own) is None:
         return limits
     return replace(limits, physical=replace(physical, **{own: None}))

@@ -15,6 +15,7 @@ from ...model.indices import SINGULAR_RTOL, Indices, evaluate_design
 from ...model.three_points import ThreePoints
 from ...model.workspace import offset_record
 from ...model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
+from ..costs.registry import declared
 from ..costs.workspace_costs import WorkspaceCost
 from ..formulations.pose_constraints import PoseLimits, violations
 from ..formulations.pose_sets import unique_rows
@@ -114,6 +115,8 @@ class Verifier:
     ):  # fmt: skip
         # limits: every limit the result must meet; imposed: those the NLP has as rows
         self.cost, self.limits, self.imposed = cost, limits, imposed
+        # a cost on the physical indices: its own per-pose values from the physics model, not the SVD's
+        self.physical = declared(cost.name).physical
         self.samples, self.verify = samples, verify
         self.three_points, self.jacobian, self.length = three_points, jacobian, length
 
@@ -124,14 +127,14 @@ class Verifier:
 
     def cost_values(self, design, offsets) -> tuple[np.ndarray, np.ndarray]:
         """(cond, sigma_min) per pose at offsets (N, 6), or a physical cost's own per-pose values."""
-        if self.cost.pose_values is not None:  # a cost on the physical indices
+        if self.physical:
             return self.cost.pose_values(design, offsets, self.limits.physical.physics)
         return pose_values(design, offsets, self.three_points, self.jacobian, self.length)
 
     def evaluate(self, design, offsets) -> tuple[tuple[np.ndarray, np.ndarray], WorkspaceIndices | None]:
         """(cond, sigma_min) per pose and the constraints' indices (None without pose
         constraints) at offsets (N, 6), from one SVD of M over them where it serves both."""
-        from_svd = self.jacobian == "M" and self.cost.pose_values is None  # not a cost on the physical indices
+        from_svd = self.jacobian == "M" and not self.physical
         indices = self.indices(design, offsets) if self.imposed.per_pose or from_svd else None
         if from_svd:
             return (indices.cond_M, indices.min_sigma_M), indices if self.imposed.per_pose else None
@@ -147,7 +150,7 @@ class Verifier:
         fun = cost.value(*self.cost_values(design, objective_set))
         everything = unique_rows(self.samples, added, self.verify)
         indices = self.indices(design, everything, full=True)
-        if self.jacobian == "M" and cost.pose_values is None:
+        if self.jacobian == "M" and not self.physical:
             verified_values = indices.cond_M, indices.min_sigma_M
         else:
             verified_values = self.cost_values(design, everything)
@@ -165,7 +168,7 @@ class Verifier:
         if not message:
             message = neutral.reason or ""
         # a physical cost is re-evaluated by the physics model (model/workspace_physics.py), not by an SVD of M
-        verified_by = "the physics model's value" if cost.pose_values is not None else "the SVD value"
+        verified_by = "the physics model's value" if self.physical else "the SVD value"
         failure = workspace_failure(
             status, message, fun, nlp_value, mismatch, violation, verified_by, singular_at(indices)
         )

@@ -60,7 +60,7 @@ from ...model.json_numbers import strict
 from ...model.physics import Physics
 from ...model.three_points import ThreePoints
 from ...model.workspace import Workspace
-from ...nlp.costs import COSTS, PHYSICAL_COST_FORMS, WORKSPACE_COSTS
+from ...nlp.costs import COSTS, REGISTRY
 from ...nlp.problems import DEFAULT_UPPER, Gauge, Variable
 from ...nlp.solvers import rejected_option
 from ...nlp.workspace import DEFAULT_SOLVER, SOLVERS
@@ -88,7 +88,7 @@ TOP_KEYS = (
     "actuators",
 )
 #: Every cost a config may name: the neutral-pose ones, then those over a workspace.
-ALL_COSTS = tuple(COSTS) + tuple(WORKSPACE_COSTS)
+ALL_COSTS = tuple(REGISTRY)
 #: Largest magnitude of a length (any unit): far larger ones overflow when squared in the model.
 MAX_LENGTH = 1e12
 #: Most starts a config may generate (each start is solved once per cost).
@@ -530,7 +530,7 @@ def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
             reader.fail("physics.actuator", "its lengths bound every leg over the workspace; add a workspace key")
         constraints = _actuator_lengths(reader, constraints, actuator, physics.unit_m)
     if workspace is None:
-        needing = next((i for i, cost in enumerate(costs) if cost in WORKSPACE_COSTS), None)
+        needing = next((i for i, cost in enumerate(costs) if "workspace" in REGISTRY[cost].needs), None)
         if needing is not None:
             reader.fail(f"costs[{needing}]", f"{costs[needing]} is a cost over a workspace; add a workspace key")
         if constraints.active() or physics_limits.active():
@@ -541,7 +541,7 @@ def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
     length = None if raw.get("length") is None else reader.number(raw["length"], "length")
     if length is not None and length <= 0:
         reader.fail("length", f"expected a characteristic length > 0, got {length}")
-    physical_cost = next((i for i, cost in enumerate(costs) if cost in PHYSICAL_COST_FORMS), None)
+    physical_cost = next((i for i, cost in enumerate(costs) if "physics" in REGISTRY[cost].needs), None)
     if physical_cost is not None and physics is None:
         reader.fail(f"costs[{physical_cost}]", f"{costs[physical_cost]} is a physical cost; add a physics key")
     if jacobian == "J" and length is None:

@@ -317,10 +317,9 @@ class RunDirectory:
 
 def minimised(cost: str) -> bool:
     """Whether a cost (neutral-pose or workspace) is minimised (else maximised)."""
-    from ...nlp.costs import COSTS, workspace_costs
+    from ...nlp.costs import REGISTRY
 
-    entry = COSTS[cost] if cost in COSTS else workspace_costs.WORKSPACE_COSTS[cost]
-    return str(getattr(entry, "sense", entry)).startswith("min")
+    return REGISTRY[cost].sense == "minimise"
 
 
 def better(cost: str, a: float, b: float) -> bool:
