@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...model.design import hexagon_radius_squared, hexagon_radius_squared_gradient
+from ..costs.registry import REGISTRY
 from .physics_arrays import PhysicsArrays
 from .physics_rows import PhysicalRows, physical_cost
 from .pose_arrays import PoseArrays, PoseBatch
@@ -122,7 +123,7 @@ class ActiveNLP:
         self, cost, arrays: PoseArrays, limits: Limits, rows: RowSet, samples, free, base, gauge, physics=None
     ):
         self.arrays, self.limits, self.free, self.base, self.gauge = arrays, limits, list(free), base, gauge
-        self.worst_case = cost.pose_value is not None
+        self.worst_case = REGISTRY[cost.name].worst_case
         self.minimised = cost.sense == "minimise"
         self.physical = None
         if physics is not None:

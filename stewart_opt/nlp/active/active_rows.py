@@ -114,7 +114,7 @@ class ActiveRowsSolver:
         self.samples, self.pool = np.asarray(samples, float), np.asarray(pool, float)
         self.free, self.lower, self.upper, self.gauge = list(free), np.asarray(lower), np.asarray(upper), gauge
         self.options = dict(options or {})
-        self.worst_case = cost.pose_value is not None
+        self.worst_case = REGISTRY[cost.name].worst_case
         from scipy.optimize import minimize
 
         self._minimize = minimize
