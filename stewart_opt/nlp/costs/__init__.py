@@ -2,8 +2,8 @@
 
 - `registry.py`: `Cost` (what a cost declares: sense, kind, needs, own limit, active form) and `register`,
   the one registration; `COSTS` and `WORKSPACE_COSTS` are its views.
-- `neutral_costs.py`: the four neutral-pose costs, registry `COSTS`, and `Assembly`, the slacks and rows every
-  cost's NLP form collects.
+- `neutral_costs.py`: the four neutral-pose costs (in the registry's view `COSTS`) and `Assembly`, the slacks
+  and rows every cost's NLP form collects.
 - `workspace_costs.py`: the workspace costs (`WORKSPACE_COSTS`): SVD values and smooth NLP forms per pose.
 - `physics_costs.py`: `worst_leg_force` and `lowest_natural_frequency`, registered among the workspace costs.
 """

@@ -116,7 +116,8 @@ class Verifier:
         # limits: every limit the result must meet; imposed: those the NLP has as rows
         self.cost, self.limits, self.imposed = cost, limits, imposed
         # a cost on the physical indices: its own per-pose values from the physics model, not the SVD's
-        self.physical = declared(cost.name).physical
+        declaration = declared(cost.name)
+        self.physical, self.rejects_singular = declaration.physical, declaration.rejects_singular
         self.samples, self.verify = samples, verify
         self.three_points, self.jacobian, self.length = three_points, jacobian, length
 
@@ -169,9 +170,8 @@ class Verifier:
             message = neutral.reason or ""
         # a physical cost is re-evaluated by the physics model (model/workspace_physics.py), not by an SVD of M
         verified_by = "the physics model's value" if self.physical else "the SVD value"
-        failure = workspace_failure(
-            status, message, fun, nlp_value, mismatch, violation, verified_by, singular_at(indices)
-        )
+        singular = singular_at(indices) if self.rejects_singular else None
+        failure = workspace_failure(status, message, fun, nlp_value, mismatch, violation, verified_by, singular)
         return Verified(
             fun, verified, violation, worst, everything, indices, neutral, mismatch, message, failure, verify_time
         )
