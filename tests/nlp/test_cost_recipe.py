@@ -3,6 +3,8 @@
 against the independent numpy model (tests/reference.py) and a derivative-free search; and the
 registry's refusals of an incomplete or duplicate registration."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 import reference
@@ -90,6 +92,23 @@ def test_an_undeclared_sense_is_refused():
     with pytest.raises(ValueError, match=r"^cost 'no_sense': sense must be 'minimise' or 'maximise', got None$"):
         register(undeclared)
     assert "no_sense" not in registry.REGISTRY and "no_sense" not in registry.WORKSPACE_COSTS
+
+
+def test_a_physical_cost_declares_its_index():
+    # the active engine reads which physical index a cost is on from its declaration, never its name
+    assert {n: c.index for n, c in registry.REGISTRY.items() if c.physical} == {
+        "worst_leg_force": "leg_force",
+        "lowest_natural_frequency": "natural_frequency",
+    }
+    physical = registry.WORKSPACE_COST_FORMS["worst_leg_force"]
+    renamed = Cost("no_index", "minimise", "physical_blocks", dataclasses.replace(physical, name="no_index"))
+    with pytest.raises(ValueError, match=r"^cost 'no_index': index must be one of leg_force, natural_frequency"):
+        register(renamed)
+    with pytest.raises(ValueError, match=r"^cost 'max_sigma_indexed': index must be one of"):
+        register(
+            Cost("max_sigma_indexed", "minimise", "worst_case_extremes", WORST_MAX_SIGMA, WORKSPACE, index="leg_force")
+        )
+    assert "no_index" not in registry.REGISTRY and "max_sigma_indexed" not in registry.REGISTRY
 
 
 def test_a_duplicate_name_is_refused():

@@ -46,7 +46,7 @@ from ..solvers import slsqp
 from ..solvers.slsqp import SUCCEEDED, status_name
 from .active_nlp import ActiveNLP, Limits, RowSet
 from .physics_arrays import PhysicsArrays, PhysicsNumbers
-from .physics_rows import physical_cost
+from .physics_rows import physical_cost, physical_index
 from .pose_arrays import PoseArrays
 
 __all__ = ["ACTIVE_COSTS", "ALL_ACTIVE_COSTS", "ActiveResult", "ActiveRowsSolver", "Limits", "RowSet"]
@@ -107,6 +107,7 @@ class ActiveRowsSolver:
     ):  # fmt: skip
         self.cost, self.limits, self.tolerance = cost, limits, tolerance
         self.physical_cost = physical_cost(cost.name)
+        self.index = physical_index(cost.name)  # the physical index the cost is on, or None
         if (self.physical_cost or limits.physical) and physics is None:
             raise ValueError(f"{cost.name} with physical limits needs the physics")
         self.physics = physics
@@ -130,9 +131,9 @@ class ActiveRowsSolver:
 
     def _start_epigraph(self, values, physical: PhysicsNumbers | None) -> float:
         """The epigraph at the worst sample, so that every cost row holds at the start."""
-        if self.cost.name == "worst_leg_force":
+        if self.index == "leg_force":
             start = float(np.max(physical.pose_force)) / self.physics_nominal
-        elif self.cost.name == "lowest_natural_frequency":
+        elif self.index == "natural_frequency":
             with np.errstate(divide="ignore"):
                 start = float(np.min(np.log(np.maximum(physical.mu, 0.0))))
         else:
@@ -157,9 +158,9 @@ class ActiveRowsSolver:
         """Per pose, larger is worse (K,): the cost's per-pose value (cond, or minus sigma_min for
         the maximised cost; the largest |f_i| (N) or minus the first frequency (Hz)), in the unit
         of the NLP's value; inf where undefined."""
-        if self.cost.name == "worst_leg_force":
+        if self.index == "leg_force":
             return np.nan_to_num(physical.pose_force, nan=np.inf)
-        if self.cost.name == "lowest_natural_frequency":
+        if self.index == "natural_frequency":
             return np.nan_to_num(-self.physics.frequency(physical.mu), nan=np.inf)
         with np.errstate(invalid="ignore"):
             value = np.exp(0.5 * self._pose_logs(values))  # sqrt(l_max / l_min) or sqrt(l_min)
@@ -345,9 +346,9 @@ class ActiveRowsSolver:
         log sigma_min^2), the mean of 1 / cond over the samples for the conditioning index."""
         if not np.all(np.isfinite(x)):
             return None
-        if self.cost.name == "worst_leg_force":
+        if self.index == "leg_force":
             return float(x[-1]) * self.physics_nominal
-        if self.cost.name == "lowest_natural_frequency":
+        if self.index == "natural_frequency":
             return float(self.physics.frequency(math.exp(min(x[-1], 700.0))))
         if self.worst_case:
             value = math.exp(x[-1] / 2) if x[-1] < 700 else math.inf

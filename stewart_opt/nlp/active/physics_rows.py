@@ -26,6 +26,12 @@ def physical_cost(name: str) -> bool:
     return entry is not None and entry.physical
 
 
+def physical_index(name: str | None) -> str | None:
+    """The physical index ("leg_force" or "natural_frequency") the cost `name` is on, or None."""
+    entry = REGISTRY.get(name) if name is not None else None
+    return entry.index if entry is not None else None
+
+
 def signed(values: np.ndarray) -> np.ndarray:
     """(K, 2, C, 6, ...) from (K, C, 6, ...): +values, then -values, per pose."""
     return np.stack([values, -values], axis=1)
@@ -45,14 +51,15 @@ class PhysicalRows:
         self.counts = (len(cost_poses), len(force_poses), len(frequency_poses))
         self.batch = PoseBatch(np.vstack([cost_poses, force_poses, frequency_poses]))
         per_force_pose = 12 * len(arrays.cases)
-        self.cost_rows = self.counts[0] * (per_force_pose if self.cost_name == "worst_leg_force" else 1)
+        self.index = physical_index(self.cost_name)
+        self.cost_rows = self.counts[0] * (per_force_pose if self.index == "leg_force" else 1)
         self.limit_rows = self.counts[1] * per_force_pose + self.counts[2]
         from ..costs.physics_costs import nominal_force  # physics_costs imports the cost registry, which imports this
 
         self.nominal = nominal_force(arrays.physics)
         # which poses need forces and which mu: the cost's as its kind, then each limit's own
         k, f, w = self.counts
-        force_cost = self.cost_name == "worst_leg_force"
+        force_cost = self.index == "leg_force"
         self.wanted = (
             np.r_[np.full(k, force_cost), np.ones(f, bool), np.zeros(w, bool)],
             np.r_[np.full(k, not force_cost), np.zeros(f, bool), np.ones(w, bool)],
@@ -84,7 +91,7 @@ class PhysicalRows:
     def _cost(self, numbers: PhysicsNumbers, poses: slice, epigraph, p: int):
         if self.cost_name is None:
             return np.zeros(0), np.zeros((0, p))
-        if self.cost_name == "worst_leg_force":  # t - s f / F0 >= 0
+        if self.index == "leg_force":  # t - s f / F0 >= 0
             forces = signed(numbers.forces[poses]).ravel()
             return epigraph - forces / self.nominal, -signed(numbers.dforces[poses]).reshape(-1, p) / self.nominal
         g, jac = _logs(numbers, poses)  # log mu - e >= 0
@@ -92,7 +99,7 @@ class PhysicalRows:
 
     def value(self, epigraph: float) -> float:
         """The cost in its unit (N or Hz) from the epigraph variable."""
-        if self.cost_name == "worst_leg_force":
+        if self.index == "leg_force":
             return float(epigraph * self.nominal)
         return float(self.arrays.frequency(np.exp(epigraph)))
 

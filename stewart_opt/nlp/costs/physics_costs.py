@@ -137,7 +137,14 @@ _WORST_FORCE, _LOWEST_FREQUENCY = (
 )
 _PHYSICS = frozenset({"workspace", "physics"})
 # their own per-pose blocks; each cost's limit of the same index is a level set of it (attempts.py)
-register(Cost.of(_WORST_FORCE, "physical_blocks", _PHYSICS, own_limit="leg_force_max_N", active=True))
-register(Cost.of(_LOWEST_FREQUENCY, "physical_blocks", _PHYSICS, own_limit="natural_frequency_min_hz", active=True))
+register(
+    Cost.of(_WORST_FORCE, "physical_blocks", _PHYSICS, own_limit="leg_force_max_N", active=True, index="leg_force")
+)
+register(
+    Cost.of(
+        _LOWEST_FREQUENCY, "physical_blocks", _PHYSICS, own_limit="natural_frequency_min_hz", active=True,
+        index="natural_frequency",
+    )
+)  # fmt: skip
 #: name -> WorkspaceCost of the costs on the physical indices
 PHYSICAL_COST_FORMS = {name: c.form for name, c in REGISTRY.items() if c.physical}

@@ -17,6 +17,8 @@ KINDS = ("neutral", "worst_case_extremes", "mean_over_poses", "physical_blocks")
 SENSES = ("minimise", "maximise")
 #: what a cost needs of a config beyond the design
 NEEDS = frozenset({"workspace", "physics"})
+#: the physical index a cost of kind "physical_blocks" is on
+INDICES = ("leg_force", "natural_frequency")
 
 
 @dataclass(frozen=True)
@@ -35,6 +37,8 @@ class Cost:
     own_limit: str | None = None
     #: whether the numpy active-rows engine (nlp/active) has its form
     active: bool = False
+    #: the physical index (INDICES) of a "physical_blocks" cost, else None
+    index: str | None = None
 
     @classmethod
     def of(cls, form, kind: str, needs: frozenset = frozenset(), **declarations) -> Cost:
@@ -72,6 +76,8 @@ def _refusal(cost: Cost) -> str | None:
         return f"cost '{cost.name}': kind must be one of {', '.join(KINDS)}, got {cost.kind!r}"
     if not NEEDS.issuperset(cost.needs):
         return f"cost '{cost.name}': needs must be a subset of {sorted(NEEDS)}, got {sorted(cost.needs)}"
+    if (cost.kind == "physical_blocks") != (cost.index is not None) or cost.index not in (None, *INDICES):
+        return f"cost '{cost.name}': index must be one of {', '.join(INDICES)} for a physical cost, else None"
     if getattr(cost.form, "name", None) != cost.name or getattr(cost.form, "sense", None) != cost.sense:
         return f"cost '{cost.name}': its form must carry the same name and sense"
     return None
