@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from ..model.design import DESIGN_NAMES, design_vector
+from ..model.limits import PhysicalLimits
 from ..model.workspace import sample_offsets, verify_offsets
 from ..model.workspace_indices import WorkspaceIndices, evaluate_over_poses
 from ..model.workspace_physics import WorkspacePhysics, physics_over_poses
-from ..study.config.physics_config import PhysicsLimits
 from ..study.config.run_config import RunConfig, Start, load_config, one_run
 from ..study.errors import ConfigError
 
@@ -98,7 +98,7 @@ def solve_point(config: RunConfig, force: float | None, frequency: float | None,
     (all its starts when it names none) and `extra_starts` (Start)."""
     from ..nlp.workspace import WorkspaceSolver
 
-    limited = replace(config, costs=(COST,), physics_limits=PhysicsLimits(force, frequency))
+    limited = replace(config, costs=(COST,), physics_limits=PhysicalLimits(force, frequency))
     solver = WorkspaceSolver.from_config(limited, COST)
     starts = list(config.initial_guesses or config.starts) + list(extra_starts)
     best, best_start, verified = None, None, 0

@@ -89,16 +89,16 @@ def test_certify_needs_a_workspace(tmp_path):
 
 def test_constraint_excess_is_positive_where_a_bound_passes_a_limit():
     from stewart_opt.certify import certify_workspace
+    from stewart_opt.model.limits import PoseLimits
     from stewart_opt.model.workspace import Workspace
-    from stewart_opt.study.config.workspace_config import Constraints
     from stewart_opt.study.records.certification import constraint_excess
 
     design = [2.0, 0.5, 1.5, 0.5, 1.2]
     bounds = certify_workspace(design, Workspace(rotation_deg={"yaw": (0, 15)}), gap=0.02, max_boxes=500)
     found_ratio = float(np.max(bounds.leg_length_found[:, 1] / bounds.leg_length_found[:, 0]))
-    loose = Constraints(stroke_ratio=found_ratio * 1.5, joint_angle_deg=(89.0, 89.0), base_radius_max=5.0)
+    loose = PoseLimits(stroke_ratio=found_ratio * 1.5, joint_angle_deg=(89.0, 89.0), base_radius_max=5.0)
     assert all(v <= 0 for v in constraint_excess(bounds, loose, design).values())
     # a limit the sampled poses already break, and one between the found value and the bound
-    tight = Constraints(stroke_ratio=found_ratio * 0.99, leg_length=(0.1, float(bounds.leg_length[:, 1].max()) * 0.999))
+    tight = PoseLimits(stroke_ratio=found_ratio * 0.99, leg_length=(0.1, float(bounds.leg_length[:, 1].max()) * 0.999))
     excess = constraint_excess(bounds, tight, design)
     assert excess["stroke_ratio"] > 0 and excess["leg_length_max"] > 0 and excess["leg_length_min"] < 0

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from stewart_opt.cli import main
+from stewart_opt.model.limits import PoseLimits
 from stewart_opt.model.workspace import sample_offsets
 from stewart_opt.study.config.run_config import load_config
-from stewart_opt.study.config.workspace_config import Constraints, parse_constraints, parse_workspace
+from stewart_opt.study.config.workspace_config import parse_constraints, parse_workspace
 
 GOOD = """
 name: tiny
@@ -42,7 +43,7 @@ def test_good_config_resolves_every_key(tmp_path):
     assert config.workspace.translation == {"x": (-0.2, 0.2), "z": (-0.1, 0.1)}
     assert config.workspace.verify_grid == 3
     assert sample_offsets(config.workspace).shape == (1 + 8, 6)
-    assert config.constraints == Constraints(1.6, (0.5, 2.5), (60.0, 70.0), 3.0, 0.05)
+    assert config.constraints == PoseLimits(1.6, (0.5, 2.5), (60.0, 70.0), 3.0, 0.05)
     assert config.constraints.active()
     assert (config.jacobian, config.length) == ("J", 1.5)
     resolved = config.to_dict()

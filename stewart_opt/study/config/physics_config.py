@@ -29,11 +29,11 @@ Errors are ConfigError(file, dotted key, what is expected).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ...model.actuator import Actuator
+from ...model.limits import PhysicalLimits
 from ...model.physics import Physics
 from ..errors import ConfigError
 from .workspace_config import checked_mapping, checked_number
@@ -59,25 +59,6 @@ STIFFNESS_RANGE_N_PER_M = (1.0, 1e12)
 COM_LIMIT = 100.0
 #: Radius of gyration sqrt(I / m) / unit_m of each principal moment, design units.
 GYRATION_RANGE = (1e-3, 1e3)
-
-
-@dataclass(frozen=True)
-class PhysicsLimits:
-    """Limits on the physical indices at every sampled pose (None: absent)."""
-
-    leg_force_max_N: float | None = None
-    natural_frequency_min_hz: float | None = None
-
-    def active(self) -> bool:
-        return self.leg_force_max_N is not None or self.natural_frequency_min_hz is not None
-
-    def to_config(self) -> dict:
-        config: dict = {}
-        if self.leg_force_max_N is not None:
-            config["leg_force_N"] = {"max": self.leg_force_max_N}
-        if self.natural_frequency_min_hz is not None:
-            config["natural_frequency_hz"] = {"min": self.natural_frequency_min_hz}
-        return config
 
 
 def _value(source, value, key, minimum=None, strict=False) -> float:
@@ -248,7 +229,7 @@ def split_constraints(raw) -> tuple[object, dict]:
 
 def parse_physics_limits(
     raw: dict, physics: Physics | None, source: str, actuator: Actuator | None = None
-) -> PhysicsLimits:
+) -> PhysicalLimits:
     """Validate `constraints.leg_force_N` and `constraints.natural_frequency_hz` (the leg force's
     default: the actuator's force_N); ConfigError on any problem."""
     values = {}
@@ -270,7 +251,7 @@ def parse_physics_limits(
         values["leg_force_max_N"], key = actuator.force_N, "physics.actuator.force_N"
     if "leg_force_max_N" in values:
         _check_holdable(source, physics, values["leg_force_max_N"], key)
-    return PhysicsLimits(**values)
+    return PhysicalLimits(**values)
 
 
 def _check_holdable(source: str, physics: Physics, force_max: float, key: str) -> None:

@@ -57,6 +57,7 @@ import numpy as np
 from ...model.actuator import Actuator
 from ...model.design import DESIGN_NAMES, hexagon_radius
 from ...model.json_numbers import strict
+from ...model.limits import PhysicalLimits, PoseLimits
 from ...model.physics import Physics
 from ...model.three_points import ThreePoints
 from ...model.workspace import Workspace
@@ -65,8 +66,8 @@ from ...nlp.problems import DEFAULT_UPPER, Gauge, Variable
 from ...nlp.solvers import rejected_option
 from ...nlp.workspace import DEFAULT_SOLVER, SOLVERS
 from ..errors import ConfigError
-from .physics_config import PhysicsLimits, parse_actuator, parse_physics, parse_physics_limits, split_constraints
-from .workspace_config import Constraints, parse_constraints, parse_workspace
+from .physics_config import parse_actuator, parse_physics, parse_physics_limits, split_constraints
+from .workspace_config import parse_constraints, parse_workspace
 from .yaml_file import read_yaml
 
 TOP_KEYS = (
@@ -120,7 +121,7 @@ class RunConfig:
     source: str = ""
     initial_guesses: tuple[Start, ...] = field(default=())
     workspace: Workspace | None = None
-    constraints: Constraints = Constraints()
+    constraints: PoseLimits = PoseLimits()
     jacobian: str = "M"
     length: float | None = None
     #: the solver tried first on the workspace NLPs (nlp.workspace.SOLVERS)
@@ -128,7 +129,7 @@ class RunConfig:
     #: {gap (relative, > 0), max_boxes (>= 1)} or None: certify the workspace optima.
     certify: dict | None = None
     physics: Physics | None = None
-    physics_limits: PhysicsLimits = PhysicsLimits()
+    physics_limits: PhysicalLimits = PhysicalLimits()
     #: physics.actuator: its lengths are in constraints.leg_length already (in design units)
     actuator: Actuator | None = None
     #: the `actuators` catalogue: this config once per actuator (each with its `actuator`), or ()
@@ -563,7 +564,7 @@ def _workspace_keys(reader: _Reader, raw: dict, costs: list) -> dict:
     }
 
 
-def _actuator_lengths(reader: _Reader, constraints: Constraints, actuator: Actuator, unit_m: float) -> Constraints:
+def _actuator_lengths(reader: _Reader, constraints: PoseLimits, actuator: Actuator, unit_m: float) -> PoseLimits:
     """constraints with leg_length the actuator's lengths / unit_m (design units), within an
     explicit leg_length too (both limits hold: the tighter end of each wins)."""
     low, high = actuator.leg_length_limits(unit_m)

@@ -28,57 +28,16 @@ from __future__ import annotations
 
 import difflib
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ...model.design import MAX_LENGTH
+from ...model.limits import PoseLimits
 from ...model.workspace import OFFSET_AXES, ROTATION_AXES, TRANSLATION_AXES, Workspace, sample_count, travel_segments
 from ..errors import ConfigError
 
 WORKSPACE_KEYS = ("translation", "rotation_deg", "samples", "verify", "scale", "travel", "pivot")
 CONSTRAINT_KEYS = ("stroke_ratio", "leg_length", "joint_angle_deg", "base_radius", "leg_clearance")
-
-
-@dataclass(frozen=True)
-class Constraints:
-    """Limits imposed at every sampled pose (None: absent). Lengths in the design's unit.
-
-    stroke_ratio: max / min leg length bound; leg_length: (min, max), 0 < min <= max;
-    joint_angle_deg: (base, platform) angle bounds in degrees, either None; base_radius_max:
-    bound on the base circumradius; leg_clearance: least distance between two legs.
-    """
-
-    stroke_ratio: float | None = None
-    leg_length: tuple[float, float] | None = None
-    joint_angle_deg: tuple[float | None, float | None] | None = None
-    base_radius_max: float | None = None
-    leg_clearance: float | None = None
-
-    def active(self) -> bool:
-        """Whether any constraint is set."""
-        return any(
-            value is not None
-            for value in (self.stroke_ratio, self.leg_length, self.joint_angle_deg, self.base_radius_max)
-        ) or (self.leg_clearance is not None)
-
-    def to_config(self) -> dict:
-        """The YAML form; absent constraints are left out."""
-        config: dict = {}
-        if self.stroke_ratio is not None:
-            config["stroke_ratio"] = self.stroke_ratio
-        if self.leg_length is not None:
-            config["leg_length"] = {"min": self.leg_length[0], "max": self.leg_length[1]}
-        if self.joint_angle_deg is not None:
-            base, platform = self.joint_angle_deg
-            config["joint_angle_deg"] = {
-                name: value for name, value in (("base", base), ("platform", platform)) if value is not None
-            }
-        if self.base_radius_max is not None:
-            config["base_radius"] = {"max": self.base_radius_max}
-        if self.leg_clearance is not None:
-            config["leg_clearance"] = self.leg_clearance
-        return config
 
 
 def _kind(value) -> str:
@@ -275,10 +234,10 @@ def _pivot(source: str, raw) -> tuple[float, float, float]:
     return pivot
 
 
-def parse_constraints(raw, source: str) -> Constraints:
+def parse_constraints(raw, source: str) -> PoseLimits:
     """Validate the `constraints` mapping of a config file (None: no constraints); ConfigError on any problem."""
     if raw is None:
-        return Constraints()
+        return PoseLimits()
     raw = checked_mapping(source, raw, "constraints", CONSTRAINT_KEYS)
     stroke_ratio = leg_length = joint_angle = base_radius = clearance = None
     if raw.get("stroke_ratio") is not None:
@@ -312,4 +271,4 @@ def parse_constraints(raw, source: str) -> Constraints:
         base_radius = checked_number(source, spec["max"], "constraints.base_radius.max", 0.0, strict=True)
     if raw.get("leg_clearance") is not None:
         clearance = checked_number(source, raw["leg_clearance"], "constraints.leg_clearance", 0.0)
-    return Constraints(stroke_ratio, leg_length, joint_angle, base_radius, clearance)
+    return PoseLimits(stroke_ratio, leg_length, joint_angle, base_radius, clearance)

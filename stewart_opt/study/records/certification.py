@@ -8,11 +8,12 @@ from dataclasses import replace
 from ...certify import CertifiedBounds, certify_workspace
 from ...certify.interruption import SignalStop
 from ...model.design import DESIGN_NAMES, hexagon_radius
-from ..config.workspace_config import Constraints
+from ...model.json_numbers import NON_FINITE, strict
+from ...model.limits import PoseLimits
 from ..execution.backends import stop_requested
 
 
-def constraint_excess(bounds: CertifiedBounds, constraints: Constraints, design) -> dict[str, float]:
+def constraint_excess(bounds: CertifiedBounds, constraints: PoseLimits, design) -> dict[str, float]:
     """Per constraint, how far its proven bound lies beyond the limit, relative to the limit (<= 0: proven).
 
     design: (5,) [a1, a2, b1, b2, zp]. base_radius depends on the design only and is exact.
@@ -39,7 +40,7 @@ def constraint_excess(bounds: CertifiedBounds, constraints: Constraints, design)
 
 
 def physics_excess(bounds, limits) -> dict[str, float]:
-    """Per physical limit (PhysicsLimits), how far its proven bound lies beyond it, relative (<= 0: proven)."""
+    """Per physical limit (PhysicalLimits), how far its proven bound lies beyond it, relative (<= 0: proven)."""
     excess: dict[str, float] = {}
     if limits is None:
         return excess
@@ -55,8 +56,9 @@ def physics_excess(bounds, limits) -> dict[str, float]:
 def physics_record(bounds, covers: str | None = None) -> dict:
     """The keys certify/physics_bound.PhysicsBounds adds to a `certified` record: leg_force_N
     {upper, found, found_offset}, natural_frequency_hz {lower, found, found_offset} and
-    physics_certification {gap, achieved_gap, boxes, seconds, status, message[, covers]}."""
-    record = bounds.to_json()
+    physics_certification {gap, achieved_gap, boxes, seconds, status, message[, covers]}; a
+    non-finite number as it is, for the whole record's json_numbers.strict to null and name."""
+    record = bounds.record()
     if covers is not None:
         record["covers"] = covers
     return {
@@ -168,8 +170,25 @@ def certify_record(config, design: dict) -> dict:
     else:
         proven = finite and all(v <= 0.0 for v in excess.values())
         feasible = bool(bounds.cond_upper is not None and physics_proven and proven)
-    return {
-        "certified": certified,
-        "certified_feasible": feasible,
-        "certified_constraint_excess": {k: (v if math.isfinite(v) else None) for k, v in excess.items()},
-    }
+    # strict: certified's own non_finite names and the excess's inf or nan, under the record's one list
+    return strict({"certified": certified, "certified_feasible": feasible, "certified_constraint_excess": excess})
+
+
+def _under(path: str, keys) -> bool:
+    """Whether a non_finite path ('certified.cond_M.upper') lies under one of the top-level keys."""
+    return any(path == key or path.startswith((f"{key}.", f"{key}[")) for key in keys)
+
+
+def named_under(record: dict, keys) -> dict[str, str]:
+    """The entries of a strict record's non_finite whose path lies under one of `keys`."""
+    return {path: kind for path, kind in record.get(NON_FINITE, {}).items() if _under(path, keys)}
+
+
+def merged(record: dict, part: dict) -> dict:
+    """Strict `record` with the keys of strict `part` (certify_record's) set: the non_finite names
+    under the keys it replaces dropped, its own added, so the record keeps one true list."""
+    keys = [key for key in part if key != NON_FINITE]
+    names = record.get(NON_FINITE, {})
+    names = {path: kind for path, kind in names.items() if not _under(path, keys)} | part.get(NON_FINITE, {})
+    out = {key: value for key, value in record.items() if key != NON_FINITE} | {key: part[key] for key in keys}
+    return out | ({NON_FINITE: names} if names else {})
