@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.json_numbers import strict
 from ..model.physics import Physics
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace, offset_record
@@ -94,15 +95,14 @@ class PhysicsBounds:
             f">= {self.frequency_lower_hz:.6g} Hz (found {self.frequency_found_hz:.6g} Hz), gap {self.achieved_gap:.3g}"
         )
 
-    def to_json(self) -> dict:
-        """JSON-safe record: leg_force_N {upper, found, found_offset}, natural_frequency_hz {lower, found,
-        found_offset}, then gap, achieved_gap, boxes, seconds, status, message."""
-        upper = self.leg_force_upper_N
-        found = self.leg_force_found_N
+    def record(self) -> dict:
+        """The record's values, a non-finite number as it is: leg_force_N {upper, found, found_offset},
+        natural_frequency_hz {lower, found, found_offset}, then gap, achieved_gap, boxes, seconds,
+        status, singular_offset, message; an upper bound not proven finite (None) is a plain null."""
         return {
             "leg_force_N": {
-                "upper": upper if upper is not None and math.isfinite(upper) else None,
-                "found": found if math.isfinite(found) else None,
+                "upper": self.leg_force_upper_N,
+                "found": self.leg_force_found_N,
                 "found_offset": offset_record(self.leg_force_pose),
             },
             "natural_frequency_hz": {
@@ -111,13 +111,17 @@ class PhysicsBounds:
                 "found_offset": offset_record(self.frequency_pose),
             },
             "gap": self.gap,
-            "achieved_gap": self.achieved_gap if math.isfinite(self.achieved_gap) else None,
+            "achieved_gap": self.achieved_gap,
             "boxes": self.boxes,
             "seconds": self.seconds,
             "status": self.status,
             "singular_offset": None if self.singular_pose is None else offset_record(self.singular_pose),
             "message": self.message,
         }
+
+    def to_json(self) -> dict:
+        """`record()` as strict JSON values: each non-finite number null, named under non_finite."""
+        return strict(self.record())
 
 
 def _vector(values) -> object:

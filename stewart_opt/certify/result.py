@@ -2,20 +2,16 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.json_numbers import strict
 from ..model.workspace import offset_record
 
 #: Why a certification ended: every bound within the gap; the box budget (or time) ended first; a
 #: singular pose found or not excluded; boxes too narrow to split kept the gap open; a signal.
 STATUSES = ("certified", "budget", "singular", "width", "interrupted")
-
-
-def _finite(value) -> float | None:
-    return None if value is None or not math.isfinite(value) else float(value)
 
 
 @dataclass(frozen=True)
@@ -70,33 +66,37 @@ class CertifiedBounds:
         return self.status == "certified"
 
     def to_json(self) -> dict:
-        """The `certified` record: JSON-safe, angles in degrees, poses as offset records."""
+        """The `certified` record: strict JSON values (a non-finite bound null, named under non_finite),
+        angles in degrees, poses as offset records; None (a singular pose not excluded, no clearance
+        asked) stays a plain null."""
         cond = {
-            "upper": _finite(self.cond_upper),
-            "lower": _finite(self.cond_lower),
+            "upper": self.cond_upper,
+            "lower": float(self.cond_lower),
             "lower_pose": offset_record(self.cond_lower_pose),
         }
-        return {
-            "covers": self.covers,
-            f"cond_{self.jacobian}": cond,
-            "min_sigma_M": {"lower": float(self.sigma_min_lower), "upper": float(self.sigma_min_upper)},
-            "leg_length": [[float(lo), float(hi)] for lo, hi in self.leg_length],
-            "leg_length_found": [[float(lo), float(hi)] for lo, hi in self.leg_length_found],
-            "stroke_ratio": {"upper": _finite(self.stroke_ratio_upper)},
-            "joint_angle_deg": {
-                "base": float(self.base_angle_deg[0]),
-                "platform": float(self.platform_angle_deg[0]),
-                "base_found": float(self.base_angle_deg[1]),
-                "platform_found": float(self.platform_angle_deg[1]),
-            },
-            "leg_clearance": {"lower": _finite(self.clearance_lower), "found": _finite(self.clearance_found)},
-            "gap": self.gap,
-            "achieved_gap": _finite(self.achieved_gap),
-            "cond_gap": _finite(self.cond_gap),
-            "boxes": self.boxes,
-            "seconds": round(self.seconds, 3),
-            "status": self.status,
-            "message": self.message,
-            "singular_pose": None if self.singular_pose is None else offset_record(self.singular_pose),
-            "singular_found": self.singular_found,
-        }
+        return strict(
+            {
+                "covers": self.covers,
+                f"cond_{self.jacobian}": cond,
+                "min_sigma_M": {"lower": float(self.sigma_min_lower), "upper": float(self.sigma_min_upper)},
+                "leg_length": [[float(lo), float(hi)] for lo, hi in self.leg_length],
+                "leg_length_found": [[float(lo), float(hi)] for lo, hi in self.leg_length_found],
+                "stroke_ratio": {"upper": float(self.stroke_ratio_upper)},
+                "joint_angle_deg": {
+                    "base": float(self.base_angle_deg[0]),
+                    "platform": float(self.platform_angle_deg[0]),
+                    "base_found": float(self.base_angle_deg[1]),
+                    "platform_found": float(self.platform_angle_deg[1]),
+                },
+                "leg_clearance": {"lower": self.clearance_lower, "found": self.clearance_found},
+                "gap": self.gap,
+                "achieved_gap": float(self.achieved_gap),
+                "cond_gap": self.cond_gap,
+                "boxes": self.boxes,
+                "seconds": round(self.seconds, 3),
+                "status": self.status,
+                "message": self.message,
+                "singular_pose": None if self.singular_pose is None else offset_record(self.singular_pose),
+                "singular_found": self.singular_found,
+            }
+        )

@@ -8,7 +8,6 @@ proven bounds of every figure over the workspace's box, task poses and travel se
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import sys
 from pathlib import Path
@@ -17,6 +16,7 @@ import numpy as np
 
 from ..model.datasheet import AXES, TravelLimits, datasheet, leg_window
 from ..model.design import DESIGN_NAMES, design_vector, parse_design
+from ..model.json_numbers import strict_json
 from ..model.workspace_indices import evaluate_over_poses
 from ..study.config.architecture_file import run_config_with
 from ..study.config.run_config import TOP_KEYS, one_run, parse_config
@@ -92,7 +92,8 @@ def certified_bounds(design, config, sheet: dict, gap: float, max_boxes: int) ->
     """Proven bounds beside the sampled worst (stewart_opt.certify over the workspace's box, task
     poses and travel segments): the load capacity (weight alone, so the load cases are left out)
     and the first natural frequency from below (physics_bound), then stiffness, resolution, speed
-    and travel (datasheet_bound), each {worst, lower | upper | proven}; status: the worst of the two."""
+    and travel (datasheet_bound), each {worst, lower | upper | proven}; status: the worst of the two.
+    A number not finite stays as it is (the sheet's table prints it, its JSON nulls and names it)."""
     from ..certify.branch_and_bound import workspace_roots
     from ..certify.datasheet_bound import certify_datasheet
     from ..study.records.certification import certify_physics_over
@@ -112,7 +113,7 @@ def certified_bounds(design, config, sheet: dict, gap: float, max_boxes: int) ->
         "figures": {
             "status": figures.status,
             "message": figures.message,
-            "achieved_gap": figures.achieved_gap if math.isfinite(figures.achieved_gap) else None,
+            "achieved_gap": figures.achieved_gap,
             "boxes": figures.boxes,
         },
     }
@@ -233,7 +234,7 @@ def cmd_datasheet(args) -> int:
         else:
             say(line)
     if args.json:
-        say(json.dumps(sheet, indent=1))
+        say(strict_json(sheet, indent=1))  # a bound not finite (a singular pose): null, named under non_finite
     elif out is None:
         from ..report.datasheet_sheet import figure_rows
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from ...model.design import DESIGN_NAMES
 from ...model.indices import evaluate_design
+from ...model.json_numbers import strict
 from ...nlp.costs import COSTS, lookup_cost
 from ..records.run_records import best_records
 from .summary import SAME_VALUE_RTOL, same_value
@@ -32,23 +33,26 @@ class OptimumGroup:
     value: float
     starts: list[str]
     designs: list[dict[str, float]]  # one per distinct spectrum, best first (in the gauge)
-    values: list[dict[str, float | None]]  # all four costs and cond_J at each of `designs`
+    values: list[dict[str, float | None]]  # all four costs and cond_J at each of `designs` (inf: singular)
     design_range: dict[str, list[float]]  # [min, max] of each variable over the group's solves
     geometries: int = 1  # distinct design vectors among the group's solves (GEOMETRY_RTOL)
 
     def to_json(self) -> dict:
-        return {
-            "cost": self.cost,
-            "value": self.value,
-            "starts": self.starts,
-            "count": len(self.starts),
-            "distinct_designs": len(self.designs),  # distinct spectra, as below (the report's name)
-            "distinct_spectra": len(self.designs),
-            "distinct_geometries": self.geometries,
-            "designs": self.designs,
-            "values": self.values,
-            "design_range": self.design_range,
-        }
+        """Strict JSON values: an infinite cond_J null, named under non_finite (values[i].cond_J)."""
+        return strict(
+            {
+                "cost": self.cost,
+                "value": self.value,
+                "starts": self.starts,
+                "count": len(self.starts),
+                "distinct_designs": len(self.designs),  # distinct spectra, as below (the report's name)
+                "distinct_spectra": len(self.designs),
+                "distinct_geometries": self.geometries,
+                "designs": self.designs,
+                "values": self.values,
+                "design_range": self.design_range,
+            }
+        )
 
 
 def same_spectrum(a, b, rtol: float = SPECTRUM_RTOL) -> bool:
@@ -57,10 +61,10 @@ def same_spectrum(a, b, rtol: float = SPECTRUM_RTOL) -> bool:
 
 
 def all_values(design: dict[str, float]) -> dict[str, float | None]:
-    """The four costs of M and cond(J) at a design."""
+    """The four costs of M (None: no spectrum) and cond(J) (inf where J is singular) at a design."""
     indices = evaluate_design([design[n] for n in DESIGN_NAMES])
     values = {name: (None if indices.sigma_M is None else cost.value(indices.sigma_M)) for name, cost in COSTS.items()}
-    values["cond_J"] = indices.cond_J if np.isfinite(indices.cond_J) else None
+    values["cond_J"] = float(indices.cond_J)
     return values
 
 
@@ -108,7 +112,8 @@ def group_optima(records: list[dict], cost: str) -> list[OptimumGroup]:
 
 def compare(records: list[dict], costs: list[str]) -> dict:
     """The best verified success per cost, the groups of optima per cost, and for every ordered
-    pair (A, B) whether A's best design is optimal for B. Only verified successes count."""
+    pair (A, B) whether A's best design is optimal for B (not where A's value is null). Only
+    verified successes count. Strict JSON values: a non-finite number null, named under non_finite."""
     groups = {cost: group_optima(records, cost) for cost in costs}
     pairs = []
     for first in costs:
@@ -132,11 +137,14 @@ def compare(records: list[dict], costs: list[str]) -> dict:
                     "best_value": best_of_second,
                 }
             )
-    return {
-        "best": best_records(records, costs),
-        "groups": {c: [g.to_json() for g in gs] for c, gs in groups.items()},
-        "pairs": pairs,
-    }
+    # strict: the groups' non_finite names (and an infinite value_there) under the comparison's one list
+    return strict(
+        {
+            "best": best_records(records, costs),
+            "groups": {c: [g.to_json() for g in gs] for c, gs in groups.items()},
+            "pairs": pairs,
+        }
+    )
 
 
 SHORT = {

@@ -115,9 +115,9 @@ def solve_task(config: RunConfig, cost: str, start: Start) -> dict:
     """One solve as its results.json record (solvers are built once per process and cost)."""
     record = _solver(config, cost).solve(start.design, start.name).to_json()
     if config.certify is not None and cost in WORKSPACE_COSTS and record.get("success"):
-        from ..records.certification import certify_record
+        from ..records.certification import certify_record, merged
 
-        record.update(certify_record(config, record["design"]))
+        record = merged(record, certify_record(config, record["design"]))  # one non_finite list for both
     return record
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ...model.json_numbers import NON_FINITE
 from ..config.run_config import RunConfig
 from .results_file import readable_record
 from .run_records import valid_record
@@ -76,11 +77,17 @@ def _without_timing(value):
 def _recertified(record: dict, config: RunConfig) -> bool:
     """Certify a resumed success again (as the run did); True when its stored block differed."""
     from ...nlp.costs import WORKSPACE_COSTS
-    from .certification import certify_record
+    from .certification import certify_record, merged, named_under
 
     if not record["success"] or record["cost"] not in WORKSPACE_COSTS:
         return False
     fresh = certify_record(config, record["design"])
-    stored = {key: record.get(key) for key in fresh}
-    record.update(fresh)
-    return _without_timing(stored) != _without_timing(fresh)
+    keys = [key for key in fresh if key != NON_FINITE]
+    stored = {key: record.get(key) for key in keys}
+    names = named_under(record, keys)
+    replaced = merged(record, fresh)
+    record.clear()
+    record.update(replaced)  # in place: the kept list holds this record
+    differs = _without_timing(stored) != _without_timing({key: fresh[key] for key in keys})
+    # a block written before non-finite numbers were named holds their nulls alone: its values decide
+    return differs or (bool(names) and names != fresh.get(NON_FINITE, {}))
