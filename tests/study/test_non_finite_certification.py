@@ -203,3 +203,24 @@ def test_a_certified_data_sheet_names_its_open_gaps(tmp_path, capsys):
     assert sheet["certified"]["status"] == "singular"
     assert sheet["certified"]["achieved_gap"] is None and sheet["certified"]["figures"]["achieved_gap"] is None
     assert {"certified.achieved_gap", "certified.figures.achieved_gap"} <= set(sheet["non_finite"])
+
+
+def test_a_certification_merged_into_a_solve_record_keeps_one_true_list():
+    from stewart_opt.study.records.certification import merged
+
+    solve = {
+        "objective": None,
+        "certified": {"cond_M": {"lower": None}},
+        "non_finite": {"objective": "inf", "certified.cond_M.lower": "inf"},
+    }
+    fresh = {
+        "certified": {"cond_M": {"lower": 3.0}, "achieved_gap": None},
+        "non_finite": {"certified.achieved_gap": "nan"},
+    }
+    assert merged(solve, fresh) == {
+        "objective": None,
+        "certified": {"cond_M": {"lower": 3.0}, "achieved_gap": None},
+        "non_finite": {"objective": "inf", "certified.achieved_gap": "nan"},
+    }
+    finite = merged({"objective": 1.0}, {"certified": {"boxes": 1}})
+    assert finite == {"objective": 1.0, "certified": {"boxes": 1}}  # no list where nothing is named
