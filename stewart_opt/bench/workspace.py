@@ -35,7 +35,7 @@ from ..model.workspace_indices import evaluate_over_poses
 from ..model.workspace_physics import physics_over_poses
 from ..nlp.active import INFEASIBLE
 from ..nlp.costs import WORKSPACE_COSTS, get_workspace_cost
-from ..nlp.formulations import PhysicalLimits, PoseLimits, violations
+from ..nlp.formulations import WorkspaceLimits, violations
 from ..nlp.solvers import CONVERGED_STATUSES
 from ..nlp.workspace import DEFAULT_SOLVER, WorkspaceSolver, attempts_for
 from ..study.analysis.summary import same_value
@@ -59,7 +59,7 @@ INFEASIBLE_SHARE = 0.96
 def _judge(config: RunConfig, cost_name: str, design: np.ndarray, offsets: np.ndarray) -> tuple[float, float]:
     """(cost over the offsets by SVD or the physics, largest relative violation (0 if feasible)) of a design."""
     indices = evaluate_over_poses(design, offsets, config.three_points, config.length)
-    limits = PoseLimits.of(config.constraints, PhysicalLimits.of_config(config))
+    limits = WorkspaceLimits.of_config(config)
     design_violation, per_pose = violations(limits, indices, design=design)
     violation = max(0.0, float(design_violation), float(np.max(per_pose, initial=-np.inf)))
     if cost_name in ("worst_leg_force", "lowest_natural_frequency"):

@@ -14,7 +14,9 @@ from .pose_geometry import cos_limit
 
 @dataclass(frozen=True)
 class PoseLimits:
-    """stroke_ratio: max / min leg length bound; leg_length: (min, max), 0 < min <= max;
+    """The geometric limits at every pose (None: absent; lengths in the design's unit, angles in degrees).
+
+    stroke_ratio: max / min leg length bound; leg_length: (min, max), 0 < min <= max;
     joint_angle_deg: (base, platform) angle bounds in degrees, either None; base_radius_max:
     bound on the base circumradius; leg_clearance: least distance between two legs."""
 

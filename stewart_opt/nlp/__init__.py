@@ -15,10 +15,11 @@ Inside nlp/ a module imports names from the module that defines them; other laye
 sub-packages. Imports only from `stewart_opt.model`.
 """
 
+from ..model.limits import PhysicalLimits, PoseLimits
 from .costs import physics_costs  # noqa: F401  (registers the costs on the physical indices)
 from .costs.neutral_costs import COSTS, get_cost
 from .costs.workspace_costs import WORKSPACE_COSTS
-from .formulations.pose_constraints import PoseLimits
+from .formulations.pose_constraints import WorkspaceLimits
 from .problems.problem import DesignProblem, Gauge, Variable, build_problem
 from .problems.workspace_problem import WorkspaceProblem, build_workspace_problem
 from .solvers.solve import Solver, SolveResult
@@ -30,12 +31,14 @@ __all__ = [
     "WORKSPACE_COSTS",
     "DesignProblem",
     "Gauge",
+    "PhysicalLimits",
     "PoseLimits",
     "SolveResult",
     "Solver",
     "Variable",
     "WorkspaceProblem",
     "WorkspaceSolveResult",
+    "WorkspaceLimits",
     "WorkspaceSolver",
     "build_problem",
     "build_workspace_problem",

@@ -399,7 +399,7 @@ CERTIFY_BOXES = 3000
 
 def constrained_limits():
     """The PoseLimits of the constrained optimum."""
-    from ..nlp.formulations import PoseLimits
+    from ..model.limits import PoseLimits
 
     return PoseLimits(stroke_ratio=STROKE_RATIO, joint_angle_deg=JOINT_ANGLE_DEG, base_radius_max=BASE_RADIUS_MAX)
 

@@ -222,8 +222,7 @@ def test_a_frequency_cost_mismatch_names_the_physics_model_not_an_svd(monkeypatc
 
     from stewart_opt.model.workspace import Workspace
     from stewart_opt.nlp.costs import physics_costs
-    from stewart_opt.nlp.formulations.physics_constraints import PhysicalLimits
-    from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
+    from stewart_opt.nlp.formulations.pose_constraints import WorkspaceLimits
     from stewart_opt.nlp.workspace.solver import WorkspaceSolver
 
     def halved(design, offsets, physics):
@@ -233,7 +232,7 @@ def test_a_frequency_cost_mismatch_names_the_physics_model_not_an_svd(monkeypatc
     monkeypatch.setattr(physics_costs, "physics_over_poses", halved)
     physics = pc.parse_physics(_block(), "demo.yaml")
     workspace = Workspace({"z": (-0.1, 0.1)}, {}, verify_grid=2)
-    limits = PoseLimits(physical=PhysicalLimits(physics))
+    limits = WorkspaceLimits(physics=physics)
     result = WorkspaceSolver("lowest_natural_frequency", workspace, constraints=limits).solve(FIG4B, "fig4b")
     assert not result.success
     assert result.failure.startswith("the physics model's value ") and "SVD" not in result.failure

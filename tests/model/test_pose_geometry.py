@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import reference
 
+from stewart_opt.model.limits import PoseLimits
 from stewart_opt.model.pose_geometry import cos_limit, pose_geometry, semi_regular_pose_geometry
 from stewart_opt.model.workspace_indices import (
     architecture_points,
@@ -16,7 +17,7 @@ from stewart_opt.model.workspace_indices import (
     evaluate_mapped,
     evaluate_over_poses,
 )
-from stewart_opt.nlp.formulations.pose_constraints import PoseLimits, constraint_rows, numeric_geometry
+from stewart_opt.nlp.formulations.pose_constraints import constraint_rows, numeric_geometry
 from stewart_opt.nlp.formulations.pose_rows import geometry_derivatives, mx_constraint_rows
 
 DESIGN = np.array([2.3, 0.4, 1.1, 0.6, 1.3])

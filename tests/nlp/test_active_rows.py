@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 import reference
 
+from stewart_opt.model.limits import PoseLimits
 from stewart_opt.model.three_points import ThreePoints
 from stewart_opt.model.workspace import Workspace
 from stewart_opt.nlp.active.active_nlp import RowSet
 from stewart_opt.nlp.active.active_rows import ACTIVE_COSTS, INITIAL_COST_POSES, INITIAL_PER_LEG
 from stewart_opt.nlp.active.pose_arrays import PoseArrays
-from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
 from stewart_opt.nlp.problems.workspace_problem import pose_matrix
 from stewart_opt.nlp.workspace.solver import WorkspaceSolver
 

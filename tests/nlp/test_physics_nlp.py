@@ -9,10 +9,10 @@ import reference
 from scipy.optimize import minimize
 
 from stewart_opt.model.design import DESIGN_NAMES
+from stewart_opt.model.limits import PhysicalLimits
 from stewart_opt.model.physics import Physics
 from stewart_opt.model.workspace import Workspace, sample_offsets, verify_offsets
-from stewart_opt.nlp.formulations.physics_constraints import PhysicalLimits
-from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
+from stewart_opt.nlp.formulations.pose_constraints import WorkspaceLimits
 from stewart_opt.nlp.problems.problem import Variable
 from stewart_opt.nlp.solvers.solve import CONVERGED_STATUSES
 from stewart_opt.nlp.workspace.solver import WorkspaceSolver
@@ -95,8 +95,8 @@ def test_the_fast_reference_is_the_reference():
 
 
 def _solver(cost, solver="slsqp", **limits):
-    physical = PhysicalLimits(PHYSICS, **limits)
-    return WorkspaceSolver(cost, WORKSPACE, variables=BOUNDS, constraints=PoseLimits(physical=physical), solver=solver)
+    limits = WorkspaceLimits(physics=PHYSICS, physical=PhysicalLimits(**limits))
+    return WorkspaceSolver(cost, WORKSPACE, variables=BOUNDS, constraints=limits, solver=solver)
 
 
 @pytest.fixture(scope="module")

@@ -12,12 +12,12 @@ import reference
 from scipy.linalg import eigh
 
 from stewart_opt.model.design import DESIGN_NAMES
+from stewart_opt.model.limits import PhysicalLimits, PoseLimits
 from stewart_opt.model.physics import Physics
 from stewart_opt.model.workspace import Workspace, sample_offsets, verify_offsets
 from stewart_opt.nlp.active.active_nlp import RowSet
 from stewart_opt.nlp.active.physics_arrays import PhysicsArrays
-from stewart_opt.nlp.formulations.physics_constraints import PhysicalLimits
-from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
+from stewart_opt.nlp.formulations.pose_constraints import WorkspaceLimits
 from stewart_opt.nlp.problems.problem import Variable
 from stewart_opt.nlp.workspace.solver import WorkspaceSolver
 
@@ -115,12 +115,13 @@ def test_equal_first_frequencies_have_the_gradient_of_each():
 BOX = Workspace({"x": (-0.1, 0.1), "y": (-0.1, 0.1), "z": (-0.1, 0.1)}, {"roll": (-5.0, 5.0), "pitch": (-5.0, 5.0)})
 BOUNDS = {n: Variable(0.2, 4.0) for n in DESIGN_NAMES} | {"zp": Variable(0.5, 3.0)}
 LIMITS = {"leg_force_max_N": 180.0, "natural_frequency_min_hz": 110.0}
+POSE_LIMITS = PoseLimits(stroke_ratio=1.5, joint_angle_deg=(60.0, 60.0), base_radius_max=2.0)
 STARTS = [[2.0, 0.5, 1.5, 0.5, 1.2], [2.5, 0.4, 1.6, 0.3, 1.5], [1.8, 0.6, 1.4, 0.6, 1.0]]
 
 
 def _solver(cost, solver="slsqp", **limits):
-    physical = PhysicalLimits(PHYSICS, **(LIMITS | limits))
-    constraints = PoseLimits(stroke_ratio=1.5, joint_angle_deg=(60.0, 60.0), base_radius_max=2.0, physical=physical)
+    physical = PhysicalLimits(**(LIMITS | limits))
+    constraints = WorkspaceLimits(POSE_LIMITS, PHYSICS, physical)
     return WorkspaceSolver(cost, BOX, variables=BOUNDS, constraints=constraints, solver=solver)
 
 
@@ -202,8 +203,7 @@ def test_the_exchange_brings_in_the_limits_active_poses():
     """Sampled at the neutral pose alone, the limits' active poses (both limits bind at this
     cost's optimum: without them it has 189 N and 104 Hz) are all on the verify grid: the
     exchange adds them, and the optimum is the one over every pose."""
-    physical = PhysicalLimits(PHYSICS, **LIMITS)
-    constraints = PoseLimits(stroke_ratio=1.5, joint_angle_deg=(60.0, 60.0), base_radius_max=2.0, physical=physical)
+    constraints = WorkspaceLimits(POSE_LIMITS, PHYSICS, PhysicalLimits(**LIMITS))
     grid = np.vstack([sample_offsets(BOX), verify_offsets(BOX)])
     sparse = WorkspaceSolver(
         "worst_condition_number", variables=BOUNDS, constraints=constraints, samples=np.zeros((1, 6)), verify=grid

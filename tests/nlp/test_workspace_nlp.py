@@ -10,8 +10,8 @@ import reference
 from scipy.optimize import minimize
 
 from stewart_opt.model.design import DESIGN_NAMES
+from stewart_opt.model.limits import PoseLimits
 from stewart_opt.model.workspace import Workspace
-from stewart_opt.nlp.formulations.pose_constraints import PoseLimits
 from stewart_opt.nlp.problems.problem import Variable
 from stewart_opt.nlp.solvers.solve import CONVERGED_STATUSES
 from stewart_opt.nlp.workspace.solver import WorkspaceSolver

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...model.design import hexagon_radius_squared, hexagon_radius_squared_gradient
+from ...model.limits import PhysicalLimits
 from ..costs.registry import REGISTRY
 from .physics_arrays import PhysicsArrays
 from .physics_rows import PhysicalRows, physical_cost
@@ -48,19 +49,20 @@ class Limits:
 
     @classmethod
     def of(cls, limits, scale: float) -> Limits:
-        """From pose_constraints.PoseLimits (lengths in the design's unit) and the NLP's reference length."""
-        physical = limits.physical
-        force = None if physical is None else physical.leg_force_max_N
+        """From pose_constraints.WorkspaceLimits (lengths in the design's unit) and the NLP's
+        reference length; the physical limits hold only with the physics."""
+        pose, physics = limits.pose, limits.physics
+        physical = limits.physical if physics is not None else PhysicalLimits()
         mu = None
-        if physical is not None and physical.natural_frequency_min_hz is not None:
-            mu = PhysicsArrays.mu_at(physical.physics, physical.natural_frequency_min_hz)
+        if physical.natural_frequency_min_hz is not None:
+            mu = PhysicsArrays.mu_at(physics, physical.natural_frequency_min_hz)
         return cls(
-            None if limits.leg_length is None else tuple((v / scale) ** 2 for v in limits.leg_length),
-            limits.base_cos,
-            limits.platform_cos,
-            None if limits.stroke_ratio is None else limits.stroke_ratio**2,
-            None if limits.base_radius_max is None else (limits.base_radius_max / scale) ** 2,
-            force,
+            None if pose.leg_length is None else tuple((v / scale) ** 2 for v in pose.leg_length),
+            pose.base_cos,
+            pose.platform_cos,
+            None if pose.stroke_ratio is None else pose.stroke_ratio**2,
+            None if pose.base_radius_max is None else (pose.base_radius_max / scale) ** 2,
+            physical.leg_force_max_N,
             mu,
         )
 

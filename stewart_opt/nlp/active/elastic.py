@@ -67,7 +67,7 @@ class Reach:
 
 class ElasticPhase:
     """The limits' costs on the active rows: `solvers` {limit name: (ActiveRowsSolver of its
-    cost under the other limits, those limits)}, `physical` the run's PhysicalLimits, `pool`
+    cost under the other limits, those limits)}, `limits` the run's WorkspaceLimits, `pool`
     (N, 6) the samples and verify grid (user's unit), `full_design` maps an NLP's scaled free
     values to a full design (5,, the user's unit), `violation(design, limits)` the largest
     relative violation of `limits` over the pool (0 when they hold), `conditioner` the
@@ -75,10 +75,10 @@ class ElasticPhase:
     same cost's optimum by IPOPT from a full scaled design (5,), None where it fails."""
 
     def __init__(
-        self, solvers: dict, physical, pool: np.ndarray, full_design, violation, tolerance: float, conditioner,
+        self, solvers: dict, limits, pool: np.ndarray, full_design, violation, tolerance: float, conditioner,
         fallback=None,
     ):  # fmt: skip
-        self.solvers, self.physical, self.pool = solvers, physical, pool
+        self.solvers, self.limits, self.pool = solvers, limits, pool
         self.full_design, self.violation, self.tolerance = full_design, violation, tolerance
         self.conditioner, self.fallback = conditioner, fallback
 
@@ -100,8 +100,8 @@ class ElasticPhase:
             reached = self.full_design(run.x[: len(solver.free)])
             if not self.violation(reached, others) <= self.tolerance:
                 continue  # the others cannot hold near the start either: no reach under them
-            over = physics_over_poses(reached, self.pool, self.physical.physics)
-            bound = getattr(self.physical, limit)
+            over = physics_over_poses(reached, self.pool, self.limits.physics)
+            bound = getattr(self.limits.physical, limit)
             if limit == "leg_force_max_N":
                 per_leg = np.max(np.abs(over.leg_forces_N), axis=1)  # (N, 6)
                 pose, leg = _first_of_worst(per_leg)

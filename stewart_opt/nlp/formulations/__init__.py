@@ -4,22 +4,21 @@
 - `factorisation.py`: slack Cholesky and LDL factors that make matrix inequalities equalities.
 - `singular_vectors.py`: a mean over poses of a function of the extreme singular values, one expression.
 - `extreme_rows.py`: per-pose rows on the extreme eigenvalues of M^T M, exact Jacobian and Hessian.
-- `pose_constraints.py`: `PoseLimits` (stroke, legs, joints, base radius, clearance) as rows; violations.
+- `pose_constraints.py`: `WorkspaceLimits` (model/limits.py's PoseLimits, the physics, its PhysicalLimits)
+  as rows; violations.
 - `pose_rows.py`: the same pose constraints as rows on compiled per-pose leg geometry.
-- `physics_constraints.py`: `PhysicalLimits`, the leg-force and natural-frequency rows.
+- `physics_constraints.py`: the leg-force and natural-frequency rows.
 - `pose_sets.py`: sets of poses as arrays (unique rows, membership).
 """
 
 from .extreme_rows import matrix_derivatives, read_buffers
-from .physics_constraints import PhysicalLimits
-from .pose_constraints import PoseLimits, total_violation, violations
+from .pose_constraints import WorkspaceLimits, total_violation, violations
 from .pose_rows import PER_POSE, geometry_derivatives
 from .pose_sets import unique_rows
 
 __all__ = [
     "PER_POSE",
-    "PhysicalLimits",
-    "PoseLimits",
+    "WorkspaceLimits",
     "geometry_derivatives",
     "matrix_derivatives",
     "read_buffers",

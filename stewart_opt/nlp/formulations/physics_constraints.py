@@ -13,42 +13,15 @@ Violations from the numeric model (model/workspace_physics.py) verify them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from ...model.limits import PhysicalLimits
 from ...model.physics import Physics, semi_regular_physics
 from ...model.workspace_physics import physics_over_poses
 from . import factorisation as fz
 from .psd import psd_constraint
-
-
-@dataclass(frozen=True)
-class PhysicalLimits:
-    """The physics of a run and its limits (None: absent): |f_i| <= leg_force_max_N, first
-    natural frequency >= natural_frequency_min_hz, at every pose and load case."""
-
-    physics: Physics
-    leg_force_max_N: float | None = None
-    natural_frequency_min_hz: float | None = None
-
-    @property
-    def per_pose(self) -> bool:
-        return self.leg_force_max_N is not None or self.natural_frequency_min_hz is not None
-
-    @classmethod
-    def of_config(cls, config) -> PhysicalLimits | None:
-        """From a RunConfig's physics and physics_limits (None without physics)."""
-        physics = getattr(config, "physics", None)
-        if physics is None:
-            return None
-        limits = getattr(config, "physics_limits", None)
-        return cls(
-            physics,
-            getattr(limits, "leg_force_max_N", None),
-            getattr(limits, "natural_frequency_min_hz", None),
-        )
 
 
 def pose_physics(physics: Physics, design, offset, scale: float):
@@ -77,10 +50,10 @@ def psd_start(matrix: np.ndarray) -> np.ndarray:
     return fz.factor_values((vectors * np.maximum(eigenvalues, floor)) @ vectors.T, True)
 
 
-def physical_rows(limits: PhysicalLimits, design, offsets, scale: float):
-    """(slack, g, lbg, ubg, slack_lower, slack_upper, initial) at offsets (6, N) (NLP's unit);
-    initial(numeric design (5,), offsets (N, 6)) -> slack start values, both in the NLP's unit."""
-    physics = limits.physics
+def physical_rows(physics: Physics, limits: PhysicalLimits, design, offsets, scale: float):
+    """(slack, g, lbg, ubg, slack_lower, slack_upper, initial) of `limits` under `physics` at offsets
+    (6, N) (NLP's unit); initial(numeric design (5,), offsets (N, 6)) -> slack start values, both in
+    the NLP's unit."""
     count = offsets.shape[1]
     cases = len(physics.load_cases)
     slacks, g, lbg, ubg, lower, upper = [], [], [], [], [], []
@@ -156,15 +129,16 @@ def _numeric_pose_physics(physics: Physics, design, offsets, scale: float):
     return result
 
 
-def physical_violations(limits: PhysicalLimits, design, offsets) -> np.ndarray:
-    """Per-pose violation (N,) at offsets (N, 6) of a design (5,), user units: max |f_i| / F - 1 and
-    (f_min - f_1) / f_min (the larger); <= 0 where feasible; at a singular pose inf with a force
-    limit (the forces are unbounded), 1 with a frequency limit alone (f_1 = 0 Hz there)."""
+def physical_violations(physics: Physics, limits: PhysicalLimits, design, offsets) -> np.ndarray:
+    """Per-pose violation (N,) of `limits` under `physics` at offsets (N, 6) of a design (5,), user
+    units: max |f_i| / F - 1 and (f_min - f_1) / f_min (the larger); <= 0 where feasible; at a
+    singular pose inf with a force limit (the forces are unbounded), 1 with a frequency limit
+    alone (f_1 = 0 Hz there)."""
     offsets = np.asarray(offsets, dtype=float).reshape(-1, 6)
     violation = np.full(len(offsets), -np.inf)
     if not limits.per_pose or not len(offsets):
         return violation
-    over = physics_over_poses(design, offsets, limits.physics)
+    over = physics_over_poses(design, offsets, physics)
     if limits.leg_force_max_N is not None:
         violation = np.maximum(violation, over.pose_max_force / limits.leg_force_max_N - 1.0)
     if limits.natural_frequency_min_hz is not None:

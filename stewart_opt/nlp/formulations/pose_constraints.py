@@ -14,14 +14,16 @@ All rows are exact and smooth (docs/formulation.md, "Workspace NLPs"):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import casadi as ca
 import numpy as np
 
 from ...model.design import hexagon_radius_squared
 from ...model.geometry import semi_regular_joints
-from ...model.pose_geometry import cos_limit, pose_geometry, semi_regular_pose_geometry
+from ...model.limits import PhysicalLimits, PoseLimits
+from ...model.physics import Physics
+from ...model.pose_geometry import pose_geometry, semi_regular_pose_geometry
 from ...model.workspace import absolute_pose
 from ...model.workspace_indices import evaluate_mapped
 from .physics_constraints import physical_rows, physical_violations
@@ -32,55 +34,45 @@ LENGTH_FLOOR = 1e-12
 
 
 @dataclass(frozen=True)
-class PoseLimits:
-    """The constraints over the workspace (lengths in the design's unit, angles in degrees; None: absent)."""
+class WorkspaceLimits:
+    """What a workspace NLP imposes: the pose limits, the run's physics (None: none) and its
+    leg-force and frequency limits (which hold only with the physics)."""
 
-    stroke_ratio: float | None = None
-    leg_length: tuple[float, float] | None = None
-    joint_angle_deg: tuple[float | None, float | None] | None = None
-    base_radius_max: float | None = None
-    leg_clearance: float | None = None
-    #: the physics and its leg-force and frequency limits (physics_constraints.PhysicalLimits), or None
-    physical: object = None
+    pose: PoseLimits = PoseLimits()
+    physics: Physics | None = None
+    physical: PhysicalLimits = PhysicalLimits()
 
     @classmethod
-    def of(cls, constraints, physical=None) -> PoseLimits:
-        """From any object with these attribute names (the config's Constraints), or None;
-        `physical` a PhysicalLimits (physics_constraints.py) or None."""
-        if constraints is None:
-            return cls(physical=physical)
-        names = ("stroke_ratio", "leg_length", "joint_angle_deg", "base_radius_max", "leg_clearance")
-        return cls(**{name: getattr(constraints, name, None) for name in names}, physical=physical)
+    def of(cls, constraints=None, physics: Physics | None = None, physical=None) -> WorkspaceLimits:
+        """From a WorkspaceLimits (as it is), a PoseLimits or any object with its attribute names
+        (None: no pose limits), the physics and its PhysicalLimits (None: none)."""
+        if isinstance(constraints, cls):
+            return constraints
+        if not isinstance(constraints, PoseLimits):
+            constraints = PoseLimits(**{f.name: getattr(constraints, f.name, None) for f in fields(PoseLimits)})
+        return cls(constraints, physics, physical or PhysicalLimits())
+
+    @classmethod
+    def of_config(cls, config) -> WorkspaceLimits:
+        """From a RunConfig's constraints, physics and physics_limits."""
+        return cls.of(
+            getattr(config, "constraints", None),
+            getattr(config, "physics", None),
+            getattr(config, "physics_limits", None),
+        )
 
     @property
-    def base_angle(self) -> float | None:
-        return None if self.joint_angle_deg is None else self.joint_angle_deg[0]
-
-    @property
-    def platform_angle(self) -> float | None:
-        return None if self.joint_angle_deg is None else self.joint_angle_deg[1]
-
-    @property
-    def base_cos(self) -> float | None:
-        """cos of the base joint's angle limit (a leg keeps it iff its cosine is >= it), or None."""
-        return cos_limit(self.base_angle)
-
-    @property
-    def platform_cos(self) -> float | None:
-        """cos of the platform joint's angle limit, or None."""
-        return cos_limit(self.platform_angle)
+    def physical_per_pose(self) -> bool:
+        """Whether leg-force or frequency rows are needed at the poses."""
+        return self.physics is not None and self.physical.per_pose
 
     @property
     def per_pose(self) -> bool:
-        """Whether any constraint needs rows at the poses (base radius does not)."""
-        return (
-            any(v is not None for v in (self.stroke_ratio, self.leg_length, self.base_angle, self.platform_angle))
-            or bool(self.leg_clearance)
-            or (self.physical is not None and self.physical.per_pose)
-        )
+        """Whether any limit needs rows at the poses (base radius does not)."""
+        return self.pose.per_pose or self.physical_per_pose
 
     def active(self) -> bool:
-        return self.per_pose or self.base_radius_max is not None
+        return self.per_pose or self.pose.base_radius_max is not None
 
 
 @dataclass(frozen=True)
@@ -101,9 +93,11 @@ def _cat(parts) -> np.ndarray:
     return np.concatenate([np.atleast_1d(np.asarray(p, dtype=float)) for p in parts]) if parts else np.zeros(0)
 
 
-def constraint_rows(limits: PoseLimits, design, offsets, scale: float) -> ConstraintRows:
+def constraint_rows(bundle: WorkspaceLimits | PoseLimits, design, offsets, scale: float) -> ConstraintRows:
     """The rows of `limits` for the symbolic design (5,) at offsets (6, N) (SX parameters or numbers,
     one column per pose, lengths in the NLP's unit), the limits' lengths divided by `scale`."""
+    bundle = WorkspaceLimits.of(bundle)
+    limits = bundle.pose
     g, lbg, ubg = [], [], []
     slacks, slack_lower, slack_upper = [], [], []
     starts = []  # (design, offsets) -> values, in slack order
@@ -155,10 +149,10 @@ def constraint_rows(limits: PoseLimits, design, offsets, scale: float) -> Constr
                 rows(ca.vertcat(c - gap - base[j, :] @ w, c - gap - joints[j, :] @ w), 0.0, np.inf)
                 rows(w.T @ w, -np.inf, 1.0)
         starts.append(_clearance_start)
-    if limits.physical is not None and limits.physical.per_pose and count:
+    if bundle.physical_per_pose and count:
         # leg forces and the first natural frequency (physics_constraints.py)
         slack, physical_g, low, high, slack_low, slack_high, start = physical_rows(
-            limits.physical, design, offsets, scale
+            bundle.physics, bundle.physical, design, offsets, scale
         )
         slacks.append(slack)
         slack_lower.append(slack_low)
@@ -219,7 +213,7 @@ def _clearance_start(design, offsets):
     return _cat(values)
 
 
-def violations(limits: PoseLimits, indices, reference=None, design=None) -> tuple[float, np.ndarray]:
+def violations(bundle: WorkspaceLimits | PoseLimits, indices, reference=None, design=None) -> tuple[float, np.ndarray]:
     """(design violation, per-pose violation (N,)) of the limits on WorkspaceIndices `indices`.
 
     Violations are relative (stroke ratio / rho - 1, (Lmin - l) / Lmin, (d - clearance) / d,
@@ -228,7 +222,8 @@ def violations(limits: PoseLimits, indices, reference=None, design=None) -> tupl
     set the ranges come from; default `indices` itself): the pose violates it if it stretches
     a leg's range beyond rho. Leg-force and frequency limits need the `design` (5,) too.
     """
-    design_values = design
+    bundle = WorkspaceLimits.of(bundle)
+    design_values, limits = design, bundle.pose
     count = len(indices.leg_lengths)
     per_pose = np.full(count, -np.inf)
     design = -np.inf
@@ -254,14 +249,15 @@ def violations(limits: PoseLimits, indices, reference=None, design=None) -> tupl
         per_pose = np.maximum(per_pose, np.max(np.nan_to_num(stretch, nan=np.inf), axis=1) - 1.0)
     if limits.leg_clearance:
         per_pose = np.maximum(per_pose, (limits.leg_clearance - indices.clearance) / limits.leg_clearance)
-    if limits.physical is not None and limits.physical.per_pose:
+    if bundle.physical_per_pose:
         if design_values is None:
             raise ValueError("leg-force and frequency limits are verified with the design: pass design=")
-        per_pose = np.maximum(per_pose, physical_violations(limits.physical, design_values, indices.offsets_rad))
+        physical = physical_violations(bundle.physics, bundle.physical, design_values, indices.offsets_rad)
+        per_pose = np.maximum(per_pose, physical)
     return float(design), per_pose
 
 
-def total_violation(limits: PoseLimits, indices, design_values=None) -> float:
+def total_violation(limits: WorkspaceLimits, indices, design_values=None) -> float:
     """Largest violation of the limits over all poses of `indices` (0 when feasible)."""
     design, per_pose = violations(limits, indices, design=design_values)
     worst = max(design, float(np.max(per_pose)) if per_pose.size else -np.inf)

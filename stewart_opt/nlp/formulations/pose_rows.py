@@ -15,10 +15,11 @@ import casadi as ca
 import numpy as np
 
 from ...model.design import hexagon_radius_squared
+from ...model.limits import PoseLimits
 from ...model.pose_geometry import semi_regular_pose_geometry
 from ..compiled import compiled_function
 from .extreme_rows import RowsCallback, read_buffers
-from .pose_constraints import LENGTH_FLOOR, PoseLimits
+from .pose_constraints import LENGTH_FLOOR
 
 #: per pose: squared leg lengths (6), cos of the leg vs the base normal (6), vs the platform normal (6)
 PER_POSE = 18

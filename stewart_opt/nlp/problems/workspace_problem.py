@@ -27,7 +27,7 @@ from ..costs.neutral_costs import POSITIVE_FLOOR, SymbolicBlock
 from ..costs.registry import declared
 from ..costs.workspace_costs import WorkspaceCost, get_workspace_cost
 from ..formulations.extreme_rows import ExtremeRows
-from ..formulations.pose_constraints import PoseLimits, constraint_rows
+from ..formulations.pose_constraints import WorkspaceLimits, constraint_rows
 from ..formulations.pose_rows import mx_constraint_rows
 from ..formulations.singular_vectors import mean_over_matrices
 from .problem import JACOBIANS, DesignProblem, Gauge, Variable, design_expression, reference_length, resolve_variables
@@ -101,7 +101,7 @@ class WorkspaceProblem:
     offsets: np.ndarray
     constraint_offsets: np.ndarray
     fixed_poses: int
-    limits: PoseLimits
+    limits: WorkspaceLimits
     #: (scaled free values, scaled design (5,)) -> per-pose blocks (re, then im for complex blocks)
     block_function: ca.Function = field(repr=False)
     block_structure: tuple[tuple[bool, ...], ...] = ()
@@ -269,7 +269,7 @@ def build_workspace_problem(
 ) -> WorkspaceProblem:
     """The NLP of a workspace cost over the free variables, imposed at `offsets` (N, 6).
 
-    constraints: PoseLimits or any object with its attribute names (None: no pose constraints),
+    constraints: WorkspaceLimits, PoseLimits or any object with its attribute names (None: none),
     imposed at `constraint_offsets` (default: `offsets`). jacobian "M" or "J" (J with the
     characteristic length `length`, default the platform circumradius). The first `fixed_poses`
     offsets (default all) are built into the NLP, poses on the symmetry axis with X's symmetric
@@ -289,7 +289,7 @@ def build_workspace_problem(
         raise ValueError(f"offsets must be a finite array (N, 6) with N >= 1, got shape {offsets.shape}")
     constraint_offsets = offsets if constraint_offsets is None else np.array(constraint_offsets, dtype=float)
     constraint_offsets = constraint_offsets.reshape(-1, 6)
-    limits = constraints if isinstance(constraints, PoseLimits) else PoseLimits.of(constraints)
+    limits = WorkspaceLimits.of(constraints)
     variables, free = resolve_variables(variables, gauge)
 
     scale = reference_length(variables, free, gauge)
@@ -314,8 +314,8 @@ def build_workspace_problem(
     extreme = None
     if kind == "worst_case_extremes" and form == "rows":
         # leg clearance and the physical limits have no compiled per-pose form: they stay SX rows
-        compiled_rows = not limits.leg_clearance and limits.physical is None
-        pose_rows = (limits, constraint_symbols, scale) if compiled_rows else None
+        compiled_rows = not limits.pose.leg_clearance and limits.physics is None
+        pose_rows = (limits.pose, constraint_symbols, scale) if compiled_rows else None
         nlp, extreme = _rows_nlp(
             cost, matrix, x_design, design, rows, gauge_rows, p, scaled_fixed, slot_symbols, pose_rows, derivative_order
         )
@@ -336,9 +336,9 @@ def build_workspace_problem(
     elif kind != "mean_over_poses":
         if kind == "physical_blocks":
             # a cost on the physical indices (physics_costs.py): its own blocks per pose
-            if limits.physical is None:
-                raise ValueError(f"{cost.name} needs physics (constraints=PoseLimits(physical=PhysicalLimits(...)))")
-            physics = limits.physical.physics
+            if limits.physics is None:
+                raise ValueError(f"{cost.name} needs physics (constraints=WorkspaceLimits(physics=Physics(...)))")
+            physics = limits.physics
             pose_blocks = [cost.pose_blocks(physics, design, ca.DM(o), scale) for o in scaled_fixed] + [
                 cost.pose_blocks(physics, design, slot_symbols[:, k], scale) for k in range(slot_symbols.shape[1])
             ]

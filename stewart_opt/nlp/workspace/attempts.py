@@ -7,11 +7,12 @@ from dataclasses import replace
 
 import numpy as np
 
+from ...model.limits import PhysicalLimits
 from ..active.elastic import INFEASIBLE
 from ..costs.registry import REGISTRY, declared
 from ..costs.workspace_costs import get_workspace_cost
 from ..formulations.physics_constraints import physical_violations
-from ..formulations.pose_constraints import PoseLimits
+from ..formulations.pose_constraints import WorkspaceLimits
 
 #: How IPOPT solves a worst-case cost, in order, until a result is verified: the rows form with
 #: its exact Hessian (the fewest iterations), then the slack-factor form (workspace_problem.FORMS;
@@ -97,29 +98,28 @@ def early_ipopt(options: dict, last: bool) -> dict:
     return options | {"max_iter": min(int(options.get("max_iter", EARLY_MAX_ITER)), EARLY_MAX_ITER)}
 
 
-def without_own_limit(limits: PoseLimits, cost_name: str) -> PoseLimits:
+def without_own_limit(limits: WorkspaceLimits, cost_name: str) -> WorkspaceLimits:
     """The limits the NLP imposes as rows: `limits` less the cost's own limit (OWN_LIMITS)."""
     physical, own = limits.physical, declared(cost_name).own_limit
-    if physical is None or own is None or getattr(physical, own) is None:
+    if limits.physics is None or own is None or getattr(physical, own) is None:
         return limits
     return replace(limits, physical=replace(physical, **{own: None}))
 
 
-def relaxed_limits(limits: PoseLimits, imposed: PoseLimits, active: bool) -> PoseLimits | None:
+def relaxed_limits(limits: WorkspaceLimits, imposed: WorkspaceLimits, active: bool) -> WorkspaceLimits | None:
     """The relaxed phase's limits (RELAXED_FIRST): `limits` without the leg-force and frequency
     limits, where the NLP imposes them per pose (`imposed`: without_own_limit's) and the first
     attempt is not the active rows (which impose them from the start); else None, the start
     solved directly."""
-    physical = imposed.physical
-    if not RELAXED_FIRST or physical is None or not physical.per_pose or active:
+    if not RELAXED_FIRST or not imposed.physical_per_pose or active:
         return None
-    return replace(limits, physical=replace(physical, leg_force_max_N=None, natural_frequency_min_hz=None))
+    return replace(limits, physical=PhysicalLimits())
 
 
-def near_limits(imposed: PoseLimits, design: np.ndarray, samples: np.ndarray) -> bool:
+def near_limits(imposed: WorkspaceLimits, design: np.ndarray, samples: np.ndarray) -> bool:
     """Whether the relaxed optimum `design` (5,) violates the imposed physical limits by at most
     RELAXED_VIOLATION (relative) on the samples, so that the limited solve starts there."""
     if not np.all(np.isfinite(design)):
         return False
-    violation = physical_violations(imposed.physical, design, samples)
+    violation = physical_violations(imposed.physics, imposed.physical, design, samples)
     return bool(len(violation)) and float(np.max(violation)) <= RELAXED_VIOLATION

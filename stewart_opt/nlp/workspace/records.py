@@ -59,16 +59,15 @@ class WorkspaceSolveResult(SolveResult):
         )
 
 
-def physics_summary(physical, design, offsets) -> dict:
-    """{"physics": the physical indices over the poses} when the run has physics (`physical`:
-    PhysicalLimits or None), else {}."""
-    if physical is None or not np.all(np.isfinite(design)):
+def physics_summary(physics, design, offsets) -> dict:
+    """{"physics": the physical indices over the poses} when the run has `physics` (None: none), else {}."""
+    if physics is None or not np.all(np.isfinite(design)):
         return {}
-    return {"physics": physics_over_poses(design, offsets, physical.physics).to_json()}
+    return {"physics": physics_over_poses(design, offsets, physics).to_json()}
 
 
 def workspace_record(
-    check: Verified, cost_name: str, start, start_name: str, design, scale: float, physical, jacobian: str, *,
+    check: Verified, cost_name: str, start, start_name: str, design, scale: float, physics, jacobian: str, *,
     status: str, iterations: int, wall_time_s: float, nlp_value, evaluations: dict, evaluation_time_s: float,
     rounds: int, added, statuses: list[str],
 ) -> WorkspaceSolveResult:  # fmt: skip
@@ -100,7 +99,7 @@ def workspace_record(
         exchange_rounds=rounds,
         constraint_violation=check.violation,
         verify_time_s=check.verify_time_s,
-        workspace=check.indices.to_json() | physics_summary(physical, design, check.poses),
+        workspace=check.indices.to_json() | physics_summary(physics, design, check.poses),
         exchange_poses=[offset_record(row) for row in added],
         round_statuses=statuses,
     )

@@ -25,14 +25,14 @@ import numpy as np
 
 from ...model.arguments import checked_length, checked_three_points
 from ...model.design import DESIGN_NAMES
+from ...model.limits import PhysicalLimits
 from ...model.three_points import ThreePoints
 from ...model.workspace import sample_offsets, verify_offsets
 from ..active.active_rows import ActiveRowsSolver, Limits
 from ..active.elastic import INFEASIBLE, LIMITS, ElasticPhase
 from ..active.physics_arrays import PhysicsArrays
 from ..costs.workspace_costs import get_workspace_cost
-from ..formulations.physics_constraints import PhysicalLimits
-from ..formulations.pose_constraints import PoseLimits, violations
+from ..formulations.pose_constraints import WorkspaceLimits, violations
 from ..formulations.pose_sets import contains, members, unique_rows
 from ..problems.problem import Gauge, Variable, checked_gauge
 from ..problems.workspace_problem import (
@@ -79,8 +79,9 @@ class WorkspaceSolver:
     IPOPT alone: `solver`, one of SOLVERS), for one cost; reuse it for every start.
 
     samples (N, 6) and verify (n, 6) are offsets; by default those of `workspace`
-    (model.workspace.sample_offsets / verify_offsets). constraints: PoseLimits or any object
-    with its attribute names. form: the NLP form a worst-case cost tries first (FORMS; the
+    (model.workspace.sample_offsets / verify_offsets). constraints: WorkspaceLimits (the pose
+    limits, the physics and its physical limits), PoseLimits or any object with its attribute
+    names. form: the NLP form a worst-case cost tries first (FORMS; the
     others of ATTEMPTS follow).
     One WorkspaceSolver may be shared by threads: its solves then run one at a time (a lock, as
     `Solver`); give each thread its own for solves in parallel.
@@ -116,7 +117,7 @@ class WorkspaceSolver:
         if verify is None:
             verify = verify_offsets(workspace) if workspace is not None else np.zeros((0, 6))
         self.verify = np.asarray(verify, dtype=float).reshape(-1, 6)
-        self.limits = constraints if isinstance(constraints, PoseLimits) else PoseLimits.of(constraints)
+        self.limits = WorkspaceLimits.of(constraints)
         self._nlp_limits = without_own_limit(self.limits, self.cost.name)
         self.variables, self.three_points, self.gauge = variables, three_points, gauge
         self.jacobian, self.length, self.max_rounds = jacobian, length, max_rounds
@@ -130,9 +131,9 @@ class WorkspaceSolver:
         # a leg clearance is not among the active rows: with physics (whose other forms take
         # seconds) the verification checks it, a design that breaks it going on to the forms
         # where it is a row; without, those forms come first, as they did
-        clearance = bool(self.limits.leg_clearance)
+        clearance = bool(self.limits.pose.leg_clearance)
         active = (jacobian == "M" or self.cost.pose_values is not None) and (
-            not clearance or self.limits.physical is not None
+            not clearance or self.limits.physics is not None
         )
         self.attempts = attempts_for(cost_name, form, solver, active, clearance)
         # built now, so that bad input fails here and not in the middle of a run (the active
@@ -173,7 +174,7 @@ class WorkspaceSolver:
             variables=config.variables,
             three_points=config.three_points,
             gauge=config.gauge,
-            constraints=PoseLimits.of(getattr(config, "constraints", None), PhysicalLimits.of_config(config)),
+            constraints=WorkspaceLimits.of_config(config),
             jacobian=getattr(config, "jacobian", "M"),
             length=getattr(config, "length", None),
             ipopt_options=config.ipopt,
@@ -185,7 +186,7 @@ class WorkspaceSolver:
         """Each physical limit's cost under the other limits on the active rows (elastic.py), or
         None without physical limits."""
         physical = self.limits.physical
-        if physical is None or not physical.per_pose:
+        if not self.limits.physical_per_pose:
             return None
         solvers = {}
         for limit, (cost_name, *_) in LIMITS.items():
@@ -200,16 +201,16 @@ class WorkspaceSolver:
             return max(0.0, design_violation, float(np.max(pose_violation, initial=-np.inf)))
 
         full = lambda x: self._clip(problem.full_design(x))  # noqa: E731
-        kinematic = replace(self.limits, physical=None)
+        kinematic = replace(self.limits, physics=None, physical=PhysicalLimits())
         conditioner = self._active_rows(get_workspace_cost("worst_condition_number"), kinematic)
-        return ElasticPhase(solvers, physical, pool, full, violation, VIOLATION_TOL, conditioner, self._conditioned)
+        return ElasticPhase(solvers, self.limits, pool, full, violation, VIOLATION_TOL, conditioner, self._conditioned)
 
     def _conditioned(self, design: np.ndarray) -> np.ndarray | None:
         """The elastic phase's last resort: worst cond(M) under the kinematic limits (no leg
         clearance) by IPOPT from a full scaled design (5,); its optimum scaled, or None. Built
         at its first use (IPOPT's NLP takes a second to build)."""
         if self._kinematic is None:
-            limits = replace(self.limits, physical=None, leg_clearance=None)
+            limits = WorkspaceLimits(replace(self.limits.pose, leg_clearance=None))
             self._kinematic = WorkspaceSolver(
                 "worst_condition_number", None, self.variables, self.three_points, self.gauge, limits,
                 ipopt_options=self._user_options, samples=self.samples, verify=self.verify,
@@ -218,7 +219,7 @@ class WorkspaceSolver:
         result = self._kinematic.solve(design * self._first.scale, "conditioned")
         return result.design_vector / self._first.scale if result.success else None
 
-    def _active_rows(self, cost=None, limits: PoseLimits | None = None) -> ActiveRowsSolver:
+    def _active_rows(self, cost=None, limits: WorkspaceLimits | None = None) -> ActiveRowsSolver:
         """The active-rows SLSQP solver of this problem (or of `cost` under `limits`), in the
         NLP's unit (the first problem's scale)."""
         cost, limits = cost or self.cost, limits or self._nlp_limits
@@ -227,7 +228,7 @@ class WorkspaceSolver:
         gauge = None
         if problem.gauge.kind != "none":
             gauge = ((2, 3) if problem.gauge.kind == "platform_radius" else (0, 1)) + (problem.gauge.value / scale,)
-        physical = self.limits.physical
+        physics = self.limits.physics
         return ActiveRowsSolver(
             cost,
             pose_matrix(self.three_points, "M", None),
@@ -239,7 +240,7 @@ class WorkspaceSolver:
             problem.ubx[: len(free)],
             gauge,
             EXCHANGE_RTOL,
-            physics=None if physical is None else PhysicsArrays(physical.physics, scale),
+            physics=None if physics is None else PhysicsArrays(physics, scale),
         )
 
     def _solve_active(self, start_design, start_name: str) -> WorkspaceSolveResult:
@@ -600,7 +601,7 @@ class WorkspaceSolver:
         verification already made (the exchange's last pool check), added to verify_time_s."""
         check = self._verifier.check(design, added, status, message, nlp_value, checked_s)
         return workspace_record(
-            check, self.cost.name, start, start_name, design, self._start_scale(start), self.limits.physical,
+            check, self.cost.name, start, start_name, design, self._start_scale(start), self.limits.physics,
             self.jacobian, status=status, iterations=nit, wall_time_s=wall, nlp_value=nlp_value,
             evaluations=evaluations, evaluation_time_s=evaluation_time, rounds=rounds, added=added, statuses=statuses,
         )  # fmt: skip

@@ -17,7 +17,7 @@ from ...model.workspace import offset_record
 from ...model.workspace_indices import BLOCK, WorkspaceIndices, evaluate_over_poses
 from ..costs.registry import declared
 from ..costs.workspace_costs import WorkspaceCost
-from ..formulations.pose_constraints import PoseLimits, violations
+from ..formulations.pose_constraints import WorkspaceLimits, violations
 from ..formulations.pose_sets import unique_rows
 from ..solvers.solve import CONVERGED_STATUSES, MISMATCH_RTOL, failure_reason
 
@@ -110,8 +110,8 @@ class Verifier:
     the constraints' indices, and the verification of a solve's end."""
 
     def __init__(
-        self, cost: WorkspaceCost, limits: PoseLimits, imposed: PoseLimits, samples: np.ndarray, verify: np.ndarray,
-        three_points: ThreePoints, jacobian: str, length: float | None,
+        self, cost: WorkspaceCost, limits: WorkspaceLimits, imposed: WorkspaceLimits, samples: np.ndarray,
+        verify: np.ndarray, three_points: ThreePoints, jacobian: str, length: float | None,
     ):  # fmt: skip
         # limits: every limit the result must meet; imposed: those the NLP has as rows
         self.cost, self.limits, self.imposed = cost, limits, imposed
@@ -123,13 +123,13 @@ class Verifier:
 
     def indices(self, design, offsets, full: bool = False) -> WorkspaceIndices:
         # the rounds need the leg clearance only when it is imposed (it is most of the cost)
-        clearance = full or bool(self.limits.leg_clearance)
+        clearance = full or bool(self.limits.pose.leg_clearance)
         return evaluate_over_poses(design, offsets, self.three_points, self.length, clearance)
 
     def cost_values(self, design, offsets) -> tuple[np.ndarray, np.ndarray]:
         """(cond, sigma_min) per pose at offsets (N, 6), or a physical cost's own per-pose values."""
         if self.physical:
-            return self.cost.pose_values(design, offsets, self.limits.physical.physics)
+            return self.cost.pose_values(design, offsets, self.limits.physics)
         return pose_values(design, offsets, self.three_points, self.jacobian, self.length)
 
     def evaluate(self, design, offsets) -> tuple[tuple[np.ndarray, np.ndarray], WorkspaceIndices | None]:

@@ -25,7 +25,7 @@ from ...model.indices import evaluate_design
 from ...model.workspace import sample_offsets, verify_offsets
 from ...model.workspace_indices import evaluate_over_poses
 from ...nlp.costs import COSTS, get_workspace_cost
-from ...nlp.formulations import PoseLimits, unique_rows, violations
+from ...nlp.formulations import WorkspaceLimits, unique_rows, violations
 from ...nlp.workspace import VIOLATION_TOL, pose_values
 from .run_records import FILE_MODE, repair_torn_line, valid_record
 
@@ -188,5 +188,5 @@ def _workspace_confirmed(record: dict, config, design: np.ndarray) -> bool:
         if sign * (record["objective"] - verified) > RECHECK_RTOL * max(abs(verified), 1e-300):
             return False
     indices = evaluate_over_poses(design, everything, config.three_points, config.length)
-    design_violation, pose_violation = violations(PoseLimits.of(config.constraints), indices)
+    design_violation, pose_violation = violations(WorkspaceLimits.of(config.constraints), indices)
     return max(0.0, design_violation, float(np.max(pose_violation))) <= VIOLATION_TOL
