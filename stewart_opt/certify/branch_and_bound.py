@@ -323,6 +323,14 @@ def certify_boxes(
         disable=not (progress and sys.stderr.isatty()),
         leave=False,
     )
+
+    def split_all(boxes) -> None:
+        """Split each box and push the children, evaluated in one call."""
+        children = [child for box in boxes for child in (split or bisect_box)(box, widths)]
+        for child in evaluate(children):
+            push(child)
+        bar.update(len(children))
+
     for root in evaluate(roots):
         push(root)
         if math.isinf(root.bounds[COND]) and not math.isinf(found[COND]):
@@ -339,7 +347,7 @@ def certify_boxes(
             break
         # Up to BATCH boxes are split per round and their children evaluated together (the float
         # model's per-call cost is shared); every popped box is split, set aside or pushed back, never lost.
-        batch, end, last = [], None, []
+        batch, end, split_at_end = [], None, False
         while heap and len(batch) < BATCH:
             _, _, box = heapq.heappop(heap)
             current = excess(box)
@@ -353,8 +361,7 @@ def certify_boxes(
             if boxes + 2 * (len(batch) + 1) > max_boxes or out_of_time:
                 heapq.heappush(heap, (-current, next(counter), box))
                 end = ("budget", None)
-                last = [] if out_of_time else batch  # the boxes split within the budget are still split
-                batch = []
+                split_at_end = not out_of_time  # the boxes popped within the budget are still split
                 break
             singular_bound = math.isinf(box.bounds[COND])
             active = np.flatnonzero(box.high > box.low)
@@ -373,20 +380,16 @@ def certify_boxes(
                 narrow.append(box)  # bounded as far as splitting goes: its bounds stay in the result
                 continue
             batch.append(box)
-        for box in batch if end is not None or math.isinf(found[COND]) else []:
-            push(box)
+        if split_at_end:
+            split_all(batch)
+        elif end is not None or math.isinf(found[COND]):
+            for box in batch:
+                push(box)
         if end is not None:
-            if end[0] == "budget" and last:
-                for child in evaluate([child for box in last for child in (split or bisect_box)(box, widths)]):
-                    push(child)
             status, singular_pose = end
             break
-        if math.isinf(found[COND]) or not batch:
-            continue
-        children = [child for box in batch for child in (split or bisect_box)(box, widths)]
-        for child in evaluate(children):
-            push(child)
-        bar.update(len(children))
+        if not math.isinf(found[COND]) and batch:
+            split_all(batch)
     bar.close()
     if math.isinf(found[COND]) and status != "singular":
         status, singular_pose = "singular", found_pose[COND]
