@@ -49,12 +49,10 @@ from .physics_arrays import PhysicsArrays, PhysicsNumbers
 from .physics_rows import physical_cost, physical_index
 from .pose_arrays import PoseArrays
 
-__all__ = ["ACTIVE_COSTS", "ALL_ACTIVE_COSTS", "ActiveResult", "ActiveRowsSolver", "Limits", "RowSet"]
+__all__ = ["ACTIVE_COSTS", "ActiveResult", "ActiveRowsSolver", "Limits", "RowSet"]
 
 #: The costs with an active-rows form on M's extreme eigenvalues.
 ACTIVE_COSTS = tuple(name for name, c in REGISTRY.items() if c.active and not c.physical)
-#: Every cost with an active-rows form: those on M and those on the physical indices.
-ALL_ACTIVE_COSTS = ACTIVE_COSTS + tuple(name for name, c in REGISTRY.items() if c.active and c.physical)
 #: Poses of the frequency limit in the first round: the samples of lowest first frequency.
 INITIAL_FREQUENCY_POSES = 4
 #: Per leg and bound: the poses of the first round's rows (those nearest to the bound at the

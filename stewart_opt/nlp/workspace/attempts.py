@@ -9,7 +9,7 @@ import numpy as np
 
 from ...model.limits import PhysicalLimits
 from ..active.elastic import INFEASIBLE
-from ..costs.registry import REGISTRY, declared
+from ..costs.registry import declared
 from ..costs.workspace_costs import get_workspace_cost
 from ..formulations.physics_constraints import physical_violations
 from ..formulations.pose_constraints import WorkspaceLimits
@@ -45,12 +45,6 @@ RELAXED_FIRST = True
 #: (worst_leg_force without the frequency limit ends 15 % below it: 2.0-7.5 s from there, 0.8-2.6 s
 #: from the starts, on configs/datasheet_demo.yaml); cond(M) and the lowest frequency end within 3.3 %.
 RELAXED_VIOLATION = 0.05
-#: A limit on a physical cost's own index, by cost: the limit is a level set of the cost
-#: (worst_leg_force <= F at every pose is max |f_i| <= F), so the NLP leaves its rows out (the
-#: optimum without them meets it, or no design near the start does) and only the verification
-#: checks it; the cost's exchange adds any pose that breaks it (its force is above the NLP's value).
-#: The registry's `own_limit` declarations, by cost name.
-OWN_LIMITS = {name: c.own_limit for name, c in REGISTRY.items() if c.own_limit is not None}
 
 
 def attempts_for(
@@ -99,7 +93,11 @@ def early_ipopt(options: dict, last: bool) -> dict:
 
 
 def without_own_limit(limits: WorkspaceLimits, cost_name: str) -> WorkspaceLimits:
-    """The limits the NLP imposes as rows: `limits` less the cost's own limit (OWN_LIMITS)."""
+    """The limits the NLP imposes as rows: `limits` less the cost's own limit (the registry's
+    `own_limit`). That limit is a level set of the cost (worst_leg_force <= F at every pose is
+    max |f_i| <= F), so the NLP leaves its rows out (the optimum without them meets it, or no
+    design near the start does) and only the verification checks it; the cost's exchange adds
+    any pose that breaks it (its force is above the NLP's value)."""
     physical, own = limits.physical, declared(cost_name).own_limit
     if limits.physics is None or own is None or getattr(physical, own) is None:
         return limits
