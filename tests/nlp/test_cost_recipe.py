@@ -133,3 +133,22 @@ def test_the_views_follow_the_registry():
         "worst_leg_force",
         "lowest_natural_frequency",
     }
+
+
+def test_a_config_may_name_a_cost_registered_after_the_package_loaded(registered):
+    """The recipe's cost, registered by a user's own module after `import stewart_opt`, is a
+    valid config cost (the config reads the registry when it is checked, not a copy of it)."""
+    from stewart_opt.study import ConfigError, parse_config
+
+    raw = {
+        "costs": [registered.name],
+        "workspace": {"translation": {"x": [-0.1, 0.1]}},
+        "initial_guesses": [{"name": "s", **dict(zip(DESIGN_NAMES, START.tolist()))}],
+    }
+    assert parse_config(raw).costs == (registered.name,)
+    registry.unregister(registered.name)
+    try:
+        with pytest.raises(ConfigError, match="unknown cost 'worst_max_singular_value'"):
+            parse_config(raw)
+    finally:
+        register(registered)  # the fixture unregisters it

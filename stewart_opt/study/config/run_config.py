@@ -88,8 +88,6 @@ TOP_KEYS = (
     "workspace_solver",
     "actuators",
 )
-#: Every cost a config may name: the neutral-pose ones, then those over a workspace.
-ALL_COSTS = tuple(REGISTRY)
 #: Largest magnitude of a length (any unit): far larger ones overflow when squared in the model.
 MAX_LENGTH = 1e12
 #: Most starts a config may generate (each start is solved once per cost).
@@ -620,13 +618,12 @@ def parse_config(raw, source: str = "<config>", default_name: str = "run", memo:
     costs = raw.get("costs", list(COSTS))
     if not isinstance(costs, list) or not costs:
         reader.fail("costs", f"expected a non-empty list of cost names from {', '.join(COSTS)}")
+    known = tuple(REGISTRY)  # every cost registered by now, a user's own included
     for index, cost in enumerate(costs):
-        if not isinstance(cost, str) or cost not in ALL_COSTS:
-            hint = difflib.get_close_matches(str(cost), ALL_COSTS, n=1)
+        if not isinstance(cost, str) or cost not in known:
+            hint = difflib.get_close_matches(str(cost), known, n=1)
             suggestion = f" (did you mean '{hint[0]}'?)" if hint else ""
-            reader.fail(
-                f"costs[{index}]", f"unknown cost {_show(cost)}{suggestion}; valid costs: {', '.join(ALL_COSTS)}"
-            )
+            reader.fail(f"costs[{index}]", f"unknown cost {_show(cost)}{suggestion}; valid costs: {', '.join(known)}")
     guesses_raw = raw.get("initial_guesses", [])
     if not isinstance(guesses_raw, list):
         reader.fail("initial_guesses", f"expected a list of starts, got {_kind(guesses_raw)}")
