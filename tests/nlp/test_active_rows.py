@@ -165,13 +165,12 @@ def test_every_row_has_its_exact_jacobian(cost):
 
 @pytest.mark.parametrize("cost", ACTIVE_COSTS)
 def test_a_wrong_gradient_fails_the_row_check(cost, monkeypatch):
-    real = PoseArrays.extremes
+    real = PoseArrays.gradients_of_extremes
 
-    def wrong(self, design, offsets, free):  # the factor 2 of d lambda = 2 (A v)^T (dA v) lost
-        values, gradients = real(self, design, offsets, free)
-        return values, 0.5 * gradients
+    def wrong(self, *args):  # the factor 2 of d lambda = 2 (A v)^T (dA v) lost
+        return 0.5 * real(self, *args)
 
-    monkeypatch.setattr(PoseArrays, "extremes", wrong)
+    monkeypatch.setattr(PoseArrays, "gradients_of_extremes", wrong)
     nlp, x = _nlp(cost)
     assert max(_row_errors(nlp, x)) > 1e-3
 
@@ -206,11 +205,17 @@ class _SingularAtTwoPoses:
     def __init__(self, real):
         self.real = real
 
-    def extremes(self, design, offsets, free):
-        values, gradients = self.real.extremes(design, offsets, free)
+    def extreme_values(self, design, batch):
+        values, ends = self.real.extreme_values(design, batch)
         values = values.copy()
         values[0, 0], values[1, 0] = 0.0, -1e-18
-        return values, gradients
+        return values, ends
+
+    def gradients_of_extremes(self, *args):
+        return self.real.gradients_of_extremes(*args)
+
+    def geometry_values(self, design, batch):
+        return self.real.geometry_values(design, batch)
 
     def geometry(self, design, poses):
         return self.real.geometry(design, poses)

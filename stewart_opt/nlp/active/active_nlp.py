@@ -119,7 +119,7 @@ class ActiveNLP:
     """The rows of `rows` (RowSet) for one cost on one design `base` (5,) (the fixed values
     stay), with `samples` (S, 6) the conditioning index's poses; gauge: (long, short, value)
     or None; physics: the PhysicsArrays of a physical cost or limit (else None). evaluate(x)
-    caches the last point: SLSQP asks for f, g and their derivatives at it."""
+    and its two stages (values, derivatives) cache the last point each."""
 
     def __init__(
         self, cost, arrays: PoseArrays, limits: Limits, rows: RowSet, samples, free, base, gauge, physics=None
@@ -151,7 +151,8 @@ class ActiveNLP:
             self._jacobian[: self.n_cost, -1] = 1.0 if self.minimised else -1.0
             self._gradient[-1] = 1.0 if self.minimised else -1.0
         self._radius_columns = [(self.free.index(c), c) for c in (0, 1) if c in self.free]
-        self._cache: dict = {}
+        self._values: dict = {}
+        self._derivatives: dict = {}
         self.evaluations, self.evaluation_time_s = 0, 0.0
 
     def design(self, x: np.ndarray) -> np.ndarray:
@@ -162,83 +163,149 @@ class ActiveNLP:
     def evaluate(self, x: np.ndarray) -> dict:
         """{f, grad (width,), g (count,), jac (count, width)} at x; a singular pose's cost row
         VIOLATED with a zero gradient, as any non-finite row."""
+        values, derivatives = self.values(x), self.derivatives(x)
+        return {"f": values["f"], "g": values["g"], "grad": derivatives["grad"], "jac": derivatives["jac"]}
+
+    def values(self, x: np.ndarray) -> dict:
+        """{f, g (count,)} at x, cached: SLSQP asks for values alone at its line search's points
+        and for the derivatives (`derivatives`) only where it steps, so each stage keeps what
+        the other needs at the same x."""
         key = x.tobytes()
-        if self._cache.get("key") == key:
-            return self._cache
+        if self._values.get("key") == key:
+            return self._values
+        began = time.perf_counter()
+        design = self.design(x)
+        g = np.empty(self.count)
+        stages = {}
+        n_cost = self.n_cost
+        physical = self.physical
+        if physical is not None:
+            cost_g, limit_g, stages["physics"] = physical.values(design, x[-1] if self.worst_case else 0.0)
+        if physical is not None and physical.cost_name is not None:
+            g[:n_cost] = cost_g
+            objective = x[-1] if self.minimised else -x[-1]
+        else:
+            objective = self._matrix_values(x, design, g, stages)
+        row = n_cost
+        if self.poses.count:
+            stages["q"] = q = self.arrays.geometry_values(design, self.poses)
+            row = self._pose_rows(q, g, row)
+        if self.n_physical:
+            g[row : row + self.n_physical] = limit_g
+            row += self.n_physical
+        if self.radius:
+            g[row] = self.limits.base_radius_squared - hexagon_radius_squared(design[0], design[1])
+        g[~np.isfinite(g)] = VIOLATED
+        self._values = {"key": key, "f": objective, "g": g, "stages": stages}
+        self.evaluation_time_s += time.perf_counter() - began
+        self.evaluations += 1
+        return self._values
+
+    def derivatives(self, x: np.ndarray) -> dict:
+        """{grad (width,), jac (count, width)} at x, cached; from the values stage at x."""
+        key = x.tobytes()
+        if self._derivatives.get("key") == key:
+            return self._derivatives
+        stages = self.values(x)["stages"]
         began = time.perf_counter()
         free, n_free, n_cost = self.free, len(self.free), self.n_cost
         jacobian, gradient = self._jacobian, self._gradient
         design = self.design(x)
-        g = np.empty(self.count)
         physical = self.physical
         if physical is not None:
-            cost_g, cost_jac, limit_g, limit_jac = physical.evaluate(design, x[-1] if self.worst_case else 0.0, free)
+            cost_jac, limit_jac = physical.jacobians(design, stages["physics"], free)
         if physical is not None and physical.cost_name is not None:
-            g[:n_cost], jacobian[:n_cost, :n_free] = cost_g, cost_jac
-            objective = x[-1] if self.minimised else -x[-1]
+            jacobian[:n_cost, :n_free] = cost_jac
         else:
-            objective = self._matrix_cost(x, design, g, jacobian, gradient)
-        row = self._pose_rows(design, g, jacobian, n_cost)
+            self._matrix_derivatives(design, jacobian, gradient, stages)
+        row = n_cost
+        if self.poses.count:
+            _, dq = self.arrays.geometry(design, self.poses)
+            row = self._pose_jacobian(dq, jacobian, row)
         if self.n_physical:
-            g[row : row + self.n_physical], jacobian[row : row + self.n_physical, :n_free] = limit_g, limit_jac
+            jacobian[row : row + self.n_physical, :n_free] = limit_jac
             row += self.n_physical
         if self.radius:
-            g[row] = self.limits.base_radius_squared - hexagon_radius_squared(design[0], design[1])
             gradient_a = hexagon_radius_squared_gradient(design[0], design[1])
             for column, c in self._radius_columns:
                 jacobian[row, column] = -gradient_a[c]
-        g[~np.isfinite(g)] = VIOLATED
         # copies (nan_to_num's), finite: the arrays handed to SLSQP stay as they were when a
         # later point is evaluated
-        self._cache.update(key=key, f=objective, grad=np.nan_to_num(gradient), g=g, jac=np.nan_to_num(jacobian))
+        self._derivatives = {"key": key, "grad": np.nan_to_num(gradient), "jac": np.nan_to_num(jacobian)}
         self.evaluation_time_s += time.perf_counter() - began
-        self.evaluations += 1
-        return self._cache
+        return self._derivatives
 
-    def _matrix_cost(self, x, design, g, jacobian, gradient) -> float:
-        """The objective, with the cost rows on M's extreme eigenvalues written into g and jacobian."""
-        free, n_free, n_cost = self.free, len(self.free), self.n_cost
-        values, gradients = self.arrays.extremes(design, self.cost_offsets, free)
+    def _matrix_values(self, x, design, g, stages: dict) -> float:
+        """The objective, with the cost rows on M's extreme eigenvalues written into g; their
+        eigenpairs kept in `stages` for the derivatives."""
+        n_cost = self.n_cost
+        values, ends = self.arrays.extreme_values(design, self.cost_offsets)
         # a singular pose (lambda_min <= 0, or not finite) has no log and no gradient: its cost
         # row is far violated with a zero gradient, its share of the conditioning index 0
-        regular = (values[:, 0] > 0) & np.isfinite(values).all(axis=1) & np.isfinite(gradients).all(axis=(1, 2))
+        regular = (values[:, 0] > 0) & np.isfinite(values).all(axis=1)
         safe = np.where(regular[:, None], values, 1.0)
         logs = np.log(safe)
-        relative = np.where(regular[:, None, None], gradients / safe[:, :, None], 0.0)  # d log lambda (K, 2, p)
+        stages["extremes"] = (values, ends, regular, safe, logs)
         if not self.worst_case:  # minus the mean of sqrt(l_min / l_max)
-            ratio = np.where(regular, np.exp(0.5 * (logs[:, 0] - logs[:, 1])), 0.0)
-            gradient[:n_free] = -np.mean(0.5 * ratio[:, None] * (relative[:, 0] - relative[:, 1]), axis=0)
-            return -float(np.mean(ratio))
+            return -float(np.mean(np.where(regular, np.exp(0.5 * (logs[:, 0] - logs[:, 1])), 0.0)))
         if self.minimised:  # e - log(l_max / l_min) >= 0
             g[:n_cost] = np.where(regular, x[-1] - (logs[:, 1] - logs[:, 0]), VIOLATED)
-            jacobian[:n_cost, :n_free] = relative[:, 0] - relative[:, 1]
             return x[-1]
         g[:n_cost] = np.where(regular, logs[:, 0] - x[-1], VIOLATED)  # log l_min - e >= 0
-        jacobian[:n_cost, :n_free] = relative[:, 0]
         return -x[-1]
 
-    def _pose_rows(self, design, g, jacobian, row: int) -> int:
-        """The leg, joint and stroke rows from `row` on; the next row."""
+    def _matrix_derivatives(self, design, jacobian, gradient, stages: dict) -> None:
+        """The cost rows' Jacobian (and the conditioning index's gradient) from the eigenpairs."""
+        free, n_free, n_cost = self.free, len(self.free), self.n_cost
+        values, ends, regular, safe, logs = stages["extremes"]
+        gradients = self.arrays.gradients_of_extremes(design, self.cost_offsets, values, ends, free)
+        regular = regular & np.isfinite(gradients).all(axis=(1, 2))
+        relative = np.where(regular[:, None, None], gradients / safe[:, :, None], 0.0)  # d log lambda (K, 2, p)
+        if not self.worst_case:
+            ratio = np.where(regular, np.exp(0.5 * (logs[:, 0] - logs[:, 1])), 0.0)
+            gradient[:n_free] = -np.mean(0.5 * ratio[:, None] * (relative[:, 0] - relative[:, 1]), axis=0)
+        elif self.minimised:
+            jacobian[:n_cost, :n_free] = relative[:, 0] - relative[:, 1]
+        else:
+            jacobian[:n_cost, :n_free] = relative[:, 0]
+
+    def _pose_rows(self, q, g, row: int) -> int:
+        """The leg, joint and stroke rows' values from `row` on; the next row."""
+        count = len(self.single_pose)
+        if count:
+            g[row : row + count] = self.single_sign * (q[self.single_pose, self.single_column] - self.single_bound)
+            row += count
+        if len(self.pairs):
+            leg, short, long = self.pairs.T
+            g[row : row + len(leg)] = self.limits.stroke_squared * q[short, leg] - q[long, leg]
+            row += len(leg)
+        return row
+
+    def _pose_jacobian(self, dq, jacobian, row: int) -> int:
+        """The leg, joint and stroke rows' Jacobian from `row` on; the next row."""
         free, n_free = self.free, len(self.free)
-        if self.poses.count:
-            q, dq = self.arrays.geometry(design, self.poses)
-            count = len(self.single_pose)
-            if count:
-                pose, column, sign = self.single_pose, self.single_column, self.single_sign
-                g[row : row + count] = sign * (q[pose, column] - self.single_bound)
-                jacobian[row : row + count, :n_free] = sign[:, None] * dq[pose, column][:, free]
-                row += count
-            if len(self.pairs):
-                leg, short, long = self.pairs.T
-                rho = self.limits.stroke_squared
-                g[row : row + len(leg)] = rho * q[short, leg] - q[long, leg]
-                jacobian[row : row + len(leg), :n_free] = (rho * dq[short, leg] - dq[long, leg])[:, free]
-                row += len(leg)
+        count = len(self.single_pose)
+        if count:
+            sign = self.single_sign
+            jacobian[row : row + count, :n_free] = sign[:, None] * dq[self.single_pose, self.single_column][:, free]
+            row += count
+        if len(self.pairs):
+            leg, short, long = self.pairs.T
+            rho = self.limits.stroke_squared
+            jacobian[row : row + len(leg), :n_free] = (rho * dq[short, leg] - dq[long, leg])[:, free]
+            row += len(leg)
         return row
 
     def objective(self, x):
-        values = self.evaluate(x)
-        return values["f"], values["grad"]
+        """f at x: the epigraph variable of a worst-case cost (no evaluation), else the values'."""
+        if self.worst_case:
+            return x[-1] if self.minimised else -x[-1]
+        return self.values(x)["f"]
+
+    def objective_gradient(self, x):
+        if self.worst_case:
+            return self._gradient.copy()
+        return self.derivatives(x)["grad"]
 
     def gauge_row(self, x) -> np.ndarray:
         """(1,): the gauge's mean radius squared minus its value squared."""
@@ -257,7 +324,7 @@ class ActiveNLP:
 
     def constraints(self) -> list[dict]:
         """scipy's constraint dicts: the rows, then the gauge."""
-        out = [{"type": "ineq", "fun": lambda x: self.evaluate(x)["g"], "jac": lambda x: self.evaluate(x)["jac"]}]
+        out = [{"type": "ineq", "fun": lambda x: self.values(x)["g"], "jac": lambda x: self.derivatives(x)["jac"]}]
         if self.gauge is not None:
             out.append({"type": "eq", "fun": self.gauge_row, "jac": self.gauge_jacobian})
         return out

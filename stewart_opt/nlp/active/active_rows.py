@@ -193,7 +193,8 @@ class ActiveRowsSolver:
         options = slsqp.DEFAULT_SLSQP | self.options
         with np.errstate(all="ignore"):
             result = self._minimize(
-                nlp.objective, x0, jac=True, method="SLSQP", bounds=bounds, constraints=nlp.constraints(),
+                nlp.objective, x0, jac=nlp.objective_gradient, method="SLSQP", bounds=bounds,
+                constraints=nlp.constraints(),
                 options={"ftol": options["ftol"], "maxiter": int(options["maxiter"])},
             )  # fmt: skip
         x = np.asarray(result.x, dtype=float)

@@ -105,6 +105,24 @@ class PhysicsNumbers:
         return np.max(np.abs(self.forces), axis=(1, 2))
 
 
+@dataclass(frozen=True)
+class PhysicsState:
+    """PhysicsArrays.state at K poses: forces (K, C, 6) N and mu (K,) as PhysicsNumbers', with J
+    (K, 6, 6), G^T G's least eigenvector v (K, 6) and which poses are regular (K,), for the
+    gradients."""
+
+    forces: np.ndarray
+    mu: np.ndarray
+    jacobian: np.ndarray
+    vectors: np.ndarray
+    regular: np.ndarray
+
+    @property
+    def pose_force(self) -> np.ndarray:
+        """(K,) the largest |f_i| over legs and load cases."""
+        return np.max(np.abs(self.forces), axis=(1, 2))
+
+
 class PhysicsArrays:
     """Leg forces and the first frequency's eigenvalue mu with gradients at offsets (K, 6), all in
     the NLP's unit: `physics` in design units, `scale` design units per NLP length unit."""
@@ -191,29 +209,46 @@ class PhysicsArrays:
         """Forces, mu and their gradients in the `free` design columns at offsets (K, 6) or a
         PoseBatch; wanted: as _solve's (the others' gradients 0)."""
         batch = pose_batch(poses)
+        state = self.state(design, batch, wanted)
+        return self.derivatives(design, batch, state, free)
+
+    def state(self, design, batch: PoseBatch, wanted=None) -> PhysicsState:
+        """The values stage of `numbers` at a PoseBatch: forces and mu, with what their
+        gradients need (an SLSQP line search asks for values alone at most of its points)."""
         count, cases = batch.count, len(self.cases)
         if count == 0:
-            empty = np.zeros((0, cases, 6))
-            return PhysicsNumbers(empty, np.zeros(0), np.zeros((0, cases, 6, len(free))), np.zeros((0, len(free))))
+            empty = np.zeros((0, 6, 6))
+            return PhysicsState(np.zeros((0, cases, 6)), np.zeros(0), empty, np.zeros((0, 6)), np.zeros(0, bool))
         jacobian, weighted, load = self._matrices(design, batch, count)
         forces, mu, vectors, regular = self._solve(jacobian, weighted, load, wanted)
+        return PhysicsState(forces, mu, jacobian, vectors, regular)
+
+    def derivatives(self, design, batch: PoseBatch, state: PhysicsState, free: list[int]) -> PhysicsNumbers:
+        """The gradients stage of `numbers`: `state` (from state() at the same design and batch)
+        with dforces and dmu in the `free` design columns."""
+        count, cases, p = batch.count, len(self.cases), len(free)
+        forces = state.forces
+        if count == 0:
+            return PhysicsNumbers(forces, state.mu, np.zeros((0, cases, 6, p)), np.zeros((0, p)))
         finite_forces = np.where(np.isfinite(forces), forces, 0.0)
         extra = np.concatenate(
-            [np.broadcast_to(self.parameters, (count, PARAMETERS)), finite_forces.reshape(count, 6 * cases), vectors],
+            [
+                np.broadcast_to(self.parameters, (count, PARAMETERS)),
+                finite_forces.reshape(count, 6 * cases),
+                state.vectors,
+            ],
             axis=1,
         )  # F (6, C) column-major is the cases' forces one after the other
         inner, dmu = batch.outputs(self._gradients, design, (6 * cases * 5, 5), extra)
         inner = inner.reshape(count, 5, cases, 6).transpose(0, 2, 3, 1)[..., free]  # (K, C, 6, p)
-        dforces = np.zeros((count, cases, 6, len(free)))
-        solved = regular & np.isfinite(forces).all(axis=(1, 2))  # the poses whose forces were solved
+        dforces = np.zeros((count, cases, 6, p))
+        solved = state.regular & np.isfinite(forces).all(axis=(1, 2))  # the poses whose forces were solved
         if solved.any():
-            transposed = np.swapaxes(jacobian[solved], 1, 2)  # J^T (R, 6, 6)
-            stacked = inner[solved].transpose(0, 2, 1, 3).reshape(int(solved.sum()), 6, cases * len(free))
-            dforces[solved] = (
-                -np.linalg.solve(transposed, stacked).reshape(-1, 6, cases, len(free)).transpose(0, 2, 1, 3)
-            )
-        dmu = np.where(regular[:, None], dmu[:, free], 0.0)
-        return PhysicsNumbers(forces, mu, dforces, dmu)
+            transposed = np.swapaxes(state.jacobian[solved], 1, 2)  # J^T (R, 6, 6)
+            stacked = inner[solved].transpose(0, 2, 1, 3).reshape(int(solved.sum()), 6, cases * p)
+            dforces[solved] = -np.linalg.solve(transposed, stacked).reshape(-1, 6, cases, p).transpose(0, 2, 1, 3)
+        dmu = np.where(state.regular[:, None], dmu[:, free], 0.0)
+        return PhysicsNumbers(forces, state.mu, dforces, dmu)
 
     def values(self, design, offsets) -> PhysicsNumbers:
         """Forces and mu alone at offsets (N, 6), any N (a pool check)."""

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..costs.registry import REGISTRY
-from .physics_arrays import PhysicsArrays, PhysicsNumbers
+from .physics_arrays import PhysicsArrays, PhysicsState
 from .pose_arrays import PoseBatch
 
 
@@ -68,34 +68,43 @@ class PhysicalRows:
     def evaluate(self, design, epigraph, free: list[int]):
         """(cost rows (R,), their design Jacobian (R, p), limit rows (L,), their Jacobian (L, p));
         a singular pose's rows -inf (the caller marks them violated) with zero gradients."""
-        p = len(free)
-        if not self.batch.count:
-            return np.zeros(0), np.zeros((0, p)), np.zeros(0), np.zeros((0, p))
-        numbers = self.arrays.numbers(design, self.batch, free, self.wanted)
-        k, f, _ = self.counts
-        cost_g, cost_jac = self._cost(numbers, slice(0, k), epigraph, p)
-        parts_g, parts_jac = [], []
-        if f:
-            forces = signed(numbers.forces[k : k + f]).reshape(f, -1)
-            gradients = signed(numbers.dforces[k : k + f]).reshape(-1, p)
-            parts_g.append((1.0 - forces / self.force_max).ravel())
-            parts_jac.append(-gradients / self.force_max)
-        if self.counts[2]:
-            g, jac = _logs(numbers, slice(k + f, None))
-            parts_g.append(g - np.log(self.mu_min))
-            parts_jac.append(jac)
-        limit_g = np.concatenate(parts_g) if parts_g else np.zeros(0)
-        limit_jac = np.vstack(parts_jac) if parts_jac else np.zeros((0, p))
+        cost_g, limit_g, state = self.values(design, epigraph)
+        cost_jac, limit_jac = self.jacobians(design, state, free)
         return cost_g, cost_jac, limit_g, limit_jac
 
-    def _cost(self, numbers: PhysicsNumbers, poses: slice, epigraph, p: int):
-        if self.cost_name is None:
-            return np.zeros(0), np.zeros((0, p))
-        if self.index == "leg_force":  # t - s f / F0 >= 0
-            forces = signed(numbers.forces[poses]).ravel()
-            return epigraph - forces / self.nominal, -signed(numbers.dforces[poses]).reshape(-1, p) / self.nominal
-        g, jac = _logs(numbers, poses)  # log mu - e >= 0
-        return g - epigraph, jac
+    def values(self, design, epigraph):
+        """The values stage of `evaluate`: (cost rows (R,), limit rows (L,), the PhysicsState
+        that `jacobians` takes at the same design)."""
+        state = self.arrays.state(design, self.batch, self.wanted)
+        k, f, _ = self.counts
+        cost_g = np.zeros(0)
+        if self.cost_name is not None and self.index == "leg_force":  # t - s f / F0 >= 0
+            cost_g = epigraph - signed(state.forces[:k]).ravel() / self.nominal
+        elif self.cost_name is not None:  # log mu - e >= 0
+            cost_g = _logs(state.mu[:k]) - epigraph
+        parts = []
+        if f:
+            parts.append((1.0 - signed(state.forces[k : k + f]).reshape(f, -1) / self.force_max).ravel())
+        if self.counts[2]:
+            parts.append(_logs(state.mu[k + f :]) - np.log(self.mu_min))
+        return cost_g, np.concatenate(parts) if parts else np.zeros(0), state
+
+    def jacobians(self, design, state: PhysicsState, free: list[int]):
+        """The gradients stage of `evaluate`: (cost rows' Jacobian (R, p), limit rows' (L, p))."""
+        p = len(free)
+        numbers = self.arrays.derivatives(design, self.batch, state, free)
+        k, f, _ = self.counts
+        cost_jac = np.zeros((0, p))
+        if self.cost_name is not None and self.index == "leg_force":
+            cost_jac = -signed(numbers.dforces[:k]).reshape(-1, p) / self.nominal
+        elif self.cost_name is not None:
+            cost_jac = _log_gradients(numbers.mu[:k], numbers.dmu[:k])
+        parts = []
+        if f:
+            parts.append(-signed(numbers.dforces[k : k + f]).reshape(-1, p) / self.force_max)
+        if self.counts[2]:
+            parts.append(_log_gradients(numbers.mu[k + f :], numbers.dmu[k + f :]))
+        return cost_jac, np.vstack(parts) if parts else np.zeros((0, p))
 
     def value(self, epigraph: float) -> float:
         """The cost in its unit (N or Hz) from the epigraph variable."""
@@ -104,10 +113,13 @@ class PhysicalRows:
         return float(self.arrays.frequency(np.exp(epigraph)))
 
 
-def _logs(numbers: PhysicsNumbers, poses: slice):
-    """log mu (K,) and its gradient (K, p) at the poses; -inf (gradient 0) where mu <= 0."""
-    mu, dmu = numbers.mu[poses], numbers.dmu[poses]
+def _logs(mu: np.ndarray) -> np.ndarray:
+    """log mu (K,); -inf where mu <= 0."""
     positive = mu > 0
-    with np.errstate(divide="ignore"):
-        logs = np.where(positive, np.log(np.where(positive, mu, 1.0)), -np.inf)
-    return logs, np.where(positive[:, None], dmu / np.where(positive, mu, 1.0)[:, None], 0.0)
+    return np.where(positive, np.log(np.where(positive, mu, 1.0)), -np.inf)
+
+
+def _log_gradients(mu: np.ndarray, dmu: np.ndarray) -> np.ndarray:
+    """The gradient (K, p) of log mu from dmu (K, p); 0 where mu <= 0."""
+    positive = mu > 0
+    return np.where(positive[:, None], dmu / np.where(positive, mu, 1.0)[:, None], 0.0)

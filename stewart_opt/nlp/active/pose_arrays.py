@@ -165,6 +165,12 @@ class PoseArrays:
         each end's eigenvector v from a compiled Function of (design, offset, v) (extreme_gradients:
         no dA/dx leaves C); nan for a pose with non-finite entries. poses: offsets (K, 6) or a PoseBatch."""
         batch = pose_batch(poses)
+        values, ends = self.extreme_values(design, batch)
+        return values, self.gradients_of_extremes(design, batch, values, ends, free)
+
+    def extreme_values(self, design, batch: PoseBatch):
+        """The values stage of `extremes`: the eigenvalues (K, 2) (nan where not finite) and
+        their unit eigenvectors (K, 2, n), one per row."""
         n, count = self.n, batch.count
         (flat,) = batch.outputs(self._values, design, (n * n,))
         at = flat.reshape(-1, n, n)  # A^T per pose (column-major)
@@ -178,10 +184,19 @@ class PoseArrays:
         elif finite.any():
             eigenvalues, vectors = np.linalg.eigh(gram[finite])
             values[finite], ends[finite] = eigenvalues[:, [0, -1]], np.swapaxes(vectors[:, :, [0, -1]], 1, 2)
-        (flat,) = batch.outputs(self._extreme_gradients, design, (10,), ends.reshape(count, 2 * n))
-        gradients = flat.reshape(count, 5, 2).transpose(0, 2, 1)[:, :, free]  # column-major (2, 5)
-        gradients[~finite] = np.nan
-        return values, gradients
+        return values, ends
+
+    def gradients_of_extremes(self, design, batch: PoseBatch, values, ends, free: list[int]) -> np.ndarray:
+        """The gradients stage of `extremes`: (K, 2, p) from extreme_values' eigenvalues and
+        eigenvectors at the same design and batch; nan where the eigenvalues are."""
+        (flat,) = batch.outputs(self._extreme_gradients, design, (10,), ends.reshape(batch.count, 2 * self.n))
+        gradients = flat.reshape(batch.count, 5, 2).transpose(0, 2, 1)[:, :, free]  # column-major (2, 5)
+        gradients[np.isnan(values).any(axis=1)] = np.nan
+        return gradients
+
+    def geometry_values(self, design, batch: PoseBatch) -> np.ndarray:
+        """q (K, 18) alone at a PoseBatch (the values stage of `geometry`)."""
+        return batch.outputs(self._geometry_values, design, (PER_POSE,))[0]
 
     def geometry(self, design, poses):
         """q (K, 18) and dq/dx (K, 18, 5) at offsets (K, 6) or a PoseBatch."""
