@@ -251,3 +251,32 @@ def test_a_start_that_fails_is_solved_again_from_the_elastic_design():
     assert result.success and result.attempts == 1 and result.status == "SLSQP_Succeeded"
     optima = [solver.solve(s.design, s.name) for s in config.starts]
     assert result.objective == pytest.approx(min(r.objective for r in optima if r.success), rel=1e-6)
+
+
+@pytest.mark.parametrize("cost", ["worst_condition_number", "worst_leg_force", "lowest_natural_frequency"])
+def test_a_line_search_point_costs_values_alone(cost, monkeypatch):
+    """SLSQP asks for the rows alone at its line search's points: no gradient kernel runs there;
+    the derivatives asked for later at the same point run once and equal a full evaluation's."""
+    from stewart_opt.nlp.active.pose_arrays import PoseArrays
+
+    solver = _solver(cost)
+    active, problem = solver._active, solver._first
+    base = problem.gauged_start(np.array(STARTS[0])) / problem.scale
+    rows = RowSet()
+    values, q, physical = active._numbers(base, active.samples)
+    active._choose(rows, active.samples, values, q, None, initial=True, physical=physical)
+    calls = []
+    kernels = ((PhysicsArrays, "derivatives"), (PoseArrays, "gradients_of_extremes"), (PoseArrays, "geometry"))
+    for owner, name in kernels:
+        real = getattr(owner, name)
+        monkeypatch.setattr(owner, name, lambda self, *a, real=real, name=name: calls.append(name) or real(self, *a))
+    nlp = active.nlp(rows, base)
+    x = np.append(base[active.free], 0.3)
+    constraints = nlp.constraints()[0]
+    g = constraints["fun"](x).copy()
+    assert calls == [] and nlp.evaluations == 1
+    jacobian = constraints["jac"](x).copy()
+    assert len(calls) == len(set(calls)) >= 2 and nlp.evaluations == 1
+    fresh = active.nlp(rows, base).evaluate(x)
+    np.testing.assert_array_equal(g, fresh["g"])
+    np.testing.assert_array_equal(jacobian, fresh["jac"])
