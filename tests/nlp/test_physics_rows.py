@@ -125,16 +125,22 @@ def _solver(cost, solver="slsqp", **limits):
     return WorkspaceSolver(cost, BOX, variables=BOUNDS, constraints=constraints, solver=solver)
 
 
-@pytest.mark.parametrize("cost", ["worst_condition_number", "worst_leg_force", "lowest_natural_frequency"])
-def test_every_physical_row_has_its_exact_jacobian(cost):
-    """The active NLP's rows (the physical cost's and the limits', with the kinematic ones) at
-    the first round's poses against central differences of the rows themselves."""
+def _first_round(cost):
+    """(the ActiveRowsSolver, the RowSet of its first round, the scaled start design) from STARTS[0]."""
     solver = _solver(cost)
     active, problem = solver._active, solver._first
     base = problem.gauged_start(np.array(STARTS[0])) / problem.scale
     rows = RowSet()
     values, q, physical = active._numbers(base, active.samples)
     active._choose(rows, active.samples, values, q, None, initial=True, physical=physical)
+    return active, rows, base
+
+
+@pytest.mark.parametrize("cost", ["worst_condition_number", "worst_leg_force", "lowest_natural_frequency"])
+def test_every_physical_row_has_its_exact_jacobian(cost):
+    """The active NLP's rows (the physical cost's and the limits', with the kinematic ones) at
+    the first round's poses against central differences of the rows themselves."""
+    active, rows, base = _first_round(cost)
     # a physical cost's own limit is not a row (attempts.OWN_LIMITS): the other one is
     assert bool(len(rows.force)) == (cost != "worst_leg_force")
     assert bool(len(rows.frequency)) == (cost != "lowest_natural_frequency")
@@ -259,12 +265,7 @@ def test_a_line_search_point_costs_values_alone(cost, monkeypatch):
     the derivatives asked for later at the same point run once and equal a full evaluation's."""
     from stewart_opt.nlp.active.pose_arrays import PoseArrays
 
-    solver = _solver(cost)
-    active, problem = solver._active, solver._first
-    base = problem.gauged_start(np.array(STARTS[0])) / problem.scale
-    rows = RowSet()
-    values, q, physical = active._numbers(base, active.samples)
-    active._choose(rows, active.samples, values, q, None, initial=True, physical=physical)
+    active, rows, base = _first_round(cost)
     calls = []
     kernels = ((PhysicsArrays, "derivatives"), (PoseArrays, "gradients_of_extremes"), (PoseArrays, "geometry"))
     for owner, name in kernels:
