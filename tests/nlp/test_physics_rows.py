@@ -275,9 +275,30 @@ def test_a_line_search_point_costs_values_alone(cost, monkeypatch):
     x = np.append(base[active.free], 0.3)
     constraints = nlp.constraints()[0]
     g = constraints["fun"](x).copy()
-    assert calls == [] and nlp.evaluations == 1
+    assert calls == [] and (nlp.evaluations, nlp.derivative_evaluations) == (1, 0)
     jacobian = constraints["jac"](x).copy()
-    assert len(calls) == len(set(calls)) >= 2 and nlp.evaluations == 1
+    assert len(calls) == len(set(calls)) >= 2 and (nlp.evaluations, nlp.derivative_evaluations) == (1, 1)
     fresh = active.nlp(rows, base).evaluate(x)
     np.testing.assert_array_equal(g, fresh["g"])
     np.testing.assert_array_equal(jacobian, fresh["jac"])
+
+
+def test_a_solve_records_the_jacobians_it_computed(monkeypatch):
+    """The record's evaluation counts are the points whose rows (g) and whose Jacobians (jac_g)
+    were computed, counted at M's eigenpairs and at their gradients: fewer Jacobians than
+    points from this start, whose line search tried points it did not step to."""
+    from stewart_opt.nlp.active.pose_arrays import PoseArrays
+
+    calls = {"extreme_values": 0, "gradients_of_extremes": 0}
+    for name in calls:
+        real = getattr(PoseArrays, name)
+
+        def counted(self, *args, real=real, name=name):
+            calls[name] += 1
+            return real(self, *args)
+
+        monkeypatch.setattr(PoseArrays, name, counted)
+    counts = _solver("worst_condition_number").solve(STARTS[0], "s0").evaluations
+    assert counts["f"] == counts["g"] == calls["extreme_values"]
+    assert counts["grad_f"] == counts["jac_g"] == calls["gradients_of_extremes"]
+    assert 0 < counts["jac_g"] < counts["g"]

@@ -153,7 +153,8 @@ class ActiveNLP:
         self._radius_columns = [(self.free.index(c), c) for c in (0, 1) if c in self.free]
         self._values: dict = {}
         self._derivatives: dict = {}
-        self.evaluations, self.evaluation_time_s = 0, 0.0
+        #: points whose values, and points whose derivatives, were computed
+        self.evaluations, self.derivative_evaluations, self.evaluation_time_s = 0, 0, 0.0
 
     def design(self, x: np.ndarray) -> np.ndarray:
         design = self.base.copy()
@@ -233,6 +234,7 @@ class ActiveNLP:
         # later point is evaluated
         self._derivatives = {"key": key, "grad": np.nan_to_num(gradient), "jac": np.nan_to_num(jacobian)}
         self.evaluation_time_s += time.perf_counter() - began
+        self.derivative_evaluations += 1
         return self._derivatives
 
     def _matrix_values(self, x, design, g, stages: dict) -> float:

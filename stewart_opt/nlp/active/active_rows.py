@@ -69,7 +69,8 @@ COST_POSES_PER_ROUND = 4
 @dataclass(frozen=True)
 class ActiveResult:
     """The end of an active-rows solve: scaled free values and epigraph x, the NLP's cost value
-    (None when not finite), SLSQP's status per round, iterations and evaluations."""
+    (None when not finite), SLSQP's status per round, iterations, the points whose rows were
+    evaluated and those whose derivatives were (SLSQP's steps)."""
 
     x: np.ndarray
     nlp_value: float | None
@@ -77,6 +78,7 @@ class ActiveResult:
     statuses: list[str]
     nit: int
     evaluations: int
+    derivative_evaluations: int
     evaluation_time_s: float
     rounds: int
     #: pool poses that are not samples and whose rows entered the NLP (N, 6), in the NLP's unit
@@ -187,7 +189,7 @@ class ActiveRowsSolver:
         return design
 
     def _solve_nlp(self, rows: RowSet, x0: np.ndarray, base: np.ndarray):
-        """SLSQP on the rows from x0; (x, status, nit, evaluations, evaluation time)."""
+        """SLSQP on the rows from x0; (x, status, nit, (evaluations, derivative evaluations), evaluation time)."""
         nlp = self.nlp(rows, base)
         bounds = list(zip(self.lower, self.upper)) + ([(None, None)] if self.worst_case else [])
         options = slsqp.DEFAULT_SLSQP | self.options
@@ -201,7 +203,7 @@ class ActiveRowsSolver:
         x[: len(self.free)] = np.clip(x[: len(self.free)], self.lower, self.upper)
         finite = bool(np.all(np.isfinite(x)) and np.isfinite(result.fun))
         status = status_name(int(result.status), str(result.message)) if finite else "SLSQP_Failed: not finite"
-        return x, status, int(result.nit), nlp.evaluations, nlp.evaluation_time_s
+        return x, status, int(result.nit), (nlp.evaluations, nlp.derivative_evaluations), nlp.evaluation_time_s
 
     def nlp(self, rows: RowSet, base: np.ndarray) -> ActiveNLP:
         """The NLP of `rows` around the full scaled design `base` (5,)."""
@@ -302,7 +304,7 @@ class ActiveRowsSolver:
         x = base[self.free]
         if self.worst_case:
             x = np.append(x, self._start_epigraph(numbers[0], numbers[2]))
-        statuses, nit, evaluations, evaluation_time, rounds = [], 0, 0, 0.0, 0
+        statuses, nit, evaluations, evaluation_time, rounds = [], 0, np.zeros(2, int), 0.0, 0
         pool_checks = 0  # max_rounds counts these: every check but a last one added rows
         exchange_time = final_check = 0.0
         known = members(self.pool, self.samples)  # pool poses that are samples
@@ -336,7 +338,7 @@ class ActiveRowsSolver:
             exchange_time += time.perf_counter() - began
             rounds += 1
         return ActiveResult(
-            x, nlp_value, status, statuses, nit, evaluations, evaluation_time, rounds,
+            x, nlp_value, status, statuses, nit, int(evaluations[0]), int(evaluations[1]), evaluation_time, rounds,
             self.pool[added], exchange_time, final_check, pool_checks,
         )  # fmt: skip
 

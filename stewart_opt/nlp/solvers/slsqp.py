@@ -61,7 +61,8 @@ class SlsqpSolver:
         last: dict = {}
 
         def rows(x):
-            # SLSQP asks for the rows and their Jacobian at the same points: one evaluation serves both
+            # one CasADi call gives the rows and their Jacobian; SLSQP asks for the Jacobian only at
+            # the points it steps to, each one it evaluated last, so the call there serves both
             key = x.tobytes()
             if last.get("key") != key:
                 began = time.perf_counter()

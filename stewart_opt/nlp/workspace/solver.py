@@ -291,7 +291,8 @@ class WorkspaceSolver:
         design = self._clip(problem.full_design(run.x[: problem.n_design]))
         added = run.added.copy()
         added[:, :3] *= problem.scale
-        counts = {"f": run.evaluations, "grad_f": run.evaluations, "g": run.evaluations, "jac_g": run.evaluations}
+        values, derivatives = run.evaluations, run.derivative_evaluations  # the rows' values and Jacobians
+        counts = {"f": values, "grad_f": derivatives, "g": values, "jac_g": derivatives}
         return self._result(
             start, start_name, design, run.status, "", run.nit, wall, run.nlp_value, counts,
             run.evaluation_time_s, run.rounds, added, run.statuses, checked_s=run.final_check_s,
