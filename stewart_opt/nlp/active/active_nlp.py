@@ -230,9 +230,9 @@ class ActiveNLP:
             gradient_a = hexagon_radius_squared_gradient(design[0], design[1])
             for column, c in self._radius_columns:
                 jacobian[row, column] = -gradient_a[c]
-        # copies (nan_to_num's), finite: the arrays handed to SLSQP stay as they were when a
-        # later point is evaluated
-        self._derivatives = {"key": key, "grad": np.nan_to_num(gradient), "jac": np.nan_to_num(jacobian)}
+        # copies, finite: the arrays handed to SLSQP stay as they were when a later point is
+        # evaluated (nan_to_num only where needed: it cost a tenth of this stage)
+        self._derivatives = {"key": key, "grad": _finite_copy(gradient), "jac": _finite_copy(jacobian)}
         self.evaluation_time_s += time.perf_counter() - began
         self.derivative_evaluations += 1
         return self._derivatives
@@ -330,3 +330,8 @@ class ActiveNLP:
         if self.gauge is not None:
             out.append({"type": "eq", "fun": self.gauge_row, "jac": self.gauge_jacobian})
         return out
+
+
+def _finite_copy(array: np.ndarray) -> np.ndarray:
+    """A copy of `array` with nan as 0 and +-inf as the largest finite floats (numpy's nan_to_num)."""
+    return array.copy() if np.isfinite(array).all() else np.nan_to_num(array)
