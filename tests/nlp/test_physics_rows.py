@@ -302,3 +302,27 @@ def test_a_solve_records_the_jacobians_it_computed(monkeypatch):
     assert counts["f"] == counts["g"] == calls["extreme_values"]
     assert counts["grad_f"] == counts["jac_g"] == calls["gradients_of_extremes"]
     assert 0 < counts["jac_g"] < counts["g"]
+
+
+def test_the_force_rows_hold_exactly_where_the_force_is_within_its_limit():
+    """phi_F(f) = log(1 + (f / F)^2): the limit row log 2 - phi_F(f) >= 0 exactly where |f| <= F,
+    the epigraph's value back to |f| by force_from_epigraph, the slope at most 1 / F (at |f| = F)
+    and about 2 / |f| far above F; against the closed forms and central differences."""
+    from stewart_opt.nlp.active.physics_rows import _log_slope, force_epigraph, force_from_epigraph
+
+    limit = 250.0
+    for force in (-limit * (1 + 1e-9), limit * (1 + 1e-9)):
+        assert math.log(2.0) - force_epigraph(force, limit) < 0
+    for force in (-limit, -limit * (1 - 1e-9), 0.0, 0.3 * limit, limit * (1 - 1e-9)):
+        assert math.log(2.0) - force_epigraph(force, limit) >= 0
+    forces = np.concatenate([np.linspace(-3e4, 3e4, 2001), [1e-300, -5e-324, limit]])
+    for force in forces:
+        assert force_from_epigraph(float(force_epigraph(force, limit)), limit) == pytest.approx(
+            abs(force), rel=1e-12, abs=1e-9
+        )
+    slopes = _log_slope(forces, limit)
+    assert np.max(np.abs(slopes)) <= 1 / limit * (1 + 1e-12)
+    step = 1e-3
+    numeric = (force_epigraph(forces + step, limit) - force_epigraph(forces - step, limit)) / (2 * step)
+    np.testing.assert_allclose(slopes, numeric, rtol=1e-6, atol=1e-12)
+    assert _log_slope(1e4 * limit, limit) == pytest.approx(2 / (1e4 * limit), rel=1e-6)

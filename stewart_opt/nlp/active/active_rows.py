@@ -46,7 +46,7 @@ from ..solvers import slsqp
 from ..solvers.slsqp import SUCCEEDED, status_name
 from .active_nlp import ActiveNLP, Limits, RowSet
 from .physics_arrays import PhysicsArrays, PhysicsNumbers
-from .physics_rows import physical_cost, physical_index
+from .physics_rows import force_epigraph, force_from_epigraph, physical_cost, physical_index
 from .pose_arrays import PoseArrays
 
 __all__ = ["ACTIVE_COSTS", "ActiveResult", "ActiveRowsSolver", "Limits", "RowSet"]
@@ -132,7 +132,7 @@ class ActiveRowsSolver:
     def _start_epigraph(self, values, physical: PhysicsNumbers | None) -> float:
         """The epigraph at the worst sample, so that every cost row holds at the start."""
         if self.index == "leg_force":
-            start = float(np.max(physical.pose_force)) / self.physics_nominal
+            start = float(force_epigraph(np.max(physical.pose_force), self.physics_nominal))
         elif self.index == "natural_frequency":
             with np.errstate(divide="ignore"):
                 start = float(np.min(np.log(np.maximum(physical.mu, 0.0))))
@@ -348,7 +348,7 @@ class ActiveRowsSolver:
         if not np.all(np.isfinite(x)):
             return None
         if self.index == "leg_force":
-            return float(x[-1]) * self.physics_nominal
+            return force_from_epigraph(float(x[-1]), self.physics_nominal)
         if self.index == "natural_frequency":
             return float(self.physics.frequency(math.exp(min(x[-1], 700.0))))
         if self.worst_case:

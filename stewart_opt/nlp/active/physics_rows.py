@@ -1,11 +1,22 @@
 """The physical rows of an active-rows NLP: leg forces and the first frequency at chosen poses.
 
-Each row is >= 0 for scipy's SLSQP; per pose k, load case c, leg i and sign s = +-1:
+Each row is >= 0 for scipy's SLSQP; per pose k, load case c and leg i, with
+phi_F(f) = log(1 + (f / F)^2) (force_epigraph):
 
-- worst_leg_force (cost, epigraph t in units of F0, a leg's share of the weight): t - s f_kci / F0;
+- worst_leg_force (cost, epigraph e minimised, F0 a leg's share of the weight): e - phi_F0(f_kci),
+  the worst |f_i| being F0 sqrt(e^e - 1) (force_from_epigraph);
 - lowest_natural_frequency (cost, epigraph e = log mu, maximised): log mu_k - e;
-- the leg-force limit |f| <= F: 1 - s f_kci / F;
+- the leg-force limit |f| <= F: log 2 - phi_F(f_kci), exactly |f_kci| <= F;
 - the frequency limit f_1 >= f_min: log mu_k - log mu_min (mu_min the limit's mu).
+
+Why phi: it grows as 2 log |f| where |f| >> F, so the rows of a start whose forces are tens of
+times the limit linearise as the log cond rows do, and its slope 2 f / (F^2 + f^2) is at most
+1 / F through f = 0, where log |f| would make a slack row's linearisation cut SLSQP's step.
+Measured against the signed rows 1 -+ f / F and t -+ f / F0 (one row per sign): the same
+optima; configs/datasheet_h840.yaml's median solves 17.8 -> 8.0 ms (worst cond), 13.7 -> 9.5 ms
+(worst force), 9.2 -> 7.0 ms (lowest frequency), the demo sheet's 8.0 -> 7.5, 4.8 -> 4.5,
+10.9 -> 10.0 ms; log(F^2) - log(f^2 + (1e-6 F)^2) instead took two of the demo's random starts
+from 23 to 60-72 iterations.
 
 Values and gradients from physics_arrays.PhysicsArrays, one batch for every physical pose of the
 NLP (the cost's, the force limit's and the frequency limit's, in that order).
@@ -13,11 +24,29 @@ NLP (the cost's, the force limit's and the frequency limit's, in that order).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..costs.registry import REGISTRY
 from .physics_arrays import PhysicsArrays, PhysicsState
 from .pose_arrays import PoseBatch
+
+
+def force_epigraph(forces, scale: float) -> np.ndarray:
+    """log(1 + (f / scale)^2), elementwise: increasing in |f|, about 2 log |f| where |f| >> scale and
+    smooth through f = 0 (its slope bounded by 1 / scale), the form of the force rows."""
+    return np.log1p((np.asarray(forces) / scale) ** 2)
+
+
+def force_from_epigraph(epigraph: float, scale: float) -> float:
+    """|f| (N) whose force_epigraph is `epigraph`: scale sqrt(e^epigraph - 1)."""
+    return float(scale * math.sqrt(max(math.expm1(epigraph), 0.0)))
+
+
+def _log_slope(forces: np.ndarray, scale: float) -> np.ndarray:
+    """d force_epigraph / d f = 2 f / (scale^2 + f^2) (any shape)."""
+    return 2 * forces / (scale**2 + forces**2)
 
 
 def physical_cost(name: str) -> bool:
@@ -30,11 +59,6 @@ def physical_index(name: str | None) -> str | None:
     """The physical index ("leg_force" or "natural_frequency") the cost `name` is on, or None."""
     entry = REGISTRY.get(name) if name is not None else None
     return entry.index if entry is not None else None
-
-
-def signed(values: np.ndarray) -> np.ndarray:
-    """(K, 2, C, 6, ...) from (K, C, 6, ...): +values, then -values, per pose."""
-    return np.stack([values, -values], axis=1)
 
 
 class PhysicalRows:
@@ -50,7 +74,7 @@ class PhysicalRows:
         frequency_poses = np.zeros((0, 6)) if mu_min is None else np.asarray(frequency_poses).reshape(-1, 6)
         self.counts = (len(cost_poses), len(force_poses), len(frequency_poses))
         self.batch = PoseBatch(np.vstack([cost_poses, force_poses, frequency_poses]))
-        per_force_pose = 12 * len(arrays.cases)
+        per_force_pose = 6 * len(arrays.cases)
         self.index = physical_index(self.cost_name)
         self.cost_rows = self.counts[0] * (per_force_pose if self.index == "leg_force" else 1)
         self.limit_rows = self.counts[1] * per_force_pose + self.counts[2]
@@ -79,12 +103,12 @@ class PhysicalRows:
         k, f, _ = self.counts
         cost_g = np.zeros(0)
         if self.cost_name is not None and self.index == "leg_force":  # t - s f / F0 >= 0
-            cost_g = epigraph - signed(state.forces[:k]).ravel() / self.nominal
+            cost_g = epigraph - force_epigraph(state.forces[:k], self.nominal).ravel()
         elif self.cost_name is not None:  # log mu - e >= 0
             cost_g = _logs(state.mu[:k]) - epigraph
         parts = []
-        if f:
-            parts.append((1.0 - signed(state.forces[k : k + f]).reshape(f, -1) / self.force_max).ravel())
+        if f:  # log 2 - log(1 + (f / F)^2) >= 0: |f| <= F
+            parts.append((math.log(2.0) - force_epigraph(state.forces[k : k + f], self.force_max)).ravel())
         if self.counts[2]:
             parts.append(_logs(state.mu[k + f :]) - np.log(self.mu_min))
         return cost_g, np.concatenate(parts) if parts else np.zeros(0), state
@@ -96,12 +120,13 @@ class PhysicalRows:
         k, f, _ = self.counts
         cost_jac = np.zeros((0, p))
         if self.cost_name is not None and self.index == "leg_force":
-            cost_jac = -signed(numbers.dforces[:k]).reshape(-1, p) / self.nominal
+            cost_jac = -(_log_slope(numbers.forces[:k], self.nominal)[..., None] * numbers.dforces[:k]).reshape(-1, p)
         elif self.cost_name is not None:
             cost_jac = _log_gradients(numbers.mu[:k], numbers.dmu[:k])
         parts = []
         if f:
-            parts.append(-signed(numbers.dforces[k : k + f]).reshape(-1, p) / self.force_max)
+            slope = _log_slope(numbers.forces[k : k + f], self.force_max)
+            parts.append(-(slope[..., None] * numbers.dforces[k : k + f]).reshape(-1, p))
         if self.counts[2]:
             parts.append(_log_gradients(numbers.mu[k + f :], numbers.dmu[k + f :]))
         return cost_jac, np.vstack(parts) if parts else np.zeros((0, p))
@@ -109,7 +134,7 @@ class PhysicalRows:
     def value(self, epigraph: float) -> float:
         """The cost in its unit (N or Hz) from the epigraph variable."""
         if self.index == "leg_force":
-            return float(epigraph * self.nominal)
+            return force_from_epigraph(epigraph, self.nominal)
         return float(self.arrays.frequency(np.exp(epigraph)))
 
 
