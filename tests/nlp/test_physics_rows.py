@@ -326,3 +326,22 @@ def test_the_force_rows_hold_exactly_where_the_force_is_within_its_limit():
     numeric = (force_epigraph(forces + step, limit) - force_epigraph(forces - step, limit)) / (2 * step)
     np.testing.assert_allclose(slopes, numeric, rtol=1e-6, atol=1e-12)
     assert _log_slope(1e4 * limit, limit) == pytest.approx(2 / (1e4 * limit), rel=1e-6)
+
+
+def test_a_frequency_costs_first_round_takes_the_nearly_tied_samples():
+    """The first round of lowest_natural_frequency holds every sample whose first frequency is
+    within INITIAL_FREQUENCY_SHARE of the lowest at the start (with the 4 worst), by the
+    frequencies of model/workspace_physics.py at the samples."""
+    from stewart_opt.model.workspace_physics import physics_over_poses
+    from stewart_opt.nlp.active import active_rows
+
+    active, rows, base = _first_round("lowest_natural_frequency")
+    scale = _solver("lowest_natural_frequency")._first.scale
+    samples = sample_offsets(BOX)
+    frequencies = physics_over_poses(base * scale, samples, PHYSICS).first_frequency  # the design's lengths
+    near = frequencies <= frequencies.min() * (1 + active_rows.INITIAL_FREQUENCY_SHARE)
+    assert near.sum() > active_rows.INITIAL_COST_POSES  # the rule adds poses here
+    chosen = rows.cost.copy()
+    chosen[:, :3] *= scale  # the NLP's unit back to the design's
+    for offset in samples[near]:
+        assert np.any(np.all(np.abs(chosen - offset) < 1e-9, axis=1)), offset

@@ -62,6 +62,12 @@ INITIAL_PER_LEG = 1
 #: Cost poses of the first round: the samples worst at the start design (4 measured faster than 8
 #: and than 2, which needs more rounds)
 INITIAL_COST_POSES = 4
+#: A first-frequency cost's first round also takes every sample whose first frequency is within
+#: this share of the lowest at the start (one row each): on a small box the lowest frequencies are
+#: nearly tied (configs/datasheet_demo.yaml's optimum: six samples tie, the next within 1 %), and
+#: the four worst alone took three rounds. Measured on the data-sheet benchmark configs: the demo
+#: sheet's median 10.4 -> 5.9 ms (28 -> 12 iterations), the H-840 sheet's unchanged (7.2 ms).
+INITIAL_FREQUENCY_SHARE = 0.2
 #: Cost poses added per round: the pool's worst outside the set.
 COST_POSES_PER_ROUND = 4
 
@@ -223,6 +229,10 @@ class ActiveRowsSolver:
             badness = self._badness(values, physical)
             if initial:
                 worst = np.argsort(-badness, kind="stable")[:INITIAL_COST_POSES]
+                if self.index == "natural_frequency" and np.isfinite(badness).any():
+                    lowest = -np.max(badness[np.isfinite(badness)])  # Hz
+                    near = np.flatnonzero(-badness <= lowest * (1 + INITIAL_FREQUENCY_SHARE))
+                    worst = np.union1d(worst, near)
             else:
                 signed = value if self.cost.sense == "minimise" else -value
                 excess = (badness - signed) / max(abs(value), 1e-300)
