@@ -189,8 +189,7 @@ class ActiveNLP:
             objective = self._matrix_values(x, design, g, stages)
         row = n_cost
         if self.poses.count:
-            stages["q"] = q = self.arrays.geometry_values(design, self.poses)
-            row = self._pose_rows(q, g, row)
+            row = self._pose_rows(self.arrays.geometry_values(design, self.poses), g, row)
         if self.n_physical:
             g[row : row + self.n_physical] = limit_g
             row += self.n_physical

@@ -66,7 +66,7 @@ INITIAL_COST_POSES = 4
 #: this share of the lowest at the start (one row each): on a small box the lowest frequencies are
 #: nearly tied (configs/datasheet_demo.yaml's optimum: six samples tie, the next within 1 %), and
 #: the four worst alone took three rounds. Measured on the data-sheet benchmark configs: the demo
-#: sheet's median 10.4 -> 5.9 ms (28 -> 12 iterations), the H-840 sheet's unchanged (7.2 ms).
+#: sheet's median 10.4 -> 5.9-6.6 ms (28 -> 12 iterations), the H-840 sheet's unchanged (7.2 ms).
 INITIAL_FREQUENCY_SHARE = 0.2
 #: Cost poses added per round: the pool's worst outside the set.
 COST_POSES_PER_ROUND = 4

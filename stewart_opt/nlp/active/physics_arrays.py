@@ -117,11 +117,6 @@ class PhysicsState:
     vectors: np.ndarray
     regular: np.ndarray
 
-    @property
-    def pose_force(self) -> np.ndarray:
-        """(K,) the largest |f_i| over legs and load cases."""
-        return np.max(np.abs(self.forces), axis=(1, 2))
-
 
 class PhysicsArrays:
     """Leg forces and the first frequency's eigenvalue mu with gradients at offsets (K, 6), all in
