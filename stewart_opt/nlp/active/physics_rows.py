@@ -102,7 +102,7 @@ class PhysicalRows:
         state = self.arrays.state(design, self.batch, self.wanted)
         k, f, _ = self.counts
         cost_g = np.zeros(0)
-        if self.cost_name is not None and self.index == "leg_force":  # t - s f / F0 >= 0
+        if self.cost_name is not None and self.index == "leg_force":  # e - phi_F0(f) >= 0
             cost_g = epigraph - force_epigraph(state.forces[:k], self.nominal).ravel()
         elif self.cost_name is not None:  # log mu - e >= 0
             cost_g = _logs(state.mu[:k]) - epigraph
