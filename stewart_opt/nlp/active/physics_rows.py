@@ -89,16 +89,9 @@ class PhysicalRows:
             np.r_[np.full(k, not force_cost), np.zeros(f, bool), np.ones(w, bool)],
         )
 
-    def evaluate(self, design, epigraph, free: list[int]):
-        """(cost rows (R,), their design Jacobian (R, p), limit rows (L,), their Jacobian (L, p));
-        a singular pose's rows -inf (the caller marks them violated) with zero gradients."""
-        cost_g, limit_g, state = self.values(design, epigraph)
-        cost_jac, limit_jac = self.jacobians(design, state, free)
-        return cost_g, cost_jac, limit_g, limit_jac
-
     def values(self, design, epigraph):
-        """The values stage of `evaluate`: (cost rows (R,), limit rows (L,), the PhysicsState
-        that `jacobians` takes at the same design)."""
+        """(cost rows (R,), limit rows (L,), the PhysicsState that `jacobians` takes at the same
+        design); a singular pose's rows -inf (the caller marks them violated)."""
         state = self.arrays.state(design, self.batch, self.wanted)
         k, f, _ = self.counts
         cost_g = np.zeros(0)
@@ -114,7 +107,8 @@ class PhysicalRows:
         return cost_g, np.concatenate(parts) if parts else np.zeros(0), state
 
     def jacobians(self, design, state: PhysicsState, free: list[int]):
-        """The gradients stage of `evaluate`: (cost rows' Jacobian (R, p), limit rows' (L, p))."""
+        """(cost rows' Jacobian (R, p), limit rows' (L, p)) from `values`' state; a singular
+        pose's rows zero."""
         p = len(free)
         numbers = self.arrays.derivatives(design, self.batch, state, free)
         k, f, _ = self.counts
@@ -130,12 +124,6 @@ class PhysicalRows:
         if self.counts[2]:
             parts.append(_log_gradients(numbers.mu[k + f :], numbers.dmu[k + f :]))
         return cost_jac, np.vstack(parts) if parts else np.zeros((0, p))
-
-    def value(self, epigraph: float) -> float:
-        """The cost in its unit (N or Hz) from the epigraph variable."""
-        if self.index == "leg_force":
-            return force_from_epigraph(epigraph, self.nominal)
-        return float(self.arrays.frequency(np.exp(epigraph)))
 
 
 def _logs(mu: np.ndarray) -> np.ndarray:
