@@ -12,7 +12,7 @@ import numpy as np
 from .arguments import checked_length, checked_poses, checked_three_points, one_of
 from .design import DESIGN_NAMES, design_vector, hexagon_radius_squared
 from .functions import semi_regular_model
-from .indices import SINGULAR_RTOL
+from .indices import SCALAR_INDEX_NAMES, SINGULAR_RTOL
 from .pose import POSE_NAMES
 from .three_points import ThreePoints
 from .workspace import absolute_pose
@@ -127,7 +127,7 @@ class BatchIndices:
         columns = {name: np.repeat(self.designs[:, i], per_design) for i, name in enumerate(DESIGN_NAMES)}
         if self.poses is not None and self.cond_M.ndim == 2:
             columns |= {name: np.tile(self.poses[:, i], len(self.designs)) for i, name in enumerate(POSE_NAMES)}
-        for name in ("cond_M", "cond_J", "det_M", "mean_sigma_M", "min_sigma_M", "singular", "reason"):
+        for name in (*SCALAR_INDEX_NAMES, "reason"):
             columns[name] = np.asarray(getattr(self, name)).reshape(count)
         columns |= {f"sigma_M_{i + 1}": self.sigma_M.reshape(count, 9)[:, i] for i in range(9)}
         columns |= {f"sigma_J_{i + 1}": self.sigma_J.reshape(count, 6)[:, i] for i in range(6)}

@@ -19,6 +19,8 @@ from .three_points import ThreePoints
 
 #: sigma_min / sigma_max at or below this counts as singular (a few ulps of a 9x9 SVD).
 SINGULAR_RTOL = 1e-12
+#: The scalar indices of an Indices, in the order tables and records list them.
+SCALAR_INDEX_NAMES = ("cond_M", "cond_J", "det_M", "mean_sigma_M", "min_sigma_M", "singular")
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from ...model.design import DESIGN_NAMES
+from ...model.indices import SCALAR_INDEX_NAMES
 
 #: The leading columns of a results table (`SolveResults.to_frame()`, `load_results`), in this order;
 #: every other scalar of a record follows.
@@ -27,12 +28,7 @@ LEADING_COLUMNS = (
     "objective",
     "verified_objective",
     *DESIGN_NAMES,
-    "cond_M",
-    "cond_J",
-    "det_M",
-    "mean_sigma_M",
-    "min_sigma_M",
-    "singular",
+    *SCALAR_INDEX_NAMES,
     "iterations",
     "wall_time_s",
 )

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ...model.design import DESIGN_NAMES
+from ...model.indices import SCALAR_INDEX_NAMES
 from ..errors import ConfigError
 from .run_config import RunConfig, Start, parse_config
 from .yaml_file import read_yaml
@@ -137,12 +138,7 @@ RECORD_COLUMNS = (
     "objective",
     "iterations",
     "wall_time_s",
-    "cond_M",
-    "cond_J",
-    "det_M",
-    "mean_sigma_M",
-    "min_sigma_M",
-    "singular",
+    *SCALAR_INDEX_NAMES,
     "nlp_objective",
     "objective_mismatch",
     "attempts",
