@@ -487,6 +487,17 @@ _FACTOR_INDEX, _FACTOR_SIGN = _factor_tables()
 _PAIR_ORDERS = np.array([[(a == angle) + (b == angle) for angle in range(3)] for a in range(3) for b in range(3)])
 
 
+def rotations_over(angle_balls) -> tuple[Intervals, Intervals]:
+    """R (B, 3, 3) and dR/d(roll, pitch, yaw) (B, 3, 3, 3) as Intervals over rows (B) of roll, pitch,
+    yaw arb balls: every rotation of each row's angles lies inside (sin and cos by arb)."""
+    return _rotations(*_angle_terms(angle_balls))
+
+
+def ball_ends(rows) -> np.ndarray:
+    """Float ends (B, A, 2), one float outward, of rows (B) of A arb balls each."""
+    return np.array([[_from_ball(ball) for ball in row] for row in rows], dtype=float).reshape(len(rows), -1, 2)
+
+
 def _second_rotations(cos: Intervals, sin: Intervals) -> Intervals:
     """d2R / d angle_a d angle_b (B, 3, 3, 3, 3) of R = Rz Ry Rx, from cos, sin (B, 3): Rz^(nz) Ry^(ny) Rx^(nx),
     n the derivative counts of each angle."""

@@ -13,10 +13,13 @@ columns times unit_m (J_SI), and the load and M_rb enclosed over the box's rotat
   from Weyl bounds (singular_bounds.weyl_bounds) of the ball matrices about their float
   centres, so lambda_1(K, M_rb) >= k sigma^2 / n over the box and f_1 >= sqrt(that) / (2 pi).
 
-A small branch and bound over the same bisection as the geometric one (the box whose bound is
-farthest from the value found at a pose is split, along the axis that widens the enclosures
-most) tightens both until the relative gap is met or the budget ends; the result's bounds are
-over every box, none dropped.
+PhysicsBoxModel bounds one box at a time in arb (datasheet_bound.py's stiffness, resolution and
+velocity build on it). certify_physics_box bounds its boxes with physics_float.FloatPhysicsModel,
+the same bounds in numpy intervals over a batch of boxes at once (tighter: a second-order
+frequency bound; about 0.6 ms a box against 4 ms), in a branch and bound over the same bisection
+as the geometric one (up to BATCH boxes farthest from the values found at poses are split per
+round, along the axis that widens the enclosures most) until the relative gap is met or the
+budget ends; the result's bounds are over every box, none dropped.
 """
 
 from __future__ import annotations
@@ -36,8 +39,9 @@ from ..model.workspace import Workspace, offset_record
 from ..model.workspace_physics import physics_over_poses
 from . import arb as arb_support
 from .arb import arb, arb_mat, ball_matrix, intersection, interval, midpoints
-from .branch_and_bound import bisect_box
+from .branch_and_bound import BATCH, bisect_box
 from .interval_model import IntervalModel, design_geometry, rotation_balls
+from .physics_float import FloatPhysicsModel
 from .singular_bounds import (
     extreme_bounds,
     midpoint_and_radius,
@@ -435,7 +439,7 @@ def certify_physics_box(
     started = time.perf_counter()
     low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     widths = np.where(high > low, high - low, 1.0)
-    model = PhysicsBoxModel(design, physics, three_points)
+    model = FloatPhysicsModel(design, physics, three_points)
     vertices = np.array(list(itertools.product(*[sorted({lo, hi}) for lo, hi in zip(low, high)])), dtype=float)
     forces, frequencies, singular = _found(model.design, physics, vertices)
     worst = int(np.argmax(forces))
@@ -446,18 +450,29 @@ def certify_physics_box(
     met = {"singular": vertices[int(np.argmax(singular))].copy() if singular.any() else None}
     boxes = 0
 
-    def evaluate(lo, hi) -> _Box:
+    def evaluate(pairs) -> list[_Box]:
+        """The boxes (low, high) bounded, those with the same active axes in one call, and their
+        centres' values taken as found extremes."""
         nonlocal boxes
-        boxes += 1
-        force, frequency, centre, weight = model.over(lo, hi)
-        at_force, at_frequency, at_singular = _found(model.design, physics, centre[None])
-        if at_singular[0] and met["singular"] is None:
-            met["singular"] = centre.copy()
-        if at_force[0] > found["force"]:
-            found["force"], poses["force"] = float(at_force[0]), centre.copy()
-        if at_frequency[0] < found["frequency"]:
-            found["frequency"], poses["frequency"] = float(at_frequency[0]), centre.copy()
-        return _Box(lo, hi, force, frequency, weight, centre)
+        boxes += len(pairs)
+        out = [None] * len(pairs)
+        groups: dict[bytes, list[int]] = {}
+        for index, (lo, hi) in enumerate(pairs):
+            groups.setdefault((hi > lo).tobytes(), []).append(index)
+        for members in groups.values():
+            lows, highs = np.array([pairs[i][0] for i in members]), np.array([pairs[i][1] for i in members])
+            force, frequency, centres, weights = model.over_many(lows, highs)
+            at_force, at_frequency, at_singular = _found(model.design, physics, centres)
+            if at_singular.any() and met["singular"] is None:
+                met["singular"] = centres[int(np.argmax(at_singular))].copy()
+            if at_force.max() > found["force"]:
+                found["force"], poses["force"] = float(at_force.max()), centres[int(np.argmax(at_force))].copy()
+            if at_frequency.min() < found["frequency"]:
+                found["frequency"] = float(at_frequency.min())
+                poses["frequency"] = centres[int(np.argmin(at_frequency))].copy()
+            for j, i in enumerate(members):
+                out[i] = _Box(lows[j], highs[j], float(force[j]), float(frequency[j]), weights[j], centres[j])
+        return out
 
     def excess(box: _Box) -> float:
         force = (box.force - found["force"]) / max(found["force"], 1e-12)
@@ -471,24 +486,34 @@ def certify_physics_box(
     def push(box: _Box) -> None:
         heapq.heappush(heap, (-excess(box), next(counter), box))
 
-    push(evaluate(low, high))
+    for root in evaluate([(low, high)]):
+        push(root)
     status = "certified"
     while heap and met["singular"] is None:
-        _, _, box = heapq.heappop(heap)
-        current = excess(box)
-        if current <= gap:
-            kept.append(box)
-            continue
-        if heap and -heap[0][0] > current:
-            push(box)  # stale priority: better values were found since it was pushed
-            continue
-        out_of_time = max_seconds is not None and time.perf_counter() - started > max_seconds
-        if boxes >= max_boxes or out_of_time or not np.any(box.high > box.low):
-            heapq.heappush(heap, (-current, next(counter), box))
+        # up to BATCH boxes are split per round, their children bounded together (as the
+        # geometric branch and bound does); every popped box is split, set aside or pushed back
+        batch, ended = [], False
+        while heap and len(batch) < BATCH:
+            _, _, box = heapq.heappop(heap)
+            current = excess(box)
+            if current <= gap:
+                kept.append(box)
+                continue
+            if heap and -heap[0][0] > current:
+                push(box)  # stale priority: better values were found since it was pushed
+                continue
+            out_of_time = max_seconds is not None and time.perf_counter() - started > max_seconds
+            if boxes + 2 * (len(batch) + 1) > max_boxes or out_of_time or not np.any(box.high > box.low):
+                heapq.heappush(heap, (-current, next(counter), box))
+                ended = True
+                break
+            batch.append(box)
+        if batch:
+            for child in evaluate([pair for box in batch for pair in bisect_box(box, widths)]):
+                push(child)
+        if ended:
             status = "budget"
             break
-        for lo, hi in bisect_box(box, widths):
-            push(evaluate(lo, hi))
 
     leaves = kept + [entry[2] for entry in heap]
     force_upper = max(leaf.force for leaf in leaves)

@@ -15,7 +15,7 @@ import pytest
 import reference
 import yaml
 
-from stewart_opt.certify import physics_bound
+from stewart_opt.certify import physics_float
 from stewart_opt.certify.physics_bound import certify_physics_box
 from stewart_opt.cli import main
 from stewart_opt.model.physics import Physics
@@ -101,14 +101,14 @@ def test_bounds_reach_the_gap_and_are_not_trivial(certified, dense, case):
 
 def test_mutation_box_margins_dropped_is_caught(dense, monkeypatch):
     """Bounding each box by its centre's values alone (every margin dropped) must fall short of the samples."""
-    original = physics_bound.PhysicsBoxModel.over
+    original = physics_float.FloatPhysicsModel.over_many
 
-    def centre_only(self, low, high):
-        centre = 0.5 * (np.asarray(low) + np.asarray(high))
-        force, frequency, _, _ = original(self, centre, centre)
-        return force, frequency, centre, np.where(np.asarray(high) > np.asarray(low), 1.0, 0.0)
+    def centre_only(self, lows, highs):
+        centres = 0.5 * (np.asarray(lows) + np.asarray(highs))
+        force, frequency, _, _ = original(self, centres, centres)
+        return force, frequency, centres, np.where(np.asarray(highs) > np.asarray(lows), 1.0, 0.0)
 
-    monkeypatch.setattr(physics_bound.PhysicsBoxModel, "over", centre_only)
+    monkeypatch.setattr(physics_float.FloatPhysicsModel, "over_many", centre_only)
     design, physics, low, high = CASES[0]
     result = certify_physics_box(design, physics, low, high, gap=GAP, max_boxes=200)
     sampled = dense[0]

@@ -1,0 +1,321 @@
+"""Proven bounds of the largest |leg force| and the least first natural frequency over many boxes at
+once, in outward-rounded numpy intervals.
+
+The bounds of physics_bound.py (its docstring has the derivations), in design units and from
+float_model.py's enclosures of J over a batch of boxes (rows [n_i, (R b_i) x n_i], J_SI = J T with
+T = diag(I, u I), u = unit_m) instead of arb one box at a time:
+
+- leg forces: J^T f = -w_s with the scaled load w_s = [F; tau / u] (the weight at R c plus the
+  case's wrench). With X ~ inv(J(c)^T) (float), f~ = -X w_s(c), E = I - X J^T over the box
+  (natural form met with the centred one) and beta >= ||E||_inf < 1:
+  |f_i| <= |f~_i| + |r_i| + (|E| 1)_i ||r||_inf / (1 - beta), r = X (-w_s - J^T f~) over the box;
+- first natural frequency: for any nonsingular float Z and x = T^-1 Z z, x^T K x = k |J Z z|^2
+  and x^T M_rb x = z^T Z^T M_d Z z, M_d = T^-1 M_rb T^-1 (the rigid-body mass matrix for twists in
+  design units), so lambda_1(K, M_rb) >= k sigma_min(J Z)^2 / lambda_max(Z^T M_d Z). Z = L^-T
+  with L L^T = M_d at the box's centre; sigma_min(J Z) over the box from the vertex bounds
+  (vertex_bound.py: second order in the box width), lambda_max(Z^T M_d Z) from Gershgorin's
+  discs of its enclosure over the box (about 1).
+
+Every float product feeding a bound has its rounding bounded (cluster_bound.product_with_error,
+Intervals' outward steps); a box where a step cannot be shown (J(c) not invertible in floats,
+beta >= 1, sigma_min not bounded away from 0) gets the trivial bound (inf, 0), and the branch and
+bound splits it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model.physics import Physics
+from ..model.three_points import ThreePoints
+from .arb import arb, interval
+from .cluster_bound import gamma_bound, product_with_error
+from .float_intervals import Intervals, matmul, step_down, step_up
+from .float_model import FloatIntervalModel, ball_ends, rotations_over
+from .interval_model import design_geometry
+from .vertex_bound import vertex_bounds
+
+#: A float >= 2 pi.
+TWO_PI_UP = float(step_up(2 * math.pi))
+
+
+def _balls(mid: np.ndarray, rad: np.ndarray) -> Intervals:
+    """Intervals holding mid +- rad (float arrays)."""
+    return Intervals(step_down(mid - rad), step_up(mid + rad))
+
+
+def _transposed(a: Intervals) -> Intervals:
+    return Intervals(np.swapaxes(a.lo, -1, -2), np.swapaxes(a.hi, -1, -2))
+
+
+def _times(X: np.ndarray, A: Intervals) -> Intervals:
+    """X A for float X (.., n, m) and Intervals A (.., m, p), outward rounded."""
+    terms = Intervals(A.lo[..., None, :, :], A.hi[..., None, :, :]) * X[..., :, :, None]
+    return terms.sum(axis=-2)
+
+
+def _upper_product(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A float array >= A B entrywise for non-negative float A, B (last axes)."""
+    product, error = product_with_error(A, B)
+    return step_up(product + error)
+
+
+def _row_sums_upper(magnitude: np.ndarray) -> np.ndarray:
+    """Floats >= the row sums of a non-negative array (.., n, m)."""
+    return step_up(magnitude.sum(axis=-1) * (1 + gamma_bound(magnitude.shape[-1])))
+
+
+def _skew(v: Intervals) -> Intervals:
+    """[v]_x (.., 3, 3) of Intervals (.., 3); negation and zeros are exact."""
+    zero = np.zeros(v.lo.shape[:-1])
+    lo = np.stack(
+        [zero, -v.hi[..., 2], v.lo[..., 1], v.lo[..., 2], zero, -v.hi[..., 0], -v.hi[..., 1], v.lo[..., 0], zero],
+        axis=-1,
+    )
+    hi = np.stack(
+        [zero, -v.lo[..., 2], v.hi[..., 1], v.hi[..., 2], zero, -v.lo[..., 0], -v.lo[..., 1], v.hi[..., 0], zero],
+        axis=-1,
+    )
+    return Intervals(lo.reshape(v.lo.shape[:-1] + (3, 3)), hi.reshape(v.lo.shape[:-1] + (3, 3)))
+
+
+def _force_bounds(approximate, residual, rows, delta) -> np.ndarray:
+    """|f~_i| + |r_i| + (|E| 1)_i delta (B, 6, C), rounded up: f - f~ = r + E (f - f~) and
+    ||f - f~||_inf <= delta."""
+    return step_up(step_up(np.abs(approximate) + residual) + step_up(rows[:, :, None] * delta[:, None, :]))
+
+
+class FloatPhysicsModel:
+    """Force and frequency bounds of one semi-regular design (5,) with `physics` over boxes of offsets."""
+
+    def __init__(self, design, physics: Physics, three_points: ThreePoints = ThreePoints()):
+        self.design = np.asarray(design, dtype=float)
+        self.physics = physics
+        # length 1: J has rows [n_i, (R b_i) x n_i] in design units
+        self.model = FloatIntervalModel(design_geometry(self.design, three_points, 1.0))
+        unit = float(physics.unit_m)
+        self._mass = float(physics.mass_kg)
+        self._weight = Intervals(self._mass) * float(physics.gravity_m_s2)  # m g (N), an interval
+        self._com = np.asarray(physics.com, dtype=float)  # design units, platform frame
+        # the inertia for twists in design units: I / u^2
+        self._inertia = Intervals(np.asarray(physics.inertia_kgm2, dtype=float)) / (Intervals(unit) * unit)
+        cases = np.asarray(physics.load_cases, dtype=float)  # (C, 6): [F; tau] (N, N m)
+        torques = Intervals(cases[:, 3:]) / unit
+        self._cases = Intervals(
+            np.hstack([cases[:, :3], torques.lo]), np.hstack([cases[:, :3], torques.hi])
+        )  # [F; tau / u]
+        self._k = float(physics.leg_stiffness_N_per_m)
+
+    # --- the payload's numbers ----------------------------------------------------------
+    def _arms(self, R: Intervals) -> Intervals:
+        """R c (.., 3) in design units for rotations (.., 3, 3) (or their derivatives)."""
+        return matmul(R, self._com[:, None])[..., 0]
+
+    def _torques(self, arms: Intervals) -> Intervals:
+        """(R c) x (0, 0, -m g) = (-m g a_y, m g a_x, 0) (.., 3) for arms (.., 3)."""
+        zero = np.zeros(arms.lo.shape[:-1])
+        minus_y, plus_x = -(arms[..., 1] * self._weight), arms[..., 0] * self._weight
+        return Intervals(
+            np.stack([minus_y.lo, plus_x.lo, zero], axis=-1), np.stack([minus_y.hi, plus_x.hi, zero], axis=-1)
+        )
+
+    def _loads(self, R: Intervals) -> Intervals:
+        """w_s (B, C, 6) = [F + F_c; (R c) x F + tau_c / u] for rotations R (B, 3, 3)."""
+        torque = self._torques(self._arms(R))  # (B, 3)
+        count = torque.lo.shape[0]
+        zero = np.zeros((count, 2))
+        weight = Intervals(
+            np.hstack([zero, -self._weight.hi * np.ones((count, 1))]),
+            np.hstack([zero, -self._weight.lo * np.ones((count, 1))]),
+        )
+        base = Intervals(np.hstack([weight.lo, torque.lo]), np.hstack([weight.hi, torque.hi]))  # (B, 6)
+        return Intervals(base.lo[:, None, :], base.hi[:, None, :]) + self._cases[None]
+
+    def _mass_matrix(self, R: Intervals, dR: Intervals | None = None) -> Intervals:
+        """M_d (.., 6, 6) = [[m I, -m [r]x], [m [r]x, R I_d R^T + m [r]x^T [r]x]], r = R c, for
+        rotations R (.., 3, 3); with dR (.., A, 3, 3) its derivatives along the axes (.., A, 6, 6)."""
+        skew = _skew(self._arms(R))
+        if dR is None:
+            coupling = skew * self._mass
+            rotational = matmul(matmul(R, self._inertia), _transposed(R)) + matmul(_transposed(skew), skew) * self._mass
+            translational = np.broadcast_to(np.eye(3) * self._mass, coupling.lo.shape)
+        else:
+            R, skew = R[..., None, :, :], skew[..., None, :, :]
+            d_skew = _skew(self._arms(dR))
+            coupling = d_skew * self._mass
+            turned = matmul(matmul(dR, self._inertia), _transposed(R)) + matmul(
+                matmul(R, self._inertia), _transposed(dR)
+            )
+            moved = matmul(_transposed(d_skew), skew)  # d([r]x^T [r]x) = moved + moved^T
+            rotational = turned + (moved + _transposed(moved)) * self._mass
+            translational = np.zeros(coupling.lo.shape)
+        top = Intervals(
+            np.concatenate([translational, -coupling.hi], axis=-1),
+            np.concatenate([translational, -coupling.lo], axis=-1),
+        )
+        bottom = Intervals(
+            np.concatenate([coupling.lo, rotational.lo], axis=-1), np.concatenate([coupling.hi, rotational.hi], axis=-1)
+        )
+        return Intervals(np.concatenate([top.lo, bottom.lo], axis=-2), np.concatenate([top.hi, bottom.hi], axis=-2))
+
+    # --- the bounds ---------------------------------------------------------------------
+    def over_many(self, lows, highs):
+        """(force upper (B,) N, inf where not proven; frequency lower (B,) Hz, 0 where not proven;
+        centres (B, 6); split weights (B, 6)) over the boxes lows <= p <= highs (B, 6) (length,
+        radians), all with the same active axes."""
+        lows, highs = np.atleast_2d(np.asarray(lows, dtype=float)), np.atleast_2d(np.asarray(highs, dtype=float))
+        boxes = self.model.over_many(lows, highs)
+        count = len(boxes)
+        centres = np.array([b.centre_offset for b in boxes])
+        active = [k for k in range(6) if highs[0, k] > lows[0, k]]
+        J = _balls(np.array([b.J[0] for b in boxes]), np.array([b.J[1] for b in boxes]))
+        centre_mid = np.array([b.centre.J[0] for b in boxes])
+        centre_rad = np.array([b.centre.J[1] for b in boxes])
+        Jc = _balls(centre_mid, centre_rad)
+        if active:
+            d_mid = np.array([b.dJ[0] for b in boxes])
+            d_rad = np.array([b.dJ[1] for b in boxes])
+            ends = ball_ends([b.deviations for b in boxes])  # (B, A, 2)
+        else:
+            d_mid = d_rad = np.zeros((count, 0, 6, 6))
+            ends = np.zeros((count, 0, 2))
+        steps = Intervals(ends[..., 0], ends[..., 1])
+        dJ = _balls(d_mid, d_rad)
+        # R over the boxes and at their centres (sin and cos by arb, outward rounded)
+        R, dR = rotations_over(
+            [
+                [interval(float(lo), float(hi)) for lo, hi in zip(box_low[3:], box_high[3:])]
+                for box_low, box_high in zip(lows, highs)
+            ]
+        )
+        Rc, _ = rotations_over([[arb(float(v)) for v in c[3:]] for c in centres])
+        # dR/dp_k for the active axes (0 along translations)
+        angle = np.array([k >= 3 for k in active], dtype=bool)[None, :, None, None]
+        which = [max(k - 3, 0) for k in active]
+        dR_active = Intervals(np.where(angle, dR.lo[:, which], 0.0), np.where(angle, dR.hi[:, which], 0.0))
+        force, force_weight = self._force_upper(J, Jc, centre_mid, dJ, steps, R, Rc, dR_active)
+        frequency, frequency_weight = self._frequency_lower(
+            centre_mid, centre_rad, d_mid, d_rad, ends, boxes, R, Rc, dR_active, steps
+        )
+        weights = np.zeros((count, 6))
+        if active:
+            weights[:, active] = np.maximum(force_weight, frequency_weight)
+        return force, frequency, centres, weights
+
+    def _force_upper(self, J, Jc, centre_mid, dJ, steps, R, Rc, dR):
+        count, axes = centre_mid.shape[0], steps.lo.shape[1]
+        Bt, centre_Bt, dBt = _transposed(J), _transposed(Jc), _transposed(dJ)
+        with np.errstate(all="ignore"):
+            try:
+                X = np.linalg.inv(np.swapaxes(centre_mid, 1, 2))
+                usable = np.isfinite(X).all(axis=(1, 2))
+            except np.linalg.LinAlgError:
+                X, usable = np.zeros((count, 6, 6)), np.zeros(count, dtype=bool)
+                for b in range(count):
+                    try:
+                        X[b] = np.linalg.inv(centre_mid[b].T)
+                        usable[b] = np.isfinite(X[b]).all()
+                    except np.linalg.LinAlgError:
+                        pass
+        X = np.where(usable[:, None, None], X, 0.0)
+        eye = np.eye(6)
+        # E = I - X J^T: natural, and centred I - X J(c)^T - sum_k X dJ_k^T (p_k - c_k)
+        E = -_times(X, Bt) + eye
+        shifts = _times(X[:, None], dBt)  # (B, A, 6, 6)
+        centred = -_times(X, centre_Bt) + eye
+        if axes:
+            centred = centred - (shifts * steps[:, :, None, None]).sum(axis=1)
+        E = E.intersect(centred)
+        rows = _row_sums_upper(E.magnitude())  # (B, 6) >= (|E| 1)_i
+        beta = np.max(rows, axis=1)
+        loads, centre_loads = self._loads(R), self._loads(Rc)  # (B, C, 6)
+        d_loads = None
+        if axes:  # d w_s / d p_k = [0; (dR_k c) x F] (0 along translations)
+            torque = self._torques(self._arms(dR))  # (B, A, 3)
+            zero = np.zeros(torque.lo.shape)
+            d_loads = Intervals(np.concatenate([zero, torque.lo], axis=-1), np.concatenate([zero, torque.hi], axis=-1))
+        centre_w, _ = centre_loads.mid_rad()
+        approximate = -np.einsum("bij,bcj->bci", X, centre_w)  # f~ (B, C, 6), floats
+        f_columns = np.swapaxes(approximate, 1, 2)  # (B, 6, C)
+        # r = X (-w_s - J^T f~): natural, and centred X (-w_s(c) - J(c)^T f~) - sum_k X (dw_k + dJ_k^T f~) (p_k - c_k)
+        w_columns = _transposed(loads)  # (B, 6, C)
+        residual = _times(X, -w_columns - matmul(Bt, f_columns))
+        centred = _times(X, -_transposed(centre_loads) - matmul(centre_Bt, f_columns))
+        share = np.zeros((count, axes))
+        if axes:
+            inner = matmul(dBt, f_columns[:, None])  # (B, A, 6, C)
+            inner = inner + Intervals(d_loads.lo[..., None], d_loads.hi[..., None])
+            moved = _times(X[:, None], inner)
+            centred = centred - (moved * steps[:, :, None, None]).sum(axis=1)
+            share = np.max(moved.magnitude(), axis=(2, 3)) * steps.magnitude()
+        residual = residual.intersect(centred)
+        magnitude = residual.magnitude()  # (B, 6, C)
+        with np.errstate(all="ignore"):
+            delta = step_up(np.max(magnitude, axis=1) / step_down(1.0 - beta)[:, None])  # (B, C)
+            force = np.max(_force_bounds(f_columns, magnitude, rows, delta), axis=(1, 2))
+        proven = usable & (beta < 1.0) & np.isfinite(force)
+        # where the forces are not proven, split where beta grows most: each axis's share of the
+        # centred E, ||X dJ_k^T||_inf |p_k - c_k| (dimensionless, as the proven share over the force)
+        spread = np.max(_row_sums_upper(shifts.magnitude()), axis=2) * steps.magnitude() if axes else share
+        force = np.where(proven, force, np.inf)
+        return force, np.where(
+            proven[:, None], share / np.maximum(np.where(proven, force, 1.0), 1e-300)[:, None], spread
+        )
+
+    def _frequency_lower(self, centre_mid, centre_rad, d_mid, d_rad, ends, boxes, R, Rc, dR, steps):
+        count, axes = centre_mid.shape[0], d_mid.shape[1]
+        centre_mass, _ = self._mass_matrix(Rc).mid_rad()
+        Z = np.zeros((count, 6, 6))
+        usable = np.ones(count, dtype=bool)
+        for b in range(count):  # Z = L^-T, L L^T = M_d(c) (floats: any nonsingular Z serves)
+            try:
+                Z[b] = np.linalg.inv(np.linalg.cholesky(0.5 * (centre_mass[b] + centre_mass[b].T))).T
+            except np.linalg.LinAlgError:
+                usable[b] = False
+        usable &= np.isfinite(Z).all(axis=(1, 2))
+        Z = np.where(usable[:, None, None], Z, np.eye(6))
+        magnitude = np.abs(Z)
+        G0, error = product_with_error(centre_mid, Z)
+        centre_radius = step_up(_upper_product(centre_rad, magnitude) + error)
+        G_mid, error = product_with_error(d_mid, Z[:, None])
+        G_rad = step_up(_upper_product(d_rad, magnitude[:, None]) + error)
+        taylor = None
+        if axes and boxes[0].taylor_J is not None:
+            g_mid = np.array([b.taylor_J[0] for b in boxes])
+            g_rad = np.array([b.taylor_J[1] for b in boxes])
+            h_mag = np.array([b.taylor_J[2] for b in boxes])
+            t_mid, error = product_with_error(g_mid, Z[:, None])
+            taylor = (
+                t_mid,
+                step_up(_upper_product(g_rad, magnitude[:, None]) + error),
+                _upper_product(h_mag, magnitude[:, None, None]),
+            )
+        if not axes:  # a point: one axis of zero reach (the vertex bounds need one)
+            G_mid, G_rad, ends = np.zeros((count, 1, 6, 6)), np.zeros((count, 1, 6, 6)), np.zeros((count, 1, 2))
+        _, sigma, _ = vertex_bounds(G0, centre_radius, G_mid, G_rad, ends, taylor)
+        # lambda_max(Z^T M_d Z) over the box by Gershgorin's discs of its enclosure: the natural
+        # form met with the centred Z^T M_d(c) Z + sum_k Z^T dM_d/dp_k(P) Z (p_k - c_k)
+        Zt = np.swapaxes(Z, 1, 2)
+        N = matmul(_times(Zt, self._mass_matrix(R)), Z)
+        centred = matmul(_times(Zt, self._mass_matrix(Rc)), Z)
+        if axes:
+            moved = matmul(_times(Zt[:, None], self._mass_matrix(R, dR)), Z[:, None])  # (B, A, 6, 6)
+            centred = centred + (moved * steps[:, :, None, None]).sum(axis=1)
+        N = N.intersect(centred)
+        off = N.magnitude()
+        off[:, range(6), range(6)] = 0.0
+        largest = np.max(step_up(N.hi[:, range(6), range(6)] + _row_sums_upper(off)), axis=1)
+        with np.errstate(all="ignore"):
+            mu = step_down(step_down(self._k * step_down(sigma * sigma)) / largest)
+            frequency = step_down(step_down(np.sqrt(np.maximum(mu, 0.0))) / TWO_PI_UP)
+        proven = usable & (sigma > 0) & (largest > 0) & np.isfinite(frequency)
+        # each axis's first-order share of sigma_min(J Z) relative to it: |dJ_k Z| |d_k| / sigma(J(c) Z)
+        weight = np.zeros((count, axes))
+        if axes:
+            with np.errstate(all="ignore"):
+                centre_sigma = np.linalg.svd(G0, compute_uv=False)[:, -1]
+                norms = np.sqrt(np.sum((np.abs(G_mid) + G_rad) ** 2, axis=(2, 3)))
+                weight = norms * np.max(np.abs(ends), axis=2) / np.maximum(centre_sigma, 1e-300)[:, None]
+        return np.where(proven, np.maximum(frequency, 0.0), 0.0), np.nan_to_num(weight, posinf=1e300)

@@ -1,0 +1,177 @@
+"""Float-interval bounds of the physical indices over batches of boxes (certify/physics_float.py).
+
+Each bound is checked at >= 10^4 poses per design: every box's vertices and random poses by the
+independent reference model (tests/reference.physics_of: equilibrium with the complex-step
+Jacobian, eig(M_rb^-1 K)), many more random poses by the toolbox's vectorised model, and a local
+search (L-BFGS-B from the worst of them) for the largest |f_i| and the least first frequency,
+its end re-evaluated by the reference. A force bound below a value found, or a frequency bound
+above one, is a bug; so is a mutation (a dropped remainder) that still passes.
+"""
+
+import itertools
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import reference
+from scipy.optimize import minimize
+
+from stewart_opt.certify import physics_float
+from stewart_opt.certify.physics_bound import PhysicsBoxModel
+from stewart_opt.certify.physics_float import FloatPhysicsModel
+from stewart_opt.model.physics import Physics
+from stewart_opt.model.workspace_physics import physics_over_poses
+
+DEG = math.pi / 180
+DEMO = Physics(
+    unit_m=0.1, mass_kg=40.0, com=(0.0, 0.0, 0.3), inertia_kgm2=((0.4, 0, 0), (0, 0.4, 0), (0, 0, 0.6)),
+    wrenches=((0, 60, -100, 2, 0, 0),), leg_stiffness_N_per_m=2e7,
+)  # fmt: skip
+TILTED = Physics(
+    unit_m=0.25, gravity_m_s2=9.81, mass_kg=12.0, com=(0.1, -0.05, 0.4),
+    inertia_kgm2=((0.3, 0.02, -0.01), (0.02, 0.25, 0.03), (-0.01, 0.03, 0.4)),
+    wrenches=((20, 0, 0, 0, 0, 3), (0, -15, 40, 1, -2, 0)), leg_stiffness_N_per_m=5e6,
+)  # fmt: skip
+#: configs/datasheet_h840.yaml's payload (millimetres) and a near 3-3 design of its kind
+H840 = Physics(
+    unit_m=0.001, mass_kg=30.0, com=(0.0, 0.0, 50.0), inertia_kgm2=((0.1, 0, 0), (0, 0.1, 0), (0, 0, 0.15)),
+    leg_stiffness_N_per_m=1e7,
+)  # fmt: skip
+#: (design, physics, workspace half-ranges (6,): length, radians)
+CASES = {
+    "demo": ([2.6457, 0.2, 1.6234, 0.2, 1.2238], DEMO, [0.1, 0.1, 0.1, 5 * DEG, 5 * DEG, 5 * DEG]),
+    "tilted": ([2.2, 0.4, 1.5, 0.3, 1.3], TILTED, [0.05, 0.05, 0.05, 4 * DEG, 4 * DEG, 4 * DEG]),
+    "h840": ([20.0, 254.44, 20.0, 162.34, 300.0], H840, [50, 50, 25, 15 * DEG, 15 * DEG, 30 * DEG]),
+}
+BOXES = 16
+SAMPLES = 10_000
+
+
+def _boxes(half: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """BOXES boxes (lows, highs) inside [-half, half], widths 1/64 .. 1/4 of the range, some at a corner."""
+    rng = np.random.default_rng(seed)
+    widths = 2 * half * rng.choice([1 / 64, 1 / 32, 1 / 16, 1 / 8], size=(BOXES, 1))
+    lows = rng.uniform(-half, half - widths)
+    lows[: BOXES // 2] = np.where(rng.random((BOXES // 2, 6)) < 0.5, -half, half - widths[: BOXES // 2])
+    return lows, lows + widths
+
+
+def _reference(design, physics, offset) -> tuple[float, float]:
+    base, platform = reference.joints(design)
+    forces, _, _, frequencies = reference.physics_of(
+        base, platform, np.asarray(offset) + [0, 0, design[4], 0, 0, 0], physics
+    )
+    return float(np.max(np.abs(forces))), float(frequencies[0])
+
+
+def _searched(design, physics, low, high, starts) -> list[np.ndarray]:
+    """Ends of bounded L-BFGS-B searches for the largest |f_i| and the least frequency from `starts`."""
+    ends = []
+    for sign, field in ((-1.0, "pose_max_force"), (1.0, "first_frequency")):
+
+        def value(p, sign=sign, field=field):
+            return sign * float(getattr(physics_over_poses(design, p[None], physics), field)[0])
+
+        for start in starts:
+            ends.append(
+                minimize(value, start, method="L-BFGS-B", bounds=list(zip(low, high)), options={"maxiter": 60}).x
+            )
+    return ends
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
+def case(request):
+    design, physics, half = CASES[request.param]
+    half = np.asarray(half, dtype=float)
+    lows, highs = _boxes(half, seed=len(request.param))
+    force, frequency, _, _ = FloatPhysicsModel(design, physics).over_many(lows, highs)
+    return request.param, np.asarray(design, dtype=float), physics, lows, highs, force, frequency
+
+
+def test_the_bounds_hold_at_sampled_and_searched_poses(case):
+    name, design, physics, lows, highs, force, frequency = case
+    rng = np.random.default_rng(3)
+    per_box = SAMPLES // BOXES
+    for b, (low, high) in enumerate(zip(lows, highs)):
+        poses = rng.uniform(low, high, size=(per_box, 6))
+        over = physics_over_poses(design, poses, physics)
+        assert np.all(over.pose_max_force <= force[b] * (1 + 1e-12)), (name, b)
+        assert np.all(over.first_frequency >= frequency[b] * (1 - 1e-12)), (name, b)
+        vertices = np.array(list(itertools.product(*zip(low, high))))
+        worst = poses[np.argsort(-over.pose_max_force)[:1]], poses[np.argsort(over.first_frequency)[:1]]
+        checked = (
+            list(vertices[::8])
+            + list(rng.uniform(low, high, size=(6, 6)))
+            + _searched(design, physics, low, high, np.vstack(worst))
+        )
+        for pose in checked:
+            f, q = _reference(design, physics, pose)
+            assert f <= force[b] * (1 + 1e-12), (name, b, pose)
+            assert q >= frequency[b] * (1 - 1e-12), (name, b, pose)
+
+
+def test_the_bounds_are_finite_and_near_the_samples_on_small_boxes(case):
+    """On the 1/64 and 1/32 boxes both bounds are proven and within 5 % of the sampled extremes."""
+    name, design, physics, lows, highs, force, frequency = case
+    widths = (highs - lows) / (highs - lows).max(axis=1, keepdims=True)
+    small = np.flatnonzero(np.max((highs - lows) / (2 * np.asarray(CASES[name][2])), axis=1) <= 1 / 32 + 1e-12)
+    assert len(small) > 0 and widths.shape == lows.shape
+    for b in small:
+        poses = np.random.default_rng(b).uniform(lows[b], highs[b], size=(2000, 6))
+        over = physics_over_poses(design, poses, physics)
+        assert np.isfinite(force[b]) and force[b] <= 1.05 * over.pose_max_force.max(), (name, b)
+        assert frequency[b] >= 0.95 * over.first_frequency.min(), (name, b)
+
+
+def test_the_float_bounds_are_no_looser_than_the_arb_model_on_small_boxes():
+    """On the H-840 design's small corner boxes (where the data sheet's extremes are) the float
+    bounds are at least as tight as physics_bound.PhysicsBoxModel's (arb, one box at a time)."""
+    design, physics, half = CASES["h840"]
+    half = np.asarray(half)
+    lows = np.array([-half, [half[0] - half[0] / 16, -half[1], half[2] - half[2] / 16, -half[3], -half[4], -half[5]]])
+    highs = lows + 2 * half / 32
+    force, frequency, _, _ = FloatPhysicsModel(design, physics).over_many(lows, highs)
+    arb_model = PhysicsBoxModel(design, physics)
+    for b in range(len(lows)):
+        arb_force, arb_frequency, _, _ = arb_model.over(lows[b], highs[b])
+        assert force[b] <= arb_force * (1 + 1e-9)
+        assert frequency[b] >= arb_frequency * (1 - 1e-9)
+
+
+def _violated(design, physics, lows, highs, force, frequency) -> bool:
+    """Whether a sampled pose of some box lies past its bounds."""
+    rng = np.random.default_rng(5)
+    for b, (low, high) in enumerate(zip(lows, highs)):
+        poses = np.vstack([np.array(list(itertools.product(*zip(low, high)))), rng.uniform(low, high, size=(500, 6))])
+        over = physics_over_poses(design, poses, physics)
+        if over.pose_max_force.max() > force[b] * (1 + 1e-9) or over.first_frequency.min() < frequency[b] * (1 - 1e-9):
+            return True
+    return False
+
+
+@pytest.mark.parametrize("mutation", ["jacobian_spread", "rotation_spread"])
+def test_mutation_a_dropped_box_spread_is_caught(mutation, monkeypatch):
+    """Bounding each box with J (and dJ = 0) at its centre, or with the payload's rotation at its
+    centre (loads and mass matrix), gives bounds that sampled poses break."""
+    design, physics, half = CASES["h840"]
+    half = np.asarray(half, dtype=float)
+    lows, highs = _boxes(half, seed=11)
+    if mutation == "jacobian_spread":
+        real = physics_float.FloatIntervalModel.over_many
+
+        def centre_jacobian(self, lows, highs, centred_derivatives=True):
+            out = real(self, lows, highs, centred_derivatives)
+            return [replace(b, J=b.centre.J, dJ=(b.dJ[0], np.zeros_like(b.dJ[1])), taylor_J=None) for b in out]
+
+        monkeypatch.setattr(physics_float.FloatIntervalModel, "over_many", centre_jacobian)
+    else:
+        real = physics_float.rotations_over
+
+        def centre_rotation(angle_balls):
+            R, dR = real([[ball.mid() for ball in row] for row in angle_balls])
+            return R, physics_float.Intervals(dR.lo * 0.0, dR.hi * 0.0)
+
+        monkeypatch.setattr(physics_float, "rotations_over", centre_rotation)
+    force, frequency, _, _ = FloatPhysicsModel(design, physics).over_many(lows, highs)
+    assert _violated(design, physics, lows, highs, force, frequency)
