@@ -6,11 +6,11 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import pandas as pd
 import pytest
 import yaml
+from scheduler_file import scheduler_address
 
 distributed = pytest.importorskip("distributed")
 
@@ -54,9 +54,7 @@ def cluster(tmp_path_factory):
         )
     ]
     try:
-        deadline = time.monotonic() + 60
-        while not scheduler_file.exists() and time.monotonic() < deadline:
-            time.sleep(0.1)
+        address = scheduler_address(scheduler_file)
         for _ in range(2):
             processes.append(
                 _dask(
@@ -70,7 +68,6 @@ def cluster(tmp_path_factory):
                     "127.0.0.1",
                 )
             )
-        address = json.loads(scheduler_file.read_text())["address"]
         # not the default client: the runs under test must use their own
         client = distributed.Client(address, timeout=60, set_as_default=False)
         client.wait_for_workers(2, timeout=60)

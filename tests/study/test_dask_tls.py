@@ -13,6 +13,7 @@ import sys
 import time
 
 import pytest
+from scheduler_file import scheduler_address
 
 distributed = pytest.importorskip("distributed")
 x509 = pytest.importorskip("cryptography.x509")
@@ -95,10 +96,7 @@ def _started_cluster(folder, files):
               "--scheduler-file", str(scheduler_file))
     ]  # fmt: skip
     try:
-        deadline = time.monotonic() + 60
-        while not scheduler_file.exists() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        address = json.loads(scheduler_file.read_text())["address"]
+        address = scheduler_address(scheduler_file)
         processes.append(_dask("worker", address, "--nthreads", "1", "--host", "127.0.0.1", *common))
         security = distributed.Security(
             tls_ca_file=str(files["ca"]), tls_client_cert=str(files["cert"]), tls_client_key=str(files["key"])

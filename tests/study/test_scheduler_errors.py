@@ -3,7 +3,6 @@ answered (exit 2), and a scheduler that dies mid-sweep keeps every finished solv
 With a real HTTP listener and real `dask scheduler` / `dask worker` processes on 127.0.0.1."""
 
 import http.server
-import json
 import os
 import signal
 import socket
@@ -14,6 +13,7 @@ import time
 
 import pandas as pd
 import pytest
+from scheduler_file import scheduler_address
 
 pytest.importorskip("distributed")
 
@@ -135,9 +135,7 @@ def test_a_scheduler_lost_mid_sweep_keeps_the_solves_and_exits_6(tmp_path):
     )
     processes = [scheduler]
     try:
-        deadline = time.monotonic() + 60
-        while not scheduler_file.exists() and time.monotonic() < deadline:
-            time.sleep(0.1)
+        address = scheduler_address(scheduler_file)
         processes.append(
             _dask(
                 "worker",
@@ -150,7 +148,6 @@ def test_a_scheduler_lost_mid_sweep_keeps_the_solves_and_exits_6(tmp_path):
                 "127.0.0.1",
             )
         )
-        address = json.loads(scheduler_file.read_text())["address"]
         (tmp_path / "sweep.yaml").write_text(SWEEP)
         out = tmp_path / "out"
         command = [
