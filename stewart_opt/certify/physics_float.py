@@ -201,7 +201,7 @@ class FloatPhysicsModel:
         )
         weights = np.zeros((count, 6))
         if active:
-            weights[:, active] = np.maximum(force_weight, frequency_weight)
+            weights[:, active] = np.nan_to_num(np.maximum(force_weight, frequency_weight), nan=0.0, posinf=1e300)
         return force, frequency, centres, weights
 
     def _force_upper(self, J, Jc, centre_mid, dJ, steps, R, Rc, dR):
