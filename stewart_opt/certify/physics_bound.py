@@ -15,8 +15,8 @@ columns times unit_m (J_SI), and the load and M_rb enclosed over the box's rotat
 
 PhysicsBoxModel bounds one box at a time in arb (datasheet_bound.py's stiffness, resolution and
 velocity build on it). certify_physics_box bounds its boxes with physics_float.FloatPhysicsModel,
-the same bounds in numpy intervals over a batch of boxes at once (tighter: a second-order
-frequency bound; about 0.6 ms a box against 4 ms), in a branch and bound over the same bisection
+the same bounds in numpy intervals over a batch of boxes at once (tighter: sigma_min by the
+second-order vertex bounds; about 0.6 ms a box against 4 ms), in a branch and bound over the same bisection
 as the geometric one (up to BATCH boxes farthest from the values found at poses are split per
 round, along the axis that widens the enclosures most) until the relative gap is met or the
 budget ends; the result's bounds are over every box, none dropped.
