@@ -34,9 +34,10 @@ from ..model.physics import SINGULAR_RTOL, Physics
 from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record
 from .arb import arb, arb_mat, ball_matrix, intersection, magnitude, midpoints
-from .branch_and_bound import bisect_box, certify_boxes
+from .branch_and_bound import BATCH, bisect_box, certify_boxes
 from .interval_model import design_geometry
 from .physics_bound import PhysicsBoxModel
+from .physics_float import FloatPhysicsModel
 
 #: Quantity rows: max_i |J_ij| (6), sum_i |(J^-1)_ji| (6), sum_i (J^-1)_ji^2 for x, y, z (3).
 COLUMN, INVERSE_ABS, INVERSE_SQUARE = 0, 6, 12
@@ -83,6 +84,11 @@ class DatasheetBoxModel(PhysicsBoxModel):
         weight = np.zeros(6)
         weight[high > low] = shares
         return upper, values.centre_offset, weight
+
+    def figures_over_many(self, lows, highs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """figures_over of each box (B, 6): (upper (B, 15), centres (B, 6), weights (B, 6))."""
+        results = [self.figures_over(low, high) for low, high in zip(lows, highs)]
+        return tuple(np.array([r[part] for r in results]) for part in range(3))
 
     @staticmethod
     def _inverse_upper(B, centre_B, d_B, deviations, shares) -> list | None:
@@ -204,15 +210,16 @@ def certify_datasheet(
     three_points: ThreePoints = ThreePoints(),
     gap: float = 0.01,
     max_boxes: int = 2000,
-    model: DatasheetBoxModel | None = None,
+    model=None,
 ) -> DatasheetBounds:
     """Proven bounds of the data-sheet quantities of a semi-regular design (5,) over the union of
     boxes `roots` [(low (6,), high (6,)), ...] of offsets (length, radians; low = high: one pose),
-    as branch_and_bound.workspace_roots gives them. gap: target relative gap (> 0)."""
+    as branch_and_bound.workspace_roots gives them. gap: target relative gap (> 0); model: anything
+    with figures_over_many (physics_float.FloatPhysicsModel by default, DatasheetBoxModel the arb one)."""
     if not gap > 0:
         raise ValueError(f"gap must be > 0, got {gap!r}")
     started = time.perf_counter()
-    model = model or DatasheetBoxModel(design, physics, three_points)
+    model = model or FloatPhysicsModel(design, physics, three_points)
     roots = [(np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)) for lo, hi in roots]
     spans = np.max([hi - lo for lo, hi in roots], axis=0)
     widths = np.where(spans > 0, spans, 1.0)
@@ -225,17 +232,32 @@ def certify_datasheet(
     class Box:
         __slots__ = ("low", "high", "upper", "centre", "weight")
 
-    def evaluate(low, high) -> Box:
+    def evaluate(pairs) -> list:
+        """The boxes (low, high) bounded, those with the same active axes in one call, and the
+        quantities at their centres taken as found."""
         nonlocal boxes, found, met
-        boxes += 1
-        box = Box()
-        box.low, box.high = low, high
-        box.upper, box.centre, box.weight = model.figures_over(low, high)
-        at, at_singular = _found(jacobians_SI(model.design, box.centre[None], physics))
-        if at_singular[0] and met is None:
-            met = box.centre.copy()
-        found = np.maximum(found, at[0])
-        return box
+        boxes += len(pairs)
+        out = [None] * len(pairs)
+        groups: dict[bytes, list[int]] = {}
+        for index, (low, high) in enumerate(pairs):
+            groups.setdefault((high > low).tobytes(), []).append(index)
+        for members in groups.values():
+            lows, highs = np.array([pairs[i][0] for i in members]), np.array([pairs[i][1] for i in members])
+            upper, centres, weights = model.figures_over_many(lows, highs)
+            at, at_singular = _found(jacobians_SI(model.design, centres, physics))
+            if at_singular.any() and met is None:
+                met = centres[int(np.argmax(at_singular))].copy()
+            found = np.maximum(found, at.max(axis=0))
+            for j, i in enumerate(members):
+                box = out[i] = Box()
+                box.low, box.high, box.upper, box.centre, box.weight = (
+                    lows[j],
+                    highs[j],
+                    upper[j],
+                    centres[j],
+                    weights[j],
+                )
+        return out
 
     def excess(box: Box) -> float:
         with np.errstate(invalid="ignore"):
@@ -244,29 +266,36 @@ def certify_datasheet(
     counter = itertools.count()
     heap: list = []
     kept: list = []
-    for low, high in roots:
-        box = evaluate(low, high)
+    for box in evaluate(roots):
         heapq.heappush(heap, (-excess(box), next(counter), box))
     status = "certified"
     while heap and met is None:
-        _, _, box = heapq.heappop(heap)
-        current = excess(box)
-        if current <= gap:
-            kept.append(box)
-            continue
-        if heap and -heap[0][0] > current:
-            heapq.heappush(heap, (-current, next(counter), box))  # stale: better values found since
-            continue
-        if not np.any(box.high > box.low):
-            kept.append(box)  # one pose, bounded as tightly as its balls allow
-            continue
-        if boxes >= max_boxes:
-            heapq.heappush(heap, (-current, next(counter), box))
+        # up to BATCH boxes split per round, their children bounded together; every popped box is
+        # split, set aside or pushed back
+        batch, ended = [], False
+        while heap and len(batch) < BATCH:
+            _, _, box = heapq.heappop(heap)
+            current = excess(box)
+            if current <= gap:
+                kept.append(box)
+                continue
+            if heap and -heap[0][0] > current:
+                heapq.heappush(heap, (-current, next(counter), box))  # stale: better values found since
+                continue
+            if not np.any(box.high > box.low):
+                kept.append(box)  # one pose, bounded as tightly as its balls allow
+                continue
+            if boxes + 2 * (len(batch) + 1) > max_boxes:
+                heapq.heappush(heap, (-current, next(counter), box))
+                ended = True
+                break
+            batch.append(box)
+        if batch:
+            for child in evaluate([pair for box in batch for pair in bisect_box(box, widths)]):
+                heapq.heappush(heap, (-excess(child), next(counter), child))
+        if ended:
             status = "budget"
             break
-        for low, high in bisect_box(box, widths):
-            child = evaluate(low, high)
-            heapq.heappush(heap, (-excess(child), next(counter), child))
     leaves = kept + [entry[2] for entry in heap]
     upper = np.max([leaf.upper for leaf in leaves], axis=0)
     if met is not None or not np.all(np.isfinite(upper)):

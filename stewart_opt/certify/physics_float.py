@@ -25,6 +25,7 @@ bound splits it.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -81,10 +82,72 @@ def _skew(v: Intervals) -> Intervals:
     return Intervals(lo.reshape(v.lo.shape[:-1] + (3, 3)), hi.reshape(v.lo.shape[:-1] + (3, 3)))
 
 
+def _inverses(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(X (B, n, n) ~ the inverses of float matrices (B, n, n), 0 where not finite; which are usable)."""
+    with np.errstate(all="ignore"):
+        try:
+            X = np.linalg.inv(matrices)
+            usable = np.isfinite(X).all(axis=(1, 2))
+        except np.linalg.LinAlgError:  # one by one: the singular ones stay unusable
+            X, usable = np.zeros(matrices.shape), np.zeros(len(matrices), dtype=bool)
+            for b, matrix in enumerate(matrices):
+                try:
+                    X[b] = np.linalg.inv(matrix)
+                    usable[b] = np.isfinite(X[b]).all()
+                except np.linalg.LinAlgError:
+                    pass
+    return np.where(usable[:, None, None], X, 0.0), usable
+
+
+def _componentwise(magnitude: np.ndarray, residual: np.ndarray) -> np.ndarray:
+    """v (B, n, m) >= |Y - Y~| columnwise from z <= r + |E| z (z = |Y_j - Y~_j|, r = residual (B, n, m),
+    |E| <= magnitude (B, n, n)), inf in a column where not shown: v ~ (I - |E|)^-1 r in floats,
+    accepted where r + |E| v <= v and |E| v < v hold rounded up (then w = z - v has w+ <= |E| w+
+    and |E| v <= t v, t < 1, so w+ = 0; and rho(|E|) < 1, so every B(p) of the box is regular, as
+    datasheet_bound._componentwise argues)."""
+    count, n = magnitude.shape[:2]
+    with np.errstate(all="ignore"):
+        try:
+            v = np.linalg.solve(np.eye(n) - magnitude, residual)
+        except np.linalg.LinAlgError:
+            v = np.full(residual.shape, np.inf)
+            for b in range(count):
+                try:
+                    v[b] = np.linalg.solve(np.eye(n) - magnitude[b], residual[b])
+                except np.linalg.LinAlgError:
+                    pass
+        v = np.maximum(v, 0.0) * (1 + 1e-9) + 1e-300
+        pushed = _upper_product(magnitude, np.where(np.isfinite(v), v, 0.0))
+        holds = (step_up(pushed + residual) <= v) & (pushed < v) & np.isfinite(v)
+    return np.where(holds.all(axis=1, keepdims=True), v, np.inf)
+
+
 def _force_bounds(approximate, residual, rows, delta) -> np.ndarray:
     """|f~_i| + |r_i| + (|E| 1)_i delta (B, 6, C), rounded up: f - f~ = r + E (f - f~) and
     ||f - f~||_inf <= delta."""
     return step_up(step_up(np.abs(approximate) + residual) + step_up(rows[:, :, None] * delta[:, None, :]))
+
+
+@dataclass(frozen=True)
+class _Enclosures:
+    """J (design units) over B boxes: over each box, at its centre (Intervals and the centre's
+    (mid, rad) arrays), dJ/dp_k over it (Intervals and (mid, rad), (B, A, 6, 6)) and the
+    deviations p_k - c_k (float ends (B, A, 2) and Intervals (B, A)) of the active axes."""
+
+    lows: np.ndarray
+    highs: np.ndarray
+    boxes: list
+    centres: np.ndarray
+    active: list
+    J: Intervals
+    Jc: Intervals
+    centre_mid: np.ndarray
+    centre_rad: np.ndarray
+    dJ: Intervals
+    d_mid: np.ndarray
+    d_rad: np.ndarray
+    ends: np.ndarray
+    steps: Intervals
 
 
 class FloatPhysicsModel:
@@ -95,7 +158,7 @@ class FloatPhysicsModel:
         self.physics = physics
         # length 1: J has rows [n_i, (R b_i) x n_i] in design units
         self.model = FloatIntervalModel(design_geometry(self.design, three_points, 1.0))
-        unit = float(physics.unit_m)
+        unit = self._unit = float(physics.unit_m)
         self._mass = float(physics.mass_kg)
         self._weight = Intervals(self._mass) * float(physics.gravity_m_s2)  # m g (N), an interval
         self._com = np.asarray(physics.com, dtype=float)  # design units, platform frame
@@ -161,19 +224,14 @@ class FloatPhysicsModel:
         return Intervals(np.concatenate([top.lo, bottom.lo], axis=-2), np.concatenate([top.hi, bottom.hi], axis=-2))
 
     # --- the bounds ---------------------------------------------------------------------
-    def over_many(self, lows, highs):
-        """(force upper (B,) N, inf where not proven; frequency lower (B,) Hz, 0 where not proven;
-        centres (B, 6); split weights (B, 6)) over the boxes lows <= p <= highs (B, 6) (length,
-        radians), all with the same active axes."""
+    def _jacobians(self, lows, highs) -> _Enclosures:
+        """J's enclosures over the boxes lows <= p <= highs (B, 6), all with the same active axes."""
         lows, highs = np.atleast_2d(np.asarray(lows, dtype=float)), np.atleast_2d(np.asarray(highs, dtype=float))
         boxes = self.model.over_many(lows, highs)
         count = len(boxes)
-        centres = np.array([b.centre_offset for b in boxes])
         active = [k for k in range(6) if highs[0, k] > lows[0, k]]
-        J = _balls(np.array([b.J[0] for b in boxes]), np.array([b.J[1] for b in boxes]))
         centre_mid = np.array([b.centre.J[0] for b in boxes])
         centre_rad = np.array([b.centre.J[1] for b in boxes])
-        Jc = _balls(centre_mid, centre_rad)
         if active:
             d_mid = np.array([b.dJ[0] for b in boxes])
             d_rad = np.array([b.dJ[1] for b in boxes])
@@ -181,8 +239,31 @@ class FloatPhysicsModel:
         else:
             d_mid = d_rad = np.zeros((count, 0, 6, 6))
             ends = np.zeros((count, 0, 2))
-        steps = Intervals(ends[..., 0], ends[..., 1])
-        dJ = _balls(d_mid, d_rad)
+        return _Enclosures(
+            lows, highs, boxes, np.array([b.centre_offset for b in boxes]), active,
+            _balls(np.array([b.J[0] for b in boxes]), np.array([b.J[1] for b in boxes])),
+            _balls(centre_mid, centre_rad), centre_mid, centre_rad, _balls(d_mid, d_rad), d_mid, d_rad, ends,
+            Intervals(ends[..., 0], ends[..., 1]),
+        )  # fmt: skip
+
+    def over_many(self, lows, highs):
+        """(force upper (B,) N, inf where not proven; frequency lower (B,) Hz, 0 where not proven;
+        centres (B, 6); split weights (B, 6)) over the boxes lows <= p <= highs (B, 6) (length,
+        radians), all with the same active axes."""
+        e = self._jacobians(lows, highs)
+        lows, highs, boxes, centres, active = e.lows, e.highs, e.boxes, e.centres, e.active
+        J, Jc, centre_mid, centre_rad, dJ, d_mid, d_rad, ends, steps = (
+            e.J,
+            e.Jc,
+            e.centre_mid,
+            e.centre_rad,
+            e.dJ,
+            e.d_mid,
+            e.d_rad,
+            e.ends,
+            e.steps,
+        )
+        count = len(boxes)
         # R over the boxes and at their centres (sin and cos by arb, outward rounded)
         R, dR = rotations_over(
             [
@@ -207,19 +288,7 @@ class FloatPhysicsModel:
     def _force_upper(self, J, Jc, centre_mid, dJ, steps, R, Rc, dR):
         count, axes = centre_mid.shape[0], steps.lo.shape[1]
         Bt, centre_Bt, dBt = _transposed(J), _transposed(Jc), _transposed(dJ)
-        with np.errstate(all="ignore"):
-            try:
-                X = np.linalg.inv(np.swapaxes(centre_mid, 1, 2))
-                usable = np.isfinite(X).all(axis=(1, 2))
-            except np.linalg.LinAlgError:
-                X, usable = np.zeros((count, 6, 6)), np.zeros(count, dtype=bool)
-                for b in range(count):
-                    try:
-                        X[b] = np.linalg.inv(centre_mid[b].T)
-                        usable[b] = np.isfinite(X[b]).all()
-                    except np.linalg.LinAlgError:
-                        pass
-        X = np.where(usable[:, None, None], X, 0.0)
+        X, usable = _inverses(np.swapaxes(centre_mid, 1, 2))
         eye = np.eye(6)
         # E = I - X J^T: natural, and centred I - X J(c)^T - sum_k X dJ_k^T (p_k - c_k)
         E = -_times(X, Bt) + eye
@@ -319,3 +388,53 @@ class FloatPhysicsModel:
                 norms = np.sqrt(np.sum((np.abs(G_mid) + G_rad) ** 2, axis=(2, 3)))
                 weight = norms * np.max(np.abs(ends), axis=2) / np.maximum(centre_sigma, 1e-300)[:, None]
         return np.where(proven, np.maximum(frequency, 0.0), 0.0), np.nan_to_num(weight, posinf=1e300)
+
+    # --- the data sheet's figures ---------------------------------------------------------
+    def figures_over_many(self, lows, highs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(upper bounds (B, 15) of datasheet_bound's quantities over the boxes lows <= p <= highs
+        (B, 6), all with the same active axes: max_i |J_SI,ij| (6), sum_i |(J_SI^-1)_ji| (6),
+        sum_i (J_SI^-1)_ji^2 for x, y, z (3), inf where J_SI^-1 is not shown finite; centres (B, 6);
+        split weights (B, 6): each axis's ||X dB_k||_max |p_k - c_k|).
+
+        Row j of J_SI^-1 is column j of Y = B^-1, B = J_SI^T. With X ~ inv(B(c)), E = I - X B and
+        R = X (I - B X) (each natural form met with the centred one), Y - X = R + E (Y - X), so
+        |Y_ij| <= |X_ij| + s_ij with s the smaller of the norm-wise |R_ij| + (|E| 1)_i ||R_j||_inf
+        / (1 - beta) (beta >= ||E||_inf < 1) and the componentwise bound (_componentwise)."""
+        e = self._jacobians(lows, highs)
+        count, axes = len(e.boxes), len(e.active)
+        scale = np.array([1.0, 1.0, 1.0, self._unit, self._unit, self._unit])  # J_SI = J diag(I, u I)
+        J, Jc, dJ = e.J * scale, e.Jc * scale, e.dJ * scale
+        upper = np.full((count, 15), np.inf)
+        upper[:, :6] = np.max(J.magnitude(), axis=1)
+        B, centre_B, dB = _transposed(J), _transposed(Jc), _transposed(dJ)
+        X, usable = _inverses(centre_B.mid_rad()[0])
+        eye = np.eye(6)
+        # E = I - X B and R = X (I - B X): natural, and centred (at B(c), minus sum_k X dB_k (p_k - c_k)
+        # and sum_k X dB_k X (p_k - c_k))
+        E, centred_E = -_times(X, B) + eye, -_times(X, centre_B) + eye
+        R, centred_R = _times(X, -matmul(B, X) + eye), _times(X, -matmul(centre_B, X) + eye)
+        shares = np.zeros((count, axes))
+        if axes:
+            moved = _times(X[:, None], dB)  # (B, A, 6, 6)
+            centred_E = centred_E - (moved * e.steps[:, :, None, None]).sum(axis=1)
+            centred_R = centred_R - (matmul(moved, X[:, None]) * e.steps[:, :, None, None]).sum(axis=1)
+            shares = np.max(moved.magnitude(), axis=(2, 3)) * e.steps.magnitude()
+        magnitude = E.intersect(centred_E).magnitude()
+        residual = R.intersect(centred_R).magnitude()  # (B, 6, 6) >= |R|, column j for Y's column j
+        rows = _row_sums_upper(magnitude)
+        beta = np.max(rows, axis=1)
+        with np.errstate(all="ignore"):
+            delta = step_up(np.max(residual, axis=1) / step_down(1.0 - beta)[:, None])  # (B, 6) per column
+            norm_wise = step_up(residual + step_up(rows[:, :, None] * delta[:, None, :]))
+            norm_wise = np.where((beta < 1.0)[:, None, None], norm_wise, np.inf)
+            spread = np.minimum(norm_wise, _componentwise(magnitude, residual))
+            entries = step_up(np.abs(X) + spread)  # (B, 6, 6) >= |Y_ij|
+            sums = step_up(entries.sum(axis=1) * (1 + gamma_bound(6)))  # column sums
+            squares = step_up(step_up(entries[:, :, :3] ** 2).sum(axis=1) * (1 + gamma_bound(6)))
+        proven = usable[:, None] & np.isfinite(sums)
+        upper[:, 6:12] = np.where(proven, sums, np.inf)
+        upper[:, 12:] = np.where(proven[:, :3] & np.isfinite(squares), squares, np.inf)
+        weights = np.zeros((count, 6))
+        if axes:
+            weights[:, e.active] = np.nan_to_num(np.where(usable[:, None], shares, 0.0), nan=0.0, posinf=1e300)
+        return upper, e.centres, weights

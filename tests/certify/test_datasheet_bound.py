@@ -12,7 +12,7 @@ import pytest
 import yaml
 from scipy.optimize import minimize
 
-from stewart_opt.certify import datasheet_bound
+from stewart_opt.certify import datasheet_bound, physics_float
 from stewart_opt.certify.datasheet_bound import DatasheetBoxModel, certify_datasheet, proven_travel
 from stewart_opt.certify.interval_model import design_geometry
 from stewart_opt.cli import main
@@ -121,6 +121,25 @@ def test_the_float_inverse_at_the_centre_is_not_a_bound(config, worst, monkeypat
         return [[datasheet_bound.arb(abs(float(v))) for v in inverse[:, j]] for j in range(6)]
 
     monkeypatch.setattr(DatasheetBoxModel, "_inverse_upper", staticmethod(centre_only))
+    low, high = _box()
+    model = DatasheetBoxModel(DESIGN, config.physics)  # the arb model, one box at a time
+    bounds = certify_datasheet(DESIGN, config.physics, [(low, high)], gap=0.02, max_boxes=400, model=model)
+    proven = _proven(bounds, config.physics.leg_stiffness_N_per_m)
+    assert not np.all(proven[6:] >= worst[6:])
+
+
+def test_the_arb_model_is_on_the_safe_side_too(config, worst):
+    """The arb model (DatasheetBoxModel, one box at a time) through the same branch and bound."""
+    low, high = _box()
+    model = DatasheetBoxModel(DESIGN, config.physics)
+    bounds = certify_datasheet(DESIGN, config.physics, [(low, high)], gap=0.02, max_boxes=200, model=model)
+    assert np.all(_proven(bounds, config.physics.leg_stiffness_N_per_m) >= worst)
+
+
+def test_the_float_model_with_no_spread_about_the_centre_inverse_is_not_a_bound(config, worst, monkeypatch):
+    """The mutation in the numpy-interval model (physics_float): |J_SI^-1| bounded by the centre's
+    float inverse alone (the enclosure's spread taken as 0) breaks the safe side."""
+    monkeypatch.setattr(physics_float, "_componentwise", lambda magnitude, residual: np.zeros_like(residual))
     low, high = _box()
     bounds = certify_datasheet(DESIGN, config.physics, [(low, high)], gap=0.02, max_boxes=400)
     proven = _proven(bounds, config.physics.leg_stiffness_N_per_m)

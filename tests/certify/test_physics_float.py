@@ -18,8 +18,10 @@ import reference
 from scipy.optimize import minimize
 
 from stewart_opt.certify import physics_float
+from stewart_opt.certify.datasheet_bound import _found as datasheet_quantities
 from stewart_opt.certify.physics_bound import PhysicsBoxModel
 from stewart_opt.certify.physics_float import FloatPhysicsModel
+from stewart_opt.model.datasheet import jacobians_SI
 from stewart_opt.model.physics import Physics
 from stewart_opt.model.workspace_physics import physics_over_poses
 
@@ -109,6 +111,19 @@ def test_the_bounds_hold_at_sampled_and_searched_poses(case):
             f, q = _reference(design, physics, pose)
             assert f <= force[b] * (1 + 1e-12), (name, b, pose)
             assert q >= frequency[b] * (1 - 1e-12), (name, b, pose)
+
+
+def test_the_data_sheet_quantities_hold_at_sampled_poses(case):
+    """figures_over_many's 15 upper bounds (max |J_SI,ij|, sum |(J_SI^-1)_ji|, sum (J_SI^-1)_ji^2)
+    against J_SI and its inverse by numpy at the vertices and 600 random poses of each box."""
+    name, design, physics, lows, highs, _, _ = case
+    upper, _, _ = FloatPhysicsModel(design, physics).figures_over_many(lows, highs)
+    rng = np.random.default_rng(7)
+    for b, (low, high) in enumerate(zip(lows, highs)):
+        poses = np.vstack([np.array(list(itertools.product(*zip(low, high)))), rng.uniform(low, high, size=(600, 6))])
+        values, singular = datasheet_quantities(jacobians_SI(design, poses, physics))
+        assert not singular.any()
+        assert np.all(values <= upper[b] * (1 + 1e-12)), (name, b)
 
 
 def test_the_bounds_are_finite_and_near_the_samples_on_small_boxes(case):
