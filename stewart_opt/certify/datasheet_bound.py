@@ -12,9 +12,11 @@ from above through 15 quantities:
   Y - Y~ = X (I - B Y~) + E (Y - Y~), so column j has ||Y_j - Y~_j||_inf <= delta_j =
   ||R_j||_inf / (1 - beta), R = X (I - B Y~), and |Y_ij| <= |Y~_ij| + |R_ij| + (|E| 1)_i delta_j.
 
-A branch and bound over the bisection of branch_and_bound.py (the box farthest, relative, from
-the values found at poses is split) tightens them until the gap is met or the budget ends; the
-bounds are the largest over every box, none dropped. The travel's proven inner interval per
+DatasheetBoxModel computes them one box at a time in arb; physics_float.FloatPhysicsModel's
+figures_over_many the same in numpy intervals over a batch of boxes (certify_datasheet's default).
+A branch and bound over the bisection of branch_and_bound.py (up to BATCH boxes farthest, relative,
+from the values found at poses are split per round) tightens them until the gap is met or the
+budget ends; the bounds are the largest over every box, none dropped. The travel's proven inner interval per
 axis: each side of the sampled interval shrunk, by bisection on the shrink factor, until
 certify_boxes proves the leg lengths, joint angles and clearance on the segment.
 """
