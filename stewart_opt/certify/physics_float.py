@@ -36,7 +36,7 @@ from .cluster_bound import gamma_bound, product_with_error
 from .float_intervals import Intervals, matmul, step_down, step_up
 from .float_model import FloatIntervalModel, ball_ends, rotations_over
 from .interval_model import design_geometry
-from .vertex_bound import vertex_bounds
+from .vertex_bound import vertex_bounds, vertices_of
 
 #: A float >= 2 pi.
 TWO_PI_UP = float(step_up(2 * math.pi))
@@ -120,6 +120,36 @@ def _componentwise(magnitude: np.ndarray, residual: np.ndarray) -> np.ndarray:
         pushed = _upper_product(magnitude, np.where(np.isfinite(v), v, 0.0))
         holds = (step_up(pushed + residual) <= v) & (pushed < v) & np.isfinite(v)
     return np.where(holds.all(axis=1, keepdims=True), v, np.inf)
+
+
+def _linear_sums(X: np.ndarray, dB: Intervals, ends: np.ndarray, remainder: np.ndarray):
+    """Upper bounds (B, 6) of sum_i |Y_ij| and (B, 3) of sum_i Y_ij^2 (j = x, y, z) over boxes,
+    Y = B(c + d)^-1, from its linear form L(d) = X - sum_k X G_k X d_k (G_k = mid dB_k(P)):
+    Y - L(d) = X (I - B(c) X) - X sum_k (dB_k(xi) - G_k) d_k X + E (Y - X), so |Y - L(d)| <= t =
+    remainder + sum_k |X| rad(dB_k(P)) |X| |d_k| (remainder >= |X (I - B(c) X)| + |X| |E| |Y - X|,
+    the caller's), of second order in the box; sum_i (|L_ij(d)| + t_ij) and its squares are convex
+    in d, so at most their largest value at a vertex of the box (vertex_bound.vertices_of).
+    dB: (B, A, 6, 6) over the boxes; ends (B, A, 2); X (B, 6, 6) floats."""
+    G, radius = dB.mid_rad()
+    magnitude = np.abs(X)
+    W, error = product_with_error(X[:, None], G)
+    W, error2 = product_with_error(W, X[:, None])  # X G_k X (B, A, 6, 6), fl
+    error = step_up(error2 + _upper_product(error, magnitude[:, None]))
+    spread = _upper_product(_upper_product(magnitude[:, None], radius), magnitude[:, None])  # |X| rad |X|
+    reach = np.max(np.abs(ends), axis=2)  # (B, A)
+    axes = reach.shape[1]
+    t = step_up(
+        remainder + step_up(np.einsum("bkij,bk->bij", step_up(spread + error), reach) * (1 + gamma_bound(axes)))
+    )
+    vertices = vertices_of(ends)  # (B, V, A)
+    L = X[:, None] - np.einsum("bkij,bvk->bvij", W, vertices)  # (B, V, 6, 6)
+    # fl(L) against L: the sum of A + 1 terms errs within gamma_(A+1) (|X| + sum_k |W_k| |d_k|)
+    rounding = gamma_bound(axes + 1) * (magnitude[:, None] + np.einsum("bkij,bvk->bvij", np.abs(W), np.abs(vertices)))
+    entries = step_up(step_up(np.abs(L) + step_up(rounding * (1 + 4 * np.finfo(float).eps))) + t[:, None])
+    grow = 1 + gamma_bound(6)
+    sums = step_up(np.max(entries.sum(axis=2), axis=1) * grow)
+    squares = step_up(np.max(step_up(entries[..., :3] ** 2).sum(axis=2), axis=1) * grow)
+    return sums, squares
 
 
 def _force_bounds(approximate, residual, rows, delta) -> np.ndarray:
@@ -405,7 +435,8 @@ class FloatPhysicsModel:
         scale = np.array([1.0, 1.0, 1.0, self._unit, self._unit, self._unit])  # J_SI = J diag(I, u I)
         J, Jc, dJ = e.J * scale, e.Jc * scale, e.dJ * scale
         upper = np.full((count, 15), np.inf)
-        upper[:, :6] = np.max(J.magnitude(), axis=1)
+        column = np.max(J.magnitude(), axis=1)
+        upper[:, :6] = np.where(np.isnan(column), np.inf, column)  # nan: a leg's length reaches 0
         B, centre_B, dB = _transposed(J), _transposed(Jc), _transposed(dJ)
         X, usable = _inverses(centre_B.mid_rad()[0])
         eye = np.eye(6)
@@ -431,6 +462,14 @@ class FloatPhysicsModel:
             entries = step_up(np.abs(X) + spread)  # (B, 6, 6) >= |Y_ij|
             sums = step_up(entries.sum(axis=1) * (1 + gamma_bound(6)))  # column sums
             squares = step_up(step_up(entries[:, :, :3] ** 2).sum(axis=1) * (1 + gamma_bound(6)))
+            if axes:  # the linear form at the vertices, of second order in the box (_linear_sums)
+                remainder = _upper_product(
+                    np.abs(X), _upper_product(magnitude, np.where(np.isfinite(spread), spread, 0.0))
+                )
+                remainder = np.where(np.isfinite(spread), remainder, np.inf)
+                remainder = step_up(remainder + _times(X, -matmul(centre_B, X) + eye).magnitude())
+                linear_sums, linear_squares = _linear_sums(X, dB, e.ends, remainder)
+                sums, squares = np.minimum(sums, linear_sums), np.minimum(squares, linear_squares)
         proven = usable[:, None] & np.isfinite(sums)
         upper[:, 6:12] = np.where(proven, sums, np.inf)
         upper[:, 12:] = np.where(proven[:, :3] & np.isfinite(squares), squares, np.inf)

@@ -240,3 +240,19 @@ def test_the_sheet_shows_each_proven_bound_beside_its_sampled_value():
     assert rows["resolution", "x"] == "2 (proven <= 2.5)" and rows["resolution", "y"] == "3 (proven <= n/a)"
     assert rows["speed about one axis", "yaw"] == f"{math.degrees(0.9):.4g} (proven >= {math.degrees(0.8):.4g})"
     assert rows["speed about one axis", "roll"] == f"{math.degrees(0.5):.4g}"
+
+
+def test_the_linear_form_without_its_remainder_is_not_a_bound(config, worst, monkeypatch):
+    """The mutation: the inverse's linear form at the vertices with no remainder (t = 0: dB at its
+    midpoint, the second-order terms dropped) breaks the safe side."""
+    real = physics_float._linear_sums
+
+    def no_remainder(X, dB, ends, remainder):
+        mid, _ = dB.mid_rad()
+        return real(X, physics_float.Intervals(mid), ends, np.zeros_like(remainder))
+
+    monkeypatch.setattr(physics_float, "_linear_sums", no_remainder)
+    low, high = _box()
+    bounds = certify_datasheet(DESIGN, config.physics, [(low, high)], gap=0.02, max_boxes=400)
+    proven = _proven(bounds, config.physics.leg_stiffness_N_per_m)
+    assert not np.all(proven[6:] >= worst[6:])
