@@ -36,10 +36,11 @@ from ..model.physics import SINGULAR_RTOL, Physics
 from ..model.three_points import ThreePoints
 from ..model.workspace import offset_record
 from .arb import arb, arb_mat, ball_matrix, intersection, magnitude, midpoints
-from .branch_and_bound import BATCH, bisect_box, certify_boxes
+from .branch_and_bound import bisect_box, certify_boxes
 from .interval_model import design_geometry
 from .physics_bound import PhysicsBoxModel
 from .physics_float import FloatPhysicsModel
+from .rounds import active_groups, pop_round
 
 #: Quantity rows: max_i |J_ij| (6), sum_i |(J^-1)_ji| (6), sum_i (J^-1)_ji^2 for x, y, z (3).
 COLUMN, INVERSE_ABS, INVERSE_SQUARE = 0, 6, 12
@@ -240,10 +241,7 @@ def certify_datasheet(
         nonlocal boxes, found, met
         boxes += len(pairs)
         out = [None] * len(pairs)
-        groups: dict[bytes, list[int]] = {}
-        for index, (low, high) in enumerate(pairs):
-            groups.setdefault((high > low).tobytes(), []).append(index)
-        for members in groups.values():
+        for members in active_groups(pairs):
             lows, highs = np.array([pairs[i][0] for i in members]), np.array([pairs[i][1] for i in members])
             upper, centres, weights = model.figures_over_many(lows, highs)
             at, at_singular = _found(jacobians_SI(model.design, centres, physics))
@@ -272,31 +270,15 @@ def certify_datasheet(
         heapq.heappush(heap, (-excess(box), next(counter), box))
     status = "certified"
     while heap and met is None:
-        # up to BATCH boxes split per round, their children bounded together; every popped box is
-        # split, set aside or pushed back
-        batch, ended = [], False
-        while heap and len(batch) < BATCH:
-            _, _, box = heapq.heappop(heap)
-            current = excess(box)
-            if current <= gap:
-                kept.append(box)
-                continue
-            if heap and -heap[0][0] > current:
-                heapq.heappush(heap, (-current, next(counter), box))  # stale: better values found since
-                continue
-            if not np.any(box.high > box.low):
-                kept.append(box)  # one pose, bounded as tightly as its balls allow
-                continue
-            if boxes + 2 * (len(batch) + 1) > max_boxes:
-                heapq.heappush(heap, (-current, next(counter), box))
-                ended = True
-                break
-            batch.append(box)
+        # up to BATCH boxes split per round, their children bounded together
+        batch, ended = pop_round(heap, counter, excess, gap, kept, lambda count: boxes + 2 * count <= max_boxes)
         if batch:
             for child in evaluate([pair for box in batch for pair in bisect_box(box, widths)]):
                 heapq.heappush(heap, (-excess(child), next(counter), child))
         if ended:
             status = "budget"
+            break
+        if not batch:
             break
     leaves = kept + [entry[2] for entry in heap]
     upper = np.max([leaf.upper for leaf in leaves], axis=0)

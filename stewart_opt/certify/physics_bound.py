@@ -39,9 +39,10 @@ from ..model.workspace import Workspace, offset_record
 from ..model.workspace_physics import physics_over_poses
 from . import arb as arb_support
 from .arb import arb, arb_mat, ball_matrix, intersection, interval, midpoints
-from .branch_and_bound import BATCH, bisect_box
+from .branch_and_bound import bisect_box
 from .interval_model import IntervalModel, design_geometry, rotation_balls
 from .physics_float import FloatPhysicsModel
+from .rounds import active_groups, pop_round
 from .singular_bounds import (
     extreme_bounds,
     midpoint_and_radius,
@@ -456,10 +457,7 @@ def certify_physics_box(
         nonlocal boxes
         boxes += len(pairs)
         out = [None] * len(pairs)
-        groups: dict[bytes, list[int]] = {}
-        for index, (lo, hi) in enumerate(pairs):
-            groups.setdefault((hi > lo).tobytes(), []).append(index)
-        for members in groups.values():
+        for members in active_groups(pairs):
             lows, highs = np.array([pairs[i][0] for i in members]), np.array([pairs[i][1] for i in members])
             force, frequency, centres, weights = model.over_many(lows, highs)
             at_force, at_frequency, at_singular = _found(model.design, physics, centres)
@@ -489,30 +487,23 @@ def certify_physics_box(
     for root in evaluate([(low, high)]):
         push(root)
     status = "certified"
+
+    def room(count: int) -> bool:
+        """Whether `count` boxes may be split now: the box budget and the time budget."""
+        out_of_time = max_seconds is not None and time.perf_counter() - started > max_seconds
+        return boxes + 2 * count <= max_boxes and not out_of_time
+
     while heap and met["singular"] is None:
         # up to BATCH boxes are split per round, their children bounded together (as the
-        # geometric branch and bound does); every popped box is split, set aside or pushed back
-        batch, ended = [], False
-        while heap and len(batch) < BATCH:
-            _, _, box = heapq.heappop(heap)
-            current = excess(box)
-            if current <= gap:
-                kept.append(box)
-                continue
-            if heap and -heap[0][0] > current:
-                push(box)  # stale priority: better values were found since it was pushed
-                continue
-            out_of_time = max_seconds is not None and time.perf_counter() - started > max_seconds
-            if boxes + 2 * (len(batch) + 1) > max_boxes or out_of_time or not np.any(box.high > box.low):
-                heapq.heappush(heap, (-current, next(counter), box))
-                ended = True
-                break
-            batch.append(box)
+        # geometric branch and bound does)
+        batch, ended = pop_round(heap, counter, excess, gap, kept, room)
         if batch:
             for child in evaluate([pair for box in batch for pair in bisect_box(box, widths)]):
                 push(child)
         if ended:
             status = "budget"
+            break
+        if not batch:
             break
 
     leaves = kept + [entry[2] for entry in heap]
@@ -528,6 +519,8 @@ def certify_physics_box(
             (force_upper - found["force"]) / max(found["force"], 1e-12),
             (found["frequency"] - frequency_lower) / max(found["frequency"], 1e-12),
         )
+    if status == "certified" and not achieved <= gap:
+        status = "budget"  # a point box (nothing to split) left short of the gap
     return PhysicsBounds(
         leg_force_upper_N=force_upper if math.isfinite(force_upper) else None,
         leg_force_found_N=found["force"],

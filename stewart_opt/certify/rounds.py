@@ -1,0 +1,48 @@
+"""One round of a batched branch and bound: which boxes to split, popped from its heap.
+
+The physical indices' and the data sheet's branch and bounds (physics_bound.py, datasheet_bound.py)
+split up to BATCH boxes a round and bound their children in one call of the numpy interval model,
+which needs the boxes of one call to share their active axes.
+"""
+
+from __future__ import annotations
+
+import heapq
+
+import numpy as np
+
+from .branch_and_bound import BATCH
+
+
+def active_groups(pairs) -> list[list[int]]:
+    """Indices of the boxes `pairs` [(low (6,), high (6,)), ...] grouped by their active axes (high > low)."""
+    groups: dict[bytes, list[int]] = {}
+    for index, (low, high) in enumerate(pairs):
+        groups.setdefault((np.asarray(high) > np.asarray(low)).tobytes(), []).append(index)
+    return list(groups.values())
+
+
+def pop_round(heap: list, counter, excess, gap: float, kept: list, room) -> tuple[list, bool]:
+    """Up to BATCH boxes (objects with low and high (6,)) to split, popped from `heap` (entries
+    (-excess, count, box)): a box within `gap` goes to `kept`, one whose priority went stale goes
+    back with its new one, a point box (nothing to split, bounded as tightly as it gets) to `kept`;
+    room(n) says whether n boxes may be split this round (the budget). Returns (the boxes to split,
+    whether the budget ended the round); every popped box is split, kept or pushed back."""
+    batch: list = []
+    while heap and len(batch) < BATCH:
+        _, _, box = heapq.heappop(heap)
+        current = excess(box)
+        if current <= gap:
+            kept.append(box)
+            continue
+        if heap and -heap[0][0] > current:
+            heapq.heappush(heap, (-current, next(counter), box))  # stale: better values were found since
+            continue
+        if not np.any(box.high > box.low):
+            kept.append(box)
+            continue
+        if not room(len(batch) + 1):
+            heapq.heappush(heap, (-current, next(counter), box))
+            return batch, True
+        batch.append(box)
+    return batch, False
