@@ -198,8 +198,10 @@ def test_a_box_where_a_leg_can_reach_zero_length_gets_no_number():
     design = [0.5797602216731974, 0.1558995487094829, 2.930166542221947, 0.6342499522008738, 0.9706435414657849]
     physics = Physics(unit_m=0.1, mass_kg=10.0, com=(0.0, 0.0, 0.2), leg_stiffness_N_per_m=1e7)
     high = np.array([0.3, 0.3, 0.3, 15 * DEG, 15 * DEG, 60 * DEG])
-    upper, _, _ = FloatPhysicsModel(design, physics).figures_over_many(-high[None], high[None])
+    model = FloatPhysicsModel(design, physics)
+    with np.errstate(invalid="ignore"):  # the interval model's own inf * 0 over that box
+        upper, _, _ = model.figures_over_many(-high[None], high[None])
+        force, frequency, _, _ = model.over_many(-high[None], high[None])
     assert not np.isnan(upper).any()
     assert np.isinf(upper).all()
-    force, frequency, _, _ = FloatPhysicsModel(design, physics).over_many(-high[None], high[None])
     assert np.isinf(force[0]) and frequency[0] == 0.0
