@@ -12,8 +12,9 @@ from above through 15 quantities:
   Y - Y~ = X (I - B Y~) + E (Y - Y~), so column j has ||Y_j - Y~_j||_inf <= delta_j =
   ||R_j||_inf / (1 - beta), R = X (I - B Y~), and |Y_ij| <= |Y~_ij| + |R_ij| + (|E| 1)_i delta_j.
 
-DatasheetBoxModel computes them one box at a time in arb; physics_float.FloatPhysicsModel's
-figures_over_many the same in numpy intervals over a batch of boxes (certify_datasheet's default).
+DatasheetBoxModel computes them one box at a time in arb (the tests' second implementation);
+physics_float.FloatPhysicsModel's figures_over_many the same in numpy intervals over a batch of
+boxes (certify_datasheet's default).
 A branch and bound over the bisection of branch_and_bound.py (up to BATCH boxes farthest, relative,
 from the values found at poses are split per round) tightens them until the gap is met or the
 budget ends; the bounds are the largest over every box, none dropped. The travel's proven inner interval per
@@ -277,8 +278,6 @@ def certify_datasheet(
                 heapq.heappush(heap, (-excess(child), next(counter), child))
         if ended:
             status = "budget"
-            break
-        if not batch:
             break
     leaves = kept + [entry[2] for entry in heap]
     upper = np.max([leaf.upper for leaf in leaves], axis=0)

@@ -13,8 +13,9 @@ columns times unit_m (J_SI), and the load and M_rb enclosed over the box's rotat
   from Weyl bounds (singular_bounds.weyl_bounds) of the ball matrices about their float
   centres, so lambda_1(K, M_rb) >= k sigma^2 / n over the box and f_1 >= sqrt(that) / (2 pi).
 
-PhysicsBoxModel bounds one box at a time in arb (datasheet_bound.py's stiffness, resolution and
-velocity build on it). certify_physics_box bounds its boxes with physics_float.FloatPhysicsModel,
+PhysicsBoxModel bounds one box at a time in arb: a second implementation in ball arithmetic, which
+the tests hold the numpy one against (datasheet_bound.DatasheetBoxModel builds on it likewise).
+certify_physics_box bounds its boxes with physics_float.FloatPhysicsModel,
 the same bounds in numpy intervals over a batch of boxes at once (tighter: sigma_min by the
 second-order vertex bounds; about 0.6 ms a box against 4 ms), in a branch and bound over the same bisection
 as the geometric one (up to BATCH boxes farthest from the values found at poses are split per
@@ -502,8 +503,6 @@ def certify_physics_box(
                 push(child)
         if ended:
             status = "budget"
-            break
-        if not batch:
             break
 
     leaves = kept + [entry[2] for entry in heap]

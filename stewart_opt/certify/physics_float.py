@@ -281,44 +281,31 @@ class FloatPhysicsModel:
         centres (B, 6); split weights (B, 6)) over the boxes lows <= p <= highs (B, 6) (length,
         radians), all with the same active axes."""
         e = self._jacobians(lows, highs)
-        lows, highs, boxes, centres, active = e.lows, e.highs, e.boxes, e.centres, e.active
-        J, Jc, centre_mid, centre_rad, dJ, d_mid, d_rad, ends, steps = (
-            e.J,
-            e.Jc,
-            e.centre_mid,
-            e.centre_rad,
-            e.dJ,
-            e.d_mid,
-            e.d_rad,
-            e.ends,
-            e.steps,
-        )
-        count = len(boxes)
+        count, active = len(e.boxes), e.active
         # R over the boxes and at their centres (sin and cos by arb, outward rounded)
         R, dR = rotations_over(
             [
                 [interval(float(lo), float(hi)) for lo, hi in zip(box_low[3:], box_high[3:])]
-                for box_low, box_high in zip(lows, highs)
+                for box_low, box_high in zip(e.lows, e.highs)
             ]
         )
-        Rc, _ = rotations_over([[arb(float(v)) for v in c[3:]] for c in centres])
+        Rc, _ = rotations_over([[arb(float(v)) for v in c[3:]] for c in e.centres])
         # dR/dp_k for the active axes (0 along translations)
         angle = np.array([k >= 3 for k in active], dtype=bool)[None, :, None, None]
         which = [max(k - 3, 0) for k in active]
         dR_active = Intervals(np.where(angle, dR.lo[:, which], 0.0), np.where(angle, dR.hi[:, which], 0.0))
-        force, force_weight = self._force_upper(J, Jc, centre_mid, dJ, steps, R, Rc, dR_active)
-        frequency, frequency_weight = self._frequency_lower(
-            centre_mid, centre_rad, d_mid, d_rad, ends, boxes, R, Rc, dR_active, steps
-        )
+        force, force_weight = self._force_upper(e, R, Rc, dR_active)
+        frequency, frequency_weight = self._frequency_lower(e, R, Rc, dR_active)
         weights = np.zeros((count, 6))
         if active:
             weights[:, active] = np.nan_to_num(np.maximum(force_weight, frequency_weight), nan=0.0, posinf=1e300)
-        return force, frequency, centres, weights
+        return force, frequency, e.centres, weights
 
-    def _force_upper(self, J, Jc, centre_mid, dJ, steps, R, Rc, dR):
-        count, axes = centre_mid.shape[0], steps.lo.shape[1]
-        Bt, centre_Bt, dBt = _transposed(J), _transposed(Jc), _transposed(dJ)
-        X, usable = _inverses(np.swapaxes(centre_mid, 1, 2))
+    def _force_upper(self, e: _Enclosures, R, Rc, dR):
+        """(force upper bounds (B,), split weights (B, A)) for over_many."""
+        count, axes, steps = len(e.boxes), len(e.active), e.steps
+        Bt, centre_Bt, dBt = _transposed(e.J), _transposed(e.Jc), _transposed(e.dJ)
+        X, usable = _inverses(np.swapaxes(e.centre_mid, 1, 2))
         eye = np.eye(6)
         # E = I - X J^T: natural, and centred I - X J(c)^T - sum_k X dJ_k^T (p_k - c_k)
         E = -_times(X, Bt) + eye
@@ -363,8 +350,10 @@ class FloatPhysicsModel:
             proven[:, None], share / np.maximum(np.where(proven, force, 1.0), 1e-300)[:, None], spread
         )
 
-    def _frequency_lower(self, centre_mid, centre_rad, d_mid, d_rad, ends, boxes, R, Rc, dR, steps):
-        count, axes = centre_mid.shape[0], d_mid.shape[1]
+    def _frequency_lower(self, e: _Enclosures, R, Rc, dR):
+        """(first-frequency lower bounds (B,) Hz, split weights (B, A)) for over_many."""
+        count, axes, steps, boxes, ends = len(e.boxes), len(e.active), e.steps, e.boxes, e.ends
+        centre_mid, centre_rad, d_mid, d_rad = e.centre_mid, e.centre_rad, e.d_mid, e.d_rad
         centre_mass, _ = self._mass_matrix(Rc).mid_rad()
         Z = np.zeros((count, 6, 6))
         usable = np.ones(count, dtype=bool)
@@ -443,7 +432,8 @@ class FloatPhysicsModel:
         # E = I - X B and R = X (I - B X): natural, and centred (at B(c), minus sum_k X dB_k (p_k - c_k)
         # and sum_k X dB_k X (p_k - c_k))
         E, centred_E = -_times(X, B) + eye, -_times(X, centre_B) + eye
-        R, centred_R = _times(X, -matmul(B, X) + eye), _times(X, -matmul(centre_B, X) + eye)
+        centre_R = _times(X, -matmul(centre_B, X) + eye)  # X (I - B(c) X)
+        R, centred_R = _times(X, -matmul(B, X) + eye), centre_R
         shares = np.zeros((count, axes))
         if axes:
             moved = _times(X[:, None], dB)  # (B, A, 6, 6)
@@ -467,7 +457,7 @@ class FloatPhysicsModel:
                     np.abs(X), _upper_product(magnitude, np.where(np.isfinite(spread), spread, 0.0))
                 )
                 remainder = np.where(np.isfinite(spread), remainder, np.inf)
-                remainder = step_up(remainder + _times(X, -matmul(centre_B, X) + eye).magnitude())
+                remainder = step_up(remainder + centre_R.magnitude())
                 linear_sums, linear_squares = _linear_sums(X, dB, e.ends, remainder)
                 sums, squares = np.minimum(sums, linear_sums), np.minimum(squares, linear_squares)
         proven = usable[:, None] & np.isfinite(sums)
