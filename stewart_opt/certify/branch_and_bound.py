@@ -20,18 +20,19 @@ import time
 
 import numpy as np
 
+from ..model.clearance import leg_clearance
 from ..model.indices import SINGULAR_RTOL
 from ..model.three_points import ThreePoints
 from ..model.workspace import Workspace, sample_offsets, travel_segments
 from . import arb as arb_support
 from . import vertex_bound
 from .arb import arb, interval
-from .clearance_bound import clearance_lower, pair_lower_second_order
+from .clearance_bound import clearance_lower, clearance_lower_many
 from .float_intervals import Intervals
-from .float_model import FloatIntervalModel
+from .float_model import FloatIntervalModel, ball_ends
 from .interval_model import Geometry, IntervalModel, PointValues, design_geometry
 from .result import CertifiedBounds
-from .singular_bounds import box_vertex_bounds, deviation_ends, extreme_bounds, midpoint_and_radius, vertex_inputs
+from .singular_bounds import box_vertex_bounds, extreme_bounds, midpoint_and_radius, vertex_inputs
 from .singular_search import find_singular, relative_sigma_min
 
 #: Quantity rows: 0 cond, 1 -sigma_min(M), 2..7 -leg length, 8..13 leg length, 14 base angle,
@@ -83,7 +84,8 @@ def _angle_upper(cosines) -> float:
 
 def _found(point: PointValues, jacobian: str, clearance: bool, base, centre=None) -> tuple[np.ndarray, np.ndarray]:
     """Values at one pose (floats), in the quantity rows; and the float SVD's values of M.
-    centre: (midpoint_and_radius(point.M), numpy's SVD of that midpoint) if already computed."""
+    base: the base joints (6, 3) floats (the clearance, by model/clearance.py's exact segment
+    distance); centre: (midpoint_and_radius(point.M), numpy's SVD of that midpoint) if already computed."""
     # a pose where M is not finite (a leg of zero length) counts as singular: its SVD is taken of zeros
     sigma = _svd(midpoint_and_radius(point.M)[0])[1] if centre is None else centre[1][1]
     values = np.full(QUANTITIES, -np.inf)
@@ -99,14 +101,37 @@ def _found(point: PointValues, jacobian: str, clearance: bool, base, centre=None
     values[BASE] = np.degrees(np.arccos(np.clip(_mids(point.cos_base), -1, 1))).max()
     values[PLATFORM] = np.degrees(np.arccos(np.clip(_mids(point.cos_platform), -1, 1))).max()
     if clearance:
-        values[CLEARANCE] = -clearance_lower(base, _arb_vectors(point.vectors), np.zeros(6))
+        values[CLEARANCE] = -float(leg_clearance(base, base + _float_vectors(point.vectors).T))
     return values, sigma
 
 
-def _bounds(box, jacobian: str, clearance: bool, base, centre=None, vertex=None, vertex_J=None, platform=None):
+def _float_vectors(vectors) -> np.ndarray:
+    """The leg vectors (3, 6) as floats (midpoints) from Intervals (3, 6) or 6 x 3 arb balls."""
+    if isinstance(vectors, Intervals):
+        return _mids(vectors)
+    return np.array([[float(v.mid()) for v in row] for row in vectors]).T
+
+
+def _clearance_many(boxes, geometry: Geometry) -> np.ndarray:
+    """Lower bounds (B,) of the leg clearance over boxes (the float model's BoxArrays, one set of
+    active axes): clearance_bound.clearance_lower_many, first and second order, all boxes at once."""
+
+    def stacked(parts) -> Intervals:
+        return Intervals(np.stack([part.lo for part in parts]), np.stack([part.hi for part in parts]))
+
+    centre = stacked([box.centre.vectors for box in boxes])
+    displacement = np.array([box.displacement for box in boxes])
+    if boxes[0].moves is None or not boxes[0].deviations:
+        return clearance_lower_many(geometry.base, geometry.platform, centre, None, None, None, displacement)
+    reach = np.abs(ball_ends([box.deviations for box in boxes])).max(axis=2)
+    vectors, moves = stacked([box.vectors for box in boxes]), stacked([box.moves for box in boxes])
+    return clearance_lower_many(geometry.base, geometry.platform, centre, vectors, moves, reach, displacement)
+
+
+def _bounds(box, jacobian: str, clearance, base, centre=None, vertex=None, vertex_J=None):
     """Upper bounds (QUANTITIES,) over a box (BoxValues), in the quantity rows; centre and vertex as in
-    extreme_bounds (of M), vertex_J: J's vertex bounds likewise; platform: the platform joints (6, 3)
-    floats (the second-order clearance bound; None: not used)."""
+    extreme_bounds (of M), vertex_J: J's vertex bounds likewise; clearance: False (not bounded),
+    True (the first-order bound in arb, for the arb model) or a float below the box's clearance."""
     bounds = np.full(QUANTITIES, -np.inf)
     _, sigma_min, cond, _ = extreme_bounds(box.M, box.centre.M, box.dM, box.deviations, centre, vertex)
     bounds[SIGMA] = -sigma_min
@@ -118,21 +143,19 @@ def _bounds(box, jacobian: str, clearance: bool, base, centre=None, vertex=None,
     bounds[LEG_HIGH : LEG_HIGH + 6] = leg_high
     bounds[BASE] = _angle_upper(box.cos_base)
     bounds[PLATFORM] = _angle_upper(box.cos_platform)
-    if clearance:
-        pairs = None
-        if getattr(box, "moves", None) is not None and box.deviations and platform is not None:
-            reach = np.abs(deviation_ends(box.deviations)).max(axis=1)
-            joints = np.array([[float(v.mid()) for v in row] for row in base])  # exact: arb of floats
-            pairs = pair_lower_second_order(joints, platform, box.centre.vectors, box.vectors, box.moves, reach)
-        bounds[CLEARANCE] = -clearance_lower(base, _arb_vectors(box.centre.vectors), box.displacement, pairs)
+    if clearance is True:
+        bounds[CLEARANCE] = -clearance_lower(base, _arb_vectors(box.centre.vectors), box.displacement)
+    elif clearance is not False:
+        bounds[CLEARANCE] = -clearance
     bounds[np.isnan(bounds)] = np.inf  # an enclosure that is not finite (a leg reaching zero length) bounds nothing
     return bounds
 
 
-def _vertex_bounds(boxes, mid_radii, matrix: str = "M") -> list:
+def _vertex_bounds(boxes, mid_radii, matrix: str = "M", target: tuple | None = None) -> list:
     """Per box (BoxValues) its vertex bounds of M (matrix 'M') or J ('J') (sigma_max, sigma_min,
     cond), computed for all boxes in one batch (vertex_bound.py), or None each when there is
-    nothing to batch; mid_radii: midpoint_and_radius of each box's centre matrix."""
+    nothing to batch; mid_radii: midpoint_and_radius of each box's centre matrix; target: the
+    (cond, sigma_min) within which a box is set aside (None: every bound as sharp as it goes)."""
     if not vertex_bound.USE_VERTEX_BOUNDS or not boxes or not boxes[0].deviations:
         return [None] * len(boxes)
     derivative, taylor = ("dM", "taylor") if matrix == "M" else ("dJ", "taylor_J")
@@ -142,6 +165,7 @@ def _vertex_bounds(boxes, mid_radii, matrix: str = "M") -> list:
             for box, mr in zip(boxes, mid_radii)
         ],
         [getattr(box, taylor, None) for box in boxes],
+        None if target is None else tuple(np.full(len(boxes), value) for value in target),
     )
 
 
@@ -235,13 +259,13 @@ def certify_boxes(
         best = vertices[np.argmin(relative_sigma_min(searcher.matrices(vertices)))]
         pose = find_singular(searcher.matrices, low, high, np.array([best, centre]))
         if pose is not None:
-            record(_found(model.at(pose), jacobian, clearance, base)[0], pose)
+            record(_found(model.at(pose), jacobian, clearance, geometry.base)[0], pose)
             if not math.isinf(found[COND]):  # the float M said singular, the enclosure's midpoint not quite
                 found[COND], found_pose[COND] = math.inf, pose
 
     for low, high in roots:
         for vertex in _vertices(low, high):
-            record(_found(model.at(vertex), jacobian, clearance, base)[0], vertex)
+            record(_found(model.at(vertex), jacobian, clearance, geometry.base)[0], vertex)
 
     def climb():
         # A bounded compass search from the worst pose found: the found value is a pose's value,
@@ -254,11 +278,11 @@ def certify_boxes(
             return
 
         def values_at(offset):
-            return _found(model.at(offset), jacobian, clearance, base)[0]
+            return _found(model.at(offset), jacobian, clearance, geometry.base)[0]
 
         best, best_value = local_max_cond(values_at, start, value, *inside[0])
         if best_value > value:
-            record(_found(model.at(best), jacobian, clearance, base)[0], best)
+            record(_found(model.at(best), jacobian, clearance, geometry.base)[0], best)
 
     climb()
     counter = itertools.count()
@@ -286,17 +310,26 @@ def certify_boxes(
             else:
                 all_values = [model.over(lo, hi) for lo, hi in group]
             mid_radii = [midpoint_and_radius(values.centre.M) for values in all_values]
-            vertices = _vertex_bounds(all_values, mid_radii)
+            # the values within the gap of the best found: what sets a box aside (the bounds' sharpest
+            # eigenvalue steps are spent where they can reach them)
+            scales = _scales(found, geometry)
+            cond_target, sigma_target = found[COND] + gap * scales[COND], -(found[SIGMA] + gap * scales[SIGMA])
+            targets = (cond_target, sigma_target) if jacobian == "M" else (math.inf, sigma_target)
+            vertices = _vertex_bounds(all_values, mid_radii, target=targets)
             vertices_J = [None] * len(group)
             if jacobian == "J":
-                vertices_J = _vertex_bounds(all_values, [midpoint_and_radius(v.centre.J) for v in all_values], "J")
+                mid_radii_J = [midpoint_and_radius(v.centre.J) for v in all_values]
+                vertices_J = _vertex_bounds(all_values, mid_radii_J, "J", target=(cond_target, -math.inf))
             svds = _svds([mid_radius[0] for mid_radius in mid_radii])
-            for i, (lo, hi), values, mid_radius, vertex, vertex_J, svd in zip(
-                indices, group, all_values, mid_radii, vertices, vertices_J, svds
+            clearances = [clearance] * len(group)
+            if clearance and isinstance(model, FloatIntervalModel):
+                clearances = _clearance_many(all_values, geometry)
+            for i, (lo, hi), values, mid_radius, vertex, vertex_J, svd, box_clearance in zip(
+                indices, group, all_values, mid_radii, vertices, vertices_J, svds, clearances
             ):
                 centre = (mid_radius, svd)  # shared by the value found and the bounds
-                record(_found(values.centre, jacobian, clearance, base, centre)[0], values.centre_offset)
-                bounds = _bounds(values, jacobian, clearance, base, centre, vertex, vertex_J, geometry.platform)
+                record(_found(values.centre, jacobian, clearance, geometry.base, centre)[0], values.centre_offset)
+                bounds = _bounds(values, jacobian, box_clearance, base, centre, vertex, vertex_J)
                 out[i] = _Box(lo, hi, bounds, values.split_weight, values.centre_offset)
         return out
 

@@ -72,12 +72,19 @@ def clearance_lower(base, vectors, displacement, pairs=None) -> float:
 
 
 def pair_lower_second_order(base, platform, centre: Intervals, box: Intervals, moves: Intervals, reach) -> np.ndarray:
-    """Floats (pairs,) <= each pair's distance (LEG_PAIRS) at every pose of a box, with an excess of
+    """Floats (pairs,) <= each pair's distance (LEG_PAIRS) at every pose of one box: pair_lower_many
+    of that box alone (centre, box (3, 6), moves (A, 3, 6), reach (A,))."""
+    as_batch = [Intervals(v.lo[None], v.hi[None]) for v in (centre, box, moves)]
+    return pair_lower_many(base, platform, *as_batch, np.asarray(reach, dtype=float)[None])[0]
+
+
+def pair_lower_many(base, platform, centre: Intervals, box: Intervals, moves: Intervals, reach) -> np.ndarray:
+    """Floats (B, pairs) <= each pair's distance (LEG_PAIRS) at every pose of each of B boxes, with an excess of
     second order in its width.
 
     base, platform (6, 3) floats (joints A_i, and B_i in the platform frame); centre, box: the leg
-    vectors v_i (3, 6) at the box centre and over the box; moves (A, 3, 6): dv_i/dp_k over the box;
-    reach (A,) >= |p_k - c_k|.
+    vectors v_i (B, 3, 6) at each box's centre and over it; moves (B, A, 3, 6): dv_i/dp_k over the
+    boxes; reach (B, A) >= |p_k - c_k|. Returns (B, pairs).
 
     Per pair, with (s0, t0) the centre's float closest parameters, w(p) = A_i - A_j + s0 v_i - t0 v_j
     and Delta = (s - s0, t - t0), the squared distance is exactly quadratic in (s, t):
@@ -87,44 +94,108 @@ def pair_lower_second_order(base, platform, centre: Intervals, box: Intervals, m
     at its corners coordinate by coordinate. Over the box |w(p)|^2 >= |w(c)|^2 - sum_k
     |2 w . (s0 dv_i - t0 dv_j)|(P) |d_k| (mean value theorem), exact to first order; g = O(h) where
     the closest points are inside both legs, so the first form's last term is of second order there;
-    where they are at a leg's end (a base joint, say) the second form is exact to first order. Each
-    pair keeps the larger; the first needs lambda_min(Q) proven > 0 (legs not near parallel).
+    where they are at a leg's end (a base joint, say) the second form is exact to first order. Where
+    one is at an end and the other inside its leg (near-parallel legs from close joints), the
+    squared distance minimised over the free parameter alone, |w|^2 - g_t^2 / (4 |v_j|^2) + c_s (s -
+    s0) + (|v_i|^2 - (v_i . v_j)^2 / |v_j|^2) (s - s0)^2 with c_s = g_s + g_t v_i . v_j / |v_j|^2 (and
+    the same with s free), is of second order there: g_t = O(h) and c_s keeps its sign. Each pair
+    keeps the largest; the first needs lambda_min(Q) proven > 0 (legs not near parallel).
     Where s0 = t0 = 1, w = R (B_i - B_j) and |w|^2 = |B_i - B_j|^2 at every pose (R is a rotation)."""
     first, second = (np.array(index) for index in zip(*LEG_PAIRS))
-    s0, t0 = np.array(
-        [_closest_parameters(base[i], _mid(centre[:, i]), base[j], _mid(centre[:, j])) for i, j in LEG_PAIRS]
-    ).T
+    centre_mid = _mid(centre)  # (B, 3, 6)
+    s0, t0 = _closest_many(base[first], np.swapaxes(centre_mid[:, :, first], 1, 2), base[second],
+                           np.swapaxes(centre_mid[:, :, second], 1, 2))  # (B, pairs) each  # fmt: skip
     # the bounds hold for any (s0, t0) in the square: ends within 1e-9 taken exactly (for the rigid case)
     s0, t0 = (np.where(x > 1 - 1e-9, 1.0, np.where(x < 1e-9, 0.0, x)) for x in (s0, t0))
     offset = Intervals(base[first].T) - base[second].T  # (3, pairs)
 
     def w(vectors):
-        return offset + vectors[:, first] * s0 - vectors[:, second] * t0
+        return offset + vectors[:, :, first] * s0[:, None] - vectors[:, :, second] * t0[:, None]
 
-    w_centre = w(centre)
-    level = w_centre.square().sum(axis=0)
-    moved = moves[:, :, first] * s0 - moves[:, :, second] * t0  # (A, 3, pairs)
+    w_centre = w(centre)  # (B, 3, pairs)
+    level = w_centre.square().sum(axis=1)
+    moved = moves[..., first] * s0[:, None, None] - moves[..., second] * t0[:, None, None]  # (B, A, 3, pairs)
     # w over the box: its natural enclosure met with its centred form (the legs' common motion cancels there)
     reach = np.asarray(reach, dtype=float)
-    w_box = w(box).intersect(w_centre + (moved * Intervals(-reach, reach)[:, None, None]).sum(axis=0))
-    slope = (w_box[None] * moved).sum(axis=1) * 2.0  # (A, pairs)
-    drop = (Intervals(slope.magnitude()) * reach[:, None]).sum(axis=0)
+    spans = Intervals(-reach, reach)[:, :, None, None]
+    w_box = w(box).intersect(w_centre + (moved * spans).sum(axis=1))
+    slope = (w_box[:, None] * moved).sum(axis=2) * 2.0  # (B, A, pairs)
+    drop = (Intervals(slope.magnitude()) * reach[:, :, None]).sum(axis=1)
     ends = (s0 == 1.0) & (t0 == 1.0)  # both at the platform: a rigid distance
-    rigid = (Intervals(platform[first].T) - platform[second].T).square().sum(axis=0)
+    rigid = (Intervals(platform[first].T) - platform[second].T).square().sum(axis=0)  # (pairs,)
     level = Intervals(np.where(ends, rigid.lo, level.lo), np.where(ends, rigid.hi, level.hi))
     drop = Intervals(np.where(ends, 0.0, drop.lo), np.where(ends, 0.0, drop.hi))
-    v_i, v_j = box[:, first], box[:, second]
-    g_s, g_t = (w_box * v_i).sum(axis=0) * 2.0, -((w_box * v_j).sum(axis=0) * 2.0)
+    v_i, v_j = box[:, :, first], box[:, :, second]
+    g_s, g_t = (w_box * v_i).sum(axis=1) * 2.0, -((w_box * v_j).sum(axis=1) * 2.0)
     g2 = g_s.square() + g_t.square()
-    a, e, b = v_i.square().sum(axis=0), v_j.square().sum(axis=0), (v_i * v_j).sum(axis=0)
+    a, e, b = v_i.square().sum(axis=1), v_j.square().sum(axis=1), (v_i * v_j).sum(axis=1)
     lam = (a + e) * 0.5 - (((a - e) * 0.5).square() + b.square()).sqrt()
     positive = lam.lo > 0
     quad = Intervals(g2.hi) / Intervals(np.where(positive, lam.lo, 1.0)) * 0.25
     least = Intervals(level.lo) - Intervals(drop.hi)
     inside = np.where(positive, (least - Intervals(quad.hi)).lo, -np.inf)
-    corners = (least + g_s * Intervals(-s0, 1.0 - s0) + g_t * Intervals(-t0, 1.0 - t0)).lo
-    squared = np.maximum(inside, corners)
+    ends_s, ends_t = Intervals(-s0, 1.0 - s0), Intervals(-t0, 1.0 - t0)
+    corners = (least + g_s * ends_s + g_t * ends_t).lo
+    # one leg's parameter free: min over real t of f is |w|^2 - g_t^2 / (4 e) + c_s ds + (a - b^2 / e) ds^2,
+    # c_s = g_s + g_t b / e, the last coefficient >= 0 (Cauchy-Schwarz); likewise with s free
+    free_t = _one_free(least, g_t, e, g_s + g_t * b / e, ends_s)
+    free_s = _one_free(least, g_s, a, g_t + g_s * b / a, ends_t)
+    squared = np.fmax(np.fmax(inside, corners), np.fmax(free_t, free_s))
     return np.where(squared > 0, step_down(np.sqrt(np.maximum(squared, 0.0))), 0.0)
+
+
+def centre_pair_lower(base, centre: Intervals) -> np.ndarray:
+    """Floats (B, pairs) <= each pair's distance at the leg vectors `centre` (B, 3, 6) (Intervals,
+    a pose's): segment_distance_lower's convex bound about the float closest points, in numpy intervals."""
+    first, second = (np.array(index) for index in zip(*LEG_PAIRS))
+    centre_mid = _mid(centre)
+    s0, t0 = _closest_many(base[first], np.swapaxes(centre_mid[:, :, first], 1, 2), base[second],
+                           np.swapaxes(centre_mid[:, :, second], 1, 2))  # fmt: skip
+    offset = Intervals(base[first].T) - base[second].T
+    v_i, v_j = centre[:, :, first], centre[:, :, second]
+    w = offset + v_i * s0[:, None] - v_j * t0[:, None]
+    g_s, g_t = (w * v_i).sum(axis=1) * 2.0, -((w * v_j).sum(axis=1) * 2.0)
+    squared = (w.square().sum(axis=1) + g_s * Intervals(-s0, 1.0 - s0) + g_t * Intervals(-t0, 1.0 - t0)).lo
+    return np.where(squared > 0, step_down(np.sqrt(np.maximum(squared, 0.0))), 0.0)
+
+
+def clearance_lower_many(base, platform, centre: Intervals, box: Intervals, moves, reach, displacement) -> np.ndarray:
+    """Floats (B,) >= 0 below the leg clearance at every pose of each of B boxes (pair_lower_many's
+    arguments; moves and reach None for points): per pair the larger of the centre's distance less
+    both legs' displacement (B, 6) (first order) and the second-order bound, then the least pair."""
+    first, second = (np.array(index) for index in zip(*LEG_PAIRS))
+    displacement = np.asarray(displacement, dtype=float)
+    pairs = (Intervals(centre_pair_lower(base, centre)) - displacement[:, first] - displacement[:, second]).lo
+    if moves is not None:
+        pairs = np.fmax(pairs, pair_lower_many(base, platform, centre, box, moves, reach))
+    return np.maximum(np.min(pairs, axis=1), 0.0)
+
+
+def _closest_many(p, d1, q, d2) -> tuple[np.ndarray, np.ndarray]:
+    """_closest_parameters for arrays (..., 3) (broadcast): float (s, t) in [0, 1]^2 each (...)."""
+    r = p - q
+    a, e, b = (np.sum(x * y, axis=-1) for x, y in ((d1, d1), (d2, d2), (d1, d2)))
+    c, f = np.sum(d1 * r, axis=-1), np.sum(d2 * r, axis=-1)
+    denominator = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denominator <= 1e-14 * a * e, 0.0, np.clip((b * f - c * e) / denominator, 0.0, 1.0))
+        t = np.where(e > 0, (b * s + f) / e, 0.0)
+        outside = ~((t >= 0.0) & (t <= 1.0))
+        t_clamped = np.clip(t, 0.0, 1.0)
+        s = np.where(outside, np.where(a > 0, np.clip((b * t_clamped - c) / a, 0.0, 1.0), 0.0), s)
+    return np.nan_to_num(s), np.nan_to_num(t_clamped)
+
+
+def _one_free(least: Intervals, g_free: Intervals, q_free: Intervals, slope: Intervals, steps: Intervals) -> np.ndarray:
+    """Floats <= |w|^2 - g_free^2 / (4 q_free) + min over the steps of slope * step, -inf where
+    q_free (a leg's squared length) is not proven positive; second order where the free
+    parameter's closest point is inside its leg (g_free = O(h)) and the other's slope keeps one
+    sign over its steps (its closest point at an end)."""
+    positive = q_free.lo > 0
+    quad = Intervals(g_free.square().hi) / Intervals(np.where(positive, q_free.lo, 1.0)) * 0.25
+    moved = slope * steps
+    value = (least - Intervals(quad.hi) + Intervals(moved.lo)).lo
+    return np.where(positive & ~np.isnan(value), value, -np.inf)  # nan: inf * 0 where a length reaches 0
 
 
 def _mid(values: Intervals) -> np.ndarray:

@@ -241,14 +241,16 @@ def vertex_inputs(centre_matrix, derivatives, deviations, mid_radius=None) -> tu
     return M0, centre_radius, d_mid, d_rad, deviation_ends(deviations)
 
 
-def box_vertex_bounds(inputs: list, taylors: list | None = None) -> list[tuple[float, float, float]]:
+def box_vertex_bounds(inputs: list, taylors: list | None = None, target=None) -> list[tuple[float, float, float]]:
     """Per box its vertex bounds (sigma_max upper, sigma_min lower, cond upper) from its
     vertex_inputs, all boxes in one batch of vertex_bound.vertex_bounds; taylors: each box's
-    Taylor-form inputs (vertex_bound.linear_part), used when every box has them."""
+    Taylor-form inputs (vertex_bound.linear_part), used when every box has them; target: the
+    (cond, sigma_min) pair per box (B,) that decides it (vertex_bound._refine), or None."""
     taylor = None
     if taylors is not None and all(t is not None for t in taylors):
         taylor = tuple(np.stack(parts) for parts in zip(*taylors))
-    results = vertex_bound.vertex_bounds(*(np.stack(arrays) for arrays in zip(*inputs)), taylor=taylor)
+    stacked = (np.stack(arrays) for arrays in zip(*inputs))
+    results = vertex_bound.vertex_bounds(*stacked, taylor=taylor, target=target)
     return [tuple(float(r[b]) for r in results) for b in range(len(inputs))]
 
 

@@ -34,6 +34,10 @@ from .cluster_bound import UNIT, gamma_bound, product_with_error
 
 #: Switch for the vertex bounds (tests compare the branch and bound with and without them).
 USE_VERTEX_BOUNDS = True
+#: Switch for the eigenbasis bound of sym W's least eigenvalue (tests and benchmarks compare without it).
+USE_EIGEN_BOUNDS = True
+#: The block bound's largest relative loss (against the least diagonal entry) left without the eigenbasis bound.
+EIGEN_SLACK = 1e-3
 #: An absolute floor of the norms and margins (2^-530, about 3e-160): the square root of what the
 #: squares' underflow can lose, so the a-priori relative rounding bounds stay valid near 0.
 FLOOR = 2.0**-530
@@ -129,6 +133,38 @@ def _block_bound(Y: np.ndarray, k: int, side: str) -> np.ndarray:
         return np.where(gap > 0, value, np.inf)
 
 
+def _eigen_bound(Y: np.ndarray, side: str) -> np.ndarray:
+    """A float below lambda_min (side 'bottom') or above lambda_max ('top') of each exact float
+    symmetric matrix Y (..., n, n), from its float eigenvectors Q: -inf / inf where it fails.
+
+    Z = Q^T Y Q, enclosed as fl(Z) +- err, is near diagonal; Gershgorin's outermost disc edge mu
+    of Z bounds its eigenvalues, and with x = Q z, x^T Y x = z^T Z z, ||x||^2 / (1 + alpha) <=
+    ||z||^2 <= ||x||^2 / (1 - alpha) (alpha >= ||Q^T Q - I||_F < 1): lambda_min(Y) >= mu / (1 + alpha)
+    when mu > 0, lambda_max(Y) <= mu / (1 - alpha) when mu > 0. Unlike the block bounds it needs no
+    gap in Y's spectrum: a cluster of three or more small singular values is bounded as tightly."""
+    n = Y.shape[-1]
+    flat = Y.reshape(-1, n, n)
+    _, Q = np.linalg.eigh(flat)
+    Z, Z_err = _rotated(Q, flat, Q)
+    alpha = _orthogonality(Q)
+    diagonal = np.diagonal(Z, axis1=-2, axis2=-1)
+    diagonal_err = np.diagonal(Z_err, axis1=-2, axis2=-1)
+    # radii: sums of n nonnegative terms, each |z| + err rounded (u), the sum within gamma_n
+    radii = np.sum((np.abs(Z) + Z_err) * (1 - np.eye(n)), axis=-1) * (1 + gamma_bound(n + 1)) + 1e-300
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if side == "bottom":
+            mu = np.min(diagonal - diagonal_err - radii, axis=-1)
+            mu = mu - 4 * UNIT * (np.abs(mu) + np.max(np.abs(diagonal) + diagonal_err + radii, axis=-1)) - 1e-300
+            value = mu / (1 + alpha) * (1 - 4 * UNIT) - 1e-300
+            value = np.where((mu > 0) & (alpha < 1), value, -np.inf)
+        else:
+            mu = np.max(diagonal + diagonal_err + radii, axis=-1)
+            mu = mu + 4 * UNIT * (np.abs(mu) + np.max(np.abs(diagonal) + diagonal_err + radii, axis=-1)) + 1e-300
+            value = mu / (1 - alpha) * (1 + 4 * UNIT) + 1e-300
+            value = np.where((mu > 0) & (alpha < 1), value, np.inf)
+    return value.reshape(Y.shape[:-2])
+
+
 def _orthogonality(Q: np.ndarray) -> np.ndarray:
     """Floats alpha >= ||Q^T Q - I||_F (B,) for float matrices Q (B, n, n): sigma(Q)^2 in [1 - alpha, 1 + alpha]."""
     gram, gram_err = product_with_error(np.swapaxes(Q, -1, -2), Q)
@@ -185,7 +221,7 @@ def linear_part(centre_radius, d_mid, d_rad, ends, taylor=None) -> tuple[np.ndar
     return G, spectral_norm_upper_many(entries)
 
 
-def vertex_values(M0, centre_radius, d_mid, d_rad, ends, taylor=None) -> tuple[np.ndarray, np.ndarray]:
+def vertex_values(M0, centre_radius, d_mid, d_rad, ends, taylor=None, target=None) -> tuple[np.ndarray, np.ndarray]:
     """(top, bottom) (B, V) per box and vertex (vertices_of(ends)): top >= the convex bound
     N(d) = sigma_max(M0 + L(d)) + rho and bottom <= the concave one D(d) = lambda_min(sym W(d)) /
     (||U|| ||V||) - rho at that vertex, so sigma_max(M(c + d)) <= N(d) and sigma_min(M(c + d)) >=
@@ -198,7 +234,9 @@ def vertex_values(M0, centre_radius, d_mid, d_rad, ends, taylor=None) -> tuple[n
     In the basis of M0's float SVD, W(d) = U^T (M0 + L(d)) V is affine in d and near diag(S):
     sigma_max(M0 + L) <= ||W|| / (sigma_min(U) sigma_min(V)), sigma_min(M0 + L) >=
     lambda_min(sym W) / (||U|| ||V||) (for z = V x: ||U|| ||B z|| >= x^T sym(U^T B V) x); the
-    eigenvalues of sym W and W^T W at each vertex from _block_bound (k = 1 or 2, the sharper)."""
+    eigenvalues of sym W and W^T W at each vertex from _block_bound (k = 1 or 2, the sharper),
+    sym W's least one raised by _eigen_bound where the block bound may be loose (_refine, which
+    takes target (cond (B,), sigma_min (B,)) or None)."""
     M0, centre_radius = np.asarray(M0, dtype=float), np.asarray(centre_radius, dtype=float)
     d_mid, d_rad, ends = np.asarray(d_mid, dtype=float), np.asarray(d_rad, dtype=float), np.asarray(ends, dtype=float)
     # a box with a non-finite input gets no bound (the others keep theirs): identity in its place
@@ -228,13 +266,15 @@ def vertex_values(M0, centre_radius, d_mid, d_rad, ends, taylor=None) -> tuple[n
             np.ldexp(g_rad, e[:, None, None, None]) + 2 * TINY,
             np.ldexp(h_mag, e[:, None, None, None, None]) + 2 * TINY,
         )
-    top, bottom = _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor)
+    if target is not None:  # sigma_min's target in the scaled units (cond is scale-free)
+        target = (np.asarray(target[0], dtype=float), np.ldexp(np.asarray(target[1], dtype=float), e))
+    top, bottom = _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor, target)
     top = np.where(finite[:, None], np.nextafter(np.ldexp(top, -e[:, None]), np.inf), np.inf)
     bottom = np.where(finite[:, None], np.nextafter(np.ldexp(bottom, -e[:, None]), -np.inf), -np.inf)
     return top, bottom
 
 
-def _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor) -> tuple[np.ndarray, np.ndarray]:
+def _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor, target=None) -> tuple[np.ndarray, np.ndarray]:
     """vertex_values for finite inputs with max |M0| ~ 1."""
     axes = d_mid.shape[1]
     d_mid, rho = linear_part(centre_radius, d_mid, d_rad, ends, taylor)
@@ -251,17 +291,6 @@ def _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor) -> tuple[np.nd
         + _combined(np.abs(vertices), Wk_err)
     ) * (1 + 2 * UNIT)
     spread = _frobenius_rows(W_err)  # (B, V) >= ||W_exact - fl(W)||_2
-    # bottom: lambda_min(sym W) at each vertex
-    Y = 0.5 * (W + np.swapaxes(W, -1, -2))
-    Y_round = _frobenius_rows(UNIT * np.abs(Y))
-    low = np.maximum(_block_bound(Y, 1, "bottom"), _block_bound(Y, 2, "bottom"))
-    low = low - spread - Y_round
-    low = low - 2 * UNIT * np.abs(low) - 1e-300
-    scale_low = (np.sqrt((1 + alpha_u) * (1 + alpha_v)) * (1 + 4 * UNIT))[:, None]
-    # only a positive lambda_min bound gives one of sigma_min (and needs U, V nonsingular)
-    usable = (low > 0) & ((alpha_u < 1) & (alpha_v < 1))[:, None]
-    bottom = np.where(usable, low, 0.0) / scale_low - rho[:, None]
-    bottom = np.where(usable, bottom - 4 * UNIT * np.abs(bottom) - 1e-300, -np.inf)  # (B, V)
     # top: ||W|| = sqrt(lambda_max(W^T W)) at each vertex, then the exact W's excess
     gram = np.swapaxes(W, -1, -2) @ W
     # |fl(W^T W) - W^T W| <= gamma_n |W|^T |W| entrywise (Higham), of Frobenius norm at most
@@ -279,15 +308,70 @@ def _scaled_values(M0, centre_radius, d_mid, d_rad, ends, taylor) -> tuple[np.nd
             (alpha_u < 1) & (alpha_v < 1), np.sqrt((1 - alpha_u) * (1 - alpha_v)) * (1 - 4 * UNIT), 0.0
         )[:, None]
         top = (norm / scale_high + rho[:, None]) * (1 + 4 * UNIT)  # (B, V)
-    return np.where(np.isfinite(top), top, np.inf), bottom
+    top = np.where(np.isfinite(top), top, np.inf)
+    # bottom: lambda_min(sym W) at each vertex
+    Y = 0.5 * (W + np.swapaxes(W, -1, -2))
+    Y_round = _frobenius_rows(UNIT * np.abs(Y))
+    scale_low = (np.sqrt((1 + alpha_u) * (1 + alpha_v)) * (1 + 4 * UNIT))[:, None]
+
+    def bottoms(low):
+        """D's bound at each vertex from a float below lambda_min(fl(Y)) there."""
+        low = low - spread - Y_round
+        low = low - 2 * UNIT * np.abs(low) - 1e-300
+        # only a positive lambda_min bound gives one of sigma_min (and needs U, V nonsingular)
+        usable = (low > 0) & ((alpha_u < 1) & (alpha_v < 1))[:, None]
+        bottom = np.where(usable, low, 0.0) / scale_low - rho[:, None]
+        return np.where(usable, bottom - 4 * UNIT * np.abs(bottom) - 1e-300, -np.inf)  # (B, V)
+
+    low = np.maximum(_block_bound(Y, 1, "bottom"), _block_bound(Y, 2, "bottom"))
+    if USE_EIGEN_BOUNDS:
+        _refine(Y, low, top, bottoms, target)
+    return top, bottoms(low)
 
 
-def vertex_bounds(M0, centre_radius, d_mid, d_rad, ends, taylor=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _refine(Y, low, top, bottoms, target) -> None:
+    """Raise the block bounds `low` (B, V) of lambda_min(Y) in place by the eigenbasis bound
+    (_eigen_bound) where they may be loose by more than EIGEN_SLACK (the least diagonal entry is >=
+    lambda_min(Y), a Rayleigh quotient, so it bounds the loss). target or None: the cond and
+    sigma_min values that decide a box; with it, a box's worst loose vertex is refined first and the rest of its vertices
+    above its target only if every vertex may still come below it (a box that stays above its target
+    keeps a valid, looser bound: the eigendecompositions go where they can decide a box)."""
+    # target: (cond (B,), sigma_min (B,)): a box is decided when every vertex's ratio is at most
+    # the first and every bottom at least the second
+    estimate = np.min(np.diagonal(Y, axis1=-2, axis2=-1), axis=-1)
+    loose = ~(estimate - low <= EIGEN_SLACK * np.abs(estimate))
+    if target is None:
+        if loose.any():
+            low[loose] = np.maximum(low[loose], _eigen_bound(Y[loose], "bottom"))
+        return
+
+    def ratios():
+        bottom = bottoms(low)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(bottom > 0, top / bottom, np.inf)
+
+    rows = np.arange(len(low))
+    worst = np.argmax(np.where(loose, ratios(), -np.inf), axis=1)
+    first = np.zeros_like(loose)
+    first[rows, worst] = loose[rows, worst]
+    if first.any():
+        low[first] = np.maximum(low[first], _eigen_bound(Y[first], "bottom"))
+    cond_target, sigma_target = target
+    above = ~((ratios() <= cond_target[:, None]) & (bottoms(low) >= sigma_target[:, None]))
+    settled = np.any(above & (first | ~loose), axis=1)  # above its target whatever the rest gives
+    rest = loose & ~first & above & ~settled[:, None]
+    if rest.any():
+        low[rest] = np.maximum(low[rest], _eigen_bound(Y[rest], "bottom"))
+
+
+def vertex_bounds(
+    M0, centre_radius, d_mid, d_rad, ends, taylor=None, target=None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(sigma_max upper, sigma_min lower, cond upper) (B,) over boxes, every matrix of each box
     (arguments as vertex_values): the largest top, the least bottom and the largest ratio
     top / bottom over the vertices (N convex, D concave, N / D quasi-convex). sigma_min lower is 0
     and cond inf where a bottom is not positive, sigma_max upper inf where a top fails."""
-    top, bottom = vertex_values(M0, centre_radius, d_mid, d_rad, ends, taylor)
+    top, bottom = vertex_values(M0, centre_radius, d_mid, d_rad, ends, taylor, target)
     sigma_max = np.max(top, axis=1)
     positive = np.all(bottom > 0, axis=1)
     sigma_min = np.where(positive, np.min(bottom, axis=1), 0.0)
