@@ -16,6 +16,7 @@ import reference
 from scipy.optimize import minimize
 
 from stewart_opt.certify import certify_workspace
+from stewart_opt.certify import clearance_bound
 from stewart_opt.certify.clearance_bound import LEG_PAIRS, pair_lower_second_order
 from stewart_opt.certify.float_model import FloatIntervalModel
 from stewart_opt.certify.interval_model import design_geometry
@@ -35,6 +36,20 @@ CASES = [
     ([2.2, 0.4, 1.5, 0.3, 1.3], [-0.05, 0, -0.05, 0, -2 * DEG, 48 * DEG], [0.05, 0, 0.05, 0, 2 * DEG, 52 * DEG]),
     ([2.2, 0.4, 1.5, 0.3, 1.3], [-0.01, -0.01, 0, 0, 0, 50 * DEG], [0.01, 0.01, 0, 0, 0, 50.5 * DEG]),
 ]
+#: A near 3-3 design in millimetres (joint pairs 20 mm apart on base and platform, as the best
+#: worst_condition_number design of configs/datasheet_h840.yaml): neighbouring legs leave a joint
+#: pair nearly parallel, their closest points one at a joint, the other inside the leg. Boxes of an
+#: eighth and a 32nd of that sheet's travel at its corners and its centre.
+NEAR_33 = [20.0, 254.44, 20.0, 162.34, 300.0]
+TRAVEL_LOW = np.array([-50.0, -50.0, -25.0, -15 * DEG, -15 * DEG, -30 * DEG])
+TRAVEL = np.array([100.0, 100.0, 50.0, 30 * DEG, 30 * DEG, 60 * DEG])
+NEAR_33_CASES = [
+    (NEAR_33, TRAVEL_LOW, TRAVEL_LOW + TRAVEL / 32),
+    (NEAR_33, TRAVEL_LOW + TRAVEL * 31 / 32, TRAVEL_LOW + TRAVEL),
+    (NEAR_33, TRAVEL_LOW + TRAVEL * 15 / 32, TRAVEL_LOW + TRAVEL * 16 / 32),
+    (NEAR_33, TRAVEL_LOW, TRAVEL_LOW + TRAVEL / 8),
+]
+CASES = CASES + NEAR_33_CASES
 
 
 def _pair_distances(design, offset) -> np.ndarray:
@@ -107,3 +122,42 @@ def test_leg_clearance_certified_on_the_demo_box_to_1_percent():
     least = min(_pair_distances(OPTIMUM, p).min() for p in poses)
     assert result.clearance_lower <= least * (1 + 1e-12)
     assert result.clearance_lower >= 0.99 * result.clearance_found
+
+
+@pytest.fixture(scope="module")
+def near_33_sampled(sampled):
+    return sampled[len(CASES) - len(NEAR_33_CASES) :]
+
+
+def test_near_parallel_legs_from_a_joint_pair_are_bounded_to_second_order(near_33_sampled, monkeypatch):
+    """On the near 3-3 design's 32nd boxes the clearance bound is within 1 % of the least distance
+    found (measured: 0.76, 0.47 % at the corners; at the centre the joint pairs' 20 mm, exact);
+    without the one-free-parameter forms it is below half of it at the corners."""
+    for case, least in zip(NEAR_33_CASES[:3], near_33_sampled):
+        assert _bounds(*case).min() >= 0.99 * least.min(), case
+    monkeypatch.setattr(clearance_bound, "_one_free", lambda *args: -np.inf)
+    for case, least in zip(NEAR_33_CASES[:2], near_33_sampled):
+        assert _bounds(*case).min() < 0.5 * least.min(), case
+
+
+def test_mutation_the_free_parameters_quadratic_dropped_is_caught(near_33_sampled, monkeypatch):
+    """Without its - g^2 / (4 |v|^2) term the one-free form passes a pair's least distance found."""
+
+    def dropped(least, g_free, q_free, slope, steps):
+        return (least + clearance_bound.Intervals((slope * steps).lo)).lo
+
+    monkeypatch.setattr(clearance_bound, "_one_free", dropped)
+    assert any(np.any(_bounds(*case) > least) for case, least in zip(NEAR_33_CASES, near_33_sampled))
+
+
+def test_a_poses_clearance_bound_is_its_distance_to_rounding():
+    """clearance_lower_many at poses (no box): at most, and within 1e-9 of, the least pair distance."""
+    geometry = design_geometry(NEAR_33)
+    model = FloatIntervalModel(geometry)
+    poses = np.random.default_rng(8).uniform(TRAVEL_LOW, TRAVEL_LOW + TRAVEL, size=(20, 6))
+    points = [model.at(p) for p in poses]
+    centre = clearance_bound.Intervals(np.stack([p.vectors.lo for p in points]), np.stack([p.vectors.hi for p in points]))
+    bounds = clearance_bound.clearance_lower_many(geometry.base, geometry.platform, centre, None, None, None,
+                                                  np.zeros((len(poses), 6)))  # fmt: skip
+    exact = np.array([_pair_distances(NEAR_33, p).min() for p in poses])
+    assert np.all(bounds <= exact) and np.all(bounds >= exact * (1 - 1e-9))
