@@ -333,9 +333,10 @@ def _refine(Y, low, top, bottoms, target) -> None:
     """Raise the block bounds `low` (B, V) of lambda_min(Y) in place by the eigenbasis bound
     (_eigen_bound) where they may be loose by more than EIGEN_SLACK (the least diagonal entry is >=
     lambda_min(Y), a Rayleigh quotient, so it bounds the loss). target or None: the cond and
-    sigma_min values that decide a box; with it, a box's worst loose vertex is refined first and the rest of its vertices
-    above its target only if every vertex may still come below it (a box that stays above its target
-    keeps a valid, looser bound: the eigendecompositions go where they can decide a box)."""
+    sigma_min values that decide a box; with it, a box's worst loose vertex is refined first and
+    the rest of its vertices above its target only if every vertex may still come below it (a box
+    that stays above its target keeps a valid, looser bound: the eigendecompositions go where
+    they can decide a box)."""
     # target: (cond (B,), sigma_min (B,)): a box is decided when every vertex's ratio is at most
     # the first and every bottom at least the second
     estimate = np.min(np.diagonal(Y, axis1=-2, axis2=-1), axis=-1)

@@ -15,8 +15,7 @@ import pytest
 import reference
 from scipy.optimize import minimize
 
-from stewart_opt.certify import certify_workspace
-from stewart_opt.certify import clearance_bound
+from stewart_opt.certify import certify_workspace, clearance_bound
 from stewart_opt.certify.clearance_bound import LEG_PAIRS, pair_lower_second_order
 from stewart_opt.certify.float_model import FloatIntervalModel
 from stewart_opt.certify.interval_model import design_geometry
@@ -156,7 +155,8 @@ def test_a_poses_clearance_bound_is_its_distance_to_rounding():
     model = FloatIntervalModel(geometry)
     poses = np.random.default_rng(8).uniform(TRAVEL_LOW, TRAVEL_LOW + TRAVEL, size=(20, 6))
     points = [model.at(p) for p in poses]
-    centre = clearance_bound.Intervals(np.stack([p.vectors.lo for p in points]), np.stack([p.vectors.hi for p in points]))
+    lows, highs = np.stack([p.vectors.lo for p in points]), np.stack([p.vectors.hi for p in points])
+    centre = clearance_bound.Intervals(lows, highs)
     bounds = clearance_bound.clearance_lower_many(geometry.base, geometry.platform, centre, None, None, None,
                                                   np.zeros((len(poses), 6)))  # fmt: skip
     exact = np.array([_pair_distances(NEAR_33, p).min() for p in poses])
