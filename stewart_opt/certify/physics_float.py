@@ -82,6 +82,14 @@ def _skew(v: Intervals) -> Intervals:
     return Intervals(lo.reshape(v.lo.shape[:-1] + (3, 3)), hi.reshape(v.lo.shape[:-1] + (3, 3)))
 
 
+def _block_rotation(R: Intervals) -> Intervals:
+    """diag(R, R) (.., 6, 6) of Intervals R (.., 3, 3); zeros exact."""
+    zero = np.zeros(R.lo.shape)
+    lo = np.concatenate([np.concatenate([R.lo, zero], axis=-1), np.concatenate([zero, R.lo], axis=-1)], axis=-2)
+    hi = np.concatenate([np.concatenate([R.hi, zero], axis=-1), np.concatenate([zero, R.hi], axis=-1)], axis=-2)
+    return Intervals(lo, hi)
+
+
 def _inverses(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(X (B, n, n) ~ the inverses of float matrices (B, n, n), 0 where not finite; which are usable)."""
     with np.errstate(all="ignore"):
@@ -228,30 +236,33 @@ class FloatPhysicsModel:
 
     def _mass_matrix(self, R: Intervals, dR: Intervals | None = None) -> Intervals:
         """M_d (.., 6, 6) = [[m I, -m [r]x], [m [r]x, R I_d R^T + m [r]x^T [r]x]], r = R c, for
-        rotations R (.., 3, 3); with dR (.., A, 3, 3) its derivatives along the axes (.., A, 6, 6)."""
-        skew = _skew(self._arms(R))
+        rotations R (.., 3, 3); with dR (.., A, 3, 3) its derivatives along the axes (.., A, 6, 6).
+
+        Evaluated as D0 + Q M_dev Q^T, Q = diag(R, R): M_d = Q M_p Q^T with the platform frame's
+        constant M_p ([Rc]x = R [c]x R^T), and D0 = diag(m I, a0 I) (a0 the rotational block's mean
+        diagonal) commutes with Q, so only the deviation M_dev = M_p - D0 is rotated: the isotropic
+        part, which cancels exactly in d(R A R^T), adds no width to the enclosures."""
+        deviation, isotropic = self._deviation
+        rotation = _block_rotation(R)
         if dR is None:
-            coupling = skew * self._mass
-            rotational = matmul(matmul(R, self._inertia), _transposed(R)) + matmul(_transposed(skew), skew) * self._mass
-            translational = np.broadcast_to(np.eye(3) * self._mass, coupling.lo.shape)
-        else:
-            R, skew = R[..., None, :, :], skew[..., None, :, :]
-            d_skew = _skew(self._arms(dR))
-            coupling = d_skew * self._mass
-            turned = matmul(matmul(dR, self._inertia), _transposed(R)) + matmul(
-                matmul(R, self._inertia), _transposed(dR)
-            )
-            moved = matmul(_transposed(d_skew), skew)  # d([r]x^T [r]x) = moved + moved^T
-            rotational = turned + (moved + _transposed(moved)) * self._mass
-            translational = np.zeros(coupling.lo.shape)
-        top = Intervals(
-            np.concatenate([translational, -coupling.hi], axis=-1),
-            np.concatenate([translational, -coupling.lo], axis=-1),
-        )
-        bottom = Intervals(
-            np.concatenate([coupling.lo, rotational.lo], axis=-1), np.concatenate([coupling.hi, rotational.hi], axis=-1)
-        )
-        return Intervals(np.concatenate([top.lo, bottom.lo], axis=-2), np.concatenate([top.hi, bottom.hi], axis=-2))
+            return matmul(matmul(rotation, deviation), _transposed(rotation)) + isotropic
+        turned = matmul(matmul(_block_rotation(dR), deviation), _transposed(rotation[..., None, :, :]))
+        return turned + _transposed(turned)
+
+    @property
+    def _deviation(self) -> tuple[Intervals, np.ndarray]:
+        """(M_dev (6, 6) Intervals, D0 (6, 6) floats): the platform frame's mass matrix less its
+        isotropic blocks (see _mass_matrix)."""
+        c = Intervals(self._com)
+        skew = _skew(c) * self._mass
+        rotational = self._inertia + matmul(_transposed(_skew(c)), _skew(c)) * self._mass
+        a0 = float(np.mean(np.diagonal(rotational.mid_rad()[0])))
+        rotational = rotational - np.eye(3) * a0
+        zero = np.zeros((3, 3))
+        top = Intervals(np.hstack([zero, -skew.hi]), np.hstack([zero, -skew.lo]))
+        bottom = Intervals(np.hstack([skew.lo, rotational.lo]), np.hstack([skew.hi, rotational.hi]))
+        deviation = Intervals(np.vstack([top.lo, bottom.lo]), np.vstack([top.hi, bottom.hi]))
+        return deviation, np.diag([self._mass] * 3 + [a0] * 3)
 
     # --- the bounds ---------------------------------------------------------------------
     def _jacobians(self, lows, highs) -> _Enclosures:
@@ -276,10 +287,12 @@ class FloatPhysicsModel:
             Intervals(ends[..., 0], ends[..., 1]),
         )  # fmt: skip
 
-    def over_many(self, lows, highs):
+    def over_many(self, lows, highs, frequency_target: float | None = None):
         """(force upper (B,) N, inf where not proven; frequency lower (B,) Hz, 0 where not proven;
         centres (B, 6); split weights (B, 6)) over the boxes lows <= p <= highs (B, 6) (length,
-        radians), all with the same active axes."""
+        radians), all with the same active axes. frequency_target (Hz) or None: the frequency at
+        or above which a box is set aside (the vertex bounds' eigenvalue steps go where they can
+        reach it; None: every bound as sharp as it goes)."""
         e = self._jacobians(lows, highs)
         count, active = len(e.boxes), e.active
         # R over the boxes and at their centres (sin and cos by arb, outward rounded)
@@ -295,7 +308,7 @@ class FloatPhysicsModel:
         which = [max(k - 3, 0) for k in active]
         dR_active = Intervals(np.where(angle, dR.lo[:, which], 0.0), np.where(angle, dR.hi[:, which], 0.0))
         force, force_weight = self._force_upper(e, R, Rc, dR_active)
-        frequency, frequency_weight = self._frequency_lower(e, R, Rc, dR_active)
+        frequency, frequency_weight = self._frequency_lower(e, R, Rc, dR_active, frequency_target)
         weights = np.zeros((count, 6))
         if active:
             weights[:, active] = np.nan_to_num(np.maximum(force_weight, frequency_weight), nan=0.0, posinf=1e300)
@@ -350,8 +363,8 @@ class FloatPhysicsModel:
             proven[:, None], share / np.maximum(np.where(proven, force, 1.0), 1e-300)[:, None], spread
         )
 
-    def _frequency_lower(self, e: _Enclosures, R, Rc, dR):
-        """(first-frequency lower bounds (B,) Hz, split weights (B, A)) for over_many."""
+    def _frequency_lower(self, e: _Enclosures, R, Rc, dR, target: float | None = None):
+        """(first-frequency lower bounds (B,) Hz, split weights (B, A)) for over_many (target as there)."""
         count, axes, steps, boxes, ends = len(e.boxes), len(e.active), e.steps, e.boxes, e.ends
         centre_mid, centre_rad, d_mid, d_rad = e.centre_mid, e.centre_rad, e.d_mid, e.d_rad
         centre_mass, _ = self._mass_matrix(Rc).mid_rad()
@@ -382,7 +395,6 @@ class FloatPhysicsModel:
             )
         if not axes:  # a point: one axis of zero reach (the vertex bounds need one)
             G_mid, G_rad, ends = np.zeros((count, 1, 6, 6)), np.zeros((count, 1, 6, 6)), np.zeros((count, 1, 2))
-        _, sigma, _ = vertex_bounds(G0, centre_radius, G_mid, G_rad, ends, taylor)
         # lambda_max(Z^T M_d Z) over the box by Gershgorin's discs of its enclosure: the natural
         # form met with the centred Z^T M_d(c) Z + sum_k Z^T dM_d/dp_k(P) Z (p_k - c_k)
         Zt = np.swapaxes(Z, 1, 2)
@@ -395,6 +407,12 @@ class FloatPhysicsModel:
         off = N.magnitude()
         off[:, range(6), range(6)] = 0.0
         largest = np.max(step_up(N.hi[:, range(6), range(6)] + _row_sums_upper(off)), axis=1)
+        goal = None
+        if target is not None:  # the sigma_min(J Z) that gives the target frequency with this lambda_max
+            with np.errstate(all="ignore"):
+                sigma_goal = 2 * math.pi * target * np.sqrt(np.maximum(largest, 0.0) / self._k)
+            goal = (np.full(count, np.inf), np.nan_to_num(sigma_goal, nan=np.inf))
+        _, sigma, _ = vertex_bounds(G0, centre_radius, G_mid, G_rad, ends, taylor, goal)
         with np.errstate(all="ignore"):
             mu = step_down(step_down(self._k * step_down(sigma * sigma)) / largest)
             frequency = step_down(step_down(np.sqrt(np.maximum(mu, 0.0))) / TWO_PI_UP)

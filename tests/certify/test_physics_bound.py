@@ -103,9 +103,9 @@ def test_mutation_box_margins_dropped_is_caught(dense, monkeypatch):
     """Bounding each box by its centre's values alone (every margin dropped) must fall short of the samples."""
     original = physics_float.FloatPhysicsModel.over_many
 
-    def centre_only(self, lows, highs):
+    def centre_only(self, lows, highs, frequency_target=None):
         centres = 0.5 * (np.asarray(lows) + np.asarray(highs))
-        force, frequency, _, _ = original(self, centres, centres)
+        force, frequency, _, _ = original(self, centres, centres, frequency_target)
         return force, frequency, centres, np.where(np.asarray(highs) > np.asarray(lows), 1.0, 0.0)
 
     monkeypatch.setattr(physics_float.FloatPhysicsModel, "over_many", centre_only)

@@ -205,3 +205,45 @@ def test_a_box_where_a_leg_can_reach_zero_length_gets_no_number():
     assert not np.isnan(upper).any()
     assert np.isinf(upper).all()
     assert np.isinf(force[0]) and frequency[0] == 0.0
+
+
+def _direct_mass_matrix(physics, angles) -> np.ndarray:
+    """M_d (6, 6) for twists in design units, composed directly: [[m I, -m [r]x], [m [r]x, R I R^T / u^2
+    + m [r]x^T [r]x]], r = R c, R from tests/reference.py."""
+    R = reference.rotation(*angles)
+    r = R @ np.asarray(physics.com, dtype=float)
+    skew = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+    m = physics.mass_kg
+    rotational = R @ np.asarray(physics.inertia_kgm2, dtype=float) @ R.T / physics.unit_m**2 + m * skew.T @ skew
+    return np.block([[m * np.eye(3), -m * skew], [m * skew, rotational]])
+
+
+@pytest.mark.parametrize("name", ["tilted", "h840"])
+def test_the_mass_matrix_enclosures_hold_and_stay_narrow(name):
+    """Over a 32nd of each case's rotations at a corner: M_d's enclosure holds the direct form at 300
+    sampled rotations, its derivatives' the central differences; and the derivatives' enclosure is
+    narrow (rotating the isotropic part too, as a direct composition in intervals does, made its
+    radius 75 % of the derivative on the H-840 payload's box; now under 15 %)."""
+    from stewart_opt.certify.arb import interval
+
+    design, physics, half = CASES[name]
+    low = -np.asarray(half[3:], dtype=float)
+    high = low + 2 * np.asarray(half[3:], dtype=float) / 32
+    model = FloatPhysicsModel(design, physics)
+    R, dR = physics_float.rotations_over([[interval(lo, hi) for lo, hi in zip(low, high)]])
+    M, dM = model._mass_matrix(R), model._mass_matrix(R, dR)
+    rng = np.random.default_rng(2)
+    scale = np.abs(_direct_mass_matrix(physics, low)).max()
+    step = 1e-6
+    for angles in rng.uniform(low + step, high - step, size=(300, 3)):
+        direct = _direct_mass_matrix(physics, angles)
+        assert np.all(M.lo[0] <= direct + 1e-12 * scale) and np.all(direct <= M.hi[0] + 1e-12 * scale)
+        for k in range(3):
+            shift = np.eye(3)[k] * step
+            slope = (_direct_mass_matrix(physics, angles + shift) - _direct_mass_matrix(physics, angles - shift)) / (
+                2 * step
+            )
+            assert np.all(dM.lo[0, k] <= slope + 1e-6 * scale) and np.all(slope <= dM.hi[0, k] + 1e-6 * scale)
+    mid, rad = dM.mid_rad()
+    if name == "h840":
+        assert rad.max() <= 0.15 * np.abs(mid).max()
