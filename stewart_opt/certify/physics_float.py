@@ -208,6 +208,7 @@ class FloatPhysicsModel:
             np.hstack([cases[:, :3], torques.lo]), np.hstack([cases[:, :3], torques.hi])
         )  # [F; tau / u]
         self._k = float(physics.leg_stiffness_N_per_m)
+        self._platform_mass = self._platform_deviation()  # (M_dev, D0): see _mass_matrix
 
     # --- the payload's numbers ----------------------------------------------------------
     def _arms(self, R: Intervals) -> Intervals:
@@ -242,15 +243,14 @@ class FloatPhysicsModel:
         constant M_p ([Rc]x = R [c]x R^T), and D0 = diag(m I, a0 I) (a0 the rotational block's mean
         diagonal) commutes with Q, so only the deviation M_dev = M_p - D0 is rotated: the isotropic
         part, which cancels exactly in d(R A R^T), adds no width to the enclosures."""
-        deviation, isotropic = self._deviation
+        deviation, isotropic = self._platform_mass
         rotation = _block_rotation(R)
         if dR is None:
             return matmul(matmul(rotation, deviation), _transposed(rotation)) + isotropic
         turned = matmul(matmul(_block_rotation(dR), deviation), _transposed(rotation[..., None, :, :]))
         return turned + _transposed(turned)
 
-    @property
-    def _deviation(self) -> tuple[Intervals, np.ndarray]:
+    def _platform_deviation(self) -> tuple[Intervals, np.ndarray]:
         """(M_dev (6, 6) Intervals, D0 (6, 6) floats): the platform frame's mass matrix less its
         isotropic blocks (see _mass_matrix)."""
         c = Intervals(self._com)
