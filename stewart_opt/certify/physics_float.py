@@ -36,8 +36,12 @@ from .cluster_bound import gamma_bound, product_with_error
 from .float_intervals import Intervals, matmul, step_down, step_up
 from .float_model import FloatIntervalModel, ball_ends, rotations_over
 from .interval_model import design_geometry
-from .vertex_bound import vertex_bounds, vertices_of
+from .vertex_bound import spectral_norm_upper_many, vertex_bounds, vertices_of
 
+#: Also the frequency bound with the mass matrix's change linearised into G (_frequency_linearised).
+LINEARISED = True
+#: ... for the boxes whose first bound is within this share below the target frequency.
+NEAR = 0.05
 #: A float >= 2 pi.
 TWO_PI_UP = float(step_up(2 * math.pi))
 
@@ -186,6 +190,15 @@ class _Enclosures:
     d_rad: np.ndarray
     ends: np.ndarray
     steps: Intervals
+
+
+def _subset(e: _Enclosures, picked: np.ndarray) -> _Enclosures:
+    """The enclosures of the boxes `picked` (indices) only."""
+    return _Enclosures(
+        e.lows[picked], e.highs[picked], [e.boxes[i] for i in picked], e.centres[picked], e.active, e.J[picked],
+        e.Jc[picked], e.centre_mid[picked], e.centre_rad[picked], e.dJ[picked], e.d_mid[picked], e.d_rad[picked],
+        e.ends[picked], e.steps[picked],
+    )  # fmt: skip
 
 
 class FloatPhysicsModel:
@@ -364,7 +377,30 @@ class FloatPhysicsModel:
         )
 
     def _frequency_lower(self, e: _Enclosures, R, Rc, dR, target: float | None = None):
-        """(first-frequency lower bounds (B,) Hz, split weights (B, A)) for over_many (target as there)."""
+        """(first-frequency lower bounds (B,) Hz, split weights (B, A)) for over_many (target as
+        there): the congruent bound, raised by the linearised one where it may decide a box."""
+        count, axes = len(e.boxes), len(e.active)
+        frequency, weight, Z, usable = self._frequency_congruent(e, R, Rc, dR, target)
+        if axes and LINEARISED:
+            # where the first bound falls short of the target by less than NEAR (all boxes without a
+            # target): the second form, sharper on small boxes, dearer (a second vertex bound)
+            near = (
+                np.ones(count, dtype=bool)
+                if target is None
+                else (frequency < target) & (frequency >= (1 - NEAR) * target)
+            )
+            if near.any():
+                picked = np.flatnonzero(near)
+                second = self._frequency_linearised(
+                    _subset(e, picked), Z[picked], usable[picked], R[picked], Rc[picked], dR[picked], target
+                )
+                frequency = frequency.copy()
+                frequency[picked] = np.fmax(frequency[picked], second)
+        return frequency, weight
+
+    def _frequency_congruent(self, e: _Enclosures, R, Rc, dR, target):
+        """(first-frequency lower bounds (B,) Hz, 0 where not proven; split weights (B, A); Z (B, 6, 6);
+        which boxes' Z is usable) from k sigma_min(J Z)^2 / lambda_max(Z^T M_d Z)."""
         count, axes, steps, boxes, ends = len(e.boxes), len(e.active), e.steps, e.boxes, e.ends
         centre_mid, centre_rad, d_mid, d_rad = e.centre_mid, e.centre_rad, e.d_mid, e.d_rad
         centre_mass, _ = self._mass_matrix(Rc).mid_rad()
@@ -424,7 +460,65 @@ class FloatPhysicsModel:
                 centre_sigma = np.linalg.svd(G0, compute_uv=False)[:, -1]
                 norms = np.sqrt(np.sum((np.abs(G_mid) + G_rad) ** 2, axis=(2, 3)))
                 weight = norms * np.max(np.abs(ends), axis=2) / np.maximum(centre_sigma, 1e-300)[:, None]
-        return np.where(proven, np.maximum(frequency, 0.0), 0.0), np.nan_to_num(weight, posinf=1e300)
+        frequency = np.where(proven, np.maximum(frequency, 0.0), 0.0)
+        return frequency, np.nan_to_num(weight, posinf=1e300), Z, usable
+
+    def _linear_congruence(self, Z, R, Rc, dR, steps: Intervals, ends: np.ndarray):
+        """(Delta_c (B, 6, 6), D (B, A, 6, 6) floats, Delta_l over the box (Intervals), lambda_max(T N T)
+        upper (B,), whether Delta_l's eigenvalues lie in (-1, 2)) for _frequency_linearised: with
+        T(d) = I - (Delta_c + sum_k D_k d_k) / 2, lambda_max(T(d) N(c + d) T(d)) <= the third at every d."""
+        Zt = np.swapaxes(Z, 1, 2)
+        eye = np.eye(6)
+        centre_delta = matmul(_times(Zt, self._mass_matrix(Rc)), Z) - eye
+        moved = matmul(_times(Zt[:, None], self._mass_matrix(R, dR)), Z[:, None])  # (B, A, 6, 6)
+        delta_c = centre_delta.mid_rad()[0]
+        delta_c = 0.5 * (delta_c + np.swapaxes(delta_c, -1, -2))
+        D = moved.mid_rad()[0]
+        D = 0.5 * (D + np.swapaxes(D, -1, -2))  # exactly symmetric floats
+        reach = np.max(np.abs(ends), axis=2)  # (B, A)
+        linear = (Intervals(D) * steps[:, :, None, None]).sum(axis=1) + delta_c  # Delta_l over the box
+        magnitude = linear.magnitude()
+        off = magnitude.copy()
+        off[:, range(6), range(6)] = 0.0
+        radii = _row_sums_upper(off)
+        inside = np.all(step_up(linear.hi[:, range(6), range(6)] + radii) < 2.0, axis=1)
+        inside &= np.all(step_down(linear.lo[:, range(6), range(6)] - radii) > -1.0, axis=1)
+        norm_T = step_up(1.0 + 0.5 * np.max(_row_sums_upper(magnitude), axis=1))
+        # |E| entrywise: the centre's rounding and the derivatives' departure from D over the box
+        entries = (centre_delta - delta_c).magnitude() + np.einsum("bkij,bk->bij", (moved - D).magnitude(), reach) * (
+            1 + gamma_bound(reach.shape[1] + 1)
+        )
+        error = spectral_norm_upper_many(step_up(entries))
+        largest = step_up(1.0 + step_up(step_up(norm_T * norm_T) * error))
+        return delta_c, D, linear, largest, inside
+
+    def _frequency_linearised(self, e: _Enclosures, Z, usable, R, Rc, dR, target):
+        """First-frequency lower bounds (B,) Hz (0 where not proven) with the mass matrix's change
+        taken into G: Delta(p) = Z^T M_d(p) Z - I, its float linear part Delta_l(d) = Delta_c + sum_k
+        D_k d_k (D_k symmetric), T(d) = I - Delta_l / 2 and E = Delta - Delta_l. Where Delta_l's
+        eigenvalues lie in (-1, 2) over the box, T is nonsingular and T (I + Delta_l) T <= I, so
+        T N T <= (1 + ||T||^2 ||E||) I and lambda_1 >= k sigma_min(J Z T)^2 / (1 + ||T||^2 ||E||);
+        |E_ij| <= |Delta(c) - Delta_c|_ij + sum_k |dDelta_k(P) - D_k|_ij |d_k| (mean value theorem),
+        of second order in the box."""
+        count, ends = len(e.boxes), e.ends
+        eye = np.eye(6)
+        delta_c, D, linear, largest, inside = self._linear_congruence(Z, R, Rc, dR, e.steps, ends)
+        turned = Intervals(eye) - linear * 0.5  # T over the box
+        G_centre = matmul(matmul(e.Jc, Z), Intervals(eye) - Intervals(delta_c) * 0.5)
+        G0, centre_radius = G_centre.mid_rad()
+        dG = matmul(matmul(e.dJ, Z[:, None]), turned[:, None]) - matmul(matmul(e.J, Z)[:, None], D) * 0.5
+        G_mid, G_rad = dG.mid_rad()
+        goal = None
+        if target is not None:
+            with np.errstate(all="ignore"):
+                sigma_goal = 2 * math.pi * target * np.sqrt(largest / self._k)
+            goal = (np.full(count, np.inf), np.nan_to_num(sigma_goal, nan=np.inf))
+        _, sigma, _ = vertex_bounds(G0, centre_radius, G_mid, G_rad, ends, None, goal)
+        with np.errstate(all="ignore"):
+            mu = step_down(step_down(self._k * step_down(sigma * sigma)) / largest)
+            frequency = step_down(step_down(np.sqrt(np.maximum(mu, 0.0))) / TWO_PI_UP)
+        proven = usable & inside & (sigma > 0) & np.isfinite(frequency)
+        return np.where(proven, np.maximum(frequency, 0.0), 0.0)
 
     # --- the data sheet's figures ---------------------------------------------------------
     def figures_over_many(self, lows, highs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

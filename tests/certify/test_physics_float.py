@@ -247,3 +247,86 @@ def test_the_mass_matrix_enclosures_hold_and_stay_narrow(name):
     mid, rad = dM.mid_rad()
     if name == "h840":
         assert rad.max() <= 0.15 * np.abs(mid).max()
+
+
+def _linearised_only(monkeypatch):
+    """The frequency from _frequency_linearised alone: the congruent bound made unproven (0)."""
+    real = FloatPhysicsModel._frequency_congruent
+
+    def unproven(self, *args):
+        frequency, weight, Z, usable = real(self, *args)
+        return np.zeros_like(frequency), weight, Z, usable
+
+    monkeypatch.setattr(FloatPhysicsModel, "_frequency_congruent", unproven)
+
+
+def _corner_boxes(half, fractions):
+    """Boxes of the given fractions of each range at the lowest corner and at (high, low, high, low, high, low)."""
+    lows, highs = [], []
+    for fraction in fractions:
+        width = 2 * half * fraction
+        for corner in (-half, np.where(np.arange(6) % 2 == 0, half - width, -half)):
+            lows.append(corner)
+            highs.append(corner + width)
+    return np.array(lows), np.array(highs)
+
+
+@pytest.mark.parametrize("name", ["demo", "h840"])
+def test_the_linearised_frequency_bound_holds_and_is_sharp_on_small_boxes(name, monkeypatch):
+    """Alone (the congruent bound unproven): below the least frequency of 3000 sampled poses and of
+    the vertices on boxes of 1/64 .. 1/16 of the ranges at two corners, and within 0.8 % of it on the
+    64ths (measured on the H-840 design: 0.4 %; the congruent bound: 1.0 %)."""
+    design, physics, half = CASES[name]
+    half = np.asarray(half, dtype=float)
+    lows, highs = _corner_boxes(half, [1 / 64, 1 / 32, 1 / 16])
+    _linearised_only(monkeypatch)
+    _, frequency, _, _ = FloatPhysicsModel(design, physics).over_many(lows, highs)
+    rng = np.random.default_rng(4)
+    for b, (low, high) in enumerate(zip(lows, highs)):
+        poses = np.vstack([np.array(list(itertools.product(*zip(low, high)))), rng.uniform(low, high, size=(3000, 6))])
+        least = physics_over_poses(design, poses, physics).first_frequency.min()
+        assert frequency[b] <= least * (1 + 1e-12), (name, b)
+        if b < 2:
+            assert frequency[b] >= 0.992 * least, (name, b, frequency[b] / least)
+
+
+def _congruence_excess(design, physics, lows, highs, samples=400) -> float:
+    """The largest lambda_max(T N T) / its bound at sampled poses of each box: N = Z^T M_d Z by the
+    direct composition (_direct_mass_matrix), T = I - Delta_l / 2 from the model's own Z, Delta_c, D."""
+    model = FloatPhysicsModel(design, physics)
+    captured = {}
+    real = FloatPhysicsModel._frequency_linearised
+
+    def capture(self, e, Z, usable, R, Rc, dR, target):
+        captured.update(e=e, Z=Z, R=R, Rc=Rc, dR=dR)
+        return real(self, e, Z, usable, R, Rc, dR, target)
+
+    FloatPhysicsModel._frequency_linearised = capture
+    try:
+        model.over_many(lows, highs)
+    finally:
+        FloatPhysicsModel._frequency_linearised = real
+    e, Z = captured["e"], captured["Z"]
+    delta_c, D, _, largest, inside = model._linear_congruence(
+        Z, captured["R"], captured["Rc"], captured["dR"], e.steps, e.ends
+    )
+    assert inside.all()
+    rng = np.random.default_rng(6)
+    worst = 0.0
+    for b, (low, high) in enumerate(zip(lows, highs)):
+        for pose in rng.uniform(low, high, size=(samples, 6)):
+            N = Z[b].T @ _direct_mass_matrix(physics, pose[3:]) @ Z[b]
+            d = (pose - e.centres[b])[e.active]
+            T = np.eye(6) - 0.5 * (delta_c[b] + np.tensordot(d, D[b], axes=1))
+            worst = max(worst, np.linalg.eigvalsh(T @ N @ T)[-1] / largest[b])
+    return worst
+
+
+def test_the_linearised_congruence_bound_holds_and_its_remainder_is_needed(monkeypatch):
+    """lambda_max(T N T) <= the bound at 400 sampled poses of each H-840 corner box (a 16th and an
+    eighth of the ranges); with the remainder E dropped (the bound 1) sampled poses pass it."""
+    design, physics, half = CASES["h840"]
+    lows, highs = _corner_boxes(np.asarray(half, dtype=float), [1 / 16, 1 / 8])
+    assert _congruence_excess(design, physics, lows, highs) <= 1.0
+    monkeypatch.setattr(physics_float, "spectral_norm_upper_many", lambda R: np.zeros(R.shape[0]))
+    assert _congruence_excess(design, physics, lows, highs) > 1.0
