@@ -82,10 +82,13 @@ def _angle_upper(cosines) -> float:
     return float((arb(least).acos() * 180 / arb.pi()).upper()) if least < 1.0 else 0.0
 
 
-def _found(point: PointValues, jacobian: str, clearance: bool, base, centre=None) -> tuple[np.ndarray, np.ndarray]:
+def _found(
+    point: PointValues, jacobian: str, clearance: bool, base, centre=None, clearance_value=None
+) -> tuple[np.ndarray, np.ndarray]:
     """Values at one pose (floats), in the quantity rows; and the float SVD's values of M.
     base: the base joints (6, 3) floats (the clearance, by model/clearance.py's exact segment
-    distance); centre: (midpoint_and_radius(point.M), numpy's SVD of that midpoint) if already computed."""
+    distance, unless clearance_value gives it); centre: (midpoint_and_radius(point.M), numpy's SVD
+    of that midpoint) if already computed."""
     # a pose where M is not finite (a leg of zero length) counts as singular: its SVD is taken of zeros
     sigma = _svd(midpoint_and_radius(point.M)[0])[1] if centre is None else centre[1][1]
     values = np.full(QUANTITIES, -np.inf)
@@ -101,7 +104,9 @@ def _found(point: PointValues, jacobian: str, clearance: bool, base, centre=None
     values[BASE] = np.degrees(np.arccos(np.clip(_mids(point.cos_base), -1, 1))).max()
     values[PLATFORM] = np.degrees(np.arccos(np.clip(_mids(point.cos_platform), -1, 1))).max()
     if clearance:
-        values[CLEARANCE] = -float(leg_clearance(base, base + _float_vectors(point.vectors).T))
+        if clearance_value is None:
+            clearance_value = leg_clearance(base, base + _float_vectors(point.vectors).T)
+        values[CLEARANCE] = -float(clearance_value)
     return values, sigma
 
 
@@ -321,14 +326,17 @@ def certify_boxes(
                 mid_radii_J = [midpoint_and_radius(v.centre.J) for v in all_values]
                 vertices_J = _vertex_bounds(all_values, mid_radii_J, "J", target=(cond_target, -math.inf))
             svds = _svds([mid_radius[0] for mid_radius in mid_radii])
-            clearances = [clearance] * len(group)
+            clearances, at_centres = [clearance] * len(group), [None] * len(group)
             if clearance and isinstance(model, FloatIntervalModel):
                 clearances = _clearance_many(all_values, geometry)
-            for i, (lo, hi), values, mid_radius, vertex, vertex_J, svd, box_clearance in zip(
-                indices, group, all_values, mid_radii, vertices, vertices_J, svds, clearances
+                vectors = np.stack([_float_vectors(values.centre.vectors) for values in all_values])
+                at_centres = leg_clearance(geometry.base, geometry.base + np.swapaxes(vectors, 1, 2))
+            for i, (lo, hi), values, mid_radius, vertex, vertex_J, svd, box_clearance, at_centre in zip(
+                indices, group, all_values, mid_radii, vertices, vertices_J, svds, clearances, at_centres
             ):
                 centre = (mid_radius, svd)  # shared by the value found and the bounds
-                record(_found(values.centre, jacobian, clearance, geometry.base, centre)[0], values.centre_offset)
+                found_here = _found(values.centre, jacobian, clearance, geometry.base, centre, at_centre)[0]
+                record(found_here, values.centre_offset)
                 bounds = _bounds(values, jacobian, box_clearance, base, centre, vertex, vertex_J)
                 out[i] = _Box(lo, hi, bounds, values.split_weight, values.centre_offset)
         return out
