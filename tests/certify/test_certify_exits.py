@@ -65,7 +65,8 @@ def test_a_leg_of_zero_length_is_a_singular_result_not_an_internal_error(tmp_pat
 
 def test_a_physics_certification_on_its_budget_exits_8(tmp_path):
     config = str(ROOT / "configs" / "datasheet_demo.yaml")
-    arguments = ["evaluate", "--design", OPTIMUM, "--workspace", config, "--certify", "--max-boxes", "1000", "--json"]
+    # 400 boxes: cond(M) reaches 1 % within them, the physical indices need about 590
+    arguments = ["evaluate", "--design", OPTIMUM, "--workspace", config, "--certify", "--max-boxes", "400", "--json"]
     code, out, err = _cli(arguments, tmp_path)
     certified = json.loads(out)["certified"]
     assert certified["status"] == "certified"  # cond(M) reached the gap ...
