@@ -14,7 +14,10 @@ T = diag(I, u I), u = unit_m) instead of arb one box at a time:
   design units), so lambda_1(K, M_rb) >= k sigma_min(J Z)^2 / lambda_max(Z^T M_d Z). Z = L^-T
   with L L^T = M_d at the box's centre; sigma_min(J Z) over the box from the vertex bounds
   (vertex_bound.py: second order in the box width), lambda_max(Z^T M_d Z) from Gershgorin's
-  discs of its enclosure over the box (about 1).
+  discs of its enclosure over the box (about 1); where that may decide a box, also the linearised
+  form k sigma_min(J Z T)^2 / (1 + ||T||^2 ||E||), T = I - Delta_l / 2 (_frequency_linearised),
+  which takes the mass matrix's change over the box into G to second order. M_d over a box is
+  rotated as its deviation from isotropic blocks only (_mass_matrix), so it adds little width.
 
 Every float product feeding a bound has its rounding bounded (cluster_bound.product_with_error,
 Intervals' outward steps); a box where a step cannot be shown (J(c) not invertible in floats,
