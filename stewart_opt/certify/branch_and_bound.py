@@ -28,7 +28,7 @@ from . import arb as arb_support
 from . import vertex_bound
 from .arb import arb, interval
 from .clearance_bound import clearance_lower, clearance_lower_many
-from .float_intervals import Intervals
+from .float_intervals import Intervals, stack
 from .float_model import FloatIntervalModel, ball_ends
 from .interval_model import Geometry, IntervalModel, PointValues, design_geometry
 from .result import CertifiedBounds
@@ -120,16 +120,12 @@ def _float_vectors(vectors) -> np.ndarray:
 def _clearance_many(boxes, geometry: Geometry) -> np.ndarray:
     """Lower bounds (B,) of the leg clearance over boxes (the float model's BoxArrays, one set of
     active axes): clearance_bound.clearance_lower_many, first and second order, all boxes at once."""
-
-    def stacked(parts) -> Intervals:
-        return Intervals(np.stack([part.lo for part in parts]), np.stack([part.hi for part in parts]))
-
-    centre = stacked([box.centre.vectors for box in boxes])
+    centre = stack([box.centre.vectors for box in boxes])
     displacement = np.array([box.displacement for box in boxes])
     if boxes[0].moves is None or not boxes[0].deviations:
         return clearance_lower_many(geometry.base, geometry.platform, centre, None, None, None, displacement)
     reach = np.abs(ball_ends([box.deviations for box in boxes])).max(axis=2)
-    vectors, moves = stacked([box.vectors for box in boxes]), stacked([box.moves for box in boxes])
+    vectors, moves = stack([box.vectors for box in boxes]), stack([box.moves for box in boxes])
     return clearance_lower_many(geometry.base, geometry.platform, centre, vectors, moves, reach, displacement)
 
 

@@ -4,34 +4,22 @@ f(s, t) = |P + s d1 - Q - t d2|^2 is convex on [0, 1]^2, so for any (s0, t0) in 
 f >= f(s0, t0) + grad f(s0, t0) . ((s, t) - (s0, t0)), whose least value over the square is at a
 corner, coordinate by coordinate. (s0, t0) from the float closed form makes the bound tight; the
 bound itself is evaluated in ball arithmetic. Over a box, clearance_lower takes the centre's
-distance minus how far each leg can move (first order in the box width);
-clearance_lower_second_order the exact quadratic in (s, t) about the centre's closest points and
-a centred form in the pose (second order where the closest points are inside both legs).
+distance minus how far each leg can move (first order in the box width); pair_lower_many the exact
+quadratic in (s, t) about the centre's closest points and a centred form in the pose (second order
+where the closest points are inside both legs, or one at a joint); clearance_lower_many both for
+many boxes at once in numpy intervals.
 """
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 
+from ..model.clearance import LEG_PAIRS, closest_parameters
 from .arb import arb
 from .float_intervals import Intervals, step_down
 
-LEG_PAIRS = tuple(itertools.combinations(range(6), 2))
-
-
-def _closest_parameters(p, d1, q, d2) -> tuple[float, float]:
-    """Float (s, t) in [0, 1]^2 near the closest points of P + s d1 and Q + t d2."""
-    r = p - q
-    a, e, b, c, f = d1 @ d1, d2 @ d2, d1 @ d2, d1 @ r, d2 @ r
-    denominator = a * e - b * b
-    s = 0.0 if denominator <= 1e-14 * a * e else min(max((b * f - c * e) / denominator, 0.0), 1.0)
-    t = (b * s + f) / e if e > 0 else 0.0
-    if not 0.0 <= t <= 1.0:
-        t = min(max(t, 0.0), 1.0)
-        s = min(max((b * t - c) / a, 0.0), 1.0) if a > 0 else 0.0
-    return s, t
+#: LEG_PAIRS as index arrays (first legs, second legs).
+_PAIRS = tuple(np.array(index) for index in zip(*LEG_PAIRS))
 
 
 def segment_distance_lower(p, d1, q, d2) -> float:
@@ -40,7 +28,7 @@ def segment_distance_lower(p, d1, q, d2) -> float:
     p, d1, q, d2: 3-lists of arb balls (every segment with endpoints in the balls is covered).
     """
     mid = [np.array([float(v.mid()) for v in vector]) for vector in (p, d1, q, d2)]
-    s0, t0 = _closest_parameters(*mid)
+    s0, t0 = (float(x) for x in closest_parameters(mid[1], mid[3], mid[0] - mid[2]))
     s, t = arb(s0), arb(t0)
     w = [p[r] + s * d1[r] - q[r] - t * d2[r] for r in range(3)]
     value = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
@@ -78,13 +66,16 @@ def pair_lower_second_order(base, platform, centre: Intervals, box: Intervals, m
     return pair_lower_many(base, platform, *as_batch, np.asarray(reach, dtype=float)[None])[0]
 
 
-def pair_lower_many(base, platform, centre: Intervals, box: Intervals, moves: Intervals, reach) -> np.ndarray:
+def pair_lower_many(
+    base, platform, centre: Intervals, box: Intervals, moves: Intervals, reach, closest=None
+) -> np.ndarray:
     """Floats (B, pairs) <= each pair's distance (LEG_PAIRS) at every pose of each of B boxes, with an excess of
     second order in its width.
 
     base, platform (6, 3) floats (joints A_i, and B_i in the platform frame); centre, box: the leg
     vectors v_i (B, 3, 6) at each box's centre and over it; moves (B, A, 3, 6): dv_i/dp_k over the
-    boxes; reach (B, A) >= |p_k - c_k|. Returns (B, pairs).
+    boxes; reach (B, A) >= |p_k - c_k|; closest: _closest(base, centre) if already computed.
+    Returns (B, pairs).
 
     Per pair, with (s0, t0) the centre's float closest parameters, w(p) = A_i - A_j + s0 v_i - t0 v_j
     and Delta = (s - s0, t - t0), the squared distance is exactly quadratic in (s, t):
@@ -101,10 +92,8 @@ def pair_lower_many(base, platform, centre: Intervals, box: Intervals, moves: In
     the same with s free), is of second order there: g_t = O(h) and c_s keeps its sign. Each pair
     keeps the largest; the first needs lambda_min(Q) proven > 0 (legs not near parallel).
     Where s0 = t0 = 1, w = R (B_i - B_j) and |w|^2 = |B_i - B_j|^2 at every pose (R is a rotation)."""
-    first, second = (np.array(index) for index in zip(*LEG_PAIRS))
-    centre_mid = _mid(centre)  # (B, 3, 6)
-    s0, t0 = _closest_many(base[first], np.swapaxes(centre_mid[:, :, first], 1, 2), base[second],
-                           np.swapaxes(centre_mid[:, :, second], 1, 2))  # (B, pairs) each  # fmt: skip
+    first, second = _PAIRS
+    s0, t0 = _closest(base, centre) if closest is None else closest  # (B, pairs) each
     # the bounds hold for any (s0, t0) in the square: ends within 1e-9 taken exactly (for the rigid case)
     s0, t0 = (np.where(x > 1 - 1e-9, 1.0, np.where(x < 1e-9, 0.0, x)) for x in (s0, t0))
     offset = Intervals(base[first].T) - base[second].T  # (3, pairs)
@@ -144,13 +133,12 @@ def pair_lower_many(base, platform, centre: Intervals, box: Intervals, moves: In
     return np.where(squared > 0, step_down(np.sqrt(np.maximum(squared, 0.0))), 0.0)
 
 
-def centre_pair_lower(base, centre: Intervals) -> np.ndarray:
+def centre_pair_lower(base, centre: Intervals, closest=None) -> np.ndarray:
     """Floats (B, pairs) <= each pair's distance at the leg vectors `centre` (B, 3, 6) (Intervals,
-    a pose's): segment_distance_lower's convex bound about the float closest points, in numpy intervals."""
-    first, second = (np.array(index) for index in zip(*LEG_PAIRS))
-    centre_mid = _mid(centre)
-    s0, t0 = _closest_many(base[first], np.swapaxes(centre_mid[:, :, first], 1, 2), base[second],
-                           np.swapaxes(centre_mid[:, :, second], 1, 2))  # fmt: skip
+    a pose's): segment_distance_lower's convex bound about the float closest points, in numpy
+    intervals; closest: _closest(base, centre) if already computed."""
+    first, second = _PAIRS
+    s0, t0 = _closest(base, centre) if closest is None else closest
     offset = Intervals(base[first].T) - base[second].T
     v_i, v_j = centre[:, :, first], centre[:, :, second]
     w = offset + v_i * s0[:, None] - v_j * t0[:, None]
@@ -163,27 +151,24 @@ def clearance_lower_many(base, platform, centre: Intervals, box: Intervals, move
     """Floats (B,) >= 0 below the leg clearance at every pose of each of B boxes (pair_lower_many's
     arguments; moves and reach None for points): per pair the larger of the centre's distance less
     both legs' displacement (B, 6) (first order) and the second-order bound, then the least pair."""
-    first, second = (np.array(index) for index in zip(*LEG_PAIRS))
+    first, second = _PAIRS
     displacement = np.asarray(displacement, dtype=float)
-    pairs = (Intervals(centre_pair_lower(base, centre)) - displacement[:, first] - displacement[:, second]).lo
+    closest = _closest(base, centre)
+    at_centre = centre_pair_lower(base, centre, closest)
+    pairs = (Intervals(at_centre) - displacement[:, first] - displacement[:, second]).lo
     if moves is not None:
-        pairs = np.fmax(pairs, pair_lower_many(base, platform, centre, box, moves, reach))
+        pairs = np.fmax(pairs, pair_lower_many(base, platform, centre, box, moves, reach, closest))
     return np.maximum(np.min(pairs, axis=1), 0.0)
 
 
-def _closest_many(p, d1, q, d2) -> tuple[np.ndarray, np.ndarray]:
-    """_closest_parameters for arrays (..., 3) (broadcast): float (s, t) in [0, 1]^2 each (...)."""
-    r = p - q
-    a, e, b = (np.sum(x * y, axis=-1) for x, y in ((d1, d1), (d2, d2), (d1, d2)))
-    c, f = np.sum(d1 * r, axis=-1), np.sum(d2 * r, axis=-1)
-    denominator = a * e - b * b
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(denominator <= 1e-14 * a * e, 0.0, np.clip((b * f - c * e) / denominator, 0.0, 1.0))
-        t = np.where(e > 0, (b * s + f) / e, 0.0)
-        outside = ~((t >= 0.0) & (t <= 1.0))
-        t_clamped = np.clip(t, 0.0, 1.0)
-        s = np.where(outside, np.where(a > 0, np.clip((b * t_clamped - c) / a, 0.0, 1.0), 0.0), s)
-    return np.nan_to_num(s), np.nan_to_num(t_clamped)
+def _closest(base, centre: Intervals) -> tuple[np.ndarray, np.ndarray]:
+    """Float (s0, t0) (B, pairs) in [0, 1]^2: each pair's closest parameters at the midpoints of the
+    leg vectors `centre` (B, 3, 6) (model/clearance.py's closed form; 0 where not finite)."""
+    first, second = _PAIRS
+    vectors = np.swapaxes(_mid(centre), 1, 2)  # (B, 6, 3)
+    with np.errstate(invalid="ignore"):
+        s0, t0 = closest_parameters(vectors[:, first], vectors[:, second], base[first] - base[second])
+    return np.nan_to_num(s0), np.nan_to_num(t0)
 
 
 def _one_free(least: Intervals, g_free: Intervals, q_free: Intervals, slope: Intervals, steps: Intervals) -> np.ndarray:

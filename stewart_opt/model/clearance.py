@@ -19,6 +19,15 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     """
     p0, p1, q0, q1 = (np.asarray(v, dtype=float) for v in (p0, p1, q0, q1))
     d1, d2, r = p1 - p0, q1 - q0, p0 - q0
+    s, t = closest_parameters(d1, d2, r)
+    closest_p = p0 + s[..., None] * d1
+    closest_q = q0 + t[..., None] * d2
+    return np.linalg.norm(closest_p - closest_q, axis=-1)
+
+
+def closest_parameters(d1, d2, r) -> tuple[np.ndarray, np.ndarray]:
+    """(s, t) in [0, 1] (...) of the closest points p0 + s d1, q0 + t d2 of two segments, from their
+    directions d1, d2 and r = p0 - q0 (..., 3): segment_distance's closed form."""
     a = np.einsum("...i,...i", d1, d1)
     e = np.einsum("...i,...i", d2, d2)
     b = np.einsum("...i,...i", d1, d2)
@@ -34,9 +43,7 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
         t_clamped = np.clip(t, 0.0, 1.0)
         reproject = (t != t_clamped) | (e <= 0)
         s = np.where(reproject, np.where(a > 0, np.clip((b * t_clamped - c) / a, 0.0, 1.0), 0.0), s)
-    closest_p = p0 + s[..., None] * d1
-    closest_q = q0 + t_clamped[..., None] * d2
-    return np.linalg.norm(closest_p - closest_q, axis=-1)
+    return s, t_clamped
 
 
 def leg_clearance(base, joints) -> np.ndarray:
