@@ -383,7 +383,7 @@ class FloatPhysicsModel:
         """(first-frequency lower bounds (B,) Hz, split weights (B, A)) for over_many (target as
         there): the congruent bound, raised by the linearised one where it may decide a box."""
         count, axes = len(e.boxes), len(e.active)
-        frequency, weight, Z, usable = self._frequency_congruent(e, R, Rc, dR, target)
+        frequency, weight, Z, usable, centre_N, moved = self._frequency_congruent(e, R, Rc, dR, target)
         if axes and LINEARISED:
             # where the first bound falls short of the target by less than NEAR (all boxes without a
             # target): the second form, sharper on small boxes, dearer (a second vertex bound)
@@ -395,7 +395,7 @@ class FloatPhysicsModel:
             if near.any():
                 picked = np.flatnonzero(near)
                 second = self._frequency_linearised(
-                    _subset(e, picked), Z[picked], usable[picked], R[picked], Rc[picked], dR[picked], target
+                    _subset(e, picked), Z[picked], usable[picked], centre_N[picked], moved[picked], target
                 )
                 frequency = frequency.copy()
                 frequency[picked] = np.fmax(frequency[picked], second)
@@ -403,10 +403,12 @@ class FloatPhysicsModel:
 
     def _frequency_congruent(self, e: _Enclosures, R, Rc, dR, target):
         """(first-frequency lower bounds (B,) Hz, 0 where not proven; split weights (B, A); Z (B, 6, 6);
-        which boxes' Z is usable) from k sigma_min(J Z)^2 / lambda_max(Z^T M_d Z)."""
+        which boxes' Z is usable; Z^T M_d(c) Z (B, 6, 6) and Z^T dM_d/dp_k(P) Z (B, A, 6, 6), None
+        without axes, Intervals) from k sigma_min(J Z)^2 / lambda_max(Z^T M_d Z)."""
         count, axes, steps, boxes, ends = len(e.boxes), len(e.active), e.steps, e.boxes, e.ends
         centre_mid, centre_rad, d_mid, d_rad = e.centre_mid, e.centre_rad, e.d_mid, e.d_rad
-        centre_mass, _ = self._mass_matrix(Rc).mid_rad()
+        centre_mass_box = self._mass_matrix(Rc)
+        centre_mass, _ = centre_mass_box.mid_rad()
         Z = np.zeros((count, 6, 6))
         usable = np.ones(count, dtype=bool)
         for b in range(count):  # Z = L^-T, L L^T = M_d(c) (floats: any nonsingular Z serves)
@@ -438,7 +440,8 @@ class FloatPhysicsModel:
         # form met with the centred Z^T M_d(c) Z + sum_k Z^T dM_d/dp_k(P) Z (p_k - c_k)
         Zt = np.swapaxes(Z, 1, 2)
         N = matmul(_times(Zt, self._mass_matrix(R)), Z)
-        centred = matmul(_times(Zt, self._mass_matrix(Rc)), Z)
+        centre_N = centred = matmul(_times(Zt, centre_mass_box), Z)
+        moved = None
         if axes:
             moved = matmul(_times(Zt[:, None], self._mass_matrix(R, dR)), Z[:, None])  # (B, A, 6, 6)
             centred = centred + (moved * steps[:, :, None, None]).sum(axis=1)
@@ -464,16 +467,15 @@ class FloatPhysicsModel:
                 norms = np.sqrt(np.sum((np.abs(G_mid) + G_rad) ** 2, axis=(2, 3)))
                 weight = norms * np.max(np.abs(ends), axis=2) / np.maximum(centre_sigma, 1e-300)[:, None]
         frequency = np.where(proven, np.maximum(frequency, 0.0), 0.0)
-        return frequency, np.nan_to_num(weight, posinf=1e300), Z, usable
+        return frequency, np.nan_to_num(weight, posinf=1e300), Z, usable, centre_N, moved
 
-    def _linear_congruence(self, Z, R, Rc, dR, steps: Intervals, ends: np.ndarray):
+    @staticmethod
+    def _linear_congruence(centre_N: Intervals, moved: Intervals, steps: Intervals, ends: np.ndarray):
         """(Delta_c (B, 6, 6), D (B, A, 6, 6) floats, Delta_l over the box (Intervals), lambda_max(T N T)
-        upper (B,), whether Delta_l's eigenvalues lie in (-1, 2)) for _frequency_linearised: with
+        upper (B,), whether Delta_l's eigenvalues lie in (-1, 2)) for _frequency_linearised, from
+        centre_N = Z^T M_d(c) Z and moved = Z^T dM_d/dp_k(P) Z over the boxes (Intervals): with
         T(d) = I - (Delta_c + sum_k D_k d_k) / 2, lambda_max(T(d) N(c + d) T(d)) <= the third at every d."""
-        Zt = np.swapaxes(Z, 1, 2)
-        eye = np.eye(6)
-        centre_delta = matmul(_times(Zt, self._mass_matrix(Rc)), Z) - eye
-        moved = matmul(_times(Zt[:, None], self._mass_matrix(R, dR)), Z[:, None])  # (B, A, 6, 6)
+        centre_delta = centre_N - np.eye(6)
         delta_c = centre_delta.mid_rad()[0]
         delta_c = 0.5 * (delta_c + np.swapaxes(delta_c, -1, -2))
         D = moved.mid_rad()[0]
@@ -495,7 +497,7 @@ class FloatPhysicsModel:
         largest = step_up(1.0 + step_up(step_up(norm_T * norm_T) * error))
         return delta_c, D, linear, largest, inside
 
-    def _frequency_linearised(self, e: _Enclosures, Z, usable, R, Rc, dR, target):
+    def _frequency_linearised(self, e: _Enclosures, Z, usable, centre_N, moved, target):
         """First-frequency lower bounds (B,) Hz (0 where not proven) with the mass matrix's change
         taken into G: Delta(p) = Z^T M_d(p) Z - I, its float linear part Delta_l(d) = Delta_c + sum_k
         D_k d_k (D_k symmetric), T(d) = I - Delta_l / 2 and E = Delta - Delta_l. Where Delta_l's
@@ -505,7 +507,7 @@ class FloatPhysicsModel:
         of second order in the box."""
         count, ends = len(e.boxes), e.ends
         eye = np.eye(6)
-        delta_c, D, linear, largest, inside = self._linear_congruence(Z, R, Rc, dR, e.steps, ends)
+        delta_c, D, linear, largest, inside = self._linear_congruence(centre_N, moved, e.steps, ends)
         turned = Intervals(eye) - linear * 0.5  # T over the box
         G_centre = matmul(matmul(e.Jc, Z), Intervals(eye) - Intervals(delta_c) * 0.5)
         G0, centre_radius = G_centre.mid_rad()

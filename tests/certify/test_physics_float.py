@@ -254,8 +254,8 @@ def _linearised_only(monkeypatch):
     real = FloatPhysicsModel._frequency_congruent
 
     def unproven(self, *args):
-        frequency, weight, Z, usable = real(self, *args)
-        return np.zeros_like(frequency), weight, Z, usable
+        frequency, *rest = real(self, *args)
+        return (np.zeros_like(frequency), *rest)
 
     monkeypatch.setattr(FloatPhysicsModel, "_frequency_congruent", unproven)
 
@@ -297,9 +297,9 @@ def _congruence_excess(design, physics, lows, highs, samples=400) -> float:
     captured = {}
     real = FloatPhysicsModel._frequency_linearised
 
-    def capture(self, e, Z, usable, R, Rc, dR, target):
-        captured.update(e=e, Z=Z, R=R, Rc=Rc, dR=dR)
-        return real(self, e, Z, usable, R, Rc, dR, target)
+    def capture(self, e, Z, usable, centre_N, moved, target):
+        captured.update(e=e, Z=Z, centre_N=centre_N, moved=moved)
+        return real(self, e, Z, usable, centre_N, moved, target)
 
     FloatPhysicsModel._frequency_linearised = capture
     try:
@@ -307,9 +307,7 @@ def _congruence_excess(design, physics, lows, highs, samples=400) -> float:
     finally:
         FloatPhysicsModel._frequency_linearised = real
     e, Z = captured["e"], captured["Z"]
-    delta_c, D, _, largest, inside = model._linear_congruence(
-        Z, captured["R"], captured["Rc"], captured["dR"], e.steps, e.ends
-    )
+    delta_c, D, _, largest, inside = model._linear_congruence(captured["centre_N"], captured["moved"], e.steps, e.ends)
     assert inside.all()
     rng = np.random.default_rng(6)
     worst = 0.0
