@@ -32,6 +32,7 @@ from .float_intervals import Intervals, stack
 from .float_model import FloatIntervalModel, ball_ends
 from .interval_model import Geometry, IntervalModel, PointValues, design_geometry
 from .result import CertifiedBounds
+from .rounds import BATCH, active_groups
 from .singular_bounds import box_vertex_bounds, extreme_bounds, midpoint_and_radius, vertex_inputs
 from .singular_search import find_singular, relative_sigma_min
 
@@ -44,13 +45,6 @@ SINGULAR_COND = 1.0 / SINGULAR_RTOL
 #: A box that cannot exclude sigma_min = 0 and is narrower than this (relative to the
 #: workspace's widths) is not split further: a singular pose is there to this resolution.
 MIN_RELATIVE_WIDTH = 1e-9
-#: Boxes split per round of the branch and bound (their children evaluated in one call). Larger
-#: rounds share numpy's per-call cost but split boxes that a value found in the round would
-#: have discarded; on the certification benchmark's demo optimum (CPU s / boxes: config box to
-#: 0.1 %, six axes to 1 %, six axes to 0.1 %): 32: 1.27 / 2747, 2.73 / 4979, 5.0 / 9039;
-#: 64: 1.53 / 3879, 2.54 / 4979, 5.09 / 10279; 128: 2.07 / 5543, 2.54 / 4979, 5.8 / 11847. 64
-#: keeps the six-axis box to 1 % within its 3 s with a margin, at 0.26 s more at 0.1 %.
-BATCH = 64
 #: Interval models: numpy intervals (float_model.py) or arb (interval_model.py).
 BACKENDS = ("auto", "float", "arb")
 
@@ -300,11 +294,8 @@ def certify_boxes(
             return _evaluate(children)
 
     def _evaluate(children) -> list[_Box]:
-        groups: dict[tuple, list[int]] = {}
-        for index, (lo, hi) in enumerate(children):
-            groups.setdefault(tuple(hi > lo), []).append(index)
         out: list = [None] * len(children)
-        for indices in groups.values():  # the batched enclosures and vertex bounds take one set of active axes
+        for indices in active_groups(children):  # the batched enclosures and vertex bounds take one set of active axes
             group = [children[i] for i in indices]
             if isinstance(model, FloatIntervalModel):
                 all_values = model.over_many(np.array([c[0] for c in group]), np.array([c[1] for c in group]))

@@ -1,8 +1,9 @@
 """One round of a batched branch and bound: which boxes to split, popped from its heap.
 
-The physical indices' and the data sheet's branch and bounds (physics_bound.py, datasheet_bound.py)
-split up to BATCH boxes a round and bound their children in one call of the numpy interval model,
-which needs the boxes of one call to share their active axes.
+The geometric, the physical indices' and the data sheet's branch and bounds (branch_and_bound.py,
+physics_bound.py, datasheet_bound.py) split up to BATCH boxes a round and bound their children in
+one call of the numpy interval model, which needs the boxes of one call to share their active axes
+(active_groups); the last two pop their rounds with pop_round.
 """
 
 from __future__ import annotations
@@ -11,7 +12,13 @@ import heapq
 
 import numpy as np
 
-from .branch_and_bound import BATCH
+#: Boxes split per round of a branch and bound (their children evaluated in one call). Larger
+#: rounds share numpy's per-call cost but split boxes that a value found in the round would
+#: have discarded; on the certification benchmark's demo optimum (CPU s / boxes: config box to
+#: 0.1 %, six axes to 1 %, six axes to 0.1 %): 32: 1.27 / 2747, 2.73 / 4979, 5.0 / 9039;
+#: 64: 1.53 / 3879, 2.54 / 4979, 5.09 / 10279; 128: 2.07 / 5543, 2.54 / 4979, 5.8 / 11847. 64
+#: keeps the six-axis box to 1 % within its 3 s with a margin, at 0.26 s more at 0.1 %.
+BATCH = 64
 
 
 def active_groups(pairs) -> list[list[int]]:
