@@ -295,12 +295,11 @@ def certify_boxes(
 
     def _evaluate(children) -> list[_Box]:
         out: list = [None] * len(children)
-        for indices in active_groups(children):  # the batched enclosures and vertex bounds take one set of active axes
-            group = [children[i] for i in indices]
+        for indices, lows, highs in active_groups(children):  # the batched bounds take one set of active axes
             if isinstance(model, FloatIntervalModel):
-                all_values = model.over_many(np.array([c[0] for c in group]), np.array([c[1] for c in group]))
+                all_values = model.over_many(lows, highs)
             else:
-                all_values = [model.over(lo, hi) for lo, hi in group]
+                all_values = [model.over(lo, hi) for lo, hi in zip(lows, highs)]
             mid_radii = [midpoint_and_radius(values.centre.M) for values in all_values]
             # the values within the gap of the best found: what sets a box aside (the bounds' sharpest
             # eigenvalue steps are spent where they can reach them)
@@ -308,18 +307,18 @@ def certify_boxes(
             cond_target, sigma_target = found[COND] + gap * scales[COND], -(found[SIGMA] + gap * scales[SIGMA])
             targets = (cond_target, sigma_target) if jacobian == "M" else (math.inf, sigma_target)
             vertices = _vertex_bounds(all_values, mid_radii, target=targets)
-            vertices_J = [None] * len(group)
+            vertices_J = [None] * len(indices)
             if jacobian == "J":
                 mid_radii_J = [midpoint_and_radius(v.centre.J) for v in all_values]
                 vertices_J = _vertex_bounds(all_values, mid_radii_J, "J", target=(cond_target, -math.inf))
             svds = _svds([mid_radius[0] for mid_radius in mid_radii])
-            clearances, at_centres = [clearance] * len(group), [None] * len(group)
+            clearances, at_centres = [clearance] * len(indices), [None] * len(indices)
             if clearance and isinstance(model, FloatIntervalModel):
                 clearances = _clearance_many(all_values, geometry)
                 vectors = np.stack([_float_vectors(values.centre.vectors) for values in all_values])
                 at_centres = leg_clearance(geometry.base, geometry.base + np.swapaxes(vectors, 1, 2))
-            for i, (lo, hi), values, mid_radius, vertex, vertex_J, svd, box_clearance, at_centre in zip(
-                indices, group, all_values, mid_radii, vertices, vertices_J, svds, clearances, at_centres
+            for i, lo, hi, values, mid_radius, vertex, vertex_J, svd, box_clearance, at_centre in zip(
+                indices, lows, highs, all_values, mid_radii, vertices, vertices_J, svds, clearances, at_centres
             ):
                 centre = (mid_radius, svd)  # shared by the value found and the bounds
                 found_here = _found(values.centre, jacobian, clearance, geometry.base, centre, at_centre)[0]

@@ -242,8 +242,7 @@ def certify_datasheet(
         nonlocal boxes, found, met
         boxes += len(pairs)
         out = [None] * len(pairs)
-        for members in active_groups(pairs):
-            lows, highs = np.array([pairs[i][0] for i in members]), np.array([pairs[i][1] for i in members])
+        for members, lows, highs in active_groups(pairs):
             upper, centres, weights = model.figures_over_many(lows, highs)
             at, at_singular = _found(jacobians_SI(model.design, centres, physics))
             if at_singular.any() and met is None:

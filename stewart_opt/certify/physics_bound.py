@@ -458,8 +458,7 @@ def certify_physics_box(
         nonlocal boxes
         boxes += len(pairs)
         out = [None] * len(pairs)
-        for members in active_groups(pairs):
-            lows, highs = np.array([pairs[i][0] for i in members]), np.array([pairs[i][1] for i in members])
+        for members, lows, highs in active_groups(pairs):
             force, frequency, centres, weights = model.over_many(lows, highs, (1 - gap) * found["frequency"])
             at_force, at_frequency, at_singular = _found(model.design, physics, centres)
             if at_singular.any() and met["singular"] is None:

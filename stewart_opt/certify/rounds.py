@@ -21,12 +21,17 @@ import numpy as np
 BATCH = 64
 
 
-def active_groups(pairs) -> list[list[int]]:
-    """Indices of the boxes `pairs` [(low (6,), high (6,)), ...] grouped by their active axes (high > low)."""
+def active_groups(pairs) -> list[tuple[list[int], np.ndarray, np.ndarray]]:
+    """The boxes `pairs` [(low (6,), high (6,)), ...] grouped by their active axes (high > low): per
+    group its indices into `pairs` and the boxes' lows and highs (n, 6), in the order first met."""
     groups: dict[bytes, list[int]] = {}
     for index, (low, high) in enumerate(pairs):
         groups.setdefault((np.asarray(high) > np.asarray(low)).tobytes(), []).append(index)
-    return list(groups.values())
+    out = []
+    for indices in groups.values():
+        lows, highs = (np.array([pairs[i][end] for i in indices], dtype=float) for end in (0, 1))
+        out.append((indices, lows, highs))
+    return out
 
 
 def pop_round(heap: list, counter, excess, gap: float, kept: list, room) -> tuple[list, bool]:
