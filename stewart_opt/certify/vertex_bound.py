@@ -341,28 +341,29 @@ def _refine(Y, low, top, bottoms, target) -> None:
     # the first and every bottom at least the second
     estimate = np.min(np.diagonal(Y, axis1=-2, axis2=-1), axis=-1)
     loose = ~(estimate - low <= EIGEN_SLACK * np.abs(estimate))
+
+    def raise_at(where):
+        if where.any():
+            low[where] = np.maximum(low[where], _eigen_bound(Y[where], "bottom"))
+
     if target is None:
-        if loose.any():
-            low[loose] = np.maximum(low[loose], _eigen_bound(Y[loose], "bottom"))
+        raise_at(loose)
         return
 
-    def ratios():
-        bottom = bottoms(low)
+    def ratios(bottom):
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(bottom > 0, top / bottom, np.inf)
 
     rows = np.arange(len(low))
-    worst = np.argmax(np.where(loose, ratios(), -np.inf), axis=1)
+    worst = np.argmax(np.where(loose, ratios(bottoms(low)), -np.inf), axis=1)
     first = np.zeros_like(loose)
     first[rows, worst] = loose[rows, worst]
-    if first.any():
-        low[first] = np.maximum(low[first], _eigen_bound(Y[first], "bottom"))
+    raise_at(first)
     cond_target, sigma_target = target
-    above = ~((ratios() <= cond_target[:, None]) & (bottoms(low) >= sigma_target[:, None]))
+    bottom = bottoms(low)
+    above = ~((ratios(bottom) <= cond_target[:, None]) & (bottom >= sigma_target[:, None]))
     settled = np.any(above & (first | ~loose), axis=1)  # above its target whatever the rest gives
-    rest = loose & ~first & above & ~settled[:, None]
-    if rest.any():
-        low[rest] = np.maximum(low[rest], _eigen_bound(Y[rest], "bottom"))
+    raise_at(loose & ~first & above & ~settled[:, None])
 
 
 def vertex_bounds(
