@@ -401,6 +401,22 @@ class FloatPhysicsModel:
                 frequency[picked] = np.fmax(frequency[picked], second)
         return frequency, weight
 
+    def _frequency_from(self, G0, centre_radius, G_mid, G_rad, ends, taylor, largest, target):
+        """(sigma_min(G) lower (B,), first frequency lower (B,) Hz, nan or below 0 where not proven)
+        from G's vertex-bound inputs and lambda_max's upper bound `largest` (B,): f >= sqrt(k
+        sigma^2 / largest) / 2 pi; target (Hz) or None: the vertex bounds are told the sigma_min
+        that gives it with this lambda_max."""
+        goal = None
+        if target is not None:
+            with np.errstate(all="ignore"):
+                sigma_goal = 2 * math.pi * target * np.sqrt(np.maximum(largest, 0.0) / self._k)
+            goal = (np.full(len(largest), np.inf), np.nan_to_num(sigma_goal, nan=np.inf))
+        _, sigma, _ = vertex_bounds(G0, centre_radius, G_mid, G_rad, ends, taylor, goal)
+        with np.errstate(all="ignore"):
+            mu = step_down(step_down(self._k * step_down(sigma * sigma)) / largest)
+            frequency = step_down(step_down(np.sqrt(np.maximum(mu, 0.0))) / TWO_PI_UP)
+        return sigma, frequency
+
     def _frequency_congruent(self, e: _Enclosures, R, Rc, dR, target):
         """(first-frequency lower bounds (B,) Hz, 0 where not proven; split weights (B, A); Z (B, 6, 6);
         which boxes' Z is usable; Z^T M_d(c) Z (B, 6, 6) and Z^T dM_d/dp_k(P) Z (B, A, 6, 6), None
@@ -449,15 +465,7 @@ class FloatPhysicsModel:
         off = N.magnitude()
         off[:, range(6), range(6)] = 0.0
         largest = np.max(step_up(N.hi[:, range(6), range(6)] + _row_sums_upper(off)), axis=1)
-        goal = None
-        if target is not None:  # the sigma_min(J Z) that gives the target frequency with this lambda_max
-            with np.errstate(all="ignore"):
-                sigma_goal = 2 * math.pi * target * np.sqrt(np.maximum(largest, 0.0) / self._k)
-            goal = (np.full(count, np.inf), np.nan_to_num(sigma_goal, nan=np.inf))
-        _, sigma, _ = vertex_bounds(G0, centre_radius, G_mid, G_rad, ends, taylor, goal)
-        with np.errstate(all="ignore"):
-            mu = step_down(step_down(self._k * step_down(sigma * sigma)) / largest)
-            frequency = step_down(step_down(np.sqrt(np.maximum(mu, 0.0))) / TWO_PI_UP)
+        sigma, frequency = self._frequency_from(G0, centre_radius, G_mid, G_rad, ends, taylor, largest, target)
         proven = usable & (sigma > 0) & (largest > 0) & np.isfinite(frequency)
         # each axis's first-order share of sigma_min(J Z) relative to it: |dJ_k Z| |d_k| / sigma(J(c) Z)
         weight = np.zeros((count, axes))
@@ -505,7 +513,7 @@ class FloatPhysicsModel:
         T N T <= (1 + ||T||^2 ||E||) I and lambda_1 >= k sigma_min(J Z T)^2 / (1 + ||T||^2 ||E||);
         |E_ij| <= |Delta(c) - Delta_c|_ij + sum_k |dDelta_k(P) - D_k|_ij |d_k| (mean value theorem),
         of second order in the box."""
-        count, ends = len(e.boxes), e.ends
+        ends = e.ends
         eye = np.eye(6)
         delta_c, D, linear, largest, inside = self._linear_congruence(centre_N, moved, e.steps, ends)
         turned = Intervals(eye) - linear * 0.5  # T over the box
@@ -513,15 +521,7 @@ class FloatPhysicsModel:
         G0, centre_radius = G_centre.mid_rad()
         dG = matmul(matmul(e.dJ, Z[:, None]), turned[:, None]) - matmul(matmul(e.J, Z)[:, None], D) * 0.5
         G_mid, G_rad = dG.mid_rad()
-        goal = None
-        if target is not None:
-            with np.errstate(all="ignore"):
-                sigma_goal = 2 * math.pi * target * np.sqrt(largest / self._k)
-            goal = (np.full(count, np.inf), np.nan_to_num(sigma_goal, nan=np.inf))
-        _, sigma, _ = vertex_bounds(G0, centre_radius, G_mid, G_rad, ends, None, goal)
-        with np.errstate(all="ignore"):
-            mu = step_down(step_down(self._k * step_down(sigma * sigma)) / largest)
-            frequency = step_down(step_down(np.sqrt(np.maximum(mu, 0.0))) / TWO_PI_UP)
+        sigma, frequency = self._frequency_from(G0, centre_radius, G_mid, G_rad, ends, None, largest, target)
         proven = usable & inside & (sigma > 0) & np.isfinite(frequency)
         return np.where(proven, np.maximum(frequency, 0.0), 0.0)
 
