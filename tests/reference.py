@@ -6,7 +6,10 @@ the rigid distances are computed here from scratch, so tests can check the toolb
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
+from scipy.optimize import minimize
 
 DEG = np.pi / 180.0
 
@@ -306,3 +309,32 @@ def physics_of(base, platform, pose, physics):
         physics.wrenches,
         physics.leg_stiffness_N_per_m,
     )
+
+
+def pose_singular_values(design, offset) -> np.ndarray:
+    """Singular values of M at an offset (6,) from the design's neutral pose (T at B_1, B_3, B_5)."""
+    base, platform = joints(design)
+    pose = np.asarray(offset, dtype=float) + [0, 0, design[4], 0, 0, 0]
+    return np.linalg.svd(pose_M(base, platform, platform[[0, 2, 4], :2], pose), compute_uv=False)
+
+
+def sampled_M_extremes(design, low, high, count=1500, seed=11) -> dict:
+    """Extremes of the reference model at the vertices and random poses, cond also after local maximisation."""
+    low, high = np.asarray(low, float), np.asarray(high, float)
+    vertices = np.array(list(itertools.product(*[sorted({a, b}) for a, b in zip(low, high)])))
+    poses = np.vstack([vertices, np.random.default_rng(seed).uniform(low, high, size=(count, 6))])
+    sigma = np.array([pose_singular_values(design, p) for p in poses])
+    cond = sigma[:, 0] / sigma[:, -1]
+    active = high > low
+
+    def negative_cond(x):
+        offset = low.copy()
+        offset[active] = x
+        s = pose_singular_values(design, offset)
+        return -s[0] / s[-1]
+
+    worst = cond.max()
+    for start in poses[np.argsort(cond)[-2:]]:
+        found = minimize(negative_cond, start[active], method="L-BFGS-B", bounds=list(zip(low[active], high[active])))
+        worst = max(worst, -found.fun)
+    return {"sigma_max": sigma[:, 0].max(), "sigma_min": sigma[:, -1].min(), "cond": worst}

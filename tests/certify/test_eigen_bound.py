@@ -8,14 +8,12 @@ reference value is a bug; so is a mutation (the eigenvectors' departure from ort
 ignored) that passes.
 """
 
-import itertools
 import math
 
 import mpmath
 import numpy as np
 import pytest
 import reference
-from scipy.optimize import minimize
 
 from stewart_opt.certify import vertex_bound
 from stewart_opt.certify.float_model import FloatIntervalModel
@@ -86,24 +84,10 @@ def test_non_orthogonal_eigenvectors_are_covered_and_their_departure_is_needed(m
     assert np.any(vertex_bound._eigen_bound(Y, "bottom") > exact[:, 0])
 
 
-def _sigma(offset) -> np.ndarray:
-    base, platform = reference.joints(NEAR_33)
-    pose = np.asarray(offset, dtype=float) + [0, 0, NEAR_33[4], 0, 0, 0]
-    return np.linalg.svd(reference.pose_M(base, platform, platform[[0, 2, 4], :2], pose), compute_uv=False)
-
-
 def _sampled(low, high) -> tuple[float, float]:
     """(worst cond, least sigma_min) found: vertices, 1500 random poses, L-BFGS-B from the two worst."""
-    vertices = np.array(list(itertools.product(*zip(low, high))))
-    poses = np.vstack([vertices, np.random.default_rng(5).uniform(low, high, size=(1500, 6))])
-    sigma = np.array([_sigma(p) for p in poses])
-    cond = sigma[:, 0] / sigma[:, -1]
-    worst = cond.max()
-    for start in poses[np.argsort(cond)[-2:]]:
-        found = minimize(lambda x: -(lambda s: s[0] / s[-1])(_sigma(x)), start, method="L-BFGS-B",
-                         bounds=list(zip(low, high)))  # fmt: skip
-        worst = max(worst, -found.fun)
-    return worst, sigma[:, -1].min()
+    found = reference.sampled_M_extremes(NEAR_33, low, high, count=1500, seed=5)
+    return found["cond"], found["sigma_min"]
 
 
 def _vertex_bounds(boxes, target=None):

@@ -7,14 +7,12 @@ A bound below a reference value is a bug; so is a mutation (the remainder droppe
 dropped, the coupling term of the block bound dropped, the rounding margin dropped) that passes.
 """
 
-import itertools
 import math
 
 import mpmath
 import numpy as np
 import pytest
 import reference
-from scipy.optimize import minimize
 
 from stewart_opt.certify import vertex_bound
 from stewart_opt.certify.float_model import FloatIntervalModel
@@ -40,31 +38,11 @@ CASES = [
 
 
 def _sigma(design, offset) -> np.ndarray:
-    base, platform = reference.joints(design)
-    pose = np.asarray(offset, dtype=float) + [0, 0, design[4], 0, 0, 0]
-    return np.linalg.svd(reference.pose_M(base, platform, platform[[0, 2, 4], :2], pose), compute_uv=False)
+    return reference.pose_singular_values(design, offset)
 
 
 def _sampled(design, low, high, count=1500, seed=11) -> dict:
-    """Extremes of the reference model at the vertices and random poses, cond also after local maximisation."""
-    low, high = np.asarray(low, float), np.asarray(high, float)
-    vertices = np.array(list(itertools.product(*[sorted({a, b}) for a, b in zip(low, high)])))
-    poses = np.vstack([vertices, np.random.default_rng(seed).uniform(low, high, size=(count, 6))])
-    sigma = np.array([_sigma(design, p) for p in poses])
-    cond = sigma[:, 0] / sigma[:, -1]
-    active = high > low
-
-    def negative_cond(x):
-        offset = low.copy()
-        offset[active] = x
-        s = _sigma(design, offset)
-        return -s[0] / s[-1]
-
-    worst = cond.max()
-    for start in poses[np.argsort(cond)[-2:]]:
-        found = minimize(negative_cond, start[active], method="L-BFGS-B", bounds=list(zip(low[active], high[active])))
-        worst = max(worst, -found.fun)
-    return {"sigma_max": sigma[:, 0].max(), "sigma_min": sigma[:, -1].min(), "cond": worst}
+    return reference.sampled_M_extremes(design, low, high, count, seed)
 
 
 def _bounds(cases) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
